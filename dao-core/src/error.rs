@@ -1,0 +1,168 @@
+//! The one error type of dao-core.
+//!
+//! Every fallible function in the core returns [`Result<T>`](Result). Variants are small and
+//! `Copy`, carry the numbers that explain the failure, and name the offending input with a
+//! [`Location`] such as `vehicles[1].sensor.beta` or `field.p0[17]`. Not converging is never an
+//! error: the planner reports it as a status.
+
+use core::fmt;
+
+/// Where in the problem description a bad value sits.
+///
+/// Displayed as `vehicles[<vehicle>].<name>[<index>]`, with the parts that are absent left out,
+/// for example `grid.spacing[0]`, `vehicles[1].sensor.beta` or `field.p0[17]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Location {
+    /// Index of the vehicle the value belongs to, if any.
+    pub vehicle: Option<usize>,
+    /// Dotted path of the field, for example `"sensor.beta"`.
+    pub name: &'static str,
+    /// Index inside an array-valued field, if any.
+    pub index: Option<usize>,
+}
+
+impl Location {
+    /// A field that belongs to no vehicle.
+    pub const fn field(name: &'static str) -> Self {
+        Self { vehicle: None, name, index: None }
+    }
+
+    /// A field of vehicle `vehicle`.
+    pub const fn vehicle(vehicle: usize, name: &'static str) -> Self {
+        Self { vehicle: Some(vehicle), name, index: None }
+    }
+
+    /// The same field, at element `index` of an array.
+    pub const fn at(self, index: usize) -> Self {
+        Self { index: Some(index), ..self }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(v) = self.vehicle {
+            write!(f, "vehicles[{v}].")?;
+        }
+        f.write_str(self.name)?;
+        if let Some(i) = self.index {
+            write!(f, "[{i}]")?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything that can go wrong in dao-core.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// An input number is NaN or infinite.
+    NonFinite {
+        /// Which input.
+        at: Location,
+        /// The value found.
+        value: f64,
+    },
+    /// An input that must be strictly positive (a variance, width, spacing, weight) is not.
+    NotPositive {
+        /// Which input.
+        at: Location,
+        /// The value found.
+        value: f64,
+    },
+    /// An input that must be zero or positive (process noise, target weight) is negative.
+    Negative {
+        /// Which input.
+        at: Location,
+        /// The value found.
+        value: f64,
+    },
+    /// A run-time size is larger than the capacity compiled into the storage.
+    Capacity {
+        /// What overflowed, for example `"vehicles"` or `"steps"`.
+        what: &'static str,
+        /// The size asked for.
+        got: usize,
+        /// The compiled capacity.
+        max: usize,
+    },
+    /// Two sizes that must agree do not.
+    SizeMismatch {
+        /// Which input has the wrong size.
+        at: Location,
+        /// The size the rest of the problem implies.
+        expected: usize,
+        /// The size found.
+        got: usize,
+    },
+    /// A setting is outside its allowed range or inconsistent with another one.
+    Invalid {
+        /// Which input.
+        at: Location,
+        /// What the rule is, for example `"forecast must be >= steps"`.
+        rule: &'static str,
+    },
+    /// A computed quantity overflowed or became NaN.
+    NonFiniteResult {
+        /// The stage that produced it, for example `"trace term"` or `"vehicle state"`.
+        stage: &'static str,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::NonFinite { at, value } => write!(f, "{at}: must be finite, got {value}"),
+            Error::NotPositive { at, value } => write!(f, "{at}: must be > 0, got {value}"),
+            Error::Negative { at, value } => write!(f, "{at}: must be >= 0, got {value}"),
+            Error::Capacity { what, got, max } => {
+                write!(f, "{what}: {got} exceeds the compiled capacity of {max}")
+            }
+            Error::SizeMismatch { at, expected, got } => {
+                write!(f, "{at}: expected length {expected}, got {got}")
+            }
+            Error::Invalid { at, rule } => write!(f, "{at}: {rule}"),
+            Error::NonFiniteResult { stage } => {
+                write!(f, "numerical failure: the {stage} is not finite")
+            }
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// The result type of dao-core.
+pub type Result<T> = core::result::Result<T, Error>;
+
+/// Checks that `value` is finite.
+pub(crate) fn finite<T: crate::Real>(at: Location, value: T) -> Result<T> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::NonFinite { at, value: value.as_f64() })
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive<T: crate::Real>(at: Location, value: T) -> Result<T> {
+    finite(at, value)?;
+    if value > T::ZERO {
+        Ok(value)
+    } else {
+        Err(Error::NotPositive { at, value: value.as_f64() })
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn non_negative<T: crate::Real>(at: Location, value: T) -> Result<T> {
+    finite(at, value)?;
+    if value >= T::ZERO {
+        Ok(value)
+    } else {
+        Err(Error::Negative { at, value: value.as_f64() })
+    }
+}
+
+/// Checks that a run-time size fits a capacity.
+pub(crate) fn fits(what: &'static str, got: usize, max: usize) -> Result<()> {
+    if got <= max { Ok(()) } else { Err(Error::Capacity { what, got, max }) }
+}

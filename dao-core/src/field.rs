@@ -1,0 +1,162 @@
+//! The estimated field's diagonal model: per-cell dynamics, process noise, prior and target.
+//!
+//! The core works with a field whose covariance stays diagonal (dao-math.md section 1). Each
+//! cell `j` then carries four numbers:
+//!
+//! | quantity | meaning | unit | rule |
+//! |---|---|---|---|
+//! | `a_j` | diagonal of the field's state transition `A` | 1 | finite |
+//! | `w_j` | diagonal of the process noise `B W B^T`, added every step | field unit² | `>= 0` |
+//! | `p0_j` | prior variance at step 0 | field unit² | `>= 0` |
+//! | `t_j` | weight of the cell in the cost `trace(T P_F)` | 1 / field unit² | `>= 0` |
+//!
+//! Each is a [`CellValue`]: a uniform value, a base plus a sum of Gaussian bumps evaluated per
+//! cell on the fly (so a vehicle needs no grid-sized array for the paper's priors), or an explicit
+//! per-cell array lent by the caller (length `nx * ny`, numbered as in [`crate::grid`]).
+
+use heapless::Vec;
+
+use crate::error::{finite, non_negative, positive, Error, Location, Result};
+use crate::Real;
+
+/// Most Gaussian bumps one [`CellValue::Bumps`] can hold.
+pub const MAX_BUMPS: usize = 8;
+
+/// One Gaussian bump `amplitude * exp(-|z - center|^2 / (2 width^2))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bump<T> {
+    /// Height at the centre (unit of the quantity).
+    pub amplitude: T,
+    /// Centre (length units).
+    pub center: [T; 2],
+    /// Standard deviation of the bump (length units, `> 0`).
+    pub width: T,
+}
+
+/// A per-cell quantity.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CellValue<'a, T> {
+    /// The same value in every cell.
+    Uniform(T),
+    /// `base + sum of bumps`, evaluated at each cell's position.
+    Bumps {
+        /// Value far from every bump.
+        base: T,
+        /// The bumps, at most [`MAX_BUMPS`].
+        bumps: Vec<Bump<T>, MAX_BUMPS>,
+    },
+    /// One value per cell, `nx * ny` of them, lent by the caller.
+    Explicit(&'a [T]),
+}
+
+/// Which sign rule a quantity obeys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Sign {
+    /// Any finite value.
+    Any,
+    /// Finite and `>= 0`; bumps must then have `base >= 0` and amplitudes `>= 0`.
+    NonNegative,
+}
+
+impl<T: Real> CellValue<'_, T> {
+    /// Value at cell `j`, which sits at `z` (length units).
+    ///
+    /// `j` must be below the length of an explicit array (checked by validation); out of range it
+    /// gives zero rather than panicking.
+    #[inline]
+    pub fn at(&self, j: usize, z: [T; 2]) -> T {
+        match self {
+            CellValue::Uniform(v) => *v,
+            CellValue::Bumps { base, bumps } => {
+                let mut v = *base;
+                for b in bumps {
+                    let dx = z[0] - b.center[0];
+                    let dy = z[1] - b.center[1];
+                    let e = -(dx * dx + dy * dy) / (b.width * b.width * T::of_f64(2.0));
+                    v += b.amplitude * e.exp();
+                }
+                v
+            }
+            CellValue::Explicit(values) => values.get(j).copied().unwrap_or(T::ZERO),
+        }
+    }
+
+    /// Checks the quantity named `name` against its rule and the number of cells.
+    pub(crate) fn validate(&self, name: &'static str, sign: Sign, cells: usize) -> Result<()> {
+        let at = Location::field(name);
+        let check = |at: Location, v: T| match sign {
+            Sign::Any => finite(at, v).map(|_| ()),
+            Sign::NonNegative => non_negative(at, v).map(|_| ()),
+        };
+        match self {
+            CellValue::Uniform(v) => check(at, *v),
+            CellValue::Bumps { base, bumps } => {
+                check(at, *base)?;
+                for (i, b) in bumps.iter().enumerate() {
+                    check(at.at(i), b.amplitude)?;
+                    finite(at.at(i), b.center[0])?;
+                    finite(at.at(i), b.center[1])?;
+                    positive(at.at(i), b.width)?;
+                }
+                Ok(())
+            }
+            CellValue::Explicit(values) => {
+                if values.len() != cells {
+                    return Err(Error::SizeMismatch { at, expected: cells, got: values.len() });
+                }
+                values.iter().enumerate().try_for_each(|(j, v)| check(at.at(j), *v))
+            }
+        }
+    }
+}
+
+/// The four per-cell quantities of the diagonal field model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field<'a, T> {
+    /// Diagonal of the state transition, `a_j`.
+    pub a: CellValue<'a, T>,
+    /// Process noise variance added each step, `w_j >= 0`.
+    pub w: CellValue<'a, T>,
+    /// Prior variance, `p0_j >= 0`.
+    pub p0: CellValue<'a, T>,
+    /// Target weights of the forecast cost, `t_j >= 0`.
+    pub t: CellValue<'a, T>,
+}
+
+impl<T: Real> Field<'_, T> {
+    /// Checks every quantity for a grid of `cells` cells.
+    pub(crate) fn validate(&self, cells: usize) -> Result<()> {
+        self.a.validate("field.a", Sign::Any, cells)?;
+        self.w.validate("field.w", Sign::NonNegative, cells)?;
+        self.p0.validate("field.p0", Sign::NonNegative, cells)?;
+        self.t.validate("field.t", Sign::NonNegative, cells)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bumps_evaluate_gaussians() {
+        let mut bumps = Vec::new();
+        bumps.push(Bump { amplitude: 3.0, center: [30.0, 60.0], width: 10.0 }).unwrap();
+        let v = CellValue::Bumps { base: 1.0, bumps };
+        assert_eq!(v.at(0, [30.0, 60.0]), 4.0);
+        let expected = 1.0 + 3.0 * (-200.0f64 / 200.0).exp();
+        assert!((v.at(0, [40.0, 70.0]) - expected).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_names_the_cell() {
+        let values = [1.0, 2.0, -0.5];
+        let v = CellValue::Explicit(&values[..]);
+        assert_eq!(
+            v.validate("field.p0", Sign::NonNegative, 3),
+            Err(Error::Negative { at: Location::field("field.p0").at(2), value: -0.5 })
+        );
+        assert_eq!(v.validate("field.a", Sign::Any, 3), Ok(()));
+        assert!(matches!(v.validate("field.a", Sign::Any, 4), Err(Error::SizeMismatch { expected: 4, got: 3, .. })));
+        assert!(CellValue::Uniform(f64::INFINITY).validate("field.a", Sign::Any, 1).is_err());
+    }
+}

@@ -1,0 +1,141 @@
+//! Grid geometry: where each cell of the estimated field sits.
+//!
+//! The field lives on `nx x ny` cells. Cell `j = iy * nx + ix` (x fastest, the numbering used in
+//! every per-cell array the project reads or writes) sits at
+//! `z_j = origin + (ix * hx, iy * hy)`, in the same length unit as the vehicle positions (the
+//! paper preset uses metres-like units on `[0, 100]^2`).
+//!
+//! The cell capacity `NC` is a const generic: a firmware image built for `Grid<f32, 10201>`
+//! rejects a larger scenario with [`Error::Capacity`] instead of overrunning fixed storage. The
+//! grid itself stores no per-cell data.
+
+use core::ops::Range;
+
+use crate::error::{fits, positive, Error, Location, Result};
+use crate::Real;
+
+/// A rectangular grid of at most `NC` cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid<T, const NC: usize> {
+    nx: usize,
+    ny: usize,
+    origin: [T; 2],
+    spacing: [T; 2],
+}
+
+impl<T: Real, const NC: usize> Grid<T, NC> {
+    /// A grid of `nx x ny` cells whose first cell sits at `origin` and whose neighbours are
+    /// `spacing = [hx, hy]` apart (length units).
+    ///
+    /// Fails if a size is zero, `nx * ny > NC`, a number is not finite or a spacing is not
+    /// positive.
+    pub fn new(nx: usize, ny: usize, origin: [T; 2], spacing: [T; 2]) -> Result<Self> {
+        for (name, n) in [("grid.nx", nx), ("grid.ny", ny)] {
+            if n == 0 {
+                return Err(Error::Invalid { at: Location::field(name), rule: "must be >= 1" });
+            }
+        }
+        let cells = nx.checked_mul(ny).ok_or(Error::Capacity { what: "grid cells", got: usize::MAX, max: NC })?;
+        fits("grid cells", cells, NC)?;
+        for (i, o) in origin.iter().enumerate() {
+            crate::error::finite(Location::field("grid.origin").at(i), *o)?;
+        }
+        for (i, h) in spacing.iter().enumerate() {
+            positive(Location::field("grid.spacing").at(i), *h)?;
+        }
+        Ok(Self { nx, ny, origin, spacing })
+    }
+
+    /// The paper's square grid: `g x g` points covering `[0, side]^2`, spacing `side / (g - 1)`.
+    pub fn square(g: usize, side: T) -> Result<Self> {
+        if g < 2 {
+            return Err(Error::Invalid { at: Location::field("grid.nx"), rule: "a square grid needs >= 2 points per side" });
+        }
+        let h = side / T::of_usize(g - 1);
+        Self::new(g, g, [T::ZERO; 2], [h; 2])
+    }
+
+    /// Number of cells along x.
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Number of cells along y.
+    pub fn ny(&self) -> usize {
+        self.ny
+    }
+
+    /// Position of cell `(0, 0)` (length units).
+    pub fn origin(&self) -> [T; 2] {
+        self.origin
+    }
+
+    /// Distance between neighbouring cells along x and y (length units).
+    pub fn spacing(&self) -> [T; 2] {
+        self.spacing
+    }
+
+    /// Number of cells, `nx * ny` (never more than `NC`).
+    pub fn cells(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Position `z_j` of cell `j` (length units). Cells past the end extrapolate the numbering.
+    pub fn position(&self, j: usize) -> [T; 2] {
+        let ix = T::of_usize(j % self.nx);
+        let iy = T::of_usize(j / self.nx);
+        [self.origin[0] + ix * self.spacing[0], self.origin[1] + iy * self.spacing[1]]
+    }
+
+    /// The cells of band `b` when the grid is cut into bands of `band_cells` cells
+    /// (the last band may be shorter; bands past the end are empty).
+    pub fn band(&self, b: usize, band_cells: usize) -> Range<usize> {
+        let n = self.cells();
+        let start = b.saturating_mul(band_cells).min(n);
+        start..start.saturating_add(band_cells).min(n)
+    }
+
+    /// Number of bands of `band_cells` cells that cover the grid.
+    pub fn band_count(&self, band_cells: usize) -> usize {
+        self.cells().div_ceil(band_cells.max(1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbering_is_x_fastest() {
+        let g = Grid::<f64, 100>::new(4, 3, [1.0, -2.0], [0.5, 2.0]).unwrap();
+        assert_eq!(g.cells(), 12);
+        assert_eq!(g.position(0), [1.0, -2.0]);
+        assert_eq!(g.position(3), [2.5, -2.0]);
+        assert_eq!(g.position(4), [1.0, 0.0]);
+        assert_eq!(g.position(11), [2.5, 2.0]);
+    }
+
+    #[test]
+    fn rejects_bad_geometry() {
+        assert_eq!(
+            Grid::<f32, 10>::new(4, 3, [0.0; 2], [1.0; 2]),
+            Err(Error::Capacity { what: "grid cells", got: 12, max: 10 })
+        );
+        let e = Grid::<f32, 100>::new(4, 3, [0.0; 2], [1.0, -1.0]).unwrap_err();
+        assert_eq!(e, Error::NotPositive { at: Location::field("grid.spacing").at(1), value: -1.0 });
+        assert!(Grid::<f32, 100>::new(0, 3, [0.0; 2], [1.0; 2]).is_err());
+        assert!(Grid::<f32, 100>::new(2, 3, [f32::NAN, 0.0], [1.0; 2]).is_err());
+        assert!(Grid::<f32, { usize::MAX }>::new(usize::MAX, 3, [0.0; 2], [1.0; 2]).is_err());
+    }
+
+    #[test]
+    fn bands_cover_the_grid_once() {
+        let g = Grid::<f64, 200>::square(11, 10.0).unwrap();
+        assert_eq!(g.band_count(32), 4);
+        let total: usize = (0..g.band_count(32)).map(|b| g.band(b, 32).len()).sum();
+        assert_eq!(total, 121);
+        assert_eq!(g.band(3, 32), 96..121);
+        assert!(g.band(4, 32).is_empty());
+        assert_eq!(g.spacing(), [1.0, 1.0]);
+    }
+}

@@ -1,0 +1,47 @@
+//! # dao-core
+//!
+//! Dynamic Adaptive Observation on diagonal grids, for firmware: no `std`, no heap.
+//!
+//! A fleet of vehicles carries sensors over a field whose uncertainty a Kalman filter tracks.
+//! dao-core computes how much forecast uncertainty a planned set of controls leaves,
+//! `J = trace(T P_F) + control effort`, and its gradient with respect to every control by an
+//! adjoint pass, then improves the controls iteratively. The mathematics and its conventions are
+//! those of the project's `dao-math.md`.
+//!
+//! The modules, in the order the data flows through them:
+//!
+//! - [`real`]: the scalar trait, implemented for `f32` and `f64`.
+//! - [`grid`]: where each cell sits; its cell capacity is a const generic.
+//! - [`field`]: the per-cell diagonal model `a, w, p0, t` (uniform, bumps or lent arrays).
+//! - [`sensor`]: sensor noise models.
+//! - [`vehicle`]: dynamics, start and control cost of each vehicle.
+//! - [`problem`]: a validated problem: grid, field, horizon and fleet.
+//! - [`controls`]: fixed-capacity storage for controls and their gradients.
+//! - [`sweep`]: the cell-major forward and adjoint passes over bands of cells, the hot loop.
+//! - [`workspace`]: the storage one evaluation needs, and the evaluation itself: rollout, sweep,
+//!   vehicle adjoint.
+//! - [`optimize`]: optimisers over the controls.
+//! - [`error`]: the error enum.
+//!
+//! Design rules: nothing allocates; every capacity is a const generic and every run-time size is
+//! checked against it with an error, not a panic; storage that scales with the grid is lent by
+//! the caller; no `unsafe`.
+
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod controls;
+pub mod error;
+pub mod field;
+pub mod grid;
+pub mod optimize;
+pub mod problem;
+pub mod real;
+pub mod sensor;
+pub mod sweep;
+pub mod vehicle;
+pub mod workspace;
+
+pub use error::{Error, Location, Result};
+pub use real::Real;

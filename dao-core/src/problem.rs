@@ -1,0 +1,68 @@
+//! A validated DAO problem: grid, field model, horizon and fleet.
+//!
+//! [`Problem::new`] checks everything once (finite numbers, signs, sizes against the compiled
+//! capacities, `F >= K`), so the sweep and the adjoint can run without further checks. The
+//! horizon is `steps = K` controls per vehicle (measurements at steps `1..=K`) and a forecast
+//! time `forecast = F >= K` at which the cost `trace(T P_F)` is taken (dao-math.md section 2).
+
+use heapless::Vec;
+
+use crate::error::{Error, Location, Result};
+use crate::field::Field;
+use crate::grid::Grid;
+use crate::vehicle::Vehicle;
+use crate::Real;
+
+/// A checked problem with at most `NV` vehicles on a grid of at most `NC` cells; per-cell arrays
+/// (if any) are borrowed for `'a`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem<'a, T: Real, const NV: usize, const NC: usize> {
+    grid: Grid<T, NC>,
+    field: Field<'a, T>,
+    steps: usize,
+    forecast: usize,
+    fleet: Vec<Vehicle<T>, NV>,
+}
+
+impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
+    /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
+    /// `forecast = F >= K` (both in steps).
+    pub fn new(grid: Grid<T, NC>, field: Field<'a, T>, steps: usize, forecast: usize, fleet: Vec<Vehicle<T>, NV>) -> Result<Self> {
+        if steps == 0 {
+            return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be >= 1" });
+        }
+        if forecast < steps {
+            return Err(Error::Invalid { at: Location::field("horizon.forecast"), rule: "must be >= horizon.steps" });
+        }
+        field.validate(grid.cells())?;
+        for (i, v) in fleet.iter().enumerate() {
+            v.validate(i)?;
+        }
+        Ok(Self { grid, field, steps, forecast, fleet })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid<T, NC> {
+        &self.grid
+    }
+
+    /// The per-cell field model.
+    pub fn field(&self) -> &Field<'a, T> {
+        &self.field
+    }
+
+    /// Planned steps `K`.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Forecast time `F >= K`, in steps.
+    pub fn forecast(&self) -> usize {
+        self.forecast
+    }
+
+    /// The vehicles.
+    pub fn fleet(&self) -> &[Vehicle<T>] {
+        &self.fleet
+    }
+}

@@ -1,0 +1,61 @@
+//! The scalar type the whole core is generic over.
+//!
+//! dao-core runs the same code in `f32` (firmware, where an FPU handles single precision) and in
+//! `f64` (the host, where results are checked against the float64 reference). [`Real`] gathers
+//! what the core needs from a scalar: nalgebra's field operations for the vehicle dynamics, a few
+//! constants usable in `const fn`, and lossless-enough conversions from and to `f64` for reading
+//! scenarios and reporting results. The transcendental functions come from `libm` through
+//! nalgebra, so the results do not depend on a platform maths library.
+
+use core::fmt::{Debug, Display};
+
+use nalgebra::RealField;
+
+/// A floating-point scalar: `f32` or `f64`.
+pub trait Real: RealField + Copy + Default + Debug + Display + PartialOrd + 'static {
+    /// Zero, usable in `const` contexts (workspace constructors).
+    const ZERO: Self;
+    /// One.
+    const ONE: Self;
+    /// The type's name, `"f32"` or `"f64"`, for reports.
+    const NAME: &'static str;
+
+    /// Converts from `f64`, rounding to nearest.
+    fn of_f64(x: f64) -> Self;
+    /// Converts to `f64` exactly.
+    fn as_f64(self) -> f64;
+    /// Converts a count (step numbers, grid indices) to the scalar.
+    fn of_usize(n: usize) -> Self;
+}
+
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const NAME: &'static str = "f32";
+
+    fn of_f64(x: f64) -> Self {
+        x as f32
+    }
+    fn as_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn of_usize(n: usize) -> Self {
+        n as f32
+    }
+}
+
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const NAME: &'static str = "f64";
+
+    fn of_f64(x: f64) -> Self {
+        x
+    }
+    fn as_f64(self) -> f64 {
+        self
+    }
+    fn of_usize(n: usize) -> Self {
+        n as f64
+    }
+}

@@ -1,0 +1,349 @@
+//! The cell-major forward and adjoint passes over a band of cells: the only hot loop.
+//!
+//! Given the vehicles' positions at steps `1..=K`, every cell's variance recursion is independent
+//! (dao-math.md section 3). [`Sweep::band`] takes the cells of one band `B` at a time (one cell
+//! per SIMD lane), runs their forward recursion over the K steps into a K-long scratch, carries
+//! the variance on to the forecast time `F`, then runs the field adjoint backwards over the same
+//! scratch, adding each cell's contribution to the position sensitivities
+//! `d^i_k = dJ/d(position of vehicle i at step k)` (section 4). Memory therefore grows with
+//! `K x B`, never with `K x cells`.
+//!
+//! Determinism: the lanes of a block are summed by a fixed pairwise tree, blocks are added in
+//! cell order into a band partial, and callers add band partials in band order. The bands are
+//! fixed by [`BAND_CELLS`], not by the number of threads, so a threaded host and a sequential
+//! device give the same bits for the same `B`.
+
+use core::ops::Range;
+
+use crate::error::{Error, Result};
+use crate::problem::Problem;
+use crate::sensor::{Radial, Sensor};
+use crate::Real;
+
+/// Cells per band. A multiple of every supported lane count `B` (1, 2, 4, 8, 16).
+pub const BAND_CELLS: usize = 512;
+
+/// Vehicle positions at steps `1..=K`: `positions[i][k - 1] = (x, y)` of vehicle `i` (length
+/// units). Filled by the rollout in [`crate::workspace`].
+pub type Positions<T, const NV: usize, const NK: usize> = [[[T; 2]; NK]; NV];
+
+/// The result of one band: its part of the trace term and of the position sensitivities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Partial<T, const NV: usize, const NK: usize> {
+    /// `sum_j t_j pF_j` over the band's cells.
+    pub trace: T,
+    /// `d[i][k - 1] = dJ/d(x, y)` of vehicle `i` at step `k` from the band's cells (zero when
+    /// only `J` was asked for).
+    pub d: Positions<T, NV, NK>,
+}
+
+impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
+    /// All zero. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self { trace: T::ZERO, d: [[[T::ZERO; 2]; NK]; NV] }
+    }
+
+    /// Sets everything to zero.
+    pub fn clear(&mut self) {
+        self.trace = T::ZERO;
+        self.d = [[[T::ZERO; 2]; NK]; NV];
+    }
+
+    /// Adds `other` into `self`, component by component (the fixed-order band reduction).
+    pub fn add(&mut self, other: &Self) {
+        self.trace += other.trace;
+        for (a, b) in self.d.iter_mut().zip(other.d.iter()) {
+            for (x, y) in a.iter_mut().zip(b.iter()) {
+                x[0] += y[0];
+                x[1] += y[1];
+            }
+        }
+    }
+}
+
+impl<T: Real, const NV: usize, const NK: usize> Default for Partial<T, NV, NK> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Optional per-cell outputs of a band, indexed from the band's first cell.
+#[derive(Debug, Default)]
+pub struct Maps<'m, T> {
+    /// Receives the forecast variance `pF_j` (field unit²).
+    pub forecast: Option<&'m mut [T]>,
+    /// Receives the adjoint sensitivity `s_{0,j} = dJ/dp0_j` (per field unit², with the target
+    /// weights' unit); written only when the gradient is computed.
+    pub sensitivity: Option<&'m mut [T]>,
+}
+
+/// Scratch of the cell-major sweep for blocks of `B` cells, `NV` vehicles and `NK` steps.
+///
+/// Memory: `size_of = (2 + NV) * NK * B * size_of::<T>()` (posterior variance, inverse
+/// innovation factor and per-vehicle information for every step and lane), pinned by a test.
+/// One per thread.
+#[derive(Debug, Clone)]
+pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
+    post: [[T; B]; NK],
+    gain: [[T; B]; NK],
+    info: [[[T; B]; NV]; NK],
+}
+
+/// Per-lane constants of a block of cells.
+struct Block<T, const B: usize> {
+    zx: [T; B],
+    zy: [T; B],
+    a2: [T; B],
+    w: [T; B],
+    p0: [T; B],
+    t: [T; B],
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK, B> {
+    const LANES_OK: () = assert!(B > 0 && BAND_CELLS % B == 0, "B must divide BAND_CELLS");
+
+    /// Zeroed scratch. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        let () = Self::LANES_OK;
+        Self { post: [[T::ZERO; B]; NK], gain: [[T::ZERO; B]; NK], info: [[[T::ZERO; B]; NV]; NK] }
+    }
+
+    /// Runs the band `cells` of `problem` with the vehicles at `positions`, writing the band's
+    /// trace term and (if `gradient`) position sensitivities into `out`, and the requested
+    /// per-cell maps (slices of at least `cells.len()` entries).
+    ///
+    /// `problem` must have been checked against this sweep's capacities by the caller
+    /// ([`crate::workspace::Workspace`] does so).
+    pub fn band<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        cells: Range<usize>,
+        gradient: bool,
+        maps: &mut Maps<'_, T>,
+        out: &mut Partial<T, NV, NK>,
+    ) -> Result<()> {
+        out.clear();
+        let first = cells.start;
+        let mut start = cells.start;
+        while start < cells.end {
+            let lanes = (cells.end - start).min(B);
+            let block = Self::block(problem, start, lanes);
+            let pf = if gradient {
+                self.forward::<true, NC>(problem, positions, &block)
+            } else {
+                self.forward::<false, NC>(problem, positions, &block)
+            };
+            let mut weighted = [T::ZERO; B];
+            for l in 0..B {
+                weighted[l] = block.t[l] * pf[l];
+            }
+            out.trace += lane_sum(weighted);
+            let offset = start - first;
+            if let Some(m) = maps.forecast.as_deref_mut() {
+                write_lanes(m, offset, &pf, lanes);
+            }
+            if gradient {
+                let s0 = self.backward(problem, positions, &block, out);
+                if let Some(m) = maps.sensitivity.as_deref_mut() {
+                    write_lanes(m, offset, &s0, lanes);
+                }
+            }
+            start += lanes;
+        }
+        if out.trace.is_finite() { Ok(()) } else { Err(Error::NonFiniteResult { stage: "trace term" }) }
+    }
+
+    /// Per-lane constants of the cells `start..start + lanes`; unused lanes get all-zero
+    /// constants, which contribute exactly zero.
+    fn block<const NC: usize>(problem: &Problem<'_, T, NV, NC>, start: usize, lanes: usize) -> Block<T, B> {
+        let z = [T::ZERO; B];
+        let mut b = Block { zx: z, zy: z, a2: z, w: z, p0: z, t: z };
+        let f = problem.field();
+        for l in 0..lanes {
+            let j = start + l;
+            let pos = problem.grid().position(j);
+            let a = f.a.at(j, pos);
+            b.zx[l] = pos[0];
+            b.zy[l] = pos[1];
+            b.a2[l] = a * a;
+            b.w[l] = f.w.at(j, pos);
+            b.p0[l] = f.p0.at(j, pos);
+            b.t[l] = f.t.at(j, pos);
+        }
+        b
+    }
+
+    /// Forward recursion of one block; returns the forecast variances `pF` per lane.
+    #[inline(always)]
+    fn forward<const GRAD: bool, const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        b: &Block<T, B>,
+    ) -> [T; B] {
+        let fleet = problem.fleet();
+        let mut p = b.p0;
+        for k in 0..problem.steps().min(NK) {
+            let mut rho = [T::ZERO; B];
+            for (i, vehicle) in fleet.iter().enumerate().take(NV) {
+                let pos = positions[i][k];
+                let info = &mut self.info[k][i];
+                match vehicle.sensor {
+                    Sensor::Camera(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
+                }
+            }
+            let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
+            for l in 0..B {
+                let prior = b.a2[l] * p[l] + b.w[l];
+                let c = T::ONE / (T::ONE + prior * rho[l]);
+                p[l] = prior * c;
+                if GRAD {
+                    post[l] = p[l];
+                    gain[l] = c;
+                }
+            }
+        }
+        for _ in problem.steps()..problem.forecast() {
+            for l in 0..B {
+                p[l] = b.a2[l] * p[l] + b.w[l];
+            }
+        }
+        p
+    }
+
+    /// Adjoint recursion of one block after [`Self::forward`]; adds the position sensitivities
+    /// into `out` and returns `s_0 = dJ/dp0` per lane.
+    #[inline(always)]
+    fn backward<const NC: usize>(
+        &self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        b: &Block<T, B>,
+        out: &mut Partial<T, NV, NK>,
+    ) -> [T; B] {
+        let fleet = problem.fleet();
+        let mut s = b.t;
+        for _ in problem.steps()..problem.forecast() {
+            for l in 0..B {
+                s[l] *= b.a2[l];
+            }
+        }
+        for k in (0..problem.steps().min(NK)).rev() {
+            // g = -dJ/drho_k per lane.
+            let mut g = [T::ZERO; B];
+            for l in 0..B {
+                let post = self.post[k][l];
+                g[l] = s[l] * post * post;
+            }
+            for (i, vehicle) in fleet.iter().enumerate().take(NV) {
+                let pos = positions[i][k];
+                let info = &self.info[k][i];
+                let d = match vehicle.sensor {
+                    Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info),
+                };
+                out.d[i][k][0] += d[0];
+                out.d[i][k][1] += d[1];
+            }
+            for l in 0..B {
+                let c = self.gain[k][l];
+                s[l] = s[l] * b.a2[l] * c * c;
+            }
+        }
+        s
+    }
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Sweep<T, NV, NK, B> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Adds one sensor's information about every lane's cell to `rho`, storing it per lane when the
+/// gradient will need it.
+#[inline(always)]
+fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
+    sensor: &S,
+    pos: [T; 2],
+    b: &Block<T, B>,
+    rho: &mut [T; B],
+    info: &mut [T; B],
+) {
+    for l in 0..B {
+        let dx = pos[0] - b.zx[l];
+        let dy = pos[1] - b.zy[l];
+        let phi = sensor.information(dx * dx + dy * dy);
+        rho[l] += phi;
+        if GRAD {
+            info[l] = phi;
+        }
+    }
+}
+
+/// One sensor's `dJ/d(x, y)` from every lane: `sum_l -g_l * 2 * dphi/dd2 * (pos - z_l)`, with
+/// `g = -dJ/drho`.
+#[inline(always)]
+fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
+    sensor: &S,
+    pos: [T; 2],
+    b: &Block<T, B>,
+    g: &[T; B],
+    info: &[T; B],
+) -> [T; 2] {
+    let mut cx = [T::ZERO; B];
+    let mut cy = [T::ZERO; B];
+    let two = T::of_f64(2.0);
+    for l in 0..B {
+        let dx = pos[0] - b.zx[l];
+        let dy = pos[1] - b.zy[l];
+        let w = -(g[l] * two * sensor.slope(info[l], dx * dx + dy * dy));
+        cx[l] = w * dx;
+        cy[l] = w * dy;
+    }
+    [lane_sum(cx), lane_sum(cy)]
+}
+
+/// Sum of the lanes by a fixed pairwise tree (the same order for every call with the same `B`).
+#[inline(always)]
+fn lane_sum<T: Real, const B: usize>(mut x: [T; B]) -> T {
+    let mut width = B;
+    while width > 1 {
+        let half = width / 2;
+        for l in 0..half {
+            x[l] += x[l + half];
+        }
+        if width % 2 == 1 {
+            x[0] += x[width - 1];
+        }
+        width = half;
+    }
+    x[0]
+}
+
+/// Writes the first `lanes` lanes of `values` into `map[offset..]`, as far as the map reaches.
+fn write_lanes<T: Real, const B: usize>(map: &mut [T], offset: usize, values: &[T; B], lanes: usize) {
+    if let Some(dst) = map.get_mut(offset..) {
+        for (d, v) in dst.iter_mut().zip(values.iter().take(lanes)) {
+            *d = *v;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_sum_adds_every_lane() {
+        assert_eq!(lane_sum([1.0f64, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]), 36.0);
+        assert_eq!(lane_sum([1.0f64, 2.0, 4.0]), 7.0);
+        assert_eq!(lane_sum([5.0f32]), 5.0);
+    }
+
+    #[test]
+    fn scratch_size_follows_the_formula() {
+        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (2 + 2) * 300 * 8 * 4);
+        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (2 + 3) * 12 * 8);
+    }
+}

@@ -1,0 +1,267 @@
+//! Vehicle models: dynamics, the sensor each vehicle carries, its start and its control cost.
+//!
+//! A vehicle's state `q` and control `u` are stored in fixed-size nalgebra vectors of
+//! [`STATE_CAP`] and [`CONTROL_CAP`] entries; a model uses the first `state_dim` and
+//! `control_dim` of them and keeps the rest at zero, so a fleet can mix models of different sizes
+//! in one fixed-size container. The dynamics are an enum so the fleet can mix kinds.
+//!
+//! Time convention (dao-math.md section 2): control `u_k` acts over step `k` and gives
+//! `q_{k+1} = f(q_k, u_k)`, for `k = 0..K-1`; the vehicle measures at `q_1..q_K`.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::error::{finite, fits, positive, Error, Location, Result};
+use crate::sensor::Sensor;
+use crate::Real;
+
+/// Most state components any vehicle model has.
+pub const STATE_CAP: usize = 4;
+/// Most control components any vehicle model has.
+pub const CONTROL_CAP: usize = 2;
+
+/// A vehicle state (`STATE_CAP` entries, unused ones zero).
+pub type State<T> = SVector<T, STATE_CAP>;
+/// A control input (`CONTROL_CAP` entries, unused ones zero).
+pub type Control<T> = SVector<T, CONTROL_CAP>;
+/// State Jacobian `df/dq` (`STATE_CAP x STATE_CAP`).
+pub type StateJacobian<T> = SMatrix<T, STATE_CAP, STATE_CAP>;
+/// Control Jacobian `df/du` (`STATE_CAP x CONTROL_CAP`).
+pub type ControlJacobian<T> = SMatrix<T, STATE_CAP, CONTROL_CAP>;
+/// Control weight `Qu` (`CONTROL_CAP x CONTROL_CAP`, symmetric positive definite on the used block).
+pub type ControlWeight<T> = SMatrix<T, CONTROL_CAP, CONTROL_CAP>;
+
+/// Linear time-invariant dynamics `q_{k+1} = F q_k + G u_k`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linear<T: Real> {
+    f: StateJacobian<T>,
+    g: ControlJacobian<T>,
+    state_dim: usize,
+    control_dim: usize,
+    position: [usize; 2],
+}
+
+impl<T: Real> Linear<T> {
+    /// Dynamics from row-major `f` (`state_dim x state_dim`) and `g` (`state_dim x control_dim`);
+    /// `position` gives the indices of the state components that are the vehicle's x and y
+    /// (length units). Fails on sizes over the caps, wrong slice lengths or non-finite entries.
+    pub fn new(f: &[T], g: &[T], state_dim: usize, control_dim: usize, position: [usize; 2]) -> Result<Self> {
+        fits("vehicle state size", state_dim, STATE_CAP)?;
+        fits("vehicle control size", control_dim, CONTROL_CAP)?;
+        let dims = [("dynamics.f", f, state_dim * state_dim), ("dynamics.g", g, state_dim * control_dim)];
+        for (name, values, len) in dims {
+            if values.len() != len {
+                return Err(Error::SizeMismatch { at: Location::field(name), expected: len, got: values.len() });
+            }
+            for (i, v) in values.iter().enumerate() {
+                finite(Location::field(name).at(i), *v)?;
+            }
+        }
+        for p in position {
+            if p >= state_dim {
+                return Err(Error::Invalid { at: Location::field("dynamics.position"), rule: "position index must be < state size" });
+            }
+        }
+        let mut fm = StateJacobian::zeros();
+        let mut gm = ControlJacobian::zeros();
+        for r in 0..state_dim {
+            for c in 0..state_dim {
+                fm[(r, c)] = f[r * state_dim + c];
+            }
+            for c in 0..control_dim {
+                gm[(r, c)] = g[r * control_dim + c];
+            }
+        }
+        Ok(Self { f: fm, g: gm, state_dim, control_dim, position })
+    }
+
+    /// The paper's point mass with linear drag, `xdot' = -xdot + ux` (and the same in y),
+    /// discretised by an exact zero-order hold over `dt` time units (dao-math.md section 6).
+    /// State `(x, xdot, y, ydot)`, control `(ux, uy)`.
+    pub fn point_mass_with_drag(dt: T) -> Result<Self> {
+        positive(Location::field("dynamics.dt"), dt)?;
+        let e = (-dt).exp();
+        let one = T::ONE;
+        let z = T::ZERO;
+        let f = [one, one - e, z, z, z, e, z, z, z, z, one, one - e, z, z, z, e];
+        let gp = dt - (one - e);
+        let gv = one - e;
+        let g = [gp, z, gv, z, z, gp, z, gv];
+        Self::new(&f, &g, 4, 2, [0, 2])
+    }
+
+    /// The state transition matrix `F` (padded with zeros to the caps).
+    pub fn f(&self) -> &StateJacobian<T> {
+        &self.f
+    }
+
+    /// The control matrix `G` (padded with zeros to the caps).
+    pub fn g(&self) -> &ControlJacobian<T> {
+        &self.g
+    }
+}
+
+/// A vehicle's dynamics model.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dynamics<T: Real> {
+    /// Linear time-invariant dynamics.
+    Linear(Linear<T>),
+}
+
+impl<T: Real> Dynamics<T> {
+    /// Number of state components used.
+    pub fn state_dim(&self) -> usize {
+        match self {
+            Dynamics::Linear(l) => l.state_dim,
+        }
+    }
+
+    /// Number of control components used.
+    pub fn control_dim(&self) -> usize {
+        match self {
+            Dynamics::Linear(l) => l.control_dim,
+        }
+    }
+
+    /// One step: `q_{k+1} = f(q_k, u_k)`.
+    #[inline]
+    pub fn step(&self, q: &State<T>, u: &Control<T>) -> State<T> {
+        match self {
+            Dynamics::Linear(l) => l.f * q + l.g * u,
+        }
+    }
+
+    /// Jacobians `(df/dq, df/du)` at `(q_k, u_k)`.
+    #[inline]
+    pub fn jacobians(&self, _q: &State<T>, _u: &Control<T>) -> (StateJacobian<T>, ControlJacobian<T>) {
+        match self {
+            Dynamics::Linear(l) => (l.f, l.g),
+        }
+    }
+
+    /// The vehicle's position `(x, y)` in state `q` (length units).
+    #[inline]
+    pub fn position(&self, q: &State<T>) -> [T; 2] {
+        match self {
+            Dynamics::Linear(l) => [q[l.position[0]], q[l.position[1]]],
+        }
+    }
+
+    /// Maps a sensitivity to the position, `dJ/d(x, y)`, to a sensitivity to the state, `dJ/dq`.
+    #[inline]
+    pub fn position_to_state(&self, d: [T; 2]) -> State<T> {
+        let mut out = State::zeros();
+        match self {
+            Dynamics::Linear(l) => {
+                out[l.position[0]] += d[0];
+                out[l.position[1]] += d[1];
+            }
+        }
+        out
+    }
+}
+
+/// One vehicle of the fleet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle<T: Real> {
+    /// How it moves.
+    pub dynamics: Dynamics<T>,
+    /// What it carries.
+    pub sensor: Sensor<T>,
+    /// State at step 0, `q_0` (unused entries zero).
+    pub initial: State<T>,
+    /// Control weight `Qu` of the running cost `1/2 u^T Qu u` (paper eq. 9).
+    pub control_weight: ControlWeight<T>,
+}
+
+impl<T: Real> Vehicle<T> {
+    /// A vehicle with control weight `Qu = qu * I`.
+    pub fn new(dynamics: Dynamics<T>, sensor: Sensor<T>, initial: State<T>, qu: T) -> Self {
+        let mut w = ControlWeight::zeros();
+        for i in 0..dynamics.control_dim() {
+            w[(i, i)] = qu;
+        }
+        Self { dynamics, sensor, initial, control_weight: w }
+    }
+
+    /// Running cost `g(q, u) = 1/2 u^T Qu u` and its gradient in `u`.
+    #[inline]
+    pub fn running_cost(&self, u: &Control<T>) -> (T, Control<T>) {
+        let qu = self.control_weight * u;
+        (u.dot(&qu) * T::of_f64(0.5), qu)
+    }
+
+    /// Checks vehicle `index`: finite start, unused state entries zero, `Qu` symmetric positive
+    /// definite on the used block, and a valid sensor.
+    pub(crate) fn validate(&self, index: usize) -> Result<()> {
+        let nq = self.dynamics.state_dim();
+        let nu = self.dynamics.control_dim();
+        for (i, v) in self.initial.iter().enumerate() {
+            finite(Location::vehicle(index, "initial").at(i), *v)?;
+            if i >= nq && *v != T::ZERO {
+                return Err(Error::Invalid { at: Location::vehicle(index, "initial").at(i), rule: "entries past the state size must be 0" });
+            }
+        }
+        let at = Location::vehicle(index, "control_weight");
+        for (i, v) in self.control_weight.iter().enumerate() {
+            finite(at.at(i), *v)?;
+        }
+        let w = &self.control_weight;
+        for r in 0..CONTROL_CAP {
+            for c in 0..CONTROL_CAP {
+                if (r >= nu || c >= nu) && w[(r, c)] != T::ZERO {
+                    return Err(Error::Invalid { at, rule: "entries past the control size must be 0" });
+                }
+                if w[(r, c)] != w[(c, r)] {
+                    return Err(Error::Invalid { at, rule: "must be symmetric" });
+                }
+            }
+        }
+        // Positive definite on the used block: leading principal minors (nu <= 2).
+        if nu >= 1 {
+            positive(at.at(0), w[(0, 0)])?;
+        }
+        if nu >= 2 && w[(0, 0)] * w[(1, 1)] - w[(0, 1)] * w[(1, 0)] <= T::ZERO {
+            return Err(Error::Invalid { at, rule: "must be positive definite" });
+        }
+        self.sensor.validate(index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_order_hold_matches_the_continuous_solution() {
+        // xdot' = -xdot + u with constant u from rest: xdot(t) = u (1 - e^-t),
+        // x(t) = u (t - (1 - e^-t)). Compare after 3 steps of dt = 0.5 with t = 1.5.
+        let d = Dynamics::Linear(Linear::point_mass_with_drag(0.5f64).unwrap());
+        let u = Control::new(0.7, -0.2);
+        let mut q = State::zeros();
+        for _ in 0..3 {
+            q = d.step(&q, &u);
+        }
+        let t: f64 = 1.5;
+        for (axis, ui) in [(0usize, 0.7), (2, -0.2)] {
+            assert!((q[axis] - ui * (t - (1.0 - (-t).exp()))).abs() < 1e-14);
+            assert!((q[axis + 1] - ui * (1.0 - (-t).exp())).abs() < 1e-14);
+        }
+        assert_eq!(d.position(&q), [q[0], q[2]]);
+    }
+
+    #[test]
+    fn validation_catches_bad_weights_and_states() {
+        let d = Dynamics::Linear(Linear::point_mass_with_drag(1.0f64).unwrap());
+        let s = Sensor::camera(0.1, 0.001);
+        let mut v = Vehicle::new(d, s, State::zeros(), 1.0);
+        assert_eq!(v.validate(0), Ok(()));
+        v.control_weight[(0, 1)] = 2.0;
+        v.control_weight[(1, 0)] = 2.0;
+        assert!(matches!(v.validate(0), Err(Error::Invalid { rule: "must be positive definite", .. })));
+        let v = Vehicle::new(d, s, State::new(0.0, f64::NAN, 0.0, 0.0), 1.0);
+        assert!(matches!(v.validate(3), Err(Error::NonFinite { .. })));
+        assert!(Linear::<f64>::new(&[1.0], &[1.0, 2.0], 1, 1, [0, 0]).is_err());
+        assert!(Linear::<f64>::new(&[1.0; 25], &[1.0; 10], 5, 2, [0, 1]).is_err());
+    }
+}

@@ -1,0 +1,229 @@
+//! The storage of one evaluation, and the evaluation itself: rollout, sweep, vehicle adjoint.
+//!
+//! [`Workspace`] holds everything an evaluation of `J` and `dJ/du` needs, in fixed-size arrays
+//! sized by const generics: `NV` vehicles, `NK` steps and `B` lanes (cells per block of the
+//! sweep; 8 suits AVX hosts, 1 or 4 suits microcontrollers). Its constructor is a `const fn`,
+//! so a firmware image can place it in a `static`. Per-cell maps are written into slices the
+//! caller lends.
+//!
+//! Memory, with `S = size_of::<T>()` and `STATE_CAP = 4`:
+//!
+//! ```text
+//! size_of::<Workspace<T, NV, NK, B>>() = S * (NV * NK * (STATE_CAP + 2)    // states, positions
+//!                                           + (2 + NV) * NK * B            // sweep scratch
+//!                                           + 2 * (1 + 2 * NV * NK))       // band and total partials
+//! ```
+//!
+//! (pinned by a test). For the paper example (`NV = 2`, `NK = 300`) with `B = 8` that is
+//! 83,216 bytes in `f32` and 166,432 bytes in `f64`; with `B = 1`, 32,816 bytes in `f32`.
+//!
+//! An evaluation runs in three stages:
+//! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
+//! 2. sweep: the grid in bands of [`BAND_CELLS`] cells ([`Sweep::band`]), each band's partial
+//!    added in band order, giving the trace term and the position sensitivities;
+//! 3. vehicle adjoint (dao-math.md section 4): `lambda_K = d_K`,
+//!    `lambda_k = d_k + F_k^T lambda_{k+1}`, `dJ/du_k = G_k^T lambda_{k+1} + Qu u_k`.
+//!
+//! A host that runs bands on several threads calls [`Workspace::rollout`], runs
+//! [`Sweep::band`] per band itself, adds the partials in band order and calls
+//! [`Workspace::finish`]: the bits are the same as [`Workspace::gradient`]'s.
+
+use crate::controls::Controls;
+use crate::error::{fits, Error, Location, Result};
+use crate::problem::Problem;
+use crate::sweep::{Maps, Partial, Positions, Sweep, BAND_CELLS};
+use crate::vehicle::{State, STATE_CAP};
+use crate::Real;
+
+/// `J` and its parts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost<T> {
+    /// `J = trace + effort`.
+    pub total: T,
+    /// `trace(T P_F) = sum_j t_j pF_j`.
+    pub trace: T,
+    /// Sum of the vehicles' running and terminal costs (for the default cost,
+    /// `sum_i sum_k 1/2 u^T Qu u`).
+    pub effort: T,
+}
+
+/// Storage for evaluating problems of at most `NV` vehicles and `NK` steps, sweeping `B` cells
+/// per block.
+#[derive(Debug, Clone)]
+pub struct Workspace<T, const NV: usize, const NK: usize, const B: usize> {
+    states: [[[T; STATE_CAP]; NK]; NV],
+    positions: Positions<T, NV, NK>,
+    sweep: Sweep<T, NV, NK, B>,
+    band: Partial<T, NV, NK>,
+    total: Partial<T, NV, NK>,
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV, NK, B> {
+    /// Zeroed storage. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self {
+            states: [[[T::ZERO; STATE_CAP]; NK]; NV],
+            positions: [[[T::ZERO; 2]; NK]; NV],
+            sweep: Sweep::new(),
+            band: Partial::new(),
+            total: Partial::new(),
+        }
+    }
+
+    /// `J` and its parts at `controls`, without the gradient (forward pass only). Fills
+    /// `maps.forecast` if given (one entry per cell); `maps.sensitivity` is left untouched.
+    pub fn evaluate<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        maps: Maps<'_, T>,
+    ) -> Result<Cost<T>> {
+        self.run(problem, controls, None, maps)
+    }
+
+    /// `J`, its parts and `dJ/du` (written into `grad`, reshaped to the controls' shape) at
+    /// `controls`. Fills the per-cell maps that are given (one entry per cell).
+    pub fn gradient<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: &mut Controls<T, NV, NK>,
+        maps: Maps<'_, T>,
+    ) -> Result<Cost<T>> {
+        self.run(problem, controls, Some(grad), maps)
+    }
+
+    fn run<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        mut maps: Maps<'_, T>,
+    ) -> Result<Cost<T>> {
+        let cells = problem.grid().cells();
+        for (name, m) in [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())] {
+            if let Some(m) = m {
+                if m.len() != cells {
+                    return Err(Error::SizeMismatch { at: Location::field(name), expected: cells, got: m.len() });
+                }
+            }
+        }
+        self.rollout(problem, controls)?;
+        let gradient = grad.is_some();
+        self.total.clear();
+        for b in 0..problem.grid().band_count(BAND_CELLS) {
+            let range = problem.grid().band(b, BAND_CELLS);
+            let mut band_maps = Maps {
+                forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+                sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+            };
+            self.sweep.band(problem, &self.positions, range, gradient, &mut band_maps, &mut self.band)?;
+            self.total.add(&self.band);
+        }
+        self.finish(problem, controls, &self.total, grad)
+    }
+
+    /// Checks the shapes of `problem` and `controls` against each other and the capacities, then
+    /// rolls every vehicle out: states `q_1..q_K` and positions, kept for the sweep and the
+    /// adjoint.
+    pub fn rollout<const NC: usize>(&mut self, problem: &Problem<'_, T, NV, NC>, controls: &Controls<T, NV, NK>) -> Result<()> {
+        let steps = problem.steps();
+        fits("steps", steps, NK)?;
+        let fleet = problem.fleet();
+        if controls.vehicles() != fleet.len() {
+            return Err(Error::SizeMismatch { at: Location::field("controls"), expected: fleet.len(), got: controls.vehicles() });
+        }
+        if controls.steps() != steps {
+            return Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: steps, got: controls.steps() });
+        }
+        for (i, vehicle) in fleet.iter().enumerate() {
+            let (states, positions) = (&mut self.states[i], &mut self.positions[i]);
+            let mut q = vehicle.initial;
+            for (k, u) in controls.vehicle(i).iter().enumerate() {
+                for (c, x) in u.iter().enumerate() {
+                    crate::error::finite(Location::vehicle(i, "controls").at(k * u.len() + c), *x)?;
+                }
+                q = vehicle.dynamics.step(&q, &(*u).into());
+                if !q.iter().all(|x| x.is_finite()) {
+                    return Err(Error::NonFiniteResult { stage: "vehicle state" });
+                }
+                states[k] = q.into();
+                positions[k] = vehicle.dynamics.position(&q);
+            }
+        }
+        Ok(())
+    }
+
+    /// Completes an evaluation from the summed band partials `total` (see the module docs):
+    /// adds the vehicles' costs to the trace term and, if `grad` is given, runs the vehicle
+    /// adjoint into it. Requires a preceding [`Self::rollout`] with the same inputs.
+    pub fn finish<const NC: usize>(
+        &self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        total: &Partial<T, NV, NK>,
+        mut grad: Option<&mut Controls<T, NV, NK>>,
+    ) -> Result<Cost<T>> {
+        let steps = problem.steps();
+        let fleet = problem.fleet();
+        if let Some(g) = grad.as_deref_mut() {
+            g.reset(fleet.len(), steps)?;
+        }
+        let mut effort = T::ZERO;
+        for (i, vehicle) in fleet.iter().enumerate() {
+            let d = &total.d[i];
+            let mut lambda = State::zeros();
+            for k in (0..steps).rev() {
+                // lambda holds lambda_{k+1}: first d_K, then d_{k+1} + F^T lambda_{k+2}.
+                let (q, u) = (self.state(vehicle.initial, i, k), controls.get(i, k));
+                let (f, g) = vehicle.dynamics.jacobians(&q, &u);
+                lambda = vehicle.dynamics.position_to_state(d[k]) + f.transpose() * lambda;
+                let (cost, dgdu) = vehicle.running_cost(&u);
+                effort += cost;
+                if let Some(out) = grad.as_deref_mut() {
+                    let du = g.transpose() * lambda + dgdu;
+                    if !du.iter().all(|x| x.is_finite()) {
+                        return Err(Error::NonFiniteResult { stage: "gradient" });
+                    }
+                    out.set(i, k, du);
+                }
+            }
+        }
+        let total = total.trace + effort;
+        if !total.is_finite() {
+            return Err(Error::NonFiniteResult { stage: "cost" });
+        }
+        Ok(Cost { total, trace: total - effort, effort })
+    }
+
+    /// State `q_k` of vehicle `i` from the last rollout (`q_0` is `initial`).
+    fn state(&self, initial: State<T>, i: usize, k: usize) -> State<T> {
+        match k.checked_sub(1) {
+            None => initial,
+            Some(k1) => State::from(self.states[i][k1]),
+        }
+    }
+
+    /// Positions of every vehicle at steps `1..=K` from the last rollout
+    /// (`positions()[i][k - 1]`, length units).
+    pub fn positions(&self) -> &Positions<T, NV, NK> {
+        &self.positions
+    }
+
+    /// States `q_1..q_K` of vehicle `i` from the last rollout, `steps` of them.
+    pub fn states(&self, i: usize, steps: usize) -> &[[T; STATE_CAP]] {
+        self.states.get(i).map_or(&[], |s| &s[..steps.min(NK)])
+    }
+
+    /// Position sensitivities `dJ/d(x, y)` of the last gradient evaluation
+    /// (`[i][k - 1]`, per length unit).
+    pub fn position_sensitivities(&self) -> &Positions<T, NV, NK> {
+        &self.total.d
+    }
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Workspace<T, NV, NK, B> {
+    fn default() -> Self {
+        Self::new()
+    }
+}

@@ -1,0 +1,1 @@
+//! Shared helpers of dao's whole-scenario tests (the tests live in `tests/tests/`).
