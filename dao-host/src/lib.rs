@@ -1,0 +1,3 @@
+//! dao-host as a library: the pieces the `dao-host` binary and the integration tests share.
+
+pub mod reference;
