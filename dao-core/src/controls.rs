@@ -9,10 +9,10 @@
 //! Memory: `size_of::<Controls<T, NV, NK>>() = NV * NK * CONTROL_CAP * size_of::<T>()` plus two
 //! `usize` lengths (pinned by a test).
 
-use crate::error::{fits, Result};
-use crate::optimize::Vector;
-use crate::vehicle::{Control, CONTROL_CAP};
 use crate::Real;
+use crate::error::{Result, fits};
+use crate::optimize::Vector;
+use crate::vehicle::{CONTROL_CAP, Control};
 
 /// One `CONTROL_CAP`-vector per vehicle (at most `NV`) and step (at most `NK`).
 #[derive(Debug, Clone, PartialEq)]
@@ -71,10 +71,11 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     /// Sets the entry of vehicle `v` at step `k`; ignored outside the shape.
     #[inline]
     pub fn set(&mut self, v: usize, k: usize, value: Control<T>) {
-        if v < self.vehicles && k < self.steps {
-            if let Some(e) = self.u.get_mut(v).and_then(|row| row.get_mut(k)) {
-                *e = value.into();
-            }
+        if v < self.vehicles
+            && k < self.steps
+            && let Some(e) = self.u.get_mut(v).and_then(|row| row.get_mut(k))
+        {
+            *e = value.into();
         }
     }
 

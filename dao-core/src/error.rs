@@ -135,31 +135,19 @@ pub type Result<T> = core::result::Result<T, Error>;
 
 /// Checks that `value` is finite.
 pub(crate) fn finite<T: crate::Real>(at: Location, value: T) -> Result<T> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(Error::NonFinite { at, value: value.as_f64() })
-    }
+    if value.is_finite() { Ok(value) } else { Err(Error::NonFinite { at, value: value.as_f64() }) }
 }
 
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive<T: crate::Real>(at: Location, value: T) -> Result<T> {
     finite(at, value)?;
-    if value > T::ZERO {
-        Ok(value)
-    } else {
-        Err(Error::NotPositive { at, value: value.as_f64() })
-    }
+    if value > T::ZERO { Ok(value) } else { Err(Error::NotPositive { at, value: value.as_f64() }) }
 }
 
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative<T: crate::Real>(at: Location, value: T) -> Result<T> {
     finite(at, value)?;
-    if value >= T::ZERO {
-        Ok(value)
-    } else {
-        Err(Error::Negative { at, value: value.as_f64() })
-    }
+    if value >= T::ZERO { Ok(value) } else { Err(Error::Negative { at, value: value.as_f64() }) }
 }
 
 /// Checks that a run-time size fits a capacity.

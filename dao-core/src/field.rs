@@ -16,8 +16,8 @@
 
 use heapless::Vec;
 
-use crate::error::{finite, non_negative, positive, Error, Location, Result};
 use crate::Real;
+use crate::error::{Error, Location, Result, finite, non_negative, positive};
 
 /// Most Gaussian bumps one [`CellValue::Bumps`] can hold.
 pub const MAX_BUMPS: usize = 8;

@@ -11,8 +11,8 @@
 
 use core::ops::Range;
 
-use crate::error::{fits, positive, Error, Location, Result};
 use crate::Real;
+use crate::error::{Error, Location, Result, fits, positive};
 
 /// A rectangular grid of at most `NC` cells.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +49,10 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
     /// The paper's square grid: `g x g` points covering `[0, side]^2`, spacing `side / (g - 1)`.
     pub fn square(g: usize, side: T) -> Result<Self> {
         if g < 2 {
-            return Err(Error::Invalid { at: Location::field("grid.nx"), rule: "a square grid needs >= 2 points per side" });
+            return Err(Error::Invalid {
+                at: Location::field("grid.nx"),
+                rule: "a square grid needs >= 2 points per side",
+            });
         }
         let h = side / T::of_usize(g - 1);
         Self::new(g, g, [T::ZERO; 2], [h; 2])

@@ -20,6 +20,7 @@
 //! - [`sweep`]: the cell-major forward and adjoint passes over bands of cells, the hot loop.
 //! - [`workspace`]: the storage one evaluation needs, and the evaluation itself: rollout, sweep,
 //!   vehicle adjoint.
+//! - [`preset`]: the paper's example, ready made.
 //! - [`optimize`]: optimisers over the controls.
 //! - [`error`]: the error enum.
 //!
@@ -36,6 +37,7 @@ pub mod error;
 pub mod field;
 pub mod grid;
 pub mod optimize;
+pub mod preset;
 pub mod problem;
 pub mod real;
 pub mod sensor;

@@ -7,11 +7,11 @@
 
 use heapless::Vec;
 
+use crate::Real;
 use crate::error::{Error, Location, Result};
 use crate::field::Field;
 use crate::grid::Grid;
 use crate::vehicle::Vehicle;
-use crate::Real;
 
 /// A checked problem with at most `NV` vehicles on a grid of at most `NC` cells; per-cell arrays
 /// (if any) are borrowed for `'a`.
@@ -27,7 +27,13 @@ pub struct Problem<'a, T: Real, const NV: usize, const NC: usize> {
 impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
     /// `forecast = F >= K` (both in steps).
-    pub fn new(grid: Grid<T, NC>, field: Field<'a, T>, steps: usize, forecast: usize, fleet: Vec<Vehicle<T>, NV>) -> Result<Self> {
+    pub fn new(
+        grid: Grid<T, NC>,
+        field: Field<'a, T>,
+        steps: usize,
+        forecast: usize,
+        fleet: Vec<Vehicle<T>, NV>,
+    ) -> Result<Self> {
         if steps == 0 {
             return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be >= 1" });
         }

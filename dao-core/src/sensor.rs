@@ -9,8 +9,8 @@
 //! The models form an enum so that a fleet can mix kinds and the hot loop stays free of dynamic
 //! dispatch.
 
-use crate::error::{positive, Location, Result};
 use crate::Real;
+use crate::error::{Location, Result, positive};
 
 /// A radial sensor model: information as a function of the squared distance to the cell.
 ///

@@ -13,12 +13,16 @@
 //! fixed by [`BAND_CELLS`], not by the number of threads, so a threaded host and a sequential
 //! device give the same bits for the same `B`.
 
+// Lane loops index several `[T; B]` arrays with one counter on purpose: that is the shape the
+// compiler vectorises.
+#![allow(clippy::needless_range_loop)]
+
 use core::ops::Range;
 
+use crate::Real;
 use crate::error::{Error, Result};
 use crate::problem::Problem;
 use crate::sensor::{Radial, Sensor};
-use crate::Real;
 
 /// Cells per band. A multiple of every supported lane count `B` (1, 2, 4, 8, 16).
 pub const BAND_CELLS: usize = 512;
@@ -100,7 +104,7 @@ struct Block<T, const B: usize> {
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK, B> {
-    const LANES_OK: () = assert!(B > 0 && BAND_CELLS % B == 0, "B must divide BAND_CELLS");
+    const LANES_OK: () = assert!(B > 0 && BAND_CELLS.is_multiple_of(B), "B must divide BAND_CELLS");
 
     /// Zeroed scratch. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {

@@ -10,9 +10,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::error::{finite, fits, positive, Error, Location, Result};
-use crate::sensor::Sensor;
 use crate::Real;
+use crate::error::{Error, Location, Result, finite, fits, positive};
+use crate::sensor::Sensor;
 
 /// Most state components any vehicle model has.
 pub const STATE_CAP: usize = 4;
@@ -58,7 +58,10 @@ impl<T: Real> Linear<T> {
         }
         for p in position {
             if p >= state_dim {
-                return Err(Error::Invalid { at: Location::field("dynamics.position"), rule: "position index must be < state size" });
+                return Err(Error::Invalid {
+                    at: Location::field("dynamics.position"),
+                    rule: "position index must be < state size",
+                });
             }
         }
         let mut fm = StateJacobian::zeros();
@@ -199,7 +202,10 @@ impl<T: Real> Vehicle<T> {
         for (i, v) in self.initial.iter().enumerate() {
             finite(Location::vehicle(index, "initial").at(i), *v)?;
             if i >= nq && *v != T::ZERO {
-                return Err(Error::Invalid { at: Location::vehicle(index, "initial").at(i), rule: "entries past the state size must be 0" });
+                return Err(Error::Invalid {
+                    at: Location::vehicle(index, "initial").at(i),
+                    rule: "entries past the state size must be 0",
+                });
             }
         }
         let at = Location::vehicle(index, "control_weight");

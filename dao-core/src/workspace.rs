@@ -15,7 +15,7 @@
 //! ```
 //!
 //! (pinned by a test). For the paper example (`NV = 2`, `NK = 300`) with `B = 8` that is
-//! 83,216 bytes in `f32` and 166,432 bytes in `f64`; with `B = 1`, 32,816 bytes in `f32`.
+//! 62,408 bytes in `f32` and 124,816 bytes in `f64`; with `B = 1`, 28,808 bytes in `f32`.
 //!
 //! An evaluation runs in three stages:
 //! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
@@ -28,12 +28,12 @@
 //! [`Sweep::band`] per band itself, adds the partials in band order and calls
 //! [`Workspace::finish`]: the bits are the same as [`Workspace::gradient`]'s.
 
-use crate::controls::Controls;
-use crate::error::{fits, Error, Location, Result};
-use crate::problem::Problem;
-use crate::sweep::{Maps, Partial, Positions, Sweep, BAND_CELLS};
-use crate::vehicle::{State, STATE_CAP};
 use crate::Real;
+use crate::controls::Controls;
+use crate::error::{Error, Location, Result, fits};
+use crate::problem::Problem;
+use crate::sweep::{BAND_CELLS, Maps, Partial, Positions, Sweep};
+use crate::vehicle::{STATE_CAP, State};
 
 /// `J` and its parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,11 +101,13 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         mut maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         let cells = problem.grid().cells();
-        for (name, m) in [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())] {
-            if let Some(m) = m {
-                if m.len() != cells {
-                    return Err(Error::SizeMismatch { at: Location::field(name), expected: cells, got: m.len() });
-                }
+        for (name, m) in
+            [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())]
+        {
+            if let Some(m) = m
+                && m.len() != cells
+            {
+                return Err(Error::SizeMismatch { at: Location::field(name), expected: cells, got: m.len() });
             }
         }
         self.rollout(problem, controls)?;
@@ -126,15 +128,27 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// Checks the shapes of `problem` and `controls` against each other and the capacities, then
     /// rolls every vehicle out: states `q_1..q_K` and positions, kept for the sweep and the
     /// adjoint.
-    pub fn rollout<const NC: usize>(&mut self, problem: &Problem<'_, T, NV, NC>, controls: &Controls<T, NV, NK>) -> Result<()> {
+    pub fn rollout<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+    ) -> Result<()> {
         let steps = problem.steps();
         fits("steps", steps, NK)?;
         let fleet = problem.fleet();
         if controls.vehicles() != fleet.len() {
-            return Err(Error::SizeMismatch { at: Location::field("controls"), expected: fleet.len(), got: controls.vehicles() });
+            return Err(Error::SizeMismatch {
+                at: Location::field("controls"),
+                expected: fleet.len(),
+                got: controls.vehicles(),
+            });
         }
         if controls.steps() != steps {
-            return Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: steps, got: controls.steps() });
+            return Err(Error::SizeMismatch {
+                at: Location::field("controls.steps"),
+                expected: steps,
+                got: controls.steps(),
+            });
         }
         for (i, vehicle) in fleet.iter().enumerate() {
             let (states, positions) = (&mut self.states[i], &mut self.positions[i]);
@@ -225,5 +239,24 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Workspace<T, NV, NK, B> {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The memory formula of the module docs.
+    fn formula(s: usize, nv: usize, nk: usize, b: usize) -> usize {
+        s * (nv * nk * (STATE_CAP + 2) + (2 + nv) * nk * b + 2 * (1 + 2 * nv * nk))
+    }
+
+    #[test]
+    fn memory_follows_the_documented_formula() {
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 62_408);
+        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 124_816);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 28_808);
+        assert_eq!(core::mem::size_of::<Workspace<f64, 3, 17, 4>>(), formula(8, 3, 17, 4));
     }
 }

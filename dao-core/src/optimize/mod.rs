@@ -5,8 +5,8 @@
 //! [`Vector`] for [`crate::controls::Controls`] and [`Objective`] for the DAO cost; tests use
 //! small arrays.
 
-use crate::error::Result;
 use crate::Real;
+use crate::error::Result;
 
 /// A point (or gradient, or step) of the search space, held in fixed-size storage.
 ///

@@ -1,0 +1,179 @@
+//! The paper problem, built in code with dao-core's API, and the evaluation the firmware runs.
+//!
+//! Shared by the firmware image (`dao-firmware`, Cortex-M4F, f32) and its host twin
+//! (`dao-paper-host`, x86_64 std), so that both run exactly the same sequence of dao-core calls
+//! and their outputs can be compared bit for bit.
+//!
+//! The problem (until scenario decoding lands): a 101 x 101 grid over `[0, 100]^2` (spacing 1),
+//! `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = 300`, a prior of three Gaussian bumps on a zero
+//! base, two point-mass-with-drag vehicles (`dt = 1`) starting at rest at the origin with the
+//! paper's camera (`beta = 0.1`, `eps = 0.001`) and `Qu = I`, and arc controls
+//! `u_k = 0.35 (cos th_k, sin th_k)` (vehicle 1) and `0.35 (sin th_k, cos th_k)` (vehicle 2),
+//! `th_k = (pi / 2) k / (K - 1)`.
+//!
+//! All storage is lent by the caller: nothing here allocates or needs more than a few hundred
+//! bytes of stack beyond dao-core's own.
+
+#![no_std]
+#![forbid(unsafe_code)]
+
+use dao_core::controls::Controls;
+use dao_core::field::{Bump, CellValue, Field};
+use dao_core::grid::Grid;
+use dao_core::problem::Problem;
+use dao_core::sensor::Sensor;
+use dao_core::sweep::Maps;
+use dao_core::vehicle::{Control, Dynamics, Linear, State, Vehicle};
+use dao_core::workspace::{Cost, Workspace};
+use dao_core::{Real, Result};
+
+/// Vehicles.
+pub const NV: usize = 2;
+/// Steps `K` (capacity and run-time value).
+pub const NK: usize = 300;
+/// Grid cells (101 x 101).
+pub const NC: usize = 101 * 101;
+/// Lanes of the sweep: 4 suits a Cortex-M4F (see firmware/README.md for the RAM figures).
+pub const B: usize = 4;
+/// Points per grid side.
+pub const GRID_POINTS: usize = 101;
+/// Forecast time `F` (steps).
+pub const FORECAST: usize = 300;
+
+/// Steepest-descent steps the firmware and its host twin take after the first gradient.
+pub const DESCENT_STEPS: usize = 1;
+/// Largest control change per descent step (control units).
+pub const MOVE_MAX: f64 = 0.05;
+
+/// The workspace the evaluation needs.
+pub type Ws<T> = Workspace<T, NV, NK, B>;
+/// Controls or gradients of the paper problem.
+pub type Plan<T> = Controls<T, NV, NK>;
+/// The checked paper problem.
+pub type Paper<T> = Problem<'static, T, NV, NC>;
+
+/// The paper problem in scalar `T`.
+pub fn problem<T: Real>() -> Result<Paper<T>> {
+    let grid = Grid::square(GRID_POINTS, T::of_f64(100.0))?;
+    let mut bumps = heapless::Vec::new();
+    for (amplitude, center, width) in [(3.0, [30.0, 60.0], 10.0), (2.0, [65.0, 35.0], 8.0), (1.0, [80.0, 80.0], 5.0)] {
+        let bump = Bump { amplitude: T::of_f64(amplitude), center: center.map(T::of_f64), width: T::of_f64(width) };
+        // MAX_BUMPS = 8 > 3: cannot fail, but stay panic-free.
+        bumps.push(bump).map_err(|_| dao_core::Error::Capacity { what: "bumps", got: 3, max: dao_core::field::MAX_BUMPS })?;
+    }
+    let field = Field {
+        a: CellValue::Uniform(T::of_f64(libm::sqrt(1.01))),
+        w: CellValue::Uniform(T::ZERO),
+        p0: CellValue::Bumps { base: T::ZERO, bumps },
+        t: CellValue::Uniform(T::ONE),
+    };
+    let dynamics = Dynamics::Linear(Linear::point_mass_with_drag(T::ONE)?);
+    let sensor = Sensor::camera(T::of_f64(0.1), T::of_f64(0.001));
+    let mut fleet = heapless::Vec::new();
+    for _ in 0..NV {
+        let v = Vehicle::new(dynamics, sensor, State::zeros(), T::ONE);
+        fleet.push(v).map_err(|_| dao_core::Error::Capacity { what: "vehicles", got: NV + 1, max: NV })?;
+    }
+    Problem::new(grid, field, NK, FORECAST, fleet)
+}
+
+/// Writes the paper's arc controls into `u` (reshaped to `NV x NK`).
+pub fn arc_controls<T: Real>(u: &mut Plan<T>) -> Result<()> {
+    u.reset(NV, NK)?;
+    for k in 0..NK {
+        let th = core::f64::consts::FRAC_PI_2 * (k as f64) / ((NK - 1) as f64);
+        let (s, c) = (libm::sin(th), libm::cos(th));
+        u.set(0, k, Control::new(T::of_f64(0.35 * c), T::of_f64(0.35 * s)));
+        u.set(1, k, Control::new(T::of_f64(0.35 * s), T::of_f64(0.35 * c)));
+    }
+    Ok(())
+}
+
+/// Raw bits of a scalar, for checksums and exact comparisons.
+pub trait Bits: Real {
+    /// Little-endian bytes of the IEEE representation, zero-padded to 8.
+    fn le_bytes(self) -> ([u8; 8], usize);
+}
+
+impl Bits for f32 {
+    fn le_bytes(self) -> ([u8; 8], usize) {
+        let mut out = [0; 8];
+        out[..4].copy_from_slice(&self.to_bits().to_le_bytes());
+        (out, 4)
+    }
+}
+
+impl Bits for f64 {
+    fn le_bytes(self) -> ([u8; 8], usize) {
+        (self.to_bits().to_le_bytes(), 8)
+    }
+}
+
+/// 32-bit FNV-1a over the IEEE bits of every used entry of `g` (vehicle, step, component order).
+pub fn checksum<T: Bits>(g: &Plan<T>) -> u32 {
+    let mut h: u32 = 0x811c_9dc5;
+    for v in 0..g.vehicles() {
+        for e in g.vehicle(v) {
+            for x in e {
+                let (bytes, n) = x.le_bytes();
+                for b in &bytes[..n] {
+                    h ^= u32::from(*b);
+                    h = h.wrapping_mul(0x0100_0193);
+                }
+            }
+        }
+    }
+    h
+}
+
+/// What one run of [`descend`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Report<T> {
+    /// `J` at the arc controls.
+    pub before: Cost<T>,
+    /// `J` after the descent steps.
+    pub after: Cost<T>,
+    /// FNV-1a of the gradient at the arc controls.
+    pub checksum: u32,
+    /// Largest absolute entry of that gradient.
+    pub grad_max: T,
+    /// Descent steps taken.
+    pub steps: usize,
+}
+
+/// Evaluates `J` and `dJ/du` at the arc controls, then takes `steps` steepest-descent steps,
+/// each moving the controls by `-(move_max / max|g|) g` (so no control moves by more than
+/// `move_max`), and evaluates `J` at the result. `u` ends at the last controls and `g` holds the
+/// last gradient (the first one when `steps == 0`). `progress` is told each `(step, J)`.
+pub fn descend<T: Bits>(
+    problem: &Paper<T>,
+    ws: &mut Ws<T>,
+    u: &mut Plan<T>,
+    g: &mut Plan<T>,
+    steps: usize,
+    move_max: f64,
+    mut progress: impl FnMut(usize, &Cost<T>),
+) -> Result<Report<T>> {
+    arc_controls(u)?;
+    let before = ws.gradient(problem, u, g, Maps::default())?;
+    progress(0, &before);
+    let checksum = checksum(g);
+    let grad_max = g.max_abs();
+    let mut after = before;
+    for step in 1..=steps {
+        let m = g.max_abs();
+        if m <= T::ZERO {
+            break;
+        }
+        let alpha = T::of_f64(move_max) / m;
+        for v in 0..u.vehicles() {
+            for k in 0..u.steps() {
+                let next = u.get(v, k) - g.get(v, k) * alpha;
+                u.set(v, k, next);
+            }
+        }
+        after = if step < steps { ws.gradient(problem, u, g, Maps::default())? } else { ws.evaluate(problem, u, Maps::default())? };
+        progress(step, &after);
+    }
+    Ok(Report { before, after, checksum, grad_max, steps })
+}
