@@ -14,6 +14,15 @@ use crate::error::{Result, fits};
 use crate::optimize::Vector;
 use crate::vehicle::{CONTROL_CAP, Control};
 
+/// How [`Controls::shift`] fills the steps it frees at the end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tail {
+    /// With zero controls (coast).
+    Zero,
+    /// By repeating the last control that remains.
+    RepeatLast,
+}
+
 /// One `CONTROL_CAP`-vector per vehicle (at most `NV`) and step (at most `NK`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controls<T, const NV: usize, const NK: usize> {
@@ -94,6 +103,27 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         }
     }
 
+    /// Shifts the plan `m` steps earlier for receding-horizon use: drops the first `m` controls
+    /// of every vehicle and fills the last `m` steps as `tail` says. The shape is unchanged;
+    /// `m >= steps` leaves only the tail.
+    pub fn shift(&mut self, m: usize, tail: Tail) {
+        let steps = self.steps;
+        if steps == 0 {
+            return;
+        }
+        let m = m.min(steps);
+        for v in 0..self.vehicles {
+            let row = self.vehicle_mut(v);
+            row.copy_within(m.., 0);
+            let fill = match tail {
+                Tail::Zero => [T::ZERO; CONTROL_CAP],
+                Tail::RepeatLast if m < steps => row[steps - m - 1],
+                Tail::RepeatLast => row[steps - 1],
+            };
+            row[steps - m..].fill(fill);
+        }
+    }
+
     /// Largest absolute entry (0 when empty).
     pub fn max_abs(&self) -> T {
         let mut m = T::ZERO;
@@ -151,5 +181,24 @@ mod tests {
         let mut d = Controls::<f64, 2, 10>::empty();
         d.copy_from(&c);
         assert_eq!(d, c);
+    }
+
+    #[test]
+    fn shift_drops_the_head_and_fills_the_tail() {
+        let mut c = Controls::<f64, 1, 8>::zeros(1, 4).unwrap();
+        for k in 0..4 {
+            c.set(0, k, Control::new(k as f64, -(k as f64)));
+        }
+        let mut z = c.clone();
+        z.shift(1, Tail::Zero);
+        assert_eq!(z.vehicle(0), &[[1.0, -1.0], [2.0, -2.0], [3.0, -3.0], [0.0, 0.0]]);
+        let mut r = c.clone();
+        r.shift(2, Tail::RepeatLast);
+        assert_eq!(r.vehicle(0), &[[2.0, -2.0], [3.0, -3.0], [3.0, -3.0], [3.0, -3.0]]);
+        let mut all = c.clone();
+        all.shift(9, Tail::RepeatLast);
+        assert_eq!(all.vehicle(0), &[[3.0, -3.0]; 4]);
+        all.shift(9, Tail::Zero);
+        assert_eq!(all.vehicle(0), &[[0.0, 0.0]; 4]);
     }
 }

@@ -101,6 +101,18 @@ pub enum Error {
         /// What the rule is, for example `"forecast must be >= steps"`.
         rule: &'static str,
     },
+    /// Scenario bytes that are not a well-formed scenario.
+    Decode {
+        /// What is wrong with them.
+        reason: &'static str,
+    },
+    /// A scenario of a wire format version this build does not read.
+    Version {
+        /// The version found in the bytes.
+        got: u16,
+        /// The version this build reads.
+        supported: u16,
+    },
     /// A computed quantity overflowed or became NaN.
     NonFiniteResult {
         /// The stage that produced it, for example `"trace term"` or `"vehicle state"`.
@@ -121,6 +133,10 @@ impl fmt::Display for Error {
                 write!(f, "{at}: expected length {expected}, got {got}")
             }
             Error::Invalid { at, rule } => write!(f, "{at}: {rule}"),
+            Error::Decode { reason } => write!(f, "scenario bytes: {reason}"),
+            Error::Version { got, supported } => {
+                write!(f, "scenario format version {got} is not supported (this build reads version {supported})")
+            }
             Error::NonFiniteResult { stage } => {
                 write!(f, "numerical failure: the {stage} is not finite")
             }
@@ -129,6 +145,22 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+impl Error {
+    /// The same error, with its location attributed to vehicle `vehicle` (for errors raised by
+    /// a model constructor that does not know which vehicle it builds).
+    pub fn in_vehicle(self, vehicle: usize) -> Self {
+        let tag = |at: Location| Location { vehicle: Some(vehicle), ..at };
+        match self {
+            Error::NonFinite { at, value } => Error::NonFinite { at: tag(at), value },
+            Error::NotPositive { at, value } => Error::NotPositive { at: tag(at), value },
+            Error::Negative { at, value } => Error::Negative { at: tag(at), value },
+            Error::SizeMismatch { at, expected, got } => Error::SizeMismatch { at: tag(at), expected, got },
+            Error::Invalid { at, rule } => Error::Invalid { at: tag(at), rule },
+            other => other,
+        }
+    }
+}
 
 /// The result type of dao-core.
 pub type Result<T> = core::result::Result<T, Error>;

@@ -47,6 +47,9 @@ pub enum CellValue<'a, T> {
     },
     /// One value per cell, `nx * ny` of them, lent by the caller.
     Explicit(&'a [T]),
+    /// One value per cell as little-endian `f64` bytes (8 per cell), borrowed straight from a
+    /// received scenario (see [`crate::scenario`]), so decoding copies nothing.
+    Encoded(&'a [u8]),
 }
 
 /// Which sign rule a quantity obeys.
@@ -78,6 +81,7 @@ impl<T: Real> CellValue<'_, T> {
                 v
             }
             CellValue::Explicit(values) => values.get(j).copied().unwrap_or(T::ZERO),
+            CellValue::Encoded(bytes) => T::of_f64(encoded(bytes, j)),
         }
     }
 
@@ -106,8 +110,27 @@ impl<T: Real> CellValue<'_, T> {
                 }
                 values.iter().enumerate().try_for_each(|(j, v)| check(at.at(j), *v))
             }
+            CellValue::Encoded(bytes) => {
+                let len = bytes.len() / 8;
+                if len != cells || !bytes.len().is_multiple_of(8) {
+                    return Err(Error::SizeMismatch { at, expected: cells, got: len });
+                }
+                // The check is made in f64; the value used is then rounded to T, which keeps
+                // the sign and, for finite f64 beyond T's range, overflows: caught below.
+                (0..len).try_for_each(|j| check(at.at(j), T::of_f64(encoded(bytes, j))))
+            }
         }
     }
+}
+
+/// Element `j` of little-endian `f64` bytes (zero past the end).
+#[inline]
+pub(crate) fn encoded(bytes: &[u8], j: usize) -> f64 {
+    let mut b = [0u8; 8];
+    if let Some(src) = j.checked_mul(8).and_then(|at| bytes.get(at..at + 8)) {
+        b.copy_from_slice(src);
+    }
+    f64::from_le_bytes(b)
 }
 
 /// The four per-cell quantities of the diagonal field model.

@@ -22,6 +22,7 @@
 //!   vehicle adjoint.
 //! - [`preset`]: the paper's example, ready made.
 //! - [`optimize`]: optimisers over the controls.
+//! - [`scenario`]: the postcard wire format, its version and its validation into a problem.
 //! - [`error`]: the error enum.
 //!
 //! Design rules: nothing allocates; every capacity is a const generic and every run-time size is
@@ -40,6 +41,7 @@ pub mod optimize;
 pub mod preset;
 pub mod problem;
 pub mod real;
+pub mod scenario;
 pub mod sensor;
 pub mod sweep;
 pub mod vehicle;

@@ -4,12 +4,12 @@
 //! (`dao-paper-host`, x86_64 std), so that both run exactly the same sequence of dao-core calls
 //! and their outputs can be compared bit for bit.
 //!
-//! The problem (until scenario decoding lands): a 101 x 101 grid over `[0, 100]^2` (spacing 1),
-//! `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = 300`, a prior of three Gaussian bumps on a zero
-//! base, two point-mass-with-drag vehicles (`dt = 1`) starting at rest at the origin with the
-//! paper's camera (`beta = 0.1`, `eps = 0.001`) and `Qu = I`, and arc controls
-//! `u_k = 0.35 (cos th_k, sin th_k)` (vehicle 1) and `0.35 (sin th_k, cos th_k)` (vehicle 2),
-//! `th_k = (pi / 2) k / (K - 1)`.
+//! The problem (until scenario decoding lands) is dao-core's [`preset::paper`]: a 101 x 101 grid
+//! over `[0, 100]^2` (spacing 1), `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = 300`, the prior of
+//! three Gaussian bumps on a zero base, two point-mass-with-drag vehicles (`dt = 1`) starting at
+//! rest at the origin with the paper's camera (`beta = 0.1`, `eps = 0.001`) and `Qu = I`, and the
+//! arc controls `u_k = 0.35 (cos th_k, sin th_k)` (vehicle 1) and `0.35 (sin th_k, cos th_k)`
+//! (vehicle 2), `th_k = (pi / 2) k / (K - 1)`.
 //!
 //! All storage is lent by the caller: nothing here allocates or needs more than a few hundred
 //! bytes of stack beyond dao-core's own.
@@ -18,12 +18,9 @@
 #![forbid(unsafe_code)]
 
 use dao_core::controls::Controls;
-use dao_core::field::{Bump, CellValue, Field};
-use dao_core::grid::Grid;
+use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
-use dao_core::sensor::Sensor;
 use dao_core::sweep::Maps;
-use dao_core::vehicle::{Control, Dynamics, Linear, State, Vehicle};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result};
 
@@ -37,8 +34,8 @@ pub const NC: usize = 101 * 101;
 pub const B: usize = 4;
 /// Points per grid side.
 pub const GRID_POINTS: usize = 101;
-/// Forecast time `F` (steps).
-pub const FORECAST: usize = 300;
+/// The cameras' `beta` (field unit² per length unit²).
+pub const BETA: f64 = 0.1;
 
 /// Steepest-descent steps the firmware and its host twin take after the first gradient.
 pub const DESCENT_STEPS: usize = 1;
@@ -52,41 +49,14 @@ pub type Plan<T> = Controls<T, NV, NK>;
 /// The checked paper problem.
 pub type Paper<T> = Problem<'static, T, NV, NC>;
 
-/// The paper problem in scalar `T`.
+/// The paper problem in scalar `T` (dao-core's preset, bump prior, `beta = 0.1`).
 pub fn problem<T: Real>() -> Result<Paper<T>> {
-    let grid = Grid::square(GRID_POINTS, T::of_f64(100.0))?;
-    let mut bumps = heapless::Vec::new();
-    for (amplitude, center, width) in [(3.0, [30.0, 60.0], 10.0), (2.0, [65.0, 35.0], 8.0), (1.0, [80.0, 80.0], 5.0)] {
-        let bump = Bump { amplitude: T::of_f64(amplitude), center: center.map(T::of_f64), width: T::of_f64(width) };
-        // MAX_BUMPS = 8 > 3: cannot fail, but stay panic-free.
-        bumps.push(bump).map_err(|_| dao_core::Error::Capacity { what: "bumps", got: 3, max: dao_core::field::MAX_BUMPS })?;
-    }
-    let field = Field {
-        a: CellValue::Uniform(T::of_f64(libm::sqrt(1.01))),
-        w: CellValue::Uniform(T::ZERO),
-        p0: CellValue::Bumps { base: T::ZERO, bumps },
-        t: CellValue::Uniform(T::ONE),
-    };
-    let dynamics = Dynamics::Linear(Linear::point_mass_with_drag(T::ONE)?);
-    let sensor = Sensor::camera(T::of_f64(0.1), T::of_f64(0.001));
-    let mut fleet = heapless::Vec::new();
-    for _ in 0..NV {
-        let v = Vehicle::new(dynamics, sensor, State::zeros(), T::ONE);
-        fleet.push(v).map_err(|_| dao_core::Error::Capacity { what: "vehicles", got: NV + 1, max: NV })?;
-    }
-    Problem::new(grid, field, NK, FORECAST, fleet)
+    preset::paper(Prior::Bumps, T::of_f64(BETA), GRID_POINTS, NK)
 }
 
 /// Writes the paper's arc controls into `u` (reshaped to `NV x NK`).
 pub fn arc_controls<T: Real>(u: &mut Plan<T>) -> Result<()> {
-    u.reset(NV, NK)?;
-    for k in 0..NK {
-        let th = core::f64::consts::FRAC_PI_2 * (k as f64) / ((NK - 1) as f64);
-        let (s, c) = (libm::sin(th), libm::cos(th));
-        u.set(0, k, Control::new(T::of_f64(0.35 * c), T::of_f64(0.35 * s)));
-        u.set(1, k, Control::new(T::of_f64(0.35 * s), T::of_f64(0.35 * c)));
-    }
-    Ok(())
+    preset::arc_controls(NK, u)
 }
 
 /// Raw bits of a scalar, for checksums and exact comparisons.

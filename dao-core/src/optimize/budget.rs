@@ -1,0 +1,67 @@
+//! Hooks the caller passes to a run: a time or energy [`Budget`] and a progress [`Observer`].
+//!
+//! The optimiser polls [`Budget::exhausted`] between iterations and inside the line search
+//! before every evaluation except the start point's (which is always evaluated, so that a best
+//! point and its value exist). When it answers `true` the run stops with
+//! [`crate::optimize::Status::Budget`] and the best point seen so far. Any `FnMut() -> bool`
+//! closure is a budget; [`Unlimited`] never runs out.
+//!
+//! [`Observer::iteration`] is called once per iteration, before the stopping rules are checked,
+//! with the iteration number, the current value and projected-gradient norm (a host shows them in
+//! a progress bar). Any `FnMut(&Progress<T>)` closure is an observer; [`Silent`] ignores
+//! everything.
+
+/// A budget the optimiser polls; see the [module documentation](self).
+pub trait Budget {
+    /// Whether the budget is used up; the run stops at the next poll that returns `true`.
+    fn exhausted(&mut self) -> bool;
+}
+
+/// A budget that never runs out.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Unlimited;
+
+impl Budget for Unlimited {
+    fn exhausted(&mut self) -> bool {
+        false
+    }
+}
+
+impl<F: FnMut() -> bool> Budget for F {
+    fn exhausted(&mut self) -> bool {
+        self()
+    }
+}
+
+/// The state of a run at the start of an iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress<T> {
+    /// Iterations completed so far (0 at the start point).
+    pub iteration: usize,
+    /// Evaluations of the objective so far.
+    pub evaluations: usize,
+    /// The value at the current iterate.
+    pub value: T,
+    /// The infinity norm of the projected gradient at the current iterate.
+    pub pg_norm: T,
+}
+
+/// Receives the progress of a run; see the [module documentation](self).
+pub trait Observer<T> {
+    /// Called at the start of every iteration, the start point included.
+    fn iteration(&mut self, progress: &Progress<T>);
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Silent;
+
+impl<T> Observer<T> for Silent {
+    fn iteration(&mut self, _progress: &Progress<T>) {}
+}
+
+impl<T, F: FnMut(&Progress<T>)> Observer<T> for F {
+    fn iteration(&mut self, progress: &Progress<T>) {
+        self(progress);
+    }
+}

@@ -1,0 +1,165 @@
+//! The L-BFGS memory: the last `M` step and gradient-change pairs and the two-loop recursion.
+//!
+//! After every accepted step the pair `s = x_new - x`, `y = g_new - g` is stored, overwriting the
+//! oldest one when `M` are held, provided it has positive curvature, `s . y > eps y . y` (always
+//! so after a strong Wolfe step; not guaranteed after a projected one, which is then skipped).
+//! The direction is `d = -H g` with `H` the L-BFGS inverse-Hessian approximation built from the
+//! pairs on top of `H0 = gamma I`, `gamma = s . y / y . y` of the newest pair (Nocedal and
+//! Wright, *Numerical Optimization*, algorithm 7.4).
+//!
+//! With box bounds, the recursion runs on the free variables only (a mask from
+//! [`crate::optimize::bounds`]): every curvature `s_F . y_F` and `gamma` is recomputed on them,
+//! pairs without positive curvature there are skipped, and `d` is 0 on the fixed variables. The
+//! approximation stays positive definite, so `d` is a descent direction for the free variables.
+
+use crate::Real;
+use nalgebra::ComplexField;
+use crate::optimize::Vector;
+use crate::optimize::bounds::{Scalar, apply_mask, axpy_masked, dot_masked};
+
+/// The pairs `(s, y)`, their `rho = 1 / s . y`, and the scratch of the two-loop recursion.
+#[derive(Debug, Clone)]
+pub struct Memory<V: Vector, const M: usize> {
+    s: [V; M],
+    y: [V; M],
+    rho: [Scalar<V>; M],
+    alpha: [Scalar<V>; M],
+    gamma: Scalar<V>,
+    start: usize,
+    len: usize,
+}
+
+impl<V: Vector, const M: usize> Default for Memory<V, M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<V: Vector, const M: usize> Memory<V, M> {
+    /// An empty memory. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self {
+            s: [const { V::EMPTY }; M],
+            y: [const { V::EMPTY }; M],
+            rho: [Scalar::<V>::ZERO; M],
+            alpha: [Scalar::<V>::ZERO; M],
+            gamma: Scalar::<V>::ONE,
+            start: 0,
+            len: 0,
+        }
+    }
+
+    /// Forgets every pair (the storage stays).
+    pub fn clear(&mut self) {
+        self.start = 0;
+        self.len = 0;
+    }
+
+    /// Number of pairs held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no pair is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Storage index of the `j`-th oldest pair (`j < len`).
+    fn slot(&self, j: usize) -> usize {
+        let i = self.start + j;
+        if i >= M { i - M } else { i }
+    }
+
+    /// Stores the pair `s = x_new - x`, `y = g_new - g` if its curvature is positive; returns
+    /// whether it was stored.
+    pub fn push(&mut self, x_new: &V, x: &V, g_new: &V, g: &V) -> bool {
+        if M == 0 {
+            return false;
+        }
+        let (sy, yy) = curvature(x_new, x, g_new, g);
+        if !(sy.is_finite() && yy.is_finite() && sy > super::epsilon::<Scalar<V>>() * yy) {
+            return false;
+        }
+        let i = if self.len < M {
+            self.len += 1;
+            self.slot(self.len - 1)
+        } else {
+            let i = self.start;
+            self.start = self.slot(1);
+            i
+        };
+        let one = Scalar::<V>::ONE;
+        self.s[i].copy_from(x_new);
+        self.s[i].axpy(-one, x);
+        self.y[i].copy_from(g_new);
+        self.y[i].axpy(-one, g);
+        self.rho[i] = one / sy;
+        self.gamma = sy / yy;
+        true
+    }
+
+    /// Writes `d = -H g` (on the free variables of `mask`, 0 elsewhere). Returns whether any
+    /// pair took part; if none did, `d` is the (projected) steepest descent `-g`.
+    pub fn direction(&mut self, d: &mut V, g: &V, mask: Option<&V>) -> bool {
+        let zero = Scalar::<V>::ZERO;
+        d.negate_from(g);
+        if let Some(m) = mask {
+            apply_mask(d, m);
+        }
+        let mut gamma = None;
+        if mask.is_some() {
+            // Curvature on the free variables only.
+            for j in (0..self.len).rev() {
+                let i = self.slot(j);
+                let sy = dot_masked(&self.s[i], &self.y[i], mask);
+                let yy = dot_masked(&self.y[i], &self.y[i], mask);
+                if sy.is_finite() && yy.is_finite() && sy > super::epsilon::<Scalar<V>>() * yy {
+                    self.rho[i] = Scalar::<V>::ONE / sy;
+                    gamma = gamma.or(Some(sy / yy));
+                } else {
+                    self.rho[i] = zero;
+                }
+            }
+        } else if self.len > 0 {
+            gamma = Some(self.gamma);
+        }
+        let Some(gamma) = gamma else { return false };
+        // The fixed entries of d are 0 and stay 0, so plain dot products with d only see the
+        // free variables.
+        for j in (0..self.len).rev() {
+            let i = self.slot(j);
+            if self.rho[i] == zero {
+                continue;
+            }
+            let a = self.rho[i] * self.s[i].dot(d);
+            self.alpha[i] = a;
+            axpy_masked(d, -a, &self.y[i], mask);
+        }
+        d.scale(gamma);
+        for j in 0..self.len {
+            let i = self.slot(j);
+            if self.rho[i] == zero {
+                continue;
+            }
+            let b = self.rho[i] * self.y[i].dot(d);
+            axpy_masked(d, self.alpha[i] - b, &self.s[i], mask);
+        }
+        true
+    }
+}
+
+/// `(s . y, y . y)` for `s = x_new - x`, `y = g_new - g`, without storing `s` or `y`.
+fn curvature<V: Vector>(x_new: &V, x: &V, g_new: &V, g: &V) -> (Scalar<V>, Scalar<V>) {
+    let (mut sy, mut yy) = (Scalar::<V>::ZERO, Scalar::<V>::ZERO);
+    let xs = x_new.chunks().zip(x.chunks());
+    let gs = g_new.chunks().zip(g.chunks());
+    for ((cxn, cx), (cgn, cg)) in xs.zip(gs) {
+        for ((&xn, &xv), (&gn, &gv)) in cxn.iter().zip(cx).zip(cgn.iter().zip(cg)) {
+            let (s, y) = (xn - xv, gn - gv);
+            sy += s * y;
+            yy += y * y;
+        }
+    }
+    (sy, yy)
+}

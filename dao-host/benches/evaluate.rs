@@ -1,0 +1,32 @@
+//! One evaluation of the paper example (101 x 101 cells, K = F = 300, two vehicles, bumps prior,
+//! beta = 0.1, arc controls) on one thread: `J` alone and `J` with its gradient, in f32 and f64.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dao_core::controls::Controls;
+use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::problem::Problem;
+use dao_core::sweep::Maps;
+use dao_core::workspace::Workspace;
+use dao_core::Real;
+
+fn bench_precision<T: Real>(c: &mut Criterion) {
+    let problem: Problem<'static, T, 2, 10_201> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300).expect("paper preset");
+    let mut ws = Box::new(Workspace::<T, 2, 300, 8>::new());
+    let mut u = Controls::empty();
+    arc_controls(300, &mut u).expect("arc controls");
+    let mut g = Controls::empty();
+    c.bench_function(&format!("paper J {}", T::NAME), |b| {
+        b.iter(|| ws.evaluate(&problem, &u, Maps::default()).expect("evaluate"))
+    });
+    c.bench_function(&format!("paper J+gradient {}", T::NAME), |b| {
+        b.iter(|| ws.gradient(&problem, &u, &mut g, Maps::default()).expect("gradient"))
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    bench_precision::<f32>(c);
+    bench_precision::<f64>(c);
+}
+
+criterion_group! { name = group; config = Criterion::default().sample_size(20); targets = benches }
+criterion_main!(group);
