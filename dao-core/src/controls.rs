@@ -50,10 +50,10 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         fits("steps", steps, NK)?;
         self.vehicles = vehicles;
         self.steps = steps;
-        for row in self.u.iter_mut() {
-            for e in row.iter_mut() {
-                *e = [T::ZERO; CONTROL_CAP];
-            }
+        // Only the new shape is ever read, so only it is cleared: the cost follows the
+        // problem's size, not the capacity.
+        for row in self.u.iter_mut().take(vehicles) {
+            row[..steps].fill([T::ZERO; CONTROL_CAP]);
         }
         Ok(())
     }

@@ -76,7 +76,7 @@ impl<T: Real> CellValue<'_, T> {
                     let dx = z[0] - b.center[0];
                     let dy = z[1] - b.center[1];
                     let e = -(dx * dx + dy * dy) / (b.width * b.width * T::of_f64(2.0));
-                    v += b.amplitude * e.exp();
+                    v += b.amplitude * e.exp_libm();
                 }
                 v
             }

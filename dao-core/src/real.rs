@@ -26,6 +26,11 @@ pub trait Real: RealField + Copy + Default + Debug + Display + PartialOrd + 'sta
     fn as_f64(self) -> f64;
     /// Converts a count (step numbers, grid indices) to the scalar.
     fn of_usize(n: usize) -> Self;
+    /// `e^x` from `libm`, whatever maths library the platform has, so that a host with std and
+    /// a microcontroller compute the same bits (nalgebra's `exp` calls the platform's with std).
+    fn exp_libm(self) -> Self;
+    /// `(sin x, cos x)` from `libm`, for the same reason.
+    fn sin_cos_libm(self) -> (Self, Self);
 }
 
 impl Real for f32 {
@@ -42,6 +47,12 @@ impl Real for f32 {
     fn of_usize(n: usize) -> Self {
         n as f32
     }
+    fn exp_libm(self) -> Self {
+        libm::expf(self)
+    }
+    fn sin_cos_libm(self) -> (Self, Self) {
+        libm::sincosf(self)
+    }
 }
 
 impl Real for f64 {
@@ -57,5 +68,11 @@ impl Real for f64 {
     }
     fn of_usize(n: usize) -> Self {
         n as f64
+    }
+    fn exp_libm(self) -> Self {
+        libm::exp(self)
+    }
+    fn sin_cos_libm(self) -> (Self, Self) {
+        libm::sincos(self)
     }
 }

@@ -47,17 +47,21 @@ impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
         Self { trace: T::ZERO, d: [[[T::ZERO; 2]; NK]; NV] }
     }
 
-    /// Sets everything to zero.
-    pub fn clear(&mut self) {
+    /// Sets the trace and the first `vehicles x steps` sensitivities to zero (the rest is never
+    /// read), in time proportional to the problem rather than the capacity.
+    pub fn clear(&mut self, vehicles: usize, steps: usize) {
         self.trace = T::ZERO;
-        self.d = [[[T::ZERO; 2]; NK]; NV];
+        for row in self.d.iter_mut().take(vehicles) {
+            row.iter_mut().take(steps).for_each(|e| *e = [T::ZERO; 2]);
+        }
     }
 
-    /// Adds `other` into `self`, component by component (the fixed-order band reduction).
-    pub fn add(&mut self, other: &Self) {
+    /// Adds the trace and the first `vehicles x steps` sensitivities of `other` into `self`,
+    /// component by component (the fixed-order band reduction).
+    pub fn add(&mut self, other: &Self, vehicles: usize, steps: usize) {
         self.trace += other.trace;
-        for (a, b) in self.d.iter_mut().zip(other.d.iter()) {
-            for (x, y) in a.iter_mut().zip(b.iter()) {
+        for (a, b) in self.d.iter_mut().zip(other.d.iter()).take(vehicles) {
+            for (x, y) in a.iter_mut().zip(b.iter()).take(steps) {
                 x[0] += y[0];
                 x[1] += y[1];
             }
@@ -83,14 +87,17 @@ pub struct Maps<'m, T> {
 
 /// Scratch of the cell-major sweep for blocks of `B` cells, `NV` vehicles and `NK` steps.
 ///
-/// Memory: `size_of = (2 + NV) * NK * B * size_of::<T>()` (posterior variance, inverse
-/// innovation factor and per-vehicle information for every step and lane), pinned by a test.
-/// One per thread.
+/// Memory: `size_of = (2 + 3 NV) * NK * B * size_of::<T>()`: posterior variance, inverse
+/// innovation factor and per-vehicle information for every step and lane, plus per-lane
+/// accumulators of the position sensitivities (summing them across lanes once per band instead
+/// of once per step costs a third of the gradient's instructions). Pinned by a test. One per
+/// thread.
 #[derive(Debug, Clone)]
 pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
     post: [[T; B]; NK],
     gain: [[T; B]; NK],
     info: [[[T; B]; NV]; NK],
+    lanes: [[[[T; B]; 2]; NV]; NK],
 }
 
 /// Per-lane constants of a block of cells.
@@ -109,7 +116,12 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// Zeroed scratch. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
         let () = Self::LANES_OK;
-        Self { post: [[T::ZERO; B]; NK], gain: [[T::ZERO; B]; NK], info: [[[T::ZERO; B]; NV]; NK] }
+        Self {
+            post: [[T::ZERO; B]; NK],
+            gain: [[T::ZERO; B]; NK],
+            info: [[[T::ZERO; B]; NV]; NK],
+            lanes: [[[[T::ZERO; B]; 2]; NV]; NK],
+        }
     }
 
     /// Runs the band `cells` of `problem` with the vehicles at `positions`, writing the band's
@@ -127,7 +139,13 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         maps: &mut Maps<'_, T>,
         out: &mut Partial<T, NV, NK>,
     ) -> Result<()> {
-        out.clear();
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps().min(NK));
+        out.clear(vehicles, steps);
+        if gradient {
+            for per_vehicle in self.lanes.iter_mut().take(steps) {
+                per_vehicle.iter_mut().take(vehicles).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
+            }
+        }
         let first = cells.start;
         let mut start = cells.start;
         while start < cells.end {
@@ -148,12 +166,19 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 write_lanes(m, offset, &pf, lanes);
             }
             if gradient {
-                let s0 = self.backward(problem, positions, &block, out);
+                let s0 = self.backward(problem, positions, &block);
                 if let Some(m) = maps.sensitivity.as_deref_mut() {
                     write_lanes(m, offset, &s0, lanes);
                 }
             }
             start += lanes;
+        }
+        if gradient {
+            for (k, per_vehicle) in self.lanes.iter().enumerate().take(steps) {
+                for (i, acc) in per_vehicle.iter().enumerate().take(vehicles) {
+                    out.d[i][k] = [lane_sum(acc[0]), lane_sum(acc[1])];
+                }
+            }
         }
         if out.trace.is_finite() { Ok(()) } else { Err(Error::NonFiniteResult { stage: "trace term" }) }
     }
@@ -220,11 +245,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// into `out` and returns `s_0 = dJ/dp0` per lane.
     #[inline(always)]
     fn backward<const NC: usize>(
-        &self,
+        &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
-        out: &mut Partial<T, NV, NK>,
     ) -> [T; B] {
         let fleet = problem.fleet();
         let mut s = b.t;
@@ -243,11 +267,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             for (i, vehicle) in fleet.iter().enumerate().take(NV) {
                 let pos = positions[i][k];
                 let info = &self.info[k][i];
-                let d = match vehicle.sensor {
-                    Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info),
-                };
-                out.d[i][k][0] += d[0];
-                out.d[i][k][1] += d[1];
+                let acc = &mut self.lanes[k][i];
+                match vehicle.sensor {
+                    Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info, acc),
+                }
             }
             for l in 0..B {
                 let c = self.gain[k][l];
@@ -285,8 +308,8 @@ fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
     }
 }
 
-/// One sensor's `dJ/d(x, y)` from every lane: `sum_l -g_l * 2 * dphi/dd2 * (pos - z_l)`, with
-/// `g = -dJ/drho`.
+/// Adds one sensor's `dJ/d(x, y)` from every lane, `-g_l * 2 * dphi/dd2 * (pos - z_l)` with
+/// `g = -dJ/drho`, into the lane accumulators `acc` (`[x or y][lane]`).
 #[inline(always)]
 fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
     sensor: &S,
@@ -294,18 +317,16 @@ fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
     b: &Block<T, B>,
     g: &[T; B],
     info: &[T; B],
-) -> [T; 2] {
-    let mut cx = [T::ZERO; B];
-    let mut cy = [T::ZERO; B];
+    acc: &mut [[T; B]; 2],
+) {
     let two = T::of_f64(2.0);
     for l in 0..B {
         let dx = pos[0] - b.zx[l];
         let dy = pos[1] - b.zy[l];
         let w = -(g[l] * two * sensor.slope(info[l], dx * dx + dy * dy));
-        cx[l] = w * dx;
-        cy[l] = w * dy;
+        acc[0][l] += w * dx;
+        acc[1][l] += w * dy;
     }
-    [lane_sum(cx), lane_sum(cy)]
 }
 
 /// Sum of the lanes by a fixed pairwise tree (the same order for every call with the same `B`).
@@ -347,7 +368,7 @@ mod tests {
 
     #[test]
     fn scratch_size_follows_the_formula() {
-        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (2 + 2) * 300 * 8 * 4);
-        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (2 + 3) * 12 * 8);
+        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (2 + 3 * 2) * 300 * 8 * 4);
+        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (2 + 3 * 3) * 12 * 8);
     }
 }

@@ -82,7 +82,7 @@ impl<T: Real> Linear<T> {
     /// State `(x, xdot, y, ydot)`, control `(ux, uy)`.
     pub fn point_mass_with_drag(dt: T) -> Result<Self> {
         positive(Location::field("dynamics.dt"), dt)?;
-        let e = (-dt).exp();
+        let e = (-dt).exp_libm();
         let one = T::ONE;
         let z = T::ZERO;
         let f = [one, one - e, z, z, z, e, z, z, z, z, one, one - e, z, z, z, e];

@@ -10,12 +10,13 @@
 //!
 //! ```text
 //! size_of::<Workspace<T, NV, NK, B>>() = S * (NV * NK * (STATE_CAP + 2)    // states, positions
-//!                                           + (2 + NV) * NK * B            // sweep scratch
+//!                                           + (2 + 3 * NV) * NK * B        // sweep scratch
 //!                                           + 2 * (1 + 2 * NV * NK))       // band and total partials
 //! ```
 //!
 //! (pinned by a test). For the paper example (`NV = 2`, `NK = 300`) with `B = 8` that is
-//! 62,408 bytes in `f32` and 124,816 bytes in `f64`; with `B = 1`, 28,808 bytes in `f32`.
+//! 100,808 bytes in `f32` and 201,616 bytes in `f64`; with `B = 4`, 62,408 bytes in `f32`, and with
+//! `B = 1` (a microcontroller without SIMD), 33,608 bytes in `f32`.
 //!
 //! An evaluation runs in three stages:
 //! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
@@ -112,7 +113,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         }
         self.rollout(problem, controls)?;
         let gradient = grad.is_some();
-        self.total.clear();
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        self.total.clear(vehicles, steps);
         for b in 0..problem.grid().band_count(BAND_CELLS) {
             let range = problem.grid().band(b, BAND_CELLS);
             let mut band_maps = Maps {
@@ -120,7 +122,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
                 sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
             };
             self.sweep.band(problem, &self.positions, range, gradient, &mut band_maps, &mut self.band)?;
-            self.total.add(&self.band);
+            self.total.add(&self.band, vehicles, steps);
         }
         self.finish(problem, controls, &self.total, grad)
     }
@@ -248,15 +250,16 @@ mod tests {
 
     /// The memory formula of the module docs.
     fn formula(s: usize, nv: usize, nk: usize, b: usize) -> usize {
-        s * (nv * nk * (STATE_CAP + 2) + (2 + nv) * nk * b + 2 * (1 + 2 * nv * nk))
+        s * (nv * nk * (STATE_CAP + 2) + (2 + 3 * nv) * nk * b + 2 * (1 + 2 * nv * nk))
     }
 
     #[test]
     fn memory_follows_the_documented_formula() {
         assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 62_408);
-        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 124_816);
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 28_808);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 100_808);
+        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 201_616);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 4>>(), 62_408);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 33_608);
         assert_eq!(core::mem::size_of::<Workspace<f64, 3, 17, 4>>(), formula(8, 3, 17, 4));
     }
 }

@@ -158,20 +158,12 @@ fn param_err<T>(msg: impl Into<String>) -> Result<T> {
 }
 
 fn check_finite_matrix(name: &str, m: &DMatrix<f64>) -> Result<()> {
-    if m.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(RefError::NonFinite(name.to_string()))
-    }
+    if m.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(RefError::NonFinite(name.to_string())) }
 }
 
 fn check_shape(name: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<()> {
     if m.nrows() != rows || m.ncols() != cols {
-        return size_err(format!(
-            "{name} is {}x{}, expected {rows}x{cols}",
-            m.nrows(),
-            m.ncols()
-        ));
+        return size_err(format!("{name} is {}x{}, expected {rows}x{cols}", m.nrows(), m.ncols()));
     }
     check_finite_matrix(name, m)
 }
@@ -213,12 +205,7 @@ impl Grid {
         if !spacing.iter().all(|h| h.is_finite() && *h > 0.0) {
             return param_err("grid spacing must be positive and finite");
         }
-        Ok(Grid {
-            nx,
-            ny,
-            origin,
-            spacing,
-        })
+        Ok(Grid { nx, ny, origin, spacing })
     }
 
     /// Number of cells.
@@ -240,10 +227,7 @@ impl Grid {
     pub fn position(&self, j: usize) -> Option<Point> {
         (j < self.len()).then(|| {
             let (ix, iy) = (j % self.nx, j / self.nx);
-            [
-                self.origin[0] + ix as f64 * self.spacing[0],
-                self.origin[1] + iy as f64 * self.spacing[1],
-            ]
+            [self.origin[0] + ix as f64 * self.spacing[0], self.origin[1] + iy as f64 * self.spacing[1]]
         })
     }
 
@@ -277,13 +261,7 @@ impl Field {
         p0: DMatrix<f64>,
         t: DMatrix<f64>,
     ) -> Result<Self> {
-        let f = Field {
-            positions,
-            a,
-            w,
-            p0,
-            t,
-        };
+        let f = Field { positions, a, w, p0, t };
         f.validate()?;
         Ok(f)
     }
@@ -698,9 +676,7 @@ impl Vehicle {
             position_index,
             sensor,
             schedule: Schedule::Always,
-            running: RunningCost::Effort {
-                qu: DMatrix::identity(nu, nu),
-            },
+            running: RunningCost::Effort { qu: DMatrix::identity(nu, nu) },
             terminal: TerminalCost::Zero,
         };
         v.validate(0)?;
@@ -854,13 +830,7 @@ impl Problem {
         vehicles: Vec<Vehicle>,
         fixed: Vec<FixedSensor>,
     ) -> Result<Self> {
-        let p = Problem {
-            field,
-            horizon,
-            forecast,
-            vehicles,
-            fixed,
-        };
+        let p = Problem { field, horizon, forecast, vehicles, fixed };
         p.validate()?;
         Ok(p)
     }
@@ -869,10 +839,7 @@ impl Problem {
     pub fn validate(&self) -> Result<()> {
         self.field.validate()?;
         if self.forecast < self.horizon {
-            return param_err(format!(
-                "forecast time {} is before the horizon {}",
-                self.forecast, self.horizon
-            ));
+            return param_err(format!("forecast time {} is before the horizon {}", self.forecast, self.horizon));
         }
         for (i, v) in self.vehicles.iter().enumerate() {
             v.validate(i)?;
@@ -889,10 +856,7 @@ impl Problem {
 
     /// All-zero controls of the right shape.
     pub fn zero_controls(&self) -> Controls {
-        self.vehicles
-            .iter()
-            .map(|v| vec![vec![0.0; v.dynamics.control_dim()]; self.horizon])
-            .collect()
+        self.vehicles.iter().map(|v| vec![vec![0.0; v.dynamics.control_dim()]; self.horizon]).collect()
     }
 
     /// `J` only (forward pass, no tape).
@@ -911,20 +875,12 @@ impl Problem {
 
     fn check_controls(&self, controls: &[Vec<Vec<f64>>]) -> Result<Vec<Vec<DVector<f64>>>> {
         if controls.len() != self.vehicles.len() {
-            return size_err(format!(
-                "controls for {} vehicles, expected {}",
-                controls.len(),
-                self.vehicles.len()
-            ));
+            return size_err(format!("controls for {} vehicles, expected {}", controls.len(), self.vehicles.len()));
         }
         let mut out = Vec::with_capacity(controls.len());
         for (i, (v, c)) in self.vehicles.iter().zip(controls).enumerate() {
             if c.len() != self.horizon {
-                return size_err(format!(
-                    "vehicle {i}: {} control steps, expected {}",
-                    c.len(),
-                    self.horizon
-                ));
+                return size_err(format!("vehicle {i}: {} control steps, expected {}", c.len(), self.horizon));
             }
             let nu = v.dynamics.control_dim();
             let mut row = Vec::with_capacity(c.len());
@@ -949,21 +905,13 @@ impl Problem {
         let mut act = Vec::new();
         for (i, v) in self.vehicles.iter().enumerate() {
             if v.schedule.is_active(k) {
-                act.push(ActiveSensor {
-                    sensor: i,
-                    position: v.position(&states[i][k]),
-                    model: &v.sensor,
-                });
+                act.push(ActiveSensor { sensor: i, position: v.position(&states[i][k]), model: &v.sensor });
             }
         }
         let nv = self.vehicles.len();
         for (i, s) in self.fixed.iter().enumerate() {
             if s.schedule.is_active(k) {
-                act.push(ActiveSensor {
-                    sensor: nv + i,
-                    position: s.position,
-                    model: &s.model,
-                });
+                act.push(ActiveSensor { sensor: nv + i, position: s.position, model: &s.model });
             }
         }
         act
@@ -1056,10 +1004,7 @@ impl Problem {
                 Some(st) => {
                     let (gain, p_plus) = self.update(k, &pm, &st)?;
                     p = p_plus;
-                    Some(StepTape {
-                        gain,
-                        offsets: st.offsets,
-                    })
+                    Some(StepTape { gain, offsets: st.offsets })
                 }
                 None => {
                     p = pm;
@@ -1081,15 +1026,7 @@ impl Problem {
         if !(trace_term.is_finite() && effort.is_finite()) {
             return Err(RefError::NonFinite("cost".into()));
         }
-        Ok(Forward {
-            states,
-            controls,
-            tape: steps,
-            posterior_variance,
-            p_forecast: p,
-            trace_term,
-            effort,
-        })
+        Ok(Forward { states, controls, tape: steps, posterior_variance, p_forecast: p, trace_term, effort })
     }
 
     fn backward(&self, fw: Forward) -> Result<Evaluation> {
@@ -1174,17 +1111,9 @@ impl Problem {
             position_gradient.push(dpos);
         }
 
-        let positions = self
-            .vehicles
-            .iter()
-            .zip(&fw.states)
-            .map(|(v, qs)| qs.iter().map(|q| v.position(q)).collect())
-            .collect();
-        let states = fw
-            .states
-            .iter()
-            .map(|qs| qs.iter().map(|q| q.iter().copied().collect()).collect())
-            .collect();
+        let positions =
+            self.vehicles.iter().zip(&fw.states).map(|(v, qs)| qs.iter().map(|q| v.position(q)).collect()).collect();
+        let states = fw.states.iter().map(|qs| qs.iter().map(|q| q.iter().copied().collect()).collect()).collect();
         Ok(Evaluation {
             cost: fw.trace_term + fw.effort,
             trace_term: fw.trace_term,
@@ -1224,9 +1153,7 @@ mod tests {
         p.vehicles
             .iter()
             .map(|v| {
-                (0..p.horizon)
-                    .map(|_| (0..v.dynamics.control_dim()).map(|_| scale * g.next()).collect())
-                    .collect()
+                (0..p.horizon).map(|_| (0..v.dynamics.control_dim()).map(|_| scale * g.next()).collect()).collect()
             })
             .collect()
     }
@@ -1288,7 +1215,7 @@ mod tests {
                 q.field.p0[(j, j)] += d;
                 q.cost(controls).unwrap()
             };
-            fd.push(fd4(&mut f, 1e-4));
+            fd.push(fd4(&mut f, 1e-3));
         }
         let an: Vec<f64> = cells.iter().map(|&j| e.sensitivity[j]).collect();
         let worst = compare(&an, &fd);
@@ -1406,9 +1333,7 @@ mod tests {
         let mut p = diagonal_problem();
         p.horizon = 10;
         p.forecast = 13;
-        p.vehicles[1].running = RunningCost::Effort {
-            qu: DMatrix::identity(2, 2),
-        };
+        p.vehicles[1].running = RunningCost::Effort { qu: DMatrix::identity(2, 2) };
         p.field.w.fill(0.0);
         let u = random_controls(&p, 0.4, 4);
         let e = p.evaluate(&u).unwrap();
@@ -1523,9 +1448,7 @@ mod tests {
         q.vehicles[0].schedule = Schedule::Every { period: 0, offset: 1 };
         assert!(matches!(q.evaluate(&u), Err(RefError::Parameter(_))));
         let mut q = p.clone();
-        q.vehicles[1].running = RunningCost::Effort {
-            qu: DMatrix::identity(3, 3),
-        };
+        q.vehicles[1].running = RunningCost::Effort { qu: DMatrix::identity(3, 3) };
         assert!(matches!(q.evaluate(&u), Err(RefError::Size(_))));
         assert!(SensorModel::camera(-1.0, 0.1).is_err());
         assert!(Grid::new(0, 3, [0.0, 0.0], [1.0, 1.0]).is_err());
@@ -1565,8 +1488,8 @@ mod tests {
     fn timing_20x20() {
         let grid = Grid::new(20, 20, [0.0, 0.0], [1.0, 1.0]).unwrap();
         let n = grid.len();
-        let field = Field::diagonal(grid.positions(), &vec![1.005; n], &vec![0.0; n], &vec![1.0; n], &vec![1.0; n])
-            .unwrap();
+        let field =
+            Field::diagonal(grid.positions(), &vec![1.005; n], &vec![0.0; n], &vec![1.0; n], &vec![1.0; n]).unwrap();
         let cam = SensorModel::camera(0.1, 0.001).unwrap();
         let v1 = Vehicle::point_mass([0.0, 0.0], 1.0, cam.clone()).unwrap();
         let v2 = Vehicle::point_mass([0.0, 0.0], 1.0, cam).unwrap();

@@ -16,9 +16,9 @@
 //! variables only and are 0 on the fixed ones.
 
 use crate::Real;
-use nalgebra::ComplexField;
 use crate::error::{Error, Location, Result};
 use crate::optimize::Vector;
+use nalgebra::ComplexField;
 
 /// Validated box bounds, borrowed from the caller.
 #[derive(Debug, Clone, Copy)]
@@ -48,6 +48,13 @@ fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
 impl<'a, V: Vector> Bounds<'a, V> {
     /// Checks `lower` and `upper` against the start point `x0`: same shape, no NaN, `lower` not
     /// `+inf`, `upper` not `-inf`, and `lower <= upper` entry by entry.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::SizeMismatch`] (lengths) or [`Error::Invalid`] (chunk layout) at
+    /// `optimizer.lower` / `optimizer.upper`; [`Error::NonFinite`] at `optimizer.lower[i]` /
+    /// `optimizer.upper[i]`; [`Error::Invalid`] at `optimizer.upper[i]` if it is below the lower
+    /// bound.
     pub fn new(lower: &'a V, upper: &'a V, x0: &V) -> Result<Self> {
         for (v, name) in [(lower, "optimizer.lower"), (upper, "optimizer.upper")] {
             let (expected, got) = (x0.dim(), v.dim());

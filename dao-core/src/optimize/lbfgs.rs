@@ -13,18 +13,18 @@
 //! approximation stays positive definite, so `d` is a descent direction for the free variables.
 
 use crate::Real;
-use nalgebra::ComplexField;
 use crate::optimize::Vector;
 use crate::optimize::bounds::{Scalar, apply_mask, axpy_masked, dot_masked};
+use nalgebra::ComplexField;
 
-/// The pairs `(s, y)`, their `rho = 1 / s . y`, and the scratch of the two-loop recursion.
+/// The pairs `(s, y)`, their `rho = 1 / s . y`, and the scratch `alpha` of the two-loop
+/// recursion: `2 M size_of::<V>() + 2 M size_of::<V::Scalar>() + 2 size_of::<usize>()` bytes.
 #[derive(Debug, Clone)]
 pub struct Memory<V: Vector, const M: usize> {
     s: [V; M],
     y: [V; M],
     rho: [Scalar<V>; M],
     alpha: [Scalar<V>; M],
-    gamma: Scalar<V>,
     start: usize,
     len: usize,
 }
@@ -43,7 +43,6 @@ impl<V: Vector, const M: usize> Memory<V, M> {
             y: [const { V::EMPTY }; M],
             rho: [Scalar::<V>::ZERO; M],
             alpha: [Scalar::<V>::ZERO; M],
-            gamma: Scalar::<V>::ONE,
             start: 0,
             len: 0,
         }
@@ -95,7 +94,6 @@ impl<V: Vector, const M: usize> Memory<V, M> {
         self.y[i].copy_from(g_new);
         self.y[i].axpy(-one, g);
         self.rho[i] = one / sy;
-        self.gamma = sy / yy;
         true
     }
 
@@ -122,7 +120,9 @@ impl<V: Vector, const M: usize> Memory<V, M> {
                 }
             }
         } else if self.len > 0 {
-            gamma = Some(self.gamma);
+            let i = self.slot(self.len - 1);
+            let yy = self.y[i].dot(&self.y[i]);
+            gamma = Some(Scalar::<V>::ONE / (self.rho[i] * yy));
         }
         let Some(gamma) = gamma else { return false };
         // The fixed entries of d are 0 and stay 0, so plain dot products with d only see the

@@ -8,7 +8,7 @@
 //!   or when the first step stays short of the first breakpoint `a_b` of the projected path (the
 //!   largest step for which `x + a d` is inside the box): then `f(x(a))` is smooth on `[0, a_b]`
 //!   and the search runs there with `a <= a_b`, with `c1` (default `1e-4`) and `c2` (default 0.9
-//!   for L-BFGS and steepest descent, 0.1 for conjugate gradient), `xtol = eps`;
+//!   for L-BFGS and steepest descent, 0.05 for conjugate gradient), `xtol = eps`;
 //! - **projected Armijo backtracking** ([`crate::optimize::backtracking`]) when the first step
 //!   already crosses a breakpoint, where the curvature condition is not meaningful.
 //!
@@ -19,12 +19,12 @@
 //! evaluations, the last finite trial is still accepted when it meets sufficient decrease.
 
 use crate::Real;
-use nalgebra::{ComplexField, RealField};
 use crate::error::{Error, Location, Result};
 use crate::optimize::backtracking::Backtracking;
 use crate::optimize::bounds::{Bounds, Scalar, dot_difference};
 use crate::optimize::more_thuente::{MoreThuente, Next, Params};
 use crate::optimize::{Budget, Objective, Vector};
+use nalgebra::{ComplexField, RealField};
 
 /// How a line search ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -221,7 +221,8 @@ impl<V: Vector> Line<'_, V> {
         for _ in 0..c.max_evaluations {
             self.place(stp, bounds);
             let change = dot_difference(self.g, self.xt, self.x);
-            if !(change < Scalar::<V>::ZERO) {
+            let downhill = change < Scalar::<V>::ZERO;
+            if !downhill {
                 // The projected step does not go downhill (or does not move): give up.
                 return Ok(Outcome::Failed);
             }

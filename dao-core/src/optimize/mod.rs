@@ -27,8 +27,8 @@
 //! so results are bit-for-bit reproducible.
 
 use crate::Real;
-use nalgebra::ComplexField;
 use crate::error::Result;
+use nalgebra::ComplexField;
 
 pub mod backtracking;
 pub mod bounds;
@@ -44,6 +44,7 @@ pub mod settings;
 #[cfg(test)]
 mod tests;
 
+pub use bounds::Bounds;
 pub use budget::{Budget, Observer, Progress, Silent, Unlimited};
 pub use optimizer::Optimizer;
 pub use report::{ConvergenceReason, Report, Status};

@@ -164,9 +164,7 @@ impl<T: Real> MoreThuente<T> {
         }
         stp = stp.max(self.p.stpmin).min(self.p.stpmax);
         if self.brackt
-            && (stp <= self.stmin
-                || stp >= self.stmax
-                || self.stmax - self.stmin <= self.p.xtol * self.stmax)
+            && (stp <= self.stmin || stp >= self.stmax || self.stmax - self.stmin <= self.p.xtol * self.stmax)
         {
             stp = self.stx;
         }
@@ -191,16 +189,7 @@ impl<T: Real> MoreThuente<T> {
     /// MINPACK-2's `dcstep`: updates the interval `[stx, sty]` with the trial `(stp, fp, dp)`
     /// and computes the next trial step into `stp`.
     #[allow(clippy::too_many_arguments)]
-    fn step(
-        &mut self,
-        fx: &mut T,
-        dx: &mut T,
-        fy: &mut T,
-        dy: &mut T,
-        stp: &mut T,
-        fp: T,
-        dp: T,
-    ) {
+    fn step(&mut self, fx: &mut T, dx: &mut T, fy: &mut T, dy: &mut T, stp: &mut T, fp: T, dp: T) {
         let (zero, two, three) = (T::ZERO, T::of_f64(2.0), T::of_f64(3.0));
         let (stx, sty, st) = (self.stx, self.sty, *stp);
         let (stpmin, stpmax) = (self.stmin, self.stmax);
@@ -229,11 +218,7 @@ impl<T: Real> MoreThuente<T> {
             let r = p / q;
             let stpc = stx + r * (st - stx);
             let stpq = stx + ((*dx / ((*fx - fp) / (st - stx) + *dx)) / two) * (st - stx);
-            stpf = if (stpc - stx).abs() < (stpq - stx).abs() {
-                stpc
-            } else {
-                stpc + (stpq - stpc) / two
-            };
+            stpf = if (stpc - stx).abs() < (stpq - stx).abs() { stpc } else { stpc + (stpq - stpc) / two };
             self.brackt = true;
         } else if sgnd < zero {
             // Case 2: lower value, derivatives of opposite sign; bracketed.
@@ -362,7 +347,7 @@ mod tests {
             }
         }
         // The paper's reference for function 1: from 1e-3 the search ends near 1.4.
-        let (a, _, _) = run(&f1, 1e-3, 1e-3, 0.1);
+        let (a, _, _) = run(f1, 1e-3, 1e-3, 0.1);
         assert!((a - 1.4).abs() < 0.1, "{a}");
     }
 

@@ -14,14 +14,15 @@
 //! Memory, with `S = size_of::<V::Scalar>()`, pinned by a test:
 //!
 //! ```text
-//! size_of::<Optimizer<V, M>>() = (6 + 2 M) * size_of::<V>()
-//!                              + (2 M + DECREASE_WINDOW_MAX + 4) * S + 2 * size_of::<usize>()
+//! size_of::<Optimizer<V, M>>() = (6 + 2 M) * size_of::<V>()                        // x g d xt gt best, s y
+//!                              + (2 M + DECREASE_WINDOW_MAX + 2) * S               // rho alpha, ring, best value
+//!                              + 2 * size_of::<usize>()                            // ring indices of the pairs
 //! ```
 //!
 //! rounded up to the alignment of `V`. For example with `V = Controls<f32, 2, 300>` (4,816
-//! bytes) and `M = 5`, 77,056 + 252 bytes (padded to 77,312): place it in a `static`, its
-//! constructor is a `const fn`. Conjugate gradient and steepest descent do not use the pairs and
-//! run with `M = 0`.
+//! bytes) and `M = 5`: 77,056 + 172 + 16 = 77,244, padded to 77,248 bytes; with `M = 0`
+//! (conjugate gradient and steepest descent do not use the pairs) 29,048 bytes. Place it in a
+//! `static`: its constructor is a `const fn`.
 //!
 //! An iteration: compute the active set and projected gradient at `x`; report progress; check
 //! the stopping rules; build the direction; run the shared line search; on success update the
@@ -32,16 +33,16 @@
 //! [`Status::LineSearchFailed`]. Everything is deterministic: the same inputs give the same bits.
 
 use crate::Real;
-use nalgebra::{ComplexField, RealField};
 use crate::error::{Error, Location, Result};
 use crate::optimize::bounds::{Bounds, Scalar, apply_mask};
 use crate::optimize::cg::ConjugateGradient;
 use crate::optimize::lbfgs::Memory;
 use crate::optimize::line_search::{Constants, Line, Outcome, Spend, evaluate};
 use crate::optimize::{
-    Budget, ConvergenceReason, DECREASE_WINDOW_MAX, Method, Objective, Observer, Progress, Report,
-    Settings, Status, Vector,
+    Budget, ConvergenceReason, DECREASE_WINDOW_MAX, Method, Objective, Observer, Progress, Report, Settings, Status,
+    Vector,
 };
+use nalgebra::{ComplexField, RealField};
 
 /// Length of the ring of recent values used by the relative-decrease rule.
 const RING: usize = DECREASE_WINDOW_MAX + 1;
@@ -117,12 +118,17 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
     /// Minimises `objective` from `x0` (projected onto the box `bounds = (lower, upper)` if
     /// given) with `settings`, polling `budget` and reporting to `observer`.
     ///
-    /// The start point is always evaluated. Not converging is an `Ok` [`Status`]; the errors are
-    /// invalid settings or bounds ([`Error::Invalid`], [`Error::SizeMismatch`],
-    /// [`Error::NonFinite`]), a non-finite entry of `x0` ([`Error::NonFinite`] at
-    /// `optimizer.x0[i]`), a non-finite value or gradient at the start point
-    /// ([`Error::NonFiniteResult`]), a gradient of the wrong shape, and errors of the objective,
-    /// which are passed on. After an `Ok`, [`Optimizer::best`] holds the best point.
+    /// The start point is always evaluated. After an `Ok`, [`Optimizer::best`] holds the best
+    /// point evaluated and the report says why the run stopped; not converging is an `Ok`
+    /// [`Status`].
+    ///
+    /// # Errors
+    ///
+    /// Invalid settings ([`Settings::validate`]) or bounds ([`Bounds::new`]); a non-finite entry
+    /// of `x0` ([`Error::NonFinite`] at `optimizer.x0[i]`); a non-finite value or gradient at the
+    /// start point ([`Error::NonFiniteResult`]); a gradient whose shape differs from the point's
+    /// ([`Error::SizeMismatch`] at `optimizer.gradient`); and any error of the objective, passed
+    /// on as is. A non-finite value at a trial point is not an error: the step shrinks.
     pub fn minimize<O, B, Obs, const H: usize>(
         &mut self,
         objective: &mut O,
@@ -181,12 +187,7 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
         let status = 'run: loop {
             let pg = self.active_set(bounds);
             report.pg_norm = pg;
-            observer.iteration(&Progress {
-                iteration,
-                evaluations: spend.evaluations,
-                value: f,
-                pg_norm: pg,
-            });
+            observer.iteration(&Progress { iteration, evaluations: spend.evaluations, value: f, pg_norm: pg });
             if let Some(status) = self.converged(settings, iteration, f, pg) {
                 break status;
             }
@@ -292,12 +293,7 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
     }
 
     /// Writes the direction of `method` into `d` (the mask is in `xt` when bounded).
-    fn direction(
-        &mut self,
-        method: Method,
-        cg: &mut ConjugateGradient<Scalar<V>>,
-        bounded: bool,
-    ) -> Kind {
+    fn direction(&mut self, method: Method, cg: &mut ConjugateGradient<Scalar<V>>, bounded: bool) -> Kind {
         let mask = if bounded { Some(&self.xt) } else { None };
         match method {
             Method::Lbfgs => {
@@ -335,12 +331,7 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
     }
 
     /// Moves to the accepted trial point, updating the L-BFGS pairs or the CG `beta`.
-    fn accept(
-        &mut self,
-        method: Method,
-        cg: &mut ConjugateGradient<Scalar<V>>,
-        bounds: Option<&Bounds<'_, V>>,
-    ) {
+    fn accept(&mut self, method: Method, cg: &mut ConjugateGradient<Scalar<V>>, bounds: Option<&Bounds<'_, V>>) {
         if method == Method::Lbfgs {
             self.memory.push(&self.xt, &self.x, &self.gt, &self.g);
         }

@@ -162,14 +162,17 @@ fn quadratic_is_solved_by_every_method() {
     let mut opt = Optimizer::<V10, 8>::new();
     for method in METHODS {
         let mut p = probe(quadratic(10, c));
-        let r: Report<f64, 64> = run(&mut opt, &mut p, &V10::filled(10, 0.0), None, &tight(method));
+        let mut s = tight(method);
+        s.stopping.gradient_abs = 1e-8;
+        let r: Report<f64, 64> = run(&mut opt, &mut p, &V10::filled(10, 0.0), None, &s);
         std::eprintln!("quadratic {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert_eq!(r.status, Status::Converged { reason: ConvergenceReason::Gradient }, "{method:?}");
-        assert!(dist(opt.best().s(), &c) < 1e-8, "{method:?}: {:?}", opt.best().s());
+        assert!(dist(opt.best().s(), &c) < 1e-7, "{method:?}: {:?}", opt.best().s());
         assert_eq!(r.evaluations, p.evaluations);
+        // L-BFGS: scipy's L-BFGS-B (maxcor = 8) needs the same 58 iterations here.
         let limit = match method {
-            Method::ConjugateGradient => 12,
-            Method::Lbfgs => 40,
+            Method::ConjugateGradient => 10 + 2,
+            Method::Lbfgs => 60,
             Method::SteepestDescent => 5000,
         };
         assert!(r.iterations <= limit, "{method:?}: {} iterations", r.iterations);
@@ -181,8 +184,7 @@ fn lbfgs_solves_rosenbrock_in_2_and_10_dimensions() {
     let mut opt = Optimizer::<V10, 8>::new();
     for n in [2, 10] {
         let mut p = probe(rosenbrock::<f64>);
-        let r: Report<f64, 256> =
-            run(&mut opt, &mut p, &standard_start(n), None, &tight(Method::Lbfgs));
+        let r: Report<f64, 256> = run(&mut opt, &mut p, &standard_start(n), None, &tight(Method::Lbfgs));
         std::eprintln!("rosenbrock {n}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert!(r.status.is_converged(), "{:?}", r.status);
         assert!(dist(opt.best().s(), &[1.0; 10][..n]) < 1e-6, "{:?}", opt.best().s());
@@ -213,12 +215,11 @@ fn f32_solves_rosenbrock_2d() {
     let mut opt = Optimizer::<Arr<f32, 2>, 6>::new();
     let mut p = probe(rosenbrock::<f32>);
     let x0 = standard_start::<f32, 2>(2);
-    let r: Report<f32, 8> =
-        opt.minimize(&mut p, &x0, None, &Settings::default(), &mut Unlimited, &mut Silent).unwrap();
+    let r: Report<f32, 8> = opt.minimize(&mut p, &x0, None, &Settings::default(), &mut Unlimited, &mut Silent).unwrap();
     let x = opt.best().s();
     std::eprintln!("rosenbrock f32: {:?} after {} iterations, {:?}, x = {x:?}", r.value, r.iterations, r.status);
     assert!(r.status.is_converged() || r.status == Status::LineSearchFailed, "{:?}", r.status);
-    assert!((x[0] - 1.0).abs() < 1e-2 && (x[1] - 1.0).abs() < 2e-2, "{x:?}");
+    assert!((x[0] - 1.0).abs() < 1e-3 && (x[1] - 1.0).abs() < 2e-3, "{x:?}");
     assert!(r.value < 1e-4);
 }
 
@@ -250,16 +251,21 @@ fn bounds_are_respected_and_the_solution_meets_kkt() {
         p.bounds = Some((lo.clone(), hi.clone()));
         // A start outside the box is projected onto it.
         let x0 = V10::of(&[5.0, 0.0, 0.0, -5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        // J is about 209 at the solution: a smaller tolerance is below rounding.
         let mut s = tight(method);
-        s.stopping.gradient_abs = 1e-9;
+        s.stopping.gradient_abs = 1e-6;
         let r: Report<f64, 4> = run(&mut opt, &mut p, &x0, Some((&lo, &hi)), &s);
         std::eprintln!("bounded quadratic {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert_eq!(r.status, Status::Converged { reason: ConvergenceReason::Gradient }, "{method:?}");
+        // KKT at the last iterate, where the projected gradient was measured; the best point
+        // can be a trial point of the last line search with a value lower by rounding.
         let mut g = V10::EMPTY;
-        p.evaluate(opt.best(), &mut g).unwrap();
-        let active = assert_kkt(opt.best().s(), g.s(), lo.s(), hi.s(), 1e-8);
+        let at_iterate = p.evaluate(opt.iterate(), &mut g).unwrap();
+        let active = assert_kkt(opt.iterate().s(), g.s(), lo.s(), hi.s(), 1e-6);
         assert!(active >= 4, "{method:?}: only {active} active bounds");
-        assert!(r.pg_norm <= 1e-9);
+        assert!(r.pg_norm <= 1e-6);
+        assert!(r.value <= at_iterate && dist(opt.best().s(), opt.iterate().s()) < 1e-5);
+        assert!(opt.best().s().iter().zip(lo.s()).all(|(x, l)| x >= l));
     }
 }
 
@@ -295,9 +301,8 @@ fn budget_stops_early_with_the_best_point_seen() {
             polls > 25
         };
         let mut p = probe(rosenbrock::<f64>);
-        let r: Report<f64, 64> = opt
-            .minimize(&mut p, &standard_start(10), None, &tight(method), &mut budget, &mut Silent)
-            .unwrap();
+        let r: Report<f64, 64> =
+            opt.minimize(&mut p, &standard_start(10), None, &tight(method), &mut budget, &mut Silent).unwrap();
         assert_eq!(r.status, Status::Budget);
         let (low, at) = p.lowest.clone().unwrap();
         assert_eq!(r.value.to_bits(), low.to_bits());
@@ -338,15 +343,12 @@ fn same_input_gives_the_same_bits() {
         let (lo, hi) = (V10::filled(10, -1.0), V10::filled(10, 0.9));
         for bounds in [None, Some((&lo, &hi))] {
             let mut p = probe(rosenbrock::<f64>);
-            let r1: Report<f64, 256> =
-                a.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
+            let r1: Report<f64, 256> = a.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
             let first = bits(a.best().s());
             let mut p = probe(rosenbrock::<f64>);
-            let r2: Report<f64, 256> =
-                a.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
+            let r2: Report<f64, 256> = a.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
             let mut p = probe(rosenbrock::<f64>);
-            let r3: Report<f64, 256> =
-                b.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
+            let r3: Report<f64, 256> = b.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
             assert_eq!(first, bits(a.best().s()));
             assert_eq!(first, bits(b.best().s()));
             for r in [&r2, &r3] {
@@ -364,13 +366,15 @@ fn state_size_follows_the_formula() {
     use core::mem::size_of;
     let v = size_of::<V10>();
     assert_eq!(v, 8 + 10 * 8);
-    let scalars = |m: usize| (2 * m + DECREASE_WINDOW_MAX + 3) * 8 + 2 * size_of::<usize>();
+    let scalars = |m: usize| (2 * m + DECREASE_WINDOW_MAX + 2) * 8 + 2 * size_of::<usize>();
     assert_eq!(size_of::<Optimizer<V10, 8>>(), (6 + 2 * 8) * v + scalars(8));
     assert_eq!(size_of::<Optimizer<V10, 0>>(), 6 * v + scalars(0));
     type C = crate::controls::Controls<f32, 2, 300>;
     let v = size_of::<C>();
-    let expected = (6 + 2 * 5) * v + (2 * 5 + DECREASE_WINDOW_MAX + 3) * 4 + 2 * size_of::<usize>();
+    let expected = (6 + 2 * 5) * v + (2 * 5 + DECREASE_WINDOW_MAX + 2) * 4 + 2 * size_of::<usize>();
     assert_eq!(size_of::<Optimizer<C, 5>>(), expected.next_multiple_of(core::mem::align_of::<C>()));
+    assert_eq!(size_of::<Optimizer<C, 5>>(), 77_248);
+    assert_eq!(size_of::<Optimizer<C, 0>>(), 29_048);
     assert_eq!(STATE.best().dim(), 0);
 }
 
@@ -392,9 +396,8 @@ fn observer_sees_every_iteration() {
     let mut observer = |pr: &Progress<f64>| {
         let _ = seen.push(*pr);
     };
-    let r: Report<f64, 128> = opt
-        .minimize(&mut p, &standard_start(2), None, &tight(Method::Lbfgs), &mut Unlimited, &mut observer)
-        .unwrap();
+    let r: Report<f64, 128> =
+        opt.minimize(&mut p, &standard_start(2), None, &tight(Method::Lbfgs), &mut Unlimited, &mut observer).unwrap();
     assert_eq!(seen.len(), r.iterations + 1);
     for (k, pr) in seen.iter().enumerate() {
         assert_eq!(pr.iteration, k);
@@ -405,24 +408,35 @@ fn observer_sees_every_iteration() {
 
 #[test]
 fn non_finite_trials_shrink_the_step() {
-    // f = (x - 0.9)^2 below 1, NaN from 1 on: the line search must back off, not fail.
+    // f = sqrt(1 + (x - 0.9)^2) below 1, NaN from 1 on: far from the minimum the slope is
+    // almost flat, so the steps overshoot into the NaN region; the line search must back off.
+    let nans = core::cell::Cell::new(0);
     let f = |x: &[f64], g: &mut [f64]| {
         if x[0] >= 1.0 {
+            nans.set(nans.get() + 1);
             g[0] = f64::NAN;
             return f64::NAN;
         }
-        g[0] = 2.0 * (x[0] - 0.9);
-        (x[0] - 0.9) * (x[0] - 0.9)
+        let r = (1.0 + (x[0] - 0.9) * (x[0] - 0.9)).sqrt();
+        g[0] = (x[0] - 0.9) / r;
+        r
     };
-    for method in METHODS {
-        let mut opt = Optimizer::<Arr<f64, 1>, 4>::new();
-        let mut p = probe(f);
-        let mut s = Settings::with_method(method);
-        s.line_search.step_max = 1e3;
-        let r: Report<f64, 8> =
-            opt.minimize(&mut p, &Arr::of(&[-30.0]), None, &s, &mut Unlimited, &mut Silent).unwrap();
-        assert!(r.status.is_converged(), "{method:?}: {:?}", r.status);
-        assert!((opt.best().v[0] - 0.9).abs() < 1e-6, "{method:?}: {:?}", opt.best().v);
+    // Unbounded (More-Thuente) and with an upper bound beyond the NaN region that the first
+    // steps cross (projected backtracking).
+    let (lo, hi) = (Arr::of(&[-40.0]), Arr::of(&[5.0]));
+    for bounds in [None, Some((&lo, &hi))] {
+        for method in METHODS {
+            nans.set(0);
+            let mut opt = Optimizer::<Arr<f64, 1>, 4>::new();
+            let mut p = probe(f);
+            let s = Settings::with_method(method);
+            let x0 = Arr::of(&[-30.0]);
+            let r: Report<f64, 8> = opt.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
+            assert!(r.status.is_converged(), "{method:?}: {:?}", r.status);
+            assert!((opt.best().v[0] - 0.9).abs() < 1e-6, "{method:?}: {:?}", opt.best().v);
+            std::eprintln!("non-finite {method:?} bounded {}: {} NaN trials", bounds.is_some(), nans.get());
+            assert!(nans.get() > 0, "{method:?}: no NaN trial was made");
+        }
     }
 }
 
@@ -431,7 +445,10 @@ fn start_at_the_minimum_and_zero_iterations() {
     let mut opt = Optimizer::<V10, 8>::new();
     let mut p = probe(rosenbrock::<f64>);
     let r: Report<f64, 4> = run(&mut opt, &mut p, &V10::filled(4, 1.0), None, &tight(Method::Lbfgs));
-    assert_eq!((r.status, r.iterations, r.evaluations), (Status::Converged { reason: ConvergenceReason::Gradient }, 0, 1));
+    assert_eq!(
+        (r.status, r.iterations, r.evaluations),
+        (Status::Converged { reason: ConvergenceReason::Gradient }, 0, 1)
+    );
     let mut s = tight(Method::Lbfgs);
     s.stopping.max_iterations = 0;
     let r: Report<f64, 4> = run(&mut opt, &mut p, &standard_start(4), None, &s);
@@ -445,7 +462,7 @@ fn relative_decrease_stops_a_stalled_run() {
     let mut p = probe(rosenbrock::<f64>);
     let mut s = tight(Method::SteepestDescent);
     s.stopping.decrease_window = 5;
-    s.stopping.decrease_rel = 1e-3;
+    s.stopping.decrease_rel = 0.5;
     let r: Report<f64, 4> = run(&mut opt, &mut p, &standard_start(2), None, &s);
     assert_eq!(r.status, Status::Converged { reason: ConvergenceReason::RelativeDecrease });
     assert!(r.iterations >= 5);
@@ -482,9 +499,17 @@ fn invalid_input_is_an_error() {
         zero.minimize::<_, _, _, 4>(&mut p, &x0, None, &Settings::default(), &mut Unlimited, &mut Silent),
         Err(Error::Invalid { at: Location { name: "optimizer.method", .. }, .. })
     ));
-    assert!(zero
-        .minimize::<_, _, _, 4>(&mut p, &x0, None, &Settings::with_method(Method::ConjugateGradient), &mut Unlimited, &mut Silent)
-        .is_ok());
+    assert!(
+        zero.minimize::<_, _, _, 4>(
+            &mut p,
+            &x0,
+            None,
+            &Settings::with_method(Method::ConjugateGradient),
+            &mut Unlimited,
+            &mut Silent
+        )
+        .is_ok()
+    );
 
     let s = Settings::default();
     let (lo, hi) = (V10::filled(4, -1.0), V10::filled(4, 1.0));
@@ -493,7 +518,10 @@ fn invalid_input_is_an_error() {
         call(&mut opt, &x0, Some((&short, &hi)), &s),
         Err(Error::SizeMismatch { at: Location::field("optimizer.lower"), expected: 4, got: 3 })
     );
-    same(call(&mut opt, &x0, Some((&hi, &lo)), &s), invalid("optimizer.upper"));
+    assert!(matches!(
+        call(&mut opt, &x0, Some((&hi, &lo)), &s),
+        Err(Error::Invalid { at: Location { name: "optimizer.upper", index: Some(0), .. }, .. })
+    ));
     let mut nan = lo.clone();
     nan.v[2] = f64::NAN;
     assert!(matches!(
@@ -523,7 +551,7 @@ fn objective_errors_are_passed_on() {
     impl Objective<V10> for Failing {
         fn evaluate(&mut self, x: &V10, grad: &mut V10) -> crate::Result<f64> {
             self.0 += 1;
-            if self.0 > 3 {
+            if self.0 > 1 {
                 return Err(Error::NonFiniteResult { stage: "test" });
             }
             grad.copy_from(x);

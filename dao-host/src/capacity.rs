@@ -1,0 +1,40 @@
+//! The compiled capacities of the host and the core types instantiated with them.
+//!
+//! dao-core sizes all its storage with const generics. The host instantiates it once, with
+//! capacities generous enough for any scenario a workstation can plan in reasonable time;
+//! a scenario beyond them is rejected with a capacity error (for example
+//! `steps: 5000 exceeds the compiled capacity of 4096`), never truncated.
+//!
+//! The big structs are large (a [`HostWorkspace<f64>`] is about 10 MB, a
+//! [`HostControls<f64>`] 1 MB), so the host keeps them in `Box`es and runs its commands on a
+//! thread with a large stack (see [`crate::stack`]), because building them may pass through the
+//! stack in unoptimised builds.
+
+use dao_core::controls::Controls;
+use dao_core::problem::Problem;
+use dao_core::scenario::{Loaded, WIRE_VEHICLES};
+use dao_core::workspace::Workspace;
+
+/// Most vehicles (the most the wire format carries).
+pub const VEHICLES: usize = WIRE_VEHICLES;
+
+/// Most planned steps `K`.
+pub const STEPS: usize = 4096;
+
+/// Most grid cells `nx * ny`.
+pub const CELLS: usize = 1 << 20;
+
+/// Cells per block of the sweep (SIMD lanes; 8 suits AVX hosts).
+pub const LANES: usize = 8;
+
+/// Controls (or a gradient) with the host capacities.
+pub type HostControls<T> = Controls<T, VEHICLES, STEPS>;
+
+/// The evaluation storage with the host capacities.
+pub type HostWorkspace<T> = Workspace<T, VEHICLES, STEPS, LANES>;
+
+/// A validated problem with the host capacities, borrowing the scenario bytes.
+pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES, CELLS>;
+
+/// A loaded scenario with the host capacities, borrowing the scenario bytes.
+pub type HostLoaded<'a, T> = Loaded<'a, T, VEHICLES, CELLS>;

@@ -1,0 +1,151 @@
+//! The controls file: a set of controls for every vehicle, step and component.
+//!
+//! ```json
+//! {"controls": [[[0.35, 0.0], [0.34, 0.05], ...], [[0.0, 0.35], ...]]}
+//! ```
+//!
+//! `controls[i][k]` holds the `control_dim` components of vehicle `i`'s control `u^i_k`,
+//! `k = 0..K-1`, in the unit of the vehicle model's inputs (acceleration for the point mass).
+//! Members other than `controls` are ignored, so a plan written by `dao-host plan` is itself a
+//! controls file. [`ControlShape`] checks a file against a scenario and says precisely what does
+//! not fit.
+
+use std::path::Path;
+
+use dao_core::Real;
+use dao_core::controls::Controls;
+use dao_core::problem::Problem;
+use dao_core::vehicle::Control;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{InFile, Result};
+use crate::io;
+
+/// Controls (or a gradient) as nested lists: `[vehicle][step][component]`.
+pub type ControlTable = Vec<Vec<Vec<f64>>>;
+
+/// The content of a controls file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControlsFile {
+    /// `controls[i][k][c]`: component `c` of vehicle `i`'s control at step `k`.
+    pub controls: ControlTable,
+}
+
+/// The shape a scenario's controls have: `steps` steps and, per vehicle, its number of control
+/// components.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ControlShape {
+    /// Planned steps `K`.
+    pub steps: usize,
+    /// `control_dim` of every vehicle.
+    pub dims: Vec<usize>,
+}
+
+impl ControlShape {
+    /// The shape of `problem`'s controls.
+    pub fn of<T: Real, const NV: usize, const NC: usize>(problem: &Problem<'_, T, NV, NC>) -> Self {
+        Self { steps: problem.steps(), dims: problem.fleet().iter().map(|v| v.dynamics.control_dim()).collect() }
+    }
+
+    /// Number of control components of all vehicles over all steps.
+    pub fn len(&self) -> usize {
+        self.dims.iter().map(|d| d * self.steps).sum()
+    }
+
+    /// True when there are no components at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Checks that `table` has this shape; the message names the first entry that does not fit,
+    /// for example `controls[1]: expected 300 steps, got 299`.
+    pub fn check(&self, table: &ControlTable) -> std::result::Result<(), String> {
+        if table.len() != self.dims.len() {
+            return Err(format!(
+                "controls: expected {} vehicles (one list per vehicle of the scenario), got {}",
+                self.dims.len(),
+                table.len()
+            ));
+        }
+        for (i, (steps, dim)) in table.iter().zip(&self.dims).enumerate() {
+            if steps.len() != self.steps {
+                return Err(format!("controls[{i}]: expected {} steps, got {}", self.steps, steps.len()));
+            }
+            for (k, u) in steps.iter().enumerate() {
+                if u.len() != *dim {
+                    return Err(format!("controls[{i}][{k}]: expected {dim} components, got {}", u.len()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `controls` as a table of this shape (in `f64`).
+    pub fn table<T: Real, const NV: usize, const NK: usize>(&self, controls: &Controls<T, NV, NK>) -> ControlTable {
+        self.dims
+            .iter()
+            .enumerate()
+            .map(|(i, &dim)| {
+                (0..self.steps).map(|k| controls.get(i, k).iter().take(dim).map(|x| x.as_f64()).collect()).collect()
+            })
+            .collect()
+    }
+
+    /// Writes `table` (which must have this shape, see [`Self::check`]) into `out`, rounding to
+    /// `T`.
+    pub fn fill<T: Real, const NV: usize, const NK: usize>(
+        &self,
+        table: &ControlTable,
+        out: &mut Controls<T, NV, NK>,
+    ) -> dao_core::Result<()> {
+        out.reset(self.dims.len(), self.steps)?;
+        for (i, steps) in table.iter().enumerate() {
+            for (k, u) in steps.iter().enumerate() {
+                let mut c = Control::zeros();
+                for (dst, src) in c.iter_mut().zip(u) {
+                    *dst = T::of_f64(*src);
+                }
+                out.set(i, k, c);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Parses a controls file (errors name the member path and serde_json's line and column).
+pub fn from_json(text: &str) -> std::result::Result<ControlsFile, String> {
+    serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+        let path = e.path().to_string();
+        if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
+    })
+}
+
+/// Reads the controls file `path` and checks it against `shape`. Errors name the file.
+pub fn read(path: &Path, shape: &ControlShape) -> Result<ControlTable> {
+    let label = path.display();
+    let file = from_json(&io::read_text(path)?).in_file(&label)?;
+    shape.check(&file.controls).in_file(&label)?;
+    Ok(file.controls)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shape_errors_name_the_entry() {
+        let shape = ControlShape { steps: 2, dims: vec![2, 1] };
+        assert_eq!(shape.len(), 6);
+        let good: ControlTable = vec![vec![vec![1.0, 2.0], vec![3.0, 4.0]], vec![vec![5.0], vec![6.0]]];
+        assert_eq!(shape.check(&good), Ok(()));
+        let mut bad = good.clone();
+        bad[1][1].push(7.0);
+        assert_eq!(shape.check(&bad).unwrap_err(), "controls[1][1]: expected 1 components, got 2");
+        assert!(shape.check(&good[..1].to_vec()).unwrap_err().starts_with("controls: expected 2 vehicles"));
+        let mut c = Controls::<f64, 2, 4>::empty();
+        shape.fill(&good, &mut c).unwrap();
+        assert_eq!(shape.table(&c), good);
+        let e = from_json("{\"controls\": [[[1.0, \"x\"]]]}").unwrap_err();
+        assert!(e.starts_with("controls[0][0][1]: invalid type") && e.contains("line 1 column"), "{e}");
+    }
+}

@@ -1,0 +1,148 @@
+//! Evaluating a scenario on the host: `J`, its parts and its gradient, in `f32` or `f64`.
+//!
+//! [`Evaluator`] loads validated postcard bytes with [`dao_core::scenario::load`] at the host's
+//! capacities and owns the (boxed) workspace of the core's evaluation, so the host computes
+//! exactly what a vehicle computes in the same precision. [`Evaluation`] is the `f64` summary
+//! that `dao-host eval --json` prints.
+
+use dao_core::Real;
+use dao_core::sweep::Maps;
+use dao_core::workspace::Cost;
+use serde::Serialize;
+
+use crate::capacity::{CELLS, HostControls, HostLoaded, HostProblem, HostWorkspace, STEPS, VEHICLES};
+use crate::controls_file::{ControlShape, ControlTable};
+
+/// The arithmetic an evaluation runs in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// Single precision, as on the vehicles' microcontrollers.
+    F32,
+    /// Double precision.
+    F64,
+}
+
+impl Precision {
+    /// `"f32"` or `"f64"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+/// A loaded scenario and the storage to evaluate it in precision `T`.
+pub struct Evaluator<'a, T: Real> {
+    loaded: HostLoaded<'a, T>,
+    initial: Box<HostControls<T>>,
+    workspace: Box<HostWorkspace<T>>,
+    shape: ControlShape,
+}
+
+impl<'a, T: Real> Evaluator<'a, T> {
+    /// Decodes, validates and loads the postcard `bytes` (see [`crate::stack`] about the stack
+    /// this needs in unoptimised builds).
+    pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
+        let mut initial = Box::new(HostControls::<T>::empty());
+        let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial)?;
+        let shape = ControlShape::of(&loaded.problem);
+        Ok(Self { loaded, initial, workspace: Box::new(HostWorkspace::new()), shape })
+    }
+
+    /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
+    pub fn loaded(&self) -> &HostLoaded<'a, T> {
+        &self.loaded
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &HostProblem<'a, T> {
+        &self.loaded.problem
+    }
+
+    /// The shape of the problem's controls.
+    pub fn shape(&self) -> &ControlShape {
+        &self.shape
+    }
+
+    /// The scenario's initial controls (rounded to `T`).
+    pub fn initial(&self) -> &HostControls<T> {
+        &self.initial
+    }
+
+    /// Controls from a table of the right shape (check it with [`ControlShape::check`] first),
+    /// rounded to `T`.
+    pub fn controls_of(&self, table: &ControlTable) -> dao_core::Result<Box<HostControls<T>>> {
+        let mut out = Box::new(HostControls::<T>::empty());
+        self.shape.fill(table, &mut out)?;
+        Ok(out)
+    }
+
+    /// `J` and its parts at `controls` (forward pass only).
+    pub fn cost(&mut self, controls: &HostControls<T>) -> dao_core::Result<Cost<T>> {
+        self.workspace.evaluate(&self.loaded.problem, controls, Maps::default())
+    }
+
+    /// `J`, its parts and the gradient (into `grad`) at `controls`.
+    pub fn gradient(&mut self, controls: &HostControls<T>, grad: &mut HostControls<T>) -> dao_core::Result<Cost<T>> {
+        self.workspace.gradient(&self.loaded.problem, controls, grad, Maps::default())
+    }
+
+    /// Every vehicle's position `(x, y)` at steps `0..=K` under `controls`:
+    /// `waypoints[i][k]`.
+    pub fn waypoints(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<Vec<[f64; 2]>>> {
+        let problem = &self.loaded.problem;
+        self.workspace.rollout(problem, controls)?;
+        let positions = self.workspace.positions();
+        Ok(problem
+            .fleet()
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let start = v.dynamics.position(&v.initial).map(|x| x.as_f64());
+                let later = positions[i].iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));
+                std::iter::once(start).chain(later).collect()
+            })
+            .collect())
+    }
+
+    /// The summary of `J` and its gradient at `controls`, in `f64`.
+    pub fn evaluation(&mut self, controls: &HostControls<T>) -> dao_core::Result<Evaluation> {
+        let mut grad = Box::new(HostControls::<T>::empty());
+        let cost = self.gradient(controls, &mut grad)?;
+        Ok(Evaluation {
+            precision: T::NAME,
+            cost: cost.total.as_f64(),
+            trace_term: cost.trace.as_f64(),
+            effort_term: cost.effort.as_f64(),
+            gradient: self.shape.table(&grad),
+        })
+    }
+}
+
+/// `J`, its two terms and its gradient, as `dao-host eval --json` prints them.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct Evaluation {
+    /// `"f32"` or `"f64"`: the arithmetic used (the numbers are converted to `f64` exactly).
+    pub precision: &'static str,
+    /// `J = trace_term + effort_term`.
+    pub cost: f64,
+    /// `trace(T P_F)`.
+    pub trace_term: f64,
+    /// The vehicles' control effort, `sum 1/2 u^T Qu u`.
+    pub effort_term: f64,
+    /// `dJ/du`, `gradient[i][k][c]`, in the controls-file shape.
+    pub gradient: ControlTable,
+}
+
+impl Evaluation {
+    /// Euclidean norm of the gradient.
+    pub fn gradient_norm(&self) -> f64 {
+        self.gradient.iter().flatten().flatten().map(|g| g * g).sum::<f64>().sqrt()
+    }
+
+    /// Largest absolute gradient component.
+    pub fn gradient_max(&self) -> f64 {
+        self.gradient.iter().flatten().flatten().fold(0.0, |m, g| m.max(g.abs()))
+    }
+}

@@ -1,0 +1,135 @@
+//! The host side of the scenario format: JSON text, postcard bytes, and validation through the
+//! device's own decoder.
+//!
+//! The host works with [`HostScenario`], dao-core's [`Scenario`] with [`FloatVec`] arrays. Its
+//! JSON form is the same structure (documented field by field in `docs/scenario.md`); its
+//! postcard form is exactly what a vehicle receives. Every scenario the host reads, whatever
+//! its file format, is turned into postcard bytes and checked with
+//! [`dao_core::scenario::load`], so the host accepts a scenario exactly when a vehicle would
+//! (up to the host's larger capacities, [`crate::capacity`]).
+//!
+//! Reading JSON is strict: the `version` is checked before anything else (so a newer file is
+//! reported as such instead of as a confusing parse error), a member the format does not know is
+//! an error (a misspelt `"betta"` is not silently ignored), and every parse error names the
+//! member path and serde_json's line and column.
+
+use std::path::Path;
+
+use dao_core::scenario::{FORMAT_VERSION, Scenario};
+
+use crate::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::error::{Error, InFile, Result};
+use crate::float_vec::FloatVec;
+use crate::io::{self, Format};
+use crate::json_text;
+
+/// A scenario as the host holds it: owned arrays.
+pub type HostScenario = Scenario<FloatVec>;
+
+/// Parses the JSON form. The error message names the member path and the line and column, for
+/// example `vehicles[0].sensor.camera.beta: invalid type: string "x", expected f64 at line 40
+/// column 19`.
+pub fn from_json(text: &str) -> std::result::Result<HostScenario, String> {
+    check_json_version(text)?;
+    let mut unknown: Option<String> = None;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let mut note = |path: serde_ignored::Path<'_>| {
+        if unknown.is_none() {
+            unknown = Some(member_path(&path));
+        }
+    };
+    let scenario: HostScenario =
+        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note)).map_err(|e| {
+            let path = e.path().to_string();
+            if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
+        })?;
+    de.end().map_err(|e| e.to_string())?;
+    if let Some(path) = unknown {
+        return Err(format!("{path}: unknown member (not part of scenario format version {FORMAT_VERSION})"));
+    }
+    Ok(scenario)
+}
+
+/// Checks the `version` member of a JSON scenario before the rest is parsed.
+fn check_json_version(text: &str) -> std::result::Result<(), String> {
+    #[derive(serde::Deserialize)]
+    struct Probe {
+        version: Option<u64>,
+    }
+    let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+        let path = e.path().to_string();
+        if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
+    })?;
+    match probe.version {
+        Some(v) if v != u64::from(FORMAT_VERSION) => Err(format!(
+            "version: scenario format version {v} is not supported (this build reads version {FORMAT_VERSION})"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// A serde_ignored path as the error messages write member paths: `vehicles[0].sensor.camera`.
+fn member_path(path: &serde_ignored::Path<'_>) -> String {
+    use serde_ignored::Path as P;
+    match path {
+        P::Root => String::new(),
+        P::Seq { parent, index } => format!("{}[{index}]", member_path(parent)),
+        P::Map { parent, key } => {
+            let p = member_path(parent);
+            if p.is_empty() { key.clone() } else { format!("{p}.{key}") }
+        }
+        P::Some { parent } | P::NewtypeStruct { parent } | P::NewtypeVariant { parent } => member_path(parent),
+    }
+}
+
+/// The JSON form, in dao-host's layout (see [`crate::json_text`]).
+pub fn to_json(scenario: &HostScenario) -> Result<String> {
+    json_text::to_text(scenario)
+}
+
+/// The postcard form: the wire bytes a vehicle receives, led by the format version.
+pub fn to_postcard(scenario: &HostScenario) -> Result<Vec<u8>> {
+    postcard::to_stdvec(scenario).map_err(|e| Error::internal(format_args!("postcard encoding: {e}")))
+}
+
+/// Decodes and validates `bytes` exactly as a vehicle does ([`dao_core::scenario::load`], in
+/// `f64`, with the host's capacities).
+pub fn validate(bytes: &[u8]) -> dao_core::Result<()> {
+    let mut controls = Box::new(HostControls::<f64>::empty());
+    dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(bytes, &mut controls).map(|_| ())
+}
+
+/// The owned scenario of validated postcard `bytes`.
+pub fn from_postcard(bytes: &[u8]) -> dao_core::Result<HostScenario> {
+    validate(bytes)?;
+    postcard::from_bytes(bytes).map_err(|_| dao_core::Error::Decode { reason: "malformed scenario bytes" })
+}
+
+/// Reads the scenario file `path` (postcard if it ends in `.dao`, JSON otherwise) and returns
+/// its validated postcard bytes. Errors name the file.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    read_as(path, Format::of_path(path))
+}
+
+/// Reads the scenario file `path` in the given format and returns its validated postcard bytes.
+pub fn read_as(path: &Path, format: Format) -> Result<Vec<u8>> {
+    let label = path.display();
+    let bytes = match format {
+        Format::Postcard => io::read_bytes(path)?,
+        Format::Json => {
+            let text = io::read_text(path)?;
+            let scenario = from_json(&text).in_file(&label)?;
+            to_postcard(&scenario)?
+        }
+    };
+    validate(&bytes).in_file(&label)?;
+    Ok(bytes)
+}
+
+/// Encodes a scenario built on the host into validated postcard bytes; `source` names it in
+/// errors (for example `preset paper`).
+pub fn encode_checked(scenario: &HostScenario, source: &str) -> Result<Vec<u8>> {
+    let bytes = to_postcard(scenario)?;
+    validate(&bytes).map_err(|e| Error::input(source, e))?;
+    Ok(bytes)
+}
