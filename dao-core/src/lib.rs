@@ -21,7 +21,9 @@
 //! - [`workspace`]: the storage one evaluation needs, and the evaluation itself: rollout, sweep,
 //!   vehicle adjoint.
 //! - [`preset`]: the paper's example, ready made.
-//! - [`optimize`]: optimisers over the controls.
+//! - [`optimize`]: optimisers over any fixed-size vector (L-BFGS, conjugate gradient, steepest
+//!   descent) with a strong-Wolfe line search, box bounds, stopping rules and a budget hook.
+//! - [`plan`]: the planner, the paper's algorithm: evaluate, adjoint, gradient, step, repeat.
 //! - [`scenario`]: the postcard wire format, its version and its validation into a problem.
 //! - [`error`]: the error enum.
 //!
@@ -38,6 +40,7 @@ pub mod error;
 pub mod field;
 pub mod grid;
 pub mod optimize;
+pub mod plan;
 pub mod preset;
 pub mod problem;
 pub mod real;

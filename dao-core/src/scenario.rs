@@ -18,6 +18,10 @@
 //! example `vehicles[1].sensor.beta: must be > 0, got -0.1`) and builds the [`Problem`], the
 //! initial [`Controls`] and the actuator limits in one call.
 
+// Wire enums hold fixed-capacity lists (nothing can be boxed without a heap), so some variants
+// are much larger than others by design.
+#![allow(clippy::large_enum_variant)]
+
 use core::fmt;
 
 use heapless::Vec;

@@ -1,3 +1,18 @@
 //! dao-host as a library: the pieces the `dao-host` binary and the integration tests share.
 
+pub mod parallel;
 pub mod reference;
+pub mod capacity;
+pub mod cli;
+pub mod commands;
+pub mod controls_file;
+pub mod error;
+pub mod evaluator;
+pub mod float_vec;
+pub mod gradcheck;
+pub mod io;
+pub mod json_text;
+pub mod plan;
+pub mod preset;
+pub mod scenario;
+pub mod stack;

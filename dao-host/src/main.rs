@@ -1,5 +1,40 @@
-//! dao-host: the command-line harness around dao-core (filled by later issues).
+//! `dao-host`: the command line around dao-core (see `dao_host::cli` for the commands and
+//! `dao_host::error` for the exit codes).
+//!
+//! The command runs on a thread with a large stack ([`dao_host::stack`]). Every failure is one
+//! line on stderr, `dao-host: <file>: <what is wrong>`, and an exit code: 0 success, 1 a check
+//! failed, 2 bad input or usage (clap's own usage errors included).
 
-fn main() {
-    println!("dao-host {}: the command line arrives with the scenario issue", env!("CARGO_PKG_VERSION"));
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::Parser;
+use dao_host::cli::Cli;
+use dao_host::error::{EXIT_INTERNAL, Error};
+use dao_host::stack::{self, Failure};
+
+fn main() -> ExitCode {
+    // A panic would be a bug; keep even that to one line, without a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let _ = writeln!(std::io::stderr(), "dao-host: {}", Error::internal(info.to_string().replace('\n', " ")));
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    match stack::on_large_stack(|| dao_host::commands::run(&cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            let _ = writeln!(std::io::stderr(), "dao-host: {e}");
+            ExitCode::from(e.exit_code())
+        }
+        Err(Failure::Panicked) => ExitCode::from(EXIT_INTERNAL),
+        Err(Failure::Spawn(e)) => {
+            let _ = writeln!(std::io::stderr(), "dao-host: {}", Error::internal(format_args!("cannot start a thread: {e}")));
+            ExitCode::from(EXIT_INTERNAL)
+        }
+    }
 }

@@ -8,7 +8,7 @@
 
 use dao_core::controls::Controls;
 use dao_core::field::MAX_BUMPS;
-use dao_core::preset::{ARC_PUSH, PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
+use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
 use dao_core::scenario::{
     BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, GridSpec, HorizonSpec, OptimizerSpec, SensorSpec,
     VehicleSpec, WIRE_VEHICLES,
@@ -107,6 +107,7 @@ fn paper_bumps() -> Result<heapless::Vec<BumpSpec, MAX_BUMPS>, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dao_core::preset::ARC_PUSH;
 
     #[test]
     fn arc_controls_have_the_documented_magnitude_and_mirror() {

@@ -10,13 +10,23 @@ use std::thread;
 /// Stack size of the worker thread: address space reserved, touched only as used.
 pub const STACK_BYTES: usize = 512 << 20;
 
+/// Why [`on_large_stack`] returned no result.
+#[derive(Debug)]
+pub enum Failure {
+    /// The thread could not be started.
+    Spawn(std::io::Error),
+    /// The work panicked (the panic hook has reported it).
+    Panicked,
+}
+
 /// Runs `work` on a scoped thread with a [`STACK_BYTES`] stack and returns its result.
-///
-/// Returns `None` if the thread cannot be started or `work` panicked (the panic message has
-/// then already been printed by the panic hook).
-pub fn on_large_stack<R: Send>(work: impl FnOnce() -> R + Send) -> Option<R> {
+pub fn on_large_stack<R: Send>(work: impl FnOnce() -> R + Send) -> Result<R, Failure> {
     thread::scope(|scope| {
-        let handle = thread::Builder::new().name("dao-host".into()).stack_size(STACK_BYTES).spawn_scoped(scope, work);
-        handle.ok()?.join().ok()
+        let handle = thread::Builder::new()
+            .name("dao-host".into())
+            .stack_size(STACK_BYTES)
+            .spawn_scoped(scope, work)
+            .map_err(Failure::Spawn)?;
+        handle.join().map_err(|_| Failure::Panicked)
     })
 }

@@ -1,0 +1,145 @@
+//! The on-board planner: the paper's algorithm run to a plan.
+//!
+//! The paper's steps 1 to 5 (propagate the vehicles and the covariance, run the adjoint, form
+//! `dJ/du`, step with a line search, repeat) are [`Planner::plan`]: a [`Workspace`] evaluates
+//! `J` and its gradient ([`DaoObjective`]), an [`Optimizer`] (L-BFGS by default) improves the
+//! controls inside the actuator limits, and the caller's [`Budget`] can stop it at a deadline of
+//! its own clock. Everything lives in one struct with a `const fn` constructor, so a vehicle can
+//! keep its planner in a `static`.
+//!
+//! Memory, with `C = size_of::<Controls<T, NV, NK>>()`:
+//!
+//! ```text
+//! size_of::<Planner<T, NV, NK, B, M>>() = size_of::<Workspace<T, NV, NK, B>>()
+//!                                       + size_of::<Optimizer<Controls<T, NV, NK>, M>>()
+//!                                       + 2 * C                  // lower and upper bounds
+//! size_of::<Optimizer<..>>() = (6 + 2M) * C + (2M + 33) * size_of::<T>() + 2 * size_of::<usize>()
+//! ```
+//!
+//! (rounded up to alignment; pinned by a test). The optimiser's part grows with history length
+//! x vehicles x steps x control size. For the paper example in `f32` (`NV = 2`, `NK = 300`, so
+//! `C = 4,816` bytes) with `M = 8` and `B = 1`: 33,608 + 106,168 + 9,632 = 149,408 bytes.
+
+use crate::controls::Controls;
+use crate::error::Result;
+use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Vector};
+use crate::problem::Problem;
+use crate::sweep::Maps;
+use crate::vehicle::CONTROL_CAP;
+use crate::workspace::{Cost, Workspace};
+use crate::Real;
+
+/// The DAO cost `J(u)` of one problem as an [`Objective`] over the controls.
+pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
+    /// The problem.
+    pub problem: &'p Problem<'a, T, NV, NC>,
+    /// Where evaluations run.
+    pub workspace: &'w mut Workspace<T, NV, NK, B>,
+}
+
+impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Objective<Controls<T, NV, NK>>
+    for DaoObjective<'_, '_, '_, T, NV, NC, NK, B>
+{
+    fn evaluate(&mut self, x: &Controls<T, NV, NK>, grad: &mut Controls<T, NV, NK>) -> Result<T> {
+        Ok(self.workspace.gradient(self.problem, x, grad, Maps::default())?.total)
+    }
+}
+
+/// What a planning run produced (the plan itself is [`Planner::best`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome<T, const H: usize> {
+    /// The optimiser's report: status, iterations, evaluations, `J` history.
+    pub report: Report<T, H>,
+    /// `J` and its parts at the initial controls.
+    pub initial: Cost<T>,
+    /// `J` and its parts at the best plan (never above `initial.total`).
+    pub cost: Cost<T>,
+}
+
+/// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and an L-BFGS
+/// history of `M` pairs.
+pub struct Planner<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> {
+    workspace: Workspace<T, NV, NK, B>,
+    optimizer: Optimizer<Controls<T, NV, NK>, M>,
+    lower: Controls<T, NV, NK>,
+    upper: Controls<T, NV, NK>,
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Planner<T, NV, NK, B, M> {
+    /// Empty storage. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self {
+            workspace: Workspace::new(),
+            optimizer: Optimizer::new(),
+            lower: Controls::empty(),
+            upper: Controls::empty(),
+        }
+    }
+
+    /// Plans `problem` from `initial` within the per-vehicle actuator limits `limits`
+    /// (`|u_c| <= limits[i][c]`; `None` or a missing entry leaves a vehicle unbounded), until a
+    /// stopping rule of `settings` or the `budget` ends the run. The best plan is then
+    /// [`Self::best`]; `observer` sees every iteration.
+    pub fn plan<const NC: usize, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        initial: &Controls<T, NV, NK>,
+        limits: &[Option<[T; CONTROL_CAP]>],
+        settings: &Settings<T>,
+        budget: &mut Bu,
+        observer: &mut Ob,
+    ) -> Result<Outcome<T, H>> {
+        let start = self.workspace.evaluate(problem, initial, Maps::default())?;
+        let bounded = self.set_bounds(initial, limits);
+        let bounds = if bounded { Some((&self.lower, &self.upper)) } else { None };
+        let mut objective = DaoObjective { problem, workspace: &mut self.workspace };
+        let report = self.optimizer.minimize(&mut objective, initial, bounds, settings, budget, observer)?;
+        let cost = self.workspace.evaluate(problem, self.optimizer.best(), Maps::default())?;
+        Ok(Outcome { report, initial: start, cost })
+    }
+
+    /// Fills the bound vectors from the limits; false when no vehicle is limited.
+    fn set_bounds(&mut self, shape: &Controls<T, NV, NK>, limits: &[Option<[T; CONTROL_CAP]>]) -> bool {
+        self.lower.copy_from(shape);
+        self.upper.copy_from(shape);
+        let mut any = false;
+        for v in 0..shape.vehicles() {
+            let limit = limits.get(v).copied().flatten();
+            any |= limit.is_some();
+            let (lo, hi) = match limit {
+                Some(l) => (l.map(|x| -x), l),
+                None => ([T::min_value().unwrap_or(T::ZERO); CONTROL_CAP], [T::max_value().unwrap_or(T::ZERO); CONTROL_CAP]),
+            };
+            self.lower.vehicle_mut(v).fill(lo);
+            self.upper.vehicle_mut(v).fill(hi);
+        }
+        any
+    }
+
+    /// The best plan of the last run.
+    pub fn best(&self) -> &Controls<T, NV, NK> {
+        self.optimizer.best()
+    }
+
+    /// The workspace, holding the rollout of the last evaluation (after [`Self::plan`], that of
+    /// the best plan: its positions are the plan's waypoints).
+    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
+        &self.workspace
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_follows_the_documented_formula() {
+        let c = core::mem::size_of::<Controls<f32, 2, 300>>();
+        assert_eq!(c, 4_816);
+        let optimizer = (6 + 2 * 8) * c + (2 * 8 + 33) * 4 + 2 * core::mem::size_of::<usize>();
+        assert_eq!(core::mem::size_of::<Optimizer<Controls<f32, 2, 300>, 8>>(), optimizer.next_multiple_of(8));
+        let planner = core::mem::size_of::<Planner<f32, 2, 300, 1, 8>>();
+        assert_eq!(planner, 33_608 + optimizer.next_multiple_of(8) + 2 * c);
+        assert_eq!(planner, 149_408);
+    }
+}

@@ -1,0 +1,208 @@
+//! Evaluating `J` and its gradient on several threads, with AVX2 where the processor has it,
+//! giving the same bits as the core's sequential evaluation.
+//!
+//! The grid is cut into the core's fixed bands of [`BAND_CELLS`] cells. Each thread sweeps the
+//! bands `t, t + n, t + 2n, ...` with its own [`Sweep`] scratch and keeps one [`Partial`] per
+//! band; the partials are then added in band order, exactly as
+//! [`Workspace::gradient`](dao_core::workspace::Workspace::gradient) adds them, so the result
+//! does not depend on the thread count. The per-band work runs in a function compiled for
+//! AVX2 when the processor reports it at run time: with the same lane count `LANES` every lane
+//! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
+//! an add on its own), so AVX2 changes the speed, not the bits.
+
+use dao_core::controls::Controls;
+use dao_core::problem::Problem;
+use dao_core::sweep::{Maps, Partial, Sweep, BAND_CELLS};
+use dao_core::workspace::{Cost, Workspace};
+use dao_core::{Real, Result};
+
+/// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
+/// adjoint, one sweep scratch per thread, one partial per band.
+pub struct Parallel<T: Real, const NV: usize, const NK: usize, const LANES: usize> {
+    workspace: Box<Workspace<T, NV, NK, LANES>>,
+    sweeps: Vec<Box<Sweep<T, NV, NK, LANES>>>,
+    partials: Vec<Box<Partial<T, NV, NK>>>,
+    total: Box<Partial<T, NV, NK>>,
+    avx2: bool,
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, NV, NK, LANES> {
+    /// Storage for `threads >= 1` threads (0 is taken as 1).
+    pub fn new(threads: usize) -> Self {
+        let threads = threads.max(1);
+        Self {
+            workspace: boxed(Workspace::new),
+            sweeps: (0..threads).map(|_| boxed(Sweep::new)).collect(),
+            partials: Vec::new(),
+            total: boxed(Partial::new),
+            avx2: detect_avx2(),
+        }
+    }
+
+    /// Number of threads used.
+    pub fn threads(&self) -> usize {
+        self.sweeps.len()
+    }
+
+    /// Whether the band sweeps run the AVX2 build.
+    pub fn uses_avx2(&self) -> bool {
+        self.avx2
+    }
+
+    /// Forces the portable (baseline) build of the band sweep, for comparisons.
+    pub fn set_avx2(&mut self, on: bool) {
+        self.avx2 = on && detect_avx2();
+    }
+
+    /// The workspace of the last evaluation (its rollout: positions and states).
+    pub fn workspace(&self) -> &Workspace<T, NV, NK, LANES> {
+        &self.workspace
+    }
+
+    /// `J`, its parts and, if `grad` is given, `dJ/du`; fills the given per-cell maps (one entry
+    /// per cell). Same bits as the core's sequential evaluation with `LANES` lanes.
+    pub fn evaluate<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        maps: Maps<'_, T>,
+    ) -> Result<Cost<T>> {
+        let cells = problem.grid().cells();
+        for (name, m) in [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())] {
+            if let Some(m) = m
+                && m.len() != cells
+            {
+                return Err(dao_core::Error::SizeMismatch {
+                    at: dao_core::Location::field(name),
+                    expected: cells,
+                    got: m.len(),
+                });
+            }
+        }
+        self.workspace.rollout(problem, controls)?;
+        let bands = problem.grid().band_count(BAND_CELLS);
+        while self.partials.len() < bands {
+            self.partials.push(boxed(Partial::new));
+        }
+        let gradient = grad.is_some();
+        let mut forecast = split(maps.forecast, bands);
+        let mut sensitivity = split(maps.sensitivity, bands);
+        let positions = self.workspace.positions();
+        let threads = self.sweeps.len().min(bands).max(1);
+        let avx2 = self.avx2;
+        // Hand every thread its bands: band b goes to thread b % threads.
+        let mut jobs: Vec<Vec<Job<'_, T, NV, NK>>> = (0..threads).map(|_| Vec::new()).collect();
+        for (b, ((partial, f), s)) in
+            self.partials.iter_mut().take(bands).zip(forecast.iter_mut()).zip(sensitivity.iter_mut()).enumerate()
+        {
+            jobs[b % threads].push(Job { band: b, partial, forecast: f.take(), sensitivity: s.take() });
+        }
+        let run = |sweep: &mut Sweep<T, NV, NK, LANES>, jobs: Vec<Job<'_, T, NV, NK>>| -> Result<()> {
+            for job in jobs {
+                let range = problem.grid().band(job.band, BAND_CELLS);
+                let mut maps = Maps { forecast: job.forecast, sensitivity: job.sensitivity };
+                band(avx2, sweep, problem, positions, range, gradient, &mut maps, job.partial)?;
+            }
+            Ok(())
+        };
+        if threads == 1 {
+            let jobs = jobs.pop().unwrap_or_default();
+            run(&mut self.sweeps[0], jobs)?;
+        } else {
+            let results: Vec<Result<()>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = self
+                    .sweeps
+                    .iter_mut()
+                    .zip(jobs)
+                    .map(|(sweep, jobs)| {
+                        let run = &run;
+                        scope.spawn(move || run(sweep, jobs))
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or(Err(dao_core::Error::NonFiniteResult { stage: "worker thread" })))
+                    .collect()
+            });
+            results.into_iter().collect::<Result<Vec<()>>>()?;
+        }
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        self.total.clear(vehicles, steps);
+        for partial in self.partials.iter().take(bands) {
+            self.total.add(partial, vehicles, steps);
+        }
+        self.workspace.finish(problem, controls, &self.total, grad)
+    }
+}
+
+/// One band's work for a thread.
+struct Job<'a, T, const NV: usize, const NK: usize> {
+    band: usize,
+    partial: &'a mut Partial<T, NV, NK>,
+    forecast: Option<&'a mut [T]>,
+    sensitivity: Option<&'a mut [T]>,
+}
+
+/// Cuts a per-cell map into per-band pieces (`None` for every band when there is no map).
+fn split<T>(map: Option<&mut [T]>, bands: usize) -> Vec<Option<&mut [T]>> {
+    match map {
+        Some(m) => m.chunks_mut(BAND_CELLS).map(Some).collect(),
+        None => (0..bands).map(|_| None).collect(),
+    }
+}
+
+/// Builds a large value directly on the heap's behalf without a big stack temporary in
+/// optimised builds.
+fn boxed<V>(make: impl FnOnce() -> V) -> Box<V> {
+    Box::new(make())
+}
+
+/// Whether this processor runs AVX2.
+fn detect_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// One band, in the AVX2 build when `avx2` is set (and detected), else the portable build.
+#[allow(clippy::too_many_arguments)]
+fn band<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize>(
+    avx2: bool,
+    sweep: &mut Sweep<T, NV, NK, LANES>,
+    problem: &Problem<'_, T, NV, NC>,
+    positions: &dao_core::sweep::Positions<T, NV, NK>,
+    range: std::ops::Range<usize>,
+    gradient: bool,
+    maps: &mut Maps<'_, T>,
+    out: &mut Partial<T, NV, NK>,
+) -> Result<()> {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only true when the processor reported AVX2 at run time.
+        return unsafe { band_avx2(sweep, problem, positions, range, gradient, maps, out) };
+    }
+    let _ = avx2;
+    sweep.band(problem, positions, range, gradient, maps, out)
+}
+
+/// [`Sweep::band`] compiled with AVX2 enabled (the core's sweep is inlined into it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn band_avx2<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize>(
+    sweep: &mut Sweep<T, NV, NK, LANES>,
+    problem: &Problem<'_, T, NV, NC>,
+    positions: &dao_core::sweep::Positions<T, NV, NK>,
+    range: std::ops::Range<usize>,
+    gradient: bool,
+    maps: &mut Maps<'_, T>,
+    out: &mut Partial<T, NV, NK>,
+) -> Result<()> {
+    sweep.band(problem, positions, range, gradient, maps, out)
+}

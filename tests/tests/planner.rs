@@ -1,0 +1,124 @@
+//! The planner on a reduced paper preset (21 x 21 grid, K = 150, bumps prior, beta = 0.1):
+//! monotone decrease, a large improvement, budget stops that keep the best plan, determinism,
+//! actuator limits and warm starts.
+
+use dao_core::controls::{Controls, Tail};
+use dao_core::optimize::{Method, Progress, Settings, Silent, Status, Unlimited};
+use dao_core::plan::Planner;
+use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::problem::Problem;
+use dao_core::sweep::Maps;
+use dao_core::workspace::Workspace;
+
+const STEPS: usize = 150;
+type Small = Problem<'static, f64, 2, 441>;
+type SmallPlanner = Planner<f64, 2, STEPS, 4, 8>;
+
+fn setup() -> (Small, Controls<f64, 2, STEPS>) {
+    let problem = paper(Prior::Bumps, 0.1, 21, STEPS).unwrap();
+    let mut u = Controls::empty();
+    arc_controls(STEPS, &mut u).unwrap();
+    (problem, u)
+}
+
+fn settings(iterations: usize) -> Settings<f64> {
+    let mut s = Settings::default();
+    s.stopping.max_iterations = iterations;
+    s
+}
+
+#[test]
+fn lbfgs_decreases_j_monotonically_and_by_much() {
+    let (problem, u) = setup();
+    let mut planner = Box::new(SmallPlanner::new());
+    let out = planner.plan::<441, 256, _, _>(&problem, &u, &[], &settings(150), &mut Unlimited, &mut Silent).unwrap();
+    let h = &out.report.history;
+    assert!(h.len() > 10, "{} iterations", h.len());
+    for w in h.windows(2) {
+        assert!(w[1] <= w[0], "J rose from {} to {}", w[0], w[1]);
+    }
+    // L-BFGS converges (projected gradient below 1e-6) at J = 0.806 of the arc's J on this
+    // problem (41 iterations when this test was written); requiring 0.85 leaves room for
+    // harmless changes of rounding while still failing if the optimiser stalls early.
+    assert!(out.report.status.is_converged(), "{:?}", out.report.status);
+    assert!(out.cost.total < 0.85 * out.initial.total, "{} -> {}", out.initial.total, out.cost.total);
+    assert_eq!(out.cost.total, out.report.value);
+    // The reported plan is the one evaluated.
+    let mut ws = Box::new(Workspace::<f64, 2, STEPS, 4>::new());
+    let again = ws.evaluate(&problem, planner.best(), Maps::default()).unwrap();
+    assert_eq!(again.total, out.cost.total);
+    println!("J {} -> {} in {} iterations, {:?}", out.initial.total, out.cost.total, out.report.iterations, out.report.status);
+}
+
+#[test]
+fn every_method_improves_the_plan() {
+    let (problem, u) = setup();
+    for method in [Method::ConjugateGradient, Method::SteepestDescent] {
+        let mut planner = Box::new(SmallPlanner::new());
+        let mut s = settings(40);
+        s.method = method;
+        let out = planner.plan::<441, 64, _, _>(&problem, &u, &[], &s, &mut Unlimited, &mut Silent).unwrap();
+        // 40 iterations of either gets at least half of L-BFGS's decrease (0.806).
+        assert!(out.cost.total < 0.9 * out.initial.total, "{method:?}: {} -> {}", out.initial.total, out.cost.total);
+    }
+}
+
+#[test]
+fn budget_stops_early_with_the_best_plan_seen() {
+    let (problem, u) = setup();
+    let mut planner = Box::new(SmallPlanner::new());
+    let mut polls = 0;
+    let mut budget = || {
+        polls += 1;
+        polls > 12
+    };
+    let mut seen = Vec::new();
+    let mut observer = |p: &Progress<f64>| seen.push(p.value);
+    let out = planner.plan::<441, 64, _, _>(&problem, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
+    assert_eq!(out.report.status, Status::Budget);
+    assert!(out.report.evaluations <= 13);
+    let best_seen = seen.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(out.cost.total <= best_seen);
+    assert!(out.cost.total < out.initial.total);
+}
+
+#[test]
+fn two_runs_give_identical_bits() {
+    let (problem, u) = setup();
+    let run = || {
+        let mut planner = Box::new(SmallPlanner::new());
+        let out = planner.plan::<441, 64, _, _>(&problem, &u, &[], &settings(25), &mut Unlimited, &mut Silent).unwrap();
+        let bits: Vec<u64> = (0..2).flat_map(|v| planner.best().vehicle(v).to_vec()).flatten().map(f64::to_bits).collect();
+        (out.cost.total.to_bits(), bits)
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn actuator_limits_are_never_exceeded() {
+    let (problem, u) = setup();
+    let mut planner = Box::new(SmallPlanner::new());
+    let limit = 0.4;
+    let limits = [Some([limit, limit]), Some([limit, limit])];
+    let out = planner.plan::<441, 64, _, _>(&problem, &u, &limits, &settings(60), &mut Unlimited, &mut Silent).unwrap();
+    assert!(planner.best().max_abs() <= limit);
+    // Unconstrained plans push harder than 0.4 somewhere, so the limit is active.
+    let mut free = Box::new(SmallPlanner::new());
+    free.plan::<441, 64, _, _>(&problem, &u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
+    assert!(free.best().max_abs() > limit);
+    assert!(out.cost.total < out.initial.total);
+}
+
+#[test]
+fn warm_start_from_a_shifted_plan_starts_lower() {
+    let (problem, u) = setup();
+    let mut planner = Box::new(SmallPlanner::new());
+    planner.plan::<441, 64, _, _>(&problem, &u, &[], &settings(80), &mut Unlimited, &mut Silent).unwrap();
+    // Receding horizon: the vehicles have flown 5 steps of the plan; re-plan from there.
+    let mut shifted = planner.best().clone();
+    shifted.shift(5, Tail::RepeatLast);
+    let mut ws = Box::new(Workspace::<f64, 2, STEPS, 4>::new());
+    let cold = ws.evaluate(&problem, &u, Maps::default()).unwrap().total;
+    let warm = ws.evaluate(&problem, &shifted, Maps::default()).unwrap().total;
+    assert!(warm < cold, "warm start {warm} should beat the arc {cold}");
+}
