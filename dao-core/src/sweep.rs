@@ -130,6 +130,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     ///
     /// `problem` must have been checked against this sweep's capacities by the caller
     /// ([`crate::workspace::Workspace`] does so).
+    ///
+    /// Always inlined, so that a caller compiled for a wider instruction set (the host's AVX2
+    /// path) gets the whole sweep in that instruction set.
+    #[inline(always)]
     pub fn band<const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,

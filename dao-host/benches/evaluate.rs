@@ -1,5 +1,7 @@
 //! One evaluation of the paper example (101 x 101 cells, K = F = 300, two vehicles, bumps prior,
-//! beta = 0.1, arc controls) on one thread: `J` alone and `J` with its gradient, in f32 and f64.
+//! beta = 0.1, arc controls): `J` alone and `J` with its gradient, in f32 and f64, through the
+//! core's portable sequential path and through the host's dispatching path (AVX2 when present)
+//! on one and two threads.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dao_core::controls::Controls;
@@ -8,6 +10,7 @@ use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
 use dao_core::Real;
+use dao_host::parallel::Parallel;
 
 fn bench_precision<T: Real>(c: &mut Criterion) {
     let problem: Problem<'static, T, 2, 10_201> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300).expect("paper preset");
@@ -15,12 +18,21 @@ fn bench_precision<T: Real>(c: &mut Criterion) {
     let mut u = Controls::empty();
     arc_controls(300, &mut u).expect("arc controls");
     let mut g = Controls::empty();
-    c.bench_function(&format!("paper J {}", T::NAME), |b| {
-        b.iter(|| ws.evaluate(&problem, &u, Maps::default()).expect("evaluate"))
-    });
-    c.bench_function(&format!("paper J+gradient {}", T::NAME), |b| {
+    let name = T::NAME;
+    c.bench_function(&format!("{name} J core"), |b| b.iter(|| ws.evaluate(&problem, &u, Maps::default()).expect("J")));
+    c.bench_function(&format!("{name} J+gradient core"), |b| {
         b.iter(|| ws.gradient(&problem, &u, &mut g, Maps::default()).expect("gradient"))
     });
+    for threads in [1, 2] {
+        let mut par = Parallel::<T, 2, 300, 8>::new(threads);
+        let simd = if par.uses_avx2() { "avx2" } else { "baseline" };
+        c.bench_function(&format!("{name} J host {simd} {threads} thread(s)"), |b| {
+            b.iter(|| par.evaluate(&problem, &u, None, Maps::default()).expect("J"))
+        });
+        c.bench_function(&format!("{name} J+gradient host {simd} {threads} thread(s)"), |b| {
+            b.iter(|| par.evaluate(&problem, &u, Some(&mut g), Maps::default()).expect("gradient"))
+        });
+    }
 }
 
 fn benches(c: &mut Criterion) {

@@ -127,7 +127,7 @@ pub struct GradcheckArgs {
     #[arg(value_name = "SCENARIO")]
     pub scenario: PathBuf,
     /// The arithmetic of the adjoint gradient (tolerance 1e-5 in f64, 1e-3 in f32); the finite
-    /// differences are always f64, with step 1e-6 * max(1, |u|).
+    /// differences are always f64, with step 1e-4 * max(1, |u|).
     #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
     pub precision: PrecisionArg,
     /// Number of control components to check, spread evenly over vehicles, steps and

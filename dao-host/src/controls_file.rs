@@ -114,10 +114,8 @@ impl ControlShape {
 
 /// Parses a controls file (errors name the member path and serde_json's line and column).
 pub fn from_json(text: &str) -> std::result::Result<ControlsFile, String> {
-    serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
-        let path = e.path().to_string();
-        if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
-    })
+    serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+        .map_err(|e| crate::scenario::json_error(text, e))
 }
 
 /// Reads the controls file `path` and checks it against `shape`. Errors name the file.

@@ -4,7 +4,7 @@
 //! `(J(u + h e) - J(u - h e)) / (2 h)` for `N` control components spread evenly over
 //! the vehicles, steps and components (component `floor(s (D - 1) / (N - 1))`, `s = 0..N`, of
 //! the `D` components laid out vehicle by vehicle, step by step, so the first and the last are
-//! always included; the middle one when `N = 1`), with `h = 1e-6 * max(1, |u|)`.
+//! always included; the middle one when `N = 1`), with `h = 1e-4 * max(1, |u|)`.
 //!
 //! The adjoint gradient is computed in the precision asked for; the finite differences always
 //! in `f64`, at the same controls (an `f32` control is exactly an `f64` one). An `f32`
@@ -26,6 +26,14 @@
 //! |---|---|---|
 //! | f64 | `1e-5` | the differences' truncation `O(h^2)` and rounding `O(eps J / h)` are both far below it |
 //! | f32 | `1e-3` | the f32 adjoint carries f32 rounding (about `1e-5` relative on the dominant components, more on small ones) |
+//!
+//! Why `h = 1e-4`: the rounding error of `J` is not one ulp but the rounding of a sum over all
+//! cells, which changes chaotically with the controls, so the differences' rounding error is
+//! some `10 eps J / h`; the truncation error grows like `(h K / L)^2` (a control moves every
+//! later position, `K` steps, against features of size `L`). On the paper preset and smaller
+//! ones (G = 5..101, S = 4..300, beta = 0.1 and 1, all three priors) `h = 1e-4` gave worst
+//! errors of `2e-8..1.3e-7` over 60 components, against up to `4e-5` with `h = 1e-7`, up to
+//! `4e-6` with `1e-6` and up to `1e-5` with `1e-3`.
 
 use dao_core::Real;
 
@@ -49,8 +57,8 @@ impl Rule {
     /// The documented rule of `precision`.
     pub fn of(precision: Precision) -> Self {
         match precision {
-            Precision::F64 => Rule { relative_step: 1e-6, tolerance: 1e-5 },
-            Precision::F32 => Rule { relative_step: 1e-6, tolerance: 1e-3 },
+            Precision::F64 => Rule { relative_step: 1e-4, tolerance: 1e-5 },
+            Precision::F32 => Rule { relative_step: 1e-4, tolerance: 1e-3 },
         }
     }
 }

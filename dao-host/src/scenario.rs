@@ -39,11 +39,9 @@ pub fn from_json(text: &str) -> std::result::Result<HostScenario, String> {
         }
     };
     let scenario: HostScenario =
-        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note)).map_err(|e| {
-            let path = e.path().to_string();
-            if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
-        })?;
-    de.end().map_err(|e| e.to_string())?;
+        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note))
+            .map_err(|e| json_error(text, e))?;
+    de.end().map_err(|e| with_hint(text, e.to_string(), &e))?;
     if let Some(path) = unknown {
         return Err(format!("{path}: unknown member (not part of scenario format version {FORMAT_VERSION})"));
     }
@@ -56,15 +54,35 @@ fn check_json_version(text: &str) -> std::result::Result<(), String> {
     struct Probe {
         version: Option<u64>,
     }
-    let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
-        let path = e.path().to_string();
-        if path == "." { e.inner().to_string() } else { format!("{path}: {}", e.into_inner()) }
-    })?;
+    let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+        .map_err(|e| json_error(text, e))?;
     match probe.version {
         Some(v) if v != u64::from(FORMAT_VERSION) => Err(format!(
             "version: scenario format version {v} is not supported (this build reads version {FORMAT_VERSION})"
         )),
         _ => Ok(()),
+    }
+}
+
+/// A JSON error as one line: the member path (when known), serde_json's message with its line
+/// and column, and a hint for the usual mistakes.
+pub fn json_error(text: &str, e: serde_path_to_error::Error<serde_json::Error>) -> String {
+    let path = e.path().to_string();
+    let inner = e.into_inner();
+    let message = if path == "." { inner.to_string() } else { format!("{path}: {inner}") };
+    with_hint(text, message, &inner)
+}
+
+/// `message` with a hint when the error is a non-finite number.
+fn with_hint(text: &str, message: String, e: &serde_json::Error) -> String {
+    let at = text.lines().nth(e.line().saturating_sub(1)).and_then(|l| l.get(e.column().saturating_sub(1)..));
+    let non_finite = ["NaN", "nan", "Infinity", "-Infinity", "inf", "-inf"];
+    if at.is_some_and(|rest| non_finite.iter().any(|w| rest.starts_with(w))) {
+        format!("{message} (NaN and infinities are not JSON numbers; every value must be finite)")
+    } else if message.contains("number out of range") {
+        format!("{message} (every value must be a finite f64)")
+    } else {
+        message
     }
 }
 
@@ -115,9 +133,19 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 pub fn read_as(path: &Path, format: Format) -> Result<Vec<u8>> {
     let label = path.display();
     let bytes = match format {
-        Format::Postcard => io::read_bytes(path)?,
+        Format::Postcard => {
+            let bytes = io::read_bytes(path)?;
+            if bytes.trim_ascii_start().starts_with(b"{") {
+                return Err(Error::input(label, "this looks like JSON text, not a postcard scenario (see `dao-host encode`)"));
+            }
+            bytes
+        }
         Format::Json => {
-            let text = io::read_text(path)?;
+            let bytes = io::read_bytes(path)?;
+            let text = String::from_utf8(bytes).map_err(|e| {
+                let at = e.utf8_error().valid_up_to();
+                Error::input(&label, format_args!("not UTF-8 JSON text (invalid byte at offset {at}; postcard files must end in .dao)"))
+            })?;
             let scenario = from_json(&text).in_file(&label)?;
             to_postcard(&scenario)?
         }

@@ -1,0 +1,41 @@
+//! The host's threaded, AVX2-dispatched evaluation gives the same bits as the core's sequential
+//! one, for any thread count and with or without AVX2.
+
+use dao_core::controls::Controls;
+use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::problem::Problem;
+use dao_core::sweep::Maps;
+use dao_core::workspace::Workspace;
+use dao_host::parallel::Parallel;
+
+fn bits(c: &Controls<f32, 2, 120>) -> Vec<u32> {
+    (0..2).flat_map(|v| c.vehicle(v).to_vec()).flatten().map(f32::to_bits).collect()
+}
+
+#[test]
+fn thread_count_and_avx2_do_not_change_the_bits() {
+    // 41 x 41 = 1,681 cells: four bands, the last one partial.
+    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let mut u = Controls::empty();
+    arc_controls(120, &mut u).unwrap();
+    let mut g_seq = Controls::empty();
+    let mut map_seq = vec![0.0f32; 1681];
+    let mut ws = Box::new(Workspace::<f32, 2, 120, 8>::new());
+    let maps = Maps { forecast: None, sensitivity: Some(&mut map_seq) };
+    let seq = ws.gradient(&problem, &u, &mut g_seq, maps).unwrap();
+    for threads in [1, 2, 3] {
+        for avx2 in [false, true] {
+            let mut par = Parallel::<f32, 2, 120, 8>::new(threads);
+            par.set_avx2(avx2);
+            let mut g = Controls::empty();
+            let mut map = vec![0.0f32; 1681];
+            let maps = Maps { forecast: None, sensitivity: Some(&mut map) };
+            let c = par.evaluate(&problem, &u, Some(&mut g), maps).unwrap();
+            assert_eq!(c.total.to_bits(), seq.total.to_bits(), "threads {threads}, avx2 {avx2}");
+            assert_eq!(bits(&g), bits(&g_seq), "threads {threads}, avx2 {avx2}");
+            assert!(map.iter().zip(&map_seq).all(|(a, b)| a.to_bits() == b.to_bits()));
+            let j = par.evaluate(&problem, &u, None, Maps::default()).unwrap();
+            assert_eq!(j.total.to_bits(), seq.total.to_bits());
+        }
+    }
+}
