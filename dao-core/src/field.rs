@@ -133,6 +133,33 @@ pub(crate) fn encoded(bytes: &[u8], j: usize) -> f64 {
     f64::from_le_bytes(b)
 }
 
+/// Elementwise logistic growth of the field (paper section IV-B):
+/// `f+ = a f + gamma f (1 - f / kappa)` per cell.
+///
+/// The filter is then an extended Kalman filter whose transition is the linearisation
+/// `a_{k,j} = a_j + gamma - 2 gamma f_hat_{k-1,j} / kappa`, taken along the open-loop forecast
+/// `f_hat_k` of the current estimate `f_hat_0`: that forecast is what the filter will predict
+/// before any planned measurement arrives, so it is where the covariance will actually be
+/// propagated. The diagonal sweep then uses a time-varying `a_{k,j}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Growth<'a, T> {
+    /// Growth rate per step (1 / step).
+    pub gamma: T,
+    /// Carrying capacity (field units, `> 0`).
+    pub kappa: T,
+    /// The current estimate `f_hat_0` per cell (field units).
+    pub estimate: CellValue<'a, T>,
+}
+
+impl<T: Real> Growth<'_, T> {
+    /// Checks the growth model for a grid of `cells` cells.
+    pub(crate) fn validate(&self, cells: usize) -> Result<()> {
+        finite(Location::field("field.growth.gamma"), self.gamma)?;
+        positive(Location::field("field.growth.kappa"), self.kappa)?;
+        self.estimate.validate("field.growth.estimate", Sign::Any, cells)
+    }
+}
+
 /// The four per-cell quantities of the diagonal field model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field<'a, T> {

@@ -13,8 +13,9 @@
 //! - [`real`]: the scalar trait, implemented for `f32` and `f64`.
 //! - [`grid`]: where each cell sits; its cell capacity is a const generic.
 //! - [`field`]: the per-cell diagonal model `a, w, p0, t` (uniform, bumps or lent arrays).
-//! - [`sensor`]: sensor noise models.
-//! - [`vehicle`]: dynamics, start and control cost of each vehicle.
+//! - [`sensor`]: sensor noise models (camera, probe), measurement schedules, fixed sensors.
+//! - [`vehicle`]: dynamics (linear, unicycle), start, schedule and costs of each vehicle.
+//! - [`cost`]: running and terminal penalties on the vehicles' states.
 //! - [`problem`]: a validated problem: grid, field, horizon and fleet.
 //! - [`controls`]: fixed-capacity storage for controls and their gradients.
 //! - [`sweep`]: the cell-major forward and adjoint passes over bands of cells, the hot loop.
@@ -36,6 +37,7 @@
 #![deny(missing_docs)]
 
 pub mod controls;
+pub mod cost;
 pub mod error;
 pub mod field;
 pub mod grid;

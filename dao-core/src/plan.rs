@@ -18,7 +18,7 @@
 //!
 //! (rounded up to alignment; pinned by a test). The optimiser's part grows with history length
 //! x vehicles x steps x control size. For the paper example in `f32` (`NV = 2`, `NK = 300`, so
-//! `C = 4,816` bytes) with `M = 8` and `B = 1`: 33,608 + 106,168 + 9,632 = 149,408 bytes.
+//! `C = 4,816` bytes) with `M = 8` and `B = 1`: 34,808 + 106,168 + 9,632 = 150,608 bytes.
 
 use crate::controls::Controls;
 use crate::error::Result;
@@ -139,7 +139,7 @@ mod tests {
         let optimizer = (6 + 2 * 8) * c + (2 * 8 + 33) * 4 + 2 * core::mem::size_of::<usize>();
         assert_eq!(core::mem::size_of::<Optimizer<Controls<f32, 2, 300>, 8>>(), optimizer.next_multiple_of(8));
         let planner = core::mem::size_of::<Planner<f32, 2, 300, 1, 8>>();
-        assert_eq!(planner, 33_608 + optimizer.next_multiple_of(8) + 2 * c);
-        assert_eq!(planner, 149_408);
+        assert_eq!(planner, 34_808 + optimizer.next_multiple_of(8) + 2 * c);
+        assert_eq!(planner, 150_608);
     }
 }

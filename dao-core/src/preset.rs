@@ -72,7 +72,7 @@ pub fn paper<T: Real, const NV: usize, const NC: usize>(
     let vehicle = Vehicle::new(dynamics, Sensor::camera(beta, T::of_f64(PAPER_EPS)), State::zeros(), T::ONE);
     let mut fleet = Vec::new();
     for _ in 0..2 {
-        fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: NV })?;
+        fleet.push(vehicle.clone()).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: NV })?;
     }
     Problem::new(g, field, steps, steps, fleet)
 }

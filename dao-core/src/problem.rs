@@ -9,8 +9,9 @@ use heapless::Vec;
 
 use crate::Real;
 use crate::error::{Error, Location, Result};
-use crate::field::Field;
+use crate::field::{Field, Growth};
 use crate::grid::Grid;
+use crate::sensor::FixedSensor;
 use crate::vehicle::Vehicle;
 
 /// A checked problem with at most `NV` vehicles on a grid of at most `NC` cells; per-cell arrays
@@ -22,7 +23,12 @@ pub struct Problem<'a, T: Real, const NV: usize, const NC: usize> {
     steps: usize,
     forecast: usize,
     fleet: Vec<Vehicle<T>, NV>,
+    fixed: Vec<FixedSensor<T>, MAX_FIXED>,
+    growth: Option<Growth<'a, T>>,
 }
+
+/// Most fixed (routine) sensors a problem holds.
+pub const MAX_FIXED: usize = 8;
 
 impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
@@ -44,7 +50,34 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
         for (i, v) in fleet.iter().enumerate() {
             v.validate(i)?;
         }
-        Ok(Self { grid, field, steps, forecast, fleet })
+        Ok(Self { grid, field, steps, forecast, fleet, fixed: Vec::new(), growth: None })
+    }
+
+    /// The same problem with routine sensors at fixed positions (paper section IV-D).
+    pub fn with_fixed_sensors(mut self, fixed: Vec<FixedSensor<T>, MAX_FIXED>) -> Result<Self> {
+        for (i, f) in fixed.iter().enumerate() {
+            f.validate(i)?;
+        }
+        self.fixed = fixed;
+        Ok(self)
+    }
+
+    /// The same problem with a field that grows logistically (paper section IV-B); see
+    /// [`Growth`].
+    pub fn with_growth(mut self, growth: Growth<'a, T>) -> Result<Self> {
+        growth.validate(self.grid.cells())?;
+        self.growth = Some(growth);
+        Ok(self)
+    }
+
+    /// The routine sensors.
+    pub fn fixed_sensors(&self) -> &[FixedSensor<T>] {
+        &self.fixed
+    }
+
+    /// The field's logistic growth, if any.
+    pub fn growth(&self) -> Option<&Growth<'a, T>> {
+        self.growth.as_ref()
     }
 
     /// The grid.

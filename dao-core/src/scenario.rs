@@ -34,8 +34,13 @@ use crate::error::{finite, fits, positive, Error, Location, Result};
 use crate::field::{self, Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
 use crate::problem::Problem;
-use crate::sensor::Sensor;
-use crate::vehicle::{Control, ControlWeight, Dynamics, Linear, State, Vehicle, CONTROL_CAP, STATE_CAP};
+use crate::cost::{Penalties, Running, Terminal, MAX_RUNNING, MAX_TERMINAL};
+use crate::field::Growth;
+use crate::problem::MAX_FIXED;
+use crate::sensor::{FixedSensor, Schedule, Sensor, MAX_SCHEDULE_STEPS};
+use crate::vehicle::{
+    Control, ControlWeight, Dynamics, Linear, State, Unicycle, Vehicle, CONTROL_CAP, STATE_CAP,
+};
 use crate::Real;
 
 /// The wire format version this build writes and reads.
@@ -57,8 +62,116 @@ pub struct Scenario<A> {
     pub horizon: HorizonSpec,
     /// The fleet, at most [`WIRE_VEHICLES`].
     pub vehicles: Vec<VehicleSpec<A>, WIRE_VEHICLES>,
+    /// Routine sensors at fixed positions, at most [`MAX_FIXED`].
+    #[serde(default)]
+    pub fixed_sensors: Vec<FixedSensorSpec, MAX_FIXED>,
     /// How to optimise.
     pub optimizer: OptimizerSpec,
+}
+
+/// A routine sensor (buoy, station): position, noise model and schedule; no controls.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FixedSensorSpec {
+    /// Position (length units).
+    pub position: [f64; 2],
+    /// Noise model.
+    pub sensor: SensorSpec,
+    /// When it measures.
+    #[serde(default)]
+    pub schedule: ScheduleSpec,
+}
+
+/// When a sensor measures (steps `1..=K`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScheduleSpec {
+    /// Every `period >= 1` steps, at the steps `k` with `k % period == offset % period`.
+    Every {
+        /// Interval in steps (1: every step).
+        period: u16,
+        /// Phase.
+        offset: u16,
+    },
+    /// At the listed steps, at most [`MAX_SCHEDULE_STEPS`].
+    Steps(Vec<u16, MAX_SCHEDULE_STEPS>),
+}
+
+impl Default for ScheduleSpec {
+    fn default() -> Self {
+        ScheduleSpec::Every { period: 1, offset: 0 }
+    }
+}
+
+impl ScheduleSpec {
+    fn schedule(&self) -> Schedule {
+        match self {
+            ScheduleSpec::Every { period, offset } => Schedule::Every { period: *period, offset: *offset },
+            ScheduleSpec::Steps(list) => Schedule::Steps(list.clone()),
+        }
+    }
+}
+
+/// Running and terminal penalties of a vehicle (see [`crate::cost`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PenaltiesSpec {
+    /// Charged at steps `0..K-1`, at most [`MAX_RUNNING`].
+    #[serde(default)]
+    pub running: Vec<RunningSpec, MAX_RUNNING>,
+    /// Charged at step `K`, at most [`MAX_TERMINAL`].
+    #[serde(default)]
+    pub terminal: Vec<TerminalSpec, MAX_TERMINAL>,
+}
+
+/// A running penalty on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunningSpec {
+    /// `1/2 sum_c weights_c (q_c - reference_c)^2` (`state_dim` entries each, weights `>= 0`).
+    Quadratic {
+        /// Per-component weights.
+        weights: Vec<f64, STATE_CAP>,
+        /// Reference state.
+        reference: Vec<f64, STATE_CAP>,
+    },
+    /// `weight/2 * (distance outside [min, max])^2` per axis.
+    KeepIn {
+        /// Lower-left corner.
+        min: [f64; 2],
+        /// Upper-right corner.
+        max: [f64; 2],
+        /// Weight `>= 0`.
+        weight: f64,
+    },
+}
+
+/// A terminal penalty on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerminalSpec {
+    /// `weight/2 * |position(q_K) - point|^2`.
+    ReturnTo {
+        /// Where to end.
+        point: [f64; 2],
+        /// Weight `>= 0`.
+        weight: f64,
+    },
+}
+
+/// The default of [`FieldSpec::growth`] (a function, so that serde asks nothing of `A`).
+fn no_growth<A>() -> Option<GrowthSpec<A>> {
+    None
+}
+
+/// Logistic growth of the field, `f+ = a f + gamma f (1 - f / kappa)` (see
+/// [`crate::field::Growth`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GrowthSpec<A> {
+    /// Growth rate per step.
+    pub gamma: f64,
+    /// Carrying capacity (`> 0`).
+    pub kappa: f64,
+    /// The current estimate `f_hat_0` per cell.
+    pub estimate: CellSpec<A>,
 }
 
 /// Grid geometry: `nx x ny` cells, cell `(0, 0)` at `origin`, neighbours `spacing` apart.
@@ -85,6 +198,9 @@ pub struct FieldSpec<A> {
     pub p0: CellSpec<A>,
     /// Target weights (`>= 0`).
     pub t: CellSpec<A>,
+    /// Logistic growth; absent for the linear field `f+ = a f`.
+    #[serde(default = "no_growth")]
+    pub growth: Option<GrowthSpec<A>>,
 }
 
 /// A per-cell quantity on the wire.
@@ -139,6 +255,12 @@ pub struct VehicleSpec<A> {
     pub control_limits: Option<Vec<f64, CONTROL_CAP>>,
     /// Initial controls, `steps x control_dim` values, step-major; empty means all zero.
     pub controls: A,
+    /// When its sensor measures (default: every step).
+    #[serde(default)]
+    pub schedule: ScheduleSpec,
+    /// Penalties on its state (default: none).
+    #[serde(default)]
+    pub penalties: PenaltiesSpec,
 }
 
 /// A vehicle's dynamics on the wire.
@@ -164,6 +286,12 @@ pub enum DynamicsSpec {
         /// Indices of the state components that are the position `(x, y)`.
         position: [u8; 2],
     },
+    /// The nonlinear unicycle, explicit Euler over `dt` (`> 0`): state `(x, y, heading,
+    /// speed)`, control `(acceleration, turn rate)`.
+    Unicycle {
+        /// Time step.
+        dt: f64,
+    },
 }
 
 /// A sensor on the wire.
@@ -177,6 +305,30 @@ pub enum SensorSpec {
         /// Variance regularisation at zero distance (`> 0`).
         eps: f64,
     },
+    /// A short-range probe `r = r0 exp(d^2 / (2 sigma^2))`.
+    Probe {
+        /// Variance at the sensor (`> 0`).
+        r0: f64,
+        /// Reach (length units, `> 0`).
+        sigma: f64,
+    },
+}
+
+impl SensorSpec {
+    /// The core's sensor, its parameters checked with locations based on `at`.
+    fn sensor<T: Real>(&self, at: Location) -> Result<Sensor<T>> {
+        let field = |name| Location { name, ..at };
+        Ok(match *self {
+            SensorSpec::Camera { beta, eps } => Sensor::camera(
+                T::of_f64(positive(field("sensor.beta"), beta)?),
+                T::of_f64(positive(field("sensor.eps"), eps)?),
+            ),
+            SensorSpec::Probe { r0, sigma } => Sensor::probe(
+                T::of_f64(positive(field("sensor.r0"), r0)?),
+                T::of_f64(positive(field("sensor.sigma"), sigma)?),
+            ),
+        })
+    }
 }
 
 /// The optimiser to run and when to stop.
@@ -405,7 +557,32 @@ impl<'a> Scenario<Floats<'a>> {
             fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles.len(), max: NV })?;
         }
         let h = self.horizon;
-        Problem::new(grid, field, h.steps as usize, h.forecast as usize, fleet)
+        let mut problem = Problem::new(grid, field, h.steps as usize, h.forecast as usize, fleet)?;
+        if !self.fixed_sensors.is_empty() {
+            let mut fixed = Vec::new();
+            for (i, f) in self.fixed_sensors.iter().enumerate() {
+                let at = |name| Location { vehicle: None, name, index: Some(i) };
+                let sensor = FixedSensor {
+                    position: [
+                        T::of_f64(finite(at("fixed_sensors.position"), f.position[0])?),
+                        T::of_f64(finite(at("fixed_sensors.position"), f.position[1])?),
+                    ],
+                    sensor: f.sensor.sensor(at("fixed_sensors"))?,
+                    schedule: f.schedule.schedule(),
+                };
+                fixed.push(sensor).map_err(|_| Error::Capacity { what: "fixed sensors", got: self.fixed_sensors.len(), max: MAX_FIXED })?;
+            }
+            problem = problem.with_fixed_sensors(fixed)?;
+        }
+        if let Some(g) = &f.growth {
+            let growth = Growth {
+                gamma: T::of_f64(finite(Location::field("field.growth.gamma"), g.gamma)?),
+                kappa: T::of_f64(positive(Location::field("field.growth.kappa"), g.kappa)?),
+                estimate: g.estimate.cells("field.growth.estimate")?,
+            };
+            problem = problem.with_growth(growth)?;
+        }
+        Ok(problem)
     }
 }
 
@@ -440,7 +617,11 @@ impl<A> VehicleSpec<A> {
         let dynamics = match &self.dynamics {
             DynamicsSpec::PointMass { dt } => {
                 Linear::point_mass_with_drag(T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?))
+                    .map(Dynamics::Linear)
             }
+            DynamicsSpec::Unicycle { dt } => Ok(Dynamics::Unicycle(Unicycle {
+                dt: T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?),
+            })),
             DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
                 let conv = |name: &'static str, v: &[f64], out: &mut [T]| -> Result<()> {
                     for (j, (o, x)) in out.iter_mut().zip(v).enumerate() {
@@ -455,16 +636,11 @@ impl<A> VehicleSpec<A> {
                 let fl = f.len().min(fb.len());
                 let gl = g.len().min(gb.len());
                 Linear::new(&fb[..fl], &gb[..gl], nq, nu, [position[0] as usize, position[1] as usize])
+                    .map(Dynamics::Linear)
             }
         }
         .map_err(|e| e.in_vehicle(i))?;
-        let dynamics = Dynamics::Linear(dynamics);
-        let sensor = match self.sensor {
-            SensorSpec::Camera { beta, eps } => Sensor::camera(
-                T::of_f64(positive(Location::vehicle(i, "sensor.beta"), beta)?),
-                T::of_f64(positive(Location::vehicle(i, "sensor.eps"), eps)?),
-            ),
-        };
+        let sensor = self.sensor.sensor(Location::vehicle(i, "sensor"))?;
         let (nq, nu) = (dynamics.state_dim(), dynamics.control_dim());
         let at = Location::vehicle(i, "initial");
         if self.initial.len() != nq {
@@ -482,7 +658,42 @@ impl<A> VehicleSpec<A> {
         for (c, v) in self.control_weight.iter().enumerate() {
             control_weight[(c / nu, c % nu)] = T::of_f64(finite(at.at(c), *v)?);
         }
-        Ok(Vehicle { dynamics, sensor, initial, control_weight })
+        let mut penalties = Penalties::default();
+        for (j, p) in self.penalties.running.iter().enumerate() {
+            let at = Location::vehicle(i, "penalties.running").at(j);
+            let penalty = match p {
+                RunningSpec::Quadratic { weights, reference } => {
+                    for v in [weights, reference] {
+                        if v.len() != nq {
+                            return Err(Error::SizeMismatch { at, expected: nq, got: v.len() });
+                        }
+                    }
+                    let (mut w, mut r) = (State::zeros(), State::zeros());
+                    for c in 0..nq {
+                        w[c] = T::of_f64(finite(at, weights[c])?);
+                        r[c] = T::of_f64(finite(at, reference[c])?);
+                    }
+                    Running::Quadratic { weights: w, reference: r }
+                }
+                RunningSpec::KeepIn { min, max, weight } => Running::KeepIn {
+                    min: [T::of_f64(finite(at, min[0])?), T::of_f64(finite(at, min[1])?)],
+                    max: [T::of_f64(finite(at, max[0])?), T::of_f64(finite(at, max[1])?)],
+                    weight: T::of_f64(finite(at, *weight)?),
+                },
+            };
+            penalties.running.push(penalty).map_err(|_| Error::Capacity { what: "running penalties", got: j + 1, max: MAX_RUNNING })?;
+        }
+        for (j, p) in self.penalties.terminal.iter().enumerate() {
+            let at = Location::vehicle(i, "penalties.terminal").at(j);
+            let penalty = match p {
+                TerminalSpec::ReturnTo { point, weight } => Terminal::ReturnTo {
+                    point: [T::of_f64(finite(at, point[0])?), T::of_f64(finite(at, point[1])?)],
+                    weight: T::of_f64(finite(at, *weight)?),
+                },
+            };
+            penalties.terminal.push(penalty).map_err(|_| Error::Capacity { what: "terminal penalties", got: j + 1, max: MAX_TERMINAL })?;
+        }
+        Ok(Vehicle { dynamics, sensor, initial, control_weight, schedule: self.schedule.schedule(), penalties })
     }
 }
 
@@ -539,6 +750,8 @@ mod tests {
                 control_weight: Vec::from_slice(&[1.0, 0.0, 0.0, 1.0]).unwrap(),
                 control_limits: Some(Vec::from_slice(&[1.0, 1.0]).unwrap()),
                 controls: Floats::new(controls).unwrap(),
+                schedule: ScheduleSpec::default(),
+                penalties: PenaltiesSpec::default(),
             })
             .unwrap();
         Scenario {
@@ -549,9 +762,11 @@ mod tests {
                 w: CellSpec::Bumps { base: 0.01, bumps },
                 p0: CellSpec::Explicit(Floats::new(p0).unwrap()),
                 t: CellSpec::Uniform(1.0),
+                growth: None,
             },
             horizon: HorizonSpec { steps: 2, forecast: 3 },
             vehicles,
+            fixed_sensors: Vec::new(),
             optimizer: OptimizerSpec::default(),
         }
     }

@@ -9,8 +9,10 @@
 //! The models form an enum so that a fleet can mix kinds and the hot loop stays free of dynamic
 //! dispatch.
 
+use heapless::Vec;
+
 use crate::Real;
-use crate::error::{Location, Result, positive};
+use crate::error::{Error, Location, Result, finite, positive};
 
 /// A radial sensor model: information as a function of the squared distance to the cell.
 ///
@@ -48,12 +50,37 @@ impl<T: Real> Radial<T> for Camera<T> {
     }
 }
 
+/// A short-range probe: `r = r0 * exp(d2 / (2 sigma^2))`, precise near the sensor and blind
+/// far from it. `r0` (field unit², `> 0`) is the variance at the sensor, `sigma` (length units,
+/// `> 0`) its reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Probe<T> {
+    /// Noise variance at zero distance.
+    pub r0: T,
+    /// Distance scale of the growth of the variance.
+    pub sigma: T,
+}
+
+impl<T: Real> Radial<T> for Probe<T> {
+    #[inline(always)]
+    fn information(&self, d2: T) -> T {
+        (-d2 / (T::of_f64(2.0) * self.sigma * self.sigma)).exp_libm() / self.r0
+    }
+
+    #[inline(always)]
+    fn slope(&self, phi: T, _d2: T) -> T {
+        -phi / (T::of_f64(2.0) * self.sigma * self.sigma)
+    }
+}
+
 /// A sensor model of any kind the core knows.
 #[non_exhaustive]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Sensor<T> {
     /// The paper's camera.
     Camera(Camera<T>),
+    /// A short-range probe.
+    Probe(Probe<T>),
 }
 
 impl<T: Real> Sensor<T> {
@@ -62,10 +89,16 @@ impl<T: Real> Sensor<T> {
         Sensor::Camera(Camera { beta, eps })
     }
 
+    /// A probe with variance `r0` at the sensor and reach `sigma`.
+    pub fn probe(r0: T, sigma: T) -> Self {
+        Sensor::Probe(Probe { r0, sigma })
+    }
+
     /// Information `phi = 1 / r` about a cell at squared distance `d2` (dispatching on the kind).
     pub fn information(&self, d2: T) -> T {
         match self {
             Sensor::Camera(c) => c.information(d2),
+            Sensor::Probe(p) => p.information(d2),
         }
     }
 
@@ -73,6 +106,7 @@ impl<T: Real> Sensor<T> {
     pub fn slope(&self, phi: T, d2: T) -> T {
         match self {
             Sensor::Camera(c) => c.slope(phi, d2),
+            Sensor::Probe(p) => p.slope(phi, d2),
         }
     }
 
@@ -81,15 +115,91 @@ impl<T: Real> Sensor<T> {
         T::ONE / self.information(d2)
     }
 
-    /// Checks the parameters of the sensor of vehicle `vehicle`.
-    pub(crate) fn validate(&self, vehicle: usize) -> Result<()> {
+    /// Checks the parameters; `at` names the sensor (its `name` is replaced by the parameter's).
+    pub(crate) fn validate(&self, at: Location) -> Result<()> {
+        let field = |name| Location { name, ..at };
         match self {
             Sensor::Camera(c) => {
-                positive(Location::vehicle(vehicle, "sensor.beta"), c.beta)?;
-                positive(Location::vehicle(vehicle, "sensor.eps"), c.eps)?;
+                positive(field("sensor.beta"), c.beta)?;
+                positive(field("sensor.eps"), c.eps)?;
+            }
+            Sensor::Probe(p) => {
+                positive(field("sensor.r0"), p.r0)?;
+                positive(field("sensor.sigma"), p.sigma)?;
             }
         }
         Ok(())
+    }
+}
+
+/// Most steps an explicit [`Schedule::Steps`] list holds.
+pub const MAX_SCHEDULE_STEPS: usize = 64;
+
+/// When a sensor measures. Vehicles and the field propagate every step; a sensor adds its
+/// information only at the steps of its schedule (steps `1..=K`; dao-math.md section 7).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Schedule {
+    /// At every step `k` with `k % period == offset % period` (`period >= 1`); `period = 1`
+    /// is every step, the paper's algorithm.
+    Every {
+        /// Measurement interval, in steps.
+        period: u16,
+        /// Phase of the interval.
+        offset: u16,
+    },
+    /// At the listed steps only.
+    Steps(Vec<u16, MAX_SCHEDULE_STEPS>),
+}
+
+impl Default for Schedule {
+    fn default() -> Self {
+        Schedule::Every { period: 1, offset: 0 }
+    }
+}
+
+impl Schedule {
+    /// Whether the sensor measures at step `k`.
+    #[inline]
+    pub fn active(&self, k: usize) -> bool {
+        match self {
+            Schedule::Every { period: 1, .. } => true,
+            Schedule::Every { period, offset } => {
+                let p = usize::from(*period).max(1);
+                k % p == usize::from(*offset) % p
+            }
+            Schedule::Steps(list) => list.iter().any(|s| usize::from(*s) == k),
+        }
+    }
+
+    /// Checks the schedule; `at` names it.
+    pub(crate) fn validate(&self, at: Location) -> Result<()> {
+        match self {
+            Schedule::Every { period: 0, .. } => Err(Error::Invalid { at, rule: "schedule period must be >= 1" }),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A routine sensor (buoy, station) at a fixed position: it adds information on its schedule,
+/// has no controls and no gradient (paper section IV-D).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedSensor<T> {
+    /// Position (length units).
+    pub position: [T; 2],
+    /// Its noise model.
+    pub sensor: Sensor<T>,
+    /// When it measures.
+    pub schedule: Schedule,
+}
+
+impl<T: Real> FixedSensor<T> {
+    /// Checks fixed sensor `index`.
+    pub(crate) fn validate(&self, index: usize) -> Result<()> {
+        let at = |name| Location { vehicle: None, name, index: Some(index) };
+        finite(at("fixed_sensors.position"), self.position[0])?;
+        finite(at("fixed_sensors.position"), self.position[1])?;
+        self.sensor.validate(Location { name: "fixed_sensors", ..at("fixed_sensors") })?;
+        self.schedule.validate(at("fixed_sensors.schedule"))
     }
 }
 
@@ -112,9 +222,32 @@ mod tests {
     #[test]
     fn rejects_non_positive_parameters() {
         assert_eq!(
-            Sensor::camera(-0.1f64, 0.001).validate(1),
+            Sensor::camera(-0.1f64, 0.001).validate(Location::vehicle(1, "sensor")),
             Err(Error::NotPositive { at: Location::vehicle(1, "sensor.beta"), value: -0.1 })
         );
-        assert!(Sensor::camera(0.1f64, 0.0).validate(0).is_err());
+        assert!(Sensor::camera(0.1f64, 0.0).validate(Location::vehicle(0, "sensor")).is_err());
+        assert!(Sensor::probe(0.1f64, -1.0).validate(Location::vehicle(0, "sensor")).is_err());
+    }
+
+    #[test]
+    fn probe_is_precise_only_nearby_and_its_slope_matches_differences() {
+        let s = Sensor::probe(0.02f64, 3.0);
+        assert!((s.variance(0.0) - 0.02).abs() < 1e-15);
+        assert!((s.variance(18.0) - 0.02 * 1.0f64.exp()).abs() < 1e-14);
+        let (d2, h) = (5.3, 1e-6);
+        let fd = (s.information(d2 + h) - s.information(d2 - h)) / (2.0 * h);
+        let an = s.slope(s.information(d2), d2);
+        assert!((fd - an).abs() <= 1e-8 * an.abs(), "{fd} vs {an}");
+    }
+
+    #[test]
+    fn schedules_pick_their_steps() {
+        let every = Schedule::Every { period: 3, offset: 1 };
+        let on: heapless::Vec<usize, 8> = (1..=9).filter(|k| every.active(*k)).collect();
+        assert_eq!(&on[..], &[1, 4, 7]);
+        assert!((1..=9).all(|k| Schedule::default().active(k)));
+        let list = Schedule::Steps(Vec::from_slice(&[2, 5]).unwrap());
+        assert!(list.active(5) && !list.active(4));
+        assert!(Schedule::Every { period: 0, offset: 0 }.validate(Location::field("s")).is_err());
     }
 }

@@ -87,9 +87,9 @@ pub struct Maps<'m, T> {
 
 /// Scratch of the cell-major sweep for blocks of `B` cells, `NV` vehicles and `NK` steps.
 ///
-/// Memory: `size_of = (2 + 3 NV) * NK * B * size_of::<T>()`: posterior variance, inverse
-/// innovation factor and per-vehicle information for every step and lane, plus per-lane
-/// accumulators of the position sensitivities (summing them across lanes once per band instead
+/// Memory: `size_of = (3 + 3 NV) * NK * B * size_of::<T>()`: posterior variance, inverse
+/// innovation factor, transition (for a growing field) and per-vehicle information for every
+/// step and lane, plus per-lane accumulators of the position sensitivities (summing them across lanes once per band instead
 /// of once per step costs a third of the gradient's instructions). Pinned by a test. One per
 /// thread.
 #[derive(Debug, Clone)]
@@ -98,16 +98,20 @@ pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
     gain: [[T; B]; NK],
     info: [[[T; B]; NV]; NK],
     lanes: [[[[T; B]; 2]; NV]; NK],
+    trans: [[T; B]; NK],
 }
 
 /// Per-lane constants of a block of cells.
 struct Block<T, const B: usize> {
     zx: [T; B],
     zy: [T; B],
+    a: [T; B],
     a2: [T; B],
     w: [T; B],
     p0: [T; B],
     t: [T; B],
+    /// The field estimate `f_hat_0` (used only by a growing field).
+    estimate: [T; B],
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK, B> {
@@ -121,6 +125,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             gain: [[T::ZERO; B]; NK],
             info: [[[T::ZERO; B]; NV]; NK],
             lanes: [[[[T::ZERO; B]; 2]; NV]; NK],
+            trans: [[T::ZERO; B]; NK],
         }
     }
 
@@ -155,7 +160,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         while start < cells.end {
             let lanes = (cells.end - start).min(B);
             let block = Self::block(problem, start, lanes);
-            let pf = if gradient {
+            let (pf, tail) = if gradient {
                 self.forward::<true, NC>(problem, positions, &block)
             } else {
                 self.forward::<false, NC>(problem, positions, &block)
@@ -170,7 +175,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 write_lanes(m, offset, &pf, lanes);
             }
             if gradient {
-                let s0 = self.backward(problem, positions, &block);
+                let s0 = self.backward(problem, positions, &block, &tail);
                 if let Some(m) = maps.sensitivity.as_deref_mut() {
                     write_lanes(m, offset, &s0, lanes);
                 }
@@ -191,7 +196,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// constants, which contribute exactly zero.
     fn block<const NC: usize>(problem: &Problem<'_, T, NV, NC>, start: usize, lanes: usize) -> Block<T, B> {
         let z = [T::ZERO; B];
-        let mut b = Block { zx: z, zy: z, a2: z, w: z, p0: z, t: z };
+        let mut b = Block { zx: z, zy: z, a: z, a2: z, w: z, p0: z, t: z, estimate: z };
         let f = problem.field();
         for l in 0..lanes {
             let j = start + l;
@@ -199,36 +204,63 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             let a = f.a.at(j, pos);
             b.zx[l] = pos[0];
             b.zy[l] = pos[1];
+            b.a[l] = a;
             b.a2[l] = a * a;
             b.w[l] = f.w.at(j, pos);
             b.p0[l] = f.p0.at(j, pos);
             b.t[l] = f.t.at(j, pos);
+            if let Some(g) = problem.growth() {
+                b.estimate[l] = g.estimate.at(j, pos);
+            }
         }
         b
     }
 
-    /// Forward recursion of one block; returns the forecast variances `pF` per lane.
+    /// Forward recursion of one block; returns the forecast variances `pF` and the factor
+    /// `prod_{k=K+1..F} a_k^2` that carries the adjoint back from `F` to `K`, per lane.
     #[inline(always)]
     fn forward<const GRAD: bool, const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
-    ) -> [T; B] {
+    ) -> ([T; B], [T; B]) {
         let fleet = problem.fleet();
+        let growth = problem.growth().map(|g| (g.gamma, g.kappa));
+        let mut estimate = b.estimate;
+        let mut a2 = b.a2;
         let mut p = b.p0;
         for k in 0..problem.steps().min(NK) {
+            let step = k + 1;
+            if let Some((gamma, kappa)) = growth {
+                linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
+                if GRAD {
+                    self.trans[k] = a2;
+                }
+            }
             let mut rho = [T::ZERO; B];
             for (i, vehicle) in fleet.iter().enumerate().take(NV) {
-                let pos = positions[i][k];
                 let info = &mut self.info[k][i];
-                match vehicle.sensor {
-                    Sensor::Camera(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
+                if vehicle.schedule.active(step) {
+                    let pos = positions[i][k];
+                    match vehicle.sensor {
+                        Sensor::Camera(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
+                        Sensor::Probe(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
+                    }
+                } else if GRAD {
+                    *info = [T::ZERO; B];
+                }
+            }
+            let mut unused = [T::ZERO; B];
+            for fixed in problem.fixed_sensors().iter().filter(|f| f.schedule.active(step)) {
+                match fixed.sensor {
+                    Sensor::Camera(c) => add_information::<false, _, _, B>(&c, fixed.position, b, &mut rho, &mut unused),
+                    Sensor::Probe(c) => add_information::<false, _, _, B>(&c, fixed.position, b, &mut rho, &mut unused),
                 }
             }
             let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
             for l in 0..B {
-                let prior = b.a2[l] * p[l] + b.w[l];
+                let prior = a2[l] * p[l] + b.w[l];
                 let c = T::ONE / (T::ONE + prior * rho[l]);
                 p[l] = prior * c;
                 if GRAD {
@@ -237,31 +269,37 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 }
             }
         }
+        let mut tail = [T::ONE; B];
         for _ in problem.steps()..problem.forecast() {
+            if let Some((gamma, kappa)) = growth {
+                linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
+            }
             for l in 0..B {
-                p[l] = b.a2[l] * p[l] + b.w[l];
+                p[l] = a2[l] * p[l] + b.w[l];
+                tail[l] *= a2[l];
             }
         }
-        p
+        (p, tail)
     }
 
-    /// Adjoint recursion of one block after [`Self::forward`]; adds the position sensitivities
-    /// into `out` and returns `s_0 = dJ/dp0` per lane.
+    /// Adjoint recursion of one block after [`Self::forward`], from `s_K = t * tail`; adds the
+    /// position sensitivities into the lane accumulators and returns `s_0 = dJ/dp0` per lane.
     #[inline(always)]
     fn backward<const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
+        tail: &[T; B],
     ) -> [T; B] {
         let fleet = problem.fleet();
-        let mut s = b.t;
-        for _ in problem.steps()..problem.forecast() {
-            for l in 0..B {
-                s[l] *= b.a2[l];
-            }
+        let growing = problem.growth().is_some();
+        let mut s = [T::ZERO; B];
+        for l in 0..B {
+            s[l] = b.t[l] * tail[l];
         }
         for k in (0..problem.steps().min(NK)).rev() {
+            let step = k + 1;
             // g = -dJ/drho_k per lane.
             let mut g = [T::ZERO; B];
             for l in 0..B {
@@ -269,19 +307,38 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 g[l] = s[l] * post * post;
             }
             for (i, vehicle) in fleet.iter().enumerate().take(NV) {
+                if !vehicle.schedule.active(step) {
+                    continue;
+                }
                 let pos = positions[i][k];
                 let info = &self.info[k][i];
                 let acc = &mut self.lanes[k][i];
                 match vehicle.sensor {
                     Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info, acc),
+                    Sensor::Probe(c) => position_sensitivity(&c, pos, b, &g, info, acc),
                 }
             }
+            let a2 = if growing { &self.trans[k] } else { &b.a2 };
             for l in 0..B {
                 let c = self.gain[k][l];
-                s[l] = s[l] * b.a2[l] * c * c;
+                s[l] = s[l] * a2[l] * c * c;
             }
         }
         s
+    }
+}
+
+/// One step of the elementwise logistic field `f+ = a f + gamma f (1 - f / kappa)` along the
+/// open-loop forecast of the estimate: sets `a2` to the square of its linearisation
+/// `a + gamma - 2 gamma f / kappa` at the current estimate, then advances the estimate.
+#[inline(always)]
+fn linearise<T: Real, const B: usize>(estimate: &mut [T; B], a2: &mut [T; B], a: &[T; B], gamma: T, kappa: T) {
+    let two = T::of_f64(2.0);
+    for l in 0..B {
+        let f = estimate[l];
+        let lin = a[l] + gamma - two * gamma * f / kappa;
+        a2[l] = lin * lin;
+        estimate[l] = a[l] * f + gamma * f * (T::ONE - f / kappa);
     }
 }
 
@@ -372,7 +429,7 @@ mod tests {
 
     #[test]
     fn scratch_size_follows_the_formula() {
-        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (2 + 3 * 2) * 300 * 8 * 4);
-        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (2 + 3 * 3) * 12 * 8);
+        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (3 + 3 * 2) * 300 * 8 * 4);
+        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (3 + 3 * 3) * 12 * 8);
     }
 }

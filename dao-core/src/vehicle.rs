@@ -11,8 +11,9 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::Real;
+use crate::cost::Penalties;
 use crate::error::{Error, Location, Result, finite, fits, positive};
-use crate::sensor::Sensor;
+use crate::sensor::{Schedule, Sensor};
 
 /// Most state components any vehicle model has.
 pub const STATE_CAP: usize = 4;
@@ -103,12 +104,26 @@ impl<T: Real> Linear<T> {
     }
 }
 
+/// A unicycle (a boat, a fixed-wing drone at constant altitude): state `(x, y, heading, speed)`
+/// (length units, radians, length units per time unit), control `(acceleration, turn rate)`.
+///
+/// Discretised by the explicit Euler scheme over `dt`:
+/// `x+ = x + dt v cos th`, `y+ = y + dt v sin th`, `th+ = th + dt w`, `v+ = v + dt a`.
+/// It is nonlinear, so the vehicle adjoint uses its Jacobians along the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unicycle<T> {
+    /// Time step (`> 0`).
+    pub dt: T,
+}
+
 /// A vehicle's dynamics model.
 #[non_exhaustive]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Dynamics<T: Real> {
     /// Linear time-invariant dynamics.
     Linear(Linear<T>),
+    /// The nonlinear unicycle.
+    Unicycle(Unicycle<T>),
 }
 
 impl<T: Real> Dynamics<T> {
@@ -116,6 +131,7 @@ impl<T: Real> Dynamics<T> {
     pub fn state_dim(&self) -> usize {
         match self {
             Dynamics::Linear(l) => l.state_dim,
+            Dynamics::Unicycle(_) => 4,
         }
     }
 
@@ -123,6 +139,7 @@ impl<T: Real> Dynamics<T> {
     pub fn control_dim(&self) -> usize {
         match self {
             Dynamics::Linear(l) => l.control_dim,
+            Dynamics::Unicycle(_) => 2,
         }
     }
 
@@ -131,41 +148,70 @@ impl<T: Real> Dynamics<T> {
     pub fn step(&self, q: &State<T>, u: &Control<T>) -> State<T> {
         match self {
             Dynamics::Linear(l) => l.f * q + l.g * u,
+            Dynamics::Unicycle(c) => {
+                let (s, co) = q[2].sin_cos_libm();
+                State::new(q[0] + c.dt * q[3] * co, q[1] + c.dt * q[3] * s, q[2] + c.dt * u[1], q[3] + c.dt * u[0])
+            }
         }
     }
 
     /// Jacobians `(df/dq, df/du)` at `(q_k, u_k)`.
     #[inline]
-    pub fn jacobians(&self, _q: &State<T>, _u: &Control<T>) -> (StateJacobian<T>, ControlJacobian<T>) {
+    pub fn jacobians(&self, q: &State<T>, _u: &Control<T>) -> (StateJacobian<T>, ControlJacobian<T>) {
         match self {
             Dynamics::Linear(l) => (l.f, l.g),
+            Dynamics::Unicycle(c) => {
+                let (s, co) = q[2].sin_cos_libm();
+                let mut f = StateJacobian::identity();
+                f[(0, 2)] = -c.dt * q[3] * s;
+                f[(0, 3)] = c.dt * co;
+                f[(1, 2)] = c.dt * q[3] * co;
+                f[(1, 3)] = c.dt * s;
+                let mut g = ControlJacobian::zeros();
+                g[(2, 1)] = c.dt;
+                g[(3, 0)] = c.dt;
+                (f, g)
+            }
+        }
+    }
+
+    /// Index of the state components that are the position `(x, y)`.
+    #[inline]
+    fn position_index(&self) -> [usize; 2] {
+        match self {
+            Dynamics::Linear(l) => l.position,
+            Dynamics::Unicycle(_) => [0, 1],
         }
     }
 
     /// The vehicle's position `(x, y)` in state `q` (length units).
     #[inline]
     pub fn position(&self, q: &State<T>) -> [T; 2] {
-        match self {
-            Dynamics::Linear(l) => [q[l.position[0]], q[l.position[1]]],
-        }
+        let [ix, iy] = self.position_index();
+        [q[ix], q[iy]]
     }
 
     /// Maps a sensitivity to the position, `dJ/d(x, y)`, to a sensitivity to the state, `dJ/dq`.
     #[inline]
     pub fn position_to_state(&self, d: [T; 2]) -> State<T> {
         let mut out = State::zeros();
-        match self {
-            Dynamics::Linear(l) => {
-                out[l.position[0]] += d[0];
-                out[l.position[1]] += d[1];
-            }
-        }
+        let [ix, iy] = self.position_index();
+        out[ix] += d[0];
+        out[iy] += d[1];
         out
+    }
+
+    /// Checks the model's own parameters for vehicle `index`.
+    fn validate(&self, index: usize) -> Result<()> {
+        match self {
+            Dynamics::Linear(_) => Ok(()),
+            Dynamics::Unicycle(c) => positive(Location::vehicle(index, "dynamics.dt"), c.dt).map(|_| ()),
+        }
     }
 }
 
 /// One vehicle of the fleet.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle<T: Real> {
     /// How it moves.
     pub dynamics: Dynamics<T>,
@@ -175,16 +221,27 @@ pub struct Vehicle<T: Real> {
     pub initial: State<T>,
     /// Control weight `Qu` of the running cost `1/2 u^T Qu u` (paper eq. 9).
     pub control_weight: ControlWeight<T>,
+    /// When its sensor measures.
+    pub schedule: Schedule,
+    /// Running and terminal penalties on its state.
+    pub penalties: Penalties<T>,
 }
 
 impl<T: Real> Vehicle<T> {
-    /// A vehicle with control weight `Qu = qu * I`.
+    /// A vehicle with control weight `Qu = qu * I`, measuring at every step, with no penalties.
     pub fn new(dynamics: Dynamics<T>, sensor: Sensor<T>, initial: State<T>, qu: T) -> Self {
         let mut w = ControlWeight::zeros();
         for i in 0..dynamics.control_dim() {
             w[(i, i)] = qu;
         }
-        Self { dynamics, sensor, initial, control_weight: w }
+        Self {
+            dynamics,
+            sensor,
+            initial,
+            control_weight: w,
+            schedule: Schedule::default(),
+            penalties: Penalties::default(),
+        }
     }
 
     /// Running cost `g(q, u) = 1/2 u^T Qu u` and its gradient in `u`.
@@ -230,13 +287,39 @@ impl<T: Real> Vehicle<T> {
         if nu >= 2 && w[(0, 0)] * w[(1, 1)] - w[(0, 1)] * w[(1, 0)] <= T::ZERO {
             return Err(Error::Invalid { at, rule: "must be positive definite" });
         }
-        self.sensor.validate(index)
+        self.dynamics.validate(index)?;
+        self.penalties.validate(index, nq)?;
+        self.schedule.validate(Location::vehicle(index, "schedule"))?;
+        self.sensor.validate(Location::vehicle(index, "sensor"))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unicycle_jacobians_match_differences() {
+        let d = Dynamics::Unicycle(Unicycle { dt: 0.3f64 });
+        let (q, u) = (State::new(1.0, -2.0, 0.7, 1.5), Control::new(0.4, -0.9));
+        let (f, g) = d.jacobians(&q, &u);
+        let h = 1e-6;
+        for c in 0..4 {
+            let (mut a, mut b) = (q, q);
+            a[c] += h;
+            b[c] -= h;
+            let col = (d.step(&a, &u) - d.step(&b, &u)) / (2.0 * h);
+            assert!((col - f.column(c)).norm() < 1e-8, "state column {c}");
+        }
+        for c in 0..2 {
+            let (mut a, mut b) = (u, u);
+            a[c] += h;
+            b[c] -= h;
+            let col = (d.step(&q, &a) - d.step(&q, &b)) / (2.0 * h);
+            assert!((col - g.column(c)).norm() < 1e-8, "control column {c}");
+        }
+        assert_eq!(d.position(&q), [1.0, -2.0]);
+    }
 
     #[test]
     fn zero_order_hold_matches_the_continuous_solution() {
@@ -267,6 +350,8 @@ mod tests {
         assert!(matches!(v.validate(0), Err(Error::Invalid { rule: "must be positive definite", .. })));
         let v = Vehicle::new(d, s, State::new(0.0, f64::NAN, 0.0, 0.0), 1.0);
         assert!(matches!(v.validate(3), Err(Error::NonFinite { .. })));
+        let v = Vehicle::new(Dynamics::Unicycle(Unicycle { dt: -1.0 }), s, State::zeros(), 1.0);
+        assert!(matches!(v.validate(0), Err(Error::NotPositive { .. })));
         assert!(Linear::<f64>::new(&[1.0], &[1.0, 2.0], 1, 1, [0, 0]).is_err());
         assert!(Linear::<f64>::new(&[1.0; 25], &[1.0; 10], 5, 2, [0, 1]).is_err());
     }

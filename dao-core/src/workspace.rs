@@ -10,13 +10,13 @@
 //!
 //! ```text
 //! size_of::<Workspace<T, NV, NK, B>>() = S * (NV * NK * (STATE_CAP + 2)    // states, positions
-//!                                           + (2 + 3 * NV) * NK * B        // sweep scratch
+//!                                           + (3 + 3 * NV) * NK * B        // sweep scratch
 //!                                           + 2 * (1 + 2 * NV * NK))       // band and total partials
 //! ```
 //!
 //! (pinned by a test). For the paper example (`NV = 2`, `NK = 300`) with `B = 8` that is
-//! 100,808 bytes in `f32` and 201,616 bytes in `f64`; with `B = 4`, 62,408 bytes in `f32`, and with
-//! `B = 1` (a microcontroller without SIMD), 33,608 bytes in `f32`.
+//! 110,408 bytes in `f32` and 220,816 bytes in `f64`; with `B = 4`, 67,208 bytes in `f32`, and with
+//! `B = 1` (a microcontroller without SIMD), 34,808 bytes in `f32`.
 //!
 //! An evaluation runs in three stages:
 //! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
@@ -188,14 +188,23 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         let mut effort = T::ZERO;
         for (i, vehicle) in fleet.iter().enumerate() {
             let d = &total.d[i];
+            let dynamics = &vehicle.dynamics;
+            // lambda_{K+1} = 0 and dg/dq at step K is the terminal penalty's gradient, so the
+            // loop below starts with lambda_K = d_K + dh/dq.
+            let (terminal, mut dgdq) = vehicle.penalties.terminal(dynamics, &self.state(vehicle.initial, i, steps));
+            effort += terminal;
             let mut lambda = State::zeros();
+            let mut f_next = crate::vehicle::StateJacobian::zeros();
             for k in (0..steps).rev() {
-                // lambda holds lambda_{k+1}: first d_K, then d_{k+1} + F^T lambda_{k+2}.
+                // lambda becomes lambda_{k+1} = d_{k+1} + dg/dq(q_{k+1}) + F_{k+1}^T lambda_{k+2}.
+                lambda = dynamics.position_to_state(d[k]) + dgdq + f_next.transpose() * lambda;
                 let (q, u) = (self.state(vehicle.initial, i, k), controls.get(i, k));
-                let (f, g) = vehicle.dynamics.jacobians(&q, &u);
-                lambda = vehicle.dynamics.position_to_state(d[k]) + f.transpose() * lambda;
+                let (f, g) = dynamics.jacobians(&q, &u);
+                f_next = f;
+                let (running, dq) = vehicle.penalties.running(dynamics, &q);
+                dgdq = dq;
                 let (cost, dgdu) = vehicle.running_cost(&u);
-                effort += cost;
+                effort += cost + running;
                 if let Some(out) = grad.as_deref_mut() {
                     let du = g.transpose() * lambda + dgdu;
                     if !du.iter().all(|x| x.is_finite()) {
@@ -250,16 +259,16 @@ mod tests {
 
     /// The memory formula of the module docs.
     fn formula(s: usize, nv: usize, nk: usize, b: usize) -> usize {
-        s * (nv * nk * (STATE_CAP + 2) + (2 + 3 * nv) * nk * b + 2 * (1 + 2 * nv * nk))
+        s * (nv * nk * (STATE_CAP + 2) + (3 + 3 * nv) * nk * b + 2 * (1 + 2 * nv * nk))
     }
 
     #[test]
     fn memory_follows_the_documented_formula() {
         assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 100_808);
-        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 201_616);
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 4>>(), 62_408);
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 33_608);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 110_408);
+        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 220_816);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 4>>(), 67_208);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 34_808);
         assert_eq!(core::mem::size_of::<Workspace<f64, 3, 17, 4>>(), formula(8, 3, 17, 4));
     }
 }

@@ -27,6 +27,12 @@ pub const CELLS: usize = 1 << 20;
 /// Cells per block of the sweep (SIMD lanes; 8 suits AVX hosts).
 pub const LANES: usize = 8;
 
+/// L-BFGS pairs the host's planner keeps.
+pub const PLAN_PAIRS: usize = 8;
+
+/// Most values of `J` a plan's history records (the start and one per iteration).
+pub const PLAN_HISTORY: usize = 4096;
+
 /// Controls (or a gradient) with the host capacities.
 pub type HostControls<T> = Controls<T, VEHICLES, STEPS>;
 

@@ -7,7 +7,7 @@
 
 use dao_core::Real;
 use dao_core::sweep::Maps;
-use dao_core::workspace::Cost;
+use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
 use crate::capacity::{CELLS, HostControls, HostLoaded, HostProblem, HostWorkspace, STEPS, VEHICLES};
@@ -91,19 +91,8 @@ impl<'a, T: Real> Evaluator<'a, T> {
     /// Every vehicle's position `(x, y)` at steps `0..=K` under `controls`:
     /// `waypoints[i][k]`.
     pub fn waypoints(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<Vec<[f64; 2]>>> {
-        let problem = &self.loaded.problem;
-        self.workspace.rollout(problem, controls)?;
-        let positions = self.workspace.positions();
-        Ok(problem
-            .fleet()
-            .iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let start = v.dynamics.position(&v.initial).map(|x| x.as_f64());
-                let later = positions[i].iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));
-                std::iter::once(start).chain(later).collect()
-            })
-            .collect())
+        self.workspace.rollout(&self.loaded.problem, controls)?;
+        Ok(waypoints(&self.loaded.problem, &self.workspace))
     }
 
     /// The summary of `J` and its gradient at `controls`, in `f64`.
@@ -120,8 +109,27 @@ impl<'a, T: Real> Evaluator<'a, T> {
     }
 }
 
+/// Every vehicle's position `(x, y)` at steps `0..=K` after the last rollout of `workspace`
+/// (step 0 from the initial states): `waypoints[i][k]`.
+pub fn waypoints<T: Real, const B: usize>(
+    problem: &HostProblem<'_, T>,
+    workspace: &Workspace<T, VEHICLES, STEPS, B>,
+) -> Vec<Vec<[f64; 2]>> {
+    let positions = workspace.positions();
+    problem
+        .fleet()
+        .iter()
+        .zip(positions.iter())
+        .map(|(v, later)| {
+            let start = v.dynamics.position(&v.initial).map(|x| x.as_f64());
+            let later = later.iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));
+            std::iter::once(start).chain(later).collect()
+        })
+        .collect()
+}
+
 /// `J`, its two terms and its gradient, as `dao-host eval --json` prints them.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evaluation {
     /// `"f32"` or `"f64"`: the arithmetic used (the numbers are converted to `f64` exactly).
     pub precision: &'static str,

@@ -8,6 +8,7 @@ pub mod commands;
 pub mod controls_file;
 pub mod error;
 pub mod evaluator;
+pub mod fixtures;
 pub mod float_vec;
 pub mod gradcheck;
 pub mod io;

@@ -1,9 +1,195 @@
-//! The `plan` command (placeholder until the planner's API is settled).
+//! The `plan` command: the on-board planner run on the host, and the plan file it writes.
+//!
+//! The scenario is loaded exactly as a vehicle loads it, then [`dao_core::plan::Planner`]
+//! (the paper's algorithm: L-BFGS by default, inside the actuator limits) improves the initial
+//! controls with the scenario's optimiser settings, optionally capped by `--max-iters` and
+//! stopped by `--time-limit`. An indicatif progress bar on stderr shows the iteration, `J` and
+//! the projected-gradient norm (hidden when stderr is not a terminal).
+//!
+//! The plan file ([`PlanFile`]) is JSON:
+//!
+//! ```json
+//! {"controls": [[[ux, uy] per step] per vehicle], "waypoints": [[[x, y] per step 0..=K] per vehicle],
+//!  "cost": J, "trace_term": ..., "effort_term": ..., "status": "converged_gradient",
+//!  "iterations": 41, "evaluations": 47, "history": [J_0, J_1, ...]}
+//! ```
+//!
+//! Its `controls` member has the controls-file shape, so `dao-host eval SCENARIO --controls
+//! PLAN.json` evaluates the plan again.
 
+use std::time::{Duration, Instant};
+
+use dao_core::Real;
+use dao_core::optimize::{ConvergenceReason, Method, Progress, Settings, Status};
+use dao_core::plan::Planner;
+use dao_core::scenario::{MethodSpec, OptimizerSpec};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::capacity::{CELLS, HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::cli::PlanArgs;
-use crate::error::{Error, Result};
+use crate::controls_file::{ControlShape, ControlTable};
+use crate::error::{InFile, Result};
+use crate::evaluator::{Precision, waypoints};
+use crate::io::{self, Destination};
+use crate::json_text;
+use crate::scenario;
 
-/// Runs `plan`.
-pub fn command(_args: &PlanArgs) -> Result<()> {
-    Err(Error::usage("plan: not available yet"))
+/// The planner with the host capacities.
+pub type HostPlanner<T> = Planner<T, VEHICLES, STEPS, LANES, PLAN_PAIRS>;
+
+/// The plan file `dao-host plan` writes.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct PlanFile {
+    /// The best controls found, `controls[i][k][c]` (the controls-file shape).
+    pub controls: ControlTable,
+    /// Every vehicle's position `(x, y)` at steps `0..=K` under those controls,
+    /// `waypoints[i][k]` (length units).
+    pub waypoints: Vec<Vec<[f64; 2]>>,
+    /// `J` of the plan.
+    pub cost: f64,
+    /// `trace(T P_F)` of the plan.
+    pub trace_term: f64,
+    /// Control effort of the plan.
+    pub effort_term: f64,
+    /// How the run ended: `converged_gradient`, `converged_relative_decrease`,
+    /// `iteration_limit`, `evaluation_limit`, `time_limit` or `line_search_failed`.
+    pub status: String,
+    /// Iterations (accepted steps).
+    pub iterations: usize,
+    /// Evaluations of `J` and its gradient, the start point included.
+    pub evaluations: usize,
+    /// `J` at the start and after every iteration (at most the first
+    /// [`PLAN_HISTORY`] values).
+    pub history: Vec<f64>,
+}
+
+/// What a run produced: the plan file and `J` at the initial controls.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The plan.
+    pub plan: PlanFile,
+    /// `J` at the scenario's initial controls.
+    pub initial_cost: f64,
+    /// The arithmetic used.
+    pub precision: Precision,
+}
+
+/// The planner settings a scenario's optimiser section asks for (`max_iterations` replaced by
+/// `max_iters` if given).
+pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settings<T> {
+    let mut s = Settings::<T>::with_method(match spec.method {
+        MethodSpec::Lbfgs => Method::Lbfgs,
+        MethodSpec::ConjugateGradient => Method::ConjugateGradient,
+        MethodSpec::SteepestDescent => Method::SteepestDescent,
+    });
+    s.stopping.max_iterations = max_iters.unwrap_or(spec.max_iterations) as usize;
+    s.stopping.max_evaluations = spec.max_evaluations as usize;
+    s.stopping.gradient_abs = T::of_f64(spec.gradient_tolerance);
+    s.stopping.gradient_rel = T::of_f64(spec.relative_gradient_tolerance);
+    s.stopping.decrease_rel = T::of_f64(spec.relative_decrease);
+    s
+}
+
+/// The plan file's name for a status.
+pub fn status_name(status: Status) -> &'static str {
+    match status {
+        Status::Converged { reason: ConvergenceReason::Gradient } => "converged_gradient",
+        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged_relative_decrease",
+        Status::IterationLimit => "iteration_limit",
+        Status::EvaluationLimit => "evaluation_limit",
+        Status::Budget => "time_limit",
+        Status::LineSearchFailed => "line_search_failed",
+    }
+}
+
+/// Plans the validated postcard scenario `bytes` in precision `T`. `source` names the scenario
+/// in errors; `progress` shows a progress bar on stderr.
+pub fn plan<T: Real>(
+    bytes: &[u8],
+    source: &str,
+    max_iters: Option<u32>,
+    time_limit: Option<Duration>,
+    progress: bool,
+) -> Result<Run> {
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
+    let settings = settings::<T>(&loaded.optimizer, max_iters);
+    let shape = ControlShape::of(&loaded.problem);
+    let bar = if progress { ProgressBar::new(settings.stopping.max_iterations as u64) } else { ProgressBar::hidden() };
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] iteration {pos}/{len}  {msg}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let mut observer = |p: &Progress<T>| {
+        bar.set_position(p.iteration as u64);
+        bar.set_message(format!("J {:.8e}  |pg| {:.3e}  evaluations {}", p.value.as_f64(), p.pg_norm.as_f64(), p.evaluations));
+    };
+    let start = Instant::now();
+    let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
+    let mut planner = Box::new(HostPlanner::<T>::new());
+    let outcome = planner
+        .plan::<CELLS, PLAN_HISTORY, _, _>(
+            &loaded.problem,
+            &initial,
+            &loaded.limits,
+            &settings,
+            &mut budget,
+            &mut observer,
+        )
+        .in_file(source);
+    bar.finish_and_clear();
+    let outcome = outcome?;
+    let report = &outcome.report;
+    let plan = PlanFile {
+        controls: shape.table(planner.best()),
+        waypoints: waypoints(&loaded.problem, planner.workspace()),
+        cost: outcome.cost.total.as_f64(),
+        trace_term: outcome.cost.trace.as_f64(),
+        effort_term: outcome.cost.effort.as_f64(),
+        status: status_name(report.status).to_string(),
+        iterations: report.iterations,
+        evaluations: report.evaluations,
+        history: report.history.iter().map(|v| v.as_f64()).collect(),
+    };
+    let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
+    Ok(Run { plan, initial_cost: outcome.initial.total.as_f64(), precision })
+}
+
+/// The short summary `plan` prints.
+pub fn summary(run: &Run, source: &str) -> String {
+    let p = &run.plan;
+    let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
+    format!(
+        "{source}: {} plan, {}: J {:.8e} -> {:.8e} ({change:+.2}%), trace term {:.8e}, effort term {:.8e}, {} iterations, {} evaluations\n",
+        run.precision.name(),
+        p.status,
+        run.initial_cost,
+        p.cost,
+        p.trace_term,
+        p.effort_term,
+        p.iterations,
+        p.evaluations
+    )
+}
+
+/// Runs `dao-host plan`.
+pub fn command(args: &PlanArgs) -> Result<()> {
+    let bytes = scenario::read_bytes(&args.scenario)?;
+    let source = args.scenario.display().to_string();
+    let limit = args.time_limit.map(Duration::from_secs_f64);
+    let run = match Precision::from(args.precision) {
+        Precision::F32 => plan::<f32>(&bytes, &source, args.max_iters, limit, true)?,
+        Precision::F64 => plan::<f64>(&bytes, &source, args.max_iters, limit, true)?,
+    };
+    let text = json_text::to_text(&run.plan)?;
+    let out = Destination::of(args.output.as_deref());
+    out.write(text.as_bytes())?;
+    let summary = summary(&run, &source);
+    if args.output.is_some() {
+        io::write_stdout(summary.as_bytes())
+    } else {
+        use std::io::Write;
+        let _ = std::io::stderr().write_all(summary.as_bytes());
+        Ok(())
+    }
 }

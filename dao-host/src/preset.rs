@@ -76,6 +76,8 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
                 .map_err(|_| Error::Capacity { what: "control weight", got: 4, max: CONTROL_CAP * CONTROL_CAP })?,
             control_limits: None,
             controls: FloatVec(controls),
+            schedule: Default::default(),
+            penalties: Default::default(),
         };
         vehicles.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: WIRE_VEHICLES })?;
     }
@@ -87,9 +89,11 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
             w: CellSpec::Uniform(0.0),
             p0,
             t: CellSpec::Uniform(1.0),
+            growth: None,
         },
         horizon: HorizonSpec { steps: options.steps, forecast: options.steps },
         vehicles,
+        fixed_sensors: heapless::Vec::new(),
         optimizer: OptimizerSpec::default(),
     })
 }

@@ -59,8 +59,9 @@ fn main() -> ! {
         hprintln!("ticks {} {}", step, now - last);
         last = now;
     };
-    let result = dao_paper::problem::<f32>()
-        .and_then(|problem| dao_paper::descend(&problem, WS, U, G, dao_paper::DESCENT_STEPS, dao_paper::MOVE_MAX, line));
+    let result = dao_paper::problem::<f32>().and_then(|problem| {
+        dao_paper::descend(&problem, WS, U, G, dao_paper::DESCENT_STEPS, dao_paper::MOVE_MAX, line)
+    });
     let total = ticks::now() - start;
     let cycles = cycles::read(dwt);
     match result {

@@ -30,7 +30,8 @@ pub const NV: usize = 2;
 pub const NK: usize = 300;
 /// Grid cells (101 x 101).
 pub const NC: usize = 101 * 101;
-/// Lanes of the sweep: 4 suits a Cortex-M4F (see firmware/README.md for the RAM figures).
+/// Lanes of the sweep. 4 on a Cortex-M4F: `B = 8` saves 4% of the gradient's instructions for
+/// 38 KB more RAM, `B = 1` saves 29 KB and costs 34% more (figures in firmware/README.md).
 pub const B: usize = 4;
 /// Points per grid side.
 pub const GRID_POINTS: usize = 101;
@@ -142,7 +143,11 @@ pub fn descend<T: Bits>(
                 u.set(v, k, next);
             }
         }
-        after = if step < steps { ws.gradient(problem, u, g, Maps::default())? } else { ws.evaluate(problem, u, Maps::default())? };
+        after = if step < steps {
+            ws.gradient(problem, u, g, Maps::default())?
+        } else {
+            ws.evaluate(problem, u, Maps::default())?
+        };
         progress(step, &after);
     }
     Ok(Report { before, after, checksum, grad_max, steps })

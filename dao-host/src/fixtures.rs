@@ -1,0 +1,412 @@
+//! Golden fixtures: scenarios whose results the float64 dense reference computed, and the check
+//! of dao-core against them.
+//!
+//! A fixture is `NAME.json` (the scenario, for people), `NAME.dao` (the same scenario as postcard
+//! bytes, byte-exact: a change of the wire format shows up as a difference) and
+//! `NAME.golden.json` ([`Golden`]: `J` and its parts, the gradient at the scenario's initial
+//! controls, the forecast and sensitivity maps, and where they came from).
+//!
+//! [`bless`] recomputes the golden files with [`crate::reference`], the paper's general matrix
+//! equations in float64, which shares no code with the core's diagonal sweep; [`check`] runs
+//! dao-core in f64 and f32 on every fixture and compares under the tolerances of [`Tolerance`],
+//! the one place they are stated.
+
+use std::path::{Path, PathBuf};
+
+use dao_core::controls::Controls;
+use dao_core::scenario::{CellSpec, DynamicsSpec, SensorSpec};
+use dao_core::sweep::Maps;
+use dao_core::Real;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::capacity::{HostControls, HostWorkspace, CELLS, STEPS, VEHICLES};
+use crate::error::{Error, Result};
+use crate::float_vec::FloatVec;
+use crate::io;
+use crate::reference;
+use crate::scenario::{self, HostScenario};
+
+/// Grids up to this many cells keep their forecast and sensitivity maps in the golden file.
+pub const MAP_CELLS: usize = 400;
+
+/// Tolerances of [`check`], relative: `|core - golden| / max(|golden|, floor * max|golden|)`,
+/// where the floor keeps components that are tiny next to the largest from dominating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Bound on the relative error of `J`, its parts and the maps.
+    pub value: f64,
+    /// Bound on the relative error of the gradient components.
+    pub gradient: f64,
+    /// Components below `floor * max|component|` are compared against that floor.
+    pub floor: f64,
+}
+
+impl Tolerance {
+    /// The tolerance for a precision: f64 must reproduce the reference to about 1e-10; f32 to
+    /// about 1e-4 on `J` and 1e-3 on the gradient (single precision carries 7 digits, and the
+    /// gradient sums thousands of cell contributions of both signs).
+    pub fn of(precision: &str) -> Self {
+        if precision == "f64" {
+            Self { value: 1e-10, gradient: 1e-10, floor: 1e-6 }
+        } else {
+            Self { value: 1e-4, gradient: 1e-3, floor: 1e-2 }
+        }
+    }
+}
+
+/// Where a golden file came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// Which computation made it.
+    pub reference: String,
+    /// The command that regenerates it.
+    pub command: String,
+    /// The dao-host version that ran it.
+    pub version: String,
+}
+
+/// The golden result of one fixture, as the float64 reference computed it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Golden {
+    /// `J`.
+    pub cost: f64,
+    /// `trace(T P_F)`.
+    pub trace_term: f64,
+    /// Control effort.
+    pub effort_term: f64,
+    /// `dJ/du`, `[vehicle][step][component]`.
+    pub gradient: Vec<Vec<Vec<f64>>>,
+    /// Forecast variance per cell (grids up to [`MAP_CELLS`] cells).
+    pub forecast: Option<Vec<f64>>,
+    /// `dJ/dp0` per cell (grids up to [`MAP_CELLS`] cells).
+    pub sensitivity: Option<Vec<f64>>,
+    /// How it was made.
+    pub provenance: Provenance,
+}
+
+/// Per-cell values of a quantity, computed here in f64 from the scenario's description.
+fn cell_values(spec: &CellSpec<FloatVec>, positions: &[[f64; 2]]) -> Vec<f64> {
+    match spec {
+        CellSpec::Uniform(v) => vec![*v; positions.len()],
+        CellSpec::Bumps { base, bumps } => positions
+            .iter()
+            .map(|z| {
+                bumps.iter().fold(*base, |acc, b| {
+                    let d2 = (z[0] - b.center[0]).powi(2) + (z[1] - b.center[1]).powi(2);
+                    acc + b.amplitude * (-d2 / (2.0 * b.width * b.width)).exp()
+                })
+            })
+            .collect(),
+        CellSpec::Explicit(v) => v.0.clone(),
+    }
+}
+
+/// The reference problem and controls of a scenario.
+pub fn reference_problem(s: &HostScenario) -> reference::Result<(reference::Problem, reference::Controls)> {
+    let grid = reference::Grid::new(s.grid.nx as usize, s.grid.ny as usize, s.grid.origin, s.grid.spacing)?;
+    let positions = grid.positions();
+    let f = &s.field;
+    let field = reference::Field::diagonal(
+        positions.clone(),
+        &cell_values(&f.a, &positions),
+        &cell_values(&f.w, &positions),
+        &cell_values(&f.p0, &positions),
+        &cell_values(&f.t, &positions),
+    )?;
+    let steps = s.horizon.steps as usize;
+    let mut vehicles = Vec::new();
+    let mut controls = Vec::new();
+    for v in &s.vehicles {
+        let (dynamics, position) = match &v.dynamics {
+            DynamicsSpec::PointMass { dt } => (reference::Dynamics::point_mass_drag(*dt)?, [0, 2]),
+            DynamicsSpec::Unicycle { .. } => {
+                return Err(reference::RefError::Parameter("the reference has no unicycle yet".into()));
+            }
+            DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
+                let (nq, nu) = (*state_dim as usize, *control_dim as usize);
+                let fm = DMatrix::from_row_slice(nq, nq, f);
+                let gm = DMatrix::from_row_slice(nq, nu, g);
+                (reference::Dynamics::linear(fm, gm)?, [position[0] as usize, position[1] as usize])
+            }
+        };
+        let nu = dynamics.control_dim();
+        let sensor = match v.sensor {
+            SensorSpec::Camera { beta, eps } => reference::SensorModel::camera(beta, eps)?,
+            SensorSpec::Probe { .. } => {
+                return Err(reference::RefError::Parameter("the reference has no probe yet".into()));
+            }
+        };
+        let q0 = DVector::from_column_slice(&v.initial);
+        let qu = DMatrix::from_row_slice(nu, nu, &v.control_weight);
+        vehicles.push(reference::Vehicle::new(dynamics, q0, position, sensor)?.with_control_weight(qu));
+        let u: Vec<Vec<f64>> = (0..steps)
+            .map(|k| (0..nu).map(|c| v.controls.0.get(k * nu + c).copied().unwrap_or(0.0)).collect())
+            .collect();
+        controls.push(u);
+    }
+    let problem = reference::Problem::new(field, steps, s.horizon.forecast as usize, vehicles, Vec::new())?;
+    Ok((problem, controls))
+}
+
+/// The golden result of a scenario, from the reference.
+pub fn golden(s: &HostScenario) -> Result<Golden> {
+    let fail = |e: reference::RefError| Error::check(format!("reference: {e}"));
+    let (problem, controls) = reference_problem(s).map_err(fail)?;
+    let e = problem.evaluate(&controls).map_err(fail)?;
+    let small = e.forecast_variance.len() <= MAP_CELLS;
+    Ok(Golden {
+        cost: e.cost,
+        trace_term: e.trace_term,
+        effort_term: e.effort,
+        gradient: e.gradient,
+        forecast: small.then(|| e.forecast_variance.clone()),
+        sensitivity: small.then(|| e.sensitivity.clone()),
+        provenance: Provenance {
+            reference: "dao_host::reference: the paper's full-matrix Kalman recursion and matrix adjoint in float64"
+                .into(),
+            command: "dao-host fixtures bless fixtures".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+        },
+    })
+}
+
+/// The fixture names in `dir` (every `NAME.json` that is not a golden file), sorted.
+pub fn names(dir: &Path) -> Result<Vec<String>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::input(dir.display(), e))?;
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter_map(|n| n.strip_suffix(".json").map(str::to_owned))
+        .filter(|n| !n.ends_with(".golden"))
+        .collect();
+    names.sort();
+    if names.is_empty() {
+        return Err(Error::input(dir.display(), "no fixtures (NAME.json files) here"));
+    }
+    Ok(names)
+}
+
+fn path(dir: &Path, name: &str, ext: &str) -> PathBuf {
+    dir.join(format!("{name}.{ext}"))
+}
+
+/// Reads `NAME.json` and checks it.
+fn read_scenario(dir: &Path, name: &str) -> Result<HostScenario> {
+    let p = path(dir, name, "json");
+    let text = io::read_text(&p)?;
+    scenario::from_json(&text).map_err(|m| Error::input(p.display(), m))
+}
+
+/// Rewrites `NAME.dao` and `NAME.golden.json` of every fixture in `dir` from its `NAME.json`.
+/// Returns the names blessed.
+pub fn bless(dir: &Path) -> Result<Vec<String>> {
+    let names = names(dir)?;
+    for name in &names {
+        let s = read_scenario(dir, name)?;
+        let bytes = scenario::encode_checked(&s, &format!("{name}.json"))?;
+        io::write_atomic(&path(dir, name, "dao"), &bytes)?;
+        let golden = golden(&s)?;
+        let text = serde_json::to_string_pretty(&golden).map_err(|e| Error::internal(e))? + "\n";
+        io::write_atomic(&path(dir, name, "golden.json"), text.as_bytes())?;
+    }
+    Ok(names)
+}
+
+/// One line of the check's table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Fixture name.
+    pub name: String,
+    /// `"f64"` or `"f32"`.
+    pub precision: &'static str,
+    /// Worst relative error on `J`, its parts and the maps.
+    pub value: f64,
+    /// Worst relative error on the gradient.
+    pub gradient: f64,
+    /// Whether the postcard file is byte-identical to the encoding of the JSON file.
+    pub bytes_match: bool,
+    /// Whether everything is within tolerance.
+    pub pass: bool,
+}
+
+/// Worst relative error of `got` against `want` with the floor of `tol`.
+fn worst(got: &[f64], want: &[f64], floor: f64) -> f64 {
+    if got.len() != want.len() {
+        return f64::INFINITY;
+    }
+    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    got.iter()
+        .zip(want)
+        .map(|(g, w)| {
+            let e = (g - w).abs() / w.abs().max(floor * scale);
+            if e.is_nan() { f64::INFINITY } else { e }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Runs dao-core in precision `T` on postcard `bytes` and compares with `golden`.
+fn compare<T: Real>(bytes: &[u8], golden: &Golden) -> Result<(f64, f64)> {
+    let tol = Tolerance::of(T::NAME);
+    let core = |e: dao_core::Error| Error::check(format!("dao-core ({}): {e}", T::NAME));
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).map_err(core)?;
+    let problem = &loaded.problem;
+    let cells = problem.grid().cells();
+    let mut ws = Box::new(HostWorkspace::<T>::new());
+    let mut grad = Box::new(Controls::empty());
+    let (mut forecast, mut sensitivity) = (vec![T::ZERO; cells], vec![T::ZERO; cells]);
+    let maps = Maps { forecast: Some(&mut forecast), sensitivity: Some(&mut sensitivity) };
+    let cost = ws.gradient(problem, &initial, &mut grad, maps).map_err(core)?;
+    let f64s = |v: &[T]| v.iter().map(|x| x.as_f64()).collect::<Vec<_>>();
+    let mut value = worst(
+        &[cost.total.as_f64(), cost.trace.as_f64(), cost.effort.as_f64()],
+        &[golden.cost, golden.trace_term, golden.effort_term],
+        0.0,
+    );
+    // The effort is zero for zero controls; compare it absolutely against J in that case.
+    if golden.effort_term == 0.0 {
+        value = worst(&[cost.total.as_f64(), cost.trace.as_f64()], &[golden.cost, golden.trace_term], 0.0)
+            .max((cost.effort.as_f64()).abs() / golden.cost.abs());
+    }
+    for (map, want) in [(&forecast, &golden.forecast), (&sensitivity, &golden.sensitivity)] {
+        if let Some(want) = want {
+            value = value.max(worst(&f64s(map), want, tol.floor));
+        }
+    }
+    let mut got = Vec::new();
+    let mut want = Vec::new();
+    for (i, (vehicle, g)) in problem.fleet().iter().zip(&golden.gradient).enumerate() {
+        let nu = vehicle.dynamics.control_dim();
+        for (k, gk) in g.iter().enumerate() {
+            let c = grad.get(i, k);
+            got.extend((0..nu).map(|j| c[j].as_f64()));
+            want.extend(gk.iter().copied());
+        }
+    }
+    Ok((value, worst(&got, &want, tol.floor)))
+}
+
+/// Checks every fixture of `dir` in f64 and f32 against its golden file and the byte-exactness
+/// of its postcard file; returns the table's rows (the caller prints them and fails on any row
+/// that did not pass).
+pub fn check(dir: &Path) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for name in names(dir)? {
+        let s = read_scenario(dir, &name)?;
+        let encoded = scenario::encode_checked(&s, &format!("{name}.json"))?;
+        let bytes = io::read_bytes(&path(dir, &name, "dao"))?;
+        let gpath = path(dir, &name, "golden.json");
+        let golden: Golden = serde_json::from_str(&io::read_text(&gpath)?).map_err(|e| Error::input(gpath.display(), e))?;
+        let bytes_match = encoded == bytes;
+        for precision in ["f64", "f32"] {
+            let (value, gradient) =
+                if precision == "f64" { compare::<f64>(&bytes, &golden)? } else { compare::<f32>(&bytes, &golden)? };
+            let tol = Tolerance::of(precision);
+            let pass = bytes_match && value <= tol.value && gradient <= tol.gradient;
+            rows.push(Row { name: name.clone(), precision, value, gradient, bytes_match, pass });
+        }
+    }
+    Ok(rows)
+}
+
+/// The check's rows as an aligned text table.
+pub fn table(rows: &[Row]) -> String {
+    let mut out = format!("{:<24} {:<4} {:>12} {:>12} {:>6} {}\n", "fixture", "prec", "J/maps err", "grad err", "bytes", "result");
+    for r in rows {
+        out += &format!(
+            "{:<24} {:<4} {:>12.3e} {:>12.3e} {:>6} {}\n",
+            r.name,
+            r.precision,
+            r.value,
+            r.gradient,
+            if r.bytes_match { "same" } else { "DIFF" },
+            if r.pass { "pass" } else { "FAIL" }
+        );
+    }
+    out
+}
+
+/// The standard fixture set, each exercising something different (reduced paper presets on an
+/// 11 x 11 grid with 12 steps unless said otherwise). `dao-host fixtures init DIR` writes them.
+pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
+    use crate::preset::{paper, PaperOptions};
+    use dao_core::preset::Prior;
+    use dao_core::scenario::BumpSpec;
+    let base = |prior, beta| {
+        paper(&PaperOptions { prior, beta, grid: 11, steps: 12 }).map_err(|e| Error::internal(format!("preset: {e}")))
+    };
+    let mut set = vec![
+        ("paper_uniform_b01", base(Prior::Uniform, 0.1)?),
+        ("paper_bumps_b01", base(Prior::Bumps, 0.1)?),
+        ("paper_sum_b01", base(Prior::Sum, 0.1)?),
+        ("paper_uniform_b1", base(Prior::Uniform, 1.0)?),
+        ("paper_bumps_b1", base(Prior::Bumps, 1.0)?),
+        ("paper_sum_b1", base(Prior::Sum, 1.0)?),
+    ];
+
+    // Forecast 9 steps beyond the window, with process noise that varies in space.
+    let mut s = base(Prior::Sum, 0.1)?;
+    s.horizon.forecast = s.horizon.steps + 9;
+    set.push(("forecast_beyond", s));
+
+    let mut s = base(Prior::Bumps, 0.1)?;
+    let mut bumps = heapless::Vec::new();
+    let _ = bumps.push(BumpSpec { amplitude: 0.05, center: [50.0, 50.0], width: 20.0 });
+    s.field.w = CellSpec::Bumps { base: 0.01, bumps };
+    s.horizon.forecast = s.horizon.steps + 3;
+    set.push(("process_noise", s));
+
+    // A growing region and a target region: explicit per-cell a and t.
+    let mut s = base(Prior::Uniform, 0.1)?;
+    let n = (s.grid.nx * s.grid.ny) as usize;
+    let nx = s.grid.nx as usize;
+    s.field.a = CellSpec::Explicit(FloatVec((0..n).map(|j| 1.0 + 0.002 * (j % nx) as f64).collect()));
+    s.field.t = CellSpec::Explicit(FloatVec(
+        (0..n).map(|j| if (j % nx) >= 6 && (j / nx) >= 6 { 1.0 } else { 0.05 }).collect(),
+    ));
+    set.push(("target_region", s));
+
+    // Three vehicles from different starts, speeds, cameras and control weights.
+    let mut s = base(Prior::Sum, 0.1)?;
+    let mut third = s.vehicles[0].clone();
+    third.initial = heapless::Vec::from_slice(&[60.0, -0.5, 20.0, 0.8]).map_err(|_| Error::internal("state"))?;
+    third.sensor = SensorSpec::Camera { beta: 0.4, eps: 0.01 };
+    third.control_weight = heapless::Vec::from_slice(&[2.0, 0.5, 0.5, 1.0]).map_err(|_| Error::internal("weight"))?;
+    third.controls = FloatVec((0..24).map(|i| 0.1 * ((i as f64) * 0.7).sin()).collect());
+    s.vehicles[1].initial = heapless::Vec::from_slice(&[10.0, 0.3, 80.0, 0.0]).map_err(|_| Error::internal("state"))?;
+    s.vehicles.push(third).map_err(|_| Error::internal("vehicles"))?;
+    set.push(("three_vehicles", s));
+
+    // A vehicle at rest exactly on a grid point with a tiny eps: the noise variance there is
+    // 5e-10, so that cell is almost perfectly known; the gradient must stay finite.
+    let mut s = base(Prior::Uniform, 0.1)?;
+    s.vehicles[0].initial = heapless::Vec::from_slice(&[30.0, 0.0, 40.0, 0.0]).map_err(|_| Error::internal("state"))?;
+    s.vehicles[0].sensor = SensorSpec::Camera { beta: 0.1, eps: 1e-8 };
+    s.vehicles[0].controls = FloatVec(vec![0.0; 24]);
+    set.push(("on_grid_point", s));
+
+    // General linear dynamics: a single integrator (state = position, control = velocity).
+    let mut s = base(Prior::Bumps, 1.0)?;
+    s.vehicles[1].dynamics = DynamicsSpec::Linear {
+        state_dim: 2,
+        control_dim: 2,
+        f: heapless::Vec::from_slice(&[1.0, 0.0, 0.0, 1.0]).map_err(|_| Error::internal("f"))?,
+        g: heapless::Vec::from_slice(&[2.0, 0.0, 0.0, 2.0]).map_err(|_| Error::internal("g"))?,
+        position: [0, 1],
+    };
+    s.vehicles[1].initial = heapless::Vec::from_slice(&[5.0, 5.0]).map_err(|_| Error::internal("state"))?;
+    set.push(("single_integrator", s));
+    Ok(set)
+}
+
+/// Writes the [`standard`] set's scenario files into `dir` (then run [`bless`]).
+pub fn init(dir: &Path) -> Result<Vec<String>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::input(dir.display(), e))?;
+    let mut names = Vec::new();
+    for (name, s) in standard()? {
+        io::write_atomic(&path(dir, name, "json"), (scenario::to_json(&s)? + "\n").as_bytes())?;
+        names.push(name.to_owned());
+    }
+    Ok(names)
+}
