@@ -128,6 +128,12 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     }
 }
 
+impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Default for Planner<T, NV, NK, B, M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

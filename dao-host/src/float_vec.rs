@@ -76,11 +76,7 @@ impl Serialize for FloatVec {
 
 impl<'de> Deserialize<'de> for FloatVec {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        if d.is_human_readable() {
-            d.deserialize_seq(Numbers)
-        } else {
-            d.deserialize_byte_buf(Bytes)
-        }
+        if d.is_human_readable() { d.deserialize_seq(Numbers) } else { d.deserialize_byte_buf(Bytes) }
     }
 }
 

@@ -63,7 +63,10 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 pub fn read_text(path: &Path) -> Result<String> {
     let bytes = read_bytes(path)?;
     String::from_utf8(bytes).map_err(|e| {
-        Error::input(path.display(), format_args!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()))
+        Error::input(
+            path.display(),
+            format_args!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        )
     })
 }
 

@@ -33,7 +33,11 @@ fn main() -> ExitCode {
         }
         Err(Failure::Panicked) => ExitCode::from(EXIT_INTERNAL),
         Err(Failure::Spawn(e)) => {
-            let _ = writeln!(std::io::stderr(), "dao-host: {}", Error::internal(format_args!("cannot start a thread: {e}")));
+            let _ = writeln!(
+                std::io::stderr(),
+                "dao-host: {}",
+                Error::internal(format_args!("cannot start a thread: {e}"))
+            );
             ExitCode::from(EXIT_INTERNAL)
         }
     }

@@ -122,7 +122,12 @@ pub fn plan<T: Real>(
     }
     let mut observer = |p: &Progress<T>| {
         bar.set_position(p.iteration as u64);
-        bar.set_message(format!("J {:.8e}  |pg| {:.3e}  evaluations {}", p.value.as_f64(), p.pg_norm.as_f64(), p.evaluations));
+        bar.set_message(format!(
+            "J {:.8e}  |pg| {:.3e}  evaluations {}",
+            p.value.as_f64(),
+            p.pg_norm.as_f64(),
+            p.evaluations
+        ));
     };
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);

@@ -53,7 +53,10 @@ impl Default for PaperOptions {
 pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
     if g < 2 {
-        return Err(Error::Invalid { at: Location::field("grid.nx"), rule: "a square grid needs >= 2 points per side" });
+        return Err(Error::Invalid {
+            at: Location::field("grid.nx"),
+            rule: "a square grid needs >= 2 points per side",
+        });
     }
     let steps = options.steps as usize;
     let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
@@ -70,10 +73,16 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
         let vehicle = VehicleSpec {
             dynamics: DynamicsSpec::PointMass { dt: 1.0 },
             sensor: SensorSpec::Camera { beta: options.beta, eps: PAPER_EPS },
-            initial: heapless::Vec::from_slice(&[0.0; 4])
-                .map_err(|_| Error::Capacity { what: "vehicle state", got: 4, max: STATE_CAP })?,
-            control_weight: heapless::Vec::from_slice(&[1.0, 0.0, 0.0, 1.0])
-                .map_err(|_| Error::Capacity { what: "control weight", got: 4, max: CONTROL_CAP * CONTROL_CAP })?,
+            initial: heapless::Vec::from_slice(&[0.0; 4]).map_err(|_| Error::Capacity {
+                what: "vehicle state",
+                got: 4,
+                max: STATE_CAP,
+            })?,
+            control_weight: heapless::Vec::from_slice(&[1.0, 0.0, 0.0, 1.0]).map_err(|_| Error::Capacity {
+                what: "control weight",
+                got: 4,
+                max: CONTROL_CAP * CONTROL_CAP,
+            })?,
             control_limits: None,
             controls: FloatVec(controls),
             schedule: Default::default(),
@@ -102,8 +111,11 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
 fn paper_bumps() -> Result<heapless::Vec<BumpSpec, MAX_BUMPS>, Error> {
     let mut out = heapless::Vec::new();
     for (amplitude, center, width) in PAPER_BUMPS {
-        out.push(BumpSpec { amplitude, center, width })
-            .map_err(|_| Error::Capacity { what: "bumps", got: PAPER_BUMPS.len(), max: MAX_BUMPS })?;
+        out.push(BumpSpec { amplitude, center, width }).map_err(|_| Error::Capacity {
+            what: "bumps",
+            got: PAPER_BUMPS.len(),
+            max: MAX_BUMPS,
+        })?;
     }
     Ok(out)
 }

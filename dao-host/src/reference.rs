@@ -19,7 +19,7 @@
 //! For k = 1..K:
 //!
 //! ```text
-//! P-_k = A P+_{k-1} A^T + W
+//! P-_k = A_k P+_{k-1} A_k^T + W
 //! H_k  = the observation matrices of the sensors active at step k, stacked (m x n)
 //! R_k  = their noise covariances, block diagonal (m x m; each block is diagonal here)
 //! M_k  = H_k P-_k H_k^T + R_k,     L_k = P-_k H_k^T M_k^{-1}   (Cholesky of M_k)
@@ -29,21 +29,34 @@
 //! A step at which no sensor is active has `P+_k = P-_k`. The Joseph form equals the plain form
 //! `P- - P- H^T M^{-1} H P-` identically when `L` is the optimal gain, so it has the same
 //! derivatives; it is used because it stays symmetric positive semidefinite under round-off.
-//! Then `P_F` is `P+_K` propagated `F - K` more steps with `P <- A P A^T + W` (which is
-//! `A^{F-K} P+_K (A^T)^{F-K}` plus the propagated process noise), and
+//! Then `P_F` is `P+_K` propagated `F - K` more steps with `P <- A_k P A_k^T + W`, k = K+1..F
+//! (which is `Phi P+_K Phi^T`, `Phi = A_F ... A_{K+1}`, plus the propagated process noise), and
 //!
 //! ```text
-//! J = trace(T P_F) + sum_i ( sum_{k=0}^{K-1} g_i(q_k, u_k) + h_i(q_K) ),  g_i = 1/2 u^T Qu_i u.
+//! J = trace(T P_F) + sum_i ( sum_{k=0}^{K-1} g_i(q_k, u_k) + h_i(q_K) ).
 //! ```
+//!
+//! The field transition `A_k` is the constant `A` for a linear field. For a logistically
+//! growing field ([`Growth`]) it is the extended Kalman filter's linearisation
+//! `A_k = A + gamma diag(1 - 2 fhat_{k-1} / kappa)` along the open-loop forecast `fhat` of the
+//! current estimate, for every k = 1..F; it does not depend on the controls.
+//!
+//! The running cost `g_i` is a sum of [`RunningCost`]s: the control effort `1/2 u^T Qu u` (full
+//! `Qu`) and state penalties (a quadratic about a reference state, a soft keep-in rectangle on
+//! the position), charged at k = 0..K-1 (at k = 0 the state part is a constant); the terminal
+//! cost `h_i` is a sum of [`TerminalCost`]s (a quadratic about a target state, return to a
+//! point). Vehicles move by linear dynamics (the paper's point mass among them) or by the
+//! nonlinear unicycle ([`Dynamics::Unicycle`]), whose Jacobians are taken along the trajectory.
+//! Sensors are the paper's camera or a short-range probe ([`SensorModel`]).
 //!
 //! # Adjoint derivation
 //!
 //! Let `S_k = dJ/dP+_k` (symmetric, gradient with respect to the Frobenius inner product
 //! `<X, Y> = trace(X^T Y)`).
 //!
-//! *Terminal.* `P_F = Phi P+_K Phi^T + const` with `Phi = A^{F-K}`, so
+//! *Terminal.* `P_F = Phi P+_K Phi^T + const` with `Phi = A_F ... A_{K+1}`, so
 //! `<T, dP_F> = <Phi^T T Phi, dP+_K>` and `S_K = Phi^T T Phi` (paper eq. 16a's start; computed
-//! by applying `S <- A^T S A` to `T` `F - K` times).
+//! by applying `S <- A_k^T S A_k` to `T` for k = F down to K+1).
 //!
 //! *Update.* Differentiate `P+ = P- - P- H^T M^{-1} H P-` with `M = H P- H^T + R`, using
 //! `d(M^{-1}) = -M^{-1} dM M^{-1}` and `dM = H dP- H^T + dR`:
@@ -66,7 +79,7 @@
 //! `dJ/dH = -2 L^T S (I - L H) P-`, the paper's second term in eq. 20a; `H_i = I` here, so it
 //! is zero.)
 //!
-//! *Propagation.* `P-_k = A P+_{k-1} A^T + W` gives `S_{k-1} = A^T (dJ/dP-_k) A`, down to
+//! *Propagation.* `P-_k = A_k P+_{k-1} A_k^T + W` gives `S_{k-1} = A_k^T (dJ/dP-_k) A_k`, down to
 //! `S_0 = dJ/dP0` ([`Evaluation::sensitivity`] is its diagonal).
 //!
 //! *Vehicles.* The position sensitivity of vehicle `i` at step `k` is
@@ -357,6 +370,14 @@ pub enum SensorModel {
         /// Regularisation at zero distance.
         eps: f64,
     },
+    /// A short-range probe: `r = r0 exp(|pos - z|^2 / (2 sigma^2))`, precise at the sensor and
+    /// blind far from it.
+    Probe {
+        /// Noise variance at zero distance.
+        r0: f64,
+        /// Reach (length units).
+        sigma: f64,
+    },
 }
 
 impl SensorModel {
@@ -367,15 +388,22 @@ impl SensorModel {
         Ok(s)
     }
 
+    /// A validated probe (`r0 > 0`, `sigma > 0`).
+    pub fn probe(r0: f64, sigma: f64) -> Result<Self> {
+        let s = SensorModel::Probe { r0, sigma };
+        s.validate()?;
+        Ok(s)
+    }
+
     /// Checks the parameters.
     pub fn validate(&self) -> Result<()> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
         match *self {
             SensorModel::Camera { beta, eps } => {
-                if beta.is_finite() && beta > 0.0 && eps.is_finite() && eps > 0.0 {
-                    Ok(())
-                } else {
-                    param_err("camera needs beta > 0 and eps > 0")
-                }
+                if positive(beta) && positive(eps) { Ok(()) } else { param_err("camera needs beta > 0 and eps > 0") }
+            }
+            SensorModel::Probe { r0, sigma } => {
+                if positive(r0) && positive(sigma) { Ok(()) } else { param_err("probe needs r0 > 0 and sigma > 0") }
             }
         }
     }
@@ -383,24 +411,31 @@ impl SensorModel {
     /// Observation matrix of this sensor on a field of `n` cells (rows = measurements).
     pub fn observation_matrix(&self, n: usize) -> DMatrix<f64> {
         match self {
-            SensorModel::Camera { .. } => DMatrix::identity(n, n),
+            SensorModel::Camera { .. } | SensorModel::Probe { .. } => DMatrix::identity(n, n),
         }
     }
 
     /// Noise variance `r(pos, z)` of the measurement of the cell at `z`.
     pub fn noise(&self, pos: Point, z: Point) -> f64 {
+        let (dx, dy) = (pos[0] - z[0], pos[1] - z[1]);
+        let d2 = dx * dx + dy * dy;
         match *self {
-            SensorModel::Camera { beta, eps } => {
-                let (dx, dy) = (pos[0] - z[0], pos[1] - z[1]);
-                0.5 * beta * (dx * dx + dy * dy + eps)
-            }
+            SensorModel::Camera { beta, eps } => 0.5 * beta * (d2 + eps),
+            SensorModel::Probe { r0, sigma } => r0 * (d2 / (2.0 * sigma * sigma)).exp(),
         }
     }
 
     /// Gradient `dr/dpos` of [`SensorModel::noise`].
     pub fn noise_gradient(&self, pos: Point, z: Point) -> Point {
+        let (dx, dy) = (pos[0] - z[0], pos[1] - z[1]);
         match *self {
-            SensorModel::Camera { beta, .. } => [beta * (pos[0] - z[0]), beta * (pos[1] - z[1])],
+            SensorModel::Camera { beta, .. } => [beta * dx, beta * dy],
+            // d/dpos of r0 exp(|pos - z|^2 / (2 sigma^2)) = r * (pos - z) / sigma^2.
+            SensorModel::Probe { sigma, .. } => {
+                let r = self.noise(pos, z);
+                let s2 = sigma * sigma;
+                [r * dx / s2, r * dy / s2]
+            }
         }
     }
 }
@@ -473,7 +508,6 @@ pub struct FixedSensor {
 // ---------------------------------------------------------------------------------------------
 
 /// Vehicle dynamics `q_{k+1} = f_k(q_k, u_k)` with Jacobians `F_k = df/dq`, `G_k = df/du`.
-/// A nonlinear kind is added as another variant implementing `step` and `jacobians`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dynamics {
     /// `q_{k+1} = F q_k + G u_k`.
@@ -482,6 +516,13 @@ pub enum Dynamics {
         f: DMatrix<f64>,
         /// Control matrix (nq x nu).
         g: DMatrix<f64>,
+    },
+    /// The unicycle, state `(x, y, heading, speed)`, control `(acceleration, turn rate)`,
+    /// explicit Euler over `dt`: `x+ = x + dt v cos th`, `y+ = y + dt v sin th`,
+    /// `th+ = th + dt w`, `v+ = v + dt a`. Nonlinear: its Jacobians depend on the state.
+    Unicycle {
+        /// Time step.
+        dt: f64,
     },
 }
 
@@ -513,10 +554,18 @@ impl Dynamics {
         Dynamics::linear(f, g)
     }
 
+    /// The unicycle with time step `dt > 0` (position indices `[0, 1]`).
+    pub fn unicycle(dt: f64) -> Result<Self> {
+        let d = Dynamics::Unicycle { dt };
+        d.validate()?;
+        Ok(d)
+    }
+
     /// State dimension nq.
     pub fn state_dim(&self) -> usize {
         match self {
             Dynamics::Linear { f, .. } => f.nrows(),
+            Dynamics::Unicycle { .. } => 4,
         }
     }
 
@@ -524,6 +573,7 @@ impl Dynamics {
     pub fn control_dim(&self) -> usize {
         match self {
             Dynamics::Linear { g, .. } => g.ncols(),
+            Dynamics::Unicycle { .. } => 2,
         }
     }
 
@@ -531,13 +581,40 @@ impl Dynamics {
     pub fn step(&self, _k: usize, q: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
         match self {
             Dynamics::Linear { f, g } => f * q + g * u,
+            Dynamics::Unicycle { dt } => {
+                let (th, v) = (q[2], q[3]);
+                DVector::from_column_slice(&[
+                    q[0] + dt * v * th.cos(),
+                    q[1] + dt * v * th.sin(),
+                    th + dt * u[1],
+                    v + dt * u[0],
+                ])
+            }
         }
     }
 
     /// `(F_k, G_k)` at `(q_k, u_k)`.
-    pub fn jacobians(&self, _k: usize, _q: &DVector<f64>, _u: &DVector<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    pub fn jacobians(&self, _k: usize, q: &DVector<f64>, _u: &DVector<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
         match self {
             Dynamics::Linear { f, g } => (f.clone(), g.clone()),
+            Dynamics::Unicycle { dt } => {
+                let (th, v) = (q[2], q[3]);
+                #[rustfmt::skip]
+                let f = DMatrix::from_row_slice(4, 4, &[
+                    1.0, 0.0, -dt * v * th.sin(), dt * th.cos(),
+                    0.0, 1.0,  dt * v * th.cos(), dt * th.sin(),
+                    0.0, 0.0,  1.0,               0.0,
+                    0.0, 0.0,  0.0,               1.0,
+                ]);
+                #[rustfmt::skip]
+                let g = DMatrix::from_row_slice(4, 2, &[
+                    0.0, 0.0,
+                    0.0, 0.0,
+                    0.0, *dt,
+                    *dt, 0.0,
+                ]);
+                (f, g)
+            }
         }
     }
 
@@ -551,12 +628,23 @@ impl Dynamics {
                 check_shape("vehicle F", f, nq, nq)?;
                 check_shape("vehicle G", g, nq, g.ncols())
             }
+            Dynamics::Unicycle { dt } => {
+                if dt.is_finite() && *dt > 0.0 { Ok(()) } else { param_err("unicycle needs dt > 0") }
+            }
         }
     }
 }
 
-/// Running cost `g(q_k, u_k)` per step k = 0..K-1. Another kind (a state penalty) is another
-/// variant implementing `value`, `grad_q`, `grad_u`.
+/// `weight/2 * (distance of x outside [lo, hi])^2` and its derivative in `x`.
+fn outside_penalty(x: f64, lo: f64, hi: f64, weight: f64) -> (f64, f64) {
+    let below = (lo - x).max(0.0);
+    let above = (x - hi).max(0.0);
+    (0.5 * weight * (below * below + above * above), weight * (above - below))
+}
+
+/// One running cost `g(q_k, u_k)`, charged at every step k = 0..K-1 (at k = 0 it depends on the
+/// fixed `q_0` only through its state part, a constant). A vehicle's running cost is the sum of
+/// its list of them.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunningCost {
     /// `1/2 u^T Qu u` (symmetric part of `Qu` used).
@@ -564,20 +652,54 @@ pub enum RunningCost {
         /// The control weight (nu x nu).
         qu: DMatrix<f64>,
     },
+    /// `1/2 (q - target)^T weight (q - target)` (symmetric part of `weight` used); a diagonal
+    /// `weight` on the velocity components with a zero target is a speed penalty.
+    StateQuadratic {
+        /// Weight (nq x nq).
+        weight: DMatrix<f64>,
+        /// Reference state (nq).
+        target: DVector<f64>,
+    },
+    /// Soft keep-in rectangle on the position: `weight/2 * e^2` per axis, `e` the distance of the
+    /// coordinate outside `[min, max]` (zero inside).
+    KeepIn {
+        /// Lower-left corner.
+        min: Point,
+        /// Upper-right corner.
+        max: Point,
+        /// Weight `>= 0`.
+        weight: f64,
+    },
 }
 
 impl RunningCost {
-    /// Value at `(q, u)`.
-    pub fn value(&self, _q: &DVector<f64>, u: &DVector<f64>) -> f64 {
+    /// Value at `(q, u)`; `position_index` gives the position components of `q`.
+    pub fn value(&self, position_index: [usize; 2], q: &DVector<f64>, u: &DVector<f64>) -> f64 {
         match self {
             RunningCost::Effort { qu } => 0.5 * u.dot(&(qu * u)),
+            RunningCost::StateQuadratic { weight, target } => {
+                let e = q - target;
+                0.5 * e.dot(&(weight * &e))
+            }
+            RunningCost::KeepIn { min, max, weight } => (0..2)
+                .map(|axis| outside_penalty(q[position_index[axis]], min[axis], max[axis], *weight).0)
+                .sum(),
         }
     }
 
     /// `dg/dq`.
-    pub fn grad_q(&self, q: &DVector<f64>, _u: &DVector<f64>) -> DVector<f64> {
+    pub fn grad_q(&self, position_index: [usize; 2], q: &DVector<f64>, _u: &DVector<f64>) -> DVector<f64> {
         match self {
             RunningCost::Effort { .. } => DVector::zeros(q.len()),
+            RunningCost::StateQuadratic { weight, target } => sym(weight) * (q - target),
+            RunningCost::KeepIn { min, max, weight } => {
+                let mut g = DVector::zeros(q.len());
+                for axis in 0..2 {
+                    let c = position_index[axis];
+                    g[c] += outside_penalty(q[c], min[axis], max[axis], *weight).1;
+                }
+                g
+            }
         }
     }
 
@@ -585,22 +707,43 @@ impl RunningCost {
     pub fn grad_u(&self, _q: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
         match self {
             RunningCost::Effort { qu } => sym(qu) * u,
+            RunningCost::StateQuadratic { .. } | RunningCost::KeepIn { .. } => DVector::zeros(u.len()),
         }
     }
 
-    fn validate(&self, _nq: usize, nu: usize) -> Result<()> {
+    fn validate(&self, nq: usize, nu: usize) -> Result<()> {
         match self {
             RunningCost::Effort { qu } => check_shape("Qu", qu, nu, nu),
+            RunningCost::StateQuadratic { weight, target } => {
+                check_shape("state penalty weight", weight, nq, nq)?;
+                check_vector("state penalty target", target, nq)
+            }
+            RunningCost::KeepIn { min, max, weight } => {
+                if !(min.iter().chain(max).all(|x| x.is_finite()) && weight.is_finite()) {
+                    return Err(RefError::NonFinite("keep-in rectangle".into()));
+                }
+                if *weight < 0.0 || min[0] > max[0] || min[1] > max[1] {
+                    return param_err("keep-in needs weight >= 0 and min <= max");
+                }
+                Ok(())
+            }
         }
     }
 }
 
-/// Terminal cost `h(q_K)`.
-#[derive(Debug, Clone, PartialEq, Default)]
+fn check_vector(name: &str, v: &DVector<f64>, len: usize) -> Result<()> {
+    if v.len() != len {
+        return size_err(format!("{name} has {} entries, expected {len}", v.len()));
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(RefError::NonFinite(name.into()));
+    }
+    Ok(())
+}
+
+/// One terminal cost `h(q_K)`; a vehicle's terminal cost is the sum of its list of them.
+#[derive(Debug, Clone, PartialEq)]
 pub enum TerminalCost {
-    /// `h = 0`.
-    #[default]
-    Zero,
     /// `h = 1/2 (q - target)^T weight (q - target)` (symmetric part of `weight` used).
     Quadratic {
         /// Weight (nq x nq).
@@ -608,38 +751,57 @@ pub enum TerminalCost {
         /// Target state (nq).
         target: DVector<f64>,
     },
+    /// `h = weight/2 |pos(q) - point|^2`: return to a point.
+    ReturnTo {
+        /// Where to end.
+        point: Point,
+        /// Weight `>= 0`.
+        weight: f64,
+    },
 }
 
 impl TerminalCost {
-    /// Value at `q_K`.
-    pub fn value(&self, q: &DVector<f64>) -> f64 {
+    /// Value at `q_K`; `position_index` gives the position components of `q`.
+    pub fn value(&self, position_index: [usize; 2], q: &DVector<f64>) -> f64 {
         match self {
-            TerminalCost::Zero => 0.0,
             TerminalCost::Quadratic { weight, target } => {
                 let e = q - target;
                 0.5 * e.dot(&(weight * &e))
+            }
+            TerminalCost::ReturnTo { point, weight } => {
+                let dx = q[position_index[0]] - point[0];
+                let dy = q[position_index[1]] - point[1];
+                0.5 * weight * (dx * dx + dy * dy)
             }
         }
     }
 
     /// `dh/dq` at `q_K`.
-    pub fn grad(&self, q: &DVector<f64>) -> DVector<f64> {
+    pub fn grad(&self, position_index: [usize; 2], q: &DVector<f64>) -> DVector<f64> {
         match self {
-            TerminalCost::Zero => DVector::zeros(q.len()),
             TerminalCost::Quadratic { weight, target } => sym(weight) * (q - target),
+            TerminalCost::ReturnTo { point, weight } => {
+                let mut g = DVector::zeros(q.len());
+                for axis in 0..2 {
+                    g[position_index[axis]] += weight * (q[position_index[axis]] - point[axis]);
+                }
+                g
+            }
         }
     }
 
     fn validate(&self, nq: usize) -> Result<()> {
         match self {
-            TerminalCost::Zero => Ok(()),
             TerminalCost::Quadratic { weight, target } => {
                 check_shape("terminal weight", weight, nq, nq)?;
-                if target.len() != nq {
-                    return size_err(format!("terminal target has {} entries, expected {nq}", target.len()));
+                check_vector("terminal target", target, nq)
+            }
+            TerminalCost::ReturnTo { point, weight } => {
+                if !(point.iter().all(|x| x.is_finite()) && weight.is_finite()) {
+                    return Err(RefError::NonFinite("return-to point".into()));
                 }
-                if !target.iter().all(|x| x.is_finite()) {
-                    return Err(RefError::NonFinite("terminal target".into()));
+                if *weight < 0.0 {
+                    return param_err("return-to needs weight >= 0");
                 }
                 Ok(())
             }
@@ -660,14 +822,15 @@ pub struct Vehicle {
     pub sensor: SensorModel,
     /// When its sensor measures.
     pub schedule: Schedule,
-    /// Running cost.
-    pub running: RunningCost,
-    /// Terminal cost.
-    pub terminal: TerminalCost,
+    /// Running costs, summed.
+    pub running: Vec<RunningCost>,
+    /// Terminal costs, summed (none: `h = 0`).
+    pub terminal: Vec<TerminalCost>,
 }
 
 impl Vehicle {
-    /// A vehicle with `Qu = I`, schedule [`Schedule::Always`] and no terminal cost.
+    /// A vehicle with running cost `1/2 u^T u` (`Qu = I`), schedule [`Schedule::Always`] and no
+    /// terminal cost.
     pub fn new(dynamics: Dynamics, q0: DVector<f64>, position_index: [usize; 2], sensor: SensorModel) -> Result<Self> {
         let nu = dynamics.control_dim();
         let v = Vehicle {
@@ -676,8 +839,8 @@ impl Vehicle {
             position_index,
             sensor,
             schedule: Schedule::Always,
-            running: RunningCost::Effort { qu: DMatrix::identity(nu, nu) },
-            terminal: TerminalCost::Zero,
+            running: vec![RunningCost::Effort { qu: DMatrix::identity(nu, nu) }],
+            terminal: Vec::new(),
         };
         v.validate(0)?;
         Ok(v)
@@ -689,27 +852,62 @@ impl Vehicle {
         Vehicle::new(Dynamics::point_mass_drag(dt)?, q0, [0, 2], sensor)
     }
 
+    /// A unicycle ([`Dynamics::unicycle`]) starting at `start` with `heading` and `speed`.
+    pub fn unicycle(start: Point, heading: f64, speed: f64, dt: f64, sensor: SensorModel) -> Result<Self> {
+        let q0 = DVector::from_column_slice(&[start[0], start[1], heading, speed]);
+        Vehicle::new(Dynamics::unicycle(dt)?, q0, [0, 1], sensor)
+    }
+
     /// With another schedule.
     pub fn with_schedule(mut self, schedule: Schedule) -> Self {
         self.schedule = schedule;
         self
     }
 
-    /// With another control weight `Qu`.
+    /// With another control weight `Qu` (replacing the effort term).
     pub fn with_control_weight(mut self, qu: DMatrix<f64>) -> Self {
-        self.running = RunningCost::Effort { qu };
+        self.running.retain(|r| !matches!(r, RunningCost::Effort { .. }));
+        self.running.insert(0, RunningCost::Effort { qu });
         self
     }
 
-    /// With a terminal cost.
+    /// With one more running cost.
+    pub fn with_running(mut self, running: RunningCost) -> Self {
+        self.running.push(running);
+        self
+    }
+
+    /// With one more terminal cost.
     pub fn with_terminal(mut self, terminal: TerminalCost) -> Self {
-        self.terminal = terminal;
+        self.terminal.push(terminal);
         self
     }
 
     /// Position `(q[ix], q[iy])` of state `q` (indices must be valid).
     pub fn position(&self, q: &DVector<f64>) -> Point {
         [q[self.position_index[0]], q[self.position_index[1]]]
+    }
+
+    /// Sum of the running costs at `(q, u)`.
+    pub fn running_value(&self, q: &DVector<f64>, u: &DVector<f64>) -> f64 {
+        self.running.iter().map(|r| r.value(self.position_index, q, u)).sum()
+    }
+
+    /// Sum of the terminal costs at `q`.
+    pub fn terminal_value(&self, q: &DVector<f64>) -> f64 {
+        self.terminal.iter().map(|h| h.value(self.position_index, q)).sum()
+    }
+
+    fn running_grad_q(&self, q: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+        self.running.iter().fold(DVector::zeros(q.len()), |acc, r| acc + r.grad_q(self.position_index, q, u))
+    }
+
+    fn running_grad_u(&self, q: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+        self.running.iter().fold(DVector::zeros(u.len()), |acc, r| acc + r.grad_u(q, u))
+    }
+
+    fn terminal_grad(&self, q: &DVector<f64>) -> DVector<f64> {
+        self.terminal.iter().fold(DVector::zeros(q.len()), |acc, h| acc + h.grad(self.position_index, q))
     }
 
     fn validate(&self, i: usize) -> Result<()> {
@@ -727,8 +925,82 @@ impl Vehicle {
         }
         self.sensor.validate()?;
         self.schedule.validate()?;
-        self.running.validate(nq, nu)?;
-        self.terminal.validate(nq)
+        for r in &self.running {
+            r.validate(nq, nu)?;
+        }
+        for h in &self.terminal {
+            h.validate(nq)?;
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Logistic growth
+// ---------------------------------------------------------------------------------------------
+
+/// Logistic growth of the field: `f_k = A f_{k-1} + gamma f_{k-1} o (1 - f_{k-1} / kappa)`
+/// (`o` elementwise; with a diagonal `A` this is dao-core's per-cell `f+ = a f + gamma f (1 -
+/// f/kappa)`).
+///
+/// The filter is then the extended Kalman filter whose transition into step k is the Jacobian of
+/// that map at the estimate of step k - 1, `A_k = A + gamma diag(1 - 2 fhat_{k-1} / kappa)`,
+/// taken along the open-loop forecast `fhat_k` (the same map, no measurements) of the current
+/// estimate `fhat_0`, for every step k = 1..F. The forecast does not depend on the controls, so
+/// the `A_k` are constants of the problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Growth {
+    /// Growth rate per step.
+    pub gamma: f64,
+    /// Carrying capacity (`> 0`).
+    pub kappa: f64,
+    /// The current estimate `fhat_0`, one value per cell.
+    pub estimate: Vec<f64>,
+}
+
+impl Growth {
+    fn validate(&self, n: usize) -> Result<()> {
+        if !(self.gamma.is_finite() && self.kappa.is_finite() && self.estimate.iter().all(|x| x.is_finite())) {
+            return Err(RefError::NonFinite("growth".into()));
+        }
+        if self.kappa <= 0.0 {
+            return param_err("growth needs kappa > 0");
+        }
+        if self.estimate.len() != n {
+            return size_err(format!("growth estimate has {} entries, expected {n}", self.estimate.len()));
+        }
+        Ok(())
+    }
+
+    /// One step of the nonlinear map, `A f + gamma f o (1 - f / kappa)`.
+    fn step(&self, a: &DMatrix<f64>, f: &DVector<f64>) -> DVector<f64> {
+        a * f + f.map(|x| self.gamma * x * (1.0 - x / self.kappa))
+    }
+
+    /// Its Jacobian at `f`, `A + gamma diag(1 - 2 f / kappa)`.
+    fn jacobian(&self, a: &DMatrix<f64>, f: &DVector<f64>) -> DMatrix<f64> {
+        let mut j = a.clone();
+        for (i, x) in f.iter().enumerate() {
+            j[(i, i)] += self.gamma * (1.0 - 2.0 * x / self.kappa);
+        }
+        j
+    }
+}
+
+/// The field transitions `A_k` (into step k, k = 1..F) of a problem.
+struct Transitions<'a> {
+    a: &'a DMatrix<f64>,
+    /// The growth model and its open-loop forecast `fhat_0..fhat_{F-1}`.
+    growth: Option<(&'a Growth, Vec<DVector<f64>>)>,
+}
+
+impl Transitions<'_> {
+    /// `A_k`, the transition from step k - 1 to step k (k >= 1).
+    fn get(&self, k: usize) -> std::borrow::Cow<'_, DMatrix<f64>> {
+        match &self.growth {
+            None => std::borrow::Cow::Borrowed(self.a),
+            Some((g, fhat)) => std::borrow::Cow::Owned(g.jacobian(self.a, &fhat[k - 1])),
+        }
     }
 }
 
@@ -749,6 +1021,8 @@ pub struct Problem {
     pub vehicles: Vec<Vehicle>,
     /// Routine sensors.
     pub fixed: Vec<FixedSensor>,
+    /// Logistic growth of the field (`None`: the linear field `f+ = A f`).
+    pub growth: Option<Growth>,
 }
 
 /// Everything one evaluation produces.
@@ -758,7 +1032,8 @@ pub struct Evaluation {
     pub cost: f64,
     /// `trace(T P_F)`.
     pub trace_term: f64,
-    /// Sum over vehicles of running and terminal costs (`1/2 sum u^T Qu u` by default).
+    /// Sum over vehicles of their running costs (control effort and state penalties) and
+    /// terminal costs.
     pub effort: f64,
     /// `dJ/du`, `[vehicle][k = 0..K-1][component]`.
     pub gradient: Controls,
@@ -830,9 +1105,16 @@ impl Problem {
         vehicles: Vec<Vehicle>,
         fixed: Vec<FixedSensor>,
     ) -> Result<Self> {
-        let p = Problem { field, horizon, forecast, vehicles, fixed };
+        let p = Problem { field, horizon, forecast, vehicles, fixed, growth: None };
         p.validate()?;
         Ok(p)
+    }
+
+    /// The same problem with a logistically growing field.
+    pub fn with_growth(mut self, growth: Growth) -> Result<Self> {
+        self.growth = Some(growth);
+        self.validate()?;
+        Ok(self)
     }
 
     /// Checks every size and parameter.
@@ -851,7 +1133,34 @@ impl Problem {
             s.model.validate()?;
             s.schedule.validate()?;
         }
+        if let Some(g) = &self.growth {
+            g.validate(self.field.len())?;
+        }
         Ok(())
+    }
+
+    /// The open-loop forecast `fhat_0..=fhat_F` of the growth model's estimate (`None` without
+    /// growth).
+    pub fn estimate_forecast(&self) -> Result<Option<Vec<DVector<f64>>>> {
+        let Some(g) = &self.growth else { return Ok(None) };
+        let mut out = Vec::with_capacity(self.forecast + 1);
+        out.push(DVector::from_column_slice(&g.estimate));
+        for k in 1..=self.forecast {
+            let next = g.step(&self.field.a, &out[k - 1]);
+            if !next.iter().all(|x| x.is_finite()) {
+                return Err(RefError::NonFinite(format!("growth forecast at step {k}")));
+            }
+            out.push(next);
+        }
+        Ok(Some(out))
+    }
+
+    fn transitions(&self) -> Result<Transitions<'_>> {
+        let growth = match (&self.growth, self.estimate_forecast()?) {
+            (Some(g), Some(fhat)) => Some((g, fhat)),
+            _ => None,
+        };
+        Ok(Transitions { a: &self.field.a, growth })
     }
 
     /// All-zero controls of the right shape.
@@ -978,26 +1287,27 @@ impl Problem {
             let mut qs = Vec::with_capacity(kk + 1);
             qs.push(v.q0.clone());
             for (k, u) in us.iter().enumerate() {
-                effort += v.running.value(&qs[k], u);
+                effort += v.running_value(&qs[k], u);
                 let next = v.dynamics.step(k, &qs[k], u);
                 if !next.iter().all(|x| x.is_finite()) {
                     return Err(RefError::NonFinite(format!("vehicle state at step {}", k + 1)));
                 }
                 qs.push(next);
             }
-            effort += v.terminal.value(&qs[kk]);
+            effort += v.terminal_value(&qs[kk]);
             states.push(qs);
         }
         // Covariance.
         let f = &self.field;
-        let a = &f.a;
+        let transitions = self.transitions()?;
         let w = sym(&f.w);
         let mut p = sym(&f.p0);
         let mut steps = Vec::new();
         let mut posterior_variance = Vec::with_capacity(kk + 1);
         posterior_variance.push(diag_vec(&p));
         for k in 1..=kk {
-            let pm = sym(&(a * &p * a.transpose() + &w));
+            let a = transitions.get(k);
+            let pm = sym(&(&*a * &p * a.transpose() + &w));
             check_finite_matrix(&format!("P- at step {k}"), &pm)?;
             let active = self.active_sensors(k, &states);
             let step = match self.stack(k, &active)? {
@@ -1017,8 +1327,9 @@ impl Problem {
                 steps.push(step);
             }
         }
-        for _ in kk..self.forecast {
-            p = sym(&(a * &p * a.transpose() + &w));
+        for k in kk + 1..=self.forecast {
+            let a = transitions.get(k);
+            p = sym(&(&*a * &p * a.transpose() + &w));
         }
         check_finite_matrix("P_F", &p)?;
         let t = sym(&f.t);
@@ -1032,14 +1343,15 @@ impl Problem {
     fn backward(&self, fw: Forward) -> Result<Evaluation> {
         let kk = self.horizon;
         let n = self.field.len();
-        let a = &self.field.a;
+        let transitions = self.transitions()?;
         let nv = self.vehicles.len();
         let nsens = nv + self.fixed.len();
 
-        // S_K = (A^{F-K})^T T A^{F-K}.
+        // S_F = T, S_{k-1} = A_k^T S_k A_k down to S_K = Phi^T T Phi, Phi = A_F ... A_{K+1}.
         let mut s = sym(&self.field.t);
-        for _ in kk..self.forecast {
-            s = sym(&(a.transpose() * &s * a));
+        for k in (kk + 1..=self.forecast).rev() {
+            let a = transitions.get(k);
+            s = sym(&(a.transpose() * &s * &*a));
         }
         let mut adjoint_diagonal = vec![Vec::new(); kk + 1];
         adjoint_diagonal[kk] = diag_vec(&s);
@@ -1063,7 +1375,8 @@ impl Problem {
                 (None, None) => s.clone(),
                 _ => return Err(RefError::Size(format!("tape and sensors disagree at step {k}"))),
             };
-            s = sym(&(a.transpose() * s_minus * a));
+            let a = transitions.get(k);
+            s = sym(&(a.transpose() * s_minus * &*a));
             check_finite_matrix(&format!("adjoint at step {}", k - 1), &s)?;
             adjoint_diagonal[k - 1] = diag_vec(&s);
         }
@@ -1094,16 +1407,16 @@ impl Problem {
             }
             let mut grad = vec![Vec::new(); kk];
             if kk > 0 {
-                let mut lambda = &d[kk] + v.terminal.grad(&qs[kk]);
+                let mut lambda = &d[kk] + v.terminal_grad(&qs[kk]);
                 for k in (0..kk).rev() {
                     let (fk, gk) = v.dynamics.jacobians(k, &qs[k], &us[k]);
-                    let gu = gk.tr_mul(&lambda) + v.running.grad_u(&qs[k], &us[k]);
+                    let gu = gk.tr_mul(&lambda) + v.running_grad_u(&qs[k], &us[k]);
                     if !gu.iter().all(|x| x.is_finite()) {
                         return Err(RefError::NonFinite(format!("gradient of vehicle {i} step {k}")));
                     }
                     grad[k] = gu.iter().copied().collect();
                     if k >= 1 {
-                        lambda = &d[k] + v.running.grad_q(&qs[k], &us[k]) + fk.tr_mul(&lambda);
+                        lambda = &d[k] + v.running_grad_q(&qs[k], &us[k]) + fk.tr_mul(&lambda);
                     }
                 }
             }
@@ -1269,10 +1582,10 @@ mod tests {
         p.forecast = 10;
         p.vehicles[0].schedule = Schedule::every(3, 1).unwrap(); // 1, 4, 7
         p.vehicles[1].schedule = Schedule::every(3, 2).unwrap(); // 2, 5, 8
-        p.vehicles[1].terminal = TerminalCost::Quadratic {
+        p.vehicles[1].terminal = vec![TerminalCost::Quadratic {
             weight: DMatrix::identity(4, 4) * 0.05,
             target: DVector::from_column_slice(&[2.0, 0.0, 2.0, 0.0]),
-        };
+        }];
         p.fixed = vec![
             FixedSensor {
                 position: [2.0, 2.5],
@@ -1333,7 +1646,7 @@ mod tests {
         let mut p = diagonal_problem();
         p.horizon = 10;
         p.forecast = 13;
-        p.vehicles[1].running = RunningCost::Effort { qu: DMatrix::identity(2, 2) };
+        p.vehicles[1].running = vec![RunningCost::Effort { qu: DMatrix::identity(2, 2) }];
         p.field.w.fill(0.0);
         let u = random_controls(&p, 0.4, 4);
         let e = p.evaluate(&u).unwrap();
@@ -1351,7 +1664,7 @@ mod tests {
                     .map(|(i, v)| {
                         let [x, y] = e.positions[i][k];
                         let z = f.positions[j];
-                        let SensorModel::Camera { beta, eps } = v.sensor;
+                        let SensorModel::Camera { beta, eps } = v.sensor else { panic!("cameras only") };
                         1.0 / (0.5 * beta * ((x - z[0]).powi(2) + (y - z[1]).powi(2) + eps))
                     })
                     .sum();
@@ -1371,23 +1684,31 @@ mod tests {
         assert!((e.effort - effort).abs() < 1e-12 * effort);
     }
 
-    /// The per-cell recursion of dao-math sections 3-4, written independently, agrees with the
-    /// dense matrices on a diagonal problem.
-    #[test]
-    fn diagonal_recursion_agrees() {
-        let p = scheduled_problem();
-        let u = random_controls(&p, 0.3, 5);
-        let e = p.evaluate(&u).unwrap();
+    /// The per-cell recursion of dao-math sections 3-4 with a time-varying `a_{k,j}`, written
+    /// independently with scalars (and, for a growing field, the scalar logistic forecast
+    /// `a_{k,j} = a_j + gamma - 2 gamma fhat_{k-1,j} / kappa`), agrees with the dense matrices on a
+    /// diagonal problem: posterior and forecast variances, field adjoint, `dJ/dr` and `dJ/dP0`.
+    fn check_per_cell(p: &Problem, u: &Controls) {
+        let e = p.evaluate(u).unwrap();
         let f = &p.field;
-        let (kk, n) = (p.horizon, f.len());
+        let (kk, ff, n) = (p.horizon, p.forecast, f.len());
         for j in 0..n {
-            let (a, w) = (f.a[(j, j)], f.w[(j, j)]);
+            let (a0, w) = (f.a[(j, j)], f.w[(j, j)]);
+            // a[k] = transition into step k, k = 1..=F.
+            let mut a = vec![a0; ff + 1];
+            if let Some(g) = &p.growth {
+                let mut fh = g.estimate[j];
+                for ak in a.iter_mut().skip(1) {
+                    *ak = a0 + g.gamma - 2.0 * g.gamma * fh / g.kappa;
+                    fh = a0 * fh + g.gamma * fh * (1.0 - fh / g.kappa);
+                }
+            }
             let z = f.positions[j];
             let mut pm = vec![0.0; kk + 1];
             let mut pp = vec![f.p0[(j, j)]; kk + 1];
             let mut rho = vec![0.0; kk + 1];
             for k in 1..=kk {
-                pm[k] = a * a * pp[k - 1] + w;
+                pm[k] = a[k] * a[k] * pp[k - 1] + w;
                 for (i, v) in p.vehicles.iter().enumerate() {
                     if v.schedule.is_active(k) {
                         rho[k] += 1.0 / v.sensor.noise(e.positions[i][k], z);
@@ -1401,7 +1722,15 @@ mod tests {
                 pp[k] = pm[k] / (1.0 + pm[k] * rho[k]);
                 assert!((pp[k] - e.posterior_variance[k][j]).abs() < 1e-12 * pp[k]);
             }
-            let mut s = f.t[(j, j)] * a.powi(2 * (p.forecast - kk) as i32);
+            let mut pf = pp[kk];
+            for ak in &a[kk + 1..] {
+                pf = ak * ak * pf + w;
+            }
+            assert!((pf - e.forecast_variance[j]).abs() < 1e-12 * pf, "{pf} vs {}", e.forecast_variance[j]);
+            let mut s = f.t[(j, j)];
+            for ak in a[kk + 1..].iter().rev() {
+                s *= ak * ak;
+            }
             for k in (1..=kk).rev() {
                 assert!((s - e.adjoint_diagonal[k][j]).abs() < 1e-11 * s.abs());
                 // dJ/dr_i = -dJ/drho * d(1/r)/dr... = s p+^2 / r^2 for each active sensor.
@@ -1410,13 +1739,20 @@ mod tests {
                         let r = v.sensor.noise(e.positions[i][k], z);
                         let expect = s * pp[k] * pp[k] / (r * r);
                         let got = e.noise_sensitivity[i][k][j];
-                        assert!((expect - got).abs() < 1e-10 * expect.abs(), "{expect} vs {got}");
+                        assert!((expect - got).abs() <= 1e-10 * expect.abs(), "{expect} vs {got}");
                     }
                 }
-                s = s * a * a / (1.0 + pm[k] * rho[k]).powi(2);
+                s = s * a[k] * a[k] / (1.0 + pm[k] * rho[k]).powi(2);
             }
             assert!((s - e.sensitivity[j]).abs() < 1e-11 * s.abs());
         }
+    }
+
+    #[test]
+    fn diagonal_recursion_agrees() {
+        let p = scheduled_problem();
+        let u = random_controls(&p, 0.3, 5);
+        check_per_cell(&p, &u);
     }
 
     #[test]
@@ -1448,9 +1784,25 @@ mod tests {
         q.vehicles[0].schedule = Schedule::Every { period: 0, offset: 1 };
         assert!(matches!(q.evaluate(&u), Err(RefError::Parameter(_))));
         let mut q = p.clone();
-        q.vehicles[1].running = RunningCost::Effort { qu: DMatrix::identity(3, 3) };
+        q.vehicles[1].running = vec![RunningCost::Effort { qu: DMatrix::identity(3, 3) }];
         assert!(matches!(q.evaluate(&u), Err(RefError::Size(_))));
+        let mut q = p.clone();
+        q.vehicles[0].running.push(RunningCost::KeepIn { min: [1.0, 0.0], max: [0.0, 1.0], weight: 1.0 });
+        assert!(matches!(q.evaluate(&u), Err(RefError::Parameter(_))));
+        let mut q = p.clone();
+        q.vehicles[0].terminal.push(TerminalCost::ReturnTo { point: [0.0, f64::NAN], weight: 1.0 });
+        assert!(matches!(q.evaluate(&u), Err(RefError::NonFinite(_))));
+        let mut q = p.clone();
+        let target = DVector::zeros(3);
+        q.vehicles[0].running.push(RunningCost::StateQuadratic { weight: DMatrix::identity(4, 4), target });
+        assert!(matches!(q.evaluate(&u), Err(RefError::Size(_))));
+        let growth = |kappa: f64, cells: usize| Growth { gamma: 0.1, kappa, estimate: vec![1.0; cells] };
+        assert!(matches!(p.clone().with_growth(growth(0.0, 30)), Err(RefError::Parameter(_))));
+        assert!(matches!(p.clone().with_growth(growth(1.0, 29)), Err(RefError::Size(_))));
         assert!(SensorModel::camera(-1.0, 0.1).is_err());
+        assert!(SensorModel::probe(0.1, 0.0).is_err());
+        assert!(SensorModel::probe(-0.1, 1.0).is_err());
+        assert!(Dynamics::unicycle(0.0).is_err());
         assert!(Grid::new(0, 3, [0.0, 0.0], [1.0, 1.0]).is_err());
         assert!(Field::diagonal(vec![[0.0, 0.0]], &[1.0, 2.0], &[0.0], &[1.0], &[1.0]).is_err());
         assert!(Dynamics::linear(DMatrix::zeros(2, 3), DMatrix::zeros(2, 1)).is_err());
@@ -1459,6 +1811,239 @@ mod tests {
         q.field.p0 = DMatrix::identity(30, 30) * -100.0;
         q.field.w.fill(0.0);
         assert!(q.evaluate(&u).is_err());
+    }
+
+    #[test]
+    fn noise_gradients_match_differences() {
+        let probe = SensorModel::probe(0.02, 3.0).unwrap();
+        assert!((probe.noise([1.0, 2.0], [1.0, 2.0]) - 0.02).abs() < 1e-16);
+        // d2 = 18 = 2 sigma^2: r = r0 e.
+        assert!((probe.noise([0.0, 0.0], [3.0, 3.0]) - 0.02 * 1.0f64.exp()).abs() < 1e-15);
+        let models = [SensorModel::camera(0.4, 0.05).unwrap(), probe, SensorModel::probe(0.3, 0.8).unwrap()];
+        for m in &models {
+            for (pos, z) in [([0.3, -1.2], [1.0, 0.5]), ([2.0, 2.0], [2.0, 2.0]), ([-0.7, 3.1], [1.5, 0.0])] {
+                let g = m.noise_gradient(pos, z);
+                for (axis, ga) in g.iter().enumerate() {
+                    let mut f = |d: f64| {
+                        let mut p = pos;
+                        p[axis] += d;
+                        m.noise(p, z)
+                    };
+                    let fd = fd4(&mut f, 1e-4);
+                    assert!((fd - ga).abs() <= 1e-8 * (1.0 + ga.abs()), "{m:?} {pos:?} {z:?} axis {axis}: {fd} vs {ga}");
+                }
+            }
+        }
+    }
+
+    fn probe_problem() -> Problem {
+        let mut p = diagonal_problem();
+        p.vehicles[1].sensor = SensorModel::probe(0.05, 1.5).unwrap();
+        p.fixed = vec![FixedSensor {
+            position: [2.0, 3.0],
+            model: SensorModel::probe(0.2, 1.0).unwrap(),
+            schedule: Schedule::every(2, 0).unwrap(),
+        }];
+        p
+    }
+
+    #[test]
+    fn gradient_probe() {
+        let p = probe_problem();
+        let u = random_controls(&p, 0.3, 11);
+        check_gradient(&p, &u, "probe");
+        check_p0_sensitivity(&p, &u, 2, "probe");
+        check_per_cell(&p, &u);
+    }
+
+    fn penalty_problem() -> Problem {
+        let mut p = diagonal_problem();
+        let speed = DMatrix::from_diagonal(&DVector::from_column_slice(&[0.0, 2.0, 0.0, 3.0]));
+        let target = DVector::from_column_slice(&[0.0, 0.1, 0.0, -0.1]);
+        p.vehicles[0].running.push(RunningCost::StateQuadratic { weight: speed, target });
+        p.vehicles[0].running.push(RunningCost::KeepIn { min: [0.8, 0.0], max: [3.0, 1.2], weight: 4.0 });
+        p.vehicles[1].running.push(RunningCost::KeepIn { min: [0.0, 0.0], max: [3.7, 3.9], weight: 2.0 });
+        p.vehicles[1].terminal.push(TerminalCost::ReturnTo { point: [1.0, 1.5], weight: 0.6 });
+        p
+    }
+
+    /// Steps k = 1..K-1 at which vehicle `i`'s position is outside `[min, max]`, and the number
+    /// of those steps.
+    fn steps_outside(e: &Evaluation, i: usize, min: Point, max: Point) -> usize {
+        let pos = &e.positions[i];
+        let kk = pos.len() - 1;
+        (1..kk).filter(|&k| (0..2).any(|a| pos[k][a] < min[a] || pos[k][a] > max[a])).count()
+    }
+
+    #[test]
+    fn gradient_penalties() {
+        let p = penalty_problem();
+        let u = random_controls(&p, 0.3, 12);
+        let e = p.evaluate(&u).unwrap();
+        // Both keep-in penalties are active at some steps and inactive at others.
+        let kk = p.horizon;
+        for (i, min, max) in [(0, [0.8, 0.0], [3.0, 1.2]), (1, [0.0, 0.0], [3.7, 3.9])] {
+            let out = steps_outside(&e, i, min, max);
+            println!("vehicle {i}: outside the keep-in rectangle at {out} of {} steps", kk - 1);
+            assert!(out > 0 && out < kk - 1, "vehicle {i}: {out}");
+        }
+        // The penalties' value adds up: effort + speed + keep-in + return-to.
+        let plain = {
+            let mut q = p.clone();
+            q.vehicles[0].running.truncate(1);
+            q.vehicles[1].running.truncate(1);
+            q.vehicles[1].terminal.clear();
+            q.evaluate(&u).unwrap()
+        };
+        let q_k = &e.states[1][kk];
+        let back = 0.3 * ((q_k[0] - 1.0).powi(2) + (q_k[2] - 1.5).powi(2));
+        assert!(e.effort > plain.effort + back && (e.trace_term - plain.trace_term).abs() < 1e-14 * e.trace_term);
+        check_gradient(&p, &u, "penalties");
+    }
+
+    #[test]
+    fn unicycle_jacobians_match_differences() {
+        let d = Dynamics::unicycle(0.3).unwrap();
+        let q = DVector::from_column_slice(&[1.0, -2.0, 0.7, 1.5]);
+        let u = DVector::from_column_slice(&[0.4, -0.9]);
+        let next = d.step(0, &q, &u);
+        let expect = [1.0 + 0.3 * 1.5 * 0.7f64.cos(), -2.0 + 0.3 * 1.5 * 0.7f64.sin(), 0.7 - 0.3 * 0.9, 1.5 + 0.3 * 0.4];
+        for (a, b) in next.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-15);
+        }
+        let (f, g) = d.jacobians(0, &q, &u);
+        for c in 0..4 {
+            for r in 0..4 {
+                let mut fdf = |h: f64| {
+                    let mut x = q.clone();
+                    x[c] += h;
+                    d.step(0, &x, &u)[r]
+                };
+                assert!((fd4(&mut fdf, 1e-4) - f[(r, c)]).abs() < 1e-10, "F[{r},{c}]");
+            }
+        }
+        for c in 0..2 {
+            for r in 0..4 {
+                let mut fdg = |h: f64| {
+                    let mut x = u.clone();
+                    x[c] += h;
+                    d.step(0, &q, &x)[r]
+                };
+                assert!((fd4(&mut fdg, 1e-4) - g[(r, c)]).abs() < 1e-10, "G[{r},{c}]");
+            }
+        }
+    }
+
+    fn unicycle_problem() -> Problem {
+        let mut p = diagonal_problem();
+        let cam = SensorModel::camera(0.5, 0.1).unwrap();
+        p.vehicles[0] = Vehicle::unicycle([0.5, 1.0], 0.6, 0.5, 0.7, cam)
+            .unwrap()
+            .with_control_weight(DMatrix::from_row_slice(2, 2, &[0.8, -0.3, -0.3, 1.5]));
+        p
+    }
+
+    #[test]
+    fn gradient_unicycle() {
+        let p = unicycle_problem();
+        let u = random_controls(&p, 0.3, 13);
+        let e = p.evaluate(&u).unwrap();
+        // The heading turns, so the Jacobians change along the path.
+        let th: Vec<f64> = e.states[0].iter().map(|q| q[2]).collect();
+        assert!(th.iter().any(|&t| (t - th[0]).abs() > 0.1));
+        check_gradient(&p, &u, "unicycle");
+        check_p0_sensitivity(&p, &u, 2, "unicycle");
+    }
+
+    fn growth_estimate(n: usize) -> Vec<f64> {
+        (0..n).map(|j| 1.2 + 0.9 * (0.8 * j as f64).sin()).collect()
+    }
+
+    fn growth_problem() -> Problem {
+        let mut p = diagonal_problem();
+        p.forecast = 12;
+        let n = p.field.len();
+        p.with_growth(Growth { gamma: 0.2, kappa: 2.5, estimate: growth_estimate(n) }).unwrap()
+    }
+
+    #[test]
+    fn logistic_transitions_are_the_jacobians_of_the_map() {
+        for p in [growth_problem(), advection_problem().with_growth(Growth {
+            gamma: 0.15,
+            kappa: 1.5,
+            estimate: growth_estimate(20),
+        })
+        .unwrap()]
+        {
+            let g = p.growth.as_ref().unwrap();
+            let fhat = p.estimate_forecast().unwrap().unwrap();
+            assert_eq!(fhat.len(), p.forecast + 1);
+            let tr = p.transitions().unwrap();
+            let n = p.field.len();
+            for k in 1..=p.forecast {
+                let ak = tr.get(k);
+                // Column c of the Jacobian of the map at fhat_{k-1}, by differences.
+                for c in 0..n {
+                    let mut col = |h: f64| {
+                        let mut f = fhat[k - 1].clone();
+                        f[c] += h;
+                        g.step(&p.field.a, &f)
+                    };
+                    let fd = (col(1e-5) - col(-1e-5)) / 2e-5;
+                    assert!((fd - ak.column(c)).amax() < 1e-9, "step {k} column {c}");
+                }
+            }
+            // The transition varies with time and across cells.
+            let (a1, a5) = (tr.get(1), tr.get(5));
+            assert!((a1[(0, 0)] - a5[(0, 0)]).abs() > 1e-3 && (a1[(0, 0)] - a1[(1, 1)]).abs() > 1e-3);
+        }
+    }
+
+    #[test]
+    fn gradient_logistic_growth() {
+        let p = growth_problem();
+        let u = random_controls(&p, 0.3, 14);
+        check_gradient(&p, &u, "growth");
+        check_p0_sensitivity(&p, &u, 2, "growth");
+        check_per_cell(&p, &u);
+        let q = advection_problem().with_growth(Growth { gamma: 0.15, kappa: 1.5, estimate: growth_estimate(20) });
+        let q = q.unwrap();
+        let u = random_controls(&q, 0.3, 15);
+        check_gradient(&q, &u, "growth+advection");
+        check_p0_sensitivity(&q, &u, 1, "growth+advection");
+    }
+
+    /// Everything at once: point masses and a unicycle, cameras and probes, schedules (one
+    /// every 3 steps), fixed sensors, state, keep-in and terminal penalties, full `Qu`, process
+    /// noise, `F > K` and a growing field.
+    fn mixed_problem() -> Problem {
+        let mut p = scheduled_problem();
+        p.vehicles[1].sensor = SensorModel::probe(0.08, 1.8).unwrap();
+        p.fixed[1].model = SensorModel::probe(0.1, 1.2).unwrap();
+        let speed = DMatrix::from_diagonal(&DVector::from_column_slice(&[0.0, 1.5, 0.0, 1.5]));
+        p.vehicles[0].running.push(RunningCost::StateQuadratic { weight: speed, target: DVector::zeros(4) });
+        let boat = Vehicle::unicycle([4.0, 0.5], 1.9, 0.6, 0.8, SensorModel::camera(0.7, 0.1).unwrap())
+            .unwrap()
+            .with_schedule(Schedule::every(3, 0).unwrap())
+            .with_control_weight(DMatrix::from_row_slice(2, 2, &[1.0, 0.3, 0.3, 0.6]))
+            .with_running(RunningCost::KeepIn { min: [0.0, 0.0], max: [3.8, 5.0], weight: 3.0 })
+            .with_terminal(TerminalCost::ReturnTo { point: [4.0, 0.0], weight: 0.4 });
+        p.vehicles.push(boat);
+        p.forecast = 13;
+        let n = p.field.len();
+        p.with_growth(Growth { gamma: -0.1, kappa: 2.0, estimate: growth_estimate(n) }).unwrap()
+    }
+
+    #[test]
+    fn gradient_everything_mixed() {
+        let p = mixed_problem();
+        let u = random_controls(&p, 0.3, 16);
+        let e = p.evaluate(&u).unwrap();
+        let out = steps_outside(&e, 2, [0.0, 0.0], [3.8, 5.0]);
+        assert!(out > 0 && out < p.horizon - 1, "{out}");
+        check_gradient(&p, &u, "mixed");
+        check_p0_sensitivity(&p, &u, 2, "mixed");
+        check_per_cell(&p, &u);
     }
 
     #[test]

@@ -38,9 +38,8 @@ pub fn from_json(text: &str) -> std::result::Result<HostScenario, String> {
             unknown = Some(member_path(&path));
         }
     };
-    let scenario: HostScenario =
-        serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note))
-            .map_err(|e| json_error(text, e))?;
+    let scenario: HostScenario = serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note))
+        .map_err(|e| json_error(text, e))?;
     de.end().map_err(|e| with_hint(text, e.to_string(), &e))?;
     if let Some(path) = unknown {
         return Err(format!("{path}: unknown member (not part of scenario format version {FORMAT_VERSION})"));
@@ -136,7 +135,10 @@ pub fn read_as(path: &Path, format: Format) -> Result<Vec<u8>> {
         Format::Postcard => {
             let bytes = io::read_bytes(path)?;
             if bytes.trim_ascii_start().starts_with(b"{") {
-                return Err(Error::input(label, "this looks like JSON text, not a postcard scenario (see `dao-host encode`)"));
+                return Err(Error::input(
+                    label,
+                    "this looks like JSON text, not a postcard scenario (see `dao-host encode`)",
+                ));
             }
             bytes
         }
@@ -144,7 +146,10 @@ pub fn read_as(path: &Path, format: Format) -> Result<Vec<u8>> {
             let bytes = io::read_bytes(path)?;
             let text = String::from_utf8(bytes).map_err(|e| {
                 let at = e.utf8_error().valid_up_to();
-                Error::input(&label, format_args!("not UTF-8 JSON text (invalid byte at offset {at}; postcard files must end in .dao)"))
+                Error::input(
+                    &label,
+                    format_args!("not UTF-8 JSON text (invalid byte at offset {at}; postcard files must end in .dao)"),
+                )
             })?;
             let scenario = from_json(&text).in_file(&label)?;
             to_postcard(&scenario)?

@@ -65,11 +65,21 @@ fn truncated_and_random_postcard_is_rejected() {
         fails(d, &["eval", "cut.dao"], &["cut.dao: "], None);
     }
     fs::write(d.join("empty.dao"), b"").unwrap();
-    fails(d, &["decode", "empty.dao", "-o", "out.json"], &["empty.dao: scenario bytes: the bytes end early"], Some("out.json"));
+    fails(
+        d,
+        &["decode", "empty.dao", "-o", "out.json"],
+        &["empty.dao: scenario bytes: the bytes end early"],
+        Some("out.json"),
+    );
     let mut long = bytes.clone();
     long.push(0);
     fs::write(d.join("long.dao"), &long).unwrap();
-    fails(d, &["decode", "long.dao", "-o", "out.json"], &["long.dao: scenario bytes: trailing bytes"], Some("out.json"));
+    fails(
+        d,
+        &["decode", "long.dao", "-o", "out.json"],
+        &["long.dao: scenario bytes: trailing bytes"],
+        Some("out.json"),
+    );
     // Deterministic "random" bytes, with and without a valid version in front.
     let mut x = 0x2545_F491_4F6C_DD1Du64;
     for n in [3usize, 50, 700] {
@@ -103,7 +113,12 @@ fn a_wrong_format_version_is_named() {
         Some("out.json"),
     );
     edited(d, "v2.json", |v| v["version"] = 2.into());
-    fails(d, &["encode", "v2.json", "-o", "out.dao"], &["v2.json: version: scenario format version 2"], Some("out.dao"));
+    fails(
+        d,
+        &["encode", "v2.json", "-o", "out.dao"],
+        &["v2.json: version: scenario format version 2"],
+        Some("out.dao"),
+    );
 }
 
 #[test]
@@ -114,12 +129,7 @@ fn bad_numbers_in_json_are_named() {
     fs::write(d.join("nan.json"), text.replacen("\"dt\": 1.0", "\"dt\": NaN", 1)).unwrap();
     fails(d, &["encode", "nan.json", "-o", "out.dao"], &["nan.json: ", "line ", "column ", "NaN"], Some("out.dao"));
     fs::write(d.join("inf.json"), text.replacen("\"beta\": 0.1", "\"beta\": 1e999", 1)).unwrap();
-    fails(
-        d,
-        &["eval", "inf.json"],
-        &["inf.json: vehicles[0].sensor.camera.beta: number out of range at line "],
-        None,
-    );
+    fails(d, &["eval", "inf.json"], &["inf.json: vehicles[0].sensor.camera.beta: number out of range at line "], None);
     edited(d, "p0.json", |v| v["field"]["p0"] = serde_json::json!({"uniform": -1.0}));
     fails(d, &["encode", "p0.json", "-o", "out.dao"], &["p0.json: field.p0: must be >= 0, got -1"], Some("out.dao"));
     edited(d, "beta.json", |v| v["vehicles"][1]["sensor"]["camera"]["beta"] = (-0.1).into());
@@ -181,10 +191,15 @@ fn controls_files_of_the_wrong_shape_are_named() {
     let d = dir.path();
     fs::write(d.join("one.json"), "{\"controls\": [[[0.1, 0.2]]]}").unwrap();
     fails(d, &["eval", "small.json", "--controls", "one.json"], &["one.json: controls: expected 2 vehicles"], None);
-    let steps3 = serde_json::json!({"controls": [[[0.0, 0.0]; 3], [[0.0, 0.0]; 4]]});
+    let steps3 = serde_json::json!({"controls": [vec![[0.0, 0.0]; 3], vec![[0.0, 0.0]; 4]]});
     fs::write(d.join("steps.json"), steps3.to_string()).unwrap();
-    fails(d, &["eval", "small.json", "--controls", "steps.json"], &["steps.json: controls[0]: expected 4 steps, got 3"], None);
-    let comp = serde_json::json!({"controls": [[[0.0, 0.0], [0.0], [0.0, 0.0], [0.0, 0.0]], [[0.0, 0.0]; 4]]});
+    fails(
+        d,
+        &["eval", "small.json", "--controls", "steps.json"],
+        &["steps.json: controls[0]: expected 4 steps, got 3"],
+        None,
+    );
+    let comp = serde_json::json!({"controls": [[[0.0, 0.0], [0.0], [0.0, 0.0], [0.0, 0.0]], vec![[0.0, 0.0]; 4]]});
     fs::write(d.join("comp.json"), comp.to_string()).unwrap();
     fails(
         d,
@@ -193,8 +208,13 @@ fn controls_files_of_the_wrong_shape_are_named() {
         None,
     );
     fs::write(d.join("text.json"), "{\"controls\": \"none\"}").unwrap();
-    fails(d, &["eval", "small.json", "--controls", "text.json"], &["text.json: controls: invalid type", "line 1"], None);
-    let huge = serde_json::json!({"controls": [[[1e300, 0.0]; 4], [[0.0, 0.0]; 4]]});
+    fails(
+        d,
+        &["eval", "small.json", "--controls", "text.json"],
+        &["text.json: controls: invalid type", "line 1"],
+        None,
+    );
+    let huge = serde_json::json!({"controls": [vec![[1e300, 0.0]; 4], vec![[0.0, 0.0]; 4]]});
     fs::write(d.join("huge.json"), huge.to_string()).unwrap();
     fails(d, &["eval", "small.json", "--controls", "huge.json"], &["huge.json: "], None);
 }

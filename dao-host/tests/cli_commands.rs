@@ -92,9 +92,10 @@ fn eval_at_given_controls() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     ok(&["preset", "paper", "--grid", "5", "--steps", "3", "-o", "s.json"], d);
-    let zero = serde_json::json!({"controls": [[[0.0, 0.0]; 3], [[0.0, 0.0]; 3]]});
+    let zero = serde_json::json!({"controls": [vec![[0.0, 0.0]; 3], vec![[0.0, 0.0]; 3]]});
     fs::write(d.join("zero.json"), zero.to_string()).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&ok(&["eval", "s.json", "--controls", "zero.json", "--json"], d)).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "s.json", "--controls", "zero.json", "--json"], d)).unwrap();
     assert_eq!(v["effort_term"].as_f64().unwrap(), 0.0);
     let at_arc: serde_json::Value = serde_json::from_str(&ok(&["eval", "s.json", "--json"], d)).unwrap();
     assert!(at_arc["effort_term"].as_f64().unwrap() > 0.0);
@@ -123,7 +124,8 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     let summary = ok(&["plan", "s.json", "--precision", "f64", "--max-iters", "15", "-o", "plan.json"], d);
     assert!(summary.contains("->"), "{summary}");
     let plan: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("plan.json")).unwrap()).unwrap();
-    for key in ["controls", "waypoints", "cost", "trace_term", "effort_term", "status", "iterations", "evaluations", "history"]
+    for key in
+        ["controls", "waypoints", "cost", "trace_term", "effort_term", "status", "iterations", "evaluations", "history"]
     {
         assert!(plan.get(key).is_some(), "plan lacks {key}");
     }
@@ -143,8 +145,10 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     let bytes = fs::read(d.join("s.json")).unwrap();
     let table: Vec<Vec<Vec<f64>>> = serde_json::from_value(plan["controls"].clone()).unwrap();
     let expected = on_large_stack(move || {
-        let bytes = dao_host::scenario::to_postcard(&dao_host::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap())
-            .unwrap();
+        let bytes = dao_host::scenario::to_postcard(
+            &dao_host::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
+        )
+        .unwrap();
         let mut ev = Evaluator::<f64>::load(&bytes).unwrap();
         let u: Box<HostControls<f64>> = ev.controls_of(&table).unwrap();
         ev.waypoints(&u).unwrap()
@@ -176,4 +180,62 @@ fn every_command_has_help() {
         assert!(text.contains("Usage: dao-host"), "{args:?}: {text}");
     }
     assert!(ok(&["--version"], dir.path()).starts_with("dao-host "));
+}
+
+/// A scenario using every part of the format: explicit arrays, a probe on a schedule with
+/// penalties and limits, a unicycle, a one-control linear vehicle, a fixed sensor, growth.
+fn mixed(d: &Path) {
+    ok(&["preset", "paper", "--grid", "9", "--steps", "12", "-o", "base.json"], d);
+    let mut s: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("base.json")).unwrap()).unwrap();
+    s["field"]["p0"] = serde_json::json!({"explicit": (0..81).map(|j| 1.0 + 0.01 * f64::from(j)).collect::<Vec<_>>()});
+    s["field"]["w"] = serde_json::json!({"uniform": 0.01});
+    s["field"]["growth"] = serde_json::json!({"gamma": 0.05, "kappa": 10.0, "estimate": {"uniform": 1.0}});
+    s["horizon"]["forecast"] = 15.into();
+    s["vehicles"][1]["control_limits"] = serde_json::json!([0.4, 0.4]);
+    s["vehicles"][1]["sensor"] = serde_json::json!({"probe": {"r0": 0.05, "sigma": 15.0}});
+    s["vehicles"][1]["schedule"] = serde_json::json!({"every": {"period": 2, "offset": 1}});
+    s["vehicles"][1]["penalties"] = serde_json::json!({
+        "running": [{"keep_in": {"min": [0.0, 0.0], "max": [100.0, 100.0], "weight": 1.0}}],
+        "terminal": [{"return_to": {"point": [0.0, 0.0], "weight": 0.01}}]
+    });
+    let vehicles = s["vehicles"].as_array_mut().unwrap();
+    vehicles.push(serde_json::json!({
+        "dynamics": {"unicycle": {"dt": 1.0}}, "sensor": {"camera": {"beta": 0.1, "eps": 0.001}},
+        "initial": [50.0, 50.0, 0.0, 0.5], "control_weight": [1.0, 0.0, 0.0, 1.0], "control_limits": null,
+        "controls": []
+    }));
+    vehicles.push(serde_json::json!({
+        "dynamics": {"linear": {"state_dim": 2, "control_dim": 1, "f": [1.0, 1.0, 0.0, 0.9], "g": [0.0, 1.0],
+                                "position": [0, 0]}},
+        "sensor": {"camera": {"beta": 1.0, "eps": 0.001}}, "initial": [10.0, 0.0], "control_weight": [2.0],
+        "control_limits": [1.0], "controls": vec![0.1; 12]
+    }));
+    s["fixed_sensors"] = serde_json::json!([
+        {"position": [50.0, 50.0], "sensor": {"camera": {"beta": 1.0, "eps": 0.01}}, "schedule": {"steps": [3, 6, 9]}}
+    ]);
+    fs::write(d.join("mixed.json"), serde_json::to_string(&s).unwrap()).unwrap();
+}
+
+#[test]
+fn every_part_of_the_format_evaluates_checks_and_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    mixed(d);
+    ok(&["encode", "mixed.json", "-o", "mixed.dao"], d);
+    ok(&["decode", "mixed.dao", "-o", "back.json"], d);
+    ok(&["encode", "back.json", "-o", "again.dao"], d);
+    assert_eq!(fs::read(d.join("again.dao")).unwrap(), fs::read(d.join("mixed.dao")).unwrap());
+    let v: serde_json::Value = serde_json::from_str(&ok(&["eval", "mixed.dao", "--json"], d)).unwrap();
+    let grad: Vec<Vec<Vec<f64>>> = serde_json::from_value(v["gradient"].clone()).unwrap();
+    assert_eq!(grad.iter().map(|g| g[0].len()).collect::<Vec<_>>(), vec![2, 2, 2, 1], "control_dim per vehicle");
+    assert!(grad.iter().all(|g| g.len() == 12));
+    ok(&["gradcheck", "mixed.dao", "--samples", "24"], d);
+    ok(&["plan", "mixed.dao", "--precision", "f64", "--max-iters", "10", "-o", "plan.json"], d);
+    let plan: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("plan.json")).unwrap()).unwrap();
+    let controls: Vec<Vec<Vec<f64>>> = serde_json::from_value(plan["controls"].clone()).unwrap();
+    assert!(controls[1].iter().flatten().all(|u| u.abs() <= 0.4), "vehicle 1's limits hold");
+    assert!(controls[3].iter().flatten().all(|u| u.abs() <= 1.0), "vehicle 3's limit holds");
+    let again: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "mixed.dao", "--controls", "plan.json", "--json"], d)).unwrap();
+    assert_eq!(again["cost"], plan["cost"]);
 }

@@ -59,7 +59,10 @@ fn small_paper_scenarios_match_the_core_preset_bit_for_bit() {
                 let flat = |g: &Vec<Vec<[f32; 2]>>| g.iter().flatten().flatten().copied().collect::<Vec<f32>>();
                 let (h, c) = (flat(&host.3), flat(&core.3));
                 let scale = c.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-                assert!(h.iter().zip(&c).all(|(a, b)| (a - b).abs() <= 1e-4 * scale), "f32 gradient: {prior:?}, beta {beta}");
+                assert!(
+                    h.iter().zip(&c).all(|(a, b)| (a - b).abs() <= 1e-4 * scale),
+                    "f32 gradient: {prior:?}, beta {beta}"
+                );
             }
         }
     })

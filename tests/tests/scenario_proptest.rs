@@ -29,14 +29,15 @@ fn non_negative() -> impl Strategy<Value = f64> {
 /// A per-cell value for `cells` cells; `signed` allows negative values.
 fn cell_spec(cells: usize, signed: bool) -> BoxedStrategy<CellSpec<FloatVec>> {
     let value = if signed { finite().boxed() } else { non_negative().boxed() };
-    let bump = (value.clone(), finite(), finite(), positive())
-        .prop_map(|(amplitude, cx, cy, width)| BumpSpec { amplitude, center: [cx, cy], width });
+    let bump = (value.clone(), finite(), finite(), positive()).prop_map(|(amplitude, cx, cy, width)| BumpSpec {
+        amplitude,
+        center: [cx, cy],
+        width,
+    });
     prop_oneof![
         value.clone().prop_map(CellSpec::Uniform),
-        (value.clone(), proptest::collection::vec(bump, 0..=3)).prop_map(|(base, bumps)| CellSpec::Bumps {
-            base,
-            bumps: heapless::Vec::from_slice(&bumps).unwrap()
-        }),
+        (value.clone(), proptest::collection::vec(bump, 0..=3))
+            .prop_map(|(base, bumps)| CellSpec::Bumps { base, bumps: heapless::Vec::from_slice(&bumps).unwrap() }),
         proptest::collection::vec(value, cells).prop_map(|v| CellSpec::Explicit(FloatVec(v))),
     ]
     .boxed()
@@ -45,12 +46,7 @@ fn cell_spec(cells: usize, signed: bool) -> BoxedStrategy<CellSpec<FloatVec>> {
 /// `(dynamics, state_dim, control_dim)`.
 fn dynamics() -> impl Strategy<Value = (DynamicsSpec, usize, usize)> {
     let linear = (1usize..=4, 1usize..=2).prop_flat_map(|(nq, nu)| {
-        (
-            proptest::collection::vec(finite(), nq * nq),
-            proptest::collection::vec(finite(), nq * nu),
-            0..nq,
-            0..nq,
-        )
+        (proptest::collection::vec(finite(), nq * nq), proptest::collection::vec(finite(), nq * nu), 0..nq, 0..nq)
             .prop_map(move |(f, g, px, py)| {
                 let d = DynamicsSpec::Linear {
                     state_dim: nq as u8,
@@ -79,22 +75,25 @@ fn sensor() -> impl Strategy<Value = SensorSpec> {
 fn schedule() -> impl Strategy<Value = ScheduleSpec> {
     prop_oneof![
         (1u16..5, any::<u16>()).prop_map(|(period, offset)| ScheduleSpec::Every { period, offset }),
-        proptest::collection::vec(any::<u16>(), 0..5).prop_map(|s| ScheduleSpec::Steps(heapless::Vec::from_slice(&s).unwrap())),
+        proptest::collection::vec(any::<u16>(), 0..5)
+            .prop_map(|s| ScheduleSpec::Steps(heapless::Vec::from_slice(&s).unwrap())),
     ]
 }
 
 fn penalties(nq: usize) -> impl Strategy<Value = PenaltiesSpec> {
-    let quadratic = (proptest::collection::vec(non_negative(), nq), proptest::collection::vec(finite(), nq)).prop_map(
-        |(w, r)| RunningSpec::Quadratic {
-            weights: heapless::Vec::from_slice(&w).unwrap(),
-            reference: heapless::Vec::from_slice(&r).unwrap(),
-        },
-    );
+    let quadratic =
+        (proptest::collection::vec(non_negative(), nq), proptest::collection::vec(finite(), nq)).prop_map(|(w, r)| {
+            RunningSpec::Quadratic {
+                weights: heapless::Vec::from_slice(&w).unwrap(),
+                reference: heapless::Vec::from_slice(&r).unwrap(),
+            }
+        });
     let keep_in = (finite(), finite(), 0.0..100.0f64, 0.0..100.0f64, non_negative())
         .prop_map(|(x, y, w, h, weight)| RunningSpec::KeepIn { min: [x, y], max: [x + w, y + h], weight });
     let running = proptest::collection::vec(prop_oneof![quadratic, keep_in], 0..=2);
     let terminal = proptest::collection::vec(
-        (finite(), finite(), non_negative()).prop_map(|(x, y, weight)| TerminalSpec::ReturnTo { point: [x, y], weight }),
+        (finite(), finite(), non_negative())
+            .prop_map(|(x, y, weight)| TerminalSpec::ReturnTo { point: [x, y], weight }),
         0..=1,
     );
     (running, terminal).prop_map(|(r, t)| PenaltiesSpec {
@@ -139,34 +138,33 @@ fn vehicle(steps: usize) -> impl Strategy<Value = VehicleSpec<FloatVec>> {
 }
 
 fn optimizer() -> impl Strategy<Value = OptimizerSpec> {
-    let method = prop_oneof![Just(MethodSpec::Lbfgs), Just(MethodSpec::ConjugateGradient), Just(MethodSpec::SteepestDescent)];
-    (method, 1u32..1000, 1u32..2000, non_negative(), non_negative(), non_negative()).prop_map(|(method, it, ev, a, r, d)| {
-        OptimizerSpec {
+    let method =
+        prop_oneof![Just(MethodSpec::Lbfgs), Just(MethodSpec::ConjugateGradient), Just(MethodSpec::SteepestDescent)];
+    (method, 1u32..1000, 1u32..2000, non_negative(), non_negative(), non_negative()).prop_map(
+        |(method, it, ev, a, r, d)| OptimizerSpec {
             method,
             max_iterations: it,
             max_evaluations: ev,
             gradient_tolerance: a,
             relative_gradient_tolerance: r,
             relative_decrease: d,
-        }
-    })
+        },
+    )
 }
 
 fn valid_scenario() -> impl Strategy<Value = HostScenario> {
     (1u32..=6, 1u32..=6, 1u32..=5, 0u32..=3).prop_flat_map(|(nx, ny, steps, extra)| {
         let cells = (nx * ny) as usize;
         let growth = proptest::option::of(
-            (finite(), positive(), cell_spec(cells, true))
-                .prop_map(|(gamma, kappa, estimate)| GrowthSpec { gamma, kappa, estimate }),
+            (finite(), positive(), cell_spec(cells, true)).prop_map(|(gamma, kappa, estimate)| GrowthSpec {
+                gamma,
+                kappa,
+                estimate,
+            }),
         );
-        let field = (
-            cell_spec(cells, true),
-            cell_spec(cells, false),
-            cell_spec(cells, false),
-            cell_spec(cells, false),
-            growth,
-        )
-            .prop_map(|(a, w, p0, t, growth)| FieldSpec { a, w, p0, t, growth });
+        let field =
+            (cell_spec(cells, true), cell_spec(cells, false), cell_spec(cells, false), cell_spec(cells, false), growth)
+                .prop_map(|(a, w, p0, t, growth)| FieldSpec { a, w, p0, t, growth });
         (
             (finite(), finite(), positive(), positive()),
             field,

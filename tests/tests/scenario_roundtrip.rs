@@ -103,7 +103,10 @@ fn validation_errors_name_the_member() {
         let mut s = small(5, 4);
         s.vehicles[1].sensor = wire::SensorSpec::Camera { beta: -0.1, eps: 0.001 };
         let bytes = scenario::to_postcard(&s).unwrap();
-        assert_eq!(scenario::validate(&bytes).unwrap_err().to_string(), "vehicles[1].sensor.beta: must be > 0, got -0.1");
+        assert_eq!(
+            scenario::validate(&bytes).unwrap_err().to_string(),
+            "vehicles[1].sensor.beta: must be > 0, got -0.1"
+        );
         let mut s = small(5, 4);
         s.field.p0 = CellSpec::Uniform(-1.0);
         let bytes = scenario::to_postcard(&s).unwrap();
@@ -119,7 +122,10 @@ fn validation_errors_name_the_member() {
         let mut s = small(5, 4);
         s.vehicles[0].controls.0.pop();
         let bytes = scenario::to_postcard(&s).unwrap();
-        assert_eq!(scenario::validate(&bytes).unwrap_err().to_string(), "vehicles[0].controls: expected length 8, got 7");
+        assert_eq!(
+            scenario::validate(&bytes).unwrap_err().to_string(),
+            "vehicles[0].controls: expected length 8, got 7"
+        );
     })
     .unwrap();
 }
