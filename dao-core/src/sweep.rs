@@ -22,7 +22,7 @@ use core::ops::Range;
 use crate::Real;
 use crate::error::{Error, Result};
 use crate::problem::Problem;
-use crate::sensor::{Radial, Sensor};
+use crate::sensor::{FixedSensor, Radial, Sensor};
 
 /// Cells per band. A multiple of every supported lane count `B` (1, 2, 4, 8, 16).
 pub const BAND_CELLS: usize = 512;
@@ -245,18 +245,14 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     let pos = positions[i][k];
                     match vehicle.sensor {
                         Sensor::Camera(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
-                        Sensor::Probe(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
+                        Sensor::Probe(c) => add_information_outlined::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
                     }
                 } else if GRAD {
                     *info = [T::ZERO; B];
                 }
             }
-            let mut unused = [T::ZERO; B];
-            for fixed in problem.fixed_sensors().iter().filter(|f| f.schedule.active(step)) {
-                match fixed.sensor {
-                    Sensor::Camera(c) => add_information::<false, _, _, B>(&c, fixed.position, b, &mut rho, &mut unused),
-                    Sensor::Probe(c) => add_information::<false, _, _, B>(&c, fixed.position, b, &mut rho, &mut unused),
-                }
+            if !problem.fixed_sensors().is_empty() {
+                add_fixed(problem.fixed_sensors(), step, b, &mut rho);
             }
             let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
             for l in 0..B {
@@ -315,7 +311,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 let acc = &mut self.lanes[k][i];
                 match vehicle.sensor {
                     Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info, acc),
-                    Sensor::Probe(c) => position_sensitivity(&c, pos, b, &g, info, acc),
+                    Sensor::Probe(c) => position_sensitivity_outlined(&c, pos, b, &g, info, acc),
                 }
             }
             let a2 = if growing { &self.trans[k] } else { &b.a2 };
@@ -325,6 +321,45 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             }
         }
         s
+    }
+}
+
+/// [`add_information`] kept out of line: for sensors whose information calls a library function
+/// (the probe's `exp`), so that the call does not make the compiler spill the camera's hot loop.
+#[inline(never)]
+fn add_information_outlined<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
+    sensor: &S,
+    pos: [T; 2],
+    b: &Block<T, B>,
+    rho: &mut [T; B],
+    info: &mut [T; B],
+) {
+    add_information::<GRAD, T, S, B>(sensor, pos, b, rho, info)
+}
+
+/// [`position_sensitivity`] kept out of line, for the same reason.
+#[inline(never)]
+fn position_sensitivity_outlined<T: Real, S: Radial<T>, const B: usize>(
+    sensor: &S,
+    pos: [T; 2],
+    b: &Block<T, B>,
+    g: &[T; B],
+    info: &[T; B],
+    acc: &mut [[T; B]; 2],
+) {
+    position_sensitivity(sensor, pos, b, g, info, acc)
+}
+
+/// Adds the information of the routine sensors that measure at `step` (out of line, off the hot
+/// path of problems without them).
+#[inline(never)]
+fn add_fixed<T: Real, const B: usize>(fixed: &[FixedSensor<T>], step: usize, b: &Block<T, B>, rho: &mut [T; B]) {
+    let mut unused = [T::ZERO; B];
+    for f in fixed.iter().filter(|f| f.schedule.active(step)) {
+        match f.sensor {
+            Sensor::Camera(c) => add_information::<false, _, _, B>(&c, f.position, b, rho, &mut unused),
+            Sensor::Probe(c) => add_information::<false, _, _, B>(&c, f.position, b, rho, &mut unused),
+        }
     }
 }
 

@@ -145,7 +145,8 @@ pub struct PlanArgs {
     /// The arithmetic (f32 is what a vehicle runs).
     #[arg(long, value_enum, default_value_t = PrecisionArg::F32)]
     pub precision: PrecisionArg,
-    /// Most iterations [default: the scenario's optimizer.max_iterations].
+    /// Most iterations [default: the scenario's optimizer.max_iterations; its
+    /// optimizer.max_evaluations still applies].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub max_iters: Option<u32>,
     /// Stop after this many seconds of wall-clock time, keeping the best controls found.

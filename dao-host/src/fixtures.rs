@@ -14,7 +14,9 @@
 use std::path::{Path, PathBuf};
 
 use dao_core::controls::Controls;
-use dao_core::scenario::{CellSpec, DynamicsSpec, SensorSpec};
+use dao_core::scenario::{
+    CellSpec, DynamicsSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
+};
 use dao_core::sweep::Maps;
 use dao_core::Real;
 use nalgebra::{DMatrix, DVector};
@@ -102,7 +104,71 @@ fn cell_values(spec: &CellSpec<FloatVec>, positions: &[[f64; 2]]) -> Vec<f64> {
     }
 }
 
-/// The reference problem and controls of a scenario.
+/// The reference's schedule of a wire schedule (steps `k` with `k % period == offset % period`,
+/// or the listed steps; only steps 1..=K ever measure).
+fn reference_schedule(spec: &ScheduleSpec) -> reference::Result<reference::Schedule> {
+    match spec {
+        ScheduleSpec::Every { period, offset } => reference::Schedule::every(usize::from(*period), usize::from(*offset)),
+        ScheduleSpec::Steps(list) => Ok(reference::Schedule::steps(list.iter().map(|&k| usize::from(k)))),
+    }
+}
+
+/// The reference's sensor model of a wire sensor.
+fn reference_sensor(spec: &SensorSpec) -> reference::Result<reference::SensorModel> {
+    match *spec {
+        SensorSpec::Camera { beta, eps } => reference::SensorModel::camera(beta, eps),
+        SensorSpec::Probe { r0, sigma } => reference::SensorModel::probe(r0, sigma),
+    }
+}
+
+/// The reference vehicle of a wire vehicle, with its controls `[k][component]` (missing
+/// controls are zero).
+fn reference_vehicle(v: &VehicleSpec<FloatVec>, steps: usize) -> reference::Result<(reference::Vehicle, Vec<Vec<f64>>)> {
+    use reference::{RunningCost, TerminalCost};
+    let (dynamics, position) = match &v.dynamics {
+        DynamicsSpec::PointMass { dt } => (reference::Dynamics::point_mass_drag(*dt)?, [0, 2]),
+        DynamicsSpec::Unicycle { dt } => (reference::Dynamics::unicycle(*dt)?, [0, 1]),
+        DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
+            let (nq, nu) = (usize::from(*state_dim), usize::from(*control_dim));
+            if f.len() != nq * nq || g.len() != nq * nu {
+                return Err(reference::RefError::Size("linear dynamics matrices".into()));
+            }
+            let fm = DMatrix::from_row_slice(nq, nq, f);
+            let gm = DMatrix::from_row_slice(nq, nu, g);
+            (reference::Dynamics::linear(fm, gm)?, [usize::from(position[0]), usize::from(position[1])])
+        }
+    };
+    let nu = dynamics.control_dim();
+    if v.control_weight.len() != nu * nu {
+        return Err(reference::RefError::Size("control weight".into()));
+    }
+    let qu = DMatrix::from_row_slice(nu, nu, &v.control_weight);
+    let q0 = DVector::from_column_slice(&v.initial);
+    let mut vehicle = reference::Vehicle::new(dynamics, q0, position, reference_sensor(&v.sensor)?)?
+        .with_control_weight(qu)
+        .with_schedule(reference_schedule(&v.schedule)?);
+    for p in &v.penalties.running {
+        vehicle = vehicle.with_running(match p {
+            RunningSpec::Quadratic { weights, reference } => RunningCost::StateQuadratic {
+                weight: DMatrix::from_diagonal(&DVector::from_column_slice(weights)),
+                target: DVector::from_column_slice(reference),
+            },
+            RunningSpec::KeepIn { min, max, weight } => RunningCost::KeepIn { min: *min, max: *max, weight: *weight },
+        });
+    }
+    for p in &v.penalties.terminal {
+        vehicle = vehicle.with_terminal(match p {
+            TerminalSpec::ReturnTo { point, weight } => TerminalCost::ReturnTo { point: *point, weight: *weight },
+        });
+    }
+    let controls =
+        (0..steps).map(|k| (0..nu).map(|c| v.controls.0.get(k * nu + c).copied().unwrap_or(0.0)).collect()).collect();
+    Ok((vehicle, controls))
+}
+
+/// The reference problem and controls of a scenario: every wire feature (dynamics, sensors,
+/// schedules, penalties, full `Qu`, fixed sensors, logistic growth) mapped to the reference's
+/// own description of it.
 pub fn reference_problem(s: &HostScenario) -> reference::Result<(reference::Problem, reference::Controls)> {
     let grid = reference::Grid::new(s.grid.nx as usize, s.grid.ny as usize, s.grid.origin, s.grid.spacing)?;
     let positions = grid.positions();
@@ -118,34 +184,26 @@ pub fn reference_problem(s: &HostScenario) -> reference::Result<(reference::Prob
     let mut vehicles = Vec::new();
     let mut controls = Vec::new();
     for v in &s.vehicles {
-        let (dynamics, position) = match &v.dynamics {
-            DynamicsSpec::PointMass { dt } => (reference::Dynamics::point_mass_drag(*dt)?, [0, 2]),
-            DynamicsSpec::Unicycle { .. } => {
-                return Err(reference::RefError::Parameter("the reference has no unicycle yet".into()));
-            }
-            DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
-                let (nq, nu) = (*state_dim as usize, *control_dim as usize);
-                let fm = DMatrix::from_row_slice(nq, nq, f);
-                let gm = DMatrix::from_row_slice(nq, nu, g);
-                (reference::Dynamics::linear(fm, gm)?, [position[0] as usize, position[1] as usize])
-            }
-        };
-        let nu = dynamics.control_dim();
-        let sensor = match v.sensor {
-            SensorSpec::Camera { beta, eps } => reference::SensorModel::camera(beta, eps)?,
-            SensorSpec::Probe { .. } => {
-                return Err(reference::RefError::Parameter("the reference has no probe yet".into()));
-            }
-        };
-        let q0 = DVector::from_column_slice(&v.initial);
-        let qu = DMatrix::from_row_slice(nu, nu, &v.control_weight);
-        vehicles.push(reference::Vehicle::new(dynamics, q0, position, sensor)?.with_control_weight(qu));
-        let u: Vec<Vec<f64>> = (0..steps)
-            .map(|k| (0..nu).map(|c| v.controls.0.get(k * nu + c).copied().unwrap_or(0.0)).collect())
-            .collect();
+        let (vehicle, u) = reference_vehicle(v, steps)?;
+        vehicles.push(vehicle);
         controls.push(u);
     }
-    let problem = reference::Problem::new(field, steps, s.horizon.forecast as usize, vehicles, Vec::new())?;
+    let fixed = s
+        .fixed_sensors
+        .iter()
+        .map(|fs| {
+            Ok(reference::FixedSensor {
+                position: fs.position,
+                model: reference_sensor(&fs.sensor)?,
+                schedule: reference_schedule(&fs.schedule)?,
+            })
+        })
+        .collect::<reference::Result<Vec<_>>>()?;
+    let mut problem = reference::Problem::new(field, steps, s.horizon.forecast as usize, vehicles, fixed)?;
+    if let Some(g) = &f.growth {
+        let estimate = cell_values(&g.estimate, &positions);
+        problem = problem.with_growth(reference::Growth { gamma: g.gamma, kappa: g.kappa, estimate })?;
+    }
     Ok((problem, controls))
 }
 
@@ -207,7 +265,7 @@ pub fn bless(dir: &Path) -> Result<Vec<String>> {
         let bytes = scenario::encode_checked(&s, &format!("{name}.json"))?;
         io::write_atomic(&path(dir, name, "dao"), &bytes)?;
         let golden = golden(&s)?;
-        let text = serde_json::to_string_pretty(&golden).map_err(Error::internal)? + "\n";
+        let text = serde_json::to_string_pretty(&golden).map_err(|e| Error::internal(e))? + "\n";
         io::write_atomic(&path(dir, name, "golden.json"), text.as_bytes())?;
     }
     Ok(names)

@@ -1861,8 +1861,8 @@ mod tests {
         let speed = DMatrix::from_diagonal(&DVector::from_column_slice(&[0.0, 2.0, 0.0, 3.0]));
         let target = DVector::from_column_slice(&[0.0, 0.1, 0.0, -0.1]);
         p.vehicles[0].running.push(RunningCost::StateQuadratic { weight: speed, target });
-        p.vehicles[0].running.push(RunningCost::KeepIn { min: [0.8, 0.0], max: [3.0, 1.2], weight: 4.0 });
-        p.vehicles[1].running.push(RunningCost::KeepIn { min: [0.0, 0.0], max: [3.7, 3.9], weight: 2.0 });
+        p.vehicles[0].running.push(RunningCost::KeepIn { min: [0.15, 0.0], max: [3.0, 1.4], weight: 4.0 });
+        p.vehicles[1].running.push(RunningCost::KeepIn { min: [0.0, 0.0], max: [3.35, 5.0], weight: 2.0 });
         p.vehicles[1].terminal.push(TerminalCost::ReturnTo { point: [1.0, 1.5], weight: 0.6 });
         p
     }
@@ -1882,7 +1882,7 @@ mod tests {
         let e = p.evaluate(&u).unwrap();
         // Both keep-in penalties are active at some steps and inactive at others.
         let kk = p.horizon;
-        for (i, min, max) in [(0, [0.8, 0.0], [3.0, 1.2]), (1, [0.0, 0.0], [3.7, 3.9])] {
+        for (i, min, max) in [(0, [0.15, 0.0], [3.0, 1.4]), (1, [0.0, 0.0], [3.35, 5.0])] {
             let out = steps_outside(&e, i, min, max);
             println!("vehicle {i}: outside the keep-in rectangle at {out} of {} steps", kk - 1);
             assert!(out > 0 && out < kk - 1, "vehicle {i}: {out}");
@@ -1984,7 +1984,7 @@ mod tests {
                 let ak = tr.get(k);
                 // Column c of the Jacobian of the map at fhat_{k-1}, by differences.
                 for c in 0..n {
-                    let mut col = |h: f64| {
+                    let col = |h: f64| {
                         let mut f = fhat[k - 1].clone();
                         f[c] += h;
                         g.step(&p.field.a, &f)
@@ -2056,7 +2056,7 @@ mod tests {
         assert_eq!(a[(0, 0)], 0.75);
         assert_eq!(a[(1, 0)], 0.25);
         assert_eq!(a[(3, 2)], 0.0); // no wrap between rows
-        let Dynamics::Linear { f, g: gm } = Dynamics::point_mass_drag(1.0).unwrap();
+        let Dynamics::Linear { f, g: gm } = Dynamics::point_mass_drag(1.0).unwrap() else { panic!("linear") };
         let e = (-1.0f64).exp();
         assert!((f[(0, 1)] - (1.0 - e)).abs() < 1e-15 && (f[(3, 3)] - e).abs() < 1e-15);
         assert!((gm[(0, 0)] - e).abs() < 1e-15 && (gm[(3, 1)] - (1.0 - e)).abs() < 1e-15);
