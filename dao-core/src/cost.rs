@@ -9,9 +9,9 @@
 
 use heapless::Vec;
 
-use crate::error::{finite, non_negative, Error, Location, Result};
-use crate::vehicle::{Dynamics, State, STATE_CAP};
 use crate::Real;
+use crate::error::{Error, Location, Result, finite, non_negative};
+use crate::vehicle::{Dynamics, STATE_CAP, State};
 
 /// Most running penalties per vehicle.
 pub const MAX_RUNNING: usize = 4;
@@ -178,7 +178,9 @@ mod tests {
     fn gradients_match_differences() {
         let d = Dynamics::Linear(Linear::point_mass_with_drag(1.0).unwrap());
         let mut p = Penalties::default();
-        p.running.push(Running::Quadratic { weights: State::new(0.0, 2.0, 0.0, 3.0), reference: State::zeros() }).unwrap();
+        p.running
+            .push(Running::Quadratic { weights: State::new(0.0, 2.0, 0.0, 3.0), reference: State::zeros() })
+            .unwrap();
         p.running.push(Running::KeepIn { min: [0.0, 0.0], max: [10.0, 10.0], weight: 5.0 }).unwrap();
         p.terminal.push(Terminal::ReturnTo { point: [1.0, 2.0], weight: 0.7 }).unwrap();
         for q in [State::new(-1.3, 0.2, 4.0, -0.5), State::new(12.0, -1.0, 11.5, 0.3), State::new(5.0, 0.1, 5.0, 0.0)] {

@@ -20,6 +20,7 @@
 //! x vehicles x steps x control size. For the paper example in `f32` (`NV = 2`, `NK = 300`, so
 //! `C = 4,816` bytes) with `M = 8` and `B = 1`: 34,808 + 106,168 + 9,632 = 150,608 bytes.
 
+use crate::Real;
 use crate::controls::Controls;
 use crate::error::Result;
 use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Vector};
@@ -27,7 +28,6 @@ use crate::problem::Problem;
 use crate::sweep::Maps;
 use crate::vehicle::CONTROL_CAP;
 use crate::workspace::{Cost, Workspace};
-use crate::Real;
 
 /// The DAO cost `J(u)` of one problem as an [`Objective`] over the controls.
 pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
@@ -108,7 +108,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
             any |= limit.is_some();
             let (lo, hi) = match limit {
                 Some(l) => (l.map(|x| -x), l),
-                None => ([T::min_value().unwrap_or(T::ZERO); CONTROL_CAP], [T::max_value().unwrap_or(T::ZERO); CONTROL_CAP]),
+                None => {
+                    ([T::min_value().unwrap_or(T::ZERO); CONTROL_CAP], [T::max_value().unwrap_or(T::ZERO); CONTROL_CAP])
+                }
             };
             self.lower.vehicle_mut(v).fill(lo);
             self.upper.vehicle_mut(v).fill(hi);

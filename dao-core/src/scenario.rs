@@ -29,19 +29,17 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::ser::{SerializeSeq, Serializer};
 use serde::{Deserialize, Serialize};
 
+use crate::Real;
 use crate::controls::Controls;
-use crate::error::{finite, fits, positive, Error, Location, Result};
+use crate::cost::{MAX_RUNNING, MAX_TERMINAL, Penalties, Running, Terminal};
+use crate::error::{Error, Location, Result, finite, fits, positive};
+use crate::field::Growth;
 use crate::field::{self, Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
-use crate::problem::Problem;
-use crate::cost::{Penalties, Running, Terminal, MAX_RUNNING, MAX_TERMINAL};
-use crate::field::Growth;
 use crate::problem::MAX_FIXED;
-use crate::sensor::{FixedSensor, Schedule, Sensor, MAX_SCHEDULE_STEPS};
-use crate::vehicle::{
-    Control, ControlWeight, Dynamics, Linear, State, Unicycle, Vehicle, CONTROL_CAP, STATE_CAP,
-};
-use crate::Real;
+use crate::problem::Problem;
+use crate::sensor::{FixedSensor, MAX_SCHEDULE_STEPS, Schedule, Sensor};
+use crate::vehicle::{CONTROL_CAP, Control, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle, Vehicle};
 
 /// The wire format version this build writes and reads.
 pub const FORMAT_VERSION: u16 = 1;
@@ -570,7 +568,11 @@ impl<'a> Scenario<Floats<'a>> {
                     sensor: f.sensor.sensor(at("fixed_sensors"))?,
                     schedule: f.schedule.schedule(),
                 };
-                fixed.push(sensor).map_err(|_| Error::Capacity { what: "fixed sensors", got: self.fixed_sensors.len(), max: MAX_FIXED })?;
+                fixed.push(sensor).map_err(|_| Error::Capacity {
+                    what: "fixed sensors",
+                    got: self.fixed_sensors.len(),
+                    max: MAX_FIXED,
+                })?;
             }
             problem = problem.with_fixed_sensors(fixed)?;
         }
@@ -619,9 +621,9 @@ impl<A> VehicleSpec<A> {
                 Linear::point_mass_with_drag(T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?))
                     .map(Dynamics::Linear)
             }
-            DynamicsSpec::Unicycle { dt } => Ok(Dynamics::Unicycle(Unicycle {
-                dt: T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?),
-            })),
+            DynamicsSpec::Unicycle { dt } => {
+                Ok(Dynamics::Unicycle(Unicycle { dt: T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?) }))
+            }
             DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
                 let conv = |name: &'static str, v: &[f64], out: &mut [T]| -> Result<()> {
                     for (j, (o, x)) in out.iter_mut().zip(v).enumerate() {
@@ -681,7 +683,11 @@ impl<A> VehicleSpec<A> {
                     weight: T::of_f64(finite(at, *weight)?),
                 },
             };
-            penalties.running.push(penalty).map_err(|_| Error::Capacity { what: "running penalties", got: j + 1, max: MAX_RUNNING })?;
+            penalties.running.push(penalty).map_err(|_| Error::Capacity {
+                what: "running penalties",
+                got: j + 1,
+                max: MAX_RUNNING,
+            })?;
         }
         for (j, p) in self.penalties.terminal.iter().enumerate() {
             let at = Location::vehicle(i, "penalties.terminal").at(j);
@@ -691,7 +697,11 @@ impl<A> VehicleSpec<A> {
                     weight: T::of_f64(finite(at, *weight)?),
                 },
             };
-            penalties.terminal.push(penalty).map_err(|_| Error::Capacity { what: "terminal penalties", got: j + 1, max: MAX_TERMINAL })?;
+            penalties.terminal.push(penalty).map_err(|_| Error::Capacity {
+                what: "terminal penalties",
+                got: j + 1,
+                max: MAX_TERMINAL,
+            })?;
         }
         Ok(Vehicle { dynamics, sensor, initial, control_weight, schedule: self.schedule.schedule(), penalties })
     }
@@ -700,13 +710,18 @@ impl<A> VehicleSpec<A> {
 impl OptimizerSpec {
     /// Checks the settings.
     pub fn validated(self) -> Result<Self> {
-        for (name, n) in [("optimizer.max_iterations", self.max_iterations), ("optimizer.max_evaluations", self.max_evaluations)] {
+        for (name, n) in
+            [("optimizer.max_iterations", self.max_iterations), ("optimizer.max_evaluations", self.max_evaluations)]
+        {
             if n == 0 {
                 return Err(Error::Invalid { at: Location::field(name), rule: "must be >= 1" });
             }
         }
         crate::error::non_negative(Location::field("optimizer.gradient_tolerance"), self.gradient_tolerance)?;
-        crate::error::non_negative(Location::field("optimizer.relative_gradient_tolerance"), self.relative_gradient_tolerance)?;
+        crate::error::non_negative(
+            Location::field("optimizer.relative_gradient_tolerance"),
+            self.relative_gradient_tolerance,
+        )?;
         crate::error::non_negative(Location::field("optimizer.relative_decrease"), self.relative_decrease)?;
         Ok(self)
     }
@@ -823,7 +838,10 @@ mod tests {
 
         let s = sample(&p0, &u);
         let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-        assert_eq!(load::<f32, 2, 4, 8>(bytes, &mut controls).unwrap_err(), Error::Capacity { what: "grid cells", got: 6, max: 4 });
+        assert_eq!(
+            load::<f32, 2, 4, 8>(bytes, &mut controls).unwrap_err(),
+            Error::Capacity { what: "grid cells", got: 6, max: 4 }
+        );
 
         let bad: [u8; 48] = floats_bytes([1.0, 2.0, f64::NAN, 4.0, 5.0, 6.0]);
         let s = sample(&bad, &u);

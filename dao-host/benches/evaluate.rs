@@ -3,13 +3,13 @@
 //! core's portable sequential path and through the host's dispatching path (AVX2 when present)
 //! on one and two threads.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
+use dao_core::Real;
 use dao_core::controls::Controls;
-use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_core::Real;
 use dao_host::parallel::Parallel;
 
 fn bench_precision<T: Real>(c: &mut Criterion) {

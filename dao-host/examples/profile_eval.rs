@@ -6,12 +6,12 @@
 //!
 //! Arguments: precision (`f32` or `f64`) and what to compute (`cost` or `gradient`).
 
+use dao_core::Real;
 use dao_core::controls::Controls;
-use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_core::Real;
 
 fn run<T: Real>(gradient: bool) -> Result<f64, dao_core::Error> {
     let problem: Problem<'static, T, 2, 10_201> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300)?;

@@ -13,16 +13,18 @@
 
 use std::path::{Path, PathBuf};
 
-use dao_core::controls::Controls;
-use dao_core::scenario::{
-    CellSpec, DynamicsSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
-};
-use dao_core::sweep::Maps;
 use dao_core::Real;
+use dao_core::controls::Controls;
+use dao_core::problem::MAX_FIXED;
+use dao_core::scenario::{
+    CellSpec, DynamicsSpec, FixedSensorSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
+};
+use dao_core::sensor::MAX_SCHEDULE_STEPS;
+use dao_core::sweep::Maps;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::capacity::{HostControls, HostWorkspace, CELLS, STEPS, VEHICLES};
+use crate::capacity::{CELLS, HostControls, HostWorkspace, STEPS, VEHICLES};
 use crate::error::{Error, Result};
 use crate::float_vec::FloatVec;
 use crate::io;
@@ -108,7 +110,9 @@ fn cell_values(spec: &CellSpec<FloatVec>, positions: &[[f64; 2]]) -> Vec<f64> {
 /// or the listed steps; only steps 1..=K ever measure).
 fn reference_schedule(spec: &ScheduleSpec) -> reference::Result<reference::Schedule> {
     match spec {
-        ScheduleSpec::Every { period, offset } => reference::Schedule::every(usize::from(*period), usize::from(*offset)),
+        ScheduleSpec::Every { period, offset } => {
+            reference::Schedule::every(usize::from(*period), usize::from(*offset))
+        }
         ScheduleSpec::Steps(list) => Ok(reference::Schedule::steps(list.iter().map(|&k| usize::from(k)))),
     }
 }
@@ -123,7 +127,10 @@ fn reference_sensor(spec: &SensorSpec) -> reference::Result<reference::SensorMod
 
 /// The reference vehicle of a wire vehicle, with its controls `[k][component]` (missing
 /// controls are zero).
-fn reference_vehicle(v: &VehicleSpec<FloatVec>, steps: usize) -> reference::Result<(reference::Vehicle, Vec<Vec<f64>>)> {
+fn reference_vehicle(
+    v: &VehicleSpec<FloatVec>,
+    steps: usize,
+) -> reference::Result<(reference::Vehicle, Vec<Vec<f64>>)> {
     use reference::{RunningCost, TerminalCost};
     let (dynamics, position) = match &v.dynamics {
         DynamicsSpec::PointMass { dt } => (reference::Dynamics::point_mass_drag(*dt)?, [0, 2]),
@@ -355,7 +362,8 @@ pub fn check(dir: &Path) -> Result<Vec<Row>> {
         let encoded = scenario::encode_checked(&s, &format!("{name}.json"))?;
         let bytes = io::read_bytes(&path(dir, &name, "dao"))?;
         let gpath = path(dir, &name, "golden.json");
-        let golden: Golden = serde_json::from_str(&io::read_text(&gpath)?).map_err(|e| Error::input(gpath.display(), e))?;
+        let golden: Golden =
+            serde_json::from_str(&io::read_text(&gpath)?).map_err(|e| Error::input(gpath.display(), e))?;
         let bytes_match = encoded == bytes;
         for precision in ["f64", "f32"] {
             let (value, gradient) =
@@ -370,7 +378,10 @@ pub fn check(dir: &Path) -> Result<Vec<Row>> {
 
 /// The check's rows as an aligned text table.
 pub fn table(rows: &[Row]) -> String {
-    let mut out = format!("{:<24} {:<4} {:>12} {:>12} {:>6} {}\n", "fixture", "prec", "J/maps err", "grad err", "bytes", "result");
+    let mut out = format!(
+        "{:<24} {:<4} {:>12} {:>12} {:>6} {}\n",
+        "fixture", "prec", "J/maps err", "grad err", "bytes", "result"
+    );
     for r in rows {
         out += &format!(
             "{:<24} {:<4} {:>12.3e} {:>12.3e} {:>6} {}\n",
@@ -388,11 +399,12 @@ pub fn table(rows: &[Row]) -> String {
 /// The standard fixture set, each exercising something different (reduced paper presets on an
 /// 11 x 11 grid with 12 steps unless said otherwise). `dao-host fixtures init DIR` writes them.
 pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
-    use crate::preset::{paper, PaperOptions};
+    use crate::preset::{PaperOptions, paper};
     use dao_core::preset::Prior;
-    use dao_core::scenario::BumpSpec;
+    use dao_core::scenario::{BumpSpec, GrowthSpec};
     let base = |prior, beta| {
-        paper(&PaperOptions { prior, beta, grid: 11, steps: 12 }).map_err(|e| Error::internal(format!("preset: {e}")))
+        paper(&PaperOptions { prior, beta, grid: 11, steps: STANDARD_STEPS as u32 })
+            .map_err(|e| Error::internal(format!("preset: {e}")))
     };
     let mut set = vec![
         ("paper_uniform_b01", base(Prior::Uniform, 0.1)?),
@@ -420,9 +432,8 @@ pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
     let n = (s.grid.nx * s.grid.ny) as usize;
     let nx = s.grid.nx as usize;
     s.field.a = CellSpec::Explicit(FloatVec((0..n).map(|j| 1.0 + 0.002 * (j % nx) as f64).collect()));
-    s.field.t = CellSpec::Explicit(FloatVec(
-        (0..n).map(|j| if (j % nx) >= 6 && (j / nx) >= 6 { 1.0 } else { 0.05 }).collect(),
-    ));
+    s.field.t =
+        CellSpec::Explicit(FloatVec((0..n).map(|j| if (j % nx) >= 6 && (j / nx) >= 6 { 1.0 } else { 0.05 }).collect()));
     set.push(("target_region", s));
 
     // Three vehicles from different starts, speeds, cameras and control weights.
@@ -455,8 +466,165 @@ pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
     };
     s.vehicles[1].initial = heapless::Vec::from_slice(&[5.0, 5.0]).map_err(|_| Error::internal("state"))?;
     set.push(("single_integrator", s));
+
+    // Running and terminal penalties: vehicle 0 (from (20, 30)) pays for its speed and for
+    // leaving the keep-in rectangle, whose right edge x = 21.5 it crosses half way; vehicle 1
+    // starts outside its keep-in rectangle (the corner (0, 0)) and leaves the penalty zone after a
+    // few steps, and must return to (0, 0) at the end.
+    let mut s = base(Prior::Sum, 0.1)?;
+    let v = &mut s.vehicles[0];
+    v.initial = list(&[20.0, 0.0, 30.0, 0.0])?;
+    v.penalties.running.push(speed_penalty(4.0)?).map_err(|_| Error::internal("penalties"))?;
+    v.penalties
+        .running
+        .push(RunningSpec::KeepIn { min: [10.0, 10.0], max: [21.5, 60.0], weight: 2.0 })
+        .map_err(|_| Error::internal("penalties"))?;
+    let v = &mut s.vehicles[1];
+    v.penalties
+        .running
+        .push(RunningSpec::KeepIn { min: [0.6, 0.6], max: [100.0, 100.0], weight: 4.0 })
+        .map_err(|_| Error::internal("penalties"))?;
+    v.penalties
+        .terminal
+        .push(TerminalSpec::ReturnTo { point: [0.0, 0.0], weight: 1.0 })
+        .map_err(|_| Error::internal("penalties"))?;
+    set.push(("penalties", s));
+
+    // A heterogeneous fleet: the paper's wide camera and a short-range probe (reach 12, about
+    // one cell spacing) with a full control weight, starting in the middle of the field.
+    let mut s = base(Prior::Bumps, 0.1)?;
+    let v = &mut s.vehicles[1];
+    v.sensor = SensorSpec::Probe { r0: 0.05, sigma: 12.0 };
+    v.initial = list(&[60.0, 0.0, 40.0, 0.0])?;
+    v.control_weight = list(&[1.5, 0.4, 0.4, 0.8])?;
+    set.push(("probe_and_camera", s));
+
+    // A unicycle (a boat at speed 2, turning) next to a point mass, with process noise and a
+    // forecast 4 steps beyond the window.
+    let mut s = base(Prior::Sum, 0.1)?;
+    s.vehicles[1] = unicycle([30.0, 20.0], 0.8, 2.0, SensorSpec::Camera { beta: 0.3, eps: 0.01 })?;
+    s.field.w = CellSpec::Uniform(0.005);
+    s.horizon.forecast = s.horizon.steps + 4;
+    set.push(("unicycle", s));
+
+    // Measurement schedules and routine sensors: vehicle 0 measures every 3 steps (offset 4,
+    // that is steps 1, 4, 7, 10), vehicle 1 at steps 2, 5, 6, 11; a fixed camera at the centre
+    // every 4 steps (4, 8, 12) and a fixed probe at steps 3, 7, 12. Step 9 measures nothing.
+    let mut s = base(Prior::Uniform, 0.1)?;
+    s.vehicles[0].schedule = ScheduleSpec::Every { period: 3, offset: 4 };
+    s.vehicles[1].schedule = ScheduleSpec::Steps(steps(&[2, 5, 6, 11])?);
+    s.fixed_sensors = fixed(&[
+        ([50.0, 50.0], SensorSpec::Camera { beta: 0.5, eps: 0.01 }, ScheduleSpec::Every { period: 4, offset: 0 }),
+        ([80.0, 20.0], SensorSpec::Probe { r0: 0.1, sigma: 15.0 }, ScheduleSpec::Steps(steps(&[3, 7, 12])?)),
+    ])?;
+    s.horizon.forecast = s.horizon.steps + 3;
+    set.push(("schedules_fixed", s));
+
+    // A logistically growing field: the estimate is 1 far out and 3.5 at the centre, so the
+    // transitions a_k range from about 1.03 (growing) to 0.9 (saturated) and change with k;
+    // with process noise and 6 forecast steps beyond the window, along which growth continues.
+    let mut s = base(Prior::Bumps, 0.1)?;
+    let mut bumps = heapless::Vec::new();
+    let _ = bumps.push(BumpSpec { amplitude: 2.5, center: [50.0, 50.0], width: 25.0 });
+    s.field.growth = Some(GrowthSpec { gamma: 0.08, kappa: 3.0, estimate: CellSpec::Bumps { base: 1.0, bumps } });
+    let mut bumps = heapless::Vec::new();
+    let _ = bumps.push(BumpSpec { amplitude: 0.03, center: [30.0, 60.0], width: 15.0 });
+    s.field.w = CellSpec::Bumps { base: 0.005, bumps };
+    s.horizon.forecast = s.horizon.steps + 6;
+    set.push(("logistic_growth", s));
+
+    // Everything at once: two point masses (a camera measuring every 3 steps, a probe with a
+    // full control weight, a penalty on straying from (10, 10) and on speeds other than 0.2,
+    // and a return to base) and a unicycle with a camera,
+    // a keep-in rectangle whose top edge it crosses and a return to its start; a fixed camera
+    // every step and a fixed probe on some; a growing field with an explicit estimate, process
+    // noise and a forecast 5 steps beyond the window.
+    let mut s = base(Prior::Sum, 0.1)?;
+    s.vehicles[0].schedule = ScheduleSpec::Every { period: 3, offset: 2 };
+    let v = &mut s.vehicles[1];
+    v.sensor = SensorSpec::Probe { r0: 0.05, sigma: 15.0 };
+    v.control_weight = list(&[1.0, 0.3, 0.3, 2.0])?;
+    let cruise =
+        RunningSpec::Quadratic { weights: list(&[0.002, 2.0, 0.002, 2.0])?, reference: list(&[10.0, 0.2, 10.0, 0.2])? };
+    v.penalties.running.push(cruise).map_err(|_| Error::internal("penalties"))?;
+    v.penalties
+        .terminal
+        .push(TerminalSpec::ReturnTo { point: [0.0, 0.0], weight: 0.5 })
+        .map_err(|_| Error::internal("penalties"))?;
+    let mut boat = unicycle([70.0, 30.0], 2.0, 1.5, SensorSpec::Camera { beta: 0.3, eps: 0.01 })?;
+    boat.penalties
+        .running
+        .push(RunningSpec::KeepIn { min: [40.0, 0.0], max: [100.0, 40.0], weight: 0.3 })
+        .map_err(|_| Error::internal("penalties"))?;
+    boat.penalties
+        .terminal
+        .push(TerminalSpec::ReturnTo { point: [70.0, 30.0], weight: 0.01 })
+        .map_err(|_| Error::internal("penalties"))?;
+    s.vehicles.push(boat).map_err(|_| Error::internal("vehicles"))?;
+    s.fixed_sensors = fixed(&[
+        ([50.0, 50.0], SensorSpec::Camera { beta: 1.0, eps: 0.01 }, ScheduleSpec::default()),
+        ([20.0, 80.0], SensorSpec::Probe { r0: 0.1, sigma: 12.0 }, ScheduleSpec::Steps(steps(&[4, 8, 9])?)),
+    ])?;
+    let (nx, n) = (s.grid.nx as usize, (s.grid.nx * s.grid.ny) as usize);
+    let estimate = (0..n).map(|j| 0.5 + 0.25 * (j % nx) as f64 + 0.1 * (j / nx) as f64).collect();
+    s.field.growth = Some(GrowthSpec { gamma: 0.05, kappa: 2.0, estimate: CellSpec::Explicit(FloatVec(estimate)) });
+    s.field.w = CellSpec::Uniform(0.002);
+    s.horizon.forecast = s.horizon.steps + 5;
+    set.push(("mixed", s));
     Ok(set)
 }
+
+/// A fixed-capacity list of `values` (for the fixtures' scenario fields).
+fn list<T: Clone, const N: usize>(values: &[T]) -> Result<heapless::Vec<T, N>> {
+    heapless::Vec::from_slice(values).map_err(|_| Error::internal("fixture list over its capacity"))
+}
+
+/// A schedule's list of steps.
+fn steps(values: &[u16]) -> Result<heapless::Vec<u16, MAX_SCHEDULE_STEPS>> {
+    list(values)
+}
+
+/// A speed penalty `weight/2 |velocity|^2` of the point mass `(x, xdot, y, ydot)`.
+fn speed_penalty(weight: f64) -> Result<RunningSpec> {
+    Ok(RunningSpec::Quadratic { weights: list(&[0.0, weight, 0.0, weight])?, reference: list(&[0.0; 4])? })
+}
+
+/// A unicycle (`dt = 1`) at `start` with `heading` and `speed`, `Qu = diag(1, 5)`, and gentle
+/// controls: acceleration `0.05 sin(0.5 k)`, turn rate `0.12 cos(0.4 k)`.
+fn unicycle(start: [f64; 2], heading: f64, speed: f64, sensor: SensorSpec) -> Result<VehicleSpec<FloatVec>> {
+    let controls = (0..STANDARD_STEPS)
+        .flat_map(|k| {
+            let k = k as f64;
+            [0.05 * (0.5 * k).sin(), 0.12 * (0.4 * k).cos()]
+        })
+        .collect();
+    Ok(VehicleSpec {
+        dynamics: DynamicsSpec::Unicycle { dt: 1.0 },
+        sensor,
+        initial: list(&[start[0], start[1], heading, speed])?,
+        control_weight: list(&[1.0, 0.0, 0.0, 5.0])?,
+        control_limits: None,
+        controls: FloatVec(controls),
+        schedule: ScheduleSpec::default(),
+        penalties: Default::default(),
+    })
+}
+
+/// Fixed sensors from `(position, sensor, schedule)`.
+fn fixed(sensors: &[([f64; 2], SensorSpec, ScheduleSpec)]) -> Result<heapless::Vec<FixedSensorSpec, MAX_FIXED>> {
+    let specs: Vec<FixedSensorSpec> = sensors
+        .iter()
+        .map(|(position, sensor, schedule)| FixedSensorSpec {
+            position: *position,
+            sensor: *sensor,
+            schedule: schedule.clone(),
+        })
+        .collect();
+    list(&specs)
+}
+
+/// Steps of the standard fixtures.
+const STANDARD_STEPS: usize = 12;
 
 /// Writes the [`standard`] set's scenario files into `dir` (then run [`bless`]).
 pub fn init(dir: &Path) -> Result<Vec<String>> {
@@ -467,4 +635,90 @@ pub fn init(dir: &Path) -> Result<Vec<String>> {
         names.push(name.to_owned());
     }
     Ok(names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every standard fixture: the reference and dao-core agree to the f64 tolerance of
+    /// [`check`] on `J`, its parts, the maps and the gradient (and f32 to its own).
+    #[test]
+    fn reference_and_core_agree_on_the_standard_set() {
+        crate::stack::on_large_stack(|| {
+            let mut failures = Vec::new();
+            for (name, s) in standard().unwrap() {
+                let bytes = scenario::encode_checked(&s, name).unwrap();
+                let golden = golden(&s).unwrap();
+                let (v64, g64) = compare::<f64>(&bytes, &golden).unwrap();
+                let (v32, g32) = compare::<f32>(&bytes, &golden).unwrap();
+                println!(
+                    "{name:<20} J = {:>12.6} (trace {:>12.6}, effort {:>10.6})  f64: {v64:.2e} {g64:.2e}  f32: {v32:.2e} {g32:.2e}",
+                    golden.cost, golden.trace_term, golden.effort_term
+                );
+                let (t64, t32) = (Tolerance::of("f64"), Tolerance::of("f32"));
+                if v64 > t64.value || g64 > t64.gradient || v32 > t32.value || g32 > t32.gradient {
+                    failures.push(name);
+                }
+            }
+            assert!(failures.is_empty(), "disagree: {failures:?}");
+        })
+        .unwrap();
+    }
+
+    /// The reference's gradient on the new fixtures matches central differences of its cost
+    /// (a sample of components per fixture; slow, about a minute).
+    /// `cargo test -p dao-host --lib -- --ignored --nocapture fixture_gradients`
+    #[test]
+    #[ignore]
+    fn fixture_gradients_match_differences() {
+        let new = ["penalties", "probe_and_camera", "unicycle", "schedules_fixed", "logistic_growth", "mixed"];
+        for (name, s) in standard().unwrap().into_iter().filter(|(n, _)| new.contains(n)) {
+            let (problem, controls) = reference_problem(&s).unwrap();
+            let e = problem.evaluate(&controls).unwrap();
+            let scale = e.gradient.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            let mut worst = 0.0f64;
+            for i in 0..controls.len() {
+                for k in [0, 5, controls[i].len() - 1] {
+                    for c in 0..controls[i][k].len() {
+                        let h = 1e-4;
+                        let f = |d: f64| {
+                            let mut u = controls.clone();
+                            u[i][k][c] += d;
+                            problem.cost(&u).unwrap()
+                        };
+                        let fd = (f(h) - f(-h)) / (2.0 * h);
+                        let an = e.gradient[i][k][c];
+                        worst = worst.max((fd - an).abs() / an.abs().max(1e-3 * scale));
+                    }
+                }
+            }
+            println!("{name}: largest |dJ/du| {scale:.3e}, worst relative difference error {worst:.2e}");
+            assert!(worst < 1e-5, "{name}: {worst}");
+        }
+    }
+
+    /// The standard fixtures are sensible: every vehicle stays in the domain, and the keep-in
+    /// penalties are active at some steps and not at others.
+    #[test]
+    fn standard_fixtures_are_sensible() {
+        for (name, s) in standard().unwrap() {
+            let (problem, controls) = reference_problem(&s).unwrap();
+            let e = problem.evaluate(&controls).unwrap();
+            for (i, path) in e.positions.iter().enumerate() {
+                assert!(path.iter().flatten().all(|x| (-1.0..=101.0).contains(x)), "{name} vehicle {i} leaves");
+                for p in &s.vehicles[i].penalties.running {
+                    if let RunningSpec::KeepIn { min, max, .. } = p {
+                        let out = (0..s.horizon.steps as usize)
+                            .filter(|&k| (0..2).any(|a| path[k][a] < min[a] || path[k][a] > max[a]))
+                            .count();
+                        println!("{name} vehicle {i}: outside its keep-in at {out} of steps 0..K-1");
+                        assert!(out > 0 && out < s.horizon.steps as usize, "{name} vehicle {i}: keep-in at {out}");
+                    }
+                }
+                let (a, b) = (path[0], path[path.len() - 1]);
+                println!("{name} vehicle {i}: ({:.2}, {:.2}) -> ({:.2}, {:.2})", a[0], a[1], b[0], b[1]);
+            }
+        }
+    }
 }

@@ -12,7 +12,7 @@
 
 use dao_core::controls::Controls;
 use dao_core::problem::Problem;
-use dao_core::sweep::{Maps, Partial, Sweep, BAND_CELLS};
+use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result};
 
@@ -69,7 +69,9 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         let cells = problem.grid().cells();
-        for (name, m) in [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())] {
+        for (name, m) in
+            [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())]
+        {
             if let Some(m) = m
                 && m.len() != cells
             {

@@ -400,10 +400,18 @@ impl SensorModel {
         let positive = |x: f64| x.is_finite() && x > 0.0;
         match *self {
             SensorModel::Camera { beta, eps } => {
-                if positive(beta) && positive(eps) { Ok(()) } else { param_err("camera needs beta > 0 and eps > 0") }
+                if positive(beta) && positive(eps) {
+                    Ok(())
+                } else {
+                    param_err("camera needs beta > 0 and eps > 0")
+                }
             }
             SensorModel::Probe { r0, sigma } => {
-                if positive(r0) && positive(sigma) { Ok(()) } else { param_err("probe needs r0 > 0 and sigma > 0") }
+                if positive(r0) && positive(sigma) {
+                    Ok(())
+                } else {
+                    param_err("probe needs r0 > 0 and sigma > 0")
+                }
             }
         }
     }
@@ -629,7 +637,11 @@ impl Dynamics {
                 check_shape("vehicle G", g, nq, g.ncols())
             }
             Dynamics::Unicycle { dt } => {
-                if dt.is_finite() && *dt > 0.0 { Ok(()) } else { param_err("unicycle needs dt > 0") }
+                if dt.is_finite() && *dt > 0.0 {
+                    Ok(())
+                } else {
+                    param_err("unicycle needs dt > 0")
+                }
             }
         }
     }
@@ -681,9 +693,9 @@ impl RunningCost {
                 let e = q - target;
                 0.5 * e.dot(&(weight * &e))
             }
-            RunningCost::KeepIn { min, max, weight } => (0..2)
-                .map(|axis| outside_penalty(q[position_index[axis]], min[axis], max[axis], *weight).0)
-                .sum(),
+            RunningCost::KeepIn { min, max, weight } => {
+                (0..2).map(|axis| outside_penalty(q[position_index[axis]], min[axis], max[axis], *weight).0).sum()
+            }
         }
     }
 
@@ -1830,7 +1842,10 @@ mod tests {
                         m.noise(p, z)
                     };
                     let fd = fd4(&mut f, 1e-4);
-                    assert!((fd - ga).abs() <= 1e-8 * (1.0 + ga.abs()), "{m:?} {pos:?} {z:?} axis {axis}: {fd} vs {ga}");
+                    assert!(
+                        (fd - ga).abs() <= 1e-8 * (1.0 + ga.abs()),
+                        "{m:?} {pos:?} {z:?} axis {axis}: {fd} vs {ga}"
+                    );
                 }
             }
         }
@@ -1907,7 +1922,8 @@ mod tests {
         let q = DVector::from_column_slice(&[1.0, -2.0, 0.7, 1.5]);
         let u = DVector::from_column_slice(&[0.4, -0.9]);
         let next = d.step(0, &q, &u);
-        let expect = [1.0 + 0.3 * 1.5 * 0.7f64.cos(), -2.0 + 0.3 * 1.5 * 0.7f64.sin(), 0.7 - 0.3 * 0.9, 1.5 + 0.3 * 0.4];
+        let expect =
+            [1.0 + 0.3 * 1.5 * 0.7f64.cos(), -2.0 + 0.3 * 1.5 * 0.7f64.sin(), 0.7 - 0.3 * 0.9, 1.5 + 0.3 * 0.4];
         for (a, b) in next.iter().zip(expect) {
             assert!((a - b).abs() < 1e-15);
         }
@@ -1968,13 +1984,10 @@ mod tests {
 
     #[test]
     fn logistic_transitions_are_the_jacobians_of_the_map() {
-        for p in [growth_problem(), advection_problem().with_growth(Growth {
-            gamma: 0.15,
-            kappa: 1.5,
-            estimate: growth_estimate(20),
-        })
-        .unwrap()]
-        {
+        for p in [
+            growth_problem(),
+            advection_problem().with_growth(Growth { gamma: 0.15, kappa: 1.5, estimate: growth_estimate(20) }).unwrap(),
+        ] {
             let g = p.growth.as_ref().unwrap();
             let fhat = p.estimate_forecast().unwrap().unwrap();
             assert_eq!(fhat.len(), p.forecast + 1);

@@ -12,6 +12,11 @@
 //! reported as such instead of as a confusing parse error), a member the format does not know is
 //! an error (a misspelt `"betta"` is not silently ignored), and every parse error names the
 //! member path and serde_json's line and column.
+//!
+//! JSON -> postcard -> JSON is exact: serde_json writes every `f64` in its shortest round-trip
+//! form, and dao-host enables serde_json's `float_roundtrip` feature so that reading is
+//! correctly rounded too (the default parser may be one unit in the last place off, which the
+//! round-trip tests catch).
 
 use std::path::Path;
 

@@ -139,7 +139,11 @@ fn routine_sensors_and_schedules() {
     w.schedule = Schedule::Steps(heapless::Vec::from_slice(&[2, 3, 7, 12]).unwrap());
     let fixed = heapless::Vec::from_slice(&[
         FixedSensor { position: [1.0, 7.0], sensor: Sensor::camera(0.3, 0.01), schedule: Schedule::default() },
-        FixedSensor { position: [6.0, 1.0], sensor: Sensor::probe(0.02, 1.5), schedule: Schedule::Every { period: 2, offset: 0 } },
+        FixedSensor {
+            position: [6.0, 1.0],
+            sensor: Sensor::probe(0.02, 1.5),
+            schedule: Schedule::Every { period: 2, offset: 0 },
+        },
     ])
     .unwrap();
     let p = problem(vec![v, w]).with_fixed_sensors(fixed).unwrap();
@@ -148,7 +152,8 @@ fn routine_sensors_and_schedules() {
 
 #[test]
 fn schedule_with_interval_one_is_the_plain_algorithm_exactly() {
-    let plain = problem(vec![point_mass(2.0, 3.0, Sensor::camera(0.5, 0.01)), point_mass(4.0, 1.0, Sensor::probe(0.1, 2.0))]);
+    let plain =
+        problem(vec![point_mass(2.0, 3.0, Sensor::camera(0.5, 0.01)), point_mass(4.0, 1.0, Sensor::probe(0.1, 2.0))]);
     let mut fleet: Vec<_> = plain.fleet().to_vec();
     fleet[0].schedule = Schedule::Every { period: 1, offset: 5 };
     fleet[1].schedule = Schedule::Steps(heapless::Vec::from_slice(&(1..=12).collect::<Vec<u16>>()).unwrap());
@@ -175,7 +180,12 @@ fn everything_mixed() {
     drone.penalties.running.push(Running::KeepIn { min: [0.0, 0.0], max: [3.0, 3.0], weight: 3.0 }).unwrap();
     let mut second = point_mass(6.0, 7.0, Sensor::camera(1.0, 0.05));
     second.schedule = Schedule::Every { period: 3, offset: 2 };
-    let mut boat = Vehicle::new(Dynamics::Unicycle(Unicycle { dt: 0.5 }), Sensor::probe(0.05, 2.0), State::new(4.0, 4.0, 1.0, 0.5), 1.0);
+    let mut boat = Vehicle::new(
+        Dynamics::Unicycle(Unicycle { dt: 0.5 }),
+        Sensor::probe(0.05, 2.0),
+        State::new(4.0, 4.0, 1.0, 0.5),
+        1.0,
+    );
     boat.penalties.terminal.push(Terminal::ReturnTo { point: [4.0, 4.0], weight: 1.0 }).unwrap();
     let fixed = heapless::Vec::from_slice(&[FixedSensor {
         position: [3.0, 8.0],

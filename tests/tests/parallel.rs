@@ -2,7 +2,7 @@
 //! one, for any thread count and with or without AVX2.
 
 use dao_core::controls::Controls;
-use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;

@@ -5,7 +5,7 @@
 use dao_core::controls::{Controls, Tail};
 use dao_core::optimize::{Method, Progress, Settings, Silent, Status, Unlimited};
 use dao_core::plan::Planner;
-use dao_core::preset::{arc_controls, paper, Prior};
+use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
@@ -47,7 +47,10 @@ fn lbfgs_decreases_j_monotonically_and_by_much() {
     let mut ws = Box::new(Workspace::<f64, 2, STEPS, 4>::new());
     let again = ws.evaluate(&problem, planner.best(), Maps::default()).unwrap();
     assert_eq!(again.total, out.cost.total);
-    println!("J {} -> {} in {} iterations, {:?}", out.initial.total, out.cost.total, out.report.iterations, out.report.status);
+    println!(
+        "J {} -> {} in {} iterations, {:?}",
+        out.initial.total, out.cost.total, out.report.iterations, out.report.status
+    );
 }
 
 #[test]
@@ -88,7 +91,8 @@ fn two_runs_give_identical_bits() {
     let run = || {
         let mut planner = Box::new(SmallPlanner::new());
         let out = planner.plan::<441, 64, _, _>(&problem, &u, &[], &settings(25), &mut Unlimited, &mut Silent).unwrap();
-        let bits: Vec<u64> = (0..2).flat_map(|v| planner.best().vehicle(v).to_vec()).flatten().map(f64::to_bits).collect();
+        let bits: Vec<u64> =
+            (0..2).flat_map(|v| planner.best().vehicle(v).to_vec()).flatten().map(f64::to_bits).collect();
         (out.cost.total.to_bits(), bits)
     };
     assert_eq!(run(), run());

@@ -129,3 +129,18 @@ fn validation_errors_name_the_member() {
     })
     .unwrap();
 }
+
+#[test]
+fn the_example_in_docs_scenario_md_is_what_the_tool_writes() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/scenario.md");
+    let doc = std::fs::read_to_string(path).unwrap();
+    let start = doc.find("```json\n").unwrap() + "```json\n".len();
+    let end = start + doc[start..].find("```").unwrap();
+    let example = &doc[start..end];
+    let written = scenario::to_json(&small(5, 4)).unwrap();
+    assert_eq!(
+        example, written,
+        "docs/scenario.md's example is stale: regenerate it with `dao-host preset paper --grid 5 --steps 4`"
+    );
+    assert!(scenario::from_json(example).is_ok());
+}
