@@ -7,6 +7,8 @@
 //! dao-host eval SCENARIO [--controls CONTROLS.json] [--precision f64|f32] [--json]
 //! dao-host gradcheck SCENARIO [--precision f64|f32] [--samples N]
 //! dao-host plan SCENARIO [--precision f32|f64] [--max-iters N] [--time-limit SECS] [-o PLAN.json]
+//! dao-host fixtures init|bless [DIR]
+//! dao-host check [DIR]
 //! ```
 //!
 //! A SCENARIO is read as postcard when its name ends in `.dao` and as JSON otherwise. What each
@@ -49,6 +51,30 @@ pub enum Command {
     Gradcheck(GradcheckArgs),
     /// Plan: optimise the controls and write the plan as JSON.
     Plan(PlanArgs),
+    /// Golden fixtures: write the standard scenarios, or regenerate the golden results from
+    /// the float64 dense reference.
+    #[command(subcommand)]
+    Fixtures(Fixtures),
+    /// Check dao-core (f64 and f32) against the golden fixtures (exit 1 on any failure).
+    Check(DirArgs),
+}
+
+/// The fixture commands.
+#[derive(Debug, Subcommand)]
+pub enum Fixtures {
+    /// Write the standard fixture scenarios (NAME.json) into DIR; then run `fixtures bless`.
+    Init(DirArgs),
+    /// Rewrite NAME.dao and NAME.golden.json of every NAME.json in DIR from the float64 dense
+    /// reference.
+    Bless(DirArgs),
+}
+
+/// A fixtures directory.
+#[derive(Debug, Args)]
+pub struct DirArgs {
+    /// The directory.
+    #[arg(value_name = "DIR", default_value = "fixtures")]
+    pub dir: PathBuf,
 }
 
 /// The ready-made scenarios.

@@ -8,7 +8,8 @@ use std::path::Path;
 use dao_core::Real;
 
 use crate::capacity::HostControls;
-use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, GradcheckArgs, PaperArgs, Preset};
+use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, Fixtures, GradcheckArgs, PaperArgs, Preset};
+use crate::fixtures;
 use crate::controls_file;
 use crate::error::{Error, InFile, Result};
 use crate::evaluator::{Evaluation, Evaluator, Precision};
@@ -28,6 +29,26 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Eval(args) => eval(args),
         Command::Gradcheck(args) => gradcheck(args),
         Command::Plan(args) => plan::command(args),
+        Command::Fixtures(Fixtures::Init(args)) => {
+            let names = fixtures::init(&args.dir)?;
+            println!("wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}", names.len(), args.dir.display(), args.dir.display());
+            Ok(())
+        }
+        Command::Fixtures(Fixtures::Bless(args)) => {
+            let names = fixtures::bless(&args.dir)?;
+            println!("blessed {} fixtures in {} from the float64 dense reference", names.len(), args.dir.display());
+            Ok(())
+        }
+        Command::Check(args) => {
+            let rows = fixtures::check(&args.dir)?;
+            print!("{}", fixtures::table(&rows));
+            let failed = rows.iter().filter(|r| !r.pass).count();
+            if failed > 0 {
+                return Err(Error::check(format!("{failed} of {} fixture checks failed", rows.len())));
+            }
+            println!("all {} fixture checks passed", rows.len());
+            Ok(())
+        }
     }
 }
 

@@ -272,7 +272,7 @@ pub fn bless(dir: &Path) -> Result<Vec<String>> {
         let bytes = scenario::encode_checked(&s, &format!("{name}.json"))?;
         io::write_atomic(&path(dir, name, "dao"), &bytes)?;
         let golden = golden(&s)?;
-        let text = serde_json::to_string_pretty(&golden).map_err(|e| Error::internal(e))? + "\n";
+        let text = serde_json::to_string_pretty(&golden).map_err(Error::internal)? + "\n";
         io::write_atomic(&path(dir, name, "golden.json"), text.as_bytes())?;
     }
     Ok(names)
