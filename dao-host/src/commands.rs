@@ -9,10 +9,10 @@ use dao_core::Real;
 
 use crate::capacity::HostControls;
 use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, Fixtures, GradcheckArgs, PaperArgs, Preset};
-use crate::fixtures;
 use crate::controls_file;
 use crate::error::{Error, InFile, Result};
 use crate::evaluator::{Evaluation, Evaluator, Precision};
+use crate::fixtures;
 use crate::gradcheck::{self, Rule};
 use crate::io::{self, Destination, Format};
 use crate::json_text;
@@ -31,7 +31,12 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Plan(args) => plan::command(args),
         Command::Fixtures(Fixtures::Init(args)) => {
             let names = fixtures::init(&args.dir)?;
-            println!("wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}", names.len(), args.dir.display(), args.dir.display());
+            println!(
+                "wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}",
+                names.len(),
+                args.dir.display(),
+                args.dir.display()
+            );
             Ok(())
         }
         Command::Fixtures(Fixtures::Bless(args)) => {

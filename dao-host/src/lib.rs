@@ -1,7 +1,5 @@
 //! dao-host as a library: the pieces the `dao-host` binary and the integration tests share.
 
-pub mod parallel;
-pub mod reference;
 pub mod capacity;
 pub mod cli;
 pub mod commands;
@@ -13,7 +11,9 @@ pub mod float_vec;
 pub mod gradcheck;
 pub mod io;
 pub mod json_text;
+pub mod parallel;
 pub mod plan;
 pub mod preset;
+pub mod reference;
 pub mod scenario;
 pub mod stack;

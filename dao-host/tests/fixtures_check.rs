@@ -1,0 +1,72 @@
+//! `dao-host check` on the committed golden fixtures passes, and fails (exit code 1) when one
+//! golden value is perturbed in a temporary copy, or when a postcard file no longer matches the
+//! encoding of its JSON scenario (a change of the wire format).
+//!
+//! (In the dao-host package because only its own tests can locate the binary.)
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
+}
+
+fn check(dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dao-host")).arg("check").arg(dir).output().expect("run dao-host")
+}
+
+/// A copy of the fixtures in a temporary directory.
+fn copy() -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    for entry in fs::read_dir(fixtures()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            fs::copy(&path, tmp.path().join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    tmp
+}
+
+#[test]
+fn the_committed_fixtures_pass() {
+    let out = check(&fixtures());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    // Every fixture appears in both precisions, and there are at least eight.
+    let rows = stdout.lines().filter(|l| l.contains(" pass")).count();
+    assert!(rows >= 16, "{stdout}");
+    assert_eq!(rows % 2, 0);
+}
+
+#[test]
+fn a_perturbed_golden_value_fails_the_check() {
+    let tmp = copy();
+    let path = tmp.path().join("paper_bumps_b01.golden.json");
+    let mut golden: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+    // One gradient component moved by one part in a million: f32 would not notice, f64 must.
+    let g = &mut golden["gradient"][0][3][1];
+    *g = serde_json::json!(g.as_f64().unwrap() * (1.0 + 1e-6));
+    fs::write(&path, serde_json::to_string_pretty(&golden).unwrap()).unwrap();
+    let out = check(tmp.path());
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stdout));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let failed: Vec<&str> = stdout.lines().filter(|l| l.contains("FAIL")).collect();
+    assert_eq!(failed.len(), 1, "{stdout}");
+    assert!(failed[0].starts_with("paper_bumps_b01") && failed[0].contains("f64"));
+}
+
+#[test]
+fn postcard_bytes_that_differ_from_the_json_encoding_fail_the_check() {
+    let tmp = copy();
+    // The same scenario except for a setting that no evaluation reads: the golden values still
+    // match, so only the byte comparison can fail, as it would after a wire-format change.
+    let json = fs::read_to_string(tmp.path().join("mixed.json")).unwrap();
+    let mut s = dao_host::scenario::from_json(&json).unwrap();
+    s.optimizer.max_iterations += 1;
+    fs::write(tmp.path().join("mixed.dao"), dao_host::scenario::to_postcard(&s).unwrap()).unwrap();
+    let out = check(tmp.path());
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.lines().any(|l| l.starts_with("mixed ") && l.contains("DIFF") && l.contains("FAIL")), "{stdout}");
+}
