@@ -34,7 +34,7 @@ fn the_committed_fixtures_pass() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     // Every fixture appears in both precisions, and there are at least eight.
-    let rows = stdout.lines().filter(|l| l.contains(" pass")).count();
+    let rows = stdout.lines().filter(|l| l.ends_with(" pass")).count();
     assert!(rows >= 16, "{stdout}");
     assert_eq!(rows % 2, 0);
 }

@@ -1,23 +1,34 @@
-//! dao-core on a Cortex-M4F: the paper problem's `J` and gradient in `f32`, printed over
+//! dao-core on a Cortex-M4F: the paper example planned on board in `f32`, printed over
 //! semihosting, run under `qemu-system-arm -M netduinoplus2` by `.ci/firmware`.
 //!
-//! Everything lives in `static`s (the workspace, the controls and the gradient) or on the stack;
-//! there is no allocator. At the end the firmware scans the stack that cortex-m-rt painted with
-//! `0xCCCC_CCCC` at reset (feature `paint-stack`) and prints the deepest use, then exits through
-//! semihosting with status 0 (an error or a panic exits non-zero).
+//! The image embeds the paper scenario as postcard bytes ([`dao_paper::SCENARIO`], in flash),
+//! decodes and validates it with `dao_core::scenario::load` (the per-cell arrays and the initial
+//! controls are borrowed from the bytes: nothing is copied, there is no heap), then runs
+//! `dao_core::plan::Planner` (L-BFGS, [`dao_paper::M`] pairs, [`dao_paper::B`] lanes) for
+//! [`dao_paper::ITERATIONS`] iterations under a deadline read from SysTick.
+//!
+//! The planner (workspace, optimiser, bounds) and the initial controls live in `static`s; the
+//! decoded problem lives on the stack. There is no allocator. At the end the firmware scans the
+//! stack that cortex-m-rt painted with `0xCCCC_CCCC` at reset (feature `paint-stack`) and prints
+//! the deepest use, then exits through semihosting with status 0 (an error or a panic exits
+//! non-zero).
 //!
 //! Output, one fact per line (parsed by `.ci/firmware`; the host twin `dao-paper-host` prints the
-//! same `J` and `grad` lines, so the two can be compared bit for bit):
+//! same `scenario`, `iter`, `result`, `bits`, `plan` and `u` lines, so the two can be compared
+//! bit for bit):
 //!
 //! ```text
-//! J <step> <J> bits <hex> trace <trace> effort <effort>
-//! grad fnv1a <hex> max <max |dJ/du|>
+//! scenario bytes <n> cells <n> steps <K> vehicles <n>
+//! iter <i> evals <n> J <J> bits <hex> pg <|pg|> ticks <SysTick ticks since the previous line>
 //! result J <before> -> <after>
-//! ticks <step> <SysTick ticks of the core clock for that step's evaluation>
-//! ticks total <ticks from before the problem is built to after the last evaluation>
+//! bits J <before hex> -> <after hex>
+//! plan fnv1a <hex> iterations <n> evaluations <n> status <status>
+//! u <vehicle> <first step> <hex bits of u_x u_y, 10 steps>
+//! ticks load <ticks> plan <ticks> total <ticks>
+//! budget <ticks> (deadline)
 //! cycles <DWT cycles>|n/a
 //! stack <deepest use> of <stack size>
-//! ram static <bytes> (workspace <bytes>, controls <bytes> x 2)
+//! ram static <bytes> (planner <bytes>, initial controls <bytes>)
 //! ```
 //!
 //! QEMU implements SysTick (on the 168 MHz core clock of its STM32F405 model) but not the DWT
@@ -27,21 +38,30 @@
 #![no_std]
 #![no_main]
 
+use core::fmt::Write;
 use core::ptr::addr_of;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use dao_core::controls::Controls;
-use dao_core::workspace::{Cost, Workspace};
-use dao_paper::{Plan, Ws};
+use dao_core::optimize::Progress;
+use dao_paper::{PaperPlanner, Plan};
 use panic_semihosting as _;
+
+/// The planner's deadline: 60 s of the 168 MHz core clock. The paper plan takes about 9 s of
+/// QEMU's virtual time (one instruction per nanosecond), so the budget never ends the run there
+/// and the device and the host take the same iterations; on a real part it is the hook a
+/// vehicle uses to bound its planning time.
+const DEADLINE_TICKS: u64 = 60 * 168_000_000;
+
+/// Steps per `u` line.
+const STEPS_PER_LINE: usize = 10;
 
 #[entry]
 fn main() -> ! {
     // cortex-m-rt turns these into `&'static mut`s, safely and once: they live in .bss.
-    static mut WS: Ws<f32> = Workspace::new();
-    static mut U: Plan<f32> = Controls::empty();
-    static mut G: Plan<f32> = Controls::empty();
+    static mut PLANNER: PaperPlanner<f32> = PaperPlanner::new();
+    static mut INITIAL: Plan<f32> = Controls::empty();
 
     let Some(mut cp) = cortex_m::Peripherals::take() else {
         hprintln!("error core peripherals already taken");
@@ -52,29 +72,50 @@ fn main() -> ! {
     ticks::start(&mut cp.SYST);
     let dwt = cycles::start(&mut cp);
     let start = ticks::now();
-    let mut last = start;
-    let line = |step: usize, c: &Cost<f32>| {
+    let deadline = start + DEADLINE_TICKS;
+    let mut budget = || ticks::now() >= deadline;
+    let result = dao_paper::load(INITIAL);
+    let loaded_at = ticks::now();
+    let mut last = loaded_at;
+    let mut observer = |p: &Progress<f32>| {
         let now = ticks::now();
-        hprintln!("J {} {} bits {:08x} trace {} effort {}", step, c.total, c.total.to_bits(), c.trace, c.effort);
-        hprintln!("ticks {} {}", step, now - last);
+        hprintln!(
+            "iter {} evals {} J {} bits {:08x} pg {} ticks {}",
+            p.iteration,
+            p.evaluations,
+            p.value,
+            p.value.to_bits(),
+            p.pg_norm,
+            now - last
+        );
         last = now;
     };
-    let result = dao_paper::problem::<f32>().and_then(|problem| {
-        dao_paper::descend(&problem, WS, U, G, dao_paper::DESCENT_STEPS, dao_paper::MOVE_MAX, line)
-    });
-    let total = ticks::now() - start;
+    let result = result.and_then(|loaded| dao_paper::plan_loaded(PLANNER, &loaded, INITIAL, &mut budget, &mut observer));
+    let end = ticks::now();
     let cycles = cycles::read(dwt);
     match result {
-        Ok(r) => {
-            hprintln!("grad fnv1a {:08x} max {}", r.checksum, r.grad_max);
-            hprintln!("result J {} -> {}", r.before.total, r.after.total);
+        Ok(s) => {
+            let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
+            let r = &s.outcome.report;
+            hprintln!("scenario bytes {} cells {} steps {} vehicles {}", dao_paper::SCENARIO.len(), s.cells, s.steps, s.vehicles);
+            hprintln!("result J {} -> {}", before, after);
+            hprintln!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+            hprintln!(
+                "plan fnv1a {:08x} iterations {} evaluations {} status {}",
+                s.checksum,
+                r.iterations,
+                r.evaluations,
+                dao_paper::status_name(r.status)
+            );
+            dump(PLANNER.best());
         }
         Err(e) => {
             hprintln!("error {}", e);
             debug::exit(debug::EXIT_FAILURE);
         }
     }
-    hprintln!("ticks total {}", total);
+    hprintln!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);
+    hprintln!("budget {} (deadline)", DEADLINE_TICKS);
     match cycles {
         Some(n) => hprintln!("cycles {}", n),
         None => hprintln!("cycles n/a"),
@@ -82,14 +123,56 @@ fn main() -> ! {
     let (used, size) = stack_use();
     hprintln!("stack {} of {}", used, size);
     hprintln!(
-        "ram static {} (workspace {}, controls {} x 2)",
+        "ram static {} (planner {}, initial controls {})",
         ram_static(),
-        size_of::<Ws<f32>>(),
+        size_of::<PaperPlanner<f32>>(),
         size_of::<Plan<f32>>()
     );
     debug::exit(debug::EXIT_SUCCESS);
     #[allow(clippy::empty_loop)]
     loop {}
+}
+
+/// Prints the plan's bits, `STEPS_PER_LINE` steps per `u` line.
+fn dump(u: &Plan<f32>) {
+    for v in 0..u.vehicles() {
+        for (n, chunk) in u.vehicle(v).chunks(STEPS_PER_LINE).enumerate() {
+            let mut line = Line::new();
+            let _ = write!(line, "u {} {}", v, n * STEPS_PER_LINE);
+            for e in chunk {
+                for x in e {
+                    let _ = write!(line, " {:08x}", x.to_bits());
+                }
+            }
+            hprintln!("{}", line.as_str());
+        }
+    }
+}
+
+/// A line of text on the stack.
+struct Line {
+    buf: [u8; 256],
+    len: usize,
+}
+
+impl Line {
+    fn new() -> Self {
+        Self { buf: [0; 256], len: 0 }
+    }
+
+    fn as_str(&self) -> &str {
+        core::str::from_utf8(&self.buf[..self.len]).unwrap_or("?")
+    }
+}
+
+impl Write for Line {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        let end = self.len + s.len();
+        let dst = self.buf.get_mut(self.len..end).ok_or(core::fmt::Error)?;
+        dst.copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
 }
 
 unsafe extern "C" {

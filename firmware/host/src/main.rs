@@ -1,40 +1,161 @@
-//! The firmware's evaluation run natively: prints the same `J ... bits ...`, `grad fnv1a` and
-//! `result` lines as the firmware, so `.ci/firmware` can tell whether the device's `f32` bits
-//! equal the host's. Then prints the `f64` values for scale.
+//! The firmware's plan computed natively: prints the same `scenario`, `iter`, `result`, `bits`,
+//! `plan` and `u` lines as the firmware (without its timings), so `.ci/firmware` can tell whether
+//! the device's `f32` bits equal the host's. Then plans in `f64` for scale.
+//!
+//! `dao-paper-host --compare DEVICE.log` also reads the firmware's output and ends with one line,
+//!
+//! ```text
+//! compare identical <yes|no> J <device> vs <host> rel <|dJ| / |J|> controls <differing> of <n> max-abs <max |du|>
+//! ```
+//!
+//! which bounds the difference when the bits are not the same.
 
-use dao_core::controls::Controls;
-use dao_core::workspace::{Cost, Workspace};
-use dao_paper::{Bits, Plan, Ws};
+use std::fmt::Write as _;
+use std::process::exit;
 
-fn run<T: Bits>(print_steps: bool) -> dao_core::Result<dao_paper::Report<T>> {
-    let mut ws: Box<Ws<T>> = Box::new(Workspace::new());
-    let mut u: Box<Plan<T>> = Box::new(Controls::empty());
-    let mut g: Box<Plan<T>> = Box::new(Controls::empty());
-    let problem = dao_paper::problem::<T>()?;
-    let line = |step: usize, c: &Cost<T>| {
-        if print_steps {
-            let (bytes, n) = c.total.le_bytes();
-            let mut b = [0u8; 8];
-            b[..n].copy_from_slice(&bytes[..n]);
-            let bits = u64::from_le_bytes(b);
-            println!("J {} {} bits {:0w$x} trace {} effort {}", step, c.total, bits, c.trace, c.effort, w = 2 * n);
+use dao_core::optimize::{Progress, Unlimited};
+use dao_paper::{Bits, PaperPlanner, Plan, Summary};
+
+/// Steps per `u` line (as the firmware prints them).
+const STEPS_PER_LINE: usize = 10;
+
+fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T>>)> {
+    let mut planner: Box<PaperPlanner<T>> = Box::new(PaperPlanner::new());
+    let mut initial: Box<Plan<T>> = Box::new(Plan::empty());
+    let w = 2 * T::BYTES;
+    let mut observer = |p: &Progress<T>| {
+        if print {
+            println!(
+                "iter {} evals {} J {} bits {:0w$x} pg {}",
+                p.iteration,
+                p.evaluations,
+                p.value,
+                p.value.bits(),
+                p.pg_norm
+            );
         }
     };
-    dao_paper::descend(&problem, &mut ws, &mut u, &mut g, dao_paper::DESCENT_STEPS, dao_paper::MOVE_MAX, line)
+    let s = dao_paper::plan(&mut planner, &mut initial, &mut Unlimited, &mut observer)?;
+    Ok((s, planner))
 }
 
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let device_log = match args.as_slice() {
+        [] => None,
+        [flag, path] if flag == "--compare" => Some(path.clone()),
+        _ => {
+            eprintln!("usage: dao-paper-host [--compare DEVICE.log]");
+            exit(2)
+        }
+    };
     let t = std::time::Instant::now();
-    let r = run::<f32>(true).unwrap_or_else(|e| fail(e));
+    let (s, planner) = run::<f32>(true).unwrap_or_else(|e| fail(e));
     let elapsed = t.elapsed();
-    println!("grad fnv1a {:08x} max {}", r.checksum, r.grad_max);
-    println!("result J {} -> {}", r.before.total, r.after.total);
+    let best = planner.best();
+    let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
+    let r = &s.outcome.report;
+    println!(
+        "scenario bytes {} cells {} steps {} vehicles {}",
+        dao_paper::SCENARIO.len(),
+        s.cells,
+        s.steps,
+        s.vehicles
+    );
+    println!("result J {before} -> {after}");
+    println!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+    println!(
+        "plan fnv1a {:08x} iterations {} evaluations {} status {}",
+        s.checksum,
+        r.iterations,
+        r.evaluations,
+        dao_paper::status_name(r.status)
+    );
+    for v in 0..best.vehicles() {
+        for (n, chunk) in best.vehicle(v).chunks(STEPS_PER_LINE).enumerate() {
+            let mut line = format!("u {} {}", v, n * STEPS_PER_LINE);
+            for x in chunk.iter().flatten() {
+                let _ = write!(line, " {:08x}", x.to_bits());
+            }
+            println!("{line}");
+        }
+    }
     println!("host f32 time {:.3} s", elapsed.as_secs_f64());
-    let r64 = run::<f64>(false).unwrap_or_else(|e| fail(e));
-    println!("f64 J {} -> {} grad max {}", r64.before.total, r64.after.total, r64.grad_max);
+    let (s64, _) = run::<f64>(false).unwrap_or_else(|e| fail(e));
+    println!(
+        "f64 J {} -> {} iterations {} evaluations {}",
+        s64.outcome.initial.total, s64.outcome.cost.total, s64.outcome.report.iterations, s64.outcome.report.evaluations
+    );
+    if let Some(path) = device_log {
+        compare(&path, best, after);
+    }
+}
+
+/// Compares the device's plan (its `u` and `bits J` lines) with the host's.
+fn compare(path: &str, host: &Plan<f32>, host_j: f32) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
+        eprintln!("error: {path}: {e}");
+        exit(1)
+    });
+    let hex = |s: &str| {
+        u32::from_str_radix(s, 16).map(f32::from_bits).unwrap_or_else(|_| {
+            eprintln!("error: {path}: bad hex {s:?}");
+            exit(1)
+        })
+    };
+    let mut device_j = None;
+    let mut device: Vec<Vec<[f32; 2]>> = Vec::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        match f.as_slice() {
+            ["bits", "J", _, "->", after] => device_j = Some(hex(after)),
+            ["u", v, _, rest @ ..] => {
+                let v: usize = v.parse().unwrap_or(usize::MAX);
+                if v >= device.len() {
+                    device.resize(v + 1, Vec::new());
+                }
+                for pair in rest.chunks(2) {
+                    if let [x, y] = pair {
+                        device[v].push([hex(x), hex(y)]);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let Some(device_j) = device_j else {
+        eprintln!("error: {path}: no `bits J` line");
+        exit(1)
+    };
+    let (mut n, mut differing, mut max_abs) = (0usize, 0usize, 0f64);
+    let mut shape_ok = device.len() == host.vehicles();
+    for (v, dev) in device.iter().enumerate().take(host.vehicles()) {
+        let mine = host.vehicle(v);
+        shape_ok &= dev.len() == mine.len();
+        for (a, b) in dev.iter().flatten().zip(mine.iter().flatten()) {
+            n += 1;
+            if a.to_bits() != b.to_bits() {
+                differing += 1;
+                max_abs = max_abs.max((f64::from(*a) - f64::from(*b)).abs());
+            }
+        }
+    }
+    let identical = shape_ok && differing == 0 && device_j.to_bits() == host_j.to_bits();
+    let rel = (f64::from(device_j) - f64::from(host_j)).abs() / f64::from(host_j).abs();
+    println!(
+        "compare identical {} J {} vs {} rel {:.3e} controls {} of {} max-abs {:.3e}{}",
+        if identical { "yes" } else { "no" },
+        device_j,
+        host_j,
+        rel,
+        differing,
+        n,
+        max_abs,
+        if shape_ok { "" } else { " (shapes differ)" }
+    );
 }
 
 fn fail(e: dao_core::Error) -> ! {
     eprintln!("error: {e}");
-    std::process::exit(1)
+    exit(1)
 }

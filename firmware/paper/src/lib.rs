@@ -1,93 +1,171 @@
-//! The paper problem, built in code with dao-core's API, and the evaluation the firmware runs.
+//! The paper example as the firmware plans it, shared by the firmware image (`dao-firmware`,
+//! Cortex-M4F, `f32`) and its host twin (`dao-paper-host`, x86_64 std), so that both run exactly
+//! the same sequence of dao-core calls and their outputs can be compared bit for bit.
 //!
-//! Shared by the firmware image (`dao-firmware`, Cortex-M4F, f32) and its host twin
-//! (`dao-paper-host`, x86_64 std), so that both run exactly the same sequence of dao-core calls
-//! and their outputs can be compared bit for bit.
+//! The scenario is [`SCENARIO`], the postcard bytes of `dao-host preset paper` (bump prior,
+//! `beta = 0.1`, 101 x 101 points over `[0, 100]^2`, `K = F = 300`, two point-mass vehicles from
+//! rest at the origin, the arc initial controls, default optimiser settings), embedded with
+//! `include_bytes!`. [`plan`] decodes and validates it with [`dao_core::scenario::load`] (the
+//! per-cell arrays and the initial controls stay in the bytes, borrowed), then runs
+//! [`dao_core::plan::Planner`] (L-BFGS with [`M`] pairs, [`B`] sweep lanes) for a fixed number
+//! of iterations, [`ITERATIONS`].
 //!
-//! The problem (until scenario decoding lands) is dao-core's [`preset::paper`]: a 101 x 101 grid
-//! over `[0, 100]^2` (spacing 1), `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = 300`, the prior of
-//! three Gaussian bumps on a zero base, two point-mass-with-drag vehicles (`dt = 1`) starting at
-//! rest at the origin with the paper's camera (`beta = 0.1`, `eps = 0.001`) and `Qu = I`, and the
-//! arc controls `u_k = 0.35 (cos th_k, sin th_k)` (vehicle 1) and `0.35 (sin th_k, cos th_k)`
-//! (vehicle 2), `th_k = (pi / 2) k / (K - 1)`.
-//!
-//! All storage is lent by the caller: nothing here allocates or needs more than a few hundred
-//! bytes of stack beyond dao-core's own.
+//! All storage is lent by the caller: nothing here allocates. Regenerate the bytes with
+//! `cargo run --release -p dao-host -- preset paper -o firmware/paper/paper.dao` (from the
+//! repository root).
 
 #![no_std]
 #![forbid(unsafe_code)]
 
 use dao_core::controls::Controls;
-use dao_core::preset::{self, Prior};
-use dao_core::problem::Problem;
-use dao_core::sweep::Maps;
-use dao_core::workspace::{Cost, Workspace};
+use dao_core::optimize::{Budget, ConvergenceReason, Method, Observer, Settings, Status};
+use dao_core::plan::{Outcome, Planner};
+use dao_core::scenario::{self, Loaded, MethodSpec, OptimizerSpec};
 use dao_core::{Real, Result};
 
-/// Vehicles.
+/// The paper scenario, postcard (`dao-host preset paper -o firmware/paper/paper.dao`).
+pub static SCENARIO: &[u8] = include_bytes!("../paper.dao");
+
+/// Vehicles (capacity).
 pub const NV: usize = 2;
-/// Steps `K` (capacity and run-time value).
-pub const NK: usize = 300;
-/// Grid cells (101 x 101).
+/// Grid cells (capacity: 101 x 101).
 pub const NC: usize = 101 * 101;
-/// Lanes of the sweep. 4 on a Cortex-M4F: `B = 8` saves 4% of the gradient's instructions for
-/// 38 KB more RAM, `B = 1` saves 29 KB and costs 34% more (figures in firmware/README.md).
+/// Steps `K` (capacity).
+pub const NK: usize = 300;
+/// Lanes of the sweep. 4 on a Cortex-M4F: `B = 8` saves a few per cent of the gradient's
+/// instructions for 43 KB more RAM, `B = 1` saves 32 KB and costs about a third more (figures in
+/// firmware/README.md).
 pub const B: usize = 4;
-/// Points per grid side.
-pub const GRID_POINTS: usize = 101;
-/// The cameras' `beta` (field unit² per length unit²).
-pub const BETA: f64 = 0.1;
+/// L-BFGS pairs. 4: on the paper example, 20 iterations reach `J` within 0.1% of what 8 pairs
+/// reach, for 38 KB less RAM (each pair is two `Controls`, 9.6 KB); 2 pairs end 2% higher.
+pub const M: usize = 4;
+/// Iterations the planner runs (the scenario's `max_iterations` if lower).
+pub const ITERATIONS: u32 = 20;
+/// Most evaluations of `J` and its gradient (the scenario's `max_evaluations` if lower). Twice
+/// the iterations: on the paper example 20 iterations take 26, so the iteration limit ends the
+/// run.
+pub const EVALUATIONS: u32 = 2 * ITERATIONS;
+/// Capacity of the `J` history in the report (the start point and every iteration).
+pub const HISTORY: usize = ITERATIONS as usize + 1;
 
-/// Steepest-descent steps the firmware and its host twin take after the first gradient.
-pub const DESCENT_STEPS: usize = 1;
-/// Largest control change per descent step (control units).
-pub const MOVE_MAX: f64 = 0.05;
-
-/// The workspace the evaluation needs.
-pub type Ws<T> = Workspace<T, NV, NK, B>;
-/// Controls or gradients of the paper problem.
+/// The planner storage (`Planner::new` is a `const fn`: a `static` on the device).
+pub type PaperPlanner<T> = Planner<T, NV, NK, B, M>;
+/// Controls of the paper problem (the initial controls and the plan).
 pub type Plan<T> = Controls<T, NV, NK>;
-/// The checked paper problem.
-pub type Paper<T> = Problem<'static, T, NV, NC>;
+/// The decoded scenario, borrowing [`SCENARIO`].
+pub type PaperLoaded<T> = Loaded<'static, T, NV, NC>;
 
-/// The paper problem in scalar `T` (dao-core's preset, bump prior, `beta = 0.1`).
-pub fn problem<T: Real>() -> Result<Paper<T>> {
-    preset::paper(Prior::Bumps, T::of_f64(BETA), GRID_POINTS, NK)
+/// The optimiser settings the scenario asks for, mapped as `dao-host plan` maps them, with the
+/// iterations capped at [`ITERATIONS`] and the evaluations at [`EVALUATIONS`].
+pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
+    let mut s = Settings::<T>::with_method(match spec.method {
+        MethodSpec::Lbfgs => Method::Lbfgs,
+        MethodSpec::ConjugateGradient => Method::ConjugateGradient,
+        MethodSpec::SteepestDescent => Method::SteepestDescent,
+    });
+    s.stopping.max_iterations = spec.max_iterations.min(ITERATIONS) as usize;
+    s.stopping.max_evaluations = spec.max_evaluations.min(EVALUATIONS) as usize;
+    s.stopping.gradient_abs = T::of_f64(spec.gradient_tolerance);
+    s.stopping.gradient_rel = T::of_f64(spec.relative_gradient_tolerance);
+    s.stopping.decrease_rel = T::of_f64(spec.relative_decrease);
+    s
 }
 
-/// Writes the paper's arc controls into `u` (reshaped to `NV x NK`).
-pub fn arc_controls<T: Real>(u: &mut Plan<T>) -> Result<()> {
-    preset::arc_controls(NK, u)
+/// Decodes and validates [`SCENARIO`], writing its initial controls into `initial`.
+pub fn load<T: Real>(initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
+    scenario::load::<T, NV, NC, NK>(SCENARIO, initial)
+}
+
+/// What a planning run produced (the plan itself is `planner.best()`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary<T> {
+    /// The optimiser's outcome: report (status, iterations, evaluations, history), `J` at the
+    /// initial controls and at the plan.
+    pub outcome: Outcome<T, HISTORY>,
+    /// FNV-1a of the plan's control bits ([`checksum`]).
+    pub checksum: u32,
+    /// Grid cells of the scenario.
+    pub cells: usize,
+    /// Steps of the scenario.
+    pub steps: usize,
+    /// Vehicles of the scenario.
+    pub vehicles: usize,
+}
+
+/// Loads [`SCENARIO`] (initial controls into `initial`) and plans it with `planner` under
+/// [`settings`], `budget` and `observer`.
+pub fn plan<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    planner: &mut PaperPlanner<T>,
+    initial: &mut Plan<T>,
+    budget: &mut Bu,
+    observer: &mut Ob,
+) -> Result<Summary<T>> {
+    let loaded = load::<T>(initial)?;
+    plan_loaded(planner, &loaded, initial, budget, observer)
+}
+
+/// Plans a loaded scenario under [`settings`] of its optimiser section: [`plan`] after [`load`].
+pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    planner: &mut PaperPlanner<T>,
+    loaded: &PaperLoaded<T>,
+    initial: &Plan<T>,
+    budget: &mut Bu,
+    observer: &mut Ob,
+) -> Result<Summary<T>> {
+    let settings = settings::<T>(&loaded.optimizer);
+    let p = &loaded.problem;
+    let outcome = planner.plan::<NC, HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
+    Ok(Summary {
+        checksum: checksum(planner.best()),
+        outcome,
+        cells: p.grid().cells(),
+        steps: p.steps(),
+        vehicles: p.fleet().len(),
+    })
+}
+
+/// The name `dao-host plan` gives a status.
+pub fn status_name(status: Status) -> &'static str {
+    match status {
+        Status::Converged { reason: ConvergenceReason::Gradient } => "converged_gradient",
+        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged_relative_decrease",
+        Status::IterationLimit => "iteration_limit",
+        Status::EvaluationLimit => "evaluation_limit",
+        Status::Budget => "time_limit",
+        Status::LineSearchFailed => "line_search_failed",
+    }
 }
 
 /// Raw bits of a scalar, for checksums and exact comparisons.
 pub trait Bits: Real {
-    /// Little-endian bytes of the IEEE representation, zero-padded to 8.
-    fn le_bytes(self) -> ([u8; 8], usize);
+    /// The IEEE representation, zero-extended.
+    fn bits(self) -> u64;
+    /// Bytes of the representation (4 or 8).
+    const BYTES: usize;
 }
 
 impl Bits for f32 {
-    fn le_bytes(self) -> ([u8; 8], usize) {
-        let mut out = [0; 8];
-        out[..4].copy_from_slice(&self.to_bits().to_le_bytes());
-        (out, 4)
+    fn bits(self) -> u64 {
+        u64::from(self.to_bits())
     }
+    const BYTES: usize = 4;
 }
 
 impl Bits for f64 {
-    fn le_bytes(self) -> ([u8; 8], usize) {
-        (self.to_bits().to_le_bytes(), 8)
+    fn bits(self) -> u64 {
+        self.to_bits()
     }
+    const BYTES: usize = 8;
 }
 
-/// 32-bit FNV-1a over the IEEE bits of every used entry of `g` (vehicle, step, component order).
-pub fn checksum<T: Bits>(g: &Plan<T>) -> u32 {
+/// 32-bit FNV-1a over the little-endian IEEE bits of every used entry of `u` (vehicle, step,
+/// component order; all `CONTROL_CAP` components of each entry).
+pub fn checksum<T: Bits>(u: &Plan<T>) -> u32 {
     let mut h: u32 = 0x811c_9dc5;
-    for v in 0..g.vehicles() {
-        for e in g.vehicle(v) {
+    for v in 0..u.vehicles() {
+        for e in u.vehicle(v) {
             for x in e {
-                let (bytes, n) = x.le_bytes();
-                for b in &bytes[..n] {
+                for b in &x.bits().to_le_bytes()[..T::BYTES] {
                     h ^= u32::from(*b);
                     h = h.wrapping_mul(0x0100_0193);
                 }
@@ -95,60 +173,4 @@ pub fn checksum<T: Bits>(g: &Plan<T>) -> u32 {
         }
     }
     h
-}
-
-/// What one run of [`descend`] found.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Report<T> {
-    /// `J` at the arc controls.
-    pub before: Cost<T>,
-    /// `J` after the descent steps.
-    pub after: Cost<T>,
-    /// FNV-1a of the gradient at the arc controls.
-    pub checksum: u32,
-    /// Largest absolute entry of that gradient.
-    pub grad_max: T,
-    /// Descent steps taken.
-    pub steps: usize,
-}
-
-/// Evaluates `J` and `dJ/du` at the arc controls, then takes `steps` steepest-descent steps,
-/// each moving the controls by `-(move_max / max|g|) g` (so no control moves by more than
-/// `move_max`), and evaluates `J` at the result. `u` ends at the last controls and `g` holds the
-/// last gradient (the first one when `steps == 0`). `progress` is told each `(step, J)`.
-pub fn descend<T: Bits>(
-    problem: &Paper<T>,
-    ws: &mut Ws<T>,
-    u: &mut Plan<T>,
-    g: &mut Plan<T>,
-    steps: usize,
-    move_max: f64,
-    mut progress: impl FnMut(usize, &Cost<T>),
-) -> Result<Report<T>> {
-    arc_controls(u)?;
-    let before = ws.gradient(problem, u, g, Maps::default())?;
-    progress(0, &before);
-    let checksum = checksum(g);
-    let grad_max = g.max_abs();
-    let mut after = before;
-    for step in 1..=steps {
-        let m = g.max_abs();
-        if m <= T::ZERO {
-            break;
-        }
-        let alpha = T::of_f64(move_max) / m;
-        for v in 0..u.vehicles() {
-            for k in 0..u.steps() {
-                let next = u.get(v, k) - g.get(v, k) * alpha;
-                u.set(v, k, next);
-            }
-        }
-        after = if step < steps {
-            ws.gradient(problem, u, g, Maps::default())?
-        } else {
-            ws.evaluate(problem, u, Maps::default())?
-        };
-        progress(step, &after);
-    }
-    Ok(Report { before, after, checksum, grad_max, steps })
 }

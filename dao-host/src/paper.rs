@@ -1,0 +1,666 @@
+//! The `paper` command: the paper's section V example planned, measured against the paper's
+//! claims, drawn and written up.
+//!
+//! Six plans, one per prior `p0` (uniform, bumps, sum) and camera `beta` (0.1, 1), on the
+//! paper preset of dao-math.md section 8 ([`dao_core::preset::paper`], from the arc controls).
+//! Each plan runs L-BFGS ([`Optimizer`] with [`PAIRS`] pairs and the core's default
+//! [`Settings`]) in `f64`, on the host's threaded, AVX2-dispatched evaluation
+//! ([`Parallel`]), which gives the same bits as the on-board planner
+//! ([`dao_core::plan::Planner`]) with the same lanes, only faster. An indicatif progress bar on
+//! stderr shows the case, the iteration and `J` (hidden when stderr is not a terminal; one line
+//! per finished case is printed instead).
+//!
+//! [`run`] writes into the output directory, for every case `NAME` (for example
+//! `bumps-beta0.1`):
+//!
+//! - `NAME.png`, `NAME.svg`: the initial and optimised waypoints over a heat map of `p0`, and
+//!   the forecast variance `pF` of the optimised plan ([`crate::plot::case_figure`]);
+//! - `NAME-convergence.png`, `NAME-convergence.svg`: `J` per iteration (and, for the
+//!   symmetric uniform prior, the mirror mismatch of the two paths);
+//! - `NAME.json`: the plan: controls, initial and optimised waypoints, `J` and mirror mismatch
+//!   per iteration;
+//!
+//! and `report.md` (the tables and the tests of the paper's claims, [`report`]) and
+//! `summary.json` (the same numbers for programs). What is measured is in [`measure`].
+//!
+//! `--quick` runs the same on a coarser grid and a shorter horizon ([`Config::QUICK`]) for a
+//! look in seconds.
+
+pub mod measure;
+pub mod report;
+
+use std::cell::RefCell;
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use dao_core::controls::Controls;
+use dao_core::optimize::{ConvergenceReason, Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
+use dao_core::preset::{self, Prior};
+use dao_core::problem::Problem;
+use dao_core::sweep::{Maps, Positions};
+use dao_core::vehicle::Control;
+use dao_core::workspace::Cost;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::capacity::{CELLS, LANES};
+use crate::error::{Error, InFile, Result};
+use crate::io;
+use crate::parallel::Parallel;
+use crate::plot;
+use crate::preset::PAPER_SIDE;
+
+/// Most steps `S` the `paper` command plans (its storage is sized for this).
+pub const MAX_STEPS: usize = 512;
+
+/// L-BFGS pairs kept by the optimiser (as the host's planner does).
+pub const PAIRS: usize = 8;
+
+/// The pictures ring every this many steps of the paths.
+pub const RING_EVERY: usize = 20;
+
+/// Vehicles in the paper's example.
+pub const VEHICLES: usize = 2;
+
+/// Controls of the paper's two vehicles.
+pub type PaperControls = Controls<f64, VEHICLES, MAX_STEPS>;
+
+/// The paper's problem with the `paper` command's capacities.
+pub type PaperProblem = Problem<'static, f64, VEHICLES, CELLS>;
+
+/// The threaded evaluation with the `paper` command's capacities.
+pub type PaperEvaluation = Parallel<f64, VEHICLES, MAX_STEPS, LANES>;
+
+/// Grid and horizon of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Config {
+    /// Points per side `G` of the square grid over `[0, 100]^2` (spacing `100 / (G - 1)`).
+    pub grid: usize,
+    /// Steps `S = K = F`.
+    pub steps: usize,
+}
+
+impl Config {
+    /// The paper's example: 101 x 101 points, 300 steps.
+    pub const FULL: Self = Self { grid: 101, steps: 300 };
+    /// The quick look (`--quick`): 41 x 41 points (spacing 2.5), 120 steps.
+    pub const QUICK: Self = Self { grid: 41, steps: 120 };
+
+    /// Distance between neighbouring grid points (length units).
+    pub fn spacing(&self) -> f64 {
+        PAPER_SIDE / (self.grid.max(2) - 1) as f64
+    }
+
+    /// Checks the sizes against the rules and the command's capacities.
+    pub fn check(&self) -> Result<()> {
+        if self.grid < 2 || self.grid.saturating_mul(self.grid) > CELLS {
+            return Err(Error::usage(format_args!(
+                "--grid: must be between 2 and {} points per side, got {}",
+                CELLS.isqrt(),
+                self.grid
+            )));
+        }
+        if self.steps == 0 || self.steps > MAX_STEPS {
+            return Err(Error::usage(format_args!("--steps: must be between 1 and {MAX_STEPS}, got {}", self.steps)));
+        }
+        Ok(())
+    }
+}
+
+/// One of the paper's six cases: a prior and a camera `beta`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Case {
+    /// The prior `p0`.
+    pub prior: Prior,
+    /// The cameras' `beta`.
+    pub beta: f64,
+}
+
+/// The six cases, in the order they are planned and reported.
+pub const CASES: [Case; 6] = [
+    Case { prior: Prior::Uniform, beta: 0.1 },
+    Case { prior: Prior::Bumps, beta: 0.1 },
+    Case { prior: Prior::Sum, beta: 0.1 },
+    Case { prior: Prior::Uniform, beta: 1.0 },
+    Case { prior: Prior::Bumps, beta: 1.0 },
+    Case { prior: Prior::Sum, beta: 1.0 },
+];
+
+impl Case {
+    /// `uniform`, `bumps` or `sum`.
+    pub fn prior_name(&self) -> &'static str {
+        prior_name(self.prior)
+    }
+
+    /// The file-name stem, for example `bumps-beta0.1`.
+    pub fn name(&self) -> String {
+        format!("{}-beta{}", self.prior_name(), self.beta)
+    }
+
+    /// The label in titles and tables, for example `bumps P0, β = 0.1`.
+    pub fn label(&self) -> String {
+        format!("{} P0, β = {}", self.prior_name(), self.beta)
+    }
+}
+
+/// `uniform`, `bumps` or `sum`.
+pub fn prior_name(prior: Prior) -> &'static str {
+    match prior {
+        Prior::Uniform => "uniform",
+        Prior::Bumps => "bumps",
+        Prior::Sum => "sum",
+    }
+}
+
+/// How each plan is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Planning {
+    /// Threads of the evaluation; 0 means every core.
+    pub threads: usize,
+    /// Most L-BFGS iterations per plan.
+    pub max_iterations: usize,
+}
+
+impl Default for Planning {
+    /// Every core, the core's default of 1000 iterations.
+    fn default() -> Self {
+        Self { threads: 0, max_iterations: Settings::<f64>::default().stopping.max_iterations }
+    }
+}
+
+impl Planning {
+    /// The number of threads to use (every core for 0).
+    pub fn thread_count(&self) -> usize {
+        if self.threads > 0 { self.threads } else { std::thread::available_parallelism().map_or(1, usize::from) }
+    }
+
+    /// The optimiser settings: the core's defaults with [`Self::max_iterations`].
+    pub fn settings(&self) -> Settings<f64> {
+        let mut s = Settings::<f64>::default();
+        s.stopping.max_iterations = self.max_iterations;
+        s
+    }
+}
+
+/// What `dao-host paper` is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Directory the pictures and the report are written to (created if missing).
+    pub out: PathBuf,
+    /// Grid and horizon.
+    pub config: Config,
+    /// Threads and iterations.
+    pub planning: Planning,
+    /// Whether to show progress on stderr.
+    pub progress: bool,
+}
+
+impl Options {
+    /// The default output directory, relative to the working directory.
+    pub const DEFAULT_OUT: &'static str = "out/paper";
+
+    /// The paper's example ([`Config::FULL`]) or, with `quick`, [`Config::QUICK`], into `out`,
+    /// on every core, with progress.
+    pub fn new(out: impl Into<PathBuf>, quick: bool) -> Self {
+        let config = if quick { Config::QUICK } else { Config::FULL };
+        Self { out: out.into(), config, planning: Planning::default(), progress: true }
+    }
+}
+
+/// A plan of one case and everything the pictures and measurements need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseRun {
+    /// The case.
+    pub case: Case,
+    /// Grid and horizon.
+    pub config: Config,
+    /// `J` and its parts at the arc controls.
+    pub initial: Cost<f64>,
+    /// `J` and its parts at the best plan.
+    pub cost: Cost<f64>,
+    /// How the optimiser stopped.
+    pub status: Status,
+    /// Iterations (accepted steps).
+    pub iterations: usize,
+    /// Evaluations of `J` and its gradient, the start included.
+    pub evaluations: usize,
+    /// Wall time of the optimisation (seconds).
+    pub seconds: f64,
+    /// Threads of the evaluation.
+    pub threads: usize,
+    /// `J` at the start and after every iteration.
+    pub history: Vec<f64>,
+    /// Mirror mismatch ([`mirror_mismatch`]) of the iterate at the start and after every
+    /// iteration (length units).
+    pub mirror: Vec<f64>,
+    /// Waypoints `(x, y)` at steps `0..=K` of the arc controls, `[vehicle][step]`.
+    pub initial_waypoints: Vec<Vec<[f64; 2]>>,
+    /// Waypoints `(x, y)` at steps `0..=K` of the best plan, `[vehicle][step]`.
+    pub waypoints: Vec<Vec<[f64; 2]>>,
+    /// Controls `(ux, uy)` of the best plan, `[vehicle][step]`.
+    pub controls: Vec<Vec<[f64; 2]>>,
+    /// The prior `p0` per cell (cell `j = iy * G + ix`).
+    pub p0: Vec<f64>,
+    /// The forecast variance `pF` per cell under the arc controls.
+    pub forecast_initial: Vec<f64>,
+    /// The forecast variance `pF` per cell under the best plan.
+    pub forecast: Vec<f64>,
+    /// For the uniform prior (whose problem is symmetric about the diagonal): the best plan
+    /// among the symmetric ones, for comparison.
+    pub symmetric: Option<SymmetricPlan>,
+}
+
+/// The symmetric plan nearest the optimised one: the optimised controls made symmetric
+/// ([`symmetrise`]) and optimised again with the gradient symmetrised the same way, so that
+/// every iterate stays an exact mirror image.
+///
+/// It is a reference, not the reported plan: it tells whether breaking the symmetry, as the
+/// unconstrained run may, reaches a lower `J` than the symmetric plans around it (then the
+/// symmetric plan is a saddle) or not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SymmetricPlan {
+    /// `J` at the optimised controls made symmetric, before optimising again.
+    pub projected: f64,
+    /// `J` and its parts at the best symmetric plan.
+    pub cost: Cost<f64>,
+    /// How the optimiser stopped.
+    pub status: Status,
+    /// Iterations.
+    pub iterations: usize,
+    /// Largest mirror mismatch over its iterates (0 when the symmetrisation is exact).
+    pub max_mismatch: f64,
+    /// Wall time (seconds).
+    pub seconds: f64,
+}
+
+/// What `dao-host paper` produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// The output directory.
+    pub out: PathBuf,
+    /// Grid and horizon.
+    pub config: Config,
+    /// Whether the evaluation ran its AVX2 build.
+    pub avx2: bool,
+    /// The plans, in the order of [`CASES`].
+    pub runs: Vec<CaseRun>,
+    /// The measurements of each plan, in the same order.
+    pub measurements: Vec<measure::Measurements>,
+    /// Every file written, in the order written.
+    pub files: Vec<PathBuf>,
+}
+
+impl Summary {
+    /// The lines `dao-host paper` prints when done: one per case and where the files are.
+    pub fn describe(&self) -> String {
+        let mut s = String::new();
+        for run in &self.runs {
+            s.push_str(&case_line(run));
+            s.push('\n');
+        }
+        let shown = self.out.display();
+        s.push_str(&format!("report: {}\n", self.out.join("report.md").display()));
+        s.push_str(&format!(
+            "pictures: {shown}/<case>.png and .svg (paths over p0, forecast variance), {shown}/<case>-convergence.png and .svg\n"
+        ));
+        s.push_str(&format!("{} files written to {shown}\n", self.files.len()));
+        s
+    }
+}
+
+/// One line about a finished case.
+fn case_line(run: &CaseRun) -> String {
+    format!(
+        "{}: J {:.6e} -> {:.6e} ({:+.1}%), {} iterations, {} evaluations, {}, {:.1} s",
+        run.case.label(),
+        run.initial.total,
+        run.cost.total,
+        100.0 * (run.cost.total - run.initial.total) / run.initial.total,
+        run.iterations,
+        run.evaluations,
+        status_text(run.status),
+        run.seconds
+    )
+}
+
+/// A status as the report writes it.
+pub fn status_text(status: Status) -> &'static str {
+    match status {
+        Status::Converged { reason: ConvergenceReason::Gradient } => "converged (gradient)",
+        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged (relative decrease)",
+        Status::IterationLimit => "iteration limit",
+        Status::EvaluationLimit => "evaluation limit",
+        Status::Budget => "budget",
+        Status::LineSearchFailed => "line search failed",
+    }
+}
+
+/// Runs `dao-host paper`: plans the six cases, writes the pictures, `report.md` and
+/// `summary.json` into `options.out`, and returns what it did.
+pub fn run(options: &Options) -> Result<Summary> {
+    options.config.check()?;
+    let out = &options.out;
+    std::fs::create_dir_all(out).in_file(out.display())?;
+    let mut runs = Vec::with_capacity(CASES.len());
+    for (i, case) in CASES.iter().enumerate() {
+        let bar = progress_bar(options.progress, options.planning.max_iterations, i, *case);
+        let run = plan_case_with(options.config, *case, &options.planning, &bar);
+        if options.progress
+            && let Ok(run) = &run
+        {
+            // Above the bar on a terminal; as a plain line when stderr is not one.
+            let line = format!("{}/{} {}", i + 1, CASES.len(), case_line(run));
+            if bar.is_hidden() { eprintln!("{line}") } else { bar.println(line) }
+        }
+        bar.finish_and_clear();
+        runs.push(run?);
+    }
+    let measurements: Vec<_> = runs.iter().map(measure::measure).collect();
+    let mut files = Vec::new();
+    for (run, m) in runs.iter().zip(&measurements) {
+        files.extend(write_case(out, run, m)?);
+    }
+    let avx2 = PaperEvaluation::new(1).uses_avx2();
+    let mut summary = Summary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
+    let report_path = out.join("report.md");
+    io::write_atomic(&report_path, report::markdown(&summary, &options.planning).as_bytes())?;
+    summary.files.push(report_path);
+    let json_path = out.join("summary.json");
+    io::write_atomic(&json_path, report::summary_json(&summary)?.as_bytes())?;
+    summary.files.push(json_path);
+    Ok(summary)
+}
+
+/// Runs `dao-host paper` and prints [`Summary::describe`] on stdout.
+pub fn command(options: &Options) -> Result<()> {
+    let summary = run(options)?;
+    io::write_stdout(summary.describe().as_bytes())
+}
+
+/// The progress bar of case `index` (hidden unless `show`).
+fn progress_bar(show: bool, max_iterations: usize, index: usize, case: Case) -> ProgressBar {
+    let bar = if show { ProgressBar::new(max_iterations as u64) } else { ProgressBar::hidden() };
+    if let Ok(style) =
+        ProgressStyle::with_template("{prefix} {elapsed_precise} [{bar:24}] iteration {pos}/{len}  {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(format!("{}/{} {}", index + 1, CASES.len(), case.label()));
+    bar
+}
+
+/// Plans one case on `config` from the arc controls, silently.
+pub fn plan_case(config: Config, case: Case, planning: &Planning) -> Result<CaseRun> {
+    plan_case_with(config, case, planning, &ProgressBar::hidden())
+}
+
+/// Plans one case on `config` from the arc controls, showing progress on `bar`.
+pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &ProgressBar) -> Result<CaseRun> {
+    config.check()?;
+    let core = |e: dao_core::Error| Error::internal(format_args!("{}: {e}", case.name()));
+    let problem: PaperProblem = preset::paper(case.prior, case.beta, config.grid, config.steps).map_err(core)?;
+    let threads = planning.thread_count();
+    let mut evaluation = PaperEvaluation::new(threads);
+    let mut arc = Box::new(PaperControls::empty());
+    preset::arc_controls(config.steps, &mut arc).map_err(core)?;
+    let cells = problem.grid().cells();
+    let p0: Vec<f64> = (0..cells).map(|j| problem.field().p0.at(j, problem.grid().position(j))).collect();
+
+    let mut forecast_initial = vec![0.0; cells];
+    let maps = Maps { forecast: Some(&mut forecast_initial), sensitivity: None };
+    let initial = evaluation.evaluate(&problem, &arc, None, maps).map_err(core)?;
+    let initial_waypoints = waypoints(&problem, evaluation.workspace().positions());
+
+    let settings = planning.settings();
+    let mut optimizer = Box::new(Optimizer::<PaperControls, PAIRS>::new());
+    let free = optimise(&problem, &arc, &settings, &mut evaluation, &mut optimizer, false, bar).map_err(core)?;
+    let best = optimizer.best();
+    let mut forecast = vec![0.0; cells];
+    let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
+    let cost = evaluation.evaluate(&problem, best, None, maps).map_err(core)?;
+    let waypoints = waypoints(&problem, evaluation.workspace().positions());
+    let controls = (0..VEHICLES).map(|v| best.vehicle(v).to_vec()).collect();
+    let symmetric = if case.prior == Prior::Uniform {
+        bar.set_prefix(format!("{} (symmetric reference)", bar.prefix()));
+        let mut start = Box::new(best.clone());
+        symmetrise(&mut start);
+        let projected = evaluation.evaluate(&problem, &start, None, Maps::default()).map_err(core)?.total;
+        let sym = optimise(&problem, &start, &settings, &mut evaluation, &mut optimizer, true, bar).map_err(core)?;
+        let cost = evaluation.evaluate(&problem, optimizer.best(), None, Maps::default()).map_err(core)?;
+        let max_mismatch = sym.mirror.iter().copied().fold(0.0, f64::max);
+        Some(SymmetricPlan {
+            projected,
+            cost,
+            status: sym.report.status,
+            iterations: sym.report.iterations,
+            max_mismatch,
+            seconds: sym.seconds,
+        })
+    } else {
+        None
+    };
+    Ok(CaseRun {
+        case,
+        config,
+        initial,
+        cost,
+        status: free.report.status,
+        iterations: free.report.iterations,
+        evaluations: free.report.evaluations,
+        seconds: free.seconds,
+        threads,
+        history: free.values,
+        mirror: free.mirror,
+        initial_waypoints,
+        waypoints,
+        controls,
+        p0,
+        forecast_initial,
+        forecast,
+        symmetric,
+    })
+}
+
+/// What one optimisation run gave (the plan itself stays in the optimiser).
+struct Optimised {
+    report: Report<f64, 2>,
+    values: Vec<f64>,
+    mirror: Vec<f64>,
+    seconds: f64,
+}
+
+/// Minimises `J` from `start` with `optimizer` on `evaluation`, tracking every iterate's `J`
+/// and mirror mismatch; with `symmetric`, the gradient is symmetrised ([`SymmetricPlan`]).
+#[allow(clippy::too_many_arguments)]
+fn optimise(
+    problem: &PaperProblem,
+    start: &PaperControls,
+    settings: &Settings<f64>,
+    evaluation: &mut PaperEvaluation,
+    optimizer: &mut Optimizer<PaperControls, PAIRS>,
+    symmetric: bool,
+    bar: &ProgressBar,
+) -> dao_core::Result<Optimised> {
+    let track = RefCell::new(Track::default());
+    let started = Instant::now();
+    let report = {
+        let mut objective = Tracked { problem, evaluation, track: &track, symmetric };
+        let mut observer = |p: &Progress<f64>| {
+            track.borrow_mut().iteration(p);
+            bar.set_position(p.iteration as u64);
+            bar.set_message(format!("J {:.6e}  |pg| {:.2e}", p.value, p.pg_norm));
+        };
+        optimizer.minimize::<_, _, _, 2>(&mut objective, start, None, settings, &mut Unlimited, &mut observer)?
+    };
+    let seconds = started.elapsed().as_secs_f64();
+    let Track { values, mirror, .. } = track.into_inner();
+    Ok(Optimised { report, values, mirror, seconds })
+}
+
+/// Every vehicle's waypoints `(x, y)` at steps `0..=K` from the positions of a rollout (step 0
+/// from the initial state).
+fn waypoints(problem: &PaperProblem, positions: &Positions<f64, VEHICLES, MAX_STEPS>) -> Vec<Vec<[f64; 2]>> {
+    problem
+        .fleet()
+        .iter()
+        .zip(positions.iter())
+        .map(|(v, later)| {
+            let start = v.dynamics.position(&v.initial);
+            std::iter::once(start).chain(later.iter().take(problem.steps()).copied()).collect()
+        })
+        .collect()
+}
+
+/// The largest distance, over steps `1..=K`, between vehicle 1's position and vehicle 2's
+/// mirrored about the diagonal (`(x, y) -> (y, x)`), in length units. Zero for paths that are
+/// exact mirror images, as the arc controls give.
+pub fn mirror_mismatch(positions: &Positions<f64, VEHICLES, MAX_STEPS>, steps: usize) -> f64 {
+    positions[0]
+        .iter()
+        .zip(positions[1].iter())
+        .take(steps)
+        .map(|(a, b)| (a[0] - b[1]).hypot(a[1] - b[0]))
+        .fold(0.0, f64::max)
+}
+
+/// The mirror mismatch and `J` of recent evaluations and of every iterate.
+#[derive(Debug, Default)]
+struct Track {
+    /// `(J bits, mismatch)` of the last evaluations, newest last.
+    recent: VecDeque<(u64, f64)>,
+    /// `J` of every iterate.
+    values: Vec<f64>,
+    /// Mirror mismatch of every iterate (NaN if it was not found among the recent evaluations).
+    mirror: Vec<f64>,
+}
+
+impl Track {
+    /// Evaluations remembered; a line search never makes more than a few dozen.
+    const RECENT: usize = 64;
+
+    /// Notes an evaluation.
+    fn evaluated(&mut self, value: f64, mismatch: f64) {
+        if self.recent.len() == Self::RECENT {
+            self.recent.pop_front();
+        }
+        self.recent.push_back((value.to_bits(), mismatch));
+    }
+
+    /// Notes an iterate: the optimiser reports its value, which identifies the evaluation
+    /// (the newest one with that value, which is the accepted trial point).
+    fn iteration(&mut self, p: &Progress<f64>) {
+        let bits = p.value.to_bits();
+        let mismatch = self.recent.iter().rev().find(|(b, _)| *b == bits).map_or(f64::NAN, |(_, m)| *m);
+        self.values.push(p.value);
+        self.mirror.push(mismatch);
+    }
+}
+
+/// `J` on the threaded evaluation, noting the mirror mismatch of every point evaluated; with
+/// `symmetric`, the gradient is replaced by its symmetric part.
+struct Tracked<'a> {
+    problem: &'a PaperProblem,
+    evaluation: &'a mut PaperEvaluation,
+    track: &'a RefCell<Track>,
+    symmetric: bool,
+}
+
+impl Objective<PaperControls> for Tracked<'_> {
+    fn evaluate(&mut self, x: &PaperControls, grad: &mut PaperControls) -> dao_core::Result<f64> {
+        let cost = self.evaluation.evaluate(self.problem, x, Some(grad), Maps::default())?;
+        if self.symmetric {
+            symmetrise(grad);
+        }
+        let mismatch = mirror_mismatch(self.evaluation.workspace().positions(), self.problem.steps());
+        self.track.borrow_mut().evaluated(cost.total, mismatch);
+        Ok(cost.total)
+    }
+}
+
+/// Replaces the two vehicles' entries (controls or gradient) by their part that is symmetric
+/// about the diagonal: vehicle 1's `v1` becomes `(v1 + mirror(v2)) / 2` and vehicle 2's its
+/// mirror image, where `mirror((a, b)) = (b, a)`. Starting from mirror-image controls with
+/// symmetrised gradients, every iterate stays an exact mirror image (the optimiser only adds
+/// multiples of such vectors).
+pub fn symmetrise(v: &mut PaperControls) {
+    for k in 0..v.steps() {
+        let (a, b) = (v.get(0, k), v.get(1, k));
+        let (x, y) = ((a[0] + b[1]) * 0.5, (a[1] + b[0]) * 0.5);
+        v.set(0, k, Control::new(x, y));
+        v.set(1, k, Control::new(y, x));
+    }
+}
+
+/// The plan file `NAME.json` of a case.
+#[derive(Debug, Serialize)]
+struct PlanFile<'a> {
+    case: String,
+    config: Config,
+    cost: f64,
+    trace_term: f64,
+    effort_term: f64,
+    initial_cost: f64,
+    status: &'static str,
+    iterations: usize,
+    evaluations: usize,
+    controls: &'a [Vec<[f64; 2]>],
+    waypoints: &'a [Vec<[f64; 2]>],
+    initial_waypoints: &'a [Vec<[f64; 2]>],
+    history: &'a [f64],
+    mirror_mismatch: Vec<Option<f64>>,
+}
+
+/// Writes the pictures and the plan file of one case; returns the paths written.
+fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Vec<PathBuf>> {
+    let name = run.case.name();
+    let mut files = Vec::new();
+    let figure = plot::CaseFigure {
+        title: format!(
+            "{}   ({}x{} grid, K = F = {})   J: {:.5e} → {:.5e} ({:+.1}%)",
+            run.case.label(),
+            run.config.grid,
+            run.config.grid,
+            run.config.steps,
+            run.initial.total,
+            run.cost.total,
+            100.0 * (run.cost.total - run.initial.total) / run.initial.total
+        ),
+        grid: run.config.grid,
+        side: PAPER_SIDE,
+        p0: &run.p0,
+        forecast: &run.forecast,
+        initial: &run.initial_waypoints,
+        optimised: &run.waypoints,
+        ring_every: RING_EVERY,
+        forecast_note: format!("{:.0}% of cells below p0, CV {:.2}", 100.0 * m.coverage.below_initial, m.coverage.cv),
+    };
+    files.extend(plot::case_figure(&out.join(&name), &figure)?);
+    let convergence = plot::ConvergenceFigure {
+        title: format!("{}: convergence ({})", run.case.label(), status_text(run.status)),
+        history: &run.history,
+        mirror: if run.case.prior == Prior::Uniform { Some(&run.mirror) } else { None },
+        mirror_tolerance: measure::SYMMETRY_TOLERANCE,
+    };
+    files.extend(plot::convergence_figure(&out.join(format!("{name}-convergence")), &convergence)?);
+    let plan = PlanFile {
+        case: run.case.label(),
+        config: run.config,
+        cost: run.cost.total,
+        trace_term: run.cost.trace,
+        effort_term: run.cost.effort,
+        initial_cost: run.initial.total,
+        status: status_text(run.status),
+        iterations: run.iterations,
+        evaluations: run.evaluations,
+        controls: &run.controls,
+        waypoints: &run.waypoints,
+        initial_waypoints: &run.initial_waypoints,
+        history: &run.history,
+        mirror_mismatch: run.mirror.iter().map(|m| m.is_finite().then_some(*m)).collect(),
+    };
+    let path = out.join(format!("{name}.json"));
+    io::write_atomic(&path, crate::json_text::to_text(&plan)?.as_bytes())?;
+    files.push(path);
+    Ok(files)
+}
