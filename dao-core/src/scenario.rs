@@ -36,6 +36,7 @@ use crate::error::{Error, Location, Result, finite, fits, positive};
 use crate::field::Growth;
 use crate::field::{self, Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
+use crate::optimize::{Method, Settings};
 use crate::problem::MAX_FIXED;
 use crate::problem::Problem;
 use crate::sensor::{FixedSensor, MAX_SCHEDULE_STEPS, Schedule, Sensor};
@@ -708,6 +709,23 @@ impl<A> VehicleSpec<A> {
 }
 
 impl OptimizerSpec {
+    /// The planner's settings for these wire settings: the method, the iteration and
+    /// evaluation limits, and the gradient and decrease tolerances (the other settings keep
+    /// their defaults, [`Settings::default`]).
+    pub fn settings<T: Real>(&self) -> Settings<T> {
+        let mut s = Settings::<T>::with_method(match self.method {
+            MethodSpec::Lbfgs => Method::Lbfgs,
+            MethodSpec::ConjugateGradient => Method::ConjugateGradient,
+            MethodSpec::SteepestDescent => Method::SteepestDescent,
+        });
+        s.stopping.max_iterations = self.max_iterations as usize;
+        s.stopping.max_evaluations = self.max_evaluations as usize;
+        s.stopping.gradient_abs = T::of_f64(self.gradient_tolerance);
+        s.stopping.gradient_rel = T::of_f64(self.relative_gradient_tolerance);
+        s.stopping.decrease_rel = T::of_f64(self.relative_decrease);
+        s
+    }
+
     /// Checks the settings.
     pub fn validated(self) -> Result<Self> {
         for (name, n) in

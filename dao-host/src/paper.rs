@@ -425,18 +425,7 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Pro
         bar.set_prefix(format!("{} (symmetric reference)", bar.prefix()));
         let mut start = Box::new(best.clone());
         symmetrise(&mut start);
-        let projected = evaluation.evaluate(&problem, &start, None, Maps::default()).map_err(core)?.total;
-        let sym = optimise(&problem, &start, &settings, &mut evaluation, &mut optimizer, true, bar).map_err(core)?;
-        let cost = evaluation.evaluate(&problem, optimizer.best(), None, Maps::default()).map_err(core)?;
-        let max_mismatch = sym.mirror.iter().copied().fold(0.0, f64::max);
-        Some(SymmetricPlan {
-            projected,
-            cost,
-            status: sym.report.status,
-            iterations: sym.report.iterations,
-            max_mismatch,
-            seconds: sym.seconds,
-        })
+        Some(symmetric_reference(&problem, &start, &settings, &mut evaluation, &mut optimizer, bar).map_err(core)?)
     } else {
         None
     };
@@ -459,6 +448,28 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Pro
         forecast_initial,
         forecast,
         symmetric,
+    })
+}
+
+/// The [`SymmetricPlan`] from the symmetric controls `start`.
+fn symmetric_reference(
+    problem: &PaperProblem,
+    start: &PaperControls,
+    settings: &Settings<f64>,
+    evaluation: &mut PaperEvaluation,
+    optimizer: &mut Optimizer<PaperControls, PAIRS>,
+    bar: &ProgressBar,
+) -> dao_core::Result<SymmetricPlan> {
+    let projected = evaluation.evaluate(problem, start, None, Maps::default())?.total;
+    let run = optimise(problem, start, settings, evaluation, optimizer, true, bar)?;
+    let cost = evaluation.evaluate(problem, optimizer.best(), None, Maps::default())?;
+    Ok(SymmetricPlan {
+        projected,
+        cost,
+        status: run.report.status,
+        iterations: run.report.iterations,
+        max_mismatch: run.mirror.iter().copied().fold(0.0, f64::max),
+        seconds: run.seconds,
     })
 }
 
@@ -617,7 +628,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
     let mut files = Vec::new();
     let figure = plot::CaseFigure {
         title: format!(
-            "{}   ({}x{} grid, K = F = {})   J: {:.5e} → {:.5e} ({:+.1}%)",
+            "{} · {}x{} grid, K = F = {} · J: {:.5e} → {:.5e} ({:+.1}%)",
             run.case.label(),
             run.config.grid,
             run.config.grid,
@@ -637,7 +648,13 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
     };
     files.extend(plot::case_figure(&out.join(&name), &figure)?);
     let convergence = plot::ConvergenceFigure {
-        title: format!("{}: convergence ({})", run.case.label(), status_text(run.status)),
+        title: format!(
+            "{}: convergence · {} after {} iterations, {} evaluations",
+            run.case.label(),
+            status_text(run.status),
+            run.iterations,
+            run.evaluations
+        ),
         history: &run.history,
         mirror: if run.case.prior == Prior::Uniform { Some(&run.mirror) } else { None },
         mirror_tolerance: measure::SYMMETRY_TOLERANCE,

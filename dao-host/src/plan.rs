@@ -20,9 +20,9 @@
 use std::time::{Duration, Instant};
 
 use dao_core::Real;
-use dao_core::optimize::{ConvergenceReason, Method, Progress, Settings, Status};
+use dao_core::optimize::{ConvergenceReason, Progress, Settings, Status};
 use dao_core::plan::Planner;
-use dao_core::scenario::{MethodSpec, OptimizerSpec};
+use dao_core::scenario::OptimizerSpec;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -78,16 +78,10 @@ pub struct Run {
 /// The planner settings a scenario's optimiser section asks for (`max_iterations` replaced by
 /// `max_iters` if given).
 pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settings<T> {
-    let mut s = Settings::<T>::with_method(match spec.method {
-        MethodSpec::Lbfgs => Method::Lbfgs,
-        MethodSpec::ConjugateGradient => Method::ConjugateGradient,
-        MethodSpec::SteepestDescent => Method::SteepestDescent,
-    });
-    s.stopping.max_iterations = max_iters.unwrap_or(spec.max_iterations) as usize;
-    s.stopping.max_evaluations = spec.max_evaluations as usize;
-    s.stopping.gradient_abs = T::of_f64(spec.gradient_tolerance);
-    s.stopping.gradient_rel = T::of_f64(spec.relative_gradient_tolerance);
-    s.stopping.decrease_rel = T::of_f64(spec.relative_decrease);
+    let mut s = spec.settings::<T>();
+    if let Some(n) = max_iters {
+        s.stopping.max_iterations = n as usize;
+    }
     s
 }
 

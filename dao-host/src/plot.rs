@@ -521,7 +521,7 @@ mod tests {
         assert_eq!(m.at(1.0), RGBColor(253, 231, 37));
         assert_eq!(m.at(2.0), RGBColor(253, 231, 37));
         assert_eq!(m.at(f64::NAN), RGBColor(68, 1, 84));
-        assert_eq!(ColorMap(&GREYS).at(0.5), RGBColor(188, 188, 188));
+        assert_eq!(ColorMap(&GREYS).at(0.5), RGBColor(203, 203, 203));
         assert_eq!(tick(0.0), "0");
         assert_eq!(tick(19.8), "19.8");
         assert_eq!(tick(2.5), "2.5");

@@ -27,7 +27,7 @@
 //! ticks load <ticks> plan <ticks> total <ticks>
 //! budget <ticks> (deadline)
 //! cycles <DWT cycles>|n/a
-//! stack <deepest use> of <stack size>
+//! stack <deepest use> of <stack size> (load <deepest while decoding>, plan <deepest after>)
 //! ram static <bytes> (planner <bytes>, initial controls <bytes>)
 //! ```
 //!
@@ -76,6 +76,10 @@ fn main() -> ! {
     let mut budget = || ticks::now() >= deadline;
     let result = dao_paper::load(INITIAL);
     let loaded_at = ticks::now();
+    // The decoder's stack is gone: measure it, then paint the stack again to measure the
+    // planner's alone.
+    let (load_stack, _) = stack_use();
+    repaint_stack();
     let mut last = loaded_at;
     let mut observer = |p: &Progress<f32>| {
         let now = ticks::now();
@@ -120,8 +124,8 @@ fn main() -> ! {
         Some(n) => hprintln!("cycles {}", n),
         None => hprintln!("cycles n/a"),
     }
-    let (used, size) = stack_use();
-    hprintln!("stack {} of {}", used, size);
+    let (plan_stack, size) = stack_use();
+    hprintln!("stack {} of {} (load {}, plan {})", load_stack.max(plan_stack), size, load_stack, plan_stack);
     hprintln!(
         "ram static {} (planner {}, initial controls {})",
         ram_static(),
@@ -200,6 +204,24 @@ fn stack_use() -> (usize, usize) {
         p += 4;
     }
     (top - p, top - bottom)
+}
+
+/// Paints the free part of the stack again, from its end up to a little below the current stack
+/// pointer, so that [`stack_use`] then measures the deepest use from here on.
+#[inline(never)]
+fn repaint_stack() {
+    let bottom = addr_of!(_stack_end) as usize;
+    // This function's frame is above the stack pointer and its loop needs no stack; the margin
+    // is for an exception taken meanwhile (its frame below the pointer may be painted over
+    // after it returns, which only counts it as used).
+    let limit = (cortex_m::register::msp::read() as usize).saturating_sub(64);
+    let mut p = bottom;
+    while p + 4 <= limit {
+        // SAFETY: `p` is word-aligned, inside the stack region and below the stack pointer:
+        // memory that nothing live uses.
+        unsafe { core::ptr::write_volatile(p as *mut u32, cortex_m_rt::STACK_PAINT_VALUE) };
+        p += 4;
+    }
 }
 
 /// Bytes of RAM taken by statics (.data, .bss and .uninit, which link.x places in that order).

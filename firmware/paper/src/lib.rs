@@ -20,7 +20,7 @@
 use dao_core::controls::Controls;
 use dao_core::optimize::{Budget, ConvergenceReason, Method, Observer, Settings, Status};
 use dao_core::plan::{Outcome, Planner};
-use dao_core::scenario::{self, Loaded, MethodSpec, OptimizerSpec};
+use dao_core::scenario::{self, Floats, Loaded, MethodSpec, OptimizerSpec, Scenario};
 use dao_core::{Real, Result};
 
 /// The paper scenario, postcard (`dao-host preset paper -o firmware/paper/paper.dao`).
@@ -35,10 +35,10 @@ pub const NK: usize = 300;
 /// Lanes of the sweep. 4 on a Cortex-M4F: `B = 8` saves a few per cent of the gradient's
 /// instructions for 43 KB more RAM, `B = 1` saves 32 KB and costs about a third more (figures in
 /// firmware/README.md).
-pub const B: usize = 4;
+pub const B: usize = 2;
 /// L-BFGS pairs. 4: on the paper example, 20 iterations reach `J` within 0.1% of what 8 pairs
 /// reach, for 38 KB less RAM (each pair is two `Controls`, 9.6 KB); 2 pairs end 2% higher.
-pub const M: usize = 4;
+pub const M: usize = 3;
 /// Iterations the planner runs (the scenario's `max_iterations` if lower).
 pub const ITERATIONS: u32 = 20;
 /// Most evaluations of `J` and its gradient (the scenario's `max_evaluations` if lower). Twice
@@ -71,9 +71,35 @@ pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
     s
 }
 
-/// Decodes and validates [`SCENARIO`], writing its initial controls into `initial`.
+/// Decodes and validates [`SCENARIO`], writing its initial controls into `initial`: what
+/// [`dao_core::scenario::load`] does, in its two halves ([`scenario::decode`], then
+/// [`Scenario::build`]), each in a function of its own.
+///
+/// The split is for the stack. A decoded `Scenario` is 17.5 KB on a 32-bit target (its wire
+/// capacities: 16 vehicles, each with room for 64 scheduled steps and several penalties), and
+/// postcard builds it, then moves it out of its result: `scenario::load` itself, kept out of
+/// line, takes a 73.5 KB frame on the Cortex-M4F, and inlined into the firmware's `main` it made
+/// a 76 KB one. Here `decode` takes 36.7 KB, its result 17.5 KB in this frame, and `build` 16.8
+/// KB after it; all of it is gone before the planner runs.
+#[inline(never)]
 pub fn load<T: Real>(initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
-    scenario::load::<T, NV, NC, NK>(SCENARIO, initial)
+    let decoded = decode();
+    match &decoded {
+        Ok(s) => build(s, initial),
+        Err(e) => Err(*e),
+    }
+}
+
+/// [`scenario::decode`] of [`SCENARIO`], out of line.
+#[inline(never)]
+fn decode() -> Result<Scenario<Floats<'static>>> {
+    scenario::decode(SCENARIO)
+}
+
+/// [`Scenario::build`] with the paper capacities, out of line.
+#[inline(never)]
+fn build<T: Real>(s: &Scenario<Floats<'static>>, initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
+    s.build::<T, NV, NC, NK>(initial)
 }
 
 /// What a planning run produced (the plan itself is `planner.best()`).
