@@ -29,7 +29,14 @@ use crate::sweep::Maps;
 use crate::vehicle::CONTROL_CAP;
 use crate::workspace::{Cost, Workspace};
 
-/// The DAO cost `J(u)` of one problem as an [`Objective`] over the controls.
+/// Evaluates `J` of one fixed problem at given controls, with the gradient on request. The
+/// core's [`DaoObjective`] runs in a [`Workspace`]; a host can run the same bands on threads.
+pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
+    /// `J` and its parts at `controls`; `dJ/du` into `grad` when given.
+    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>>;
+}
+
+/// The DAO cost `J(u)` of one problem, evaluated in a [`Workspace`].
 pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
     /// The problem.
     pub problem: &'p Problem<'a, T, NV, NC>,
@@ -37,15 +44,29 @@ pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, c
     pub workspace: &'w mut Workspace<T, NV, NK, B>,
 }
 
-impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Objective<Controls<T, NV, NK>>
+impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
     for DaoObjective<'_, '_, '_, T, NV, NC, NK, B>
 {
-    fn evaluate(&mut self, x: &Controls<T, NV, NK>, grad: &mut Controls<T, NV, NK>) -> Result<T> {
-        Ok(self.workspace.gradient(self.problem, x, grad, Maps::default())?.total)
+    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
+        match grad {
+            Some(g) => self.workspace.gradient(self.problem, controls, g, Maps::default()),
+            None => self.workspace.evaluate(self.problem, controls, Maps::default()),
+        }
     }
 }
 
-/// What a planning run produced (the plan itself is [`Planner::best`]).
+/// Any [`Evaluator`] as the optimiser's [`Objective`].
+struct AsObjective<'e, E: ?Sized>(&'e mut E);
+
+impl<T: Real, const NV: usize, const NK: usize, E: Evaluator<T, NV, NK> + ?Sized> Objective<Controls<T, NV, NK>>
+    for AsObjective<'_, E>
+{
+    fn evaluate(&mut self, x: &Controls<T, NV, NK>, grad: &mut Controls<T, NV, NK>) -> Result<T> {
+        Ok(self.0.evaluate(x, Some(grad))?.total)
+    }
+}
+
+/// What a planning run produced (the plan itself is [`Search::best`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome<T, const H: usize> {
     /// The optimiser's report: status, iterations, evaluations, `J` history.
@@ -56,45 +77,41 @@ pub struct Outcome<T, const H: usize> {
     pub cost: Cost<T>,
 }
 
-/// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and an L-BFGS
-/// history of `M` pairs.
-pub struct Planner<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> {
-    workspace: Workspace<T, NV, NK, B>,
+/// The optimiser's side of a planner: its state and the bound vectors, for any [`Evaluator`].
+pub struct Search<T: Real, const NV: usize, const NK: usize, const M: usize> {
     optimizer: Optimizer<Controls<T, NV, NK>, M>,
     lower: Controls<T, NV, NK>,
     upper: Controls<T, NV, NK>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Planner<T, NV, NK, B, M> {
+impl<T: Real, const NV: usize, const NK: usize, const M: usize> Search<T, NV, NK, M> {
     /// Empty storage. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
-        Self {
-            workspace: Workspace::new(),
-            optimizer: Optimizer::new(),
-            lower: Controls::empty(),
-            upper: Controls::empty(),
-        }
+        Self { optimizer: Optimizer::new(), lower: Controls::empty(), upper: Controls::empty() }
     }
 
-    /// Plans `problem` from `initial` within the per-vehicle actuator limits `limits`
-    /// (`|u_c| <= limits[i][c]`; `None` or a missing entry leaves a vehicle unbounded), until a
-    /// stopping rule of `settings` or the `budget` ends the run. The best plan is then
-    /// [`Self::best`]; `observer` sees every iteration.
-    pub fn plan<const NC: usize, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    /// Improves `initial` by the evaluations of `evaluator` within the per-vehicle actuator
+    /// limits `limits` (`|u_c| <= limits[i][c]`; `None` or a missing entry leaves a vehicle
+    /// unbounded), until a stopping rule of `settings` or the `budget` ends the run. The best
+    /// plan is then [`Self::best`], and the evaluator's last evaluation was of that plan.
+    pub fn run<E, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        evaluator: &mut E,
         initial: &Controls<T, NV, NK>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
         budget: &mut Bu,
         observer: &mut Ob,
-    ) -> Result<Outcome<T, H>> {
-        let start = self.workspace.evaluate(problem, initial, Maps::default())?;
+    ) -> Result<Outcome<T, H>>
+    where
+        E: Evaluator<T, NV, NK> + ?Sized,
+    {
+        let start = evaluator.evaluate(initial, None)?;
         let bounded = self.set_bounds(initial, limits);
         let bounds = if bounded { Some((&self.lower, &self.upper)) } else { None };
-        let mut objective = DaoObjective { problem, workspace: &mut self.workspace };
-        let report = self.optimizer.minimize(&mut objective, initial, bounds, settings, budget, observer)?;
-        let cost = self.workspace.evaluate(problem, self.optimizer.best(), Maps::default())?;
+        let report =
+            self.optimizer.minimize(&mut AsObjective(evaluator), initial, bounds, settings, budget, observer)?;
+        let cost = evaluator.evaluate(self.optimizer.best(), None)?;
         Ok(Outcome { report, initial: start, cost })
     }
 
@@ -121,6 +138,45 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     /// The best plan of the last run.
     pub fn best(&self) -> &Controls<T, NV, NK> {
         self.optimizer.best()
+    }
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const M: usize> Default for Search<T, NV, NK, M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and an L-BFGS
+/// history of `M` pairs: a [`Workspace`] and a [`Search`].
+pub struct Planner<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> {
+    workspace: Workspace<T, NV, NK, B>,
+    search: Search<T, NV, NK, M>,
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Planner<T, NV, NK, B, M> {
+    /// Empty storage. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self { workspace: Workspace::new(), search: Search::new() }
+    }
+
+    /// Plans `problem` from `initial` within the actuator limits (see [`Search::run`]).
+    pub fn plan<const NC: usize, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        initial: &Controls<T, NV, NK>,
+        limits: &[Option<[T; CONTROL_CAP]>],
+        settings: &Settings<T>,
+        budget: &mut Bu,
+        observer: &mut Ob,
+    ) -> Result<Outcome<T, H>> {
+        let mut evaluator = DaoObjective { problem, workspace: &mut self.workspace };
+        self.search.run(&mut evaluator, initial, limits, settings, budget, observer)
+    }
+
+    /// The best plan of the last run.
+    pub fn best(&self) -> &Controls<T, NV, NK> {
+        self.search.best()
     }
 
     /// The workspace, holding the rollout of the last evaluation (after [`Self::plan`], that of

@@ -144,6 +144,10 @@ pub struct EvalArgs {
     /// summary.
     #[arg(long)]
     pub json: bool,
+    /// Threads that sweep bands of cells in parallel (the result is the same bits for any
+    /// count).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: u16,
 }
 
 /// Arguments of `gradcheck`.
@@ -181,6 +185,9 @@ pub struct PlanArgs {
     /// The plan file to write [default: stdout].
     #[arg(short, long, value_name = "PLAN.json")]
     pub output: Option<PathBuf>,
+    /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: u16,
 }
 
 /// `--p0` of `preset paper`.

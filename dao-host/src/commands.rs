@@ -87,8 +87,8 @@ fn decode(args: &DecodeArgs) -> Result<()> {
 fn eval(args: &EvalArgs) -> Result<()> {
     let bytes = scenario::read_bytes(&args.scenario)?;
     let e = match Precision::from(args.precision) {
-        Precision::F32 => evaluate::<f32>(&bytes, &args.scenario, args.controls.as_deref())?,
-        Precision::F64 => evaluate::<f64>(&bytes, &args.scenario, args.controls.as_deref())?,
+        Precision::F32 => evaluate::<f32>(&bytes, &args.scenario, args.controls.as_deref(), args.threads)?,
+        Precision::F64 => evaluate::<f64>(&bytes, &args.scenario, args.controls.as_deref(), args.threads)?,
     };
     let text = if args.json { json_text::to_text(&e)? } else { summary(&e, &args.scenario) };
     io::write_stdout(text.as_bytes())
@@ -96,8 +96,9 @@ fn eval(args: &EvalArgs) -> Result<()> {
 
 /// Loads `bytes` in precision `T` and evaluates at the initial controls or those of the file
 /// `controls`.
-fn evaluate<T: Real>(bytes: &[u8], scenario: &Path, controls: Option<&Path>) -> Result<Evaluation> {
+fn evaluate<T: Real>(bytes: &[u8], scenario: &Path, controls: Option<&Path>, threads: u16) -> Result<Evaluation> {
     let mut ev = Evaluator::<T>::load(bytes).in_file(scenario.display())?;
+    ev.set_threads(usize::from(threads));
     let (u, source) = controls_at(&ev, scenario, controls)?;
     ev.evaluation(&u).in_file(source)
 }

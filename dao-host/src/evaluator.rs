@@ -10,7 +10,7 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
-use crate::capacity::{CELLS, HostControls, HostLoaded, HostProblem, HostWorkspace, STEPS, VEHICLES};
+use crate::capacity::{CELLS, HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
 use crate::controls_file::{ControlShape, ControlTable};
 
 /// The arithmetic an evaluation runs in.
@@ -36,7 +36,7 @@ impl Precision {
 pub struct Evaluator<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     initial: Box<HostControls<T>>,
-    workspace: Box<HostWorkspace<T>>,
+    engine: HostEngine<T>,
     shape: ControlShape,
 }
 
@@ -47,7 +47,15 @@ impl<'a, T: Real> Evaluator<'a, T> {
         let mut initial = Box::new(HostControls::<T>::empty());
         let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
-        Ok(Self { loaded, initial, workspace: Box::new(HostWorkspace::new()), shape })
+        Ok(Self { loaded, initial, engine: HostEngine::new(1), shape })
+    }
+
+    /// Evaluates on `threads` threads from now on (bands of cells in parallel, summed in a fixed
+    /// order: the results are the same bits for any count).
+    pub fn set_threads(&mut self, threads: usize) {
+        if threads != self.engine.threads() {
+            self.engine = HostEngine::new(threads);
+        }
     }
 
     /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
@@ -80,19 +88,19 @@ impl<'a, T: Real> Evaluator<'a, T> {
 
     /// `J` and its parts at `controls` (forward pass only).
     pub fn cost(&mut self, controls: &HostControls<T>) -> dao_core::Result<Cost<T>> {
-        self.workspace.evaluate(&self.loaded.problem, controls, Maps::default())
+        self.engine.evaluate(&self.loaded.problem, controls, None, Maps::default())
     }
 
     /// `J`, its parts and the gradient (into `grad`) at `controls`.
     pub fn gradient(&mut self, controls: &HostControls<T>, grad: &mut HostControls<T>) -> dao_core::Result<Cost<T>> {
-        self.workspace.gradient(&self.loaded.problem, controls, grad, Maps::default())
+        self.engine.evaluate(&self.loaded.problem, controls, Some(grad), Maps::default())
     }
 
     /// Every vehicle's position `(x, y)` at steps `0..=K` under `controls`:
     /// `waypoints[i][k]`.
     pub fn waypoints(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<Vec<[f64; 2]>>> {
-        self.workspace.rollout(&self.loaded.problem, controls)?;
-        Ok(waypoints(&self.loaded.problem, &self.workspace))
+        self.engine.evaluate(&self.loaded.problem, controls, None, Maps::default())?;
+        Ok(waypoints(&self.loaded.problem, self.engine.workspace()))
     }
 
     /// The summary of `J` and its gradient at `controls`, in `f64`.

@@ -272,7 +272,33 @@ pub struct SymmetricPlan {
     pub max_mismatch: f64,
     /// Wall time (seconds).
     pub seconds: f64,
+    /// The saddle test: the unconstrained optimisation restarted from the best symmetric plan
+    /// nudged off symmetry.
+    pub escape: Escape,
 }
+
+/// The unconstrained optimisation restarted from the best symmetric plan with an
+/// antisymmetric nudge of [`ESCAPE_NUDGE`] per control component: if the symmetric plan is a
+/// local minimum the iterates come back to it; if it is a saddle they leave it for a lower,
+/// asymmetric plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Escape {
+    /// `J` at the best plan of the restarted run.
+    pub cost: f64,
+    /// How it stopped.
+    pub status: Status,
+    /// Iterations.
+    pub iterations: usize,
+    /// Mirror mismatch right after the nudge (length units).
+    pub start_mismatch: f64,
+    /// Mirror mismatch of its last iterate (length units).
+    pub last_mismatch: f64,
+}
+
+/// Size of the antisymmetric nudge of the saddle test ([`Escape`]), per control component
+/// (about 0.3% of the arc's push): large enough to move the gradient past the stopping
+/// tolerance, small enough to stay in the symmetric plan's basin if it is a minimum.
+pub const ESCAPE_NUDGE: f64 = 1e-3;
 
 /// What `dao-host paper` produced.
 #[derive(Debug, Clone, PartialEq)]
@@ -463,6 +489,16 @@ fn symmetric_reference(
     let projected = evaluation.evaluate(problem, start, None, Maps::default())?.total;
     let run = optimise(problem, start, settings, evaluation, optimizer, true, bar)?;
     let cost = evaluation.evaluate(problem, optimizer.best(), None, Maps::default())?;
+    let mut nudged = Box::new(optimizer.best().clone());
+    nudge_antisymmetric(&mut nudged, ESCAPE_NUDGE);
+    let free = optimise(problem, &nudged, settings, evaluation, optimizer, false, bar)?;
+    let escape = Escape {
+        cost: free.report.value,
+        status: free.report.status,
+        iterations: free.report.iterations,
+        start_mismatch: free.mirror.first().copied().unwrap_or(f64::NAN),
+        last_mismatch: free.mirror.last().copied().unwrap_or(f64::NAN),
+    };
     Ok(SymmetricPlan {
         projected,
         cost,
@@ -470,7 +506,21 @@ fn symmetric_reference(
         iterations: run.report.iterations,
         max_mismatch: run.mirror.iter().copied().fold(0.0, f64::max),
         seconds: run.seconds,
+        escape,
     })
+}
+
+/// Adds an antisymmetric perturbation of size `size` per component to the two vehicles'
+/// controls: `d_k` to vehicle 1 and `-mirror(d_k)` to vehicle 2, with `d_k` a fixed
+/// deterministic pattern of `+-size` entries, so that [`symmetrise`] would undo it.
+pub fn nudge_antisymmetric(u: &mut PaperControls, size: f64) {
+    for k in 0..u.steps() {
+        // A fixed pattern that is not itself aligned with the arc.
+        let d = [if k % 3 == 0 { size } else { -size }, if k % 2 == 0 { size } else { -size }];
+        let (a, b) = (u.get(0, k), u.get(1, k));
+        u.set(0, k, Control::new(a[0] + d[0], a[1] + d[1]));
+        u.set(1, k, Control::new(b[0] - d[1], b[1] - d[0]));
+    }
 }
 
 /// What one optimisation run gave (the plan itself stays in the optimiser).

@@ -11,6 +11,7 @@
 //! an add on its own), so AVX2 changes the speed, not the bits.
 
 use dao_core::controls::Controls;
+use dao_core::plan::Evaluator;
 use dao_core::problem::Problem;
 use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
@@ -135,6 +136,22 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
             self.total.add(partial, vehicles, steps);
         }
         self.workspace.finish(problem, controls, &self.total, grad)
+    }
+}
+
+/// A problem bound to a [`Parallel`], as the planner's [`Evaluator`].
+pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize> {
+    /// The problem.
+    pub problem: &'p Problem<'a, T, NV, NC>,
+    /// Where it is evaluated.
+    pub parallel: &'p mut Parallel<T, NV, NK, LANES>,
+}
+
+impl<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize> Evaluator<T, NV, NK>
+    for ParallelEvaluator<'_, '_, T, NV, NK, LANES, NC>
+{
+    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
+        self.parallel.evaluate(self.problem, controls, grad, Maps::default())
     }
 }
 

@@ -21,22 +21,23 @@ use std::time::{Duration, Instant};
 
 use dao_core::Real;
 use dao_core::optimize::{ConvergenceReason, Progress, Settings, Status};
-use dao_core::plan::Planner;
+use dao_core::plan::Search;
 use dao_core::scenario::OptimizerSpec;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::capacity::{CELLS, HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::capacity::{CELLS, HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::cli::PlanArgs;
 use crate::controls_file::{ControlShape, ControlTable};
 use crate::error::{InFile, Result};
 use crate::evaluator::{Precision, waypoints};
 use crate::io::{self, Destination};
 use crate::json_text;
+use crate::parallel::ParallelEvaluator;
 use crate::scenario;
 
-/// The planner with the host capacities.
-pub type HostPlanner<T> = Planner<T, VEHICLES, STEPS, LANES, PLAN_PAIRS>;
+/// The planner's search with the host capacities.
+pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
 
 /// The plan file `dao-host plan` writes.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
@@ -104,6 +105,7 @@ pub fn plan<T: Real>(
     source: &str,
     max_iters: Option<u32>,
     time_limit: Option<Duration>,
+    threads: usize,
     progress: bool,
 ) -> Result<Run> {
     let mut initial = Box::new(HostControls::<T>::empty());
@@ -125,23 +127,18 @@ pub fn plan<T: Real>(
     };
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
-    let mut planner = Box::new(HostPlanner::<T>::new());
-    let outcome = planner
-        .plan::<CELLS, PLAN_HISTORY, _, _>(
-            &loaded.problem,
-            &initial,
-            &loaded.limits,
-            &settings,
-            &mut budget,
-            &mut observer,
-        )
+    let mut search = Box::new(HostSearch::<T>::new());
+    let mut engine = HostEngine::<T>::new(threads);
+    let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
+    let outcome = search
+        .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
         .in_file(source);
     bar.finish_and_clear();
     let outcome = outcome?;
     let report = &outcome.report;
     let plan = PlanFile {
-        controls: shape.table(planner.best()),
-        waypoints: waypoints(&loaded.problem, planner.workspace()),
+        controls: shape.table(search.best()),
+        waypoints: waypoints(&loaded.problem, engine.workspace()),
         cost: outcome.cost.total.as_f64(),
         trace_term: outcome.cost.trace.as_f64(),
         effort_term: outcome.cost.effort.as_f64(),
@@ -177,8 +174,8 @@ pub fn command(args: &PlanArgs) -> Result<()> {
     let source = args.scenario.display().to_string();
     let limit = args.time_limit.map(Duration::from_secs_f64);
     let run = match Precision::from(args.precision) {
-        Precision::F32 => plan::<f32>(&bytes, &source, args.max_iters, limit, true)?,
-        Precision::F64 => plan::<f64>(&bytes, &source, args.max_iters, limit, true)?,
+        Precision::F32 => plan::<f32>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
+        Precision::F64 => plan::<f64>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
     };
     let text = json_text::to_text(&run.plan)?;
     let out = Destination::of(args.output.as_deref());

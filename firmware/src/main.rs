@@ -2,10 +2,13 @@
 //! semihosting, run under `qemu-system-arm -M netduinoplus2` by `.ci/firmware`.
 //!
 //! The image embeds the paper scenario as postcard bytes ([`dao_paper::SCENARIO`], in flash),
-//! decodes and validates it with `dao_core::scenario::load` (the per-cell arrays and the initial
-//! controls are borrowed from the bytes: nothing is copied, there is no heap), then runs
+//! decodes and validates it with `dao_core::scenario::load`'s two halves (`decode`, then
+//! `Scenario::build`: see [`dao_paper::load`]; the per-cell arrays and the initial controls are
+//! borrowed from the bytes, nothing is copied, there is no heap), then runs
 //! `dao_core::plan::Planner` (L-BFGS, [`dao_paper::M`] pairs, [`dao_paper::B`] lanes) for
-//! [`dao_paper::ITERATIONS`] iterations under a deadline read from SysTick.
+//! [`dao_paper::ITERATIONS`] iterations under a deadline read from SysTick. Decoding needs a
+//! deep stack (61.6 KB, nearly all of it dao-core's decoder) and planning a shallow one (7.8 KB),
+//! so the stack is measured for each.
 //!
 //! The planner (workspace, optimiser, bounds) and the initial controls live in `static`s; the
 //! decoded problem lives on the stack. There is no allocator. At the end the firmware scans the
@@ -20,6 +23,8 @@
 //! ```text
 //! scenario bytes <n> cells <n> steps <K> vehicles <n>
 //! iter <i> evals <n> J <J> bits <hex> pg <|pg|> ticks <SysTick ticks since the previous line>
+//!   (one line per iteration, 0 being the start point; the ticks of iteration 0 include the
+//!   planner's first `J` and gradient)
 //! result J <before> -> <after>
 //! bits J <before hex> -> <after hex>
 //! plan fnv1a <hex> iterations <n> evaluations <n> status <status>
@@ -46,13 +51,15 @@ use cortex_m_semihosting::{debug, hprintln};
 use dao_core::controls::Controls;
 use dao_core::optimize::Progress;
 use dao_paper::{PaperPlanner, Plan};
+
 use panic_semihosting as _;
 
-/// The planner's deadline: 60 s of the 168 MHz core clock. The paper plan takes about 9 s of
-/// QEMU's virtual time (one instruction per nanosecond), so the budget never ends the run there
-/// and the device and the host take the same iterations; on a real part it is the hook a
-/// vehicle uses to bound its planning time.
-const DEADLINE_TICKS: u64 = 60 * 168_000_000;
+/// The planner's deadline: 300 s of the 168 MHz core clock, read from SysTick by the budget
+/// closure. The paper plan is about 10 G instructions: 10 s of QEMU's virtual time (one
+/// instruction per nanosecond), a minute or more on a real 168 MHz part. So the budget never
+/// ends the run under QEMU, and the device and the host take the same iterations; on a vehicle
+/// it is how planning fits the time between two control updates.
+const DEADLINE_TICKS: u64 = 300 * 168_000_000;
 
 /// Steps per `u` line.
 const STEPS_PER_LINE: usize = 10;
@@ -65,22 +72,30 @@ fn main() -> ! {
 
     let Some(mut cp) = cortex_m::Peripherals::take() else {
         hprintln!("error core peripherals already taken");
-        debug::exit(debug::EXIT_FAILURE);
-        #[allow(clippy::empty_loop)]
-        loop {}
+        exit_failure();
     };
     ticks::start(&mut cp.SYST);
     let dwt = cycles::start(&mut cp);
     let start = ticks::now();
-    let deadline = start + DEADLINE_TICKS;
-    let mut budget = || ticks::now() >= deadline;
-    let result = dao_paper::load(INITIAL);
+    let loaded = dao_paper::load(INITIAL).unwrap_or_else(|e| fail(e));
     let loaded_at = ticks::now();
     // The decoder's stack is gone: measure it, then paint the stack again to measure the
     // planner's alone.
     let (load_stack, _) = stack_use();
     repaint_stack();
-    let mut last = loaded_at;
+    let p = &loaded.problem;
+    hprintln!(
+        "scenario bytes {} cells {} steps {} vehicles {}",
+        dao_paper::SCENARIO.len(),
+        p.grid().cells(),
+        p.steps(),
+        p.fleet().len()
+    );
+
+    // A deadline from the board's own timer: any `FnMut() -> bool` is a `Budget`.
+    let deadline = loaded_at + DEADLINE_TICKS;
+    let mut budget = || ticks::now() >= deadline;
+    let mut last = ticks::now();
     let mut observer = |p: &Progress<f32>| {
         let now = ticks::now();
         hprintln!(
@@ -94,30 +109,21 @@ fn main() -> ! {
         );
         last = now;
     };
-    let result = result.and_then(|loaded| dao_paper::plan_loaded(PLANNER, &loaded, INITIAL, &mut budget, &mut observer));
+    let s = dao_paper::plan_loaded(PLANNER, &loaded, INITIAL, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
     let cycles = cycles::read(dwt);
-    match result {
-        Ok(s) => {
-            let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
-            let r = &s.outcome.report;
-            hprintln!("scenario bytes {} cells {} steps {} vehicles {}", dao_paper::SCENARIO.len(), s.cells, s.steps, s.vehicles);
-            hprintln!("result J {} -> {}", before, after);
-            hprintln!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
-            hprintln!(
-                "plan fnv1a {:08x} iterations {} evaluations {} status {}",
-                s.checksum,
-                r.iterations,
-                r.evaluations,
-                dao_paper::status_name(r.status)
-            );
-            dump(PLANNER.best());
-        }
-        Err(e) => {
-            hprintln!("error {}", e);
-            debug::exit(debug::EXIT_FAILURE);
-        }
-    }
+    let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
+    let r = &s.outcome.report;
+    hprintln!("result J {} -> {}", before, after);
+    hprintln!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+    hprintln!(
+        "plan fnv1a {:08x} iterations {} evaluations {} status {}",
+        s.checksum,
+        r.iterations,
+        r.evaluations,
+        dao_paper::status_name(r.status)
+    );
+    dump(PLANNER.best());
     hprintln!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);
     hprintln!("budget {} (deadline)", DEADLINE_TICKS);
     match cycles {
@@ -133,6 +139,18 @@ fn main() -> ! {
         size_of::<Plan<f32>>()
     );
     debug::exit(debug::EXIT_SUCCESS);
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
+
+/// Prints the error and exits with a failure status.
+fn fail(e: dao_core::Error) -> ! {
+    hprintln!("error {}", e);
+    exit_failure()
+}
+
+fn exit_failure() -> ! {
+    debug::exit(debug::EXIT_FAILURE);
     #[allow(clippy::empty_loop)]
     loop {}
 }

@@ -77,6 +77,13 @@ pub struct Symmetry {
     /// How much lower the plan's `J` is than the nearest symmetric plan's, relative to the latter:
     /// `(J_sym - J) / J_sym` (negative when the symmetric plan is better).
     pub symmetry_gain: Option<f64>,
+    /// The saddle test ([`super::Escape`]): how much lower the run restarted from the nudged
+    /// symmetric plan ends, relative to the symmetric plan's `J`.
+    pub escape_gain: Option<f64>,
+    /// Whether the symmetric plan is a saddle: the restarted run ends lower than it by more
+    /// than [`SYMMETRY_GAIN_TOLERANCE`] with visibly asymmetric paths (mismatch above
+    /// [`VISIBLE_MISMATCH`]). `None` when no symmetric plan was computed.
+    pub saddle: Option<bool>,
 }
 
 /// A visibly asymmetric plan whose `J` is lower than the nearest symmetric plan's by more than
@@ -170,7 +177,15 @@ pub fn measure(run: &CaseRun) -> Measurements {
     let has_bumps = run.case.prior != Prior::Uniform;
     Measurements {
         coverage: coverage(&run.p0, &run.forecast, &run.forecast_initial),
-        symmetry: symmetry(&run.history, &run.mirror, run.symmetric.map(|p| p.cost.total), run.cost.total),
+        symmetry: {
+            let mut y = symmetry(&run.history, &run.mirror, run.symmetric.map(|p| p.cost.total), run.cost.total);
+            if let Some(p) = &run.symmetric {
+                let gain = (p.cost.total - p.escape.cost) / p.cost.total;
+                y.escape_gain = Some(gain);
+                y.saddle = Some(gain > SYMMETRY_GAIN_TOLERANCE && p.escape.last_mismatch > VISIBLE_MISMATCH);
+            }
+            y
+        },
         speeds: if has_bumps {
             INSIDE_THRESHOLDS.iter().map(|&t| speeds(&run.waypoints, t)).collect()
         } else {
@@ -235,6 +250,8 @@ pub fn symmetry(history: &[f64], mirror: &[f64], symmetric_plan: Option<f64>, co
         best_symmetric,
         symmetric_plan,
         symmetry_gain: symmetric_plan.map(|j| (j - cost) / j),
+        escape_gain: None,
+        saddle: None,
     }
 }
 

@@ -168,10 +168,10 @@ fn claim_coverage(s: &mut String, summary: &Summary) {
          symmetric in x and y. When it grows past {} length units, the plan is also made symmetric \
          (vehicle 1's controls averaged with vehicle 2's mirrored) and optimised again with the gradient \
          symmetrised (every iterate then stays an exact mirror image), giving the nearest symmetric plan; \
-         the reported plan is never forced to be symmetric. Rules: the converged paths are symmetric when \
-         their mismatch is at most {} length units (invisible in the pictures); the symmetric plan is a \
-         saddle when the converged paths are visibly asymmetric and their J is lower than the nearest \
-         symmetric plan's by more than {} of it.\n",
+         the reported plan is never forced to be symmetric. That plan is then nudged off symmetry and \
+         optimised again without constraint (the saddle test). Rules: the converged paths are symmetric \
+         when their mismatch is at most {} length units (invisible in the pictures); the symmetric plan \
+         is a saddle when the nudged run ends visibly asymmetric and lower than it by more than {} of its J.\n",
         fmt_num(measure::SYMMETRY_TOLERANCE),
         fmt_num(measure::VISIBLE_MISMATCH),
         fmt_num(measure::SYMMETRY_GAIN_TOLERANCE)
@@ -237,26 +237,42 @@ fn symmetry_note(r: &CaseRun, m: &Measurements) -> String {
         _ => String::new(),
     };
     let visible = y.last > measure::VISIBLE_MISMATCH;
-    let lower = y.symmetry_gain.is_some_and(|g| g > measure::SYMMETRY_GAIN_TOLERANCE);
-    let verdict = match (visible, lower) {
-        (false, _) => format!(
-            " The converged paths are symmetric to {:.1e} length units (below {}, invisible): the asymmetry was transient, \
-             the symmetric plan is where the optimiser settles, and the claim holds{}.",
+    let converged = if visible {
+        format!(
+            " The converged paths are visibly asymmetric (mismatch {:.2} length units): the claim that they stay \
+             symmetric does not hold in this run.",
+            y.last
+        )
+    } else {
+        format!(
+            " The converged paths are symmetric to {:.1e} length units (at most {}, invisible): the asymmetry was \
+             transient and the claim holds{}.",
             y.last,
             fmt_num(measure::VISIBLE_MISMATCH),
             if y.last > measure::SYMMETRY_TOLERANCE { " to the eye, not to rounding" } else { "" }
-        ),
-        (true, true) => format!(
-            " The converged paths are visibly asymmetric and lower J by more than {} of the nearest symmetric plan's: \
-             the symmetric plan is a saddle, and the claim that the converged paths are symmetric does not hold here.",
-            fmt_num(measure::SYMMETRY_GAIN_TOLERANCE)
-        ),
-        (true, false) => {
-            " The converged paths are visibly asymmetric, but no lower than the nearest symmetric plan: the \
-             symmetry is lost without a gain (a flat direction), and the claim does not hold for the plan as converged."
-                .to_string()
-        }
+        )
     };
+    let saddle = match (r.symmetric.as_ref(), y.escape_gain, y.saddle) {
+        (Some(p), Some(gain), Some(saddle)) => format!(
+            " Saddle test: restarted from the best symmetric plan nudged off symmetry by {} per control \
+             (mismatch {:.1e}), the unconstrained optimiser ends after {} iterations ({}) at J = {:.8e}, {:.2e} \
+             below the symmetric plan, with mismatch {:.2e}: the symmetric plan is {}.",
+            fmt_num(super::ESCAPE_NUDGE),
+            p.escape.start_mismatch,
+            p.escape.iterations,
+            status_text(p.escape.status),
+            p.escape.cost,
+            gain,
+            p.escape.last_mismatch,
+            if saddle {
+                "a saddle (the optimiser leaves it for a lower, asymmetric plan)"
+            } else {
+                "not a saddle as far as this test tells (the nudged run ends no lower, or symmetric again)"
+            }
+        ),
+        _ => String::new(),
+    };
+    let verdict = format!("{converged}{saddle}");
     format!("{growth}{reference}{verdict}")
 }
 

@@ -35,7 +35,18 @@ fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T
             );
         }
     };
-    let s = dao_paper::plan(&mut planner, &mut initial, &mut Unlimited, &mut observer)?;
+    let loaded = dao_paper::load(&mut initial)?;
+    if print {
+        let p = &loaded.problem;
+        println!(
+            "scenario bytes {} cells {} steps {} vehicles {}",
+            dao_paper::SCENARIO.len(),
+            p.grid().cells(),
+            p.steps(),
+            p.fleet().len()
+        );
+    }
+    let s = dao_paper::plan_loaded(&mut planner, &loaded, &initial, &mut Unlimited, &mut observer)?;
     Ok((s, planner))
 }
 
@@ -55,13 +66,6 @@ fn main() {
     let best = planner.best();
     let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
     let r = &s.outcome.report;
-    println!(
-        "scenario bytes {} cells {} steps {} vehicles {}",
-        dao_paper::SCENARIO.len(),
-        s.cells,
-        s.steps,
-        s.vehicles
-    );
     println!("result J {before} -> {after}");
     println!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
     println!(

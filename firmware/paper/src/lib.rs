@@ -5,10 +5,10 @@
 //! The scenario is [`SCENARIO`], the postcard bytes of `dao-host preset paper` (bump prior,
 //! `beta = 0.1`, 101 x 101 points over `[0, 100]^2`, `K = F = 300`, two point-mass vehicles from
 //! rest at the origin, the arc initial controls, default optimiser settings), embedded with
-//! `include_bytes!`. [`plan`] decodes and validates it with [`dao_core::scenario::load`] (the
-//! per-cell arrays and the initial controls stay in the bytes, borrowed), then runs
-//! [`dao_core::plan::Planner`] (L-BFGS with [`M`] pairs, [`B`] sweep lanes) for a fixed number
-//! of iterations, [`ITERATIONS`].
+//! `include_bytes!`. [`load`] decodes and validates it as [`dao_core::scenario::load`] does (the
+//! per-cell arrays and the initial controls stay in the bytes, borrowed), then [`plan_loaded`]
+//! runs [`dao_core::plan::Planner`] (L-BFGS with [`M`] pairs, [`B`] sweep lanes) for a fixed
+//! number of iterations, [`ITERATIONS`].
 //!
 //! All storage is lent by the caller: nothing here allocates. Regenerate the bytes with
 //! `cargo run --release -p dao-host -- preset paper -o firmware/paper/paper.dao` (from the
@@ -32,12 +32,17 @@ pub const NV: usize = 2;
 pub const NC: usize = 101 * 101;
 /// Steps `K` (capacity).
 pub const NK: usize = 300;
-/// Lanes of the sweep. 4 on a Cortex-M4F: `B = 8` saves a few per cent of the gradient's
-/// instructions for 43 KB more RAM, `B = 1` saves 32 KB and costs about a third more (figures in
-/// firmware/README.md).
+/// Lanes of the sweep, and [`M`], L-BFGS pairs: chosen so that the planner's statics plus the
+/// decoder's stack (61.6 KB) fit the board's 192 KiB with room to spare, and so that the statics
+/// alone fit the STM32F405's 128 KiB SRAM block (the stack then fitting its 64 KiB CCM).
+///
+/// Measured on the Cortex-M4F (QEMU, 20 iterations; firmware/README.md has the table): `B = 2,
+/// M = 3` takes 117.9 KB of statics, 375 M instructions per gradient, and ends at `J = 800.16`.
+/// `B = 4` would save 18% of the instructions, but with `M = 3` its statics and the decoder's
+/// stack come to 198 KB; with `M = 2` they fit (191 KB, 5 KB to spare) but the plan ends 2%
+/// higher (816.70). `M = 4` gains 0.3% (798.03) for 9.6 KB more (one pair is two `Controls`).
 pub const B: usize = 2;
-/// L-BFGS pairs. 4: on the paper example, 20 iterations reach `J` within 0.1% of what 8 pairs
-/// reach, for 38 KB less RAM (each pair is two `Controls`, 9.6 KB); 2 pairs end 2% higher.
+/// L-BFGS pairs (see [`B`]).
 pub const M: usize = 3;
 /// Iterations the planner runs (the scenario's `max_iterations` if lower).
 pub const ITERATIONS: u32 = 20;
@@ -110,27 +115,10 @@ pub struct Summary<T> {
     pub outcome: Outcome<T, HISTORY>,
     /// FNV-1a of the plan's control bits ([`checksum`]).
     pub checksum: u32,
-    /// Grid cells of the scenario.
-    pub cells: usize,
-    /// Steps of the scenario.
-    pub steps: usize,
-    /// Vehicles of the scenario.
-    pub vehicles: usize,
 }
 
-/// Loads [`SCENARIO`] (initial controls into `initial`) and plans it with `planner` under
-/// [`settings`], `budget` and `observer`.
-pub fn plan<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
-    planner: &mut PaperPlanner<T>,
-    initial: &mut Plan<T>,
-    budget: &mut Bu,
-    observer: &mut Ob,
-) -> Result<Summary<T>> {
-    let loaded = load::<T>(initial)?;
-    plan_loaded(planner, &loaded, initial, budget, observer)
-}
-
-/// Plans a loaded scenario under [`settings`] of its optimiser section: [`plan`] after [`load`].
+/// Plans a scenario returned by [`load`] with `planner`, from `initial`, under the [`settings`]
+/// of its optimiser section, `budget` and `observer`.
 pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
     planner: &mut PaperPlanner<T>,
     loaded: &PaperLoaded<T>,
@@ -141,13 +129,7 @@ pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
     let settings = settings::<T>(&loaded.optimizer);
     let p = &loaded.problem;
     let outcome = planner.plan::<NC, HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
-    Ok(Summary {
-        checksum: checksum(planner.best()),
-        outcome,
-        cells: p.grid().cells(),
-        steps: p.steps(),
-        vehicles: p.fleet().len(),
-    })
+    Ok(Summary { checksum: checksum(planner.best()), outcome })
 }
 
 /// The name `dao-host plan` gives a status.
