@@ -85,6 +85,22 @@ pub struct Maps<'m, T> {
     pub sensitivity: Option<&'m mut [T]>,
 }
 
+impl<T> Maps<'_, T> {
+    /// Checks that every given map has one entry per cell of a grid of `cells` cells.
+    pub fn check(&self, cells: usize) -> Result<()> {
+        let maps = [("maps.forecast", self.forecast.as_deref()), ("maps.sensitivity", self.sensitivity.as_deref())];
+        for (name, m) in maps {
+            if let Some(m) = m
+                && m.len() != cells
+            {
+                let at = crate::error::Location::field(name);
+                return Err(Error::SizeMismatch { at, expected: cells, got: m.len() });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Scratch of the cell-major sweep for blocks of `B` cells, `NV` vehicles and `NK` steps.
 ///
 /// Memory: `size_of = (3 + 3 NV) * NK * B * size_of::<T>()`: posterior variance, inverse

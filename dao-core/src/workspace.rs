@@ -101,16 +101,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         grad: Option<&mut Controls<T, NV, NK>>,
         mut maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
-        let cells = problem.grid().cells();
-        for (name, m) in
-            [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())]
-        {
-            if let Some(m) = m
-                && m.len() != cells
-            {
-                return Err(Error::SizeMismatch { at: Location::field(name), expected: cells, got: m.len() });
-            }
-        }
+        maps.check(problem.grid().cells())?;
         self.rollout(problem, controls)?;
         let gradient = grad.is_some();
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());

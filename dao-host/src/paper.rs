@@ -23,6 +23,11 @@
 //! and `report.md` (the tables and the tests of the paper's claims, [`report`]) and
 //! `summary.json` (the same numbers for programs). What is measured is in [`measure`].
 //!
+//! The uniform prior makes the problem exactly symmetric about the diagonal, so for it two more
+//! runs answer whether the paths stay symmetric: the plan made symmetric and optimised among
+//! symmetric plans ([`SymmetricPlan`]), and that plan nudged off symmetry and optimised freely
+//! ([`Escape`], the saddle test). The reported plan itself is never forced to be symmetric.
+//!
 //! `--quick` runs the same on a coarser grid and a shorter horizon ([`Config::QUICK`]) for a
 //! look in seconds.
 
@@ -730,4 +735,64 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
     io::write_atomic(&path, crate::json_text::to_text(&plan)?.as_bytes())?;
     files.push(path);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cases_are_named_for_files_and_titles() {
+        assert_eq!(CASES[0].name(), "uniform-beta0.1");
+        assert_eq!(CASES[4].name(), "bumps-beta1");
+        assert_eq!(CASES[2].label(), "sum P0, β = 0.1");
+        assert!(Config::QUICK.check().is_ok() && Config::FULL.check().is_ok());
+        assert!(Config { grid: 1, steps: 10 }.check().is_err());
+        assert!(Config { grid: 11, steps: 0 }.check().is_err());
+        assert!(Config { grid: 11, steps: MAX_STEPS + 1 }.check().is_err());
+    }
+
+    #[test]
+    fn symmetrise_undoes_an_antisymmetric_nudge() {
+        let mut u = Box::new(PaperControls::empty());
+        preset::arc_controls(12, &mut u).unwrap();
+        let arc = u.clone();
+        nudge_antisymmetric(&mut u, 1e-3);
+        assert_ne!(u, arc);
+        symmetrise(&mut u);
+        for k in 0..12 {
+            let (a, b) = (u.get(0, k), u.get(1, k));
+            assert_eq!((a[0], a[1]), (b[1], b[0]), "step {k} is an exact mirror image");
+            let c = arc.get(0, k);
+            assert!((a[0] - c[0]).abs() < 1e-15 && (a[1] - c[1]).abs() < 1e-15, "step {k}");
+        }
+    }
+
+    /// The whole command on a tiny grid: every file is written and the report has its parts.
+    #[test]
+    fn run_writes_the_pictures_and_the_report() {
+        let dir = tempfile::tempdir().unwrap();
+        let options = Options {
+            out: dir.path().join("paper"),
+            config: Config { grid: 11, steps: 16 },
+            planning: Planning { threads: 1, max_iterations: 20 },
+            progress: false,
+        };
+        let summary = crate::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
+        assert_eq!(summary.runs.len(), 6);
+        // Per case: two pictures in two formats and the plan; then the report and the summary.
+        assert_eq!(summary.files.len(), 6 * 5 + 2);
+        for f in &summary.files {
+            assert!(f.is_file(), "{}", f.display());
+        }
+        assert!(summary.runs.iter().all(|r| r.cost.total <= r.initial.total));
+        assert!(summary.runs.iter().filter(|r| r.case.prior == Prior::Uniform).all(|r| r.symmetric.is_some()));
+        let report = std::fs::read_to_string(dir.path().join("paper/report.md")).unwrap();
+        for part in ["## Plans", "### 1.", "### 2.", "### 3.", "### 4.", "![uniform P0, β = 0.1](uniform-beta0.1.png)"]
+        {
+            assert!(report.contains(part), "{part}");
+        }
+        let text = summary.describe();
+        assert!(text.contains("report.md") && text.contains("pictures:"), "{text}");
+    }
 }

@@ -69,20 +69,7 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
         grad: Option<&mut Controls<T, NV, NK>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
-        let cells = problem.grid().cells();
-        for (name, m) in
-            [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())]
-        {
-            if let Some(m) = m
-                && m.len() != cells
-            {
-                return Err(dao_core::Error::SizeMismatch {
-                    at: dao_core::Location::field(name),
-                    expected: cells,
-                    got: m.len(),
-                });
-            }
-        }
+        maps.check(problem.grid().cells())?;
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
         while self.partials.len() < bands {

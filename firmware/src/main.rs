@@ -34,6 +34,7 @@
 //! cycles <DWT cycles>|n/a
 //! stack <deepest use> of <stack size> (load <deepest while decoding>, plan <deepest after>)
 //! ram static <bytes> (planner <bytes>, initial controls <bytes>)
+//! sizes workspace <bytes> optimizer <bytes> controls <bytes> scenario <bytes> loaded <bytes>
 //! ```
 //!
 //! QEMU implements SysTick (on the 168 MHz core clock of its STM32F405 model) but not the DWT
@@ -49,8 +50,10 @@ use core::ptr::addr_of;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use dao_core::controls::Controls;
-use dao_core::optimize::Progress;
-use dao_paper::{PaperPlanner, Plan};
+use dao_core::optimize::{Optimizer, Progress};
+use dao_core::scenario::{Floats, Scenario};
+use dao_core::workspace::Workspace;
+use dao_paper::{PaperLoaded, PaperPlanner, Plan};
 
 use panic_semihosting as _;
 
@@ -137,6 +140,14 @@ fn main() -> ! {
         ram_static(),
         size_of::<PaperPlanner<f32>>(),
         size_of::<Plan<f32>>()
+    );
+    hprintln!(
+        "sizes workspace {} optimizer {} controls {} scenario {} loaded {}",
+        size_of::<Workspace<f32, { dao_paper::NV }, { dao_paper::NK }, { dao_paper::B }>>(),
+        size_of::<Optimizer<Plan<f32>, { dao_paper::M }>>(),
+        size_of::<Plan<f32>>(),
+        size_of::<Scenario<Floats<'static>>>(),
+        size_of::<PaperLoaded<f32>>()
     );
     debug::exit(debug::EXIT_SUCCESS);
     #[allow(clippy::empty_loop)]

@@ -10,7 +10,14 @@
 //! Claim 3 (the two vehicles split the bumps of the sum prior) and the symmetry part of claim 1
 //! are reported by `dao-host paper` but not asserted here: which vehicle takes which bump, and
 //! how far rounding pushes the paths off symmetry along the way, are properties of one run
-//! rather than robust claims.
+//! rather than robust claims. (On the quick configuration the uniform paths end symmetric to
+//! the eye; at full size they do not, see the report.)
+//!
+//! What holds here is not everything the paper says at full size (101 x 101, K = 300): there
+//! the bumps plan with beta = 0.1 moves about as fast inside the bumps as in transit (0.63
+//! against 0.61 at the main threshold; slower only deep inside, 0.50 against 0.63 where the
+//! bumps exceed 1), and the narrow camera brings the vehicles closer on the bumps prior only,
+//! not on the uniform and sum priors. `dao-host paper` reports those results as they are.
 
 use std::sync::OnceLock;
 

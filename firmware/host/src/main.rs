@@ -88,7 +88,10 @@ fn main() {
     let (s64, _) = run::<f64>(false).unwrap_or_else(|e| fail(e));
     println!(
         "f64 J {} -> {} iterations {} evaluations {}",
-        s64.outcome.initial.total, s64.outcome.cost.total, s64.outcome.report.iterations, s64.outcome.report.evaluations
+        s64.outcome.initial.total,
+        s64.outcome.cost.total,
+        s64.outcome.report.iterations,
+        s64.outcome.report.evaluations
     );
     if let Some(path) = device_log {
         compare(&path, best, after);
