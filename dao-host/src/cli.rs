@@ -9,6 +9,8 @@
 //! dao-host plan SCENARIO [--precision f32|f64] [--max-iters N] [--time-limit SECS] [-o PLAN.json]
 //! dao-host fixtures init|bless [DIR]
 //! dao-host check [DIR]
+//! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
+//! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N]
 //! ```
 //!
 //! A SCENARIO is read as postcard when its name ends in `.dao` and as JSON otherwise. What each
@@ -57,6 +59,41 @@ pub enum Command {
     Fixtures(Fixtures),
     /// Check dao-core (f64 and f32) against the golden fixtures (exit 1 on any failure).
     Check(DirArgs),
+    /// Plan the paper's six cases (section V); write pictures, plans and report.md.
+    Paper(PaperRunArgs),
+    /// Time the cell-major sweep against a textbook step-major one (JSON on stdout).
+    Bench(BenchArgs),
+}
+
+/// Arguments of `paper`.
+#[derive(Debug, Args)]
+pub struct PaperRunArgs {
+    /// Directory for the pictures, plans and report.md (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Coarser grid and shorter horizon (41 x 41, 120 steps): seconds instead of minutes.
+    #[arg(long)]
+    pub quick: bool,
+    /// Threads of the evaluation [default: every core].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Most L-BFGS iterations per plan.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_iters: u32,
+}
+
+/// Arguments of `bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Repetitions of each evaluation timing (the median is reported).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+    /// Thread counts to time, comma-separated (e.g. 1,2).
+    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Vec<u32>,
+    /// Repetitions of each full plan (0 skips the plans).
+    #[arg(long, default_value_t = 1)]
+    pub plan_runs: u32,
 }
 
 /// The fixture commands.

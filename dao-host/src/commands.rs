@@ -44,6 +44,18 @@ pub fn run(cli: &Cli) -> Result<()> {
             println!("blessed {} fixtures in {} from the float64 dense reference", names.len(), args.dir.display());
             Ok(())
         }
+        Command::Paper(a) => {
+            let mut o = crate::paper::Options::new(&a.out, a.quick);
+            o.planning.threads = a.threads.map_or(0, |t| t as usize);
+            o.planning.max_iterations = a.max_iters as usize;
+            crate::paper::command(&o)
+        }
+        Command::Bench(a) => crate::bench::command(&crate::bench::BenchOptions {
+            runs: a.runs as usize,
+            threads: a.threads.iter().map(|&t| t as usize).collect(),
+            plan_runs: a.plan_runs as usize,
+            progress: true,
+        }),
         Command::Check(args) => {
             let rows = fixtures::check(&args.dir)?;
             print!("{}", fixtures::table(&rows));

@@ -54,7 +54,6 @@ use dao_core::optimize::{Optimizer, Progress};
 use dao_core::scenario::{Floats, Scenario};
 use dao_core::workspace::Workspace;
 use dao_paper::{PaperLoaded, PaperPlanner, Plan};
-
 use panic_semihosting as _;
 
 /// The planner's deadline: 300 s of the 168 MHz core clock, read from SysTick by the budget

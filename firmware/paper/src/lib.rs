@@ -18,9 +18,9 @@
 #![forbid(unsafe_code)]
 
 use dao_core::controls::Controls;
-use dao_core::optimize::{Budget, ConvergenceReason, Method, Observer, Settings, Status};
+use dao_core::optimize::{Budget, ConvergenceReason, Observer, Settings, Status};
 use dao_core::plan::{Outcome, Planner};
-use dao_core::scenario::{self, Floats, Loaded, MethodSpec, OptimizerSpec, Scenario};
+use dao_core::scenario::{self, Floats, Loaded, OptimizerSpec, Scenario};
 use dao_core::{Real, Result};
 
 /// The paper scenario, postcard (`dao-host preset paper -o firmware/paper/paper.dao`).
@@ -60,19 +60,13 @@ pub type Plan<T> = Controls<T, NV, NK>;
 /// The decoded scenario, borrowing [`SCENARIO`].
 pub type PaperLoaded<T> = Loaded<'static, T, NV, NC>;
 
-/// The optimiser settings the scenario asks for, mapped as `dao-host plan` maps them, with the
-/// iterations capped at [`ITERATIONS`] and the evaluations at [`EVALUATIONS`].
+/// The optimiser settings the scenario asks for ([`OptimizerSpec::settings`], as `dao-host plan`
+/// uses them), with the iterations capped at [`ITERATIONS`] and the evaluations at
+/// [`EVALUATIONS`].
 pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
-    let mut s = Settings::<T>::with_method(match spec.method {
-        MethodSpec::Lbfgs => Method::Lbfgs,
-        MethodSpec::ConjugateGradient => Method::ConjugateGradient,
-        MethodSpec::SteepestDescent => Method::SteepestDescent,
-    });
-    s.stopping.max_iterations = spec.max_iterations.min(ITERATIONS) as usize;
-    s.stopping.max_evaluations = spec.max_evaluations.min(EVALUATIONS) as usize;
-    s.stopping.gradient_abs = T::of_f64(spec.gradient_tolerance);
-    s.stopping.gradient_rel = T::of_f64(spec.relative_gradient_tolerance);
-    s.stopping.decrease_rel = T::of_f64(spec.relative_decrease);
+    let mut s = spec.settings::<T>();
+    s.stopping.max_iterations = s.stopping.max_iterations.min(ITERATIONS as usize);
+    s.stopping.max_evaluations = s.stopping.max_evaluations.min(EVALUATIONS as usize);
     s
 }
 
