@@ -48,9 +48,15 @@ pub const FORMAT_VERSION: u16 = 1;
 /// Most vehicles a scenario can carry on the wire (a receiver's own capacity may be lower).
 pub const WIRE_VEHICLES: usize = 16;
 
-/// A scenario with arrays of type `A` ([`Floats`] on a device, a growable array on the host).
+/// A scenario with arrays of type `A` ([`Floats`] on a device, a growable array on the host)
+/// and room for `NV` vehicles.
+///
+/// `NV` does not change the wire form (a vehicle list is a length and its entries); it is the
+/// receiver's capacity. A vehicle built for two decodes into `Scenario<Floats, 2>`, which is a
+/// fraction of the size of one with room for [`WIRE_VEHICLES`], and so needs a fraction of the
+/// stack to decode; a scenario with more vehicles than that is rejected as a decoding error.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Scenario<A> {
+pub struct Scenario<A, const NV: usize = WIRE_VEHICLES> {
     /// Wire format version; must be [`FORMAT_VERSION`].
     pub version: u16,
     /// Grid geometry.
@@ -60,7 +66,7 @@ pub struct Scenario<A> {
     /// Planning window and forecast time.
     pub horizon: HorizonSpec,
     /// The fleet, at most [`WIRE_VEHICLES`].
-    pub vehicles: Vec<VehicleSpec<A>, WIRE_VEHICLES>,
+    pub vehicles: Vec<VehicleSpec<A>, NV>,
     /// Routine sensors at fixed positions, at most [`MAX_FIXED`].
     #[serde(default)]
     pub fixed_sensors: Vec<FixedSensorSpec, MAX_FIXED>,
@@ -455,14 +461,14 @@ pub struct Loaded<'a, T: Real, const NV: usize, const NC: usize> {
     pub optimizer: OptimizerSpec,
 }
 
-/// Decodes `bytes` (postcard) into a scenario borrowing them, after checking the leading
-/// format version. Does not validate the contents: [`load`] does.
-pub fn decode(bytes: &[u8]) -> Result<Scenario<Floats<'_>>> {
+/// Decodes `bytes` (postcard) into a scenario with room for `NV` vehicles, borrowing them, after
+/// checking the leading format version. Does not validate the contents: [`load`] does.
+pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>> {
     let (version, _) = postcard::take_from_bytes::<u16>(bytes).map_err(decode_error)?;
     if version != FORMAT_VERSION {
         return Err(Error::Version { got: version, supported: FORMAT_VERSION });
     }
-    let (scenario, rest) = postcard::take_from_bytes::<Scenario<Floats<'_>>>(bytes).map_err(decode_error)?;
+    let (scenario, rest) = postcard::take_from_bytes::<Scenario<Floats<'_>, NV>>(bytes).map_err(decode_error)?;
     if !rest.is_empty() {
         return Err(Error::Decode { reason: "trailing bytes after the scenario" });
     }
@@ -475,11 +481,11 @@ pub fn load<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
 ) -> Result<Loaded<'a, T, NV, NC>> {
-    let scenario = decode(bytes)?;
+    let scenario = decode::<NV>(bytes)?;
     scenario.build(controls)
 }
 
-impl<'a> Scenario<Floats<'a>> {
+impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     /// Validates the scenario and builds what [`load`] returns.
     pub fn build<T: Real, const NV: usize, const NC: usize, const NK: usize>(
         &self,
@@ -836,12 +842,15 @@ mod tests {
         let mut s = sample(&p0, &u);
         s.version = FORMAT_VERSION + 1;
         let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-        assert_eq!(decode(bytes), Err(Error::Version { got: FORMAT_VERSION + 1, supported: FORMAT_VERSION }));
+        assert_eq!(
+            decode::<WIRE_VEHICLES>(bytes),
+            Err(Error::Version { got: FORMAT_VERSION + 1, supported: FORMAT_VERSION })
+        );
 
         let s = sample(&p0, &u);
         let bytes = postcard::to_slice(&s, &mut buf).unwrap();
         let n = bytes.len();
-        assert!(matches!(decode(&buf[..n - 3]), Err(Error::Decode { .. })));
+        assert!(matches!(decode::<WIRE_VEHICLES>(&buf[..n - 3]), Err(Error::Decode { .. })));
 
         let mut s = sample(&p0, &u);
         s.horizon = HorizonSpec { steps: 3, forecast: 2 };

@@ -145,7 +145,7 @@ fn main() -> ! {
         size_of::<Workspace<f32, { dao_paper::NV }, { dao_paper::NK }, { dao_paper::B }>>(),
         size_of::<Optimizer<Plan<f32>, { dao_paper::M }>>(),
         size_of::<Plan<f32>>(),
-        size_of::<Scenario<Floats<'static>>>(),
+        size_of::<Scenario<Floats<'static>, { dao_paper::NV }>>(),
         size_of::<PaperLoaded<f32>>()
     );
     debug::exit(debug::EXIT_SUCCESS);

@@ -186,7 +186,7 @@ fn valid_scenario() -> impl Strategy<Value = HostScenario> {
 
 /// Decoding and loading must return, never panic; the result itself does not matter.
 fn decode_and_load(bytes: &[u8]) {
-    let _ = wire::decode(bytes);
+    let _ = wire::decode::<{ wire::WIRE_VEHICLES }>(bytes);
     let mut controls = Box::new(Controls::<f32, 4, 512>::empty());
     let _ = wire::load::<f32, 4, 4096, 512>(bytes, &mut controls);
     let mut controls = Box::new(Controls::<f64, 4, 512>::empty());

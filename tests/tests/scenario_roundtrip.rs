@@ -50,7 +50,7 @@ fn host_bytes_are_what_the_device_decodes() {
     let s = small(5, 4);
     let bytes = scenario::to_postcard(&s).unwrap();
     assert_eq!(bytes[0], FORMAT_VERSION as u8, "the version leads the bytes");
-    let device = wire::decode(&bytes).unwrap();
+    let device = wire::decode::<{ wire::WIRE_VEHICLES }>(&bytes).unwrap();
     assert_eq!(device.grid, s.grid);
     assert_eq!(device.horizon, s.horizon);
     assert_eq!(device.vehicles.len(), 2);

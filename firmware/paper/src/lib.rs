@@ -36,14 +36,14 @@ pub const NK: usize = 300;
 /// decoder's stack (61.6 KB) fit the board's 192 KiB with room to spare, and so that the statics
 /// alone fit the STM32F405's 128 KiB SRAM block (the stack then fitting its 64 KiB CCM).
 ///
-/// Measured on the Cortex-M4F (QEMU, 20 iterations; firmware/README.md has the table): `B = 2,
-/// M = 3` takes 117.9 KB of statics, 375 M instructions per gradient, and ends at `J = 800.16`.
-/// `B = 4` would save 18% of the instructions, but with `M = 3` its statics and the decoder's
-/// stack come to 198 KB; with `M = 2` they fit (191 KB, 5 KB to spare) but the plan ends 2%
-/// higher (816.70). `M = 4` gains 0.3% (798.03) for 9.6 KB more (one pair is two `Controls`).
-pub const B: usize = 2;
+/// Measured on the Cortex-M4F (QEMU, 20 iterations): `B = 4, M = 4` takes 149.1 KB of statics
+/// and 308 M instructions per gradient and ends at `J = 798.58`; the deepest stack, 29.4 KB, is
+/// reached while the scenario is decoded (into a `Scenario` sized for this image's two
+/// vehicles) and validated, 7.9 KB while planning; 178.5 KB of the 192 KiB in all. (With room
+/// for 16 vehicles the decoder needed 61.6 KB of stack and only `B = 2, M = 3` fitted.)
+pub const B: usize = 4;
 /// L-BFGS pairs (see [`B`]).
-pub const M: usize = 3;
+pub const M: usize = 4;
 /// Iterations the planner runs (the scenario's `max_iterations` if lower).
 pub const ITERATIONS: u32 = 20;
 /// Most evaluations of `J` and its gradient (the scenario's `max_evaluations` if lower). Twice
@@ -91,13 +91,13 @@ pub fn load<T: Real>(initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
 
 /// [`scenario::decode`] of [`SCENARIO`], out of line.
 #[inline(never)]
-fn decode() -> Result<Scenario<Floats<'static>>> {
-    scenario::decode(SCENARIO)
+fn decode() -> Result<Scenario<Floats<'static>, NV>> {
+    scenario::decode::<NV>(SCENARIO)
 }
 
 /// [`Scenario::build`] with the paper capacities, out of line.
 #[inline(never)]
-fn build<T: Real>(s: &Scenario<Floats<'static>>, initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
+fn build<T: Real>(s: &Scenario<Floats<'static>, NV>, initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
     s.build::<T, NV, NC, NK>(initial)
 }
 
