@@ -2,11 +2,13 @@
 //!
 //! ```text
 //! dao-host preset paper [--p0 uniform|bumps|sum] [--beta B] [--grid G] [--steps S] [-o FILE]
+//! dao-host preset fleet [--grid G] [--steps S] [-o FILE]
 //! dao-host encode IN.json -o OUT.dao
 //! dao-host decode IN.dao [-o OUT.json]
 //! dao-host eval SCENARIO [--controls CONTROLS.json] [--precision f64|f32] [--json]
 //! dao-host gradcheck SCENARIO [--precision f64|f32] [--samples N]
 //! dao-host plan SCENARIO [--precision f32|f64] [--max-iters N] [--time-limit SECS] [-o PLAN.json]
+//!               [--picture OUT.png]
 //! dao-host fixtures init|bless [DIR]
 //! dao-host check [DIR]
 //! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
@@ -120,6 +122,24 @@ pub enum Preset {
     /// The paper's example with the values of dao-math.md section 8: G x G points over
     /// [0,100]^2, two point-mass vehicles from (0, 0), cameras, the arc initial controls.
     Paper(PaperArgs),
+    /// A mixed fleet over [0,100]^2: two camera drones returning to base, a probe boat
+    /// measuring every 3 steps, four buoys on the east edge measuring every 5 steps, process
+    /// noise, penalties (see dao_host::preset::fleet).
+    Fleet(FleetArgs),
+}
+
+/// Arguments of `preset fleet`.
+#[derive(Debug, Args)]
+pub struct FleetArgs {
+    /// Grid points per side (>= 2; spacing 100 / (G - 1)).
+    #[arg(long, default_value_t = 61, value_parser = clap::value_parser!(u32).range(2..))]
+    pub grid: u32,
+    /// Steps S: planned steps K and forecast time F (>= 2).
+    #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u32).range(2..))]
+    pub steps: u32,
+    /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
 }
 
 /// Arguments of `preset paper`.
@@ -222,6 +242,11 @@ pub struct PlanArgs {
     /// The plan file to write [default: stdout].
     #[arg(short, long, value_name = "PLAN.json")]
     pub output: Option<PathBuf>,
+    /// Also draw the plan (initial and optimised waypoints over p0, fixed sensors as
+    /// triangles, and the forecast variance) into this PNG and the SVG beside it; needs a
+    /// square grid with origin (0, 0).
+    #[arg(long, value_name = "OUT.png")]
+    pub picture: Option<PathBuf>,
     /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: u16,
@@ -291,5 +316,7 @@ mod tests {
         assert!(Cli::try_parse_from(["dao-host", "preset", "paper", "--beta", "-0.1"]).is_err());
         assert!(Cli::try_parse_from(["dao-host", "preset", "paper", "--grid", "1"]).is_err());
         assert!(Cli::try_parse_from(["dao-host", "encode", "a.json"]).is_err());
+        let cli = Cli::try_parse_from(["dao-host", "preset", "fleet"]).unwrap();
+        assert!(matches!(cli.command, Command::Preset(Preset::Fleet(FleetArgs { grid: 61, steps: 150, .. }))));
     }
 }

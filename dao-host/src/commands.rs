@@ -8,7 +8,8 @@ use std::path::Path;
 use dao_core::Real;
 
 use crate::capacity::HostControls;
-use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, Fixtures, GradcheckArgs, PaperArgs, Preset};
+use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, FleetArgs, Fixtures, GradcheckArgs, PaperArgs, Preset,
+};
 use crate::controls_file;
 use crate::error::{Error, InFile, Result};
 use crate::evaluator::{Evaluation, Evaluator, Precision};
@@ -17,13 +18,14 @@ use crate::gradcheck::{self, Rule};
 use crate::io::{self, Destination, Format};
 use crate::json_text;
 use crate::plan;
-use crate::preset::{self, PaperOptions};
+use crate::preset::{self, FleetOptions, PaperOptions};
 use crate::scenario;
 
 /// Runs the command of `cli`. `Ok` means exit code 0; see [`Error::exit_code`] otherwise.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Preset(Preset::Paper(args)) => preset_paper(args),
+        Command::Preset(Preset::Fleet(args)) => preset_fleet(args),
         Command::Encode(args) => encode(args),
         Command::Decode(args) => decode(args),
         Command::Eval(args) => eval(args),
@@ -74,11 +76,23 @@ fn preset_paper(args: &PaperArgs) -> Result<()> {
     let options = PaperOptions { prior: args.p0.into(), beta: args.beta, grid: args.grid, steps: args.steps };
     let source = "preset paper";
     let s = preset::paper(&options).in_file(source)?;
-    let bytes = scenario::encode_checked(&s, source)?;
-    let out = Destination::of(args.output.as_deref());
-    match args.output.as_deref().map(Format::of_path) {
+    write_preset(&s, source, args.output.as_deref())
+}
+
+/// `preset fleet`: builds, validates through the bytes, writes JSON or postcard.
+fn preset_fleet(args: &FleetArgs) -> Result<()> {
+    let source = "preset fleet";
+    let s = preset::fleet(&FleetOptions { grid: args.grid, steps: args.steps }).in_file(source)?;
+    write_preset(&s, source, args.output.as_deref())
+}
+
+/// Validates a preset through the bytes and writes it as postcard (`.dao`) or JSON.
+fn write_preset(s: &scenario::HostScenario, source: &str, output: Option<&Path>) -> Result<()> {
+    let bytes = scenario::encode_checked(s, source)?;
+    let out = Destination::of(output);
+    match output.map(Format::of_path) {
         Some(Format::Postcard) => out.write(&bytes),
-        _ => out.write(scenario::to_json(&s)?.as_bytes()),
+        _ => out.write(scenario::to_json(s)?.as_bytes()),
     }
 }
 

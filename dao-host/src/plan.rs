@@ -20,7 +20,7 @@
 use std::time::{Duration, Instant};
 
 use dao_core::Real;
-use dao_core::optimize::{ConvergenceReason, Progress, Settings, Status};
+use dao_core::optimize::{Progress, Settings, Status};
 use dao_core::plan::Search;
 use dao_core::scenario::OptimizerSpec;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -86,15 +86,12 @@ pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settin
     s
 }
 
-/// The plan file's name for a status.
+/// The plan file's name for a status: the core's name, except that a budget stop is the
+/// `--time-limit` the host implements it with.
 pub fn status_name(status: Status) -> &'static str {
     match status {
-        Status::Converged { reason: ConvergenceReason::Gradient } => "converged_gradient",
-        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged_relative_decrease",
-        Status::IterationLimit => "iteration_limit",
-        Status::EvaluationLimit => "evaluation_limit",
         Status::Budget => "time_limit",
-        Status::LineSearchFailed => "line_search_failed",
+        other => other.name(),
     }
 }
 

@@ -5,13 +5,18 @@
 //! number from [`dao_core::preset`] (the bumps, the camera's `eps`, the arc controls), so the
 //! scenario loads to the same problem and controls as `dao_core::preset::paper` and
 //! `dao_core::preset::arc_controls`.
+//!
+//! [`fleet`] shows what the format can say beyond the paper: a mixed fleet (two drones with
+//! cameras, a slow boat with a probe), measurement schedules, running and terminal penalties,
+//! a buoy network of fixed sensors, and process noise.
 
 use dao_core::controls::Controls;
 use dao_core::field::MAX_BUMPS;
 use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
+use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
-    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, GridSpec, HorizonSpec, OptimizerSpec, SensorSpec,
-    VehicleSpec, WIRE_VEHICLES,
+    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, HorizonSpec,
+    OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
 };
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
@@ -105,6 +110,131 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
         fixed_sensors: heapless::Vec::new(),
         optimizer: OptimizerSpec::default(),
     })
+}
+
+/// The choices of the fleet preset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FleetOptions {
+    /// Points per side `G >= 2` over `[0, 100]^2`.
+    pub grid: u32,
+    /// Steps `K = F = S >= 2`.
+    pub steps: u32,
+}
+
+impl Default for FleetOptions {
+    /// `G = 61`, `S = 150`.
+    fn default() -> Self {
+        Self { grid: 61, steps: 150 }
+    }
+}
+
+/// Where the drones start and must return to (length units).
+pub const FLEET_BASE: [f64; 2] = [5.0, 5.0];
+
+/// The buoys of the fleet preset: probes along the east edge.
+pub const FLEET_BUOYS: [[f64; 2]; 4] = [[95.0, 20.0], [95.0, 40.0], [95.0, 60.0], [95.0, 80.0]];
+
+/// The boat's cruising speed (length units per step).
+pub const FLEET_BOAT_SPEED: f64 = 0.3;
+
+/// A mixed fleet over `G x G` points of `[0, 100]^2`, `K = F = S`:
+///
+/// - field: `a = sqrt(1.01)`, `w = 0.002`, `t = 1`, `p0 = 0.2 +` the paper's bumps;
+/// - two drones (point mass, `dt = 1`, at rest at [`FLEET_BASE`]) with cameras `beta = 0.1`
+///   and `0.3` (`eps = 0.001`), `Qu = I`, a keep-in penalty for `[0, 100]^2` (weight 10) and a
+///   return-to-base terminal penalty (weight 1); initial controls: the paper's arcs at half
+///   strength out and the mirror image back;
+/// - a boat (unicycle, `dt = 1`, at `(50, 5)` heading north at [`FLEET_BOAT_SPEED`]) with a
+///   probe (`r0 = 0.05`, `sigma = 8`) measuring every 3 steps, `Qu = diag(10, 1)`, actuator
+///   limits `|acceleration| <= 0.05`, `|turn rate| <= 0.2`, a quadratic penalty (weight 100)
+///   on its speed about the cruising speed, a keep-in penalty, and zero initial controls;
+/// - four buoys ([`FLEET_BUOYS`], probes `r0 = 0.02`, `sigma = 6`) measuring every 5 steps.
+///
+/// Fails on `G < 2`, `S < 2` or `S` above the host's step capacity.
+pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
+    let g = options.grid;
+    if g < 2 {
+        return Err(Error::Invalid { at: Location::field("grid.nx"), rule: "a square grid needs >= 2 points per side" });
+    }
+    if options.steps < 2 {
+        return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "the fleet preset needs >= 2 steps" });
+    }
+    let steps = options.steps as usize;
+    let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
+    let out = steps.div_ceil(2);
+    arc_controls(out, &mut arc)?;
+    let spacing = PAPER_SIDE / f64::from(g - 1);
+    let side = [PAPER_SIDE, PAPER_SIDE];
+    let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: side, weight: 10.0 };
+    let mut vehicles = heapless::Vec::new();
+    for (v, beta) in [0.1, 0.3].into_iter().enumerate() {
+        // Out along the arc at half strength, then the same pushes reversed and negated: back.
+        let half: Vec<[f64; 2]> = arc.vehicle(v).iter().map(|u| [0.5 * u[0], 0.5 * u[1]]).collect();
+        let back = half.iter().rev().map(|u| [-u[0], -u[1]]);
+        let controls: Vec<f64> = half.iter().copied().chain(back).take(steps).flatten().collect();
+        let penalties = PenaltiesSpec {
+            running: vec_of("running penalties", &[keep_in.clone()])?,
+            terminal: vec_of("terminal penalties", &[TerminalSpec::ReturnTo { point: FLEET_BASE, weight: 1.0 }])?,
+        };
+        let drone = VehicleSpec {
+            dynamics: DynamicsSpec::PointMass { dt: 1.0 },
+            sensor: SensorSpec::Camera { beta, eps: PAPER_EPS },
+            initial: vec_of("vehicle state", &[FLEET_BASE[0], 0.0, FLEET_BASE[1], 0.0])?,
+            control_weight: vec_of("control weight", &[1.0, 0.0, 0.0, 1.0])?,
+            control_limits: None,
+            controls: FloatVec(controls),
+            schedule: ScheduleSpec::default(),
+            penalties,
+        };
+        vehicles.push(drone).map_err(|_| Error::Capacity { what: "vehicles", got: 3, max: WIRE_VEHICLES })?;
+    }
+    let speed = RunningSpec::Quadratic {
+        weights: vec_of("penalty weights", &[0.0, 0.0, 0.0, 100.0])?,
+        reference: vec_of("penalty reference", &[0.0, 0.0, 0.0, FLEET_BOAT_SPEED])?,
+    };
+    let boat = VehicleSpec {
+        dynamics: DynamicsSpec::Unicycle { dt: 1.0 },
+        sensor: SensorSpec::Probe { r0: 0.05, sigma: 8.0 },
+        initial: vec_of("vehicle state", &[50.0, 5.0, core::f64::consts::FRAC_PI_2, FLEET_BOAT_SPEED])?,
+        control_weight: vec_of("control weight", &[10.0, 0.0, 0.0, 1.0])?,
+        control_limits: Some(vec_of("control limits", &[0.05, 0.2])?),
+        controls: FloatVec(vec![0.0; 2 * steps]),
+        schedule: ScheduleSpec::Every { period: 3, offset: 0 },
+        penalties: PenaltiesSpec { running: vec_of("running penalties", &[speed, keep_in])?, terminal: heapless::Vec::new() },
+    };
+    vehicles.push(boat).map_err(|_| Error::Capacity { what: "vehicles", got: 3, max: WIRE_VEHICLES })?;
+    let buoys: Vec<FixedSensorSpec> = FLEET_BUOYS
+        .iter()
+        .map(|&position| FixedSensorSpec {
+            position,
+            sensor: SensorSpec::Probe { r0: 0.02, sigma: 6.0 },
+            schedule: ScheduleSpec::Every { period: 5, offset: 0 },
+        })
+        .collect();
+    Ok(HostScenario {
+        version: FORMAT_VERSION,
+        grid: GridSpec { nx: g, ny: g, origin: [0.0, 0.0], spacing: [spacing, spacing] },
+        field: FieldSpec {
+            a: CellSpec::Uniform(1.01f64.sqrt()),
+            w: CellSpec::Uniform(0.002),
+            p0: CellSpec::Bumps { base: 0.2, bumps: paper_bumps()? },
+            t: CellSpec::Uniform(1.0),
+            growth: None,
+        },
+        horizon: HorizonSpec { steps: options.steps, forecast: options.steps },
+        vehicles,
+        fixed_sensors: heapless::Vec::from_slice(&buoys).map_err(|_| Error::Capacity {
+            what: "fixed sensors",
+            got: buoys.len(),
+            max: MAX_FIXED,
+        })?,
+        optimizer: OptimizerSpec::default(),
+    })
+}
+
+/// A fixed-capacity list of `items`, or a capacity error naming `what`.
+fn vec_of<X: Clone, const N: usize>(what: &'static str, items: &[X]) -> Result<heapless::Vec<X, N>, Error> {
+    heapless::Vec::from_slice(items).map_err(|_| Error::Capacity { what, got: items.len(), max: N })
 }
 
 /// The paper's three bumps as wire specs.

@@ -40,6 +40,19 @@ pub enum Status {
 }
 
 impl Status {
+    /// A short snake_case name for reports and logs, for example `"converged_gradient"` or
+    /// `"iteration_limit"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Converged { reason: ConvergenceReason::Gradient } => "converged_gradient",
+            Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged_relative_decrease",
+            Status::IterationLimit => "iteration_limit",
+            Status::EvaluationLimit => "evaluation_limit",
+            Status::Budget => "budget",
+            Status::LineSearchFailed => "line_search_failed",
+        }
+    }
+
     /// Whether the run converged.
     pub fn is_converged(self) -> bool {
         matches!(self, Status::Converged { .. })

@@ -18,7 +18,7 @@
 #![forbid(unsafe_code)]
 
 use dao_core::controls::Controls;
-use dao_core::optimize::{Budget, ConvergenceReason, Observer, Settings, Status};
+use dao_core::optimize::{Budget, Observer, Settings, Status};
 use dao_core::plan::{Outcome, Planner};
 use dao_core::scenario::{self, Floats, Loaded, OptimizerSpec, Scenario};
 use dao_core::{Real, Result};
@@ -126,15 +126,11 @@ pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
     Ok(Summary { checksum: checksum(planner.best()), outcome })
 }
 
-/// The name `dao-host plan` gives a status.
+/// The name `dao-host plan` gives a status (a budget stop is its `--time-limit`).
 pub fn status_name(status: Status) -> &'static str {
     match status {
-        Status::Converged { reason: ConvergenceReason::Gradient } => "converged_gradient",
-        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged_relative_decrease",
-        Status::IterationLimit => "iteration_limit",
-        Status::EvaluationLimit => "evaluation_limit",
         Status::Budget => "time_limit",
-        Status::LineSearchFailed => "line_search_failed",
+        other => other.name(),
     }
 }
 
