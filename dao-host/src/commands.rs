@@ -8,7 +8,8 @@ use std::path::Path;
 use dao_core::Real;
 
 use crate::capacity::HostControls;
-use crate::cli::{Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, FleetArgs, Fixtures, GradcheckArgs, PaperArgs, Preset,
+use crate::cli::{
+    Cli, Command, DecodeArgs, EncodeArgs, EvalArgs, Fixtures, FleetArgs, GradcheckArgs, PaperArgs, Preset,
 };
 use crate::controls_file;
 use crate::error::{Error, InFile, Result};

@@ -700,6 +700,8 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         optimised: &run.waypoints,
         ring_every: RING_EVERY,
         forecast_note: format!("{:.0}% of cells below p0, CV {:.2}", 100.0 * m.coverage.below_initial, m.coverage.cv),
+        fixed: &[],
+        names: &[],
     };
     files.extend(plot::case_figure(&out.join(&name), &figure)?);
     let convergence = plot::ConvergenceFigure {

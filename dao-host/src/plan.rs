@@ -16,25 +16,32 @@
 //!
 //! Its `controls` member has the controls-file shape, so `dao-host eval SCENARIO --controls
 //! PLAN.json` evaluates the plan again.
+//!
+//! With `--picture OUT.png`, [`picture`] also draws the plan as the `paper` command draws a
+//! case ([`crate::plot::case_figure`]): the initial and optimised waypoints over `p0`, fixed
+//! sensors as triangles, and the forecast variance of the plan; into `OUT.png` and `OUT.svg`.
 
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use dao_core::Real;
 use dao_core::optimize::{Progress, Settings, Status};
 use dao_core::plan::Search;
-use dao_core::scenario::OptimizerSpec;
+use dao_core::scenario::{DynamicsSpec, OptimizerSpec, ScheduleSpec, SensorSpec};
+use dao_core::sweep::Maps;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::capacity::{CELLS, HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::cli::PlanArgs;
 use crate::controls_file::{ControlShape, ControlTable};
-use crate::error::{InFile, Result};
+use crate::error::{Error, InFile, Result};
 use crate::evaluator::{Precision, waypoints};
 use crate::io::{self, Destination};
 use crate::json_text;
 use crate::parallel::ParallelEvaluator;
-use crate::scenario;
+use crate::plot;
+use crate::scenario::{self, HostScenario};
 
 /// The planner's search with the host capacities.
 pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
@@ -74,6 +81,12 @@ pub struct Run {
     pub initial_cost: f64,
     /// The arithmetic used.
     pub precision: Precision,
+    /// Every vehicle's waypoints `(x, y)` at steps `0..=K` under the initial controls.
+    pub initial_waypoints: Vec<Vec<[f64; 2]>>,
+    /// The prior variance `p0` per cell (`j = iy * nx + ix`).
+    pub p0: Vec<f64>,
+    /// The forecast variance `pF` per cell under the plan.
+    pub forecast: Vec<f64>,
 }
 
 /// The planner settings a scenario's optimiser section asks for (`max_iterations` replaced by
@@ -145,7 +158,80 @@ pub fn plan<T: Real>(
         history: report.history.iter().map(|v| v.as_f64()).collect(),
     };
     let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
-    Ok(Run { plan, initial_cost: outcome.initial.total.as_f64(), precision })
+    let problem = &loaded.problem;
+    let (grid, field) = (problem.grid(), problem.field());
+    let p0 = (0..grid.cells()).map(|j| field.p0.at(j, grid.position(j)).as_f64()).collect();
+    let mut forecast = vec![T::ZERO; grid.cells()];
+    engine
+        .evaluate(problem, search.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })
+        .in_file(source)?;
+    engine.evaluate(problem, &initial, None, Maps::default()).in_file(source)?;
+    let initial_waypoints = waypoints(problem, engine.workspace());
+    let forecast = forecast.iter().map(|v| v.as_f64()).collect();
+    Ok(Run { plan, initial_cost: outcome.initial.total.as_f64(), precision, initial_waypoints, p0, forecast })
+}
+
+/// Draws the plan `run` of `scenario` (named `source` in the title) into `OUT.png` and
+/// `OUT.svg`, where `OUT` is `path` without a `.png` or `.svg` extension; returns the paths.
+/// Fails unless the grid is square with origin `(0, 0)`.
+pub fn picture(path: &Path, scenario: &HostScenario, run: &Run, source: &str) -> Result<Vec<PathBuf>> {
+    let g = &scenario.grid;
+    if g.nx != g.ny || g.spacing[0] != g.spacing[1] || g.origin != [0.0, 0.0] {
+        return Err(Error::input(source, "--picture needs a square grid (nx = ny, equal spacing) with origin (0, 0)"));
+    }
+    let side = g.spacing[0] * f64::from(g.nx.max(2) - 1);
+    let stem = match path.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => path.with_extension(""),
+        _ => path.to_path_buf(),
+    };
+    let names: Vec<String> = scenario.vehicles.iter().enumerate().map(|(i, v)| vehicle_name(i, v)).collect();
+    let fixed: Vec<[f64; 2]> = scenario.fixed_sensors.iter().map(|f| f.position).collect();
+    let p = &run.plan;
+    let name = Path::new(source).file_name().map_or_else(|| source.into(), |n| n.to_string_lossy().into_owned());
+    let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
+    let figure = plot::CaseFigure {
+        title: format!(
+            "{name} · {} vehicles, {} fixed sensors · {}x{} grid, K = {}, F = {} · J: {:.5e} → {:.5e} ({change:+.1}%)",
+            scenario.vehicles.len(),
+            fixed.len(),
+            g.nx,
+            g.ny,
+            scenario.horizon.steps,
+            scenario.horizon.forecast,
+            run.initial_cost,
+            p.cost,
+        ),
+        grid: g.nx as usize,
+        side,
+        p0: &run.p0,
+        forecast: &run.forecast,
+        initial: &run.initial_waypoints,
+        optimised: &p.waypoints,
+        forecast_note: format!("{}, {} after {} iterations", run.precision.name(), p.status, p.iterations),
+        ring_every: (scenario.horizon.steps as usize / 6).max(1),
+        fixed: &fixed,
+        names: &names,
+    };
+    plot::case_figure(&stem, &figure)
+}
+
+/// The legend name of vehicle `i`: number, dynamics, sensor and schedule.
+fn vehicle_name<A>(i: usize, v: &dao_core::scenario::VehicleSpec<A>) -> String {
+    let dynamics = match v.dynamics {
+        DynamicsSpec::PointMass { .. } => "point mass",
+        DynamicsSpec::Linear { .. } => "linear",
+        DynamicsSpec::Unicycle { .. } => "unicycle",
+    };
+    let sensor = match v.sensor {
+        SensorSpec::Camera { beta, .. } => format!("camera β {beta}"),
+        SensorSpec::Probe { sigma, .. } => format!("probe σ {sigma}"),
+    };
+    let schedule = match &v.schedule {
+        ScheduleSpec::Every { period: 1, .. } => String::new(),
+        ScheduleSpec::Every { period, .. } => format!(", every {period} steps"),
+        ScheduleSpec::Steps(list) => format!(", {} steps", list.len()),
+    };
+    format!("{}: {dynamics}, {sensor}{schedule}", i + 1)
 }
 
 /// The short summary `plan` prints.
@@ -177,7 +263,13 @@ pub fn command(args: &PlanArgs) -> Result<()> {
     let text = json_text::to_text(&run.plan)?;
     let out = Destination::of(args.output.as_deref());
     out.write(text.as_bytes())?;
-    let summary = summary(&run, &source);
+    let mut summary = summary(&run, &source);
+    if let Some(path) = &args.picture {
+        let s = scenario::from_postcard(&bytes).in_file(&source)?;
+        let files = picture(path, &s, &run, &source)?;
+        let shown: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        summary.push_str(&format!("picture: {}\n", shown.join(", ")));
+    }
     if args.output.is_some() {
         io::write_stdout(summary.as_bytes())
     } else {

@@ -6,7 +6,8 @@
 //!   small open dots) and optimised (solid, one dot per step, so the spacing shows the speed)
 //!   waypoints of each vehicle, the start and the ends marked; on the right the forecast
 //!   variance `pF` of the optimised plan (viridis) with the optimised paths traced thinly. Both
-//!   maps have colour bars, both plots axes in length units.
+//!   maps have colour bars, both plots axes in length units. Fixed sensors, if any, are
+//!   triangles on both maps; vehicles given names get a compact legend (one entry each).
 //! - [`convergence_figure`]: `J` per iteration, its gap to the final value on a log scale, and
 //!   optionally the mirror mismatch of the two paths per iteration.
 //!
@@ -29,11 +30,16 @@ static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 /// The font family every text of the figures uses.
 const FAMILY: &str = "sans-serif";
 
-/// Colours of vehicle 1 and 2 (optimised paths).
-const VEHICLE: [RGBColor; 2] = [RGBColor(214, 39, 40), RGBColor(31, 119, 180)];
+/// Colours of vehicles 1, 2, 3, ... (optimised paths), repeating.
+const VEHICLE: [RGBColor; 4] =
+    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
 /// Lighter tints of the vehicle colours, for the initial paths.
-const VEHICLE_INITIAL: [RGBColor; 2] = [RGBColor(240, 140, 140), RGBColor(130, 180, 225)];
+const VEHICLE_INITIAL: [RGBColor; 4] =
+    [RGBColor(240, 140, 140), RGBColor(130, 180, 225), RGBColor(140, 210, 140), RGBColor(200, 175, 225)];
+
+/// Colour of the fixed sensors' triangles.
+const FIXED: RGBColor = RGBColor(255, 127, 14);
 
 /// Anchors of the viridis colour map (matplotlib's), from 0 to 1.
 const VIRIDIS: [(u8, u8, u8); 9] = [
@@ -87,7 +93,10 @@ trait Figure {
 }
 
 /// The result of drawing on backend `DB`.
-type Drawn<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type Drawn<DB> = DrawResult<(), DB>;
+
+/// A value or the drawing error of backend `DB`.
+type DrawResult<X, DB> = std::result::Result<X, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Draws `figure` into `STEM.png` and `STEM.svg`; returns both paths. Each file is written
 /// under a temporary name and renamed when complete.
@@ -133,6 +142,11 @@ pub struct CaseFigure<'a> {
     pub forecast_note: String,
     /// Every this many steps a waypoint is ringed, so that time along the paths can be read.
     pub ring_every: usize,
+    /// Positions of the fixed sensors, drawn as triangles (none for the paper).
+    pub fixed: &'a [[f64; 2]],
+    /// A legend name per vehicle; empty for the paper's legend (`vehicle N optimised` and
+    /// `vehicle N initial (arc)` for two vehicles).
+    pub names: &'a [String],
 }
 
 /// Draws a case into `STEM.png` and `STEM.svg`; returns the paths written.
@@ -173,20 +187,21 @@ impl Figure for CaseFigure<'_> {
         heat(&mut chart, self.p0, self.grid, self.side, p0_range, greys)?;
         let every = self.ring_every.max(1);
         for (v, path) in self.initial.iter().enumerate() {
-            let color = VEHICLE_INITIAL[v % 2];
+            let color = VEHICLE_INITIAL[v % VEHICLE_INITIAL.len()];
             let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
             chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, color.stroke_width(2)))?;
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 1, color.filled())))?;
             chart.draw_series(pts.iter().step_by(every).map(|&p| Circle::new(p, 4, color.stroke_width(1))))?;
         }
         for (v, path) in self.optimised.iter().enumerate() {
-            let color = VEHICLE[v % 2];
+            let color = VEHICLE[v % VEHICLE.len()];
             let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
             chart.draw_series(LineSeries::new(pts.iter().copied(), color.mix(0.35).stroke_width(1)))?;
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 2, color.filled())))?;
             chart.draw_series(pts.iter().step_by(every).map(|&p| Circle::new(p, 6, BLACK.stroke_width(1))))?;
         }
         self.markers(&mut chart)?;
+        self.fixed_sensors(&mut chart, BLACK)?;
         color_bar(&bar_l, p0_range, greys, "p0 (field units²)")?;
 
         let pf_max = self.forecast.iter().copied().fold(0.0, f64::max);
@@ -199,6 +214,7 @@ impl Figure for CaseFigure<'_> {
             let pts = path.iter().map(|p| (p[0], p[1]));
             chart.draw_series(LineSeries::new(pts, WHITE.mix(0.8).stroke_width(1)))?;
         }
+        self.fixed_sensors(&mut chart, WHITE)?;
         color_bar(&bar_r, pf_range, viridis, "pF (field units²)")?;
         Ok(())
     }
@@ -242,11 +258,21 @@ impl CaseFigure<'_> {
         Ok(chart)
     }
 
-    /// The start (shared by both vehicles) and each vehicle's end.
+    /// The fixed sensors as triangles outlined in `outline`.
+    fn fixed_sensors<DB: DrawingBackend>(&self, chart: &mut MapChart<'_, DB>, outline: RGBColor) -> Drawn<DB> {
+        for f in self.fixed {
+            let p = (f[0], f[1]);
+            chart.draw_series(std::iter::once(TriangleMarker::new(p, 12, outline.filled())))?;
+            chart.draw_series(std::iter::once(TriangleMarker::new(p, 8, FIXED.filled())))?;
+        }
+        Ok(())
+    }
+
+    /// Each distinct start and each vehicle's end.
     fn markers<DB: DrawingBackend>(&self, chart: &mut MapChart<'_, DB>) -> Drawn<DB> {
         for (v, path) in self.optimised.iter().enumerate() {
             if let Some(end) = path.last() {
-                let c = VEHICLE[v % 2];
+                let c = VEHICLE[v % VEHICLE.len()];
                 let p = (end[0], end[1]);
                 chart.draw_series(std::iter::once(
                     EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], c.filled()),
@@ -256,7 +282,12 @@ impl CaseFigure<'_> {
                 ))?;
             }
         }
-        if let Some(start) = self.optimised.first().and_then(|p| p.first()) {
+        let mut starts: Vec<[f64; 2]> = Vec::new();
+        for start in self.optimised.iter().filter_map(|p| p.first()) {
+            if starts.contains(start) {
+                continue;
+            }
+            starts.push(*start);
             let p = (start[0], start[1]);
             chart.draw_series(std::iter::once(Circle::new(p, 9, WHITE.filled())))?;
             chart.draw_series(std::iter::once(Circle::new(p, 9, BLACK.stroke_width(2))))?;
@@ -264,12 +295,43 @@ impl CaseFigure<'_> {
         Ok(())
     }
 
+    /// The compact legend of named vehicles: one entry per vehicle, one for the initial paths
+    /// and one for the fixed sensors; returns where the next entry goes.
+    fn named_legend<DB: DrawingBackend>(&self, header: &DrawingArea<DB, Shift>, y: i32) -> DrawResult<i32, DB> {
+        let font = (FAMILY, 18).into_font().color(&BLACK);
+        let width = |text: &str| header.estimate_text_size(text, &font).map(|(w, _)| w as i32);
+        let mut x = 30;
+        for (v, name) in self.names.iter().enumerate() {
+            let c = VEHICLE[v % VEHICLE.len()];
+            header.draw(&PathElement::new(vec![(x, y), (x + 36, y)], c.stroke_width(1)))?;
+            for dx in [4, 18, 32] {
+                header.draw(&Circle::new((x + dx, y), 3, c.filled()))?;
+            }
+            header.draw(&Text::new(name.clone(), (x + 44, y - 10), font.clone()))?;
+            x += 44 + width(name)? + 24;
+        }
+        let grey = RGBColor(150, 150, 150);
+        header.draw(&PathElement::new(vec![(x, y), (x + 12, y)], grey.stroke_width(2)))?;
+        header.draw(&PathElement::new(vec![(x + 18, y), (x + 30, y)], grey.stroke_width(2)))?;
+        let text = "initial (dashed)";
+        header.draw(&Text::new(text, (x + 40, y - 10), font.clone()))?;
+        x += 40 + width(text)? + 28;
+        if !self.fixed.is_empty() {
+            header.draw(&TriangleMarker::new((x + 8, y), 12, BLACK.filled()))?;
+            header.draw(&TriangleMarker::new((x + 8, y), 8, FIXED.filled()))?;
+            let text = "fixed sensor";
+            header.draw(&Text::new(text, (x + 24, y - 10), font.clone()))?;
+            x += 24 + width(text)? + 28;
+        }
+        Ok(x)
+    }
+
     /// The legend line under the title.
     fn legend<DB: DrawingBackend>(&self, header: &DrawingArea<DB, Shift>) -> Drawn<DB> {
         let y = 66;
         let font = (FAMILY, 18).into_font().color(&BLACK);
-        let mut x = 30;
-        for v in 0..self.optimised.len().min(2) {
+        let mut x = if self.names.is_empty() { 30 } else { self.named_legend(header, y)? };
+        for v in 0..if self.names.is_empty() { self.optimised.len().min(2) } else { 0 } {
             let c = VEHICLE[v];
             header.draw(&PathElement::new(vec![(x, y), (x + 36, y)], c.stroke_width(1)))?;
             for dx in [4, 18, 32] {
@@ -545,6 +607,8 @@ mod tests {
             optimised: &path,
             forecast_note: "note".into(),
             ring_every: 2,
+            fixed: &[],
+            names: &[],
         };
         let files = case_figure(&dir.path().join("case-beta0.1"), &fig).unwrap();
         assert_eq!(files, [dir.path().join("case-beta0.1.png"), dir.path().join("case-beta0.1.svg")]);
@@ -553,6 +617,9 @@ mod tests {
         }
         let png = std::fs::read(&files[0]).unwrap();
         assert_eq!(&png[1..4], b"PNG");
+        let names = ["drone".to_string(), "boat".to_string()];
+        let named = CaseFigure { fixed: &[[95.0, 50.0]], names: &names, ..fig.clone() };
+        assert_eq!(case_figure(&dir.path().join("named"), &named).unwrap().len(), 2);
         let conv = ConvergenceFigure {
             title: "c".into(),
             history: &[3.0, 2.0, 1.5, 1.5],
@@ -561,6 +628,6 @@ mod tests {
         };
         assert_eq!(convergence_figure(&dir.path().join("conv"), &conv).unwrap().len(), 2);
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(names.len(), 4, "no partial file is left: {names:?}");
+        assert_eq!(names.len(), 6, "no partial file is left: {names:?}");
     }
 }

@@ -15,8 +15,8 @@ use dao_core::field::MAX_BUMPS;
 use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
-    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, HorizonSpec,
-    OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
+    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, HorizonSpec, OptimizerSpec,
+    PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
 };
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
@@ -142,19 +142,23 @@ pub const FLEET_BOAT_SPEED: f64 = 0.3;
 /// - field: `a = sqrt(1.01)`, `w = 0.002`, `t = 1`, `p0 = 0.2 +` the paper's bumps;
 /// - two drones (point mass, `dt = 1`, at rest at [`FLEET_BASE`]) with cameras `beta = 0.1`
 ///   and `0.3` (`eps = 0.001`), `Qu = I`, a keep-in penalty for `[0, 100]^2` (weight 10) and a
-///   return-to-base terminal penalty (weight 1); initial controls: the paper's arcs at half
-///   strength out and the mirror image back;
+///   return-to-base terminal penalty (weight 1); initial controls: the paper's arcs over the
+///   first half of the steps out and the same pushes reversed and negated back;
 /// - a boat (unicycle, `dt = 1`, at `(50, 5)` heading north at [`FLEET_BOAT_SPEED`]) with a
 ///   probe (`r0 = 0.05`, `sigma = 8`) measuring every 3 steps, `Qu = diag(10, 1)`, actuator
 ///   limits `|acceleration| <= 0.05`, `|turn rate| <= 0.2`, a quadratic penalty (weight 100)
 ///   on its speed about the cruising speed, a keep-in penalty, and zero initial controls;
-/// - four buoys ([`FLEET_BUOYS`], probes `r0 = 0.02`, `sigma = 6`) measuring every 5 steps.
+/// - four buoys ([`FLEET_BUOYS`], probes `r0 = 0.02`, `sigma = 6`) measuring every 5 steps;
+/// - the default optimiser settings with at most 1000 iterations and 2000 evaluations.
 ///
 /// Fails on `G < 2`, `S < 2` or `S` above the host's step capacity.
 pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
     if g < 2 {
-        return Err(Error::Invalid { at: Location::field("grid.nx"), rule: "a square grid needs >= 2 points per side" });
+        return Err(Error::Invalid {
+            at: Location::field("grid.nx"),
+            rule: "a square grid needs >= 2 points per side",
+        });
     }
     if options.steps < 2 {
         return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "the fleet preset needs >= 2 steps" });
@@ -168,12 +172,12 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: side, weight: 10.0 };
     let mut vehicles = heapless::Vec::new();
     for (v, beta) in [0.1, 0.3].into_iter().enumerate() {
-        // Out along the arc at half strength, then the same pushes reversed and negated: back.
-        let half: Vec<[f64; 2]> = arc.vehicle(v).iter().map(|u| [0.5 * u[0], 0.5 * u[1]]).collect();
+        // Out along the arc, then the same pushes reversed and negated: back.
+        let half: Vec<[f64; 2]> = arc.vehicle(v).iter().map(|u| [u[0], u[1]]).collect();
         let back = half.iter().rev().map(|u| [-u[0], -u[1]]);
         let controls: Vec<f64> = half.iter().copied().chain(back).take(steps).flatten().collect();
         let penalties = PenaltiesSpec {
-            running: vec_of("running penalties", &[keep_in.clone()])?,
+            running: vec_of("running penalties", std::slice::from_ref(&keep_in))?,
             terminal: vec_of("terminal penalties", &[TerminalSpec::ReturnTo { point: FLEET_BASE, weight: 1.0 }])?,
         };
         let drone = VehicleSpec {
@@ -200,7 +204,10 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
         control_limits: Some(vec_of("control limits", &[0.05, 0.2])?),
         controls: FloatVec(vec![0.0; 2 * steps]),
         schedule: ScheduleSpec::Every { period: 3, offset: 0 },
-        penalties: PenaltiesSpec { running: vec_of("running penalties", &[speed, keep_in])?, terminal: heapless::Vec::new() },
+        penalties: PenaltiesSpec {
+            running: vec_of("running penalties", &[speed, keep_in])?,
+            terminal: heapless::Vec::new(),
+        },
     };
     vehicles.push(boat).map_err(|_| Error::Capacity { what: "vehicles", got: 3, max: WIRE_VEHICLES })?;
     let buoys: Vec<FixedSensorSpec> = FLEET_BUOYS
@@ -228,7 +235,7 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
             got: buoys.len(),
             max: MAX_FIXED,
         })?,
-        optimizer: OptimizerSpec::default(),
+        optimizer: OptimizerSpec { max_iterations: 1000, max_evaluations: 2000, ..OptimizerSpec::default() },
     })
 }
 
