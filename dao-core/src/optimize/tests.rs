@@ -1,8 +1,6 @@
 //! Tests of the optimisers on small array vectors: quadratics, Rosenbrock, bounds, budgets,
 //! limits, determinism and memory.
 
-extern crate std;
-
 use super::*;
 use crate::error::{Error, Location};
 
@@ -165,7 +163,6 @@ fn quadratic_is_solved_by_every_method() {
         let mut s = tight(method);
         s.stopping.gradient_abs = 1e-8;
         let r: Report<f64, 64> = run(&mut opt, &mut p, &V10::filled(10, 0.0), None, &s);
-        std::eprintln!("quadratic {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert_eq!(r.status, Status::Converged { reason: ConvergenceReason::Gradient }, "{method:?}");
         assert!(dist(opt.best().s(), &c) < 1e-7, "{method:?}: {:?}", opt.best().s());
         assert_eq!(r.evaluations, p.evaluations);
@@ -185,7 +182,6 @@ fn lbfgs_solves_rosenbrock_in_2_and_10_dimensions() {
     for n in [2, 10] {
         let mut p = probe(rosenbrock::<f64>);
         let r: Report<f64, 256> = run(&mut opt, &mut p, &standard_start(n), None, &tight(Method::Lbfgs));
-        std::eprintln!("rosenbrock {n}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert!(r.status.is_converged(), "{:?}", r.status);
         assert!(dist(opt.best().s(), &[1.0; 10][..n]) < 1e-6, "{:?}", opt.best().s());
         assert!(r.iterations < 100);
@@ -204,7 +200,6 @@ fn other_methods_also_reach_the_rosenbrock_minimum() {
         let mut s = tight(method);
         s.stopping.gradient_abs = 1e-8;
         let r: Report<f64, 4> = run(&mut opt, &mut p, &standard_start(2), None, &s);
-        std::eprintln!("rosenbrock 2 {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert!(r.status.is_converged(), "{method:?}: {:?}", r.status);
         assert!(dist(opt.best().s(), &[1.0, 1.0]) < 1e-5);
     }
@@ -217,7 +212,6 @@ fn f32_solves_rosenbrock_2d() {
     let x0 = standard_start::<f32, 2>(2);
     let r: Report<f32, 8> = opt.minimize(&mut p, &x0, None, &Settings::default(), &mut Unlimited, &mut Silent).unwrap();
     let x = opt.best().s();
-    std::eprintln!("rosenbrock f32: {:?} after {} iterations, {:?}, x = {x:?}", r.value, r.iterations, r.status);
     assert!(r.status.is_converged() || r.status == Status::LineSearchFailed, "{:?}", r.status);
     assert!((x[0] - 1.0).abs() < 1e-3 && (x[1] - 1.0).abs() < 2e-3, "{x:?}");
     assert!(r.value < 1e-4);
@@ -255,7 +249,6 @@ fn bounds_are_respected_and_the_solution_meets_kkt() {
         let mut s = tight(method);
         s.stopping.gradient_abs = 1e-6;
         let r: Report<f64, 4> = run(&mut opt, &mut p, &x0, Some((&lo, &hi)), &s);
-        std::eprintln!("bounded quadratic {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert_eq!(r.status, Status::Converged { reason: ConvergenceReason::Gradient }, "{method:?}");
         // KKT at the last iterate, where the projected gradient was measured; the best point
         // can be a trial point of the last line search with a value lower by rounding.
@@ -280,7 +273,6 @@ fn bounded_rosenbrock_ends_on_the_bound() {
         let mut s = tight(method);
         s.stopping.gradient_abs = 1e-9;
         let r: Report<f64, 4> = run(&mut opt, &mut p, &standard_start(2), Some((&lo, &hi)), &s);
-        std::eprintln!("bounded rosenbrock {method:?}: {} iterations, {} evaluations", r.iterations, r.evaluations);
         assert!(r.status.is_converged(), "{method:?}: {:?}", r.status);
         let x = opt.best().s();
         assert_eq!(x[0], 0.5);
@@ -434,7 +426,6 @@ fn non_finite_trials_shrink_the_step() {
             let r: Report<f64, 8> = opt.minimize(&mut p, &x0, bounds, &s, &mut Unlimited, &mut Silent).unwrap();
             assert!(r.status.is_converged(), "{method:?}: {:?}", r.status);
             assert!((opt.best().v[0] - 0.9).abs() < 1e-6, "{method:?}: {:?}", opt.best().v);
-            std::eprintln!("non-finite {method:?} bounded {}: {} NaN trials", bounds.is_some(), nans.get());
             assert!(nans.get() > 0, "{method:?}: no NaN trial was made");
         }
     }
