@@ -30,9 +30,9 @@ use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use crate::capacity::{CELLS, LANES};
+use crate::engine::capacity::{CELLS, LANES};
+use crate::engine::parallel::Parallel;
 use crate::error::{Error, Result};
-use crate::parallel::Parallel;
 
 /// Vehicles of the paper example.
 const NV: usize = 2;
@@ -177,7 +177,7 @@ pub struct PlanBench {
 impl BenchSummary {
     /// The summary as JSON text.
     pub fn to_json(&self) -> Result<String> {
-        crate::json_text::to_text(self)
+        crate::format::json_text::to_text(self)
     }
 }
 
@@ -202,7 +202,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
 /// Runs `dao-host bench` and prints the JSON summary on stdout.
 pub fn command(options: &BenchOptions) -> Result<()> {
     let summary = run(options)?;
-    crate::io::write_stdout(summary.to_json()?.as_bytes())
+    crate::format::io::write_stdout(summary.to_json()?.as_bytes())
 }
 
 /// The median of `runs` timings of `work` (after one untimed warm-up), in seconds.

@@ -1,22 +1,25 @@
 //! dao-host as a library: the pieces the `dao-host` binary and the integration tests share.
+//!
+//! The rooms, in the order a command passes through them:
+//!
+//! - [`cli`]: the command line (clap), one file per command: its arguments and what it does.
+//! - [`format`]: the files: scenarios (JSON and postcard), controls, plans, JSON layout, atomic
+//!   writes.
+//! - [`preset`]: ready-made scenarios (the paper's example, a mixed fleet).
+//! - [`engine`]: capacities, a loaded scenario and its evaluation, threaded bands, planning.
+//! - [`checks`]: the bridge to the dense float64 reference (the `dao-reference` crate), the
+//!   golden fixtures, finite-difference gradient checks.
+//! - [`paper`]: the paper's section V runs, measured against its claims, and their report.
+//! - [`plot`]: the pictures (PNG and SVG).
+//! - [`bench`]: timings and memory.
+//! - [`error`]: the host's error, its one-line message and its exit code.
 
 pub mod bench;
-pub mod capacity;
+pub mod checks;
 pub mod cli;
-pub mod commands;
-pub mod controls_file;
+pub mod engine;
 pub mod error;
-pub mod evaluator;
-pub mod fixtures;
-pub mod float_vec;
-pub mod gradcheck;
-pub mod io;
-pub mod json_text;
+pub mod format;
 pub mod paper;
-pub mod parallel;
-pub mod plan;
 pub mod plot;
 pub mod preset;
-pub mod reference;
-pub mod scenario;
-pub mod stack;

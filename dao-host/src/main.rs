@@ -1,7 +1,7 @@
 //! `dao-host`: the command line around dao-core (see `dao_host::cli` for the commands and
 //! `dao_host::error` for the exit codes).
 //!
-//! The command runs on a thread with a large stack ([`dao_host::stack`]). Every failure is one
+//! The command runs on a thread with a large stack ([`dao_host::engine::stack`]). Every failure is one
 //! line on stderr, `dao-host: <file>: <what is wrong>`, and an exit code: 0 success, 1 a check
 //! failed, 2 bad input or usage (clap's own usage errors included).
 
@@ -10,8 +10,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use dao_host::cli::Cli;
+use dao_host::engine::stack::{self, Failure};
 use dao_host::error::{EXIT_INTERNAL, Error};
-use dao_host::stack::{self, Failure};
 
 fn main() -> ExitCode {
     // A panic would be a bug; keep even that to one line, without a backtrace.
@@ -25,7 +25,7 @@ fn main() -> ExitCode {
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
-    match stack::on_large_stack(|| dao_host::commands::run(&cli)) {
+    match stack::on_large_stack(|| dao_host::cli::run(&cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
             let _ = writeln!(std::io::stderr(), "dao-host: {e}");

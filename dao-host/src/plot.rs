@@ -117,7 +117,7 @@ fn render(stem: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>> {
         let root = SVGBackend::with_string(&mut text, figure.size()).into_drawing_area();
         figure.draw(&root).and_then(|()| root.present()).map_err(|e| Error::input(svg.display(), e))?;
     }
-    crate::io::write_atomic(&svg, text.as_bytes())?;
+    crate::format::io::write_atomic(&svg, text.as_bytes())?;
     Ok(vec![png, svg])
 }
 

@@ -21,9 +21,9 @@ use dao_core::scenario::{
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
-use crate::capacity::STEPS;
-use crate::float_vec::FloatVec;
-use crate::scenario::HostScenario;
+use crate::engine::capacity::STEPS;
+use crate::format::float_vec::FloatVec;
+use crate::format::scenario::HostScenario;
 
 /// Side of the paper's square domain `[0, 100]^2` (length units).
 pub const PAPER_SIDE: f64 = 100.0;
@@ -264,9 +264,10 @@ mod tests {
 
     #[test]
     fn arc_controls_have_the_documented_magnitude_and_mirror() {
-        let s = crate::stack::on_large_stack(|| paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }))
-            .unwrap()
-            .unwrap();
+        let s =
+            crate::engine::stack::on_large_stack(|| paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }))
+                .unwrap()
+                .unwrap();
         let (u1, u2) = (&s.vehicles[0].controls.0, &s.vehicles[1].controls.0);
         assert_eq!(u1.len(), 8);
         for k in 0..4 {

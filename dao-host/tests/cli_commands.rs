@@ -7,9 +7,9 @@ use std::fs;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use dao_host::capacity::HostControls;
-use dao_host::evaluator::Evaluator;
-use dao_host::stack::on_large_stack;
+use dao_host::engine::capacity::HostControls;
+use dao_host::engine::session::Session;
+use dao_host::engine::stack::on_large_stack;
 
 fn dao_host(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dao-host")).args(args).current_dir(dir).output().expect("run dao-host")
@@ -64,11 +64,11 @@ fn eval_json_matches_the_library() {
         let bytes = bytes.clone();
         let lib = on_large_stack(move || {
             if precision == "f64" {
-                let mut ev = Evaluator::<f64>::load(&bytes).unwrap();
+                let mut ev = Session::<f64>::load(&bytes).unwrap();
                 let u = Box::new(ev.initial().clone());
                 ev.evaluation(&u).unwrap()
             } else {
-                let mut ev = Evaluator::<f32>::load(&bytes).unwrap();
+                let mut ev = Session::<f32>::load(&bytes).unwrap();
                 let u = Box::new(ev.initial().clone());
                 ev.evaluation(&u).unwrap()
             }
@@ -145,11 +145,11 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     let bytes = fs::read(d.join("s.json")).unwrap();
     let table: Vec<Vec<Vec<f64>>> = serde_json::from_value(plan["controls"].clone()).unwrap();
     let expected = on_large_stack(move || {
-        let bytes = dao_host::scenario::to_postcard(
-            &dao_host::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
+        let bytes = dao_host::format::scenario::to_postcard(
+            &dao_host::format::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
         )
         .unwrap();
-        let mut ev = Evaluator::<f64>::load(&bytes).unwrap();
+        let mut ev = Session::<f64>::load(&bytes).unwrap();
         let u: Box<HostControls<f64>> = ev.controls_of(&table).unwrap();
         ev.waypoints(&u).unwrap()
     })

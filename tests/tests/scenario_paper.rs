@@ -9,11 +9,11 @@ use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_host::capacity::{HostControls, LANES};
-use dao_host::evaluator::Evaluator;
+use dao_host::engine::capacity::{HostControls, LANES};
+use dao_host::engine::session::Session;
+use dao_host::engine::stack::on_large_stack;
+use dao_host::format::scenario;
 use dao_host::preset::{self, PaperOptions};
-use dao_host::scenario;
-use dao_host::stack::on_large_stack;
 
 /// `(J, trace, effort, gradient[vehicle][step])` of the core preset.
 fn core_paper<T: Real, const NC: usize, const NK: usize>(
@@ -36,7 +36,7 @@ fn host_paper<T: Real>(prior: Prior, beta: f64, g: u32, steps: u32) -> (T, T, T,
     let s = preset::paper(&PaperOptions { prior, beta, grid: g, steps }).unwrap();
     let text = scenario::to_json(&s).unwrap();
     let bytes = scenario::to_postcard(&scenario::from_json(&text).unwrap()).unwrap();
-    let mut ev = Evaluator::<T>::load(&bytes).unwrap();
+    let mut ev = Session::<T>::load(&bytes).unwrap();
     let u = Box::new(ev.initial().clone());
     let mut grad = Box::new(HostControls::<T>::empty());
     let c = ev.gradient(&u, &mut grad).unwrap();

@@ -3,10 +3,10 @@
 //! unknown members, positions in errors).
 
 use dao_core::scenario::{self as wire, CellSpec, FORMAT_VERSION};
-use dao_host::float_vec::FloatVec;
+use dao_host::engine::stack::on_large_stack;
+use dao_host::format::float_vec::FloatVec;
+use dao_host::format::scenario::{self, HostScenario};
 use dao_host::preset::{self, PaperOptions};
-use dao_host::scenario::{self, HostScenario};
-use dao_host::stack::on_large_stack;
 
 fn small(grid: u32, steps: u32) -> HostScenario {
     preset::paper(&PaperOptions { grid, steps, ..Default::default() }).unwrap()

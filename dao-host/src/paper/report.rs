@@ -520,5 +520,10 @@ pub fn summary_json(summary: &Summary) -> Result<String> {
             measurements: m,
         })
         .collect();
-    crate::json_text::to_text(&SummaryJson { config: summary.config, avx2: summary.avx2, precision: "f64", cases })
+    crate::format::json_text::to_text(&SummaryJson {
+        config: summary.config,
+        avx2: summary.avx2,
+        precision: "f64",
+        cases,
+    })
 }

@@ -37,9 +37,9 @@
 
 use dao_core::Real;
 
-use crate::capacity::HostControls;
-use crate::controls_file::ControlShape;
-use crate::evaluator::{Evaluator, Precision};
+use crate::engine::capacity::HostControls;
+use crate::engine::session::{Precision, Session};
+use crate::format::controls_file::ControlShape;
 
 /// Components smaller than this fraction of the largest are compared against that scale.
 pub const FLOOR: f64 = 1e-3;
@@ -145,8 +145,8 @@ pub fn picks(shape: &ControlShape, n: usize) -> Vec<(usize, usize, usize)> {
 /// central differences of `reference` (the same scenario loaded in `f64`) on `samples`
 /// components, with `rule`.
 pub fn run<T: Real>(
-    adjoint: &mut Evaluator<'_, T>,
-    reference: &mut Evaluator<'_, f64>,
+    adjoint: &mut Session<'_, T>,
+    reference: &mut Session<'_, f64>,
     controls: &HostControls<T>,
     samples: usize,
     rule: Rule,

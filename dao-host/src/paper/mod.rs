@@ -49,10 +49,10 @@ use dao_core::workspace::Cost;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::capacity::{CELLS, LANES};
+use crate::engine::capacity::{CELLS, LANES};
+use crate::engine::parallel::Parallel;
 use crate::error::{Error, InFile, Result};
-use crate::io;
-use crate::parallel::Parallel;
+use crate::format::io;
 use crate::plot;
 use crate::preset::PAPER_SIDE;
 
@@ -734,7 +734,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         mirror_mismatch: run.mirror.iter().map(|m| m.is_finite().then_some(*m)).collect(),
     };
     let path = out.join(format!("{name}.json"));
-    io::write_atomic(&path, crate::json_text::to_text(&plan)?.as_bytes())?;
+    io::write_atomic(&path, crate::format::json_text::to_text(&plan)?.as_bytes())?;
     files.push(path);
     Ok(files)
 }
@@ -780,7 +780,7 @@ mod tests {
             planning: Planning { threads: 1, max_iterations: 20 },
             progress: false,
         };
-        let summary = crate::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
+        let summary = crate::engine::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
         assert_eq!(summary.runs.len(), 6);
         // Per case: two pictures in two formats and the plan; then the report and the summary.
         assert_eq!(summary.files.len(), 6 * 5 + 2);

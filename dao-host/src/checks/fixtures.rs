@@ -6,7 +6,7 @@
 //! `NAME.golden.json` ([`Golden`]: `J` and its parts, the gradient at the scenario's initial
 //! controls, the forecast and sensitivity maps, and where they came from).
 //!
-//! [`bless`] recomputes the golden files with [`crate::reference`], the paper's general matrix
+//! [`bless`] recomputes the golden files with [`dao_reference`], the paper's general matrix
 //! equations in float64, which shares no code with the core's diagonal sweep; [`check`] runs
 //! dao-core in f64 and f32 on every fixture and compares under the tolerances of [`Tolerance`],
 //! the one place they are stated.
@@ -21,15 +21,16 @@ use dao_core::scenario::{
 };
 use dao_core::sensor::MAX_SCHEDULE_STEPS;
 use dao_core::sweep::Maps;
-use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::capacity::{CELLS, HostControls, HostWorkspace, STEPS, VEHICLES};
+use crate::engine::capacity::{CELLS, HostControls, HostWorkspace, STEPS, VEHICLES};
 use crate::error::{Error, Result};
-use crate::float_vec::FloatVec;
-use crate::io;
-use crate::reference;
-use crate::scenario::{self, HostScenario};
+use crate::format::float_vec::FloatVec;
+use crate::format::io;
+use dao_reference as reference;
+
+use crate::checks::adapter::reference_problem;
+use crate::format::scenario::{self, HostScenario};
 
 /// Grids up to this many cells keep their forecast and sensitivity maps in the golden file.
 pub const MAP_CELLS: usize = 400;
@@ -89,131 +90,6 @@ pub struct Golden {
     pub provenance: Provenance,
 }
 
-/// Per-cell values of a quantity, computed here in f64 from the scenario's description.
-fn cell_values(spec: &CellSpec<FloatVec>, positions: &[[f64; 2]]) -> Vec<f64> {
-    match spec {
-        CellSpec::Uniform(v) => vec![*v; positions.len()],
-        CellSpec::Bumps { base, bumps } => positions
-            .iter()
-            .map(|z| {
-                bumps.iter().fold(*base, |acc, b| {
-                    let d2 = (z[0] - b.center[0]).powi(2) + (z[1] - b.center[1]).powi(2);
-                    acc + b.amplitude * (-d2 / (2.0 * b.width * b.width)).exp()
-                })
-            })
-            .collect(),
-        CellSpec::Explicit(v) => v.0.clone(),
-    }
-}
-
-/// The reference's schedule of a wire schedule (steps `k` with `k % period == offset % period`,
-/// or the listed steps; only steps 1..=K ever measure).
-fn reference_schedule(spec: &ScheduleSpec) -> reference::Result<reference::Schedule> {
-    match spec {
-        ScheduleSpec::Every { period, offset } => {
-            reference::Schedule::every(usize::from(*period), usize::from(*offset))
-        }
-        ScheduleSpec::Steps(list) => Ok(reference::Schedule::steps(list.iter().map(|&k| usize::from(k)))),
-    }
-}
-
-/// The reference's sensor model of a wire sensor.
-fn reference_sensor(spec: &SensorSpec) -> reference::Result<reference::SensorModel> {
-    match *spec {
-        SensorSpec::Camera { beta, eps } => reference::SensorModel::camera(beta, eps),
-        SensorSpec::Probe { r0, sigma } => reference::SensorModel::probe(r0, sigma),
-    }
-}
-
-/// The reference vehicle of a wire vehicle, with its controls `[k][component]` (missing
-/// controls are zero).
-fn reference_vehicle(
-    v: &VehicleSpec<FloatVec>,
-    steps: usize,
-) -> reference::Result<(reference::Vehicle, Vec<Vec<f64>>)> {
-    use reference::{RunningCost, TerminalCost};
-    let (dynamics, position) = match &v.dynamics {
-        DynamicsSpec::PointMass { dt } => (reference::Dynamics::point_mass_drag(*dt)?, [0, 2]),
-        DynamicsSpec::Unicycle { dt } => (reference::Dynamics::unicycle(*dt)?, [0, 1]),
-        DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
-            let (nq, nu) = (usize::from(*state_dim), usize::from(*control_dim));
-            if f.len() != nq * nq || g.len() != nq * nu {
-                return Err(reference::RefError::Size("linear dynamics matrices".into()));
-            }
-            let fm = DMatrix::from_row_slice(nq, nq, f);
-            let gm = DMatrix::from_row_slice(nq, nu, g);
-            (reference::Dynamics::linear(fm, gm)?, [usize::from(position[0]), usize::from(position[1])])
-        }
-    };
-    let nu = dynamics.control_dim();
-    if v.control_weight.len() != nu * nu {
-        return Err(reference::RefError::Size("control weight".into()));
-    }
-    let qu = DMatrix::from_row_slice(nu, nu, &v.control_weight);
-    let q0 = DVector::from_column_slice(&v.initial);
-    let mut vehicle = reference::Vehicle::new(dynamics, q0, position, reference_sensor(&v.sensor)?)?
-        .with_control_weight(qu)
-        .with_schedule(reference_schedule(&v.schedule)?);
-    for p in &v.penalties.running {
-        vehicle = vehicle.with_running(match p {
-            RunningSpec::Quadratic { weights, reference } => RunningCost::StateQuadratic {
-                weight: DMatrix::from_diagonal(&DVector::from_column_slice(weights)),
-                target: DVector::from_column_slice(reference),
-            },
-            RunningSpec::KeepIn { min, max, weight } => RunningCost::KeepIn { min: *min, max: *max, weight: *weight },
-        });
-    }
-    for p in &v.penalties.terminal {
-        vehicle = vehicle.with_terminal(match p {
-            TerminalSpec::ReturnTo { point, weight } => TerminalCost::ReturnTo { point: *point, weight: *weight },
-        });
-    }
-    let controls =
-        (0..steps).map(|k| (0..nu).map(|c| v.controls.0.get(k * nu + c).copied().unwrap_or(0.0)).collect()).collect();
-    Ok((vehicle, controls))
-}
-
-/// The reference problem and controls of a scenario: every wire feature (dynamics, sensors,
-/// schedules, penalties, full `Qu`, fixed sensors, logistic growth) mapped to the reference's
-/// own description of it.
-pub fn reference_problem(s: &HostScenario) -> reference::Result<(reference::Problem, reference::Controls)> {
-    let grid = reference::Grid::new(s.grid.nx as usize, s.grid.ny as usize, s.grid.origin, s.grid.spacing)?;
-    let positions = grid.positions();
-    let f = &s.field;
-    let field = reference::Field::diagonal(
-        positions.clone(),
-        &cell_values(&f.a, &positions),
-        &cell_values(&f.w, &positions),
-        &cell_values(&f.p0, &positions),
-        &cell_values(&f.t, &positions),
-    )?;
-    let steps = s.horizon.steps as usize;
-    let mut vehicles = Vec::new();
-    let mut controls = Vec::new();
-    for v in &s.vehicles {
-        let (vehicle, u) = reference_vehicle(v, steps)?;
-        vehicles.push(vehicle);
-        controls.push(u);
-    }
-    let fixed = s
-        .fixed_sensors
-        .iter()
-        .map(|fs| {
-            Ok(reference::FixedSensor {
-                position: fs.position,
-                model: reference_sensor(&fs.sensor)?,
-                schedule: reference_schedule(&fs.schedule)?,
-            })
-        })
-        .collect::<reference::Result<Vec<_>>>()?;
-    let mut problem = reference::Problem::new(field, steps, s.horizon.forecast as usize, vehicles, fixed)?;
-    if let Some(g) = &f.growth {
-        let estimate = cell_values(&g.estimate, &positions);
-        problem = problem.with_growth(reference::Growth { gamma: g.gamma, kappa: g.kappa, estimate })?;
-    }
-    Ok((problem, controls))
-}
-
 /// The golden result of a scenario, from the reference.
 pub fn golden(s: &HostScenario) -> Result<Golden> {
     let fail = |e: reference::RefError| Error::check(format!("reference: {e}"));
@@ -228,8 +104,7 @@ pub fn golden(s: &HostScenario) -> Result<Golden> {
         forecast: small.then(|| e.forecast_variance.clone()),
         sensitivity: small.then(|| e.sensitivity.clone()),
         provenance: Provenance {
-            reference: "dao_host::reference: the paper's full-matrix Kalman recursion and matrix adjoint in float64"
-                .into(),
+            reference: "dao_reference: the paper's full-matrix Kalman recursion and matrix adjoint in float64".into(),
             command: "dao-host fixtures bless fixtures".into(),
             version: env!("CARGO_PKG_VERSION").into(),
         },
@@ -645,7 +520,7 @@ mod tests {
     /// [`check`] on `J`, its parts, the maps and the gradient (and f32 to its own).
     #[test]
     fn reference_and_core_agree_on_the_standard_set() {
-        crate::stack::on_large_stack(|| {
+        crate::engine::stack::on_large_stack(|| {
             let mut failures = Vec::new();
             for (name, s) in standard().unwrap() {
                 let bytes = scenario::encode_checked(&s, name).unwrap();

@@ -19,7 +19,7 @@ use dao_core::vehicle::Control;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InFile, Result};
-use crate::io;
+use crate::format::io;
 
 /// Controls (or a gradient) as nested lists: `[vehicle][step][component]`.
 pub type ControlTable = Vec<Vec<Vec<f64>>>;
@@ -115,7 +115,7 @@ impl ControlShape {
 /// Parses a controls file (errors name the member path and serde_json's line and column).
 pub fn from_json(text: &str) -> std::result::Result<ControlsFile, String> {
     serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
-        .map_err(|e| crate::scenario::json_error(text, e))
+        .map_err(|e| crate::format::scenario::json_error(text, e))
 }
 
 /// Reads the controls file `path` and checks it against `shape`. Errors name the file.

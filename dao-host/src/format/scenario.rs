@@ -6,7 +6,7 @@
 //! postcard form is exactly what a vehicle receives. Every scenario the host reads, whatever
 //! its file format, is turned into postcard bytes and checked with
 //! [`dao_core::scenario::load`], so the host accepts a scenario exactly when a vehicle would
-//! (up to the host's larger capacities, [`crate::capacity`]).
+//! (up to the host's larger capacities, [`crate::engine::capacity`]).
 //!
 //! Reading JSON is strict: the `version` is checked before anything else (so a newer file is
 //! reported as such instead of as a confusing parse error), a member the format does not know is
@@ -22,11 +22,11 @@ use std::path::Path;
 
 use dao_core::scenario::{FORMAT_VERSION, Scenario};
 
-use crate::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::engine::capacity::{CELLS, HostControls, STEPS, VEHICLES};
 use crate::error::{Error, InFile, Result};
-use crate::float_vec::FloatVec;
-use crate::io::{self, Format};
-use crate::json_text;
+use crate::format::float_vec::FloatVec;
+use crate::format::io::{self, Format};
+use crate::format::json_text;
 
 /// A scenario as the host holds it: owned arrays.
 pub type HostScenario = Scenario<FloatVec>;
@@ -104,7 +104,7 @@ fn member_path(path: &serde_ignored::Path<'_>) -> String {
     }
 }
 
-/// The JSON form, in dao-host's layout (see [`crate::json_text`]).
+/// The JSON form, in dao-host's layout (see [`crate::format::json_text`]).
 pub fn to_json(scenario: &HostScenario) -> Result<String> {
     json_text::to_text(scenario)
 }

@@ -1,6 +1,6 @@
-//! Evaluating a scenario on the host: `J`, its parts and its gradient, in `f32` or `f64`.
+//! A scenario loaded on the host, evaluated: `J`, its parts and its gradient, in `f32` or `f64`.
 //!
-//! [`Evaluator`] loads validated postcard bytes with [`dao_core::scenario::load`] at the host's
+//! [`Session`] loads validated postcard bytes with [`dao_core::scenario::load`] at the host's
 //! capacities and owns the (boxed) workspace of the core's evaluation, so the host computes
 //! exactly what a vehicle computes in the same precision. [`Evaluation`] is the `f64` summary
 //! that `dao-host eval --json` prints.
@@ -10,11 +10,11 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
-use crate::capacity::{CELLS, HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
-use crate::controls_file::{ControlShape, ControlTable};
+use crate::engine::capacity::{CELLS, HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
+use crate::format::controls_file::{ControlShape, ControlTable};
 
-/// The arithmetic an evaluation runs in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The arithmetic an evaluation runs in (also the `--precision` argument).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Precision {
     /// Single precision, as on the vehicles' microcontrollers.
     F32,
@@ -33,15 +33,15 @@ impl Precision {
 }
 
 /// A loaded scenario and the storage to evaluate it in precision `T`.
-pub struct Evaluator<'a, T: Real> {
+pub struct Session<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     initial: Box<HostControls<T>>,
     engine: HostEngine<T>,
     shape: ControlShape,
 }
 
-impl<'a, T: Real> Evaluator<'a, T> {
-    /// Decodes, validates and loads the postcard `bytes` (see [`crate::stack`] about the stack
+impl<'a, T: Real> Session<'a, T> {
+    /// Decodes, validates and loads the postcard `bytes` (see [`crate::engine::stack`] about the stack
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
         let mut initial = Box::new(HostControls::<T>::empty());

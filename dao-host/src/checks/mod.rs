@@ -1,0 +1,7 @@
+//! Checks of dao-core against independent computations: the bridge to the float64 dense
+//! reference ([`adapter`]), the golden fixtures made from it ([`fixtures`]), and the adjoint
+//! gradient against finite differences ([`gradcheck`]).
+
+pub mod adapter;
+pub mod fixtures;
+pub mod gradcheck;

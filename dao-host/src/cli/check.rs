@@ -1,0 +1,18 @@
+//! `dao-host check`: dao-core in f64 and f32 against the golden fixtures of a directory (exit 1
+//! on any failure).
+
+use crate::checks::fixtures;
+use crate::cli::fixtures::DirArgs;
+use crate::error::{Error, Result};
+
+/// Runs `dao-host check`.
+pub fn run(args: &DirArgs) -> Result<()> {
+    let rows = fixtures::check(&args.dir)?;
+    print!("{}", fixtures::table(&rows));
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    if failed > 0 {
+        return Err(Error::check(format!("{failed} of {} fixture checks failed", rows.len())));
+    }
+    println!("all {} fixture checks passed", rows.len());
+    Ok(())
+}

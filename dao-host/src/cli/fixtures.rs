@@ -1,0 +1,48 @@
+//! `dao-host fixtures init|bless`: write the standard fixture scenarios, or regenerate their
+//! golden results from the float64 dense reference ([`crate::checks::fixtures`]).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use crate::checks::fixtures;
+use crate::error::Result;
+
+/// The fixture commands.
+#[derive(Debug, Subcommand)]
+pub enum Fixtures {
+    /// Write the standard fixture scenarios (NAME.json) into DIR; then run `fixtures bless`.
+    Init(DirArgs),
+    /// Rewrite NAME.dao and NAME.golden.json of every NAME.json in DIR from the float64 dense
+    /// reference.
+    Bless(DirArgs),
+}
+
+/// A fixtures directory.
+#[derive(Debug, Args)]
+pub struct DirArgs {
+    /// The directory.
+    #[arg(value_name = "DIR", default_value = "fixtures")]
+    pub dir: PathBuf,
+}
+
+/// Runs `dao-host fixtures`.
+pub fn run(command: &Fixtures) -> Result<()> {
+    match command {
+        Fixtures::Init(args) => {
+            let names = fixtures::init(&args.dir)?;
+            println!(
+                "wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}",
+                names.len(),
+                args.dir.display(),
+                args.dir.display()
+            );
+            Ok(())
+        }
+        Fixtures::Bless(args) => {
+            let names = fixtures::bless(&args.dir)?;
+            println!("blessed {} fixtures in {} from the float64 dense reference", names.len(), args.dir.display());
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! `dao-host plan`: the on-board planner run on the host ([`crate::engine::plan`]); writes the
+//! plan file ([`crate::format::plan_file`]) and a summary.
+//!
+//! With `--picture OUT.png`, [`picture`] also draws the plan as the `paper` command draws a
+//! case ([`crate::plot::case_figure`]): the initial and optimised waypoints over `p0`, fixed
+//! sensors as triangles, and the forecast variance of the plan; into `OUT.png` and `OUT.svg`.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use clap::Args;
+use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
+
+use crate::cli::positive_number;
+use crate::engine::plan::{Run, plan};
+use crate::engine::session::Precision;
+use crate::error::{Error, InFile, Result};
+use crate::format::io::{self, Destination};
+use crate::format::json_text;
+use crate::format::scenario::{self, HostScenario};
+use crate::plot;
+
+/// Arguments of `plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The scenario (.dao: postcard, otherwise JSON).
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// The arithmetic (f32 is what a vehicle runs).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Most iterations [default: the scenario's optimizer.max_iterations; its
+    /// optimizer.max_evaluations still applies].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_iters: Option<u32>,
+    /// Stop after this many seconds of wall-clock time, keeping the best controls found.
+    #[arg(long, value_name = "SECS", value_parser = positive_number)]
+    pub time_limit: Option<f64>,
+    /// The plan file to write [default: stdout].
+    #[arg(short, long, value_name = "PLAN.json")]
+    pub output: Option<PathBuf>,
+    /// Also draw the plan (initial and optimised waypoints over p0, fixed sensors as
+    /// triangles, and the forecast variance) into this PNG and the SVG beside it; needs a
+    /// square grid with origin (0, 0).
+    #[arg(long, value_name = "OUT.png")]
+    pub picture: Option<PathBuf>,
+    /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: u16,
+}
+
+/// Draws the plan `run` of `scenario` (named `source` in the title) into `OUT.png` and
+/// `OUT.svg`, where `OUT` is `path` without a `.png` or `.svg` extension; returns the paths.
+/// Fails unless the grid is square with origin `(0, 0)`.
+pub fn picture(path: &Path, scenario: &HostScenario, run: &Run, source: &str) -> Result<Vec<PathBuf>> {
+    let g = &scenario.grid;
+    if g.nx != g.ny || g.spacing[0] != g.spacing[1] || g.origin != [0.0, 0.0] {
+        return Err(Error::input(source, "--picture needs a square grid (nx = ny, equal spacing) with origin (0, 0)"));
+    }
+    let side = g.spacing[0] * f64::from(g.nx.max(2) - 1);
+    let stem = match path.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => path.with_extension(""),
+        _ => path.to_path_buf(),
+    };
+    let names: Vec<String> = scenario.vehicles.iter().enumerate().map(|(i, v)| vehicle_name(i, v)).collect();
+    let fixed: Vec<[f64; 2]> = scenario.fixed_sensors.iter().map(|f| f.position).collect();
+    let p = &run.plan;
+    let name = Path::new(source).file_name().map_or_else(|| source.into(), |n| n.to_string_lossy().into_owned());
+    let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
+    let figure = plot::CaseFigure {
+        title: format!(
+            "{name} · {} vehicles, {} fixed sensors · {}x{} grid, K = {}, F = {} · J: {:.5e} → {:.5e} ({change:+.1}%)",
+            scenario.vehicles.len(),
+            fixed.len(),
+            g.nx,
+            g.ny,
+            scenario.horizon.steps,
+            scenario.horizon.forecast,
+            run.initial_cost,
+            p.cost,
+        ),
+        grid: g.nx as usize,
+        side,
+        p0: &run.p0,
+        forecast: &run.forecast,
+        initial: &run.initial_waypoints,
+        optimised: &p.waypoints,
+        forecast_note: format!("{}, {} after {} iterations", run.precision.name(), p.status, p.iterations),
+        ring_every: (scenario.horizon.steps as usize / 6).max(1),
+        fixed: &fixed,
+        names: &names,
+    };
+    plot::case_figure(&stem, &figure)
+}
+
+/// The legend name of vehicle `i`: number, dynamics, sensor and schedule.
+fn vehicle_name<A>(i: usize, v: &dao_core::scenario::VehicleSpec<A>) -> String {
+    let dynamics = match v.dynamics {
+        DynamicsSpec::PointMass { .. } => "point mass",
+        DynamicsSpec::Linear { .. } => "linear",
+        DynamicsSpec::Unicycle { .. } => "unicycle",
+    };
+    let sensor = match v.sensor {
+        SensorSpec::Camera { beta, .. } => format!("camera β {beta}"),
+        SensorSpec::Probe { sigma, .. } => format!("probe σ {sigma}"),
+    };
+    let schedule = match &v.schedule {
+        ScheduleSpec::Every { period: 1, .. } => String::new(),
+        ScheduleSpec::Every { period, .. } => format!(", every {period} steps"),
+        ScheduleSpec::Steps(list) => format!(", {} steps", list.len()),
+    };
+    format!("{}: {dynamics}, {sensor}{schedule}", i + 1)
+}
+
+/// The short summary `plan` prints.
+pub fn summary(run: &Run, source: &str) -> String {
+    let p = &run.plan;
+    let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
+    format!(
+        "{source}: {} plan, {}: J {:.8e} -> {:.8e} ({change:+.2}%), trace term {:.8e}, effort term {:.8e}, {} iterations, {} evaluations\n",
+        run.precision.name(),
+        p.status,
+        run.initial_cost,
+        p.cost,
+        p.trace_term,
+        p.effort_term,
+        p.iterations,
+        p.evaluations
+    )
+}
+
+/// Runs `dao-host plan`.
+pub fn run(args: &PlanArgs) -> Result<()> {
+    let bytes = scenario::read_bytes(&args.scenario)?;
+    let source = args.scenario.display().to_string();
+    let limit = args.time_limit.map(Duration::from_secs_f64);
+    let run = match args.precision {
+        Precision::F32 => plan::<f32>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
+        Precision::F64 => plan::<f64>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
+    };
+    let text = json_text::to_text(&run.plan)?;
+    let out = Destination::of(args.output.as_deref());
+    out.write(text.as_bytes())?;
+    let mut summary = summary(&run, &source);
+    if let Some(path) = &args.picture {
+        let s = scenario::from_postcard(&bytes).in_file(&source)?;
+        let files = picture(path, &s, &run, &source)?;
+        let shown: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        summary.push_str(&format!("picture: {}\n", shown.join(", ")));
+    }
+    if args.output.is_some() {
+        io::write_stdout(summary.as_bytes())
+    } else {
+        use std::io::Write;
+        let _ = std::io::stderr().write_all(summary.as_bytes());
+        Ok(())
+    }
+}

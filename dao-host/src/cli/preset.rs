@@ -1,0 +1,112 @@
+//! `dao-host preset paper|fleet`: ready-made scenarios, validated through the bytes a vehicle
+//! would receive, written as JSON or postcard.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand, ValueEnum};
+
+use crate::cli::positive_number;
+use crate::error::{InFile, Result};
+use crate::format::io::{Destination, Format};
+use crate::format::scenario::{self, HostScenario};
+use crate::preset::{self, FleetOptions, PaperOptions};
+
+/// The ready-made scenarios.
+#[derive(Debug, Subcommand)]
+pub enum Preset {
+    /// The paper's example with the values of dao-math.md section 8: G x G points over
+    /// [0,100]^2, two point-mass vehicles from (0, 0), cameras, the arc initial controls.
+    Paper(PaperArgs),
+    /// A mixed fleet over [0,100]^2: two camera drones returning to base, a probe boat
+    /// measuring every 3 steps, four buoys on the east edge measuring every 5 steps, process
+    /// noise, penalties (see dao_host::preset::fleet).
+    Fleet(FleetArgs),
+}
+
+/// Arguments of `preset fleet`.
+#[derive(Debug, Args)]
+pub struct FleetArgs {
+    /// Grid points per side (>= 2; spacing 100 / (G - 1)).
+    #[arg(long, default_value_t = 61, value_parser = clap::value_parser!(u32).range(2..))]
+    pub grid: u32,
+    /// Steps S: planned steps K and forecast time F (>= 2).
+    #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u32).range(2..))]
+    pub steps: u32,
+    /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// Arguments of `preset paper`.
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// The prior variance p0: 1 everywhere, three Gaussian bumps, or 1 + the bumps.
+    #[arg(long, value_enum, default_value_t = Prior::Bumps)]
+    pub p0: Prior,
+    /// The cameras' beta (> 0): 0.1 is the paper's wide view, 1 its narrow view.
+    #[arg(long, default_value_t = 0.1, value_parser = positive_number, allow_negative_numbers = true)]
+    pub beta: f64,
+    /// Grid points per side (>= 2; spacing 100 / (G - 1)).
+    #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(2..))]
+    pub grid: u32,
+    /// Steps S: planned steps K and forecast time F (>= 1).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
+    pub steps: u32,
+    /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// `--p0` of `preset paper`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Prior {
+    /// p0 = 1 everywhere.
+    Uniform,
+    /// Three Gaussian bumps, no floor.
+    Bumps,
+    /// 1 + the three bumps.
+    Sum,
+}
+
+impl From<Prior> for dao_core::preset::Prior {
+    fn from(p: Prior) -> Self {
+        match p {
+            Prior::Uniform => Self::Uniform,
+            Prior::Bumps => Self::Bumps,
+            Prior::Sum => Self::Sum,
+        }
+    }
+}
+
+/// Runs `dao-host preset`.
+pub fn run(preset: &Preset) -> Result<()> {
+    match preset {
+        Preset::Paper(args) => paper(args),
+        Preset::Fleet(args) => fleet(args),
+    }
+}
+
+/// `preset paper`: builds, validates through the bytes, writes JSON or postcard.
+fn paper(args: &PaperArgs) -> Result<()> {
+    let options = PaperOptions { prior: args.p0.into(), beta: args.beta, grid: args.grid, steps: args.steps };
+    let source = "preset paper";
+    let s = preset::paper(&options).in_file(source)?;
+    write_preset(&s, source, args.output.as_deref())
+}
+
+/// `preset fleet`: builds, validates through the bytes, writes JSON or postcard.
+fn fleet(args: &FleetArgs) -> Result<()> {
+    let source = "preset fleet";
+    let s = preset::fleet(&FleetOptions { grid: args.grid, steps: args.steps }).in_file(source)?;
+    write_preset(&s, source, args.output.as_deref())
+}
+
+/// Validates a preset through the bytes and writes it as postcard (`.dao`) or JSON.
+fn write_preset(s: &HostScenario, source: &str, output: Option<&Path>) -> Result<()> {
+    let bytes = scenario::encode_checked(s, source)?;
+    let out = Destination::of(output);
+    match output.map(Format::of_path) {
+        Some(Format::Postcard) => out.write(&bytes),
+        _ => out.write(scenario::to_json(s)?.as_bytes()),
+    }
+}

@@ -1,0 +1,118 @@
+//! Planning a scenario on the host: the on-board planner's search over the host's threaded
+//! evaluation, with a progress bar, producing a [`PlanFile`] and the maps a picture needs.
+//!
+//! The scenario is loaded exactly as a vehicle loads it, then [`dao_core::plan::Search`] (the
+//! paper's algorithm: L-BFGS by default, inside the actuator limits) improves the initial
+//! controls with the scenario's optimiser settings, optionally capped by an iteration count and
+//! stopped by a wall-clock limit (the core's budget hook). The indicatif progress bar on stderr
+//! shows the iteration, `J` and the projected-gradient norm (hidden when stderr is not a
+//! terminal).
+
+use std::time::{Duration, Instant};
+
+use dao_core::Real;
+use dao_core::optimize::{Progress, Settings};
+use dao_core::plan::Search;
+use dao_core::scenario::OptimizerSpec;
+use dao_core::sweep::Maps;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::engine::capacity::{CELLS, HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::engine::parallel::ParallelEvaluator;
+use crate::engine::session::{Precision, waypoints};
+use crate::error::{InFile, Result};
+use crate::format::controls_file::ControlShape;
+use crate::format::plan_file::PlanFile;
+
+/// The planner's search with the host capacities.
+pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
+
+/// What a run produced: the plan file and `J` at the initial controls.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The plan.
+    pub plan: PlanFile,
+    /// `J` at the scenario's initial controls.
+    pub initial_cost: f64,
+    /// The arithmetic used.
+    pub precision: Precision,
+    /// Every vehicle's waypoints `(x, y)` at steps `0..=K` under the initial controls.
+    pub initial_waypoints: Vec<Vec<[f64; 2]>>,
+    /// The prior variance `p0` per cell (`j = iy * nx + ix`).
+    pub p0: Vec<f64>,
+    /// The forecast variance `pF` per cell under the plan.
+    pub forecast: Vec<f64>,
+}
+
+/// The planner settings a scenario's optimiser section asks for (`max_iterations` replaced by
+/// `max_iters` if given).
+pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settings<T> {
+    let mut s = spec.settings::<T>();
+    if let Some(n) = max_iters {
+        s.stopping.max_iterations = n as usize;
+    }
+    s
+}
+
+/// Plans the validated postcard scenario `bytes` in precision `T`. `source` names the scenario
+/// in errors; `progress` shows a progress bar on stderr.
+pub fn plan<T: Real>(
+    bytes: &[u8],
+    source: &str,
+    max_iters: Option<u32>,
+    time_limit: Option<Duration>,
+    threads: usize,
+    progress: bool,
+) -> Result<Run> {
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
+    let settings = settings::<T>(&loaded.optimizer, max_iters);
+    let shape = ControlShape::of(&loaded.problem);
+    let bar = if progress { ProgressBar::new(settings.stopping.max_iterations as u64) } else { ProgressBar::hidden() };
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] iteration {pos}/{len}  {msg}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let mut observer = |p: &Progress<T>| {
+        bar.set_position(p.iteration as u64);
+        bar.set_message(format!(
+            "J {:.8e}  |pg| {:.3e}  evaluations {}",
+            p.value.as_f64(),
+            p.pg_norm.as_f64(),
+            p.evaluations
+        ));
+    };
+    let start = Instant::now();
+    let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
+    let mut search = Box::new(HostSearch::<T>::new());
+    let mut engine = HostEngine::<T>::new(threads);
+    let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
+    let outcome = search
+        .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
+        .in_file(source);
+    bar.finish_and_clear();
+    let outcome = outcome?;
+    let report = &outcome.report;
+    let plan = PlanFile {
+        controls: shape.table(search.best()),
+        waypoints: waypoints(&loaded.problem, engine.workspace()),
+        cost: outcome.cost.total.as_f64(),
+        trace_term: outcome.cost.trace.as_f64(),
+        effort_term: outcome.cost.effort.as_f64(),
+        status: report.status.name().to_string(),
+        iterations: report.iterations,
+        evaluations: report.evaluations,
+        history: report.history.iter().map(|v| v.as_f64()).collect(),
+    };
+    let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
+    let problem = &loaded.problem;
+    let (grid, field) = (problem.grid(), problem.field());
+    let p0 = (0..grid.cells()).map(|j| field.p0.at(j, grid.position(j)).as_f64()).collect();
+    let mut forecast = vec![T::ZERO; grid.cells()];
+    engine
+        .evaluate(problem, search.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })
+        .in_file(source)?;
+    engine.evaluate(problem, &initial, None, Maps::default()).in_file(source)?;
+    let initial_waypoints = waypoints(problem, engine.workspace());
+    let forecast = forecast.iter().map(|v| v.as_f64()).collect();
+    Ok(Run { plan, initial_cost: outcome.initial.total.as_f64(), precision, initial_waypoints, p0, forecast })
+}

@@ -1,0 +1,11 @@
+//! The file formats of the host: scenarios in JSON or postcard ([`scenario`], with the owning
+//! array type [`float_vec`]), controls files ([`controls_file`]), plan files ([`plan_file`]),
+//! the layout of the JSON text written ([`json_text`]), and reading and atomic writing
+//! ([`io`]).
+
+pub mod controls_file;
+pub mod float_vec;
+pub mod io;
+pub mod json_text;
+pub mod plan_file;
+pub mod scenario;
