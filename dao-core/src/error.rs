@@ -118,6 +118,55 @@ pub enum Error {
         /// The stage that produced it, for example `"trace term"` or `"vehicle state"`.
         stage: &'static str,
     },
+    /// A measurement (or measurement source) given to the field filter is unusable; the filter
+    /// assimilated nothing (see [`crate::filter`]).
+    Measurement {
+        /// Position of the measurement in the list given to the filter.
+        index: usize,
+        /// What is wrong with it.
+        fault: MeasurementFault,
+    },
+}
+
+/// What is wrong with one measurement given to the field filter ([`Error::Measurement`]).
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MeasurementFault {
+    /// The value measured at a cell is NaN or infinite.
+    Value {
+        /// The cell.
+        cell: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// The number of values is not the number of cells.
+    Length {
+        /// Cells of the grid.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// The measurement names a fixed sensor the problem does not have.
+    UnknownFixedSensor {
+        /// The index given.
+        sensor: usize,
+        /// How many fixed sensors the problem has.
+        count: usize,
+    },
+    /// A coordinate of the sensor's position is NaN or infinite.
+    Position {
+        /// 0 for x, 1 for y.
+        axis: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// A parameter of the carried sensor's noise model is not finite and positive.
+    Sensor {
+        /// The parameter, for example `"sensor.beta"`.
+        parameter: &'static str,
+        /// The value found.
+        value: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -140,6 +189,23 @@ impl fmt::Display for Error {
             Error::NonFiniteResult { stage } => {
                 write!(f, "numerical failure: the {stage} is not finite")
             }
+            Error::Measurement { index, fault } => match fault {
+                MeasurementFault::Value { cell, value } => {
+                    write!(f, "measurements[{index}][{cell}]: must be finite, got {value}")
+                }
+                MeasurementFault::Length { expected, got } => {
+                    write!(f, "measurements[{index}]: expected {expected} values (one per cell), got {got}")
+                }
+                MeasurementFault::UnknownFixedSensor { sensor, count } => {
+                    write!(f, "measurements[{index}]: fixed sensor {sensor} does not exist (the problem has {count})")
+                }
+                MeasurementFault::Position { axis, value } => {
+                    write!(f, "measurements[{index}].position[{axis}]: must be finite, got {value}")
+                }
+                MeasurementFault::Sensor { parameter, value } => {
+                    write!(f, "measurements[{index}].{parameter}: must be finite and > 0, got {value}")
+                }
+            },
         }
     }
 }

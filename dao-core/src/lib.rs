@@ -25,6 +25,8 @@
 //! - [`optimize`]: optimisers over any fixed-size vector (L-BFGS, conjugate gradient, steepest
 //!   descent) with a strong-Wolfe line search, box bounds, stopping rules and a budget hook.
 //! - [`plan`]: the planner, the paper's algorithm: evaluate, adjoint, gradient, step, repeat.
+//! - [`filter`]: the mission's field filter: per-cell estimate and variance in lent slices,
+//!   predicted and updated with measurements from any mix of carried and fixed sensors.
 //! - [`scenario`]: the postcard wire format, its version and its validation into a problem.
 //! - [`error`]: the error enum.
 //!
@@ -40,6 +42,7 @@ pub mod controls;
 pub mod cost;
 pub mod error;
 pub mod field;
+pub mod filter;
 pub mod grid;
 pub mod optimize;
 pub mod plan;
