@@ -48,14 +48,20 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
 
     /// The paper's square grid: `g x g` points covering `[0, side]^2`, spacing `side / (g - 1)`.
     pub fn square(g: usize, side: T) -> Result<Self> {
+        let h = Self::square_spacing(g, side)?;
+        Self::new(g, g, [T::ZERO; 2], [h; 2])
+    }
+
+    /// The spacing of a square grid of `g x g` points over `[0, side]^2`, `side / (g - 1)`; the
+    /// one place of the rule that such a grid needs `g >= 2` (length units).
+    pub fn square_spacing(g: usize, side: T) -> Result<T> {
         if g < 2 {
             return Err(Error::Invalid {
                 at: Location::field("grid.nx"),
                 rule: "a square grid needs >= 2 points per side",
             });
         }
-        let h = side / T::of_usize(g - 1);
-        Self::new(g, g, [T::ZERO; 2], [h; 2])
+        Ok(side / T::of_usize(g - 1))
     }
 
     /// Number of cells along x.

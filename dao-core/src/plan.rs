@@ -2,7 +2,7 @@
 //!
 //! The paper's steps 1 to 5 (propagate the vehicles and the covariance, run the adjoint, form
 //! `dJ/du`, step with a line search, repeat) are [`Planner::plan`]: a [`Workspace`] evaluates
-//! `J` and its gradient ([`DaoObjective`]), an [`Optimizer`] (L-BFGS by default) improves the
+//! `J` and its gradient ([`WorkspaceEvaluator`]), an [`Optimizer`] (L-BFGS by default) improves the
 //! controls inside the actuator limits, and the caller's [`Budget`] can stop it at a deadline of
 //! its own clock. Everything lives in one struct with a `const fn` constructor, so a vehicle can
 //! keep its planner in a `static`.
@@ -30,14 +30,14 @@ use crate::vehicle::CONTROL_CAP;
 use crate::workspace::{Cost, Workspace};
 
 /// Evaluates `J` of one fixed problem at given controls, with the gradient on request. The
-/// core's [`DaoObjective`] runs in a [`Workspace`]; a host can run the same bands on threads.
+/// core's [`WorkspaceEvaluator`] runs in a [`Workspace`]; a host can run the same bands on threads.
 pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
     /// `J` and its parts at `controls`; `dJ/du` into `grad` when given.
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>>;
 }
 
-/// The DAO cost `J(u)` of one problem, evaluated in a [`Workspace`].
-pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
+/// The core's [`Evaluator`]: `J(u)` of one problem, evaluated sequentially in a [`Workspace`].
+pub struct WorkspaceEvaluator<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
     /// The problem.
     pub problem: &'p Problem<'a, T, NV, NC>,
     /// Where evaluations run.
@@ -45,7 +45,7 @@ pub struct DaoObjective<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, c
 }
 
 impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for DaoObjective<'_, '_, '_, T, NV, NC, NK, B>
+    for WorkspaceEvaluator<'_, '_, '_, T, NV, NC, NK, B>
 {
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
         match grad {
@@ -170,7 +170,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
         budget: &mut Bu,
         observer: &mut Ob,
     ) -> Result<Outcome<T, H>> {
-        let mut evaluator = DaoObjective { problem, workspace: &mut self.workspace };
+        let mut evaluator = WorkspaceEvaluator { problem, workspace: &mut self.workspace };
         self.search.run(&mut evaluator, initial, limits, settings, budget, observer)
     }
 

@@ -12,6 +12,7 @@
 
 use dao_core::controls::Controls;
 use dao_core::field::MAX_BUMPS;
+use dao_core::grid::Grid;
 use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
@@ -21,7 +22,7 @@ use dao_core::scenario::{
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
-use crate::engine::capacity::STEPS;
+use crate::engine::capacity::{CELLS, STEPS};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
 
@@ -57,16 +58,10 @@ impl Default for PaperOptions {
 /// `beta > 0`, are checked when the scenario is loaded, like those of any scenario.)
 pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
-    if g < 2 {
-        return Err(Error::Invalid {
-            at: Location::field("grid.nx"),
-            rule: "a square grid needs >= 2 points per side",
-        });
-    }
+    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
     let steps = options.steps as usize;
     let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
     arc_controls(steps, &mut arc)?;
-    let spacing = PAPER_SIDE / f64::from(g - 1);
     let p0 = match options.prior {
         Prior::Uniform => CellSpec::Uniform(1.0),
         Prior::Bumps => CellSpec::Bumps { base: 0.0, bumps: paper_bumps()? },
@@ -154,12 +149,7 @@ pub const FLEET_BOAT_SPEED: f64 = 0.3;
 /// Fails on `G < 2`, `S < 2` or `S` above the host's step capacity.
 pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
-    if g < 2 {
-        return Err(Error::Invalid {
-            at: Location::field("grid.nx"),
-            rule: "a square grid needs >= 2 points per side",
-        });
-    }
+    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
     if options.steps < 2 {
         return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "the fleet preset needs >= 2 steps" });
     }
@@ -167,7 +157,6 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
     let out = steps.div_ceil(2);
     arc_controls(out, &mut arc)?;
-    let spacing = PAPER_SIDE / f64::from(g - 1);
     let side = [PAPER_SIDE, PAPER_SIDE];
     let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: side, weight: 10.0 };
     let mut vehicles = heapless::Vec::new();

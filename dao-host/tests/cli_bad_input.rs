@@ -1,16 +1,13 @@
 //! Bad input to the `dao-host` binary: every case exits with code 2, prints exactly one line on
 //! stderr naming the file and the problem, never panics, and writes no output file.
 //!
-//! (These tests live in the dao-host package rather than in `tests/`, because only a package's
-//! own integration tests can locate its binary, through `CARGO_BIN_EXE_dao-host`.)
+//! (In the dao-host package because only its own tests can locate the binary; see `common`.)
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dao_host(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dao-host")).args(args).current_dir(dir).output().expect("run dao-host")
-}
+use common::dao_host;
 
 /// A temporary directory holding a small valid scenario as `small.json` and `small.dao`.
 fn setup() -> tempfile::TempDir {

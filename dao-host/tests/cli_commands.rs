@@ -3,23 +3,16 @@
 //!
 //! (In the dao-host package because only its own tests can locate the binary.)
 
+mod common;
+
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
 
 use dao_host::engine::capacity::HostControls;
 use dao_host::engine::session::Session;
 use dao_host::engine::stack::on_large_stack;
 
-fn dao_host(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dao-host")).args(args).current_dir(dir).output().expect("run dao-host")
-}
-
-fn ok(args: &[&str], dir: &Path) -> String {
-    let out = dao_host(args, dir);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::{dao_host, ok};
 
 #[test]
 fn preset_encode_decode_round_trip_is_identical() {
@@ -159,8 +152,8 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     let out = dao_host(&["plan", "s.json", "--time-limit", "0.000001"], d);
     assert!(out.status.success());
     let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(plan["status"], "time_limit");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("f32 plan, time_limit"));
+    assert_eq!(plan["status"], "budget");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("f32 plan, budget"));
 }
 
 #[test]

@@ -6,14 +6,18 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+
+use common::dao_host;
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
 }
 
 fn check(dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dao-host")).arg("check").arg(dir).output().expect("run dao-host")
+    dao_host(&["check", &dir.display().to_string()], Path::new("."))
 }
 
 /// A copy of the fixtures in a temporary directory.

@@ -1,19 +1,11 @@
 //! The fleet preset: it validates, its gradient passes `gradcheck`, `plan` lowers `J`, and
 //! `plan --picture` draws it.
 
+mod common;
+
 use std::fs;
-use std::path::Path;
-use std::process::{Command, Output};
 
-fn dao_host(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dao-host")).args(args).current_dir(dir).output().expect("run dao-host")
-}
-
-fn ok(args: &[&str], dir: &Path) -> String {
-    let out = dao_host(args, dir);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::ok;
 
 #[test]
 fn the_fleet_preset_validates_checks_and_plans() {

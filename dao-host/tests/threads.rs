@@ -3,14 +3,9 @@
 //!
 //! (In the dao-host package because only its own tests can locate the binary.)
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn run(args: &[&str], dir: &Path) -> Vec<u8> {
-    let out = Command::new(env!("CARGO_BIN_EXE_dao-host")).args(args).current_dir(dir).output().expect("run dao-host");
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    out.stdout
-}
+use common::ok_bytes as run;
 
 #[test]
 fn one_two_and_three_threads_give_identical_results() {

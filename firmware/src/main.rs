@@ -123,7 +123,7 @@ fn main() -> ! {
         s.checksum,
         r.iterations,
         r.evaluations,
-        dao_paper::status_name(r.status)
+        r.status.name()
     );
     dump(PLANNER.best());
     hprintln!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);

@@ -53,9 +53,28 @@ impl Status {
         }
     }
 
+    /// The same in words, for prose (reports, progress lines), for example
+    /// `"converged (gradient)"` or `"iteration limit"`; also the [`core::fmt::Display`] text.
+    pub fn words(self) -> &'static str {
+        match self {
+            Status::Converged { reason: ConvergenceReason::Gradient } => "converged (gradient)",
+            Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged (relative decrease)",
+            Status::IterationLimit => "iteration limit",
+            Status::EvaluationLimit => "evaluation limit",
+            Status::Budget => "budget",
+            Status::LineSearchFailed => "line search failed",
+        }
+    }
+
     /// Whether the run converged.
     pub fn is_converged(self) -> bool {
         matches!(self, Status::Converged { .. })
+    }
+}
+
+impl core::fmt::Display for Status {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.words())
     }
 }
 

@@ -6,7 +6,7 @@
 //! band; the partials are then added in band order, exactly as
 //! [`Workspace::gradient`](dao_core::workspace::Workspace::gradient) adds them, so the result
 //! does not depend on the thread count. The per-band work runs in a function compiled for
-//! AVX2 when the processor reports it at run time: with the same lane count `LANES` every lane
+//! AVX2 when the processor reports it at run time: with the same lane count `B` every lane
 //! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
 //! an add on its own), so AVX2 changes the speed, not the bits.
 
@@ -19,15 +19,15 @@ use dao_core::{Real, Result};
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band.
-pub struct Parallel<T: Real, const NV: usize, const NK: usize, const LANES: usize> {
-    workspace: Box<Workspace<T, NV, NK, LANES>>,
-    sweeps: Vec<Box<Sweep<T, NV, NK, LANES>>>,
+pub struct Parallel<T: Real, const NV: usize, const NK: usize, const B: usize> {
+    workspace: Box<Workspace<T, NV, NK, B>>,
+    sweeps: Vec<Box<Sweep<T, NV, NK, B>>>,
     partials: Vec<Box<Partial<T, NV, NK>>>,
     total: Box<Partial<T, NV, NK>>,
     avx2: bool,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, NV, NK, LANES> {
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, NK, B> {
     /// Storage for `threads >= 1` threads (0 is taken as 1).
     pub fn new(threads: usize) -> Self {
         let threads = threads.max(1);
@@ -56,12 +56,12 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
     }
 
     /// The workspace of the last evaluation (its rollout: positions and states).
-    pub fn workspace(&self) -> &Workspace<T, NV, NK, LANES> {
+    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
         &self.workspace
     }
 
     /// `J`, its parts and, if `grad` is given, `dJ/du`; fills the given per-cell maps (one entry
-    /// per cell). Same bits as the core's sequential evaluation with `LANES` lanes.
+    /// per cell). Same bits as the core's sequential evaluation with `B` lanes.
     pub fn evaluate<const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
@@ -88,7 +88,7 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
         {
             jobs[b % threads].push(Job { band: b, partial, forecast: f.take(), sensitivity: s.take() });
         }
-        let run = |sweep: &mut Sweep<T, NV, NK, LANES>, jobs: Vec<Job<'_, T, NV, NK>>| -> Result<()> {
+        let run = |sweep: &mut Sweep<T, NV, NK, B>, jobs: Vec<Job<'_, T, NV, NK>>| -> Result<()> {
             for job in jobs {
                 let range = problem.grid().band(job.band, BAND_CELLS);
                 let mut maps = Maps { forecast: job.forecast, sensitivity: job.sensitivity };
@@ -127,15 +127,15 @@ impl<T: Real, const NV: usize, const NK: usize, const LANES: usize> Parallel<T, 
 }
 
 /// A problem bound to a [`Parallel`], as the planner's [`Evaluator`].
-pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize> {
+pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
     /// The problem.
     pub problem: &'p Problem<'a, T, NV, NC>,
     /// Where it is evaluated.
-    pub parallel: &'p mut Parallel<T, NV, NK, LANES>,
+    pub parallel: &'p mut Parallel<T, NV, NK, B>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize> Evaluator<T, NV, NK>
-    for ParallelEvaluator<'_, '_, T, NV, NK, LANES, NC>
+impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for ParallelEvaluator<'_, '_, T, NV, NC, NK, B>
 {
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
         self.parallel.evaluate(self.problem, controls, grad, Maps::default())
@@ -178,9 +178,9 @@ fn detect_avx2() -> bool {
 
 /// One band, in the AVX2 build when `avx2` is set (and detected), else the portable build.
 #[allow(clippy::too_many_arguments)]
-fn band<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize>(
+fn band<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>(
     avx2: bool,
-    sweep: &mut Sweep<T, NV, NK, LANES>,
+    sweep: &mut Sweep<T, NV, NK, B>,
     problem: &Problem<'_, T, NV, NC>,
     positions: &dao_core::sweep::Positions<T, NV, NK>,
     range: std::ops::Range<usize>,
@@ -201,8 +201,8 @@ fn band<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC:
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-fn band_avx2<T: Real, const NV: usize, const NK: usize, const LANES: usize, const NC: usize>(
-    sweep: &mut Sweep<T, NV, NK, LANES>,
+fn band_avx2<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>(
+    sweep: &mut Sweep<T, NV, NK, B>,
     problem: &Problem<'_, T, NV, NC>,
     positions: &dao_core::sweep::Positions<T, NV, NK>,
     range: std::ops::Range<usize>,

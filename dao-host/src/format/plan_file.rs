@@ -29,7 +29,7 @@ pub struct PlanFile {
     /// Control effort of the plan.
     pub effort_term: f64,
     /// How the run ended: `converged_gradient`, `converged_relative_decrease`,
-    /// `iteration_limit`, `evaluation_limit`, `time_limit` or `line_search_failed`.
+    /// `iteration_limit`, `evaluation_limit`, `budget` (the time limit ran out) or `line_search_failed`.
     pub status: String,
     /// Iterations (accepted steps).
     pub iterations: usize,

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use dao_core::controls::Controls;
-use dao_core::optimize::{ConvergenceReason, Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
+use dao_core::optimize::{Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
 use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sweep::{Maps, Positions};
@@ -350,21 +350,9 @@ fn case_line(run: &CaseRun) -> String {
         100.0 * (run.cost.total - run.initial.total) / run.initial.total,
         run.iterations,
         run.evaluations,
-        status_text(run.status),
+        run.status.words(),
         run.seconds
     )
-}
-
-/// A status as the report writes it.
-pub fn status_text(status: Status) -> &'static str {
-    match status {
-        Status::Converged { reason: ConvergenceReason::Gradient } => "converged (gradient)",
-        Status::Converged { reason: ConvergenceReason::RelativeDecrease } => "converged (relative decrease)",
-        Status::IterationLimit => "iteration limit",
-        Status::EvaluationLimit => "evaluation limit",
-        Status::Budget => "budget",
-        Status::LineSearchFailed => "line search failed",
-    }
 }
 
 /// Runs `dao-host paper`: plans the six cases, writes the pictures, `report.md` and
@@ -708,7 +696,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         title: format!(
             "{}: convergence · {} after {} iterations, {} evaluations",
             run.case.label(),
-            status_text(run.status),
+            run.status.words(),
             run.iterations,
             run.evaluations
         ),
@@ -724,7 +712,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         trace_term: run.cost.trace,
         effort_term: run.cost.effort,
         initial_cost: run.initial.total,
-        status: status_text(run.status),
+        status: run.status.words(),
         iterations: run.iterations,
         evaluations: run.evaluations,
         controls: &run.controls,

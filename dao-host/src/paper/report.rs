@@ -11,7 +11,7 @@ use dao_core::preset::Prior;
 use serde::Serialize;
 
 use super::measure::{self, Measurements};
-use super::{CaseRun, Config, Planning, Summary, status_text};
+use super::{CaseRun, Config, Planning, Summary};
 use crate::error::Result;
 
 /// The text of `report.md`.
@@ -80,7 +80,7 @@ fn plans_table(s: &mut String, summary: &Summary) {
             r.cost.effort,
             r.iterations,
             r.evaluations,
-            status_text(r.status),
+            r.status.words(),
             r.seconds
         );
     }
@@ -229,7 +229,7 @@ fn symmetry_note(r: &CaseRun, m: &Measurements) -> String {
              mismatch {:.1e}) J = {j_sym:.8e}, against the plan's {:.8e} ({:+.2e} relative).",
             p.projected,
             p.iterations,
-            status_text(p.status),
+            p.status.words(),
             p.max_mismatch,
             r.cost.total,
             -gain
@@ -260,7 +260,7 @@ fn symmetry_note(r: &CaseRun, m: &Measurements) -> String {
             fmt_num(super::ESCAPE_NUDGE),
             p.escape.start_mismatch,
             p.escape.iterations,
-            status_text(p.escape.status),
+            p.escape.status.words(),
             p.escape.cost,
             gain,
             p.escape.last_mismatch,
@@ -512,7 +512,7 @@ pub fn summary_json(summary: &Summary) -> Result<String> {
             beta: r.case.beta,
             initial: cost(&r.initial),
             cost: cost(&r.cost),
-            status: status_text(r.status),
+            status: r.status.words(),
             iterations: r.iterations,
             evaluations: r.evaluations,
             seconds: r.seconds,

@@ -73,7 +73,7 @@ fn main() {
         s.checksum,
         r.iterations,
         r.evaluations,
-        dao_paper::status_name(r.status)
+        r.status.name()
     );
     for v in 0..best.vehicles() {
         for (n, chunk) in best.vehicle(v).chunks(STEPS_PER_LINE).enumerate() {

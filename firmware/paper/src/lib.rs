@@ -18,7 +18,7 @@
 #![forbid(unsafe_code)]
 
 use dao_core::controls::Controls;
-use dao_core::optimize::{Budget, Observer, Settings, Status};
+use dao_core::optimize::{Budget, Observer, Settings};
 use dao_core::plan::{Outcome, Planner};
 use dao_core::scenario::{self, Floats, Loaded, OptimizerSpec, Scenario};
 use dao_core::{Real, Result};
@@ -124,14 +124,6 @@ pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
     let p = &loaded.problem;
     let outcome = planner.plan::<NC, HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
     Ok(Summary { checksum: checksum(planner.best()), outcome })
-}
-
-/// The name `dao-host plan` gives a status (a budget stop is its `--time-limit`).
-pub fn status_name(status: Status) -> &'static str {
-    match status {
-        Status::Budget => "time_limit",
-        other => other.name(),
-    }
 }
 
 /// Raw bits of a scalar, for checksums and exact comparisons.
