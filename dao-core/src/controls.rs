@@ -124,6 +124,36 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         }
     }
 
+    /// Changes the number of steps to `steps` keeping the entries that remain: a shorter plan is
+    /// cut at its end, a longer one is filled as `tail` says (`RepeatLast` repeats each vehicle's
+    /// last control, or zero when there was none).
+    pub fn resize_steps(&mut self, steps: usize, tail: Tail) -> Result<()> {
+        fits("steps", steps, NK)?;
+        let old = self.steps;
+        for row in self.u.iter_mut().take(self.vehicles) {
+            if steps > old {
+                let fill = match (tail, old.checked_sub(1)) {
+                    (Tail::RepeatLast, Some(last)) => row[last],
+                    _ => [T::ZERO; CONTROL_CAP],
+                };
+                row[old..steps].fill(fill);
+            }
+        }
+        self.steps = steps;
+        Ok(())
+    }
+
+    /// Removes vehicle `v`: the vehicles after it move up one place (vehicle `v + 1` becomes
+    /// `v`). Ignored if `v` is outside the shape.
+    pub fn remove_vehicle(&mut self, v: usize) {
+        let n = self.vehicles.min(NV);
+        if v >= n {
+            return;
+        }
+        self.u.copy_within(v + 1..n, v);
+        self.vehicles = n - 1;
+    }
+
     /// Largest absolute entry (0 when empty).
     pub fn max_abs(&self) -> T {
         let mut m = T::ZERO;
@@ -200,5 +230,29 @@ mod tests {
         assert_eq!(all.vehicle(0), &[[3.0, -3.0]; 4]);
         all.shift(9, Tail::Zero);
         assert_eq!(all.vehicle(0), &[[0.0, 0.0]; 4]);
+    }
+
+    #[test]
+    fn resize_and_remove_keep_the_rest() {
+        let mut c = Controls::<f64, 3, 8>::zeros(3, 3).unwrap();
+        for v in 0..3 {
+            for k in 0..3 {
+                c.set(v, k, Control::new(v as f64, k as f64));
+            }
+        }
+        let mut r = c.clone();
+        r.resize_steps(5, Tail::RepeatLast).unwrap();
+        assert_eq!(r.vehicle(2), &[[2.0, 0.0], [2.0, 1.0], [2.0, 2.0], [2.0, 2.0], [2.0, 2.0]]);
+        r.resize_steps(2, Tail::Zero).unwrap();
+        assert_eq!(r.vehicle(1), &[[1.0, 0.0], [1.0, 1.0]]);
+        r.resize_steps(3, Tail::Zero).unwrap();
+        assert_eq!(r.vehicle(1), &[[1.0, 0.0], [1.0, 1.0], [0.0, 0.0]]);
+        assert!(r.resize_steps(9, Tail::Zero).is_err());
+        c.remove_vehicle(1);
+        assert_eq!((c.vehicles(), c.steps()), (2, 3));
+        assert_eq!(c.vehicle(0), &[[0.0, 0.0], [0.0, 1.0], [0.0, 2.0]]);
+        assert_eq!(c.vehicle(1), &[[2.0, 0.0], [2.0, 1.0], [2.0, 2.0]]);
+        c.remove_vehicle(5);
+        assert_eq!(c.vehicles(), 2);
     }
 }

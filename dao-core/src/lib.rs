@@ -27,6 +27,8 @@
 //! - [`plan`]: the planner, the paper's algorithm: evaluate, adjoint, gradient, step, repeat.
 //! - [`filter`]: the mission's field filter: per-cell estimate and variance in lent slices,
 //!   predicted and updated with measurements from any mix of carried and fixed sensors.
+//! - [`mission`]: the receding-horizon step: the next problem from the filter's state and the
+//!   vehicles' actual states, the shifted previous plan as warm start, lost vehicles.
 //! - [`scenario`]: the postcard wire format, its version and its validation into a problem.
 //! - [`error`]: the error enum.
 //!
@@ -44,6 +46,7 @@ pub mod error;
 pub mod field;
 pub mod filter;
 pub mod grid;
+pub mod mission;
 pub mod optimize;
 pub mod plan;
 pub mod preset;
