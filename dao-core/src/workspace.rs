@@ -230,12 +230,6 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     pub fn states(&self, i: usize, steps: usize) -> &[[T; STATE_CAP]] {
         self.states.get(i).map_or(&[], |s| &s[..steps.min(NK)])
     }
-
-    /// Position sensitivities `dJ/d(x, y)` of the last gradient evaluation
-    /// (`[i][k - 1]`, per length unit).
-    pub fn position_sensitivities(&self) -> &Positions<T, NV, NK> {
-        &self.total.d
-    }
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Workspace<T, NV, NK, B> {

@@ -15,8 +15,6 @@
 
 use std::fmt;
 
-/// Exit code of success.
-pub const EXIT_OK: u8 = 0;
 /// Exit code of a failed check.
 pub const EXIT_CHECK: u8 = 1;
 /// Exit code of bad input or usage.

@@ -37,10 +37,16 @@ fn the_committed_fixtures_pass() {
     let out = check(&fixtures());
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    // Every fixture appears in both precisions, and there are at least eight.
+    // Every committed fixture (each `NAME.json` beside its golden file) passes in both
+    // precisions: one row per fixture and precision.
+    let fixtures = fs::read_dir(fixtures())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".golden.json"))
+        .count();
     let rows = stdout.lines().filter(|l| l.ends_with(" pass")).count();
-    assert!(rows >= 16, "{stdout}");
-    assert_eq!(rows % 2, 0);
+    assert!(fixtures >= 18, "fixtures went missing: {fixtures}");
+    assert_eq!(rows, 2 * fixtures, "{stdout}");
 }
 
 #[test]

@@ -4,15 +4,15 @@
 use crate::checks::fixtures;
 use crate::cli::fixtures::DirArgs;
 use crate::error::{Error, Result};
+use crate::format::io;
 
 /// Runs `dao-host check`.
 pub fn run(args: &DirArgs) -> Result<()> {
     let rows = fixtures::check(&args.dir)?;
-    print!("{}", fixtures::table(&rows));
+    io::write_stdout(fixtures::table(&rows).as_bytes())?;
     let failed = rows.iter().filter(|r| !r.pass).count();
     if failed > 0 {
         return Err(Error::check(format!("{failed} of {} fixture checks failed", rows.len())));
     }
-    println!("all {} fixture checks passed", rows.len());
-    Ok(())
+    io::write_stdout(format!("all {} fixture checks passed\n", rows.len()).as_bytes())
 }

@@ -7,6 +7,7 @@ use clap::{Args, Subcommand};
 
 use crate::checks::fixtures;
 use crate::error::Result;
+use crate::format::io;
 
 /// The fixture commands.
 #[derive(Debug, Subcommand)]
@@ -31,18 +32,22 @@ pub fn run(command: &Fixtures) -> Result<()> {
     match command {
         Fixtures::Init(args) => {
             let names = fixtures::init(&args.dir)?;
-            println!(
-                "wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}",
+            let line = format!(
+                "wrote {} fixture scenarios to {}; now run: dao-host fixtures bless {}\n",
                 names.len(),
                 args.dir.display(),
                 args.dir.display()
             );
-            Ok(())
+            io::write_stdout(line.as_bytes())
         }
         Fixtures::Bless(args) => {
             let names = fixtures::bless(&args.dir)?;
-            println!("blessed {} fixtures in {} from the float64 dense reference", names.len(), args.dir.display());
-            Ok(())
+            let line = format!(
+                "blessed {} fixtures in {} from the float64 dense reference\n",
+                names.len(),
+                args.dir.display()
+            );
+            io::write_stdout(line.as_bytes())
         }
     }
 }

@@ -112,7 +112,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
                     .collect();
                 handles
                     .into_iter()
-                    .map(|h| h.join().unwrap_or(Err(dao_core::Error::NonFiniteResult { stage: "worker thread" })))
+                    // A worker that panicked is a bug: carry its panic on to this thread, where
+                    // the command's own panic handling reports it as one (see `engine::stack`).
+                    .map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload)))
                     .collect()
             });
             results.into_iter().collect::<Result<Vec<()>>>()?;

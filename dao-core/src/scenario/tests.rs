@@ -1,0 +1,121 @@
+//! Round trips, version and decoding errors, and validation of the wire format.
+
+use heapless::Vec;
+
+use super::*;
+use crate::controls::Controls;
+use crate::error::{Error, Location};
+use crate::vehicle::Control;
+
+fn floats_bytes<const N: usize, const M: usize>(values: [f64; N]) -> [u8; M] {
+    let mut out = [0u8; M];
+    for (chunk, v) in out.chunks_exact_mut(8).zip(values) {
+        chunk.copy_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+fn sample<'a>(p0: &'a [u8], controls: &'a [u8]) -> Scenario<Floats<'a>> {
+    let mut bumps = Vec::new();
+    bumps.push(BumpSpec { amplitude: 2.0, center: [1.0, 1.0], width: 0.7 }).unwrap();
+    let mut vehicles = Vec::new();
+    vehicles
+        .push(VehicleSpec {
+            dynamics: DynamicsSpec::PointMass { dt: 1.0 },
+            sensor: SensorSpec::Camera { beta: 0.1, eps: 0.001 },
+            initial: Vec::from_slice(&[0.5, 0.0, 0.5, 0.0]).unwrap(),
+            control_weight: Vec::from_slice(&[1.0, 0.0, 0.0, 1.0]).unwrap(),
+            control_limits: Some(Vec::from_slice(&[1.0, 1.0]).unwrap()),
+            controls: Floats::new(controls).unwrap(),
+            schedule: ScheduleSpec::default(),
+            penalties: PenaltiesSpec::default(),
+        })
+        .unwrap();
+    Scenario {
+        version: FORMAT_VERSION,
+        grid: GridSpec { nx: 3, ny: 2, origin: [0.0, 0.0], spacing: [1.0, 1.0] },
+        field: FieldSpec {
+            a: CellSpec::Uniform(1.005),
+            w: CellSpec::Bumps { base: 0.01, bumps },
+            p0: CellSpec::Explicit(Floats::new(p0).unwrap()),
+            t: CellSpec::Uniform(1.0),
+            growth: None,
+        },
+        horizon: HorizonSpec { steps: 2, forecast: 3 },
+        vehicles,
+        fixed_sensors: Vec::new(),
+        optimizer: OptimizerSpec::default(),
+    }
+}
+
+#[test]
+fn postcard_round_trip_borrows_the_arrays() {
+    let p0: [u8; 48] = floats_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let u: [u8; 32] = floats_bytes([0.1, 0.2, -0.3, 0.4]);
+    let s = sample(&p0, &u);
+    let mut buf = [0u8; 512];
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let back = decode(bytes).unwrap();
+    assert_eq!(back, s);
+    let mut controls = Controls::<f64, 2, 8>::empty();
+    let loaded = load::<f64, 2, 16, 8>(bytes, &mut controls).unwrap();
+    assert_eq!(controls.get(0, 1), Control::new(-0.3, 0.4));
+    assert_eq!(loaded.limits[0], Some([1.0, 1.0]));
+    assert_eq!(loaded.problem.field().p0.at(4, [0.0, 0.0]), 5.0);
+}
+
+#[test]
+fn errors_name_the_field() {
+    let p0: [u8; 48] = floats_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let u: [u8; 32] = floats_bytes([0.1, 0.2, -0.3, 0.4]);
+    let mut buf = [0u8; 512];
+    let mut controls = Controls::<f32, 2, 8>::empty();
+
+    let mut s = sample(&p0, &u);
+    s.vehicles[0].sensor = SensorSpec::Camera { beta: -0.1, eps: 0.001 };
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let e = load::<f32, 2, 16, 8>(bytes, &mut controls).unwrap_err();
+    assert_eq!(e, Error::NotPositive { at: Location::vehicle(0, "sensor.beta"), value: -0.1 });
+
+    let mut s = sample(&p0, &u);
+    s.version = FORMAT_VERSION + 1;
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    assert_eq!(
+        decode::<WIRE_VEHICLES>(bytes),
+        Err(Error::Version { got: FORMAT_VERSION + 1, supported: FORMAT_VERSION })
+    );
+
+    let s = sample(&p0, &u);
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let n = bytes.len();
+    assert!(matches!(decode::<WIRE_VEHICLES>(&buf[..n - 3]), Err(Error::Decode { .. })));
+
+    let mut s = sample(&p0, &u);
+    s.horizon = HorizonSpec { steps: 3, forecast: 2 };
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    assert!(matches!(load::<f32, 2, 16, 8>(bytes, &mut controls), Err(Error::Invalid { .. })));
+
+    let mut s = sample(&p0, &u);
+    s.field.p0 = CellSpec::Explicit(Floats::new(&p0[..40]).unwrap());
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let e = load::<f32, 2, 16, 8>(bytes, &mut controls).unwrap_err();
+    assert_eq!(e, Error::SizeMismatch { at: Location::field("field.p0"), expected: 6, got: 5 });
+
+    let s = sample(&p0, &u);
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    assert_eq!(
+        load::<f32, 2, 4, 8>(bytes, &mut controls).unwrap_err(),
+        Error::Capacity { what: "grid cells", got: 6, max: 4 }
+    );
+
+    let bad: [u8; 48] = floats_bytes([1.0, 2.0, f64::NAN, 4.0, 5.0, 6.0]);
+    let s = sample(&bad, &u);
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let e = load::<f32, 2, 16, 8>(bytes, &mut controls).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { at, .. } if at == Location::field("field.p0").at(2)));
+
+    let big: [u8; 32] = floats_bytes([0.1, 2.0, -0.3, 0.4]);
+    let s = sample(&p0, &big);
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    assert!(matches!(load::<f32, 2, 16, 8>(bytes, &mut controls), Err(Error::Invalid { .. })));
+}
