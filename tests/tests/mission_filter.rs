@@ -2,6 +2,10 @@
 //! mission-math.md section 3 against the planner's own sweep, a dense float64 Kalman update
 //! written here independently, consistency over seeded runs, and bad input.
 
+// Cell loops index several per-cell arrays (filter, map, truth, dense matrices) by one cell
+// number on purpose.
+#![allow(clippy::needless_range_loop)]
+
 use dao_core::Real;
 use dao_core::controls::Controls;
 use dao_core::error::{Error, MeasurementFault};
@@ -243,7 +247,7 @@ fn filter_matches_a_dense_kalman_update() {
     let fixed = FixedSensor { position: [1.5, 2.5], sensor: Sensor::camera(1.5, 0.2), schedule: Schedule::default() };
     let model = Problem::<f64, NV, NC>::new(grid, field, 4, 4, HVec::new())
         .unwrap()
-        .with_fixed_sensors(HVec::from_slice(&[fixed.clone()]).unwrap())
+        .with_fixed_sensors(HVec::from_slice(std::slice::from_ref(&fixed)).unwrap())
         .unwrap();
     let mut e: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
     let mut p = p0.clone();
@@ -353,7 +357,7 @@ fn filter_is_consistent_over_seeded_runs() {
     };
     let model = Problem::<f64, NV, NC>::new(grid, field, 4, 4, HVec::new())
         .unwrap()
-        .with_fixed_sensors(HVec::from_slice(&[fixed.clone()]).unwrap())
+        .with_fixed_sensors(HVec::from_slice(std::slice::from_ref(&fixed)).unwrap())
         .unwrap();
     let camera = Sensor::camera(1.0, 0.5);
     let probe = Sensor::probe(0.2, 2.0);
