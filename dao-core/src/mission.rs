@@ -345,7 +345,6 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// [`Error::SizeMismatch`] at `mission.problem` if the problem's fleet is not the vehicles
     /// still flying (nothing changes then); the planner's errors (the plan is then the shifted
     /// warm start, starting now, which can still be flown).
-    #[allow(clippy::too_many_arguments)]
     pub fn replan<const NC: usize, const B: usize, const M: usize, const H: usize, Bu, Ob>(
         &mut self,
         planner: &mut Planner<T, NV, NK, B, M>,
