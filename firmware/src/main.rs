@@ -44,15 +44,23 @@
 #![no_std]
 #![no_main]
 
+#[cfg(not(feature = "mission"))]
 use core::fmt::Write;
 use core::ptr::addr_of;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
+#[cfg(not(feature = "mission"))]
 use dao_core::controls::Controls;
+#[cfg(not(feature = "mission"))]
 use dao_core::optimize::{Optimizer, Progress};
+#[cfg(not(feature = "mission"))]
 use dao_core::scenario::{Floats, Scenario};
+#[cfg(not(feature = "mission"))]
 use dao_core::workspace::Workspace;
+#[cfg(feature = "mission")]
+use dao_paper::mission::Storage;
+#[cfg(not(feature = "mission"))]
 use dao_paper::{PaperLoaded, PaperPlanner, Plan};
 use panic_semihosting as _;
 
@@ -63,14 +71,20 @@ use panic_semihosting as _;
 /// it is how planning fits the time between two control updates.
 const DEADLINE_TICKS: u64 = 300 * 168_000_000;
 
+#[cfg(not(feature = "mission"))]
 /// Steps per `u` line.
 const STEPS_PER_LINE: usize = 10;
 
 #[entry]
 fn main() -> ! {
-    // cortex-m-rt turns these into `&'static mut`s, safely and once: they live in .bss.
+    // cortex-m-rt turns these into `&'static mut`s, safely and once: they live in .bss. Only the
+    // statics of the image's own run are linked in (the two do not fit the board together).
+    #[cfg(not(feature = "mission"))]
     static mut PLANNER: PaperPlanner<f32> = PaperPlanner::new();
+    #[cfg(not(feature = "mission"))]
     static mut INITIAL: Plan<f32> = Controls::empty();
+    #[cfg(feature = "mission")]
+    static mut MISSION: Storage<f32> = Storage::new();
 
     let Some(mut cp) = cortex_m::Peripherals::take() else {
         hprintln!("error core peripherals already taken");
@@ -78,8 +92,47 @@ fn main() -> ! {
     };
     ticks::start(&mut cp.SYST);
     let dwt = cycles::start(&mut cp);
+    #[cfg(not(feature = "mission"))]
+    paper(PLANNER, INITIAL, dwt);
+    #[cfg(feature = "mission")]
+    mission(MISSION, dwt);
+}
+
+/// The receding-horizon mission of [`dao_paper::mission`]: three plan-execute-assimilate
+/// cycles, one `cycle` line each (the host twin prints the same lines), then the instructions per
+/// cycle, the stack and the RAM.
+#[cfg(feature = "mission")]
+fn mission(storage: &'static mut Storage<f32>, dwt: Option<u32>) -> ! {
     let start = ticks::now();
-    let loaded = dao_paper::load(INITIAL).unwrap_or_else(|e| fail(e));
+    let deadline = start + DEADLINE_TICKS;
+    let mut budget = || ticks::now() >= deadline;
+    let mut last = start;
+    let mut report = |c: &dao_paper::mission::Cycle<f32>| {
+        let now = ticks::now();
+        hprintln!("{}", c);
+        hprintln!("cycle-ticks {} {}", c.index, now - last);
+        last = now;
+    };
+    let cycles = dao_paper::mission::fly(storage, &mut budget, &mut report).unwrap_or_else(|e| fail(e));
+    let end = ticks::now();
+    hprintln!("mission cycles {} ticks {}", cycles, end - start);
+    match cycles::read(dwt) {
+        Some(n) => hprintln!("cycles {}", n),
+        None => hprintln!("cycles n/a"),
+    }
+    let (used, size) = stack_use();
+    hprintln!("stack {} of {}", used, size);
+    hprintln!("ram static {} (mission storage {})", ram_static(), size_of::<Storage<f32>>());
+    debug::exit(debug::EXIT_SUCCESS);
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
+
+/// The paper plan: decode the embedded scenario, plan it, print the lines the module docs list.
+#[cfg(not(feature = "mission"))]
+fn paper(planner: &'static mut PaperPlanner<f32>, initial: &'static mut Plan<f32>, dwt: Option<u32>) -> ! {
+    let start = ticks::now();
+    let loaded = dao_paper::load(initial).unwrap_or_else(|e| fail(e));
     let loaded_at = ticks::now();
     // The decoder's stack is gone: measure it, then paint the stack again to measure the
     // planner's alone.
@@ -111,7 +164,7 @@ fn main() -> ! {
         );
         last = now;
     };
-    let s = dao_paper::plan_loaded(PLANNER, &loaded, INITIAL, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
+    let s = dao_paper::plan_loaded(planner, &loaded, initial, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
     let cycles = cycles::read(dwt);
     let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
@@ -125,7 +178,7 @@ fn main() -> ! {
         r.evaluations,
         r.status.name()
     );
-    dump(PLANNER.best());
+    dump(planner.best());
     hprintln!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);
     hprintln!("budget {} (deadline)", DEADLINE_TICKS);
     match cycles {
@@ -165,6 +218,7 @@ fn exit_failure() -> ! {
     loop {}
 }
 
+#[cfg(not(feature = "mission"))]
 /// Prints the plan's bits, `STEPS_PER_LINE` steps per `u` line.
 fn dump(u: &Plan<f32>) {
     for v in 0..u.vehicles() {
@@ -181,12 +235,14 @@ fn dump(u: &Plan<f32>) {
     }
 }
 
+#[cfg(not(feature = "mission"))]
 /// A line of text on the stack.
 struct Line {
     buf: [u8; 256],
     len: usize,
 }
 
+#[cfg(not(feature = "mission"))]
 impl Line {
     fn new() -> Self {
         Self { buf: [0; 256], len: 0 }
@@ -197,6 +253,7 @@ impl Line {
     }
 }
 
+#[cfg(not(feature = "mission"))]
 impl Write for Line {
     fn write_str(&mut self, s: &str) -> core::fmt::Result {
         let end = self.len + s.len();
@@ -234,6 +291,7 @@ fn stack_use() -> (usize, usize) {
     (top - p, top - bottom)
 }
 
+#[cfg(not(feature = "mission"))]
 /// Paints the free part of the stack again, from its end up to a little below the current stack
 /// pointer, so that [`stack_use`] then measures the deepest use from here on.
 #[inline(never)]

@@ -14,6 +14,7 @@ use std::fmt::Write as _;
 use std::process::exit;
 
 use dao_core::optimize::{Progress, Unlimited};
+use dao_paper::mission::{Cycle, Storage};
 use dao_paper::{Bits, PaperPlanner, Plan, Summary};
 
 /// Steps per `u` line (as the firmware prints them).
@@ -55,8 +56,10 @@ fn main() {
     let device_log = match args.as_slice() {
         [] => None,
         [flag, path] if flag == "--compare" => Some(path.clone()),
+        [flag] if flag == "--mission" => return mission(None),
+        [flag, compare, path] if flag == "--mission" && compare == "--compare" => return mission(Some(path)),
         _ => {
-            eprintln!("usage: dao-paper-host [--compare DEVICE.log]");
+            eprintln!("usage: dao-paper-host [--mission] [--compare DEVICE.log]");
             exit(2)
         }
     };
@@ -95,6 +98,36 @@ fn main() {
     );
     if let Some(path) = device_log {
         compare(&path, best, after);
+    }
+}
+
+/// Flies the firmware's receding-horizon mission ([`dao_paper::mission`]) in `f32` and prints
+/// its `cycle` lines as the mission image does; with a device log, ends with
+/// `mission-compare identical <yes|no> cycles <device> vs <host>`, comparing the lines whole.
+fn mission(device_log: Option<&String>) {
+    let mut storage: Box<Storage<f32>> = Box::new(Storage::new());
+    let mut lines = Vec::new();
+    let t = std::time::Instant::now();
+    let cycles = dao_paper::mission::fly(&mut storage, &mut Unlimited, &mut |c: &Cycle<f32>| {
+        let line = c.to_string();
+        println!("{line}");
+        lines.push(line);
+    })
+    .unwrap_or_else(|e| fail(e));
+    println!("mission cycles {cycles} host time {:.3} s", t.elapsed().as_secs_f64());
+    if let Some(path) = device_log {
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
+            eprintln!("error: {path}: {e}");
+            exit(1)
+        });
+        let device: Vec<&str> = text.lines().filter(|l| l.starts_with("cycle ")).collect();
+        let identical = device.len() == lines.len() && device.iter().zip(&lines).all(|(a, b)| *a == b.as_str());
+        println!(
+            "mission-compare identical {} cycles {} vs {}",
+            if identical { "yes" } else { "no" },
+            device.len(),
+            lines.len()
+        );
     }
 }
 

@@ -17,6 +17,8 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod mission;
+
 use dao_core::controls::Controls;
 use dao_core::optimize::{Budget, Observer, Settings};
 use dao_core::plan::{Outcome, Planner};
@@ -149,18 +151,40 @@ impl Bits for f64 {
 }
 
 /// 32-bit FNV-1a over the little-endian IEEE bits of every used entry of `u` (vehicle, step,
-/// component order; all `CONTROL_CAP` components of each entry).
-pub fn checksum<T: Bits>(u: &Plan<T>) -> u32 {
-    let mut h: u32 = 0x811c_9dc5;
+/// component order; all `CONTROL_CAP` components of each entry), for plans of any step
+/// capacity `K`.
+pub fn checksum<T: Bits, const K: usize>(u: &Controls<T, NV, K>) -> u32 {
+    let mut h = Fnv::new();
     for v in 0..u.vehicles() {
         for e in u.vehicle(v) {
-            for x in e {
-                for b in &x.bits().to_le_bytes()[..T::BYTES] {
-                    h ^= u32::from(*b);
-                    h = h.wrapping_mul(0x0100_0193);
-                }
+            h.add(e);
+        }
+    }
+    h.0
+}
+
+/// 32-bit FNV-1a over the little-endian IEEE bits of `values` (a per-cell array).
+pub fn checksum_bits<T: Bits>(values: &[T]) -> u32 {
+    let mut h = Fnv::new();
+    h.add(values);
+    h.0
+}
+
+/// A running 32-bit FNV-1a hash.
+struct Fnv(u32);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0x811c_9dc5)
+    }
+
+    /// Hashes the little-endian IEEE bytes of each value.
+    fn add<T: Bits>(&mut self, values: &[T]) {
+        for x in values {
+            for b in &x.bits().to_le_bytes()[..T::BYTES] {
+                self.0 ^= u32::from(*b);
+                self.0 = self.0.wrapping_mul(0x0100_0193);
             }
         }
     }
-    h
 }

@@ -1,0 +1,240 @@
+//! A short receding-horizon mission as a vehicle flies it, shared by the mission image
+//! (`dao-mission`, Cortex-M4F, `f32`) and its host twin (`dao-paper-host --mission`), so that both
+//! run the same dao-core calls in the same order and their lines can be compared bit for bit.
+//!
+//! The mission is the paper's field on the paper's grid (bump prior, `a = sqrt(1.01)`, `w = 0`,
+//! cameras with `beta = 0.1`, 101 x 101 cells, two point masses from rest at the origin), built
+//! on board by [`dao_core::preset::paper`] with a horizon of [`HORIZON`] steps. It lasts
+//! [`MISSION_STEPS`] steps and replans every [`REPLAN_EVERY`] steps (three cycles), the first
+//! plan from the arc controls within [`FIRST_ITERATIONS`] L-BFGS iterations, each replan from the
+//! shifted previous plan within [`REPLAN_ITERATIONS`] (the iteration count is the budget that
+//! the device and the host share; the device also has a clock deadline that QEMU never reaches).
+//!
+//! Between plans the vehicles execute their controls without disturbance, and at every step the
+//! filter ([`dao_core::filter`]) predicts and assimilates one synthetic measurement per camera:
+//! every cell's value is `f_j + sqrt(r_j) nu`, with a fixed "true" field `f_j` and `nu` from a
+//! deterministic generator ([`synthetic`]), so the estimate moves as with real data while the
+//! variances, which for this linear field depend only on where the cameras were, are what the
+//! next plan starts from.
+//!
+//! Memory (all lent by the caller, [`Storage`]): the filter's estimate and variance and one
+//! measurement buffer, `3 x 4 x 10,201 = 122,412` bytes in `f32`, beside a planner for
+//! [`HORIZON`] steps. The planner of the paper plan (300 steps) is not needed at the same time,
+//! which is why the mission is an image of its own: the two do not fit the board side by side.
+
+use core::fmt;
+
+use dao_core::controls::Controls;
+use dao_core::filter::{Filter, Measurement, Source};
+use dao_core::mission::{Mission, MissionSettings, Verification};
+use dao_core::optimize::{Budget, Progress};
+use dao_core::plan::Planner;
+use dao_core::preset::{Prior, arc_controls, paper};
+use dao_core::problem::MAX_FIXED;
+use dao_core::scenario::OptimizerSpec;
+use dao_core::vehicle::State;
+use dao_core::{Error, Location, Real, Result};
+
+use crate::{B, Bits, M, NC, NV, checksum_bits};
+
+/// Planned steps `K` of every plan (and the planner's step capacity).
+pub const HORIZON: usize = 40;
+/// Mission length `T` in steps.
+pub const MISSION_STEPS: usize = 120;
+/// Steps executed from each plan before the next one (`m`).
+pub const REPLAN_EVERY: usize = 40;
+/// L-BFGS iterations of the first plan.
+pub const FIRST_ITERATIONS: usize = 10;
+/// L-BFGS iterations of every later plan.
+pub const REPLAN_ITERATIONS: usize = 5;
+/// Capacity of the `J` history of one plan.
+pub const HISTORY: usize = FIRST_ITERATIONS + 1;
+/// Grid points per side.
+pub const GRID: usize = 101;
+
+/// The mission's planner: [`HORIZON`] steps, the paper image's lanes and L-BFGS pairs.
+pub type MissionPlanner<T> = Planner<T, NV, HORIZON, B, M>;
+/// Controls of one plan.
+pub type MissionPlan<T> = Controls<T, NV, HORIZON>;
+
+/// Everything the mission needs, lent by the caller (a `static` on the device). About 143 KB in
+/// `f32`: three per-cell arrays of [`NC`] values and the planner.
+pub struct Storage<T: Real> {
+    /// The planner.
+    pub planner: MissionPlanner<T>,
+    /// The mission's state: its step, the vehicles flying and the present plan.
+    pub mission: Mission<T, NV, HORIZON>,
+    /// The first warm start (the arc controls).
+    pub initial: MissionPlan<T>,
+    /// The filter's estimate per cell (field units).
+    pub estimate: [T; NC],
+    /// The filter's variance per cell (field units²).
+    pub variance: [T; NC],
+    /// One camera's measurement of every cell (field units).
+    pub values: [T; NC],
+}
+
+impl<T: Real> Storage<T> {
+    /// Empty storage. A `const fn`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self {
+            planner: Planner::new(),
+            mission: Mission::new(),
+            initial: Controls::empty(),
+            estimate: [T::ZERO; NC],
+            variance: [T::ZERO; NC],
+            values: [T::ZERO; NC],
+        }
+    }
+}
+
+impl<T: Real> Default for Storage<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What one cycle did: the plan made at `step`, and the filter after executing it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cycle<T> {
+    /// Cycle number, from 0.
+    pub index: usize,
+    /// The mission step the plan was made at.
+    pub step: usize,
+    /// Steps of the plan (`K'`).
+    pub steps: usize,
+    /// `J` of the warm start.
+    pub initial: T,
+    /// `J` of the plan.
+    pub cost: T,
+    /// The plan's predicted trace term `trace(T P_F')` (its `J` less the effort).
+    pub trace: T,
+    /// Iterations and evaluations the plan took.
+    pub iterations: usize,
+    /// Evaluations of `J` and its gradient.
+    pub evaluations: usize,
+    /// FNV-1a of the plan's control bits.
+    pub plan: u32,
+    /// The filter's weighted variance `sum_j t_j p_j` after the executed steps.
+    pub weighted_variance: T,
+    /// FNV-1a of the filter's variance bits and of its estimate bits after the executed steps.
+    pub filter: [u32; 2],
+}
+
+impl<T: Bits> fmt::Display for Cycle<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let w = 2 * T::BYTES;
+        write!(
+            f,
+            "cycle {} step {} steps {} J {} -> {} bits {:0w$x} -> {:0w$x} trace {} iterations {} evaluations {} plan fnv1a \
+             {:08x} filter weighted-variance {} bits {:0w$x} variance fnv1a {:08x} estimate fnv1a {:08x}",
+            self.index,
+            self.step,
+            self.steps,
+            self.initial,
+            self.cost,
+            self.initial.bits(),
+            self.cost.bits(),
+            self.trace,
+            self.iterations,
+            self.evaluations,
+            self.plan,
+            self.weighted_variance,
+            self.weighted_variance.bits(),
+            self.filter[0],
+            self.filter[1]
+        )
+    }
+}
+
+/// The "true" field the synthetic measurements are drawn around: a smooth ripple (field units).
+fn truth<T: Real>(z: [T; 2]) -> T {
+    let (s, _) = (z[0] * T::of_f64(0.07)).sin_cos_libm();
+    let (_, c) = (z[1] * T::of_f64(0.05)).sin_cos_libm();
+    s * c
+}
+
+/// A deterministic draw for measurement `source` of cell `j` at mission step `step`: uniform on
+/// `[-sqrt(3), sqrt(3))` (unit variance), from a SplitMix64 hash of the three indices.
+pub fn synthetic<T: Real>(step: usize, source: usize, j: usize) -> T {
+    let mut x = (step as u64) << 40 ^ (source as u64) << 32 ^ j as u64;
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^= x >> 31;
+    let unit = T::of_f64((x >> 11) as f64 / (1u64 << 53) as f64);
+    (unit * T::of_f64(2.0) - T::ONE) * T::of_f64(3.0).sqrt()
+}
+
+/// Flies the mission in `storage`, calling `report` after every cycle; `budget` can end a plan
+/// early (the device's clock; the host passes none). Returns the number of cycles.
+pub fn fly<T: Bits, Bu: Budget + ?Sized>(
+    storage: &mut Storage<T>,
+    budget: &mut Bu,
+    report: &mut dyn FnMut(&Cycle<T>),
+) -> Result<usize> {
+    let Storage { planner, mission, initial, estimate, variance, values } = storage;
+    let base = paper::<T, NV, NC>(Prior::Bumps, T::of_f64(0.1), GRID, HORIZON)?;
+    arc_controls(HORIZON, initial)?;
+    let settings = MissionSettings {
+        steps: MISSION_STEPS,
+        replan_every: REPLAN_EVERY,
+        verification: Verification::Rolling,
+    };
+    mission.start(&base, settings, initial)?;
+    let mut filter = Filter::prior(&base, &mut estimate[..], &mut variance[..])?;
+    let mut states = [State::<T>::zeros(); NV];
+    for (q, v) in states.iter_mut().zip(base.fleet()) {
+        *q = v.initial;
+    }
+    let limits = [None; NV];
+    let mut quiet = |_: &Progress<T>| {};
+    let mut index = 0;
+    while !mission.is_over() {
+        let at = mission.step();
+        let mut optimizer = OptimizerSpec::default().settings::<T>();
+        optimizer.stopping.max_iterations = if index == 0 { FIRST_ITERATIONS } else { REPLAN_ITERATIONS };
+        let problem = mission.problem(&base, &filter, &states)?;
+        let steps = problem.steps();
+        let outcome =
+            mission.replan::<NC, B, M, HISTORY, _, _>(planner, &problem, &limits, &optimizer, budget, &mut quiet)?;
+        let window = mission.window();
+        for s in window.clone() {
+            for &v in mission.vehicles() {
+                let (Some(vehicle), Some(u)) = (base.fleet().get(v), mission.control(v, s)) else {
+                    return Err(Error::Invalid { at: Location::vehicle(v, "mission"), rule: "has no control" });
+                };
+                if let Some(q) = states.get_mut(v) {
+                    *q = vehicle.dynamics.step(q, &u);
+                }
+            }
+            filter.predict(&base)?;
+            let sources = mission.sources::<{ NV + MAX_FIXED }, NC>(&base, s + 1, &states)?;
+            for (i, source) in sources.iter().enumerate() {
+                let Source::Carried { sensor, position } = *source else { continue };
+                for (j, y) in values.iter_mut().enumerate() {
+                    let z = base.grid().position(j);
+                    let d2 = (z[0] - position[0]) * (z[0] - position[0]) + (z[1] - position[1]) * (z[1] - position[1]);
+                    *y = truth(z) + sensor.variance(d2).sqrt() * synthetic::<T>(s + 1, i, j);
+                }
+                filter.assimilate(&base, &[Measurement { source: *source, values: &values[..] }])?;
+            }
+        }
+        mission.advance(window.len())?;
+        report(&Cycle {
+            index,
+            step: at,
+            steps,
+            initial: outcome.initial.total,
+            cost: outcome.cost.total,
+            trace: outcome.cost.trace,
+            iterations: outcome.report.iterations,
+            evaluations: outcome.report.evaluations,
+            plan: crate::checksum(mission.plan()),
+            weighted_variance: filter.weighted_variance(&base)?,
+            filter: [checksum_bits(filter.variance()), checksum_bits(filter.estimate())],
+        });
+        index += 1;
+    }
+    Ok(index)
+}
