@@ -30,6 +30,11 @@ pub struct Problem<'a, T: Real, const NV: usize, const NC: usize> {
 /// Most fixed (routine) sensors a problem holds.
 pub const MAX_FIXED: usize = 8;
 
+/// Most steps a growing field's forecast may lie past the horizon, `F - K` (a growing field's
+/// tail is stepped through, one multiply-add per cell and step; a linear field's costs the same
+/// for any lead, see [`crate::sweep`]).
+pub const MAX_GROWTH_LEAD: usize = 10_000;
+
 impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
     /// `forecast = F >= K` (both in steps).
@@ -64,8 +69,19 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
 
     /// The same problem with a field that grows logistically (paper section IV-B); see
     /// [`Growth`].
+    ///
+    /// # Errors
+    ///
+    /// The growth model's own errors, and [`Error::Invalid`] at `horizon.forecast` when
+    /// `F - K` exceeds [`MAX_GROWTH_LEAD`].
     pub fn with_growth(mut self, growth: Growth<'a, T>) -> Result<Self> {
         growth.validate(self.grid.cells())?;
+        if self.forecast.saturating_sub(self.steps) > MAX_GROWTH_LEAD {
+            return Err(Error::Invalid {
+                at: Location::field("horizon.forecast"),
+                rule: "a growing field's forecast may lie at most MAX_GROWTH_LEAD = 10000 steps past horizon.steps",
+            });
+        }
         self.growth = Some(growth);
         Ok(self)
     }

@@ -31,6 +31,10 @@ pub trait Real: RealField + Copy + Default + Debug + Display + PartialOrd + 'sta
     fn exp_libm(self) -> Self;
     /// `(sin x, cos x)` from `libm`, for the same reason.
     fn sin_cos_libm(self) -> (Self, Self);
+    /// `e^x - 1` from `libm`, accurate near `x = 0` (the forecast tail's geometric series).
+    fn exp_m1_libm(self) -> Self;
+    /// `ln(1 + x)` from `libm`, accurate near `x = 0`.
+    fn ln_1p_libm(self) -> Self;
 }
 
 impl Real for f32 {
@@ -53,6 +57,12 @@ impl Real for f32 {
     fn sin_cos_libm(self) -> (Self, Self) {
         libm::sincosf(self)
     }
+    fn exp_m1_libm(self) -> Self {
+        libm::expm1f(self)
+    }
+    fn ln_1p_libm(self) -> Self {
+        libm::log1pf(self)
+    }
 }
 
 impl Real for f64 {
@@ -74,5 +84,11 @@ impl Real for f64 {
     }
     fn sin_cos_libm(self) -> (Self, Self) {
         libm::sincos(self)
+    }
+    fn exp_m1_libm(self) -> Self {
+        libm::expm1(self)
+    }
+    fn ln_1p_libm(self) -> Self {
+        libm::log1p(self)
     }
 }

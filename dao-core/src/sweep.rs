@@ -282,13 +282,24 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             }
         }
         let mut tail = [T::ONE; B];
-        for _ in problem.steps()..problem.forecast() {
-            if let Some((gamma, kappa)) = growth {
-                linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
+        let lead = problem.forecast().saturating_sub(problem.steps());
+        if growth.is_some() {
+            // A growing field's transition changes every step: step through the tail, whose
+            // length validation caps at `MAX_GROWTH_LEAD`.
+            for _ in 0..lead {
+                if let Some((gamma, kappa)) = growth {
+                    linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
+                }
+                for l in 0..B {
+                    p[l] = a2[l] * p[l] + b.w[l];
+                    tail[l] *= a2[l];
+                }
             }
+        } else if lead > 0 {
             for l in 0..B {
-                p[l] = a2[l] * p[l] + b.w[l];
-                tail[l] *= a2[l];
+                let (factor, sum) = geometric(a2[l], lead);
+                p[l] = factor * p[l] + b.w[l] * sum;
+                tail[l] = factor;
             }
         }
         (p, tail)
@@ -467,9 +478,63 @@ fn write_lanes<T: Real, const B: usize>(map: &mut [T], offset: usize, values: &[
     }
 }
 
+/// `(q^n, 1 + q + ... + q^(n-1))` for `q = a^2 >= 0` and `n >= 1`: the factor that carries a
+/// linear field's variance `n` steps on without measurements and the sum that its process noise
+/// accumulates over them, `p_F = q^n p_K + w sum` (dao-math.md section 3), in constant time
+/// whatever `n`. With `L = ln q = ln_1p(q - 1)` (`q - 1` is exact for `q` in `[0.5, 2]`, where
+/// the fields of interest are), `q^n = exp(n L)` and the sum is `exp_m1(n L) / (q - 1)`,
+/// both accurate when `q` is close to 1, where the textbook `(q^n - 1) / (q - 1)` cancels; `q = 1`
+/// gives the sum `n`. Overflow gives infinities, which the sweep reports as a non-finite result.
+#[inline(always)]
+fn geometric<T: Real>(q: T, n: usize) -> (T, T) {
+    let steps = T::of_usize(n);
+    let d = q - T::ONE;
+    if d == T::ZERO {
+        return (T::ONE, steps);
+    }
+    let log = steps * d.ln_1p_libm();
+    (log.exp_libm(), log.exp_m1_libm() / d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form tail against stepping through it, `p <- q p + w` and `f <- q f` from
+    /// `p = 0, f = 1`, in f64 (relative 1e-12) and f32 (relative 1e-5, the rounding of `n` f32
+    /// steps), including `q = 0`, `q = 1`, `q` a hair from 1, and `q > 1`.
+    #[test]
+    fn the_geometric_tail_matches_stepping() {
+        for q in [0.0f64, 0.25, 0.5, 0.99, 1.0 - 1e-9, 1.0, 1.0 + 1e-9, 1.01, 1.5, 2.0] {
+            for n in [1usize, 2, 7, 300, 5000] {
+                let (mut f, mut p) = (1.0f64, 0.0f64);
+                for _ in 0..n {
+                    p = q * p + 1.0;
+                    f *= q;
+                }
+                let (factor, sum) = geometric(q, n);
+                if !p.is_finite() {
+                    // Overflow both ways (the sweep reports it as a non-finite result).
+                    assert!(!sum.is_finite() && !factor.is_finite(), "q {q} n {n}");
+                    continue;
+                }
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+                assert!(rel(factor, f) < 1e-12, "q {q} n {n}: {factor} vs {f}");
+                assert!(rel(sum, p) < 1e-12, "q {q} n {n}: {sum} vs {p}");
+                let (factor32, sum32) = geometric(q as f32, n);
+                if f.is_finite() && f < 1e30 && p < 1e30 {
+                    assert!(
+                        rel(f64::from(sum32), p) < 1e-5 * (1.0 + n as f64 / 100.0),
+                        "f32 q {q} n {n}: {sum32} vs {p}"
+                    );
+                    assert!(
+                        rel(f64::from(factor32), f) < 1e-5 * (1.0 + n as f64 / 100.0) || f < 1e-30,
+                        "f32 q {q} n {n}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn lane_sum_adds_every_lane() {
