@@ -45,17 +45,23 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
         forecast: usize,
         fleet: Vec<Vehicle<T>, NV>,
     ) -> Result<Self> {
+        Self::check_horizon(steps, forecast)?;
+        field.validate(grid.cells())?;
+        for (i, v) in fleet.iter().enumerate() {
+            v.validate(i)?;
+        }
+        Ok(Self { grid, field, steps, forecast, fleet, fixed: Vec::new(), growth: None })
+    }
+
+    /// The horizon's rules: `steps = K >= 1` and `forecast = F >= K` (both in steps).
+    pub fn check_horizon(steps: usize, forecast: usize) -> Result<()> {
         if steps == 0 {
             return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be >= 1" });
         }
         if forecast < steps {
             return Err(Error::Invalid { at: Location::field("horizon.forecast"), rule: "must be >= horizon.steps" });
         }
-        field.validate(grid.cells())?;
-        for (i, v) in fleet.iter().enumerate() {
-            v.validate(i)?;
-        }
-        Ok(Self { grid, field, steps, forecast, fleet, fixed: Vec::new(), growth: None })
+        Ok(())
     }
 
     /// The same problem with routine sensors at fixed positions (paper section IV-D).

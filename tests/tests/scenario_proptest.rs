@@ -184,13 +184,32 @@ fn valid_scenario() -> impl Strategy<Value = HostScenario> {
     })
 }
 
-/// Decoding and loading must return, never panic; the result itself does not matter.
+/// Decoding and loading must return, never panic. And the streaming [`wire::load`] must agree
+/// with decoding the whole scenario and building it: one succeeds exactly when the other does,
+/// with the same problem, limits, settings and controls (when the bytes are both invalid and
+/// malformed, the two may name different first faults).
 fn decode_and_load(bytes: &[u8]) {
-    let _ = wire::decode::<{ wire::WIRE_VEHICLES }>(bytes);
-    let mut controls = Box::new(Controls::<f32, 4, 512>::empty());
-    let _ = wire::load::<f32, 4, 4096, 512>(bytes, &mut controls);
-    let mut controls = Box::new(Controls::<f64, 4, 512>::empty());
-    let _ = wire::load::<f64, 4, 4096, 512>(bytes, &mut controls);
+    let decoded = wire::decode::<{ wire::WIRE_VEHICLES }>(bytes);
+    agree::<f32>(bytes, decoded.as_ref().ok());
+    agree::<f64>(bytes, decoded.as_ref().ok());
+}
+
+fn agree<T: dao_core::Real>(bytes: &[u8], decoded: Option<&wire::Scenario<wire::Floats<'_>>>) {
+    let mut streamed = Box::new(Controls::<T, 4, 512>::empty());
+    let mut built = Box::new(Controls::<T, 4, 512>::empty());
+    let a = wire::load::<T, 4, 4096, 512>(bytes, &mut streamed);
+    let b = decoded.map(|s| s.build::<T, 4, 4096, 512>(&mut built));
+    match (a, b) {
+        (Ok(a), Some(Ok(b))) => {
+            assert_eq!(a.problem, b.problem);
+            assert_eq!(a.limits, b.limits);
+            assert_eq!(a.optimizer, b.optimizer);
+            assert_eq!(*streamed, *built);
+        }
+        (Ok(_), _) => panic!("the streaming load accepted what decode + build rejects"),
+        (Err(_), Some(Ok(_))) => panic!("the streaming load rejected what decode + build accepts"),
+        (Err(_), _) => {}
+    }
 }
 
 proptest! {
@@ -206,6 +225,7 @@ proptest! {
         let mut controls = Box::new(Controls::<f64, 4, 8>::empty());
         let loaded = wire::load::<f64, 4, 64, 8>(&bytes, &mut controls);
         prop_assert!(loaded.is_ok(), "{:?}", loaded.err());
+        decode_and_load(&bytes);
         let back: HostScenario = postcard::from_bytes(&bytes).unwrap();
         prop_assert_eq!(&back, &s);
         prop_assert_eq!(scenario::to_json(&back).unwrap(), text);

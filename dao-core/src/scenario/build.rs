@@ -4,8 +4,8 @@
 use heapless::Vec;
 
 use super::{
-    CellSpec, DynamicsSpec, Floats, Loaded, MethodSpec, OptimizerSpec, RunningSpec, Scenario, ScheduleSpec, SensorSpec,
-    TerminalSpec, VehicleSpec,
+    CellSpec, DynamicsSpec, FieldSpec, FixedSensorSpec, Floats, GridSpec, HorizonSpec, Loaded, MethodSpec,
+    OptimizerSpec, RunningSpec, Scenario, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
 };
 use crate::Real;
 use crate::controls::Controls;
@@ -21,86 +21,140 @@ use crate::sensor::{FixedSensor, Schedule, Sensor};
 use crate::vehicle::{CONTROL_CAP, Control, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle, Vehicle};
 
 impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
-    /// Validates the scenario and builds what [`load`] returns.
+    /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
+    /// already decoded as a whole (a host's path; a device's [`load`](super::load) streams the
+    /// bytes through the same checks, in the same order, without the whole scenario on its
+    /// stack).
     pub fn build<T: Real, const NV: usize, const NC: usize, const NK: usize>(
         &self,
         controls: &mut Controls<T, NV, NK>,
     ) -> Result<Loaded<'a, T, NV, NC>> {
-        let optimizer = self.optimizer.validated()?;
-        let problem = self.problem::<T, NV, NC>()?;
-        let steps = problem.steps();
-        fits("steps", steps, NK)?;
-        controls.reset(self.vehicles.len(), steps)?;
-        let mut limits = Vec::new();
-        for (i, (spec, vehicle)) in self.vehicles.iter().zip(problem.fleet()).enumerate() {
-            let nu = vehicle.dynamics.control_dim();
-            let at = Location::vehicle(i, "controls");
-            if !spec.controls.is_empty() {
-                if spec.controls.len() != steps * nu {
-                    return Err(Error::SizeMismatch { at, expected: steps * nu, got: spec.controls.len() });
-                }
-                for k in 0..steps {
-                    let mut u = Control::zeros();
-                    for c in 0..nu {
-                        u[c] = T::of_f64(finite(at.at(k * nu + c), spec.controls.get(k * nu + c))?);
-                    }
-                    controls.set(i, k, u);
-                }
-            }
-            let limit = match &spec.control_limits {
-                None => None,
-                Some(l) => {
-                    let at = Location::vehicle(i, "control_limits");
-                    if l.len() != nu {
-                        return Err(Error::SizeMismatch { at, expected: nu, got: l.len() });
-                    }
-                    let mut out = [T::ZERO; CONTROL_CAP];
-                    for (c, v) in l.iter().enumerate() {
-                        out[c] = T::of_f64(positive(at.at(c), *v)?);
-                    }
-                    for k in 0..steps {
-                        let u = controls.get(i, k);
-                        for c in 0..nu {
-                            if u[c].abs() > out[c] {
-                                return Err(Error::Invalid { at: at.at(c), rule: "initial controls exceed the limit" });
-                            }
-                        }
-                    }
-                    Some(out)
-                }
-            };
-            limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles.len(), max: NV })?;
+        let mut assembly = Assembly::<T, NV, NC>::start(&self.grid, &self.field, self.horizon, self.vehicles.len())?;
+        assembly.begin_controls(controls)?;
+        for spec in &self.vehicles {
+            assembly.vehicle(spec, controls)?;
         }
-        Ok(Loaded { problem, limits, optimizer })
+        assembly.finish(&self.field, &self.fixed_sensors, &self.optimizer)
     }
 
     /// Validates and builds the problem alone.
     pub fn problem<T: Real, const NV: usize, const NC: usize>(&self) -> Result<Problem<'a, T, NV, NC>> {
-        let g = &self.grid;
+        let mut assembly = Assembly::<T, NV, NC>::start(&self.grid, &self.field, self.horizon, self.vehicles.len())?;
+        for spec in &self.vehicles {
+            assembly.fleet_push(spec)?;
+        }
+        assembly.problem(&self.field, &self.fixed_sensors)
+    }
+}
+
+/// A problem being assembled one wire piece at a time, in the wire's order: grid and field, then
+/// each vehicle (with its initial controls and limits), then the fixed sensors, the growth and
+/// the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the streaming
+/// [`load`](super::load) feeds it each piece as it is decoded, so both check the same rules in
+/// the same order.
+pub(super) struct Assembly<'a, T: Real, const NV: usize, const NC: usize> {
+    grid: Grid<T, NC>,
+    field: Field<'a, T>,
+    horizon: HorizonSpec,
+    vehicles: usize,
+    fleet: Vec<Vehicle<T>, NV>,
+    limits: Vec<Option<[T; CONTROL_CAP]>, NV>,
+}
+
+impl<'a, T: Real, const NV: usize, const NC: usize> Assembly<'a, T, NV, NC> {
+    /// Checks the grid, the field's four quantities, the horizon's rules, and that `vehicles`
+    /// fit `NV`.
+    pub(super) fn start(
+        g: &GridSpec,
+        f: &FieldSpec<Floats<'a>>,
+        horizon: HorizonSpec,
+        vehicles: usize,
+    ) -> Result<Self> {
         for (name, v) in [("grid.origin", g.origin), ("grid.spacing", g.spacing)] {
             for (i, x) in v.iter().enumerate() {
                 finite(Location::field(name).at(i), *x)?;
             }
         }
         let grid = Grid::new(g.nx as usize, g.ny as usize, g.origin.map(T::of_f64), g.spacing.map(T::of_f64))?;
-        let f = &self.field;
         let field = Field {
             a: f.a.cells("field.a")?,
             w: f.w.cells("field.w")?,
             p0: f.p0.cells("field.p0")?,
             t: f.t.cells("field.t")?,
         };
-        fits("vehicles", self.vehicles.len(), NV)?;
-        let mut fleet = Vec::new();
-        for (i, v) in self.vehicles.iter().enumerate() {
-            let vehicle = v.vehicle(i)?;
-            fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles.len(), max: NV })?;
+        Problem::<T, NV, NC>::check_horizon(horizon.steps as usize, horizon.forecast as usize)?;
+        fits("vehicles", vehicles, NV)?;
+        Ok(Self { grid, field, horizon, vehicles, fleet: Vec::new(), limits: Vec::new() })
+    }
+
+    /// Shapes `controls` for the fleet and the horizon (all zero until the vehicles fill them).
+    pub(super) fn begin_controls<const NK: usize>(&self, controls: &mut Controls<T, NV, NK>) -> Result<()> {
+        controls.reset(self.vehicles, self.horizon.steps as usize)
+    }
+
+    /// Validates the next vehicle and adds it to the fleet; returns it.
+    fn fleet_push(&mut self, spec: &VehicleSpec<Floats<'a>>) -> Result<&Vehicle<T>> {
+        let i = self.fleet.len();
+        let vehicle = spec.vehicle::<T>(i)?;
+        self.fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })?;
+        self.fleet.last().ok_or(Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
+    }
+
+    /// Validates the next vehicle, writes its initial controls into `controls` and records its
+    /// actuator limits.
+    pub(super) fn vehicle<const NK: usize>(
+        &mut self,
+        spec: &VehicleSpec<Floats<'a>>,
+        controls: &mut Controls<T, NV, NK>,
+    ) -> Result<()> {
+        let i = self.fleet.len();
+        let steps = self.horizon.steps as usize;
+        let nu = self.fleet_push(spec)?.dynamics.control_dim();
+        let at = Location::vehicle(i, "controls");
+        if !spec.controls.is_empty() {
+            if spec.controls.len() != steps * nu {
+                return Err(Error::SizeMismatch { at, expected: steps * nu, got: spec.controls.len() });
+            }
+            for k in 0..steps {
+                let mut u = Control::zeros();
+                for c in 0..nu {
+                    u[c] = T::of_f64(finite(at.at(k * nu + c), spec.controls.get(k * nu + c))?);
+                }
+                controls.set(i, k, u);
+            }
         }
+        let limit = match &spec.control_limits {
+            None => None,
+            Some(l) => {
+                let at = Location::vehicle(i, "control_limits");
+                if l.len() != nu {
+                    return Err(Error::SizeMismatch { at, expected: nu, got: l.len() });
+                }
+                let mut out = [T::ZERO; CONTROL_CAP];
+                for (c, v) in l.iter().enumerate() {
+                    out[c] = T::of_f64(positive(at.at(c), *v)?);
+                }
+                for k in 0..steps {
+                    let u = controls.get(i, k);
+                    for c in 0..nu {
+                        if u[c].abs() > out[c] {
+                            return Err(Error::Invalid { at: at.at(c), rule: "initial controls exceed the limit" });
+                        }
+                    }
+                }
+                Some(out)
+            }
+        };
+        self.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
+    }
+
+    /// The problem: the horizon's rules, the fixed sensors and the growth model.
+    fn problem(self, f: &FieldSpec<Floats<'a>>, fixed_sensors: &[FixedSensorSpec]) -> Result<Problem<'a, T, NV, NC>> {
         let h = self.horizon;
-        let mut problem = Problem::new(grid, field, h.steps as usize, h.forecast as usize, fleet)?;
-        if !self.fixed_sensors.is_empty() {
+        let mut problem = Problem::new(self.grid, self.field, h.steps as usize, h.forecast as usize, self.fleet)?;
+        if !fixed_sensors.is_empty() {
             let mut fixed = Vec::new();
-            for (i, f) in self.fixed_sensors.iter().enumerate() {
+            for (i, f) in fixed_sensors.iter().enumerate() {
                 let at = |name| Location { vehicle: None, name, index: Some(i) };
                 let sensor = FixedSensor {
                     position: [
@@ -112,7 +166,7 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
                 };
                 fixed.push(sensor).map_err(|_| Error::Capacity {
                     what: "fixed sensors",
-                    got: self.fixed_sensors.len(),
+                    got: fixed_sensors.len(),
                     max: MAX_FIXED,
                 })?;
             }
@@ -127,6 +181,26 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
             problem = problem.with_growth(growth)?;
         }
         Ok(problem)
+    }
+
+    /// What [`load`](super::load) returns: the problem, the limits and the validated settings.
+    pub(super) fn finish(
+        mut self,
+        f: &FieldSpec<Floats<'a>>,
+        fixed_sensors: &[FixedSensorSpec],
+        optimizer: &OptimizerSpec,
+    ) -> Result<Loaded<'a, T, NV, NC>> {
+        if self.fleet.len() != self.vehicles {
+            return Err(Error::SizeMismatch {
+                at: Location::field("vehicles"),
+                expected: self.vehicles,
+                got: self.fleet.len(),
+            });
+        }
+        let limits = core::mem::take(&mut self.limits);
+        let problem = self.problem(f, fixed_sensors)?;
+        let optimizer = optimizer.validated()?;
+        Ok(Loaded { problem, limits, optimizer })
     }
 }
 

@@ -3,12 +3,16 @@
 
 use heapless::Vec;
 
-use super::{FORMAT_VERSION, Floats, OptimizerSpec, Scenario};
+use super::build::Assembly;
+use super::{
+    FORMAT_VERSION, FieldSpec, FixedSensorSpec, Floats, GridSpec, HorizonSpec, OptimizerSpec, Scenario, VehicleSpec,
+    WIRE_VEHICLES,
+};
 
 use crate::Real;
 use crate::controls::Controls;
 use crate::error::{Error, Result};
-use crate::problem::Problem;
+use crate::problem::{MAX_FIXED, Problem};
 use crate::vehicle::CONTROL_CAP;
 
 /// A decoded and validated scenario, ready to plan.
@@ -38,12 +42,53 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 
 /// Decodes, validates and builds: the problem, the initial controls (into `controls`) and the
 /// limits. Every number is checked; the first problem found is returned naming its field.
+///
+/// The bytes are streamed: the header (version, grid, field, horizon), then one vehicle at a
+/// time, then the fixed sensors and the optimiser settings are each decoded and checked as they
+/// come, so only one wire vehicle is ever on the stack (a whole [`Scenario`] is not), and each
+/// vehicle goes straight into the problem's fleet. It accepts exactly the bytes [`decode`] does
+/// and builds the same result as [`Scenario::build`] on them, with the same first error.
 pub fn load<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
 ) -> Result<Loaded<'a, T, NV, NC>> {
-    let scenario = decode::<NV>(bytes)?;
-    scenario.build(controls)
+    let mut r = Reader(bytes);
+    let version: u16 = r.take()?;
+    if version != FORMAT_VERSION {
+        return Err(Error::Version { got: version, supported: FORMAT_VERSION });
+    }
+    let grid: GridSpec = r.take()?;
+    let field: FieldSpec<Floats<'a>> = r.take()?;
+    let horizon: HorizonSpec = r.take()?;
+    let vehicles: usize = r.take()?;
+    if vehicles > WIRE_VEHICLES {
+        return Err(Error::Decode { reason: "a value does not fit its field (too many entries, or a bad array)" });
+    }
+    let mut assembly = Assembly::<T, NV, NC>::start(&grid, &field, horizon, vehicles)?;
+    assembly.begin_controls(controls)?;
+    for _ in 0..vehicles {
+        let spec: VehicleSpec<Floats<'a>> = r.take()?;
+        assembly.vehicle(&spec, controls)?;
+    }
+    let fixed: Vec<FixedSensorSpec, MAX_FIXED> = r.take()?;
+    let optimizer: OptimizerSpec = r.take()?;
+    if !r.0.is_empty() {
+        return Err(Error::Decode { reason: "trailing bytes after the scenario" });
+    }
+    assembly.finish(&field, &fixed, &optimizer)
+}
+
+/// The bytes not yet decoded.
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    /// Decodes the next value (postcard) and moves past it.
+    #[inline(never)]
+    fn take<D: serde::Deserialize<'a>>(&mut self) -> Result<D> {
+        let (value, rest) = postcard::take_from_bytes::<D>(self.0).map_err(decode_error)?;
+        self.0 = rest;
+        Ok(value)
+    }
 }
 
 /// Maps postcard's decoding errors to a reason a person can act on.
