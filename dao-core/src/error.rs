@@ -126,6 +126,16 @@ pub enum Error {
         /// What is wrong with it.
         fault: MeasurementFault,
     },
+    /// The caller's budget ran out part-way through an evaluation, which stopped between two
+    /// bands of cells (see [`crate::workspace::Workspace::gradient_within`]). The optimiser turns
+    /// it into [`crate::optimize::Status::Budget`] and keeps its best point; it is an error only
+    /// to a caller that evaluates directly.
+    Interrupted {
+        /// The first band that was not swept (bands of [`crate::sweep::BAND_CELLS`] cells).
+        band: usize,
+        /// The bands of the whole evaluation.
+        bands: usize,
+    },
 }
 
 /// What is wrong with one measurement given to the field filter ([`Error::Measurement`]).
@@ -188,6 +198,9 @@ impl fmt::Display for Error {
             }
             Error::NonFiniteResult { stage } => {
                 write!(f, "numerical failure: the {stage} is not finite")
+            }
+            Error::Interrupted { band, bands } => {
+                write!(f, "evaluation interrupted by the budget before band {band} of {bands}")
             }
             Error::Measurement { index, fault } => match fault {
                 MeasurementFault::Value { cell, value } => {

@@ -4,8 +4,9 @@
 //! `dJ/du`, step with a line search, repeat) are [`Planner::plan`]: a [`Workspace`] evaluates
 //! `J` and its gradient ([`WorkspaceEvaluator`]), an [`Optimizer`] (L-BFGS by default) improves the
 //! controls inside the actuator limits, and the caller's [`Budget`] can stop it at a deadline of
-//! its own clock. Everything lives in one struct with a `const fn` constructor, so a vehicle can
-//! keep its planner in a `static`.
+//! its own clock (polled between iterations, before every trial evaluation and between two bands
+//! of cells inside it, see [`crate::optimize::budget`]). Everything lives in one struct with a
+//! `const fn` constructor, so a vehicle can keep its planner in a `static`.
 //!
 //! Memory, with `C = size_of::<Controls<T, NV, NK>>()`:
 //!
@@ -34,6 +35,21 @@ use crate::workspace::{Cost, Workspace};
 pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
     /// `J` and its parts at `controls`; `dJ/du` into `grad` when given.
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>>;
+
+    /// [`Self::evaluate`], stopping part way with [`crate::Error::Interrupted`] when `budget`
+    /// answers `true` at one of the evaluation's own polls (the core's evaluator polls between
+    /// two bands of cells). The planner uses it for the line search's trial points; the start
+    /// point and the final evaluation of the best plan are never interrupted. The default
+    /// ignores the budget.
+    fn evaluate_within(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        let _ = budget;
+        self.evaluate(controls, grad)
+    }
 }
 
 /// The core's [`Evaluator`]: `J(u)` of one problem, evaluated sequentially in a [`Workspace`].
@@ -53,6 +69,18 @@ impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>
             None => self.workspace.evaluate(self.problem, controls, Maps::default()),
         }
     }
+
+    fn evaluate_within(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        match grad {
+            Some(g) => self.workspace.gradient_within(self.problem, controls, g, Maps::default(), budget),
+            None => self.workspace.evaluate_within(self.problem, controls, Maps::default(), budget),
+        }
+    }
 }
 
 /// Any [`Evaluator`] as the optimiser's [`Objective`].
@@ -63,6 +91,15 @@ impl<T: Real, const NV: usize, const NK: usize, E: Evaluator<T, NV, NK> + ?Sized
 {
     fn evaluate(&mut self, x: &Controls<T, NV, NK>, grad: &mut Controls<T, NV, NK>) -> Result<T> {
         Ok(self.0.evaluate(x, Some(grad))?.total)
+    }
+
+    fn evaluate_within(
+        &mut self,
+        x: &Controls<T, NV, NK>,
+        grad: &mut Controls<T, NV, NK>,
+        budget: &mut dyn Budget,
+    ) -> Result<T> {
+        Ok(self.0.evaluate_within(x, Some(grad), budget)?.total)
     }
 }
 

@@ -32,6 +32,7 @@
 use crate::Real;
 use crate::controls::Controls;
 use crate::error::{Error, Location, Result, fits};
+use crate::optimize::{Budget, Unlimited};
 use crate::problem::Problem;
 use crate::sweep::{BAND_CELLS, Maps, Partial, Positions, Sweep};
 use crate::vehicle::{STATE_CAP, State};
@@ -79,7 +80,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         controls: &Controls<T, NV, NK>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
-        self.run(problem, controls, None, maps)
+        self.run(problem, controls, None, maps, &mut Unlimited)
     }
 
     /// `J`, its parts and `dJ/du` (written into `grad`, reshaped to the controls' shape) at
@@ -91,7 +92,34 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         grad: &mut Controls<T, NV, NK>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
-        self.run(problem, controls, Some(grad), maps)
+        self.run(problem, controls, Some(grad), maps, &mut Unlimited)
+    }
+
+    /// [`Self::evaluate`], polling `budget` between two bands (before every band but the first):
+    /// when it answers `true` the evaluation stops there with [`Error::Interrupted`] and
+    /// `maps.forecast` is partly written. A grid of `n` bands is polled at most `n - 1` times;
+    /// when the budget never fires the result is bit for bit that of [`Self::evaluate`].
+    pub fn evaluate_within<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        maps: Maps<'_, T>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        self.run(problem, controls, None, maps, budget)
+    }
+
+    /// [`Self::gradient`], polling `budget` between two bands as [`Self::evaluate_within`] does
+    /// (`grad` is left untouched when the evaluation is interrupted).
+    pub fn gradient_within<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: &mut Controls<T, NV, NK>,
+        maps: Maps<'_, T>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        self.run(problem, controls, Some(grad), maps, budget)
     }
 
     fn run<const NC: usize>(
@@ -100,13 +128,18 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
         mut maps: Maps<'_, T>,
+        budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         maps.check(problem.grid().cells())?;
         self.rollout(problem, controls)?;
         let gradient = grad.is_some();
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
         self.total.clear(vehicles, steps);
-        for b in 0..problem.grid().band_count(BAND_CELLS) {
+        let bands = problem.grid().band_count(BAND_CELLS);
+        for b in 0..bands {
+            if b > 0 && budget.exhausted() {
+                return Err(Error::Interrupted { band: b, bands });
+            }
             let range = problem.grid().band(b, BAND_CELLS);
             let mut band_maps = Maps {
                 forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),

@@ -39,3 +39,39 @@ fn thread_count_and_avx2_do_not_change_the_bits() {
         }
     }
 }
+
+/// A budget lent to the threaded evaluation: when it never fires the bits are those of the
+/// sequential evaluation (and this thread polls before each of its bands but band 0); when it
+/// fires at its first poll the evaluation stops with `Interrupted` and leaves the gradient as it
+/// was.
+#[test]
+fn a_budget_stops_the_threaded_evaluation_between_bands() {
+    use dao_core::Error;
+    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let mut u = Controls::empty();
+    arc_controls(120, &mut u).unwrap();
+    let mut ws = Box::new(Workspace::<f32, 2, 120, 8>::new());
+    let mut g_seq = Controls::empty();
+    let seq = ws.gradient(&problem, &u, &mut g_seq, Maps::default()).unwrap();
+    for threads in [1, 2, 3] {
+        let mut par = Parallel::<f32, 2, 120, 8>::new(threads);
+        let mut polls = 0;
+        let mut never = || {
+            polls += 1;
+            false
+        };
+        let mut g = Controls::empty();
+        let c = par.evaluate_within(&problem, &u, Some(&mut g), Maps::default(), &mut never).unwrap();
+        assert_eq!(c.total.to_bits(), seq.total.to_bits(), "threads {threads}");
+        assert_eq!(bits(&g), bits(&g_seq), "threads {threads}");
+        // Four bands, band b on thread b % threads: this thread sweeps 0, threads, 2 threads...
+        let own_bands = 4usize.div_ceil(threads);
+        assert_eq!(polls, own_bands - 1, "threads {threads}");
+
+        let mut g = Controls::empty();
+        let mut at_once = || true;
+        let e = par.evaluate_within(&problem, &u, Some(&mut g), Maps::default(), &mut at_once).unwrap_err();
+        assert!(matches!(e, Error::Interrupted { bands: 4, .. }), "threads {threads}: {e:?}");
+        assert_eq!(g.vehicles(), 0, "an interrupted evaluation leaves the gradient alone");
+    }
+}

@@ -3,12 +3,14 @@
 //! actuator limits and warm starts.
 
 use dao_core::controls::{Controls, Tail};
-use dao_core::optimize::{Method, Progress, Settings, Silent, Status, Unlimited};
-use dao_core::plan::Planner;
+use dao_core::optimize::{Budget, Method, Progress, Settings, Silent, Status, Unlimited};
+use dao_core::plan::{Evaluator, Planner, Search, WorkspaceEvaluator};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
+use dao_core::workspace::Cost;
 use dao_core::workspace::Workspace;
+use dao_core::{Error, Result};
 
 const STEPS: usize = 150;
 type Small = Problem<'static, f64, 2, 441>;
@@ -125,4 +127,110 @@ fn warm_start_from_a_shifted_plan_starts_lower() {
     let cold = ws.evaluate(&problem, &u, Maps::default()).unwrap().total;
     let warm = ws.evaluate(&problem, &shifted, Maps::default()).unwrap().total;
     assert!(warm < cold, "warm start {warm} should beat the arc {cold}");
+}
+
+/// The planner's evaluation polls the budget between two bands: on a 61 x 61 grid (3,721 cells,
+/// eight bands of 512) a budget that fires at its third poll stops an evaluation before band 3
+/// and leaves the gradient untouched; one that never fires is polled seven times per evaluation
+/// and changes no bit.
+#[test]
+fn the_budget_is_polled_between_bands() {
+    let problem: Problem<'static, f64, 2, 3721> = paper(Prior::Bumps, 0.1, 61, 40).unwrap();
+    let mut u = Controls::<f64, 2, 40>::empty();
+    arc_controls(40, &mut u).unwrap();
+    let mut ws = Box::new(Workspace::<f64, 2, 40, 4>::new());
+    let mut g_plain = Controls::empty();
+    let plain = ws.gradient(&problem, &u, &mut g_plain, Maps::default()).unwrap();
+
+    let mut polls = 0;
+    let mut never = || {
+        polls += 1;
+        false
+    };
+    let mut g = Controls::empty();
+    let c = ws.gradient_within(&problem, &u, &mut g, Maps::default(), &mut never).unwrap();
+    assert_eq!(polls, 7);
+    assert_eq!(c.total.to_bits(), plain.total.to_bits());
+    assert_eq!(g, g_plain);
+
+    let mut polls = 0;
+    let mut third = || {
+        polls += 1;
+        polls >= 3
+    };
+    let mut g = Controls::empty();
+    let e = ws.gradient_within(&problem, &u, &mut g, Maps::default(), &mut third).unwrap_err();
+    assert_eq!(e, Error::Interrupted { band: 3, bands: 8 });
+    assert_eq!(polls, 3);
+    assert_eq!(g.vehicles(), 0, "the gradient is not written by an interrupted evaluation");
+    let mut forecast = vec![-1.0; 3721];
+    let mut polls = 0;
+    let mut first = || {
+        polls += 1;
+        true
+    };
+    let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
+    assert_eq!(ws.evaluate_within(&problem, &u, maps, &mut first), Err(Error::Interrupted { band: 1, bands: 8 }));
+    assert!(forecast[..512].iter().all(|&p| p >= 0.0) && forecast[512..].iter().all(|&p| p == -1.0));
+}
+
+/// An evaluator that counts the evaluations a budget stopped part way.
+struct Watch<'w> {
+    inner: WorkspaceEvaluator<'w, 'w, 'static, f64, 2, 3721, 40, 4>,
+    interrupted: usize,
+}
+
+impl Evaluator<f64, 2, 40> for Watch<'_> {
+    fn evaluate(&mut self, c: &Controls<f64, 2, 40>, g: Option<&mut Controls<f64, 2, 40>>) -> Result<Cost<f64>> {
+        self.inner.evaluate(c, g)
+    }
+
+    fn evaluate_within(
+        &mut self,
+        c: &Controls<f64, 2, 40>,
+        g: Option<&mut Controls<f64, 2, 40>>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<f64>> {
+        let r = self.inner.evaluate_within(c, g, budget);
+        if matches!(r, Err(Error::Interrupted { .. })) {
+            self.interrupted += 1;
+        }
+        r
+    }
+}
+
+/// A budget that fires after `n` polls, for `n` over ten consecutive values: the run stops at
+/// that very poll (no poll after it), with `Status::Budget`, a plan no worse than any iterate
+/// seen and than the start, whose cost is that of re-evaluating it; most of those budgets fire
+/// inside an evaluation (seven of the nine polls of an iteration are between bands).
+#[test]
+fn a_budget_that_fires_inside_an_evaluation_keeps_the_best_plan() {
+    let problem: Problem<'static, f64, 2, 3721> = paper(Prior::Bumps, 0.1, 61, 40).unwrap();
+    let mut u = Controls::<f64, 2, 40>::empty();
+    arc_controls(40, &mut u).unwrap();
+    let mut ws = Box::new(Workspace::<f64, 2, 40, 4>::new());
+    let mut inside = 0;
+    for n in 30..40 {
+        let mut search = Box::new(Search::<f64, 2, 40, 8>::new());
+        let mut watch = Watch { inner: WorkspaceEvaluator { problem: &problem, workspace: &mut ws }, interrupted: 0 };
+        let mut polls = 0;
+        let mut budget = || {
+            polls += 1;
+            polls >= n
+        };
+        let mut seen = Vec::new();
+        let mut observer = |p: &Progress<f64>| seen.push(p.value);
+        let out = search.run::<_, 64, _, _>(&mut watch, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
+        let interrupted = watch.interrupted;
+        assert_eq!(out.report.status, Status::Budget, "n {n}");
+        assert_eq!(polls, n, "n {n}: the run stops at the poll that fires");
+        assert!(interrupted <= 1);
+        inside += interrupted;
+        assert!(out.cost.total <= seen.iter().copied().fold(f64::INFINITY, f64::min), "n {n}");
+        assert!(out.cost.total < out.initial.total, "n {n}");
+        assert_eq!(out.cost.total, out.report.value, "n {n}");
+        let again = ws.evaluate(&problem, search.best(), Maps::default()).unwrap();
+        assert_eq!(again.total.to_bits(), out.cost.total.to_bits(), "n {n}");
+    }
+    assert!(inside >= 5, "only {inside} of 10 budgets fired inside an evaluation");
 }

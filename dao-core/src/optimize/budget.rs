@@ -2,8 +2,13 @@
 //!
 //! The optimiser polls [`Budget::exhausted`] between iterations and inside the line search
 //! before every evaluation except the start point's (which is always evaluated, so that a best
-//! point and its value exist). When it answers `true` the run stops with
-//! [`crate::optimize::Status::Budget`] and the best point seen so far. Any `FnMut() -> bool`
+//! point and its value exist), and it lends the budget to each trial evaluation
+//! ([`crate::optimize::Objective::evaluate_within`]): the planner's evaluation polls it between
+//! two bands of [`crate::sweep::BAND_CELLS`] cells, so a deadline holds to within about one band
+//! rather than one whole evaluation. When it answers `true` the run stops with
+//! [`crate::optimize::Status::Budget`] and the best point seen so far (a trial stopped part way
+//! is discarded). A grid of `n` bands therefore sees up to `n - 1` extra polls per trial
+//! evaluation; a budget that counts polls should expect them. Any `FnMut() -> bool`
 //! closure is a budget; [`Unlimited`] never runs out.
 //!
 //! [`Observer::iteration`] is called once per iteration, before the stopping rules are checked,

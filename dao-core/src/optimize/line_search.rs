@@ -12,7 +12,9 @@
 //! - **projected Armijo backtracking** ([`crate::optimize::backtracking`]) when the first step
 //!   already crosses a breakpoint, where the curvature condition is not meaningful.
 //!
-//! Before every evaluation the search checks the evaluation limit and polls the budget; every
+//! Before every evaluation the search checks the evaluation limit and polls the budget, and it
+//! lends the budget to the evaluation itself ([`Objective::evaluate_within`]), which may stop
+//! part way (a trial stopped so is discarded and the search ends as the budget says); every
 //! evaluation that improves on the best value so far is copied into the best point. A trial whose
 //! value or gradient is not finite shrinks the step (halving towards the best step) instead of
 //! failing. If More-Thuente stalls (rounding, interval width, step limit) or runs out of its
@@ -64,6 +66,16 @@ impl<B: Budget + ?Sized> Spend<'_, B> {
         } else {
             None
         }
+    }
+}
+
+/// A borrowed budget as a sized value, so that any budget (even an unsized one) can be lent as
+/// `&mut dyn Budget` to [`Objective::evaluate_within`].
+struct Polled<'b, B: ?Sized>(&'b mut B);
+
+impl<B: Budget + ?Sized> Budget for Polled<'_, B> {
+    fn exhausted(&mut self) -> bool {
+        self.0.exhausted()
     }
 }
 
@@ -123,19 +135,28 @@ impl<V: Vector> Line<'_, V> {
         }
     }
 
-    /// Evaluates at `xt` into `gt`, keeping the best point.
-    fn evaluate<O: Objective<V> + ?Sized, B: ?Sized>(
+    /// Evaluates at `xt` into `gt`, keeping the best point; the objective may poll the budget
+    /// inside the evaluation, and `None` means it stopped there ([`Error::Interrupted`]): the
+    /// trial is then discarded and the best point is untouched.
+    fn evaluate<O: Objective<V> + ?Sized, B: Budget + ?Sized>(
         &mut self,
         objective: &mut O,
         spend: &mut Spend<'_, B>,
-    ) -> Result<Scalar<V>> {
-        spend.evaluations += 1;
-        let f = evaluate(objective, self.xt, self.gt)?;
+    ) -> Result<Option<Scalar<V>>> {
+        spend.evaluations = spend.evaluations.saturating_add(1);
+        let f = match objective.evaluate_within(self.xt, self.gt, &mut Polled(&mut *spend.budget)) {
+            Err(Error::Interrupted { .. }) => return Ok(None),
+            other => other?,
+        };
+        if !self.gt.same_shape(self.xt) {
+            let (expected, got) = (self.xt.dim(), self.gt.dim());
+            return Err(Error::SizeMismatch { at: Location::field("optimizer.gradient"), expected, got });
+        }
         if f.is_finite() && f < *self.best_value {
             self.best.copy_from(self.xt);
             *self.best_value = f;
         }
-        Ok(f)
+        Ok(Some(f))
     }
 
     /// Searches from `f0 = f(x)`, `dphi0 = g . d < 0`, starting with step `step0`.
@@ -178,7 +199,9 @@ impl<V: Vector> Line<'_, V> {
                 return Ok(stop);
             }
             self.place(stp, bounds);
-            let f = self.evaluate(objective, spend)?;
+            let Some(f) = self.evaluate(objective, spend)? else {
+                return Ok(Outcome::Budget);
+            };
             let dphi = self.gt.dot(self.d);
             if !(f.is_finite() && dphi.is_finite()) {
                 last = None;
@@ -229,7 +252,9 @@ impl<V: Vector> Line<'_, V> {
             if let Some(stop) = spend.stop() {
                 return Ok(stop);
             }
-            let f = self.evaluate(objective, spend)?;
+            let Some(f) = self.evaluate(objective, spend)? else {
+                return Ok(Outcome::Budget);
+            };
             if f.is_finite() && self.gt.is_finite() && rule.accepts(f, change) {
                 return Ok(Outcome::Accepted { step: stp, value: f });
             }

@@ -171,4 +171,13 @@ pub(crate) fn epsilon<T: Real>() -> T {
 pub trait Objective<V: Vector> {
     /// Returns `f(x)` and writes `df/dx` into `grad` (which it reshapes to `x`'s shape).
     fn evaluate(&mut self, x: &V, grad: &mut V) -> Result<V::Scalar>;
+
+    /// [`Self::evaluate`], for an objective whose evaluation is long enough to be stopped part
+    /// way: it may poll `budget` during the evaluation and return [`crate::Error::Interrupted`]
+    /// as soon as it answers `true` (`grad` is then unspecified). The line search calls this for
+    /// its trial points. The default ignores the budget.
+    fn evaluate_within(&mut self, x: &V, grad: &mut V, budget: &mut dyn Budget) -> Result<V::Scalar> {
+        let _ = budget;
+        self.evaluate(x, grad)
+    }
 }

@@ -10,12 +10,15 @@
 //! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
 //! an add on its own), so AVX2 changes the speed, not the bits.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use dao_core::controls::Controls;
+use dao_core::optimize::{Budget, Unlimited};
 use dao_core::plan::Evaluator;
 use dao_core::problem::Problem;
 use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
-use dao_core::{Real, Result};
+use dao_core::{Error, Real, Result};
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band.
@@ -69,6 +72,22 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         grad: Option<&mut Controls<T, NV, NK>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
+        self.evaluate_within(problem, controls, grad, maps, &mut Unlimited)
+    }
+
+    /// [`Self::evaluate`], stopping with [`Error::Interrupted`] when `budget` runs out part way.
+    /// The calling thread sweeps its own share of the bands and polls `budget` before each of
+    /// them but band 0; when it fires it raises a flag that the other threads read before each
+    /// of their bands, so every thread stops within one band. When the budget never fires the
+    /// bits are those of [`Self::evaluate`].
+    pub fn evaluate_within<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        maps: Maps<'_, T>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
         maps.check(problem.grid().cells())?;
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
@@ -81,44 +100,58 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         let positions = self.workspace.positions();
         let threads = self.sweeps.len().min(bands).max(1);
         let avx2 = self.avx2;
-        // Hand every thread its bands: band b goes to thread b % threads.
+        // Hand every thread its bands: band b goes to thread b % threads (thread 0 is this one).
         let mut jobs: Vec<Vec<Job<'_, T, NV, NK>>> = (0..threads).map(|_| Vec::new()).collect();
         for (b, ((partial, f), s)) in
             self.partials.iter_mut().take(bands).zip(forecast.iter_mut()).zip(sensitivity.iter_mut()).enumerate()
         {
             jobs[b % threads].push(Job { band: b, partial, forecast: f.take(), sensitivity: s.take() });
         }
-        let run = |sweep: &mut Sweep<T, NV, NK, B>, jobs: Vec<Job<'_, T, NV, NK>>| -> Result<()> {
+        // Raised by this thread when the caller's budget runs out; read by the others.
+        let stop = AtomicBool::new(false);
+        let run = |sweep: &mut Sweep<T, NV, NK, B>, jobs: Vec<Job<'_, T, NV, NK>>, poll: &mut dyn FnMut() -> bool| {
             for job in jobs {
+                if job.band > 0 && poll() {
+                    return Err(Error::Interrupted { band: job.band, bands });
+                }
                 let range = problem.grid().band(job.band, BAND_CELLS);
                 let mut maps = Maps { forecast: job.forecast, sensitivity: job.sensitivity };
                 band(avx2, sweep, problem, positions, range, gradient, &mut maps, job.partial)?;
             }
             Ok(())
         };
-        if threads == 1 {
-            let jobs = jobs.pop().unwrap_or_default();
-            run(&mut self.sweeps[0], jobs)?;
-        } else {
-            let results: Vec<Result<()>> = std::thread::scope(|scope| {
-                let handles: Vec<_> = self
-                    .sweeps
-                    .iter_mut()
-                    .zip(jobs)
-                    .map(|(sweep, jobs)| {
-                        let run = &run;
-                        scope.spawn(move || run(sweep, jobs))
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    // A worker that panicked is a bug: carry its panic on to this thread, where
-                    // the command's own panic handling reports it as one (see `engine::stack`).
-                    .map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload)))
-                    .collect()
-            });
-            results.into_iter().collect::<Result<Vec<()>>>()?;
-        }
+        let mut jobs = jobs.into_iter();
+        let mine = jobs.next().unwrap_or_default();
+        let (first, others) = self.sweeps.split_at_mut(1);
+        let mut caller = || {
+            let out = budget.exhausted();
+            if out {
+                stop.store(true, Ordering::Relaxed);
+            }
+            out
+        };
+        let results: Vec<Result<()>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = others
+                .iter_mut()
+                .zip(jobs)
+                .map(|(sweep, jobs)| {
+                    let (run, stop) = (&run, &stop);
+                    scope.spawn(move || run(sweep, jobs, &mut || stop.load(Ordering::Relaxed)))
+                })
+                .collect();
+            let own = run(&mut first[0], mine, &mut caller);
+            std::iter::once(own)
+                .chain(
+                    handles
+                        .into_iter()
+                        // A worker that panicked is a bug: carry its panic on to this thread,
+                        // where the command's own panic handling reports it as one (see
+                        // `engine::stack`).
+                        .map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload))),
+                )
+                .collect()
+        });
+        results.into_iter().collect::<Result<Vec<()>>>()?;
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
         self.total.clear(vehicles, steps);
         for partial in self.partials.iter().take(bands) {
@@ -141,6 +174,15 @@ impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>
 {
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
         self.parallel.evaluate(self.problem, controls, grad, Maps::default())
+    }
+
+    fn evaluate_within(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        self.parallel.evaluate_within(self.problem, controls, grad, Maps::default(), budget)
     }
 }
 
