@@ -10,6 +10,8 @@
 //! - [`checks`]: the bridge to the dense float64 reference (the `dao-reference` crate), the
 //!   golden fixtures, finite-difference gradient checks.
 //! - [`paper`]: the paper's section V runs, measured against its claims, and their report.
+//! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
+//!   its baselines, their metrics, files and figures.
 //! - [`plot`]: the pictures (PNG and SVG).
 //! - [`bench`]: timings and memory.
 //! - [`error`]: the host's error, its one-line message and its exit code.
@@ -20,6 +22,7 @@ pub mod cli;
 pub mod engine;
 pub mod error;
 pub mod format;
+pub mod mission;
 pub mod paper;
 pub mod plot;
 pub mod preset;

@@ -1,4 +1,6 @@
-//! Pictures: PNG and SVG figures drawn with plotters, for the `paper` command.
+//! Pictures: PNG and SVG figures drawn with plotters, for the `paper` and `plan` commands; the
+//! `mission` command's figures ([`crate::mission::figures`]) share its fonts, colour maps, heat
+//! maps and colour bars.
 //!
 //! Two figures, each written as `STEM.png` and `STEM.svg` from the same drawing code:
 //!
@@ -28,10 +30,10 @@ use crate::error::{Error, Result};
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// The font family every text of the figures uses.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Colours of vehicles 1, 2, 3, ... (optimised paths), repeating.
-const VEHICLE: [RGBColor; 4] =
+pub(crate) const VEHICLE: [RGBColor; 4] =
     [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
 /// Lighter tints of the vehicle colours, for the initial paths.
@@ -42,7 +44,7 @@ const VEHICLE_INITIAL: [RGBColor; 4] =
 const FIXED: RGBColor = RGBColor(255, 127, 14);
 
 /// Anchors of the viridis colour map (matplotlib's), from 0 to 1.
-const VIRIDIS: [(u8, u8, u8); 9] = [
+pub(crate) const VIRIDIS: [(u8, u8, u8); 9] = [
     (68, 1, 84),
     (71, 44, 122),
     (59, 81, 139),
@@ -55,13 +57,13 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
 ];
 
 /// Anchors of the grey map of the prior: white to mid grey.
-const GREYS: [(u8, u8, u8); 2] = [(255, 255, 255), (150, 150, 150)];
+pub(crate) const GREYS: [(u8, u8, u8); 2] = [(255, 255, 255), (150, 150, 150)];
 
 /// Levels a heat map is quantised to (more than the eye tells apart).
 const LEVELS: usize = 256;
 
 /// Registers the embedded font with plotters once.
-fn fonts() -> Result<()> {
+pub(crate) fn fonts() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok { Ok(()) } else { Err(Error::internal("the embedded font cannot be read")) }
@@ -69,11 +71,11 @@ fn fonts() -> Result<()> {
 
 /// A colour map: linear interpolation between evenly spaced anchors.
 #[derive(Debug, Clone, Copy)]
-struct ColorMap(&'static [(u8, u8, u8)]);
+pub(crate) struct ColorMap(pub(crate) &'static [(u8, u8, u8)]);
 
 impl ColorMap {
     /// The colour at `t` in `[0, 1]` (clamped).
-    fn at(&self, t: f64) -> RGBColor {
+    pub(crate) fn at(&self, t: f64) -> RGBColor {
         let n = self.0.len() - 1;
         let x = if t.is_finite() { t.clamp(0.0, 1.0) * n as f64 } else { 0.0 };
         let i = (x.floor() as usize).min(n.saturating_sub(1));
@@ -85,7 +87,7 @@ impl ColorMap {
 }
 
 /// A figure that can be drawn on any plotters backend.
-trait Figure {
+pub(crate) trait Figure {
     /// Size in pixels.
     fn size(&self) -> (u32, u32);
     /// Draws the figure on `root`.
@@ -93,14 +95,14 @@ trait Figure {
 }
 
 /// The result of drawing on backend `DB`.
-type Drawn<DB> = DrawResult<(), DB>;
+pub(crate) type Drawn<DB> = DrawResult<(), DB>;
 
 /// A value or the drawing error of backend `DB`.
-type DrawResult<X, DB> = std::result::Result<X, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+pub(crate) type DrawResult<X, DB> = std::result::Result<X, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Draws `figure` into `STEM.png` and `STEM.svg`; returns both paths. Each file is written
 /// under a temporary name and renamed when complete.
-fn render(stem: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>> {
+pub(crate) fn render(stem: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>> {
     fonts()?;
     // Appended, not `with_extension`: a stem such as `bumps-beta0.1` has a dot of its own.
     let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -221,7 +223,7 @@ impl Figure for CaseFigure<'_> {
 }
 
 /// The chart of a map panel: the domain with half a cell of margin, axes in length units.
-type MapChart<'a, DB> =
+pub(crate) type MapChart<'a, DB> =
     ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
 
 impl CaseFigure<'_> {
@@ -363,7 +365,7 @@ impl CaseFigure<'_> {
 
 /// Draws the per-cell `values` of a `grid x grid` grid over `[0, side]^2` as a heat map
 /// coloured by `map` over `range`, one rectangle per run of equal colour in a row.
-fn heat<DB: DrawingBackend>(
+pub(crate) fn heat<DB: DrawingBackend>(
     chart: &mut MapChart<'_, DB>,
     values: &[f64],
     grid: usize,
@@ -398,7 +400,7 @@ fn heat<DB: DrawingBackend>(
 }
 
 /// A vertical colour bar for `range` under `map`, with ticks and `label`.
-fn color_bar<DB: DrawingBackend>(
+pub(crate) fn color_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     range: (f64, f64),
     map: ColorMap,
@@ -432,7 +434,7 @@ fn color_bar<DB: DrawingBackend>(
 }
 
 /// A tick label: few digits, no trailing noise.
-fn tick(v: f64) -> String {
+pub(crate) fn tick(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
         "0".into()

@@ -9,6 +9,10 @@
 //! [`fleet`] shows what the format can say beyond the paper: a mixed fleet (two drones with
 //! cameras, a slow boat with a probe), measurement schedules, running and terminal penalties,
 //! a buoy network of fixed sensors, and process noise.
+//!
+//! [`mission`] is the paper's field and fleet sized for `dao-host mission`: a grid and horizon
+//! small enough that several horizons, ten seeds and three strategies fly in minutes, and a
+//! variant whose field grows logistically.
 
 use dao_core::controls::Controls;
 use dao_core::field::MAX_BUMPS;
@@ -16,8 +20,8 @@ use dao_core::grid::Grid;
 use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
-    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, HorizonSpec, OptimizerSpec,
-    PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
+    BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, GrowthSpec, HorizonSpec,
+    OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
 };
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
@@ -226,6 +230,59 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
         })?,
         optimizer: OptimizerSpec { max_iterations: 1000, max_evaluations: 2000, ..OptimizerSpec::default() },
     })
+}
+
+/// The choices of the mission preset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionOptions {
+    /// A logistically growing field instead of the paper's linear one.
+    pub growing: bool,
+    /// Points per side `G >= 2` over `[0, 100]^2`.
+    pub grid: u32,
+    /// The planning horizon `K = F` (steps, `>= 1`).
+    pub steps: u32,
+}
+
+impl Default for MissionOptions {
+    /// The linear field, `G = 51`, `K = 50`.
+    fn default() -> Self {
+        Self { growing: false, grid: 51, steps: 50 }
+    }
+}
+
+/// Growth rate of the growing mission preset (per step).
+pub const MISSION_GAMMA: f64 = 0.05;
+
+/// Carrying capacity of the growing mission preset (field units).
+pub const MISSION_KAPPA: f64 = 3.0;
+
+/// The mission preset: the paper's scenario ([`paper`] with the bumps prior and the wide-view
+/// cameras, `beta = 0.1`: `a = sqrt(1.01)`, `w = 0`, `t = 1`, two point masses at rest at
+/// `(0, 0)`, the arc initial controls) on `G x G` points (default 51, spacing 2) with horizon
+/// `K = F` (default 50).
+///
+/// The mission is not part of the scenario; `dao-host mission` flies it for `T = 4 K` steps
+/// (200 by default), replanning every `M = K / 5` steps (10), under no current unless asked:
+/// the report in `docs/mission-report.md` uses `--current 0.15,0.1` (length units per step, so
+/// about 37 length units of drift over the mission, which the planner does not know about).
+///
+/// With `growing`, the field also grows logistically, `f+ = a f + gamma f (1 - f / kappa)` with
+/// [`MISSION_GAMMA`] and [`MISSION_KAPPA`], from the estimate `fhat_0 = 1 + 2.5 exp(-|z -
+/// (50, 50)|^2 / (2 * 25^2))`: about 1 near the edges (growing), 3.5 in the middle (above the
+/// capacity, shrinking), so the filter's linearisation moves with the data.
+///
+/// Fails on `G < 2`, `K = 0` or `K` above the host's step capacity.
+pub fn mission(options: &MissionOptions) -> Result<HostScenario, Error> {
+    let mut s = paper(&PaperOptions { prior: Prior::Bumps, beta: 0.1, grid: options.grid, steps: options.steps })?;
+    if options.growing {
+        let centre = BumpSpec { amplitude: 2.5, center: [50.0, 50.0], width: 25.0 };
+        s.field.growth = Some(GrowthSpec {
+            gamma: MISSION_GAMMA,
+            kappa: MISSION_KAPPA,
+            estimate: CellSpec::Bumps { base: 1.0, bumps: vec_of("bumps", &[centre])? },
+        });
+    }
+    Ok(s)
 }
 
 /// A fixed-capacity list of `items`, or a capacity error naming `what`.

@@ -13,6 +13,10 @@
 //! dao-host check [DIR]
 //! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
 //! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N]
+//! dao-host preset mission [--growing] [-o FILE]
+//! dao-host mission SCENARIO [--steps T] [--replan-every M] [--budget SECS|--evals N] [--current CX,CY]
+//!               [--seeds N] [--lose-vehicle I@STEP] [--strategies dao,open-loop,lawnmower]
+//!               [--verification rolling|fixed] [--precision f32|f64] [--threads N] [--out DIR]
 //! ```
 //!
 //! A SCENARIO is read as postcard when its name ends in `.dao` and as JSON otherwise. Each command
@@ -32,6 +36,7 @@ pub mod encode;
 pub mod eval;
 pub mod fixtures;
 pub mod gradcheck;
+pub mod mission;
 pub mod paper;
 pub mod plan;
 pub mod preset;
@@ -42,6 +47,7 @@ use encode::EncodeArgs;
 use eval::EvalArgs;
 use fixtures::{DirArgs, Fixtures};
 use gradcheck::GradcheckArgs;
+use mission::MissionArgs;
 use paper::PaperRunArgs;
 use plan::PlanArgs;
 use preset::Preset;
@@ -87,6 +93,9 @@ pub enum Command {
     Paper(PaperRunArgs),
     /// Time the cell-major sweep against a textbook step-major one (JSON on stdout).
     Bench(BenchArgs),
+    /// Simulate a mission (truth, measurements, filter, replanning) of DAO, the open-loop plan
+    /// and a lawnmower on the same seeded worlds; write CSVs, a summary, report.md and figures.
+    Mission(MissionArgs),
 }
 
 /// Runs the command of `cli`. `Ok` means exit code 0; see [`crate::error::Error::exit_code`]
@@ -103,6 +112,7 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Check(args) => check::run(args),
         Command::Paper(args) => paper::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Mission(args) => mission::run(args),
     }
 }
 

@@ -1,4 +1,4 @@
-//! `dao-host preset paper|fleet`: ready-made scenarios, validated through the bytes a vehicle
+//! `dao-host preset paper|fleet|mission`: ready-made scenarios, validated through the bytes a vehicle
 //! would receive, written as JSON or postcard.
 
 use std::path::{Path, PathBuf};
@@ -9,7 +9,7 @@ use crate::cli::positive_number;
 use crate::error::{InFile, Result};
 use crate::format::io::{Destination, Format};
 use crate::format::scenario::{self, HostScenario};
-use crate::preset::{self, FleetOptions, PaperOptions};
+use crate::preset::{self, FleetOptions, MissionOptions, PaperOptions};
 
 /// The ready-made scenarios.
 #[derive(Debug, Subcommand)]
@@ -21,6 +21,28 @@ pub enum Preset {
     /// measuring every 3 steps, four buoys on the east edge measuring every 5 steps, process
     /// noise, penalties (see dao_host::preset::fleet).
     Fleet(FleetArgs),
+    /// The paper's field and fleet sized for `dao-host mission`: 51 x 51 points over
+    /// [0,100]^2, K = F = 50, bumps prior, cameras beta 0.1. `dao-host mission` flies it for
+    /// T = 4 K = 200 steps, replanning every M = K / 5 = 10, with no current unless given
+    /// (docs/mission-report.md uses --current 0.15,0.1). --growing adds logistic growth.
+    Mission(MissionPresetArgs),
+}
+
+/// Arguments of `preset mission`.
+#[derive(Debug, Args)]
+pub struct MissionPresetArgs {
+    /// A logistically growing field (gamma 0.05, kappa 3, estimate 1 + 2.5 at the centre).
+    #[arg(long)]
+    pub growing: bool,
+    /// Grid points per side (>= 2; spacing 100 / (G - 1)).
+    #[arg(long, default_value_t = 51, value_parser = clap::value_parser!(u32).range(2..))]
+    pub grid: u32,
+    /// The planning horizon K = F (>= 1).
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..))]
+    pub steps: u32,
+    /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
 }
 
 /// Arguments of `preset fleet`.
@@ -83,6 +105,7 @@ pub fn run(preset: &Preset) -> Result<()> {
     match preset {
         Preset::Paper(args) => paper(args),
         Preset::Fleet(args) => fleet(args),
+        Preset::Mission(args) => mission(args),
     }
 }
 
@@ -98,6 +121,14 @@ fn paper(args: &PaperArgs) -> Result<()> {
 fn fleet(args: &FleetArgs) -> Result<()> {
     let source = "preset fleet";
     let s = preset::fleet(&FleetOptions { grid: args.grid, steps: args.steps }).in_file(source)?;
+    write_preset(&s, source, args.output.as_deref())
+}
+
+/// `preset mission`: builds, validates through the bytes, writes JSON or postcard.
+fn mission(args: &MissionPresetArgs) -> Result<()> {
+    let source = "preset mission";
+    let options = MissionOptions { growing: args.growing, grid: args.grid, steps: args.steps };
+    let s = preset::mission(&options).in_file(source)?;
     write_preset(&s, source, args.output.as_deref())
 }
 

@@ -1,0 +1,271 @@
+//! `dao-host mission`: a simulated mission (truth, measurements, filter, replanning) of every
+//! strategy on the same seeded worlds ([`crate::mission`]), with its CSVs, summary, report and
+//! figures.
+//!
+//! The flags are checked before anything runs; a bad one is one error line naming it (exit
+//! code 2) and no output is written.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use dao_core::mission::Verification;
+
+use crate::cli::positive_number;
+use crate::engine::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::engine::session::Precision;
+use crate::error::{Error, InFile, Result};
+use crate::format::io::{self, write_atomic};
+use crate::format::scenario;
+use crate::mission::figures::{self, Square};
+use crate::mission::lawnmower::Lawnmower;
+use crate::mission::output::{self, Notes};
+use crate::mission::strategy::{Budget, Strategy};
+use crate::mission::{Options, Setup, simulate};
+
+/// Arguments of `mission`.
+#[derive(Debug, Args)]
+#[command(after_help = "Defaults: T = 4 K and M = max(1, K / 5) for the scenario's horizon K, no current, \
+    40 evaluations of J per replan, 10 seeds from 0, all three strategies, rolling verification, f64. \
+    For the mission preset (K = 50): T = 200, M = 10; its report uses --current 0.15,0.1.\n\
+    Outputs in DIR: dao.csv, open-loop.csv, lawnmower.csv (one row per seed and step), replans.csv, \
+    summary.json, report.md, metrics.png/.svg, paths.png/.svg, run.gif.")]
+pub struct MissionArgs {
+    /// The scenario (.dao: postcard, otherwise JSON); its horizon K is the planning window.
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// Mission length T in steps [default: 4 K].
+    #[arg(long, value_name = "T")]
+    pub steps: Option<usize>,
+    /// Replan every M steps (DAO) [default: max(1, K / 5)].
+    #[arg(long, value_name = "M")]
+    pub replan_every: Option<usize>,
+    /// Wall-clock budget of each replan in seconds (not reproducible; instead of --evals).
+    #[arg(long, value_name = "SECS", value_parser = positive_number, conflicts_with = "evals")]
+    pub budget: Option<f64>,
+    /// Evaluations of J per replan (deterministic).
+    #[arg(long, value_name = "N", default_value_t = 40)]
+    pub evals: usize,
+    /// The current, length units per step added to every vehicle's position: CX,CY.
+    #[arg(long, value_name = "CX,CY", allow_hyphen_values = true)]
+    pub current: Option<String>,
+    /// Standard deviation of a random walk of the current per axis and step.
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
+    pub current_walk: f64,
+    /// Number of seeds (worlds): each strategy flies each one.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub seeds: u64,
+    /// The first seed; the runs use SEED, SEED + 1, ...
+    #[arg(long, value_name = "SEED", default_value_t = 0)]
+    pub seed: u64,
+    /// Lose vehicle I (numbered from 0) at mission step STEP: it stops moving and measuring.
+    #[arg(long, value_name = "I@STEP")]
+    pub lose_vehicle: Option<String>,
+    /// The strategies to fly, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower])]
+    pub strategies: Vec<Strategy>,
+    /// When each replanned forecast is verified: a rolling window past each plan, or the
+    /// scenario's fixed step F.
+    #[arg(long, value_enum, default_value_t = VerificationArg::Rolling)]
+    pub verification: VerificationArg,
+    /// The arithmetic of the filter and the planner.
+    #[arg(long, value_enum, default_value_t = Precision::F64)]
+    pub precision: Precision,
+    /// Runs (strategy x seed) flown in parallel; the results are the same for any count.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub threads: usize,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "out/mission")]
+    pub out: PathBuf,
+    /// Skip the figures (PNG, SVG, GIF).
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// `--verification`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VerificationArg {
+    /// `F' = K' + (F - K)` for each plan.
+    Rolling,
+    /// `F' = F - s`: the scenario's forecast step, counted from the mission's start.
+    Fixed,
+}
+
+/// Parses `CX,CY` (two finite numbers).
+pub fn parse_current(s: &str) -> Result<[f64; 2]> {
+    let bad = || Error::input("--current", format_args!("expected CX,CY (two finite numbers), got `{s}`"));
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y] = parts.as_slice() else { return Err(bad()) };
+    let (x, y): (f64, f64) = (x.trim().parse().map_err(|_| bad())?, y.trim().parse().map_err(|_| bad())?);
+    if x.is_finite() && y.is_finite() { Ok([x, y]) } else { Err(bad()) }
+}
+
+/// Parses `I@STEP` for a fleet of `vehicles` and a mission of `steps` steps.
+pub fn parse_loss(s: &str, vehicles: usize, steps: usize) -> Result<(usize, usize)> {
+    let flag = "--lose-vehicle";
+    let bad = || Error::input(flag, format_args!("expected I@STEP (vehicle number from 0, mission step), got `{s}`"));
+    let (i, at) = s.split_once('@').ok_or_else(bad)?;
+    let (i, at): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, at.trim().parse().map_err(|_| bad())?);
+    if i >= vehicles {
+        return Err(Error::input(
+            flag,
+            format_args!("vehicle {i} does not exist (the scenario has {vehicles}, numbered from 0)"),
+        ));
+    }
+    if at >= steps {
+        return Err(Error::input(flag, format_args!("step {at} is not before the mission's end T = {steps}")));
+    }
+    Ok((i, at))
+}
+
+/// The checked options of `args` for a scenario of horizon `k` and `vehicles` vehicles.
+pub fn options(args: &MissionArgs, k: usize, vehicles: usize) -> Result<Options> {
+    let steps = args.steps.unwrap_or(4 * k);
+    if steps == 0 || steps > STEPS {
+        return Err(Error::input("--steps", format_args!("must be in 1..={STEPS}, got {steps}")));
+    }
+    let replan_every = args.replan_every.unwrap_or((k / 5).max(1));
+    if replan_every == 0 {
+        return Err(Error::input("--replan-every", "must be >= 1, got 0"));
+    }
+    if args.evals == 0 {
+        return Err(Error::input("--evals", "must be >= 1, got 0"));
+    }
+    if args.seeds == 0 {
+        return Err(Error::input("--seeds", "must be >= 1, got 0"));
+    }
+    if args.threads == 0 {
+        return Err(Error::input("--threads", "must be >= 1, got 0"));
+    }
+    if !(args.current_walk.is_finite() && args.current_walk >= 0.0) {
+        return Err(Error::input(
+            "--current-walk",
+            format_args!("must be a finite number >= 0, got {}", args.current_walk),
+        ));
+    }
+    let mut strategies = Vec::new();
+    for s in &args.strategies {
+        if !strategies.contains(s) {
+            strategies.push(*s);
+        }
+    }
+    let current = args.current.as_deref().map(parse_current).transpose()?.unwrap_or([0.0; 2]);
+    let lose = args.lose_vehicle.as_deref().map(|s| parse_loss(s, vehicles, steps)).transpose()?;
+    Ok(Options {
+        steps,
+        replan_every,
+        verification: match args.verification {
+            VerificationArg::Rolling => Verification::Rolling,
+            VerificationArg::Fixed => Verification::Fixed,
+        },
+        budget: args.budget.map_or(Budget::Evaluations(args.evals), Budget::Seconds),
+        current,
+        current_walk: args.current_walk,
+        seeds: args.seeds,
+        first_seed: args.seed,
+        lose,
+        strategies,
+        precision: args.precision,
+        threads: args.threads,
+    })
+}
+
+/// Runs `dao-host mission`.
+pub fn run(args: &MissionArgs) -> Result<()> {
+    let bytes = scenario::read_bytes(&args.scenario)?;
+    let source = args.scenario.display().to_string();
+    let s = scenario::from_postcard(&bytes).in_file(&source)?;
+    let options = options(args, s.horizon.steps as usize, s.vehicles.len())?;
+    let setup = Setup::new(&source, s, bytes, options)?;
+    let o = &setup.options;
+    // The lawnmower's pattern, for the report (and its errors before any run).
+    let mut init = Box::new(HostControls::<f64>::empty());
+    let model = dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(&setup.bytes, &mut init).in_file(&source)?;
+    let lawnmower = if o.strategies.contains(&Strategy::Lawnmower) {
+        let limits: Vec<_> = model.limits.iter().copied().collect();
+        Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps).in_file(&source)?)
+    } else {
+        None
+    };
+
+    let results = simulate(&setup, true)?;
+
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Error::input(args.out.display(), format_args!("cannot create the directory: {e}")))?;
+    let mut written = Vec::new();
+    for (strategy, runs) in o.strategies.iter().zip(&results.records) {
+        let path = args.out.join(format!("{}.csv", strategy.name()));
+        write_atomic(&path, output::strategy_csv(runs).as_bytes())?;
+        written.push(path);
+    }
+    let path = args.out.join("replans.csv");
+    write_atomic(&path, output::replans_csv(&results.records).as_bytes())?;
+    written.push(path);
+    let command = std::iter::once("dao-host".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let summary = output::summary(o, &source, &command, &results.records, results.seconds);
+    let path = args.out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
+    write_atomic(&path, format!("{text}\n").as_bytes())?;
+    written.push(path);
+
+    let mut notes = Notes::default();
+    if let Some(l) = &lawnmower {
+        let speeds: Vec<String> = (0..setup.scenario.vehicles.len()).map(|i| output::sig(l.speed(i))).collect();
+        notes.lawnmower = Some(format!(
+            "Reference variance p_ref = Σ t p0² / Σ t p0 = {}; the first vehicle's sensor has r(d²) = p_ref at d = {} \
+             length units, so the {} lanes are {} apart; reference speeds (length units per step): {}.",
+            output::sig(l.reference_variance),
+            output::sig(l.reach),
+            l.lanes.len(),
+            output::sig(l.spacing),
+            speeds.join(", ")
+        ));
+    }
+    let g = &setup.scenario.grid;
+    let names: Vec<&'static str> = o.strategies.iter().map(|s| s.name()).collect();
+    if !args.no_figures {
+        let title = format!(
+            "{} · T = {}, M = {}, current ({}, {}) · {} seeds",
+            args.scenario.file_name().map_or(source.clone(), |n| n.to_string_lossy().into_owned()),
+            o.steps,
+            o.replan_every,
+            o.current[0],
+            o.current[1],
+            o.seeds
+        );
+        written.extend(figures::metrics_figure(&args.out.join("metrics"), &title, &names, &results.records)?);
+        notes.figures.push("metrics.png".into());
+        if g.nx == g.ny && g.spacing[0] == g.spacing[1] && g.origin == [0.0, 0.0] {
+            let square = Square { grid: g.nx as usize, side: g.spacing[0] * f64::from(g.nx.max(2) - 1) };
+            let first: Vec<&crate::mission::run::Record> = results.records.iter().filter_map(|r| r.first()).collect();
+            let lanes = lawnmower.as_ref().map(|l| l.lanes.as_slice());
+            let t = format!("{title} · executed paths over the final error, seed {}", o.first_seed);
+            written.extend(figures::paths_figure(&args.out.join("paths"), &t, square, &names, &first, lanes)?);
+            notes.figures.push("paths.png".into());
+            if let Some(run) = first.first() {
+                let t = format!("{} seed {}", names[0], o.first_seed);
+                written.push(figures::gif(&args.out.join("run.gif"), &t, square, run, 200)?);
+                notes.figures.push("run.gif".into());
+            }
+        }
+    }
+    let path = args.out.join("report.md");
+    write_atomic(&path, output::report(&summary, &notes).as_bytes())?;
+    written.push(path);
+
+    let mut text = String::new();
+    for st in &summary.strategies {
+        text.push_str(&format!(
+            "{:<10} final weighted variance {} ± {}, RMSE {}, effort {}\n",
+            st.name,
+            output::sig(st.last.weighted_variance.mean),
+            output::sig(st.last.weighted_variance.std),
+            output::sig(st.last.weighted_rmse.mean),
+            output::sig(st.last.effort.mean)
+        ));
+    }
+    text.push_str(&format!("{} runs in {:.1} s; wrote:\n", o.seeds as usize * o.strategies.len(), results.seconds));
+    for w in &written {
+        text.push_str(&format!("  {}\n", w.display()));
+    }
+    io::write_stdout(text.as_bytes())
+}

@@ -1,0 +1,301 @@
+//! The mission's pictures, drawn with the shared pieces of [`crate::plot`]:
+//!
+//! - `metrics.png` / `.svg` ([`metrics_figure`]): weighted variance, weighted RMSE,
+//!   consistency and effort against the step, one line per strategy (the mean over the seeds)
+//!   with a shaded band from the smallest to the largest seed;
+//! - `paths.png` / `.svg` ([`paths_figure`]): for the first seed, one panel per strategy: the
+//!   final error map `|fhat - f|` (one colour scale for all panels) with the executed paths;
+//! - `run.gif` ([`gif`]): the first strategy's first seed unfolding: the filter's standard
+//!   deviation map `sqrt(p)` (one colour scale for the whole film) with the paths flown so far, about
+//!   [`crate::mission::GIF_FRAMES`] frames.
+//!
+//! The maps need a square grid with origin `(0, 0)` (as the paper's and the mission preset's);
+//! for other grids only the metrics figure is drawn.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::mission::run::Record;
+use crate::plot::{
+    ColorMap, Drawn, FAMILY, Figure, GREYS, MapChart, VEHICLE, VIRIDIS, color_bar, fonts, heat, render, tick,
+};
+
+/// Size of the GIF's frames (pixels).
+const GIF_SIZE: (u32, u32) = (460, 350);
+
+/// Colours of the strategies (lines and bands), in the order given.
+const STRATEGY: [RGBColor; 4] =
+    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+
+/// The square map geometry of the scenario: points per side and side length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Square {
+    /// Points per side.
+    pub grid: usize,
+    /// Side (length units); the domain is `[0, side]^2`.
+    pub side: f64,
+}
+
+/// What [`metrics_figure`] draws.
+struct Metrics<'a> {
+    title: String,
+    names: Vec<&'static str>,
+    records: &'a [Vec<Record>],
+}
+
+/// Draws the metrics of `records` (`records[strategy][seed]`, named `names`) into
+/// `STEM.png` and `STEM.svg`.
+pub fn metrics_figure(
+    stem: &Path,
+    title: &str,
+    names: &[&'static str],
+    records: &[Vec<Record>],
+) -> Result<Vec<PathBuf>> {
+    render(stem, &Metrics { title: title.to_string(), names: names.to_vec(), records })
+}
+
+/// Mean, minimum and maximum over seeds of `f` at every step.
+fn band(runs: &[Record], f: &dyn Fn(&crate::mission::metrics::Row) -> f64) -> Vec<(f64, f64, f64, f64)> {
+    let steps = runs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
+    (0..steps)
+        .map(|s| {
+            let v: Vec<f64> = runs.iter().map(|r| f(&r.rows[s])).collect();
+            let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (s as f64, mean, lo, hi)
+        })
+        .collect()
+}
+
+impl Figure for Metrics<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1400, 960)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+        root.fill(&WHITE)?;
+        let (header, body) = root.split_vertically(80);
+        header.draw(&Text::new(self.title.clone(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
+        let font = (FAMILY, 18).into_font().color(&BLACK);
+        let mut x = 30;
+        for (k, name) in self.names.iter().enumerate() {
+            let c = STRATEGY[k % STRATEGY.len()];
+            header.draw(&Rectangle::new([(x, 50), (x + 36, 64)], c.mix(0.2).filled()))?;
+            header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
+            header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
+            x += 60 + 12 * name.len() as i32 + 30;
+        }
+        header.draw(&Text::new("lines: mean over the seeds; bands: min to max", (x + 20, 47), font))?;
+        let panels = body.split_evenly((2, 2));
+        type Pick = fn(&crate::mission::metrics::Row) -> f64;
+        let what: [(&str, Pick, Option<f64>); 4] = [
+            ("weighted variance Σ t p", |r| r.weighted_variance, None),
+            ("weighted RMSE against the truth", |r| r.weighted_rmse, None),
+            ("consistency: mean (f̂ - f)² / p", |r| r.consistency, Some(1.0)),
+            ("control effort so far Σ ½ uᵀQu", |r| r.effort, None),
+        ];
+        for (area, (caption, pick, reference)) in panels.iter().zip(what) {
+            let bands: Vec<Vec<(f64, f64, f64, f64)>> = self.records.iter().map(|runs| band(runs, &pick)).collect();
+            let steps = bands.iter().map(|b| b.len()).max().unwrap_or(1).max(2) as f64 - 1.0;
+            let mut hi = bands.iter().flatten().map(|b| b.3).fold(0.0, f64::max);
+            let lo = bands.iter().flatten().map(|b| b.2).fold(f64::INFINITY, f64::min).min(0.0);
+            if let Some(r) = reference {
+                hi = hi.max(r * 1.2);
+            }
+            let hi = if hi > lo { hi * 1.05 } else { lo + 1.0 };
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, (FAMILY, 20))
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..steps, lo..hi)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE.mix(0.0))
+                .x_desc("mission step")
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| tick(*v))
+                .label_style((FAMILY, 15))
+                .axis_desc_style((FAMILY, 16))
+                .draw()?;
+            if let Some(r) = reference {
+                chart.draw_series(DashedLineSeries::new(
+                    [(0.0, r), (steps, r)],
+                    6,
+                    4,
+                    BLACK.mix(0.5).stroke_width(1),
+                ))?;
+            }
+            for (k, b) in bands.iter().enumerate() {
+                let c = STRATEGY[k % STRATEGY.len()];
+                let mut poly: Vec<(f64, f64)> = b.iter().map(|p| (p.0, p.3)).collect();
+                poly.extend(b.iter().rev().map(|p| (p.0, p.2)));
+                chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))?;
+                chart.draw_series(LineSeries::new(b.iter().map(|p| (p.0, p.1)), c.stroke_width(2)))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What [`paths_figure`] draws.
+struct Paths<'a> {
+    title: String,
+    square: Square,
+    names: Vec<&'static str>,
+    runs: Vec<&'a Record>,
+    lanes: Option<&'a [[[f64; 2]; 2]]>,
+}
+
+/// Draws, for each strategy's run in `runs` (named `names`), the final error map with the
+/// executed paths, into `STEM.png` and `STEM.svg`. `lanes`, if given, are the lawnmower's
+/// lanes, drawn thinly on its panel.
+pub fn paths_figure(
+    stem: &Path,
+    title: &str,
+    square: Square,
+    names: &[&'static str],
+    runs: &[&Record],
+    lanes: Option<&[[[f64; 2]; 2]]>,
+) -> Result<Vec<PathBuf>> {
+    render(stem, &Paths { title: title.to_string(), square, names: names.to_vec(), runs: runs.to_vec(), lanes })
+}
+
+/// A map panel over `[0, side]^2` with half a cell of margin.
+fn map_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    square: Square,
+    caption: &str,
+    labels: bool,
+) -> std::result::Result<MapChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let h = square.side / (square.grid.max(2) - 1) as f64 / 2.0;
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FAMILY, if labels { 20 } else { 16 }))
+        .margin(10)
+        .x_label_area_size(if labels { 40 } else { 24 })
+        .y_label_area_size(if labels { 50 } else { 34 })
+        .build_cartesian_2d(-h..square.side + h, -h..square.side + h)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(5)
+        .y_labels(5)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FAMILY, if labels { 15 } else { 12 }))
+        .draw()?;
+    Ok(chart)
+}
+
+/// The paths (up to point `upto` of each), starts and current positions.
+fn draw_paths<DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    paths: &[Vec<[f64; 2]>],
+    upto: usize,
+    halo: RGBColor,
+) -> Drawn<DB> {
+    for (v, path) in paths.iter().enumerate() {
+        let c = VEHICLE[v % VEHICLE.len()];
+        let pts: Vec<(f64, f64)> = path.iter().take(upto.saturating_add(1)).map(|p| (p[0], p[1])).collect();
+        chart.draw_series(LineSeries::new(pts.iter().copied(), halo.mix(0.7).stroke_width(4)))?;
+        chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?;
+        if let Some(first) = pts.first() {
+            chart.draw_series(std::iter::once(Circle::new(*first, 6, WHITE.filled())))?;
+            chart.draw_series(std::iter::once(Circle::new(*first, 6, BLACK.stroke_width(2))))?;
+        }
+        if let Some(last) = pts.last() {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(*last) + Rectangle::new([(-6, -6), (6, 6)], c.filled()),
+            ))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(*last) + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2)),
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+impl Figure for Paths<'_> {
+    fn size(&self) -> (u32, u32) {
+        (560 * self.runs.len().max(1) as u32 + 130, 660)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+        root.fill(&WHITE)?;
+        let (header, body) = root.split_vertically(60);
+        header.draw(&Text::new(self.title.clone(), (24, 14), (FAMILY, 22).into_font().color(&BLACK)))?;
+        let (maps, bar) = body.split_horizontally(560 * self.runs.len().max(1) as u32);
+        // One scale for every panel: up to the largest 99th percentile of the errors.
+        let mut hi: f64 = 0.0;
+        for r in &self.runs {
+            let mut e = r.final_error.clone();
+            e.sort_by(f64::total_cmp);
+            if let Some(v) = e.get(e.len().saturating_sub(1) * 99 / 100) {
+                hi = hi.max(*v);
+            }
+        }
+        let range = (0.0, if hi > 0.0 { hi } else { 1.0 });
+        let greys = ColorMap(&GREYS);
+        let panels = maps.split_evenly((1, self.runs.len().max(1)));
+        for (k, (area, run)) in panels.iter().zip(&self.runs).enumerate() {
+            let name = self.names.get(k).copied().unwrap_or("");
+            let end = run.rows.last();
+            let caption = format!(
+                "{name}: Σ t p = {}, RMSE {}, effort {}",
+                tick(end.map_or(0.0, |r| r.weighted_variance)),
+                tick(end.map_or(0.0, |r| r.weighted_rmse)),
+                tick(end.map_or(0.0, |r| r.effort))
+            );
+            let mut chart = map_chart(area, self.square, &caption, true)?;
+            heat(&mut chart, &run.final_error, self.square.grid, self.square.side, range, greys)?;
+            if name == "lawnmower"
+                && let Some(lanes) = self.lanes
+            {
+                for l in lanes {
+                    let pts = [(l[0][0], l[0][1]), (l[1][0], l[1][1])];
+                    chart.draw_series(DashedLineSeries::new(pts, 4, 4, BLACK.mix(0.4).stroke_width(1)))?;
+                }
+            }
+            draw_paths(&mut chart, &run.paths, usize::MAX, WHITE)?;
+        }
+        color_bar(&bar, range, greys, "final |f̂ - f| (field units)")?;
+        Ok(())
+    }
+}
+
+/// Writes the animated GIF of `run` to `path` (through a temporary file): about
+/// `frames.len()` frames of the standard-deviation map with the paths so far, `delay_ms` apart.
+pub fn gif(path: &Path, title: &str, square: Square, run: &Record, delay_ms: u32) -> Result<PathBuf> {
+    fonts()?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.partial"));
+    let fail = |e: &dyn std::fmt::Display| Error::input(path.display(), e);
+    // The standard deviation sqrt(p), so that the late, small variances still show.
+    let hi = run.frames.iter().flat_map(|f| f.1.iter().copied()).fold(0.0, f64::max).sqrt();
+    let range = (0.0, if hi > 0.0 { hi } else { 1.0 });
+    let viridis = ColorMap(&VIRIDIS);
+    {
+        let backend = BitMapBackend::gif(&tmp, GIF_SIZE, delay_ms).map_err(|e| fail(&e))?;
+        let root = backend.into_drawing_area();
+        for (step, map) in &run.frames {
+            let sigma: Vec<f64> = map.iter().map(|p| p.max(0.0).sqrt()).collect();
+            let draw = || -> Drawn<BitMapBackend<'_>> {
+                root.fill(&WHITE)?;
+                let (map_area, bar) = root.split_horizontally(GIF_SIZE.0 - 150);
+                let caption = format!("{title}, step {step}: standard deviation √p");
+                let mut chart = map_chart(&map_area, square, &caption, false)?;
+                heat(&mut chart, &sigma, square.grid, square.side, range, viridis)?;
+                draw_paths(&mut chart, &run.paths, *step, BLACK)?;
+                color_bar(&bar, range, viridis, "√p (field units)")?;
+                root.present()
+            };
+            draw().map_err(|e| fail(&e))?;
+        }
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::input(path.display(), format_args!("cannot write: {e}")))?;
+    Ok(path.to_path_buf())
+}

@@ -1,0 +1,339 @@
+//! The files a mission writes: per-step CSVs, the replans, a JSON summary and `report.md`.
+//!
+//! - `STRATEGY.csv` (`dao.csv`, `open-loop.csv`, `lawnmower.csv`): one row per seed and step
+//!   `0..=T`: `seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,
+//!   replan_evaluations` (the last: evaluations of `J` spent by a replan made at that step). No
+//!   wall time is in them, so the same command gives the same bytes.
+//! - `replans.csv`: one row per plan made: `strategy,seed,step,horizon,evaluations,status,
+//!   predicted_trace,predicted_effort,seconds` (the plan's own prediction of its trace and
+//!   effort terms, and the replan's wall time).
+//! - `summary.json`: the settings, and per strategy the spread over seeds ([`Spread`]: mean,
+//!   std, min, max) of the final metrics, of the replans and of their wall time.
+//! - `report.md`: the same as tables, with the command, the settings and the figures.
+//!
+//! Numbers in the CSVs are Rust's shortest round-trip form of the `f64` values.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::mission::Options;
+use crate::mission::metrics::{Row, Spread};
+use crate::mission::run::Record;
+use crate::mission::strategy::{Budget, Strategy};
+
+/// The header of a strategy's CSV.
+pub const CSV_HEADER: &str =
+    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations";
+
+/// The CSV of one strategy's runs (one row per seed and step).
+pub fn strategy_csv(records: &[Record]) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
+    for r in records {
+        for row in &r.rows {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{}",
+                r.seed,
+                row.step,
+                row.weighted_variance,
+                row.weighted_rmse,
+                row.consistency,
+                row.within_two_sigma,
+                row.effort,
+                row.replan_evaluations
+            );
+        }
+    }
+    out
+}
+
+/// The CSV of every plan made.
+pub fn replans_csv(records: &[Vec<Record>]) -> String {
+    let mut out =
+        String::from("strategy,seed,step,horizon,evaluations,status,predicted_trace,predicted_effort,seconds\n");
+    for r in records.iter().flatten() {
+        for p in &r.replans {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{}",
+                r.strategy.name(),
+                r.seed,
+                p.step,
+                p.horizon,
+                p.evaluations,
+                p.status,
+                p.predicted_trace,
+                p.predicted_effort,
+                p.seconds
+            );
+        }
+    }
+    out
+}
+
+/// The final (step `T`) numbers of one strategy, spread over seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Final {
+    /// `sum_j t_j p_j`.
+    pub weighted_variance: Spread,
+    /// Weighted RMSE against the truth.
+    pub weighted_rmse: Spread,
+    /// Mean normalised squared error.
+    pub consistency: Spread,
+    /// Share within two sigma.
+    pub within_two_sigma: Spread,
+    /// Effort of the whole mission.
+    pub effort: Spread,
+    /// `sum_j t_j p_j + effort` at the end: the mission's value of DAO's objective `J`
+    /// (trace term with `F = T`, plus the effort of every executed control).
+    pub objective: Spread,
+    /// The weighted variance averaged over steps `1..=T`.
+    pub mean_weighted_variance: Spread,
+}
+
+/// One strategy's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrategySummary {
+    /// `dao`, `open-loop` or `lawnmower`.
+    pub name: &'static str,
+    /// The final numbers.
+    #[serde(rename = "final")]
+    pub last: Final,
+    /// The weighted variance at steps `T/4`, `T/2`, `3T/4` and `T`: `(step, spread)`.
+    pub weighted_variance_at: Vec<(usize, Spread)>,
+    /// Plans made per run.
+    pub plans: Spread,
+    /// Evaluations of `J` per run.
+    pub evaluations: Spread,
+    /// Wall time per plan (seconds), over every plan of every run.
+    pub plan_seconds: Spread,
+}
+
+/// The JSON summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// The scenario file.
+    pub scenario: String,
+    /// The command line that made it.
+    pub command: String,
+    /// Mission length `T`.
+    pub steps: usize,
+    /// Replan interval `M`.
+    pub replan_every: usize,
+    /// `rolling` or `fixed`.
+    pub verification: &'static str,
+    /// `evaluations N` or `seconds S` per replan.
+    pub budget: String,
+    /// Current at step 0 (length units per step).
+    pub current: [f64; 2],
+    /// Standard deviation of its random walk per step.
+    pub current_walk: f64,
+    /// The seeds.
+    pub seeds: Vec<u64>,
+    /// `(vehicle, step)` of a lost vehicle (vehicle numbered from 0).
+    pub lose_vehicle: Option<(usize, usize)>,
+    /// `f32` or `f64`.
+    pub precision: &'static str,
+    /// Wall time of all runs (seconds).
+    pub wall_seconds: f64,
+    /// Per strategy.
+    pub strategies: Vec<StrategySummary>,
+}
+
+/// The budget in words.
+pub fn budget_words(b: Budget) -> String {
+    match b {
+        Budget::Evaluations(n) => format!("{n} evaluations per replan"),
+        Budget::Seconds(s) => format!("{s} s per replan"),
+    }
+}
+
+/// The summary of `records` (`records[strategy][seed]`).
+pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<Record>], wall: f64) -> Summary {
+    let strategies =
+        options.strategies.iter().zip(records).map(|(s, runs)| strategy_summary(*s, runs, options.steps)).collect();
+    Summary {
+        scenario: scenario.to_string(),
+        command: command.to_string(),
+        steps: options.steps,
+        replan_every: options.replan_every,
+        verification: match options.verification {
+            dao_core::mission::Verification::Rolling => "rolling",
+            dao_core::mission::Verification::Fixed => "fixed",
+        },
+        budget: budget_words(options.budget),
+        current: options.current,
+        current_walk: options.current_walk,
+        seeds: (0..options.seeds).map(|k| options.first_seed + k).collect(),
+        lose_vehicle: options.lose,
+        precision: options.precision.name(),
+        wall_seconds: wall,
+        strategies,
+    }
+}
+
+/// The spread of `f(row at step)` over runs.
+fn at(runs: &[Record], step: usize, f: impl Fn(&Row) -> f64) -> Spread {
+    let v: Vec<f64> = runs.iter().filter_map(|r| r.rows.get(step)).map(f).collect();
+    Spread::of(&v)
+}
+
+fn strategy_summary(s: Strategy, runs: &[Record], steps: usize) -> StrategySummary {
+    let last = Final {
+        weighted_variance: at(runs, steps, |r| r.weighted_variance),
+        weighted_rmse: at(runs, steps, |r| r.weighted_rmse),
+        consistency: at(runs, steps, |r| r.consistency),
+        within_two_sigma: at(runs, steps, |r| r.within_two_sigma),
+        effort: at(runs, steps, |r| r.effort),
+        objective: at(runs, steps, |r| r.weighted_variance + r.effort),
+        mean_weighted_variance: Spread::of(
+            &runs
+                .iter()
+                .map(|r| {
+                    let later = r.rows.get(1..).unwrap_or(&[]);
+                    later.iter().map(|x| x.weighted_variance).sum::<f64>() / later.len().max(1) as f64
+                })
+                .collect::<Vec<f64>>(),
+        ),
+    };
+    let quarters = [steps / 4, steps / 2, 3 * steps / 4, steps];
+    let weighted_variance_at = quarters.iter().map(|q| (*q, at(runs, *q, |r| r.weighted_variance))).collect();
+    let plans: Vec<f64> = runs.iter().map(|r| r.replans.len() as f64).collect();
+    let evaluations: Vec<f64> = runs.iter().map(|r| r.replans.iter().map(|p| p.evaluations as f64).sum()).collect();
+    let seconds: Vec<f64> = runs.iter().flat_map(|r| r.replans.iter().map(|p| p.seconds)).collect();
+    StrategySummary {
+        name: s.name(),
+        last,
+        weighted_variance_at,
+        plans: Spread::of(&plans),
+        evaluations: Spread::of(&evaluations),
+        plan_seconds: Spread::of(&seconds),
+    }
+}
+
+/// `x` with four significant digits (no exponent between 1e-3 and 1e6).
+pub fn sig(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e6).contains(&a) {
+        format!("{x:.3e}")
+    } else {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    }
+}
+
+/// `mean ± std [min, max]`.
+fn spread(s: &Spread) -> String {
+    format!("{} ± {} [{}, {}]", sig(s.mean), sig(s.std), sig(s.min), sig(s.max))
+}
+
+/// Extra lines of the report: the lawnmower's pattern, the figures.
+#[derive(Debug, Clone, Default)]
+pub struct Notes {
+    /// Lines about the lawnmower's pattern (Markdown).
+    pub lawnmower: Option<String>,
+    /// The figure files, relative to the report.
+    pub figures: Vec<String>,
+}
+
+/// `report.md`.
+pub fn report(summary: &Summary, notes: &Notes) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "# Mission report: {}\n", summary.scenario);
+    let _ = writeln!(o, "Made by:\n\n    {}\n", summary.command);
+    let lose = summary.lose_vehicle.map_or("none".to_string(), |(v, s)| format!("vehicle {v} (from 0) at step {s}"));
+    let _ = writeln!(
+        o,
+        "Mission: T = {} steps, replanning every M = {} steps ({} verification), budget {}, current ({}, {}) length \
+         units per step (random walk {} per step), {} seeds ({}..={}), lost vehicle: {lose}, {} arithmetic. All runs \
+         took {:.1} s of wall time.\n",
+        summary.steps,
+        summary.replan_every,
+        summary.verification,
+        summary.budget,
+        summary.current[0],
+        summary.current[1],
+        summary.current_walk,
+        summary.seeds.len(),
+        summary.seeds.first().copied().unwrap_or(0),
+        summary.seeds.last().copied().unwrap_or(0),
+        summary.precision,
+        summary.wall_seconds
+    );
+    let _ =
+        writeln!(o, "## At the end of the mission (step {}), over the seeds: mean ± std [min, max]\n", summary.steps);
+    o.push_str("| strategy | weighted variance Σ t p | weighted RMSE | consistency (≈ 1) | within 2σ (≈ 0.95) | effort Σ ½ uᵀQu | Σ t p + effort |\n");
+    o.push_str("|---|---|---|---|---|---|---|\n");
+    for s in &summary.strategies {
+        let f = &s.last;
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            s.name,
+            spread(&f.weighted_variance),
+            spread(&f.weighted_rmse),
+            spread(&f.consistency),
+            spread(&f.within_two_sigma),
+            spread(&f.effort),
+            spread(&f.objective)
+        );
+    }
+    o.push_str("\n## Weighted variance along the mission (mean over the seeds)\n\n| strategy | mean over steps 1..T |");
+    let steps: Vec<usize> =
+        summary.strategies.first().map_or(Vec::new(), |s| s.weighted_variance_at.iter().map(|x| x.0).collect());
+    for s in &steps {
+        let _ = write!(o, " step {s} |");
+    }
+    o.push_str("\n|---|---|");
+    for _ in &steps {
+        o.push_str("---|");
+    }
+    o.push('\n');
+    for s in &summary.strategies {
+        let _ = write!(o, "| {} | {} |", s.name, spread(&s.last.mean_weighted_variance));
+        for (_, v) in &s.weighted_variance_at {
+            let _ = write!(o, " {} |", sig(v.mean));
+        }
+        o.push('\n');
+    }
+    o.push_str("\n## Planning\n\n| strategy | plans per run | evaluations per run | wall time per plan (s): mean [min, max] |\n|---|---|---|---|\n");
+    for s in &summary.strategies {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} [{}, {}] |",
+            s.name,
+            sig(s.plans.mean),
+            sig(s.evaluations.mean),
+            sig(s.plan_seconds.mean),
+            sig(s.plan_seconds.min),
+            sig(s.plan_seconds.max)
+        );
+    }
+    if let Some(l) = &notes.lawnmower {
+        let _ = writeln!(o, "\n## The lawnmower's pattern\n\n{l}");
+    }
+    if !notes.figures.is_empty() {
+        o.push_str("\n## Figures\n\n");
+        for f in &notes.figures {
+            let _ = writeln!(o, "![{f}]({f})\n");
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(1234.5678), "1235");
+        assert_eq!(sig(12.345678), "12.35");
+        assert_eq!(sig(0.012345), "0.01235");
+        assert_eq!(sig(0.0), "0");
+        assert_eq!(sig(2.5e-5), "2.500e-5");
+    }
+}

@@ -1,0 +1,172 @@
+//! One run: one strategy flown through the world of one seed, step by step.
+//!
+//! At mission step `s` (`0..T`), in this order: a vehicle reported lost at `s` is dropped
+//! (it neither moves nor measures from now on; DAO replans at once); the pilot gives the
+//! controls of step `s` (replanning first when due); every flying vehicle moves by its dynamics
+//! and then by the current; the truth advances to `s + 1`; the filter predicts; every sensor
+//! scheduled at `s + 1` measures the truth from where its vehicle is (fixed sensors from their
+//! posts) and the filter assimilates; the metrics of step `s + 1` are recorded. Step 0's row is
+//! the prior against the initial truth.
+//!
+//! The planning arithmetic (filter, planner) is `T`; the truth, the measurements' noise and the
+//! metrics' sums are computed in `f64` and rounded to `T` where the filter takes them.
+
+use dao_core::Real;
+use dao_core::filter::{Filter, Measurement, Source};
+use dao_core::mission::{Mission, MissionSettings};
+use dao_core::problem::MAX_FIXED;
+use dao_core::scenario::load;
+use dao_core::vehicle::State;
+use heapless::Vec as HVec;
+
+use crate::engine::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::error::{InFile, Result};
+use crate::mission::Setup;
+use crate::mission::lawnmower::Lawnmower;
+use crate::mission::metrics::{Row, effort};
+use crate::mission::strategy::{Pilot, Replan, Strategy};
+use crate::mission::truth::{Current, FIXED_ID, Truth, measure};
+
+/// Most measurement sources of one step.
+const SOURCES: usize = VEHICLES + MAX_FIXED;
+
+/// What one run recorded.
+#[derive(Debug, Clone)]
+pub struct Record {
+    /// The strategy flown.
+    pub strategy: Strategy,
+    /// The seed of the world.
+    pub seed: u64,
+    /// One row per step, `0..=T`.
+    pub rows: Vec<Row>,
+    /// Every replan made.
+    pub replans: Vec<Replan>,
+    /// Every vehicle's executed positions at steps `0..=T`, `paths[i][s]` (length units).
+    pub paths: Vec<Vec<[f64; 2]>>,
+    /// `|fhat_j - f_j|` per cell at the end (field units).
+    pub final_error: Vec<f64>,
+    /// The filter's variance per cell at a few steps, `(step, map)`, when asked for.
+    pub frames: Vec<(usize, Vec<f64>)>,
+}
+
+/// Flies `strategy` through the world of `seed`. With `frames > 0`, keeps the variance map at
+/// about that many evenly spaced steps. `tick` is called once per step (progress).
+pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
+    let o = &setup.options;
+    let source = setup.source.as_str();
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = load::<T, VEHICLES, CELLS, STEPS>(&setup.bytes, &mut initial).in_file(source)?;
+    let mut initial64 = Box::new(HostControls::<f64>::empty());
+    let model = load::<f64, VEHICLES, CELLS, STEPS>(&setup.bytes, &mut initial64).in_file(source)?;
+    let base = &loaded.problem;
+    let truth_model = &model.problem;
+    let (grid, n, nv) = (*base.grid(), base.grid().cells(), base.fleet().len());
+    let settings = MissionSettings { steps: o.steps, replan_every: o.replan_every, verification: o.verification };
+
+    let mut pilot = match strategy {
+        Strategy::Dao => {
+            let mut init = Box::new(HostControls::<T>::empty());
+            let own = load::<T, VEHICLES, CELLS, STEPS>(&setup.bytes, &mut init).in_file(source)?;
+            Pilot::planned(own, &init, settings, o.budget, true, source)?
+        }
+        Strategy::OpenLoop => {
+            let mut init = Box::new(HostControls::<T>::empty());
+            let own = load::<T, VEHICLES, CELLS, STEPS>(&setup.open_bytes, &mut init).in_file(source)?;
+            let whole = MissionSettings { replan_every: o.steps, ..settings };
+            let plans = o.steps.div_ceil(o.replan_every);
+            Pilot::planned(own, &init, whole, o.budget.times(plans), false, source)?
+        }
+        Strategy::Lawnmower => {
+            let limits: Vec<_> = model.limits.iter().copied().collect();
+            Pilot::Lawnmower(Box::new(Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps)?))
+        }
+    };
+    // Bookkeeping of who flies and what measures, the same for every strategy.
+    let mut tracker = Box::new(Mission::<T, VEHICLES, STEPS>::new());
+    tracker.start(base, settings, &initial).in_file(source)?;
+
+    let (mut e, mut p) = (vec![T::ZERO; n], vec![T::ZERO; n]);
+    let mut filter = Filter::prior(base, &mut e, &mut p).in_file(source)?;
+    let mut truth = Truth::new(truth_model, seed);
+    let mut current = Current::new(o.current, o.current_walk, seed);
+    let mut states: Vec<State<T>> = base.fleet().iter().map(|v| v.initial).collect();
+    let mut lost = vec![false; nv];
+    let position = |i: usize, q: &State<T>| base.fleet()[i].dynamics.position(q).map(|x| x.as_f64());
+    let mut paths: Vec<Vec<[f64; 2]>> = states.iter().enumerate().map(|(i, q)| vec![position(i, q)]).collect();
+    let frame_every = if frames > 0 { o.steps.div_ceil(frames).max(1) } else { 0 };
+    let mut kept = Vec::new();
+    let keep = |s: usize, filter: &Filter<'_, T>, kept: &mut Vec<(usize, Vec<f64>)>| {
+        if frame_every > 0 && (s.is_multiple_of(frame_every) || s == o.steps) {
+            kept.push((s, filter.variance().iter().map(|v| v.as_f64()).collect()));
+        }
+    };
+
+    let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
+    let mut rows = vec![Row::new(0, &metrics, 0.0, 0)];
+    keep(0, &filter, &mut kept);
+    let mut replans = Vec::new();
+    let mut spent = 0.0;
+    for s in 0..o.steps {
+        let mut force = false;
+        if let Some((i, at)) = o.lose
+            && at == s
+            && !lost[i]
+        {
+            lost[i] = true;
+            tracker.lose(i).in_file("--lose-vehicle")?;
+            force = pilot.lose(i)?;
+        }
+        let (controls, replan) = pilot.controls(s, &filter, &states, &lost, force)?;
+        let evaluations = replan.as_ref().map_or(0, |r| r.evaluations);
+        replans.extend(replan);
+        let c = current.step();
+        for (i, q) in states.iter_mut().enumerate() {
+            if let (false, Some(u)) = (lost[i], controls.get(i).copied().flatten()) {
+                let v = &base.fleet()[i];
+                spent += effort(&v.control_weight, &u);
+                *q = v.dynamics.step(q, &u) + v.dynamics.position_to_state([T::of_f64(c[0]), T::of_f64(c[1])]);
+            }
+            paths[i].push(position(i, q));
+        }
+        truth.advance();
+        filter.predict(base).in_file(source)?;
+        let at = s + 1;
+        let sources: HVec<Source<T>, SOURCES> = tracker.sources(base, at, &states).in_file(source)?;
+        // The same order as `sources`: flying vehicles whose schedule is on, then fixed sensors.
+        let mut ids: Vec<u64> =
+            tracker.vehicles().iter().filter(|v| base.fleet()[**v].schedule.active(at)).map(|v| *v as u64).collect();
+        ids.extend(
+            base.fixed_sensors()
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| f.schedule.active(at))
+                .map(|(k, _)| FIXED_ID + k as u64),
+        );
+        let values: Vec<Vec<T>> = ids
+            .iter()
+            .map(|id| {
+                let (sensor, pos) = if *id >= FIXED_ID {
+                    let f = &truth_model.fixed_sensors()[(*id - FIXED_ID) as usize];
+                    (f.sensor, f.position)
+                } else {
+                    let i = *id as usize;
+                    (truth_model.fleet()[i].sensor, position(i, &states[i]))
+                };
+                let cells = (0..n).map(|j| grid.position(j).map(|x| x.as_f64()));
+                measure(seed, at, *id, &sensor, pos, truth.values(), cells).into_iter().map(T::of_f64).collect()
+            })
+            .collect();
+        let measurements: Vec<Measurement<'_, T>> =
+            sources.iter().zip(&values).map(|(source, v)| Measurement { source: *source, values: v }).collect();
+        filter.assimilate(base, &measurements).in_file(source)?;
+        let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
+        rows.push(Row::new(at, &metrics, spent, 0));
+        if let Some(row) = rows.get_mut(s) {
+            row.replan_evaluations = evaluations;
+        }
+        keep(at, &filter, &mut kept);
+        tick();
+    }
+    let final_error = filter.estimate().iter().zip(truth.values()).map(|(e, f)| (e.as_f64() - f).abs()).collect();
+    Ok(Record { strategy, seed, rows, replans, paths, final_error, frames: kept })
+}

@@ -1,0 +1,230 @@
+//! The strategies a mission compares, and the pilot that gives each vehicle its control at
+//! every step.
+//!
+//! - [`Strategy::Dao`]: DAO replanning, [`dao_core::mission::Mission`] around the core planner.
+//!   Every `M` steps (and at once when a vehicle is lost) the next problem is built from the
+//!   filter's variance (and estimate, for a growing field) and the vehicles' actual states; the
+//!   previous plan shifted by the executed steps is the warm start; the planner improves it
+//!   within the per-replan budget (`--evals N`: at most `N` evaluations of `J`, deterministic;
+//!   `--budget SECS`: wall clock) and the first `M` controls are flown.
+//! - [`Strategy::OpenLoop`]: the frozen-prior plan, what `dao-host plan` makes: one plan at step
+//!   0 from the prior, over the whole mission (its horizon is `T` steps, its forecast `F - K`
+//!   past it with a rolling verification, the scenario's `F` with a fixed one), flown to the
+//!   end without replanning. It gets the budget DAO spends over the whole mission in one go:
+//!   `ceil(T / M)` times the per-replan budget. A lost vehicle simply stops; the others fly on.
+//! - [`Strategy::Lawnmower`]: boustrophedon lanes, see [`crate::mission::lawnmower`].
+//!
+//! All three fly through the same truth, current and measurement noise of a seed, start from
+//! the scenario's states and feed the same filter.
+
+use std::time::Instant;
+
+use dao_core::Real;
+use dao_core::filter::Filter;
+use dao_core::mission::{Mission, MissionSettings};
+use dao_core::optimize::{Settings, Silent};
+use dao_core::plan::{Outcome, Planner};
+use dao_core::vehicle::{CONTROL_CAP, Control, State};
+
+use crate::engine::capacity::{HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::error::{InFile, Result};
+use crate::mission::lawnmower::Lawnmower;
+
+/// A mission strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Strategy {
+    /// DAO replanning every M steps.
+    Dao,
+    /// One DAO plan over the whole mission from the prior, never replanned.
+    OpenLoop,
+    /// Boustrophedon lanes tracked by a feedback controller.
+    Lawnmower,
+}
+
+impl Strategy {
+    /// The name used in files and tables: `dao`, `open-loop`, `lawnmower`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Dao => "dao",
+            Strategy::OpenLoop => "open-loop",
+            Strategy::Lawnmower => "lawnmower",
+        }
+    }
+}
+
+/// The mission state with the host capacities.
+pub type HostMission<T> = Mission<T, VEHICLES, STEPS>;
+
+/// The core planner with the host capacities.
+pub type HostPlanner<T> = Planner<T, VEHICLES, STEPS, LANES, PLAN_PAIRS>;
+
+/// How long each plan may search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Budget {
+    /// At most this many evaluations of `J` per plan (deterministic).
+    Evaluations(usize),
+    /// At most this many seconds of wall clock per plan.
+    Seconds(f64),
+}
+
+impl Budget {
+    /// This budget `times` over (the open-loop plan's share).
+    pub fn times(self, times: usize) -> Self {
+        match self {
+            Budget::Evaluations(n) => Budget::Evaluations(n.saturating_mul(times.max(1))),
+            Budget::Seconds(s) => Budget::Seconds(s * times.max(1) as f64),
+        }
+    }
+}
+
+/// One replan: when, how long, and what the plan predicted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replan {
+    /// Mission step at which it was made.
+    pub step: usize,
+    /// Its horizon `K'` (steps).
+    pub horizon: usize,
+    /// Evaluations of `J` spent.
+    pub evaluations: usize,
+    /// Why the search stopped (the core's status name).
+    pub status: &'static str,
+    /// The plan's predicted trace term `sum_j t_j pF_j`.
+    pub predicted_trace: f64,
+    /// The plan's predicted effort term.
+    pub predicted_effort: f64,
+    /// Wall time of the replan (seconds).
+    pub seconds: f64,
+}
+
+/// The controls of one step for every vehicle of the scenario (`None`: lost, or no plan), and
+/// the replan made first, if any.
+pub type Step<T> = (Vec<Option<Control<T>>>, Option<Replan>);
+
+/// A planning strategy's state: its loaded scenario, mission and planner.
+pub struct Planned<'a, T: Real> {
+    loaded: HostLoaded<'a, T>,
+    mission: Box<HostMission<T>>,
+    planner: Box<HostPlanner<T>>,
+    settings: Settings<T>,
+    budget: Budget,
+    replans: bool,
+    source: &'a str,
+}
+
+/// Gives every vehicle its control, step by step.
+pub enum Pilot<'a, T: Real> {
+    /// DAO replanning or the open-loop plan.
+    Planned(Box<Planned<'a, T>>),
+    /// The lawnmower (computed in `f64`).
+    Lawnmower(Box<Lawnmower>),
+}
+
+impl<'a, T: Real> Pilot<'a, T> {
+    /// A planning pilot over `loaded` (the scenario for DAO, the whole-mission scenario for
+    /// open loop), replanning every `settings.replan_every` steps if `replans`, with `budget` per
+    /// plan; `source` names the scenario in errors.
+    pub fn planned(
+        loaded: HostLoaded<'a, T>,
+        initial: &HostControls<T>,
+        settings: MissionSettings,
+        budget: Budget,
+        replans: bool,
+        source: &'a str,
+    ) -> Result<Self> {
+        let mut mission = Box::new(HostMission::<T>::new());
+        mission.start(&loaded.problem, settings, initial).in_file(source)?;
+        let mut plan_settings = crate::engine::plan::settings::<T>(&loaded.optimizer, None);
+        if let Budget::Evaluations(n) = budget {
+            plan_settings.stopping.max_evaluations = n.max(1);
+        }
+        Ok(Pilot::Planned(Box::new(Planned {
+            loaded,
+            mission,
+            planner: Box::new(HostPlanner::<T>::new()),
+            settings: plan_settings,
+            budget,
+            replans,
+            source,
+        })))
+    }
+
+    /// Reports vehicle `i` lost; returns whether the pilot replans at once.
+    pub fn lose(&mut self, i: usize) -> Result<bool> {
+        match self {
+            Pilot::Planned(p) => {
+                p.mission.lose(i).in_file("--lose-vehicle")?;
+                Ok(p.replans)
+            }
+            Pilot::Lawnmower(_) => Ok(false),
+        }
+    }
+
+    /// The controls of mission step `step` for every vehicle of the scenario (`None` for a
+    /// lost one), replanning first when due (or when `force`d), with the filter's state and the
+    /// actual `states` (one per vehicle of the scenario); the replan made, if any.
+    pub fn controls(
+        &mut self,
+        step: usize,
+        filter: &Filter<'_, T>,
+        states: &[State<T>],
+        lost: &[bool],
+        force: bool,
+    ) -> Result<Step<T>> {
+        match self {
+            Pilot::Planned(p) => p.controls(step, filter, states, force),
+            Pilot::Lawnmower(l) => {
+                let out = states
+                    .iter()
+                    .enumerate()
+                    .map(|(i, q)| {
+                        (!lost.get(i).copied().unwrap_or(true)).then(|| {
+                            let u = l.control(i, step, &q.map(|x| x.as_f64()));
+                            u.map(T::of_f64)
+                        })
+                    })
+                    .collect();
+                Ok((out, None))
+            }
+        }
+    }
+}
+
+impl<T: Real> Planned<'_, T> {
+    /// See [`Pilot::controls`].
+    fn controls(&mut self, step: usize, filter: &Filter<'_, T>, states: &[State<T>], force: bool) -> Result<Step<T>> {
+        let first = step == 0;
+        let due = first || (self.replans && (self.mission.replan_due() || force));
+        let mut made = None;
+        if due && !self.mission.vehicles().is_empty() {
+            let source = self.source;
+            let base = &self.loaded.problem;
+            let problem = self.mission.problem(base, filter, states).in_file(source)?;
+            let limits: Vec<Option<[T; CONTROL_CAP]>> = self.loaded.limits.iter().copied().collect();
+            let start = Instant::now();
+            let deadline = match self.budget {
+                Budget::Seconds(s) => Some(s),
+                Budget::Evaluations(_) => None,
+            };
+            let mut budget = || deadline.is_some_and(|s| start.elapsed().as_secs_f64() >= s);
+            let outcome: Outcome<T, PLAN_HISTORY> = self
+                .mission
+                .replan(&mut self.planner, &problem, &limits, &self.settings, &mut budget, &mut Silent)
+                .in_file(source)?;
+            made = Some(Replan {
+                step,
+                horizon: problem.steps(),
+                evaluations: outcome.report.evaluations,
+                status: outcome.report.status.name(),
+                predicted_trace: outcome.cost.trace.as_f64(),
+                predicted_effort: outcome.cost.effort.as_f64(),
+                seconds: start.elapsed().as_secs_f64(),
+            });
+        }
+        let n = states.len();
+        let controls: Vec<Option<Control<T>>> = (0..n).map(|i| self.mission.control(i, step)).collect();
+        if !self.mission.vehicles().is_empty() {
+            self.mission.advance(1).in_file(self.source)?;
+        }
+        Ok((controls, made))
+    }
+}
