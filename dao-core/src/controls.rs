@@ -10,7 +10,7 @@
 //! `usize` lengths (pinned by a test).
 
 use crate::Real;
-use crate::error::{Result, fits};
+use crate::error::{Error, Result, fits, in_range};
 use crate::optimize::Vector;
 use crate::vehicle::{CONTROL_CAP, Control};
 
@@ -53,7 +53,7 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         // Only the new shape is ever read, so only it is cleared: the cost follows the
         // problem's size, not the capacity.
         for row in self.u.iter_mut().take(vehicles) {
-            row[..steps].fill([T::ZERO; CONTROL_CAP]);
+            row.iter_mut().take(steps).for_each(|e| *e = [T::ZERO; CONTROL_CAP]);
         }
         Ok(())
     }
@@ -68,39 +68,59 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         self.steps
     }
 
-    /// Entry of vehicle `v` at step `k` (zero outside the shape).
+    /// Entry of vehicle `v` at step `k`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::OutOfRange`] at `controls.vehicle` or `controls.step` when `(v, k)` is outside
+    /// the shape `vehicles x steps`.
     #[inline]
-    pub fn get(&self, v: usize, k: usize) -> Control<T> {
-        match self.u.get(v).and_then(|row| row.get(k)) {
-            Some(e) if v < self.vehicles && k < self.steps => Control::from(*e),
-            _ => Control::zeros(),
-        }
+    pub fn get(&self, v: usize, k: usize) -> Result<Control<T>> {
+        self.entry(v, k).map(|e| Control::from(*e))
     }
 
-    /// Sets the entry of vehicle `v` at step `k`; ignored outside the shape.
+    /// Sets the entry of vehicle `v` at step `k`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::OutOfRange`] as [`Self::get`]; nothing is written then.
     #[inline]
-    pub fn set(&mut self, v: usize, k: usize, value: Control<T>) {
-        if v < self.vehicles
-            && k < self.steps
-            && let Some(e) = self.u.get_mut(v).and_then(|row| row.get_mut(k))
-        {
-            *e = value.into();
-        }
+    pub fn set(&mut self, v: usize, k: usize, value: Control<T>) -> Result<()> {
+        let (vehicles, steps) = (self.vehicles, self.steps);
+        in_range("controls.vehicle", v, vehicles)?;
+        in_range("controls.step", k, steps)?;
+        let e = self.u.get_mut(v).and_then(|row| row.get_mut(k)).ok_or(Error::OutOfRange {
+            what: "controls.vehicle",
+            index: v,
+            len: NV,
+        })?;
+        *e = value.into();
+        Ok(())
     }
 
-    /// The used steps of vehicle `v`, `steps` entries of `CONTROL_CAP` components.
+    /// The stored entry `(v, k)`, checked against the shape (and so against the capacity).
+    #[inline]
+    fn entry(&self, v: usize, k: usize) -> Result<&[T; CONTROL_CAP]> {
+        in_range("controls.vehicle", v, self.vehicles)?;
+        in_range("controls.step", k, self.steps)?;
+        self.u.get(v).and_then(|row| row.get(k)).ok_or(Error::OutOfRange {
+            what: "controls.vehicle",
+            index: v,
+            len: NV,
+        })
+    }
+
+    /// The used steps of vehicle `v`, `steps` entries of `CONTROL_CAP` components (empty for a
+    /// vehicle outside the shape, which has no controls).
     pub fn vehicle(&self, v: usize) -> &[[T; CONTROL_CAP]] {
         let n = if v < self.vehicles { self.steps } else { 0 };
-        self.u.get(v).map_or(&[], |row| &row[..n.min(NK)])
+        self.u.get(v).and_then(|row| row.get(..n)).unwrap_or(&[])
     }
 
-    /// The used steps of vehicle `v`, mutably.
+    /// The used steps of vehicle `v`, mutably (empty outside the shape).
     pub fn vehicle_mut(&mut self, v: usize) -> &mut [[T; CONTROL_CAP]] {
         let n = if v < self.vehicles { self.steps } else { 0 };
-        match self.u.get_mut(v) {
-            Some(row) => &mut row[..n.min(NK)],
-            None => &mut [],
-        }
+        self.u.get_mut(v).and_then(|row| row.get_mut(..n)).unwrap_or(&mut [])
     }
 
     /// Shifts the plan `m` steps earlier for receding-horizon use: drops the first `m` controls
@@ -112,15 +132,23 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
             return;
         }
         let m = m.min(steps);
+        let keep = steps.saturating_sub(m);
         for v in 0..self.vehicles {
             let row = self.vehicle_mut(v);
-            row.copy_within(m.., 0);
+            // `RepeatLast` repeats the plan's last control, the last that remains after the shift
+            // (or the last of all when the shift drops every step).
             let fill = match tail {
                 Tail::Zero => [T::ZERO; CONTROL_CAP],
-                Tail::RepeatLast if m < steps => row[steps - m - 1],
-                Tail::RepeatLast => row[steps - 1],
+                Tail::RepeatLast => row.last().copied().unwrap_or([T::ZERO; CONTROL_CAP]),
             };
-            row[steps - m..].fill(fill);
+            for i in 0..keep {
+                if let Some(x) = row.get(i.saturating_add(m)).copied()
+                    && let Some(d) = row.get_mut(i)
+                {
+                    *d = x;
+                }
+            }
+            row.iter_mut().skip(keep).for_each(|e| *e = fill);
         }
     }
 
@@ -132,11 +160,11 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         let old = self.steps;
         for row in self.u.iter_mut().take(self.vehicles) {
             if steps > old {
-                let fill = match (tail, old.checked_sub(1)) {
-                    (Tail::RepeatLast, Some(last)) => row[last],
+                let fill = match (tail, old.checked_sub(1).and_then(|last| row.get(last))) {
+                    (Tail::RepeatLast, Some(last)) => *last,
                     _ => [T::ZERO; CONTROL_CAP],
                 };
-                row[old..steps].fill(fill);
+                row.iter_mut().take(steps).skip(old).for_each(|e| *e = fill);
             }
         }
         self.steps = steps;
@@ -144,14 +172,20 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     }
 
     /// Removes vehicle `v`: the vehicles after it move up one place (vehicle `v + 1` becomes
-    /// `v`). Ignored if `v` is outside the shape.
-    pub fn remove_vehicle(&mut self, v: usize) {
+    /// `v`).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::OutOfRange`] at `controls.vehicle` when `v` is outside the shape; nothing
+    /// changes then.
+    pub fn remove_vehicle(&mut self, v: usize) -> Result<()> {
         let n = self.vehicles.min(NV);
-        if v >= n {
-            return;
+        in_range("controls.vehicle", v, n)?;
+        if let Some(rows) = self.u.get_mut(v..n) {
+            rows.rotate_left(1);
         }
-        self.u.copy_within(v + 1..n, v);
         self.vehicles = n - 1;
+        Ok(())
     }
 
     /// Largest absolute entry (0 when empty).
@@ -178,15 +212,17 @@ impl<T: Real, const NV: usize, const NK: usize> Vector for Controls<T, NV, NK> {
     }
 
     fn chunks_mut(&mut self) -> impl Iterator<Item = &mut [T]> {
-        let (n, s) = (self.vehicles.min(NV), self.steps.min(NK));
-        self.u.iter_mut().take(n).map(move |row| row[..s].as_flattened_mut())
+        let (n, s) = (self.vehicles, self.steps);
+        self.u.iter_mut().take(n).map(move |row| row.get_mut(..s).unwrap_or(&mut []).as_flattened_mut())
     }
 
     fn copy_from(&mut self, other: &Self) {
         self.vehicles = other.vehicles;
         self.steps = other.steps;
         for (dst, src) in self.u.iter_mut().zip(other.u.iter()).take(other.vehicles) {
-            dst[..other.steps].copy_from_slice(&src[..other.steps]);
+            for (d, s) in dst.iter_mut().zip(src.iter()).take(other.steps) {
+                *d = *s;
+            }
         }
     }
 }
@@ -201,10 +237,8 @@ mod tests {
         assert_eq!(core::mem::size_of::<Controls<f32, 2, 300>>(), 2 * 300 * 2 * 4 + 2 * core::mem::size_of::<usize>());
         assert_eq!(Controls::<f32, 2, 10>::zeros(3, 5), Err(Error::Capacity { what: "vehicles", got: 3, max: 2 }));
         let mut c = Controls::<f64, 2, 10>::zeros(2, 4).unwrap();
-        c.set(1, 3, Control::new(1.0, -2.0));
-        c.set(1, 4, Control::new(9.0, 9.0)); // outside the shape: ignored
-        assert_eq!(c.get(1, 3), Control::new(1.0, -2.0));
-        assert_eq!(c.get(1, 4), Control::zeros());
+        c.set(1, 3, Control::new(1.0, -2.0)).unwrap();
+        assert_eq!(c.get(1, 3), Ok(Control::new(1.0, -2.0)));
         assert_eq!(c.max_abs(), 2.0);
         let lens: heapless::Vec<usize, 4> = Vector::chunks(&c).map(|s| s.len()).collect();
         assert_eq!(&lens[..], &[8, 8]);
@@ -213,11 +247,30 @@ mod tests {
         assert_eq!(d, c);
     }
 
+    /// Reading or writing outside the shape is an error, and a failed write changes nothing.
+    #[test]
+    fn get_and_set_outside_the_shape_are_errors() {
+        let mut c = Controls::<f64, 2, 10>::zeros(2, 4).unwrap();
+        let before = c.clone();
+        let step = |index| Error::OutOfRange { what: "controls.step", index, len: 4 };
+        let vehicle = |index| Error::OutOfRange { what: "controls.vehicle", index, len: 2 };
+        assert_eq!(c.set(1, 4, Control::new(9.0, 9.0)), Err(step(4)));
+        assert_eq!(c.set(2, 0, Control::new(9.0, 9.0)), Err(vehicle(2)));
+        // Inside the capacity but outside the shape.
+        assert_eq!(c.set(0, 9, Control::new(9.0, 9.0)), Err(step(9)));
+        assert_eq!(c.set(7, 70, Control::new(9.0, 9.0)), Err(vehicle(7)));
+        assert_eq!(c, before);
+        assert_eq!(c.get(1, 4), Err(step(4)));
+        assert_eq!(c.get(2, 0), Err(vehicle(2)));
+        assert_eq!(c.get(0, usize::MAX), Err(step(usize::MAX)));
+        assert_eq!(Controls::<f64, 2, 10>::empty().get(0, 0), Err(vehicle(0)));
+    }
+
     #[test]
     fn shift_drops_the_head_and_fills_the_tail() {
         let mut c = Controls::<f64, 1, 8>::zeros(1, 4).unwrap();
         for k in 0..4 {
-            c.set(0, k, Control::new(k as f64, -(k as f64)));
+            c.set(0, k, Control::new(k as f64, -(k as f64))).unwrap();
         }
         let mut z = c.clone();
         z.shift(1, Tail::Zero);
@@ -237,7 +290,7 @@ mod tests {
         let mut c = Controls::<f64, 3, 8>::zeros(3, 3).unwrap();
         for v in 0..3 {
             for k in 0..3 {
-                c.set(v, k, Control::new(v as f64, k as f64));
+                c.set(v, k, Control::new(v as f64, k as f64)).unwrap();
             }
         }
         let mut r = c.clone();
@@ -248,11 +301,11 @@ mod tests {
         r.resize_steps(3, Tail::Zero).unwrap();
         assert_eq!(r.vehicle(1), &[[1.0, 0.0], [1.0, 1.0], [0.0, 0.0]]);
         assert!(r.resize_steps(9, Tail::Zero).is_err());
-        c.remove_vehicle(1);
+        c.remove_vehicle(1).unwrap();
         assert_eq!((c.vehicles(), c.steps()), (2, 3));
         assert_eq!(c.vehicle(0), &[[0.0, 0.0], [0.0, 1.0], [0.0, 2.0]]);
         assert_eq!(c.vehicle(1), &[[2.0, 0.0], [2.0, 1.0], [2.0, 2.0]]);
-        c.remove_vehicle(5);
+        assert_eq!(c.remove_vehicle(2), Err(Error::OutOfRange { what: "controls.vehicle", index: 2, len: 2 }));
         assert_eq!(c.vehicles(), 2);
     }
 }

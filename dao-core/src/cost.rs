@@ -132,10 +132,10 @@ impl<T: Real> Penalties<T> {
                 }
                 Running::KeepIn { min, max, weight } => {
                     non_negative(at, *weight)?;
-                    for a in 0..2 {
-                        finite(at, min[a])?;
-                        finite(at, max[a])?;
-                        if min[a] > max[a] {
+                    for (lo, hi) in min.iter().zip(max) {
+                        finite(at, *lo)?;
+                        finite(at, *hi)?;
+                        if lo > hi {
                             return Err(Error::Invalid { at, rule: "keep-in rectangle needs min <= max" });
                         }
                     }

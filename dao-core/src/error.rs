@@ -126,6 +126,26 @@ pub enum Error {
         /// What is wrong with it.
         fault: MeasurementFault,
     },
+    /// A finite input that the precision it is used in cannot hold: it overflows to infinity, or
+    /// (for an input that must be strictly positive) rounds to zero, when converted from `f64`.
+    Precision {
+        /// Which input.
+        at: Location,
+        /// The value given (in `f64`).
+        value: f64,
+        /// The precision it is used in, `"f32"` or `"f64"`.
+        precision: &'static str,
+    },
+    /// An index is outside the range of what it indexes: a vehicle or step outside a plan's
+    /// shape, a cell past the end of a grid or a per-cell array.
+    OutOfRange {
+        /// What was indexed, for example `"controls.step"` or `"field.p0"`.
+        what: &'static str,
+        /// The index given.
+        index: usize,
+        /// The length of the range, `0..len`.
+        len: usize,
+    },
     /// The caller's budget ran out part-way through an evaluation, which stopped between two
     /// bands of cells (see [`crate::workspace::Workspace::gradient_within`]). The optimiser turns
     /// it into [`crate::optimize::Status::Budget`] and keeps its best point; it is an error only
@@ -199,6 +219,10 @@ impl fmt::Display for Error {
             Error::NonFiniteResult { stage } => {
                 write!(f, "numerical failure: the {stage} is not finite")
             }
+            Error::Precision { at, value, precision } => {
+                write!(f, "{at}: {value} rounds to zero or overflows in {precision}")
+            }
+            Error::OutOfRange { what, index, len } => write!(f, "{what}: index {index} is outside 0..{len}"),
             Error::Interrupted { band, bands } => {
                 write!(f, "evaluation interrupted by the budget before band {band} of {bands}")
             }
@@ -236,6 +260,7 @@ impl Error {
             Error::Negative { at, value } => Error::Negative { at: tag(at), value },
             Error::SizeMismatch { at, expected, got } => Error::SizeMismatch { at: tag(at), expected, got },
             Error::Invalid { at, rule } => Error::Invalid { at: tag(at), rule },
+            Error::Precision { at, value, precision } => Error::Precision { at: tag(at), value, precision },
             other => other,
         }
     }
@@ -261,7 +286,77 @@ pub(crate) fn non_negative<T: crate::Real>(at: Location, value: T) -> Result<T> 
     if value >= T::ZERO { Ok(value) } else { Err(Error::Negative { at, value: value.as_f64() }) }
 }
 
+/// Converts the finite `f64` input `value` at `at` to the precision `T` it is used in.
+///
+/// # Errors
+///
+/// [`Error::NonFinite`] if `value` is NaN or infinite; [`Error::Precision`] if it is finite but
+/// overflows to infinity in `T`.
+pub fn finite_in<T: crate::Real>(at: Location, value: f64) -> Result<T> {
+    finite(at, value)?;
+    let t = T::of_f64(value);
+    if t.is_finite() { Ok(t) } else { Err(Error::Precision { at, value, precision: precision::<T>() }) }
+}
+
+/// Converts the finite, strictly positive `f64` input `value` at `at` (an actuator limit, a
+/// time step, a noise parameter) to the precision `T` it is used in, where it must still be
+/// finite and positive: a limit that rounds to zero in `f32` would freeze the vehicle.
+///
+/// # Errors
+///
+/// [`Error::NonFinite`] or [`Error::NotPositive`] on the `f64` value; [`Error::Precision`] if it
+/// rounds to zero or overflows in `T`.
+pub fn positive_in<T: crate::Real>(at: Location, value: f64) -> Result<T> {
+    positive(at, value)?;
+    let t = finite_in::<T>(at, value)?;
+    if t > T::ZERO { Ok(t) } else { Err(Error::Precision { at, value, precision: precision::<T>() }) }
+}
+
+/// Converts the finite, non-negative `f64` input `value` at `at` to the precision `T` it is used
+/// in, where it must still be finite (a positive value may round to zero, which the rule allows).
+///
+/// # Errors
+///
+/// [`Error::NonFinite`] or [`Error::Negative`] on the `f64` value; [`Error::Precision`] if it
+/// overflows in `T`.
+pub fn non_negative_in<T: crate::Real>(at: Location, value: f64) -> Result<T> {
+    non_negative(at, value)?;
+    finite_in::<T>(at, value)
+}
+
+/// `"f32"` or `"f64"`: the name of the precision `T` in errors.
+fn precision<T: crate::Real>() -> &'static str {
+    if T::of_f64(1.0 + 1e-10) == T::ONE { "f32" } else { "f64" }
+}
+
+/// Checks that `index` lies in `0..len`.
+pub(crate) fn in_range(what: &'static str, index: usize, len: usize) -> Result<usize> {
+    if index < len { Ok(index) } else { Err(Error::OutOfRange { what, index, len }) }
+}
+
 /// Checks that a run-time size fits a capacity.
 pub(crate) fn fits(what: &'static str, got: usize, max: usize) -> Result<()> {
     if got <= max { Ok(()) } else { Err(Error::Capacity { what, got, max }) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A value that rounds to zero or overflows in `f32` is an error there and fine in `f64`.
+    #[test]
+    fn limits_are_checked_in_the_precision_they_are_used_in() {
+        let at = Location::vehicle(1, "control_limits").at(0);
+        assert_eq!(positive_in::<f32>(at, 0.5), Ok(0.5));
+        assert_eq!(positive_in::<f32>(at, 1e-50), Err(Error::Precision { at, value: 1e-50, precision: "f32" }));
+        assert_eq!(positive_in::<f64>(at, 1e-50), Ok(1e-50));
+        assert_eq!(positive_in::<f32>(at, 1e39), Err(Error::Precision { at, value: 1e39, precision: "f32" }));
+        assert_eq!(finite_in::<f32>(at, -1e39), Err(Error::Precision { at, value: -1e39, precision: "f32" }));
+        assert_eq!(finite_in::<f64>(at, -1e39), Ok(-1e39));
+        assert_eq!(positive_in::<f32>(at, -1.0), Err(Error::NotPositive { at, value: -1.0 }));
+        assert!(matches!(positive_in::<f32>(at, f64::NAN), Err(Error::NonFinite { .. })));
+        assert_eq!(non_negative_in::<f32>(at, 1e-50), Ok(0.0));
+        assert_eq!(non_negative_in::<f32>(at, 1e39), Err(Error::Precision { at, value: 1e39, precision: "f32" }));
+        assert_eq!(non_negative_in::<f32>(at, -1e-9), Err(Error::Negative { at, value: -1e-9 }));
+    }
 }

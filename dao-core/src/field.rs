@@ -64,10 +64,30 @@ pub(crate) enum Sign {
 impl<T: Real> CellValue<'_, T> {
     /// Value at cell `j`, which sits at `z` (length units).
     ///
-    /// `j` must be below the length of an explicit array (checked by validation); out of range it
-    /// gives zero rather than panicking.
+    /// # Errors
+    ///
+    /// [`Error::OutOfRange`] (what: `"cell"`) when `j` is past the end of an explicit or encoded
+    /// per-cell array. Uniform and bump values exist at every cell.
     #[inline]
-    pub fn at(&self, j: usize, z: [T; 2]) -> T {
+    pub fn at(&self, j: usize, z: [T; 2]) -> Result<T> {
+        match self {
+            CellValue::Explicit(values) => {
+                values.get(j).copied().ok_or(Error::OutOfRange { what: "cell", index: j, len: values.len() })
+            }
+            CellValue::Encoded(bytes) => match encoded_checked(bytes, j) {
+                Some(v) => Ok(T::of_f64(v)),
+                None => Err(Error::OutOfRange { what: "cell", index: j, len: bytes.len() / 8 }),
+            },
+            _ => Ok(self.value(j, z)),
+        }
+    }
+
+    /// Value at cell `j` of a validated problem, which sits at `z`: the sweep's fast path.
+    /// Validation ([`crate::problem::Problem::new`]) makes every per-cell array exactly as long
+    /// as the grid and the sweep reads only the grid's cells, so the fallback to zero for an
+    /// index past an array's end is never taken.
+    #[inline]
+    pub(crate) fn value(&self, j: usize, z: [T; 2]) -> T {
         match self {
             CellValue::Uniform(v) => *v,
             CellValue::Bumps { base, bumps } => {
@@ -123,14 +143,19 @@ impl<T: Real> CellValue<'_, T> {
     }
 }
 
-/// Element `j` of little-endian `f64` bytes (zero past the end).
+/// Element `j` of little-endian `f64` bytes (zero past the end; for validated arrays only).
 #[inline]
 pub(crate) fn encoded(bytes: &[u8], j: usize) -> f64 {
-    let mut b = [0u8; 8];
-    if let Some(src) = j.checked_mul(8).and_then(|at| bytes.get(at..at + 8)) {
-        b.copy_from_slice(src);
-    }
-    f64::from_le_bytes(b)
+    encoded_checked(bytes, j).unwrap_or(0.0)
+}
+
+/// Element `j` of little-endian `f64` bytes, `None` past the end.
+#[inline]
+pub(crate) fn encoded_checked(bytes: &[u8], j: usize) -> Option<f64> {
+    let at = j.checked_mul(8)?;
+    let src = bytes.get(at..at.checked_add(8)?)?;
+    let b: [u8; 8] = src.try_into().ok()?;
+    Some(f64::from_le_bytes(b))
 }
 
 /// Elementwise logistic growth of the field (paper section IV-B):
@@ -192,9 +217,24 @@ mod tests {
         let mut bumps = Vec::new();
         bumps.push(Bump { amplitude: 3.0, center: [30.0, 60.0], width: 10.0 }).unwrap();
         let v = CellValue::Bumps { base: 1.0, bumps };
-        assert_eq!(v.at(0, [30.0, 60.0]), 4.0);
+        assert_eq!(v.at(0, [30.0, 60.0]), Ok(4.0));
         let expected = 1.0 + 3.0 * (-200.0f64 / 200.0).exp();
-        assert!((v.at(0, [40.0, 70.0]) - expected).abs() < 1e-15);
+        assert!((v.at(0, [40.0, 70.0]).unwrap() - expected).abs() < 1e-15);
+    }
+
+    /// A per-cell array read past its end is an error, not zero.
+    #[test]
+    fn reading_past_an_array_is_an_error() {
+        let values = [1.0f64, 2.0, 3.0];
+        let v = CellValue::Explicit(&values[..]);
+        assert_eq!(v.at(2, [0.0; 2]), Ok(3.0));
+        assert_eq!(v.at(3, [0.0; 2]), Err(Error::OutOfRange { what: "cell", index: 3, len: 3 }));
+        let bytes: [u8; 16] = [0, 0, 0, 0, 0, 0, 0xf0, 0x3f, 0, 0, 0, 0, 0, 0, 0, 0x40];
+        let e = CellValue::<f32>::Encoded(&bytes[..]);
+        assert_eq!(e.at(1, [0.0; 2]), Ok(2.0));
+        assert_eq!(e.at(2, [0.0; 2]), Err(Error::OutOfRange { what: "cell", index: 2, len: 2 }));
+        assert_eq!(e.at(usize::MAX, [0.0; 2]), Err(Error::OutOfRange { what: "cell", index: usize::MAX, len: 2 }));
+        assert_eq!(CellValue::Uniform(5.0f64).at(usize::MAX, [0.0; 2]), Ok(5.0));
     }
 
     #[test]

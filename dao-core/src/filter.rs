@@ -163,8 +163,8 @@ impl<'s, T: Real> Filter<'s, T> {
         }
         for (j, (e, p)) in estimate.iter_mut().zip(variance.iter_mut()).enumerate() {
             let z = model.grid().position(j);
-            *p = model.field().p0.at(j, z);
-            *e = model.growth().map_or(T::ZERO, |g| g.estimate.at(j, z));
+            *p = model.field().p0.value(j, z);
+            *e = model.growth().map_or(T::ZERO, |g| g.estimate.value(j, z));
         }
         Ok(Self { estimate, variance })
     }
@@ -254,7 +254,7 @@ impl<'s, T: Real> Filter<'s, T> {
         self.check_model(model)?;
         let mut sum = T::ZERO;
         for (j, p) in self.variance.iter().enumerate() {
-            let t = model.field().t.at(j, model.grid().position(j));
+            let t = model.field().t.value(j, model.grid().position(j));
             sum += t * *p;
         }
         Ok(sum)
@@ -282,7 +282,7 @@ impl<'s, T: Real> Filter<'s, T> {
         let two = T::of_f64(2.0);
         for (j, ((e, p), f)) in self.estimate.iter().zip(self.variance.iter()).zip(truth).enumerate() {
             finite(Location::field("metrics.truth").at(j), *f)?;
-            let t = model.field().t.at(j, model.grid().position(j));
+            let t = model.field().t.value(j, model.grid().position(j));
             let err = *e - *f;
             wv += t * *p;
             we += t * err * err;
@@ -357,8 +357,8 @@ impl<'s, T: Real> Filter<'s, T> {
     fn predicted<const NV: usize, const NC: usize>(&self, model: &Problem<'_, T, NV, NC>, j: usize) -> (T, T) {
         let (f, p) = self.at(j);
         let z = model.grid().position(j);
-        let a = model.field().a.at(j, z);
-        let w = model.field().w.at(j, z);
+        let a = model.field().a.value(j, z);
+        let w = model.field().w.value(j, z);
         match model.growth() {
             None => {
                 let a2 = a * a;

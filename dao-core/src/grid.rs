@@ -46,6 +46,11 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
         Ok(Self { nx, ny, origin, spacing })
     }
 
+    /// No cells: the placeholder of an empty problem ([`crate::problem::Problem::empty`]).
+    pub(crate) const fn empty() -> Self {
+        Self { nx: 0, ny: 0, origin: [T::ZERO; 2], spacing: [T::ONE; 2] }
+    }
+
     /// The paper's square grid: `g x g` points covering `[0, side]^2`, spacing `side / (g - 1)`.
     pub fn square(g: usize, side: T) -> Result<Self> {
         let h = Self::square_spacing(g, side)?;
@@ -86,13 +91,19 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
 
     /// Number of cells, `nx * ny` (never more than `NC`).
     pub fn cells(&self) -> usize {
-        self.nx * self.ny
+        // Checked against `NC` (so without overflow) when the grid was made.
+        self.nx.saturating_mul(self.ny)
     }
 
-    /// Position `z_j` of cell `j` (length units). Cells past the end extrapolate the numbering.
+    /// Position `z_j` of cell `j` (length units). Cells past the end extrapolate the numbering
+    /// (`ix = j mod nx`, `iy = j div nx`): a position exists for every `j`, and whether `j` is a
+    /// cell of the grid is [`Self::cells`]'s to say.
+    #[inline]
     pub fn position(&self, j: usize) -> [T; 2] {
-        let ix = T::of_usize(j % self.nx);
-        let iy = T::of_usize(j / self.nx);
+        // `nx >= 1` by construction; the checked forms only keep a division by zero out of the
+        // code.
+        let ix = T::of_usize(j.checked_rem(self.nx).unwrap_or(0));
+        let iy = T::of_usize(j.checked_div(self.nx).unwrap_or(0));
         [self.origin[0] + ix * self.spacing[0], self.origin[1] + iy * self.spacing[1]]
     }
 

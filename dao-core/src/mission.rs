@@ -227,7 +227,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     pub fn control(&self, vehicle: usize, at: usize) -> Option<Control<T>> {
         let row = self.row(vehicle)?;
         let k = at.checked_sub(self.plan_start).filter(|k| *k < self.plan.steps())?;
-        Some(self.plan.get(row, k))
+        self.plan.get(row, k).ok()
     }
 
     /// Records that `steps` more steps were executed (from the present plan).
@@ -261,8 +261,8 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
         let row = self
             .row(vehicle)
             .ok_or(Error::Invalid { at: Location::vehicle(vehicle, "mission"), rule: "is not flying" })?;
+        self.plan.remove_vehicle(row)?;
         self.vehicles.remove(row);
-        self.plan.remove_vehicle(row);
         Ok(())
     }
 

@@ -23,7 +23,7 @@
 
 use crate::Real;
 use crate::controls::Controls;
-use crate::error::Result;
+use crate::error::{Error, Location, Result, non_negative, positive};
 use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Vector};
 use crate::problem::Problem;
 use crate::sweep::Maps;
@@ -184,6 +184,38 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Default for Sear
     }
 }
 
+/// Checks actuator limits for `problem` (`limits[i][c]` bounds `|u_c|` of vehicle `i`): at most
+/// one entry per vehicle, and each limit finite and strictly positive on the components the
+/// vehicle's model uses (a zero limit would freeze it), finite and `>= 0` on the others.
+///
+/// # Errors
+///
+/// [`Error::SizeMismatch`] at `control_limits` for more entries than vehicles;
+/// [`Error::NonFinite`], [`Error::NotPositive`] or [`Error::Negative`] at
+/// `vehicles[i].control_limits[c]`.
+pub fn check_limits<T: Real, const NV: usize, const NC: usize>(
+    problem: &Problem<'_, T, NV, NC>,
+    limits: &[Option<[T; CONTROL_CAP]>],
+) -> Result<()> {
+    let fleet = problem.fleet();
+    if limits.len() > fleet.len() {
+        let at = Location::field("control_limits");
+        return Err(Error::SizeMismatch { at, expected: fleet.len(), got: limits.len() });
+    }
+    for (i, (limit, vehicle)) in limits.iter().zip(fleet).enumerate() {
+        let Some(limit) = limit else { continue };
+        for (c, l) in limit.iter().enumerate() {
+            let at = Location::vehicle(i, "control_limits").at(c);
+            if c < vehicle.dynamics.control_dim() {
+                positive(at, *l)?;
+            } else {
+                non_negative(at, *l)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and an L-BFGS
 /// history of `M` pairs: a [`Workspace`] and a [`Search`].
 pub struct Planner<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> {
@@ -198,6 +230,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     }
 
     /// Plans `problem` from `initial` within the actuator limits (see [`Search::run`]).
+    ///
+    /// # Errors
+    ///
+    /// The errors of [`check_limits`], then those of [`Search::run`].
     pub fn plan<const NC: usize, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
@@ -207,6 +243,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
         budget: &mut Bu,
         observer: &mut Ob,
     ) -> Result<Outcome<T, H>> {
+        check_limits(problem, limits)?;
         let mut evaluator = WorkspaceEvaluator { problem, workspace: &mut self.workspace };
         self.search.run(&mut evaluator, initial, limits, settings, budget, observer)
     }
@@ -232,6 +269,32 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Limits that would freeze a vehicle or that name a vehicle the problem lacks are errors.
+    #[test]
+    fn limits_are_checked() {
+        let problem = crate::preset::paper::<f32, 2, 121>(crate::preset::Prior::Uniform, 0.1, 11, 5).unwrap();
+        assert_eq!(check_limits(&problem, &[Some([0.5, 0.5]), None]), Ok(()));
+        let at = Location::vehicle(1, "control_limits").at(1);
+        assert_eq!(check_limits(&problem, &[None, Some([0.5, 0.0])]), Err(Error::NotPositive { at, value: 0.0 }));
+        let e = check_limits(&problem, &[None, Some([f32::NAN, 1.0])]);
+        assert!(matches!(e, Err(Error::NonFinite { .. })));
+        let e = check_limits(&problem, &[None, None, None]);
+        assert!(matches!(e, Err(Error::SizeMismatch { expected: 2, got: 3, .. })));
+        let mut planner = Planner::<f32, 2, 5, 1, 2>::new();
+        let mut u = Controls::empty();
+        crate::preset::arc_controls(5, &mut u).unwrap();
+        let settings = Settings::default();
+        let out: Result<Outcome<f32, 4>> = planner.plan(
+            &problem,
+            &u,
+            &[Some([0.0, 1.0])],
+            &settings,
+            &mut crate::optimize::Unlimited,
+            &mut crate::optimize::Silent,
+        );
+        assert!(matches!(out, Err(Error::NotPositive { .. })));
+    }
 
     #[test]
     fn memory_follows_the_documented_formula() {

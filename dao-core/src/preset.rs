@@ -89,8 +89,8 @@ pub fn arc_controls<T: Real, const NV: usize, const NK: usize>(
     for k in 0..steps {
         let th = T::frac_pi_2() * T::of_usize(k) / span;
         let (s, c) = th.sin_cos_libm();
-        out.set(0, k, Control::new(push * c, push * s));
-        out.set(1, k, Control::new(push * s, push * c));
+        out.set(0, k, Control::new(push * c, push * s))?;
+        out.set(1, k, Control::new(push * s, push * c))?;
     }
     Ok(())
 }

@@ -17,6 +17,14 @@
 // compiler vectorises.
 #![allow(clippy::needless_range_loop)]
 
+// Indexing in this module (`clippy::indexing_slicing` is denied in dao-core): the hot functions
+// below carry `#[allow(clippy::indexing_slicing)]` because every index they use is bounded by a
+// const generic of the array it indexes: lane counters `l < B` (loops over `0..B`, or over
+// `0..lanes` with `lanes <= B`) into `[T; B]`, steps `k < steps.min(NK)` into `[_; NK]`,
+// vehicles `i < NV` (`.take(NV)`) into `[_; NV]`, and constant indices into `[T; 2]`. The
+// compiler proves those bounds and drops the checks, so no panic path remains; rewriting the
+// multi-array lane loops as iterator chains would obscure the shape the compiler vectorises.
+
 use core::ops::Range;
 
 use crate::Real;
@@ -117,6 +125,36 @@ pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
     trans: [[T; B]; NK],
 }
 
+/// The checks of [`Sweep::band`] on its arguments, before anything is swept.
+fn check_band<T: Real, const NV: usize, const NC: usize>(
+    problem: &Problem<'_, T, NV, NC>,
+    cells: &Range<usize>,
+    maps: &Maps<'_, T>,
+    capacity: usize,
+) -> Result<()> {
+    crate::error::fits("steps", problem.steps(), capacity)?;
+    if cells.start > cells.end {
+        return Err(Error::Invalid {
+            at: crate::error::Location::field("sweep.cells"),
+            rule: "the band's first cell must not lie past its end",
+        });
+    }
+    let grid = problem.grid().cells();
+    if cells.end > grid {
+        return Err(Error::OutOfRange { what: "sweep.cells", index: cells.end.saturating_sub(1), len: grid });
+    }
+    let maps = [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())];
+    for (name, m) in maps {
+        if let Some(m) = m
+            && m.len() < cells.len()
+        {
+            let at = crate::error::Location::field(name);
+            return Err(Error::SizeMismatch { at, expected: cells.len(), got: m.len() });
+        }
+    }
+    Ok(())
+}
+
 /// Per-lane constants of a block of cells.
 struct Block<T, const B: usize> {
     zx: [T; B],
@@ -147,14 +185,20 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
 
     /// Runs the band `cells` of `problem` with the vehicles at `positions`, writing the band's
     /// trace term and (if `gradient`) position sensitivities into `out`, and the requested
-    /// per-cell maps (slices of at least `cells.len()` entries).
+    /// per-cell maps (slices of at least `cells.len()` entries, indexed from `cells.start`).
     ///
-    /// `problem` must have been checked against this sweep's capacities by the caller
-    /// ([`crate::workspace::Workspace`] does so).
+    /// # Errors
+    ///
+    /// [`Error::Capacity`] when the problem has more steps than `NK`; [`Error::Invalid`] at
+    /// `sweep.cells` for a range whose start lies past its end; [`Error::OutOfRange`]
+    /// (what: `"sweep.cells"`) for a range that reaches past the grid; [`Error::SizeMismatch`]
+    /// at `maps.forecast` or `maps.sensitivity` for a map shorter than the range (nothing is
+    /// swept then); [`Error::NonFiniteResult`] for a non-finite trace term.
     ///
     /// Always inlined, so that a caller compiled for a wider instruction set (the host's AVX2
     /// path) gets the whole sweep in that instruction set.
     #[inline(always)]
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     pub fn band<const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
@@ -164,7 +208,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         maps: &mut Maps<'_, T>,
         out: &mut Partial<T, NV, NK>,
     ) -> Result<()> {
-        let (vehicles, steps) = (problem.fleet().len(), problem.steps().min(NK));
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        check_band(problem, &cells, maps, NK)?;
         out.clear(vehicles, steps);
         if gradient {
             for per_vehicle in self.lanes.iter_mut().take(steps) {
@@ -200,8 +245,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         }
         if gradient {
             for (k, per_vehicle) in self.lanes.iter().enumerate().take(steps) {
-                for (i, acc) in per_vehicle.iter().enumerate().take(vehicles) {
-                    out.d[i][k] = [lane_sum(acc[0]), lane_sum(acc[1])];
+                for (acc, d) in per_vehicle.iter().zip(out.d.iter_mut()).take(vehicles) {
+                    if let Some(dk) = d.get_mut(k) {
+                        *dk = [lane_sum(acc[0]), lane_sum(acc[1])];
+                    }
                 }
             }
         }
@@ -210,23 +257,24 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
 
     /// Per-lane constants of the cells `start..start + lanes`; unused lanes get all-zero
     /// constants, which contribute exactly zero.
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn block<const NC: usize>(problem: &Problem<'_, T, NV, NC>, start: usize, lanes: usize) -> Block<T, B> {
         let z = [T::ZERO; B];
         let mut b = Block { zx: z, zy: z, a: z, a2: z, w: z, p0: z, t: z, estimate: z };
         let f = problem.field();
-        for l in 0..lanes {
+        for l in 0..lanes.min(B) {
             let j = start + l;
             let pos = problem.grid().position(j);
-            let a = f.a.at(j, pos);
+            let a = f.a.value(j, pos);
             b.zx[l] = pos[0];
             b.zy[l] = pos[1];
             b.a[l] = a;
             b.a2[l] = a * a;
-            b.w[l] = f.w.at(j, pos);
-            b.p0[l] = f.p0.at(j, pos);
-            b.t[l] = f.t.at(j, pos);
+            b.w[l] = f.w.value(j, pos);
+            b.p0[l] = f.p0.value(j, pos);
+            b.t[l] = f.t.value(j, pos);
             if let Some(g) = problem.growth() {
-                b.estimate[l] = g.estimate.at(j, pos);
+                b.estimate[l] = g.estimate.value(j, pos);
             }
         }
         b
@@ -235,6 +283,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// Forward recursion of one block; returns the forecast variances `pF` and the factor
     /// `prod_{k=K+1..F} a_k^2` that carries the adjoint back from `F` to `K`, per lane.
     #[inline(always)]
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn forward<const GRAD: bool, const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
@@ -308,6 +357,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// Adjoint recursion of one block after [`Self::forward`], from `s_K = t * tail`; adds the
     /// position sensitivities into the lane accumulators and returns `s_0 = dJ/dp0` per lane.
     #[inline(always)]
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn backward<const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
@@ -394,6 +444,7 @@ fn add_fixed<T: Real, const B: usize>(fixed: &[FixedSensor<T>], step: usize, b: 
 /// open-loop forecast of the estimate: sets `a2` to the square of its linearisation
 /// `a + gamma - 2 gamma f / kappa` at the current estimate, then advances the estimate.
 #[inline(always)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
 fn linearise<T: Real, const B: usize>(estimate: &mut [T; B], a2: &mut [T; B], a: &[T; B], gamma: T, kappa: T) {
     let two = T::of_f64(2.0);
     for l in 0..B {
@@ -413,6 +464,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Swee
 /// Adds one sensor's information about every lane's cell to `rho`, storing it per lane when the
 /// gradient will need it.
 #[inline(always)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
 fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
     sensor: &S,
     pos: [T; 2],
@@ -434,6 +486,7 @@ fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
 /// Adds one sensor's `dJ/d(x, y)` from every lane, `-g_l * 2 * dphi/dd2 * (pos - z_l)` with
 /// `g = -dJ/drho`, into the lane accumulators `acc` (`[x or y][lane]`).
 #[inline(always)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
 fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
     sensor: &S,
     pos: [T; 2],
@@ -454,6 +507,7 @@ fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
 
 /// Sum of the lanes by a fixed pairwise tree (the same order for every call with the same `B`).
 #[inline(always)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
 fn lane_sum<T: Real, const B: usize>(mut x: [T; B]) -> T {
     let mut width = B;
     while width > 1 {

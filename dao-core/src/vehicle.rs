@@ -67,12 +67,15 @@ impl<T: Real> Linear<T> {
         }
         let mut fm = StateJacobian::zeros();
         let mut gm = ControlJacobian::zeros();
-        for r in 0..state_dim {
-            for c in 0..state_dim {
-                fm[(r, c)] = f[r * state_dim + c];
+        // Row-major copies; every index is in range after the length checks above.
+        for (n, v) in f.iter().enumerate() {
+            if let Some(e) = n.checked_div(state_dim).zip(n.checked_rem(state_dim)).and_then(|rc| fm.get_mut(rc)) {
+                *e = *v;
             }
-            for c in 0..control_dim {
-                gm[(r, c)] = g[r * control_dim + c];
+        }
+        for (n, v) in g.iter().enumerate() {
+            if let Some(e) = n.checked_div(control_dim).zip(n.checked_rem(control_dim)).and_then(|rc| gm.get_mut(rc)) {
+                *e = *v;
             }
         }
         Ok(Self { f: fm, g: gm, state_dim, control_dim, position })
@@ -162,14 +165,15 @@ impl<T: Real> Dynamics<T> {
             Dynamics::Linear(l) => (l.f, l.g),
             Dynamics::Unicycle(c) => {
                 let (s, co) = q[2].sin_cos_libm();
-                let mut f = StateJacobian::identity();
-                f[(0, 2)] = -c.dt * q[3] * s;
-                f[(0, 3)] = c.dt * co;
-                f[(1, 2)] = c.dt * q[3] * co;
-                f[(1, 3)] = c.dt * s;
-                let mut g = ControlJacobian::zeros();
-                g[(2, 1)] = c.dt;
-                g[(3, 0)] = c.dt;
+                let (o, z, v) = (T::ONE, T::ZERO, q[3]);
+                #[rustfmt::skip]
+                let f = StateJacobian::new(
+                    o, z, -c.dt * v * s, c.dt * co,
+                    z, o, c.dt * v * co, c.dt * s,
+                    z, z, o, z,
+                    z, z, z, o,
+                );
+                let g = ControlJacobian::new(z, z, z, z, z, c.dt, c.dt, z);
                 (f, g)
             }
         }
@@ -187,8 +191,9 @@ impl<T: Real> Dynamics<T> {
     /// The vehicle's position `(x, y)` in state `q` (length units).
     #[inline]
     pub fn position(&self, q: &State<T>) -> [T; 2] {
+        // The indices are below the state size (checked when the model is built).
         let [ix, iy] = self.position_index();
-        [q[ix], q[iy]]
+        [q.get(ix).copied().unwrap_or(T::ZERO), q.get(iy).copied().unwrap_or(T::ZERO)]
     }
 
     /// Maps a sensitivity to the position, `dJ/d(x, y)`, to a sensitivity to the state, `dJ/dq`.
@@ -196,8 +201,11 @@ impl<T: Real> Dynamics<T> {
     pub fn position_to_state(&self, d: [T; 2]) -> State<T> {
         let mut out = State::zeros();
         let [ix, iy] = self.position_index();
-        out[ix] += d[0];
-        out[iy] += d[1];
+        for (i, v) in [(ix, d[0]), (iy, d[1])] {
+            if let Some(e) = out.get_mut(i) {
+                *e += v;
+            }
+        }
         out
     }
 
@@ -232,7 +240,9 @@ impl<T: Real> Vehicle<T> {
     pub fn new(dynamics: Dynamics<T>, sensor: Sensor<T>, initial: State<T>, qu: T) -> Self {
         let mut w = ControlWeight::zeros();
         for i in 0..dynamics.control_dim() {
-            w[(i, i)] = qu;
+            if let Some(e) = w.get_mut((i, i)) {
+                *e = qu;
+            }
         }
         Self {
             dynamics,

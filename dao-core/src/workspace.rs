@@ -35,7 +35,7 @@ use crate::error::{Error, Location, Result, fits};
 use crate::optimize::{Budget, Unlimited};
 use crate::problem::Problem;
 use crate::sweep::{BAND_CELLS, Maps, Partial, Positions, Sweep};
-use crate::vehicle::{STATE_CAP, State};
+use crate::vehicle::{Control, STATE_CAP, State};
 
 /// `J` and its parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,36 +159,24 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         problem: &Problem<'_, T, NV, NC>,
         controls: &Controls<T, NV, NK>,
     ) -> Result<()> {
-        let steps = problem.steps();
-        fits("steps", steps, NK)?;
-        let fleet = problem.fleet();
-        if controls.vehicles() != fleet.len() {
-            return Err(Error::SizeMismatch {
-                at: Location::field("controls"),
-                expected: fleet.len(),
-                got: controls.vehicles(),
-            });
-        }
-        if controls.steps() != steps {
-            return Err(Error::SizeMismatch {
-                at: Location::field("controls.steps"),
-                expected: steps,
-                got: controls.steps(),
-            });
-        }
-        for (i, vehicle) in fleet.iter().enumerate() {
-            let (states, positions) = (&mut self.states[i], &mut self.positions[i]);
+        check_shape(problem, controls)?;
+        for ((i, vehicle), (states, positions)) in
+            problem.fleet().iter().enumerate().zip(self.states.iter_mut().zip(self.positions.iter_mut()))
+        {
             let mut q = vehicle.initial;
-            for (k, u) in controls.vehicle(i).iter().enumerate() {
+            for (k, ((u, state), position)) in
+                controls.vehicle(i).iter().zip(states.iter_mut()).zip(positions.iter_mut()).enumerate()
+            {
                 for (c, x) in u.iter().enumerate() {
-                    crate::error::finite(Location::vehicle(i, "controls").at(k * u.len() + c), *x)?;
+                    let index = k.saturating_mul(u.len()).saturating_add(c);
+                    crate::error::finite(Location::vehicle(i, "controls").at(index), *x)?;
                 }
                 q = vehicle.dynamics.step(&q, &(*u).into());
                 if !q.iter().all(|x| x.is_finite()) {
                     return Err(Error::NonFiniteResult { stage: "vehicle state" });
                 }
-                states[k] = q.into();
-                positions[k] = vehicle.dynamics.position(&q);
+                *state = q.into();
+                *position = vehicle.dynamics.position(&q);
             }
         }
         Ok(())
@@ -197,6 +185,12 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// Completes an evaluation from the summed band partials `total` (see the module docs):
     /// adds the vehicles' costs to the trace term and, if `grad` is given, runs the vehicle
     /// adjoint into it. Requires a preceding [`Self::rollout`] with the same inputs.
+    ///
+    /// # Errors
+    ///
+    /// The shape errors of [`Self::rollout`] ([`Error::Capacity`] for a problem with more steps
+    /// than `NK`, [`Error::SizeMismatch`] for controls of another shape), checked here too;
+    /// [`Error::NonFiniteResult`] for a non-finite gradient or cost.
     pub fn finish<const NC: usize>(
         &self,
         problem: &Problem<'_, T, NV, NC>,
@@ -204,25 +198,29 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         total: &Partial<T, NV, NK>,
         mut grad: Option<&mut Controls<T, NV, NK>>,
     ) -> Result<Cost<T>> {
+        check_shape(problem, controls)?;
         let steps = problem.steps();
         let fleet = problem.fleet();
         if let Some(g) = grad.as_deref_mut() {
             g.reset(fleet.len(), steps)?;
         }
         let mut effort = T::ZERO;
-        for (i, vehicle) in fleet.iter().enumerate() {
-            let d = &total.d[i];
+        for (((i, vehicle), d), states) in fleet.iter().enumerate().zip(total.d.iter()).zip(self.states.iter()) {
             let dynamics = &vehicle.dynamics;
+            let state = |k: usize| match k.checked_sub(1).and_then(|k1| states.get(k1)) {
+                None => vehicle.initial,
+                Some(q) => State::from(*q),
+            };
             // lambda_{K+1} = 0 and dg/dq at step K is the terminal penalty's gradient, so the
             // loop below starts with lambda_K = d_K + dh/dq.
-            let (terminal, mut dgdq) = vehicle.penalties.terminal(dynamics, &self.state(vehicle.initial, i, steps));
+            let (terminal, mut dgdq) = vehicle.penalties.terminal(dynamics, &state(steps));
             effort += terminal;
             let mut lambda = State::zeros();
             let mut f_next = crate::vehicle::StateJacobian::zeros();
-            for k in (0..steps).rev() {
+            for (k, (dk, u)) in d.iter().zip(controls.vehicle(i)).enumerate().take(steps).rev() {
                 // lambda becomes lambda_{k+1} = d_{k+1} + dg/dq(q_{k+1}) + F_{k+1}^T lambda_{k+2}.
-                lambda = dynamics.position_to_state(d[k]) + dgdq + f_next.transpose() * lambda;
-                let (q, u) = (self.state(vehicle.initial, i, k), controls.get(i, k));
+                lambda = dynamics.position_to_state(*dk) + dgdq + f_next.transpose() * lambda;
+                let (q, u) = (state(k), Control::from(*u));
                 let (f, g) = dynamics.jacobians(&q, &u);
                 f_next = f;
                 let (running, dq) = vehicle.penalties.running(dynamics, &q);
@@ -234,7 +232,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
                     if !du.iter().all(|x| x.is_finite()) {
                         return Err(Error::NonFiniteResult { stage: "gradient" });
                     }
-                    out.set(i, k, du);
+                    out.set(i, k, du)?;
                 }
             }
         }
@@ -245,14 +243,6 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         Ok(Cost { total, trace: total - effort, effort })
     }
 
-    /// State `q_k` of vehicle `i` from the last rollout (`q_0` is `initial`).
-    fn state(&self, initial: State<T>, i: usize, k: usize) -> State<T> {
-        match k.checked_sub(1) {
-            None => initial,
-            Some(k1) => State::from(self.states[i][k1]),
-        }
-    }
-
     /// Positions of every vehicle at steps `1..=K` from the last rollout
     /// (`positions()[i][k - 1]`, length units).
     pub fn positions(&self) -> &Positions<T, NV, NK> {
@@ -260,9 +250,42 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     }
 
     /// States `q_1..q_K` of vehicle `i` from the last rollout, `steps` of them.
-    pub fn states(&self, i: usize, steps: usize) -> &[[T; STATE_CAP]] {
-        self.states.get(i).map_or(&[], |s| &s[..steps.min(NK)])
+    ///
+    /// # Errors
+    ///
+    /// [`Error::OutOfRange`] at `workspace.vehicle` for `i >= NV`; [`Error::Capacity`] for
+    /// `steps > NK`.
+    pub fn states(&self, i: usize, steps: usize) -> Result<&[[T; STATE_CAP]]> {
+        fits("steps", steps, NK)?;
+        let row = self.states.get(i).ok_or(Error::OutOfRange { what: "workspace.vehicle", index: i, len: NV })?;
+        row.get(..steps).ok_or(Error::Capacity { what: "steps", got: steps, max: NK })
     }
+}
+
+/// Checks the shapes of `problem` and `controls` against each other and the capacities.
+fn check_shape<T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    problem: &Problem<'_, T, NV, NC>,
+    controls: &Controls<T, NV, NK>,
+) -> Result<()> {
+    let steps = problem.steps();
+    fits("steps", steps, NK)?;
+    let fleet = problem.fleet();
+    fits("vehicles", fleet.len(), NV)?;
+    if controls.vehicles() != fleet.len() {
+        return Err(Error::SizeMismatch {
+            at: Location::field("controls"),
+            expected: fleet.len(),
+            got: controls.vehicles(),
+        });
+    }
+    if controls.steps() != steps {
+        return Err(Error::SizeMismatch {
+            at: Location::field("controls.steps"),
+            expected: steps,
+            got: controls.steps(),
+        });
+    }
+    Ok(())
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Workspace<T, NV, NK, B> {

@@ -423,12 +423,12 @@ impl<T: Real> Naive<T> {
         let field = problem.field();
         for j in 0..n {
             let z = problem.grid().position(j);
-            let a = field.a.at(j, z);
+            let a = field.a.at(j, z)?;
             (self.zx[j], self.zy[j]) = (z[0], z[1]);
             self.a2[j] = a * a;
-            self.w[j] = field.w.at(j, z);
-            self.p0[j] = field.p0.at(j, z);
-            self.t[j] = field.t.at(j, z);
+            self.w[j] = field.w.at(j, z)?;
+            self.p0[j] = field.p0.at(j, z)?;
+            self.t[j] = field.t.at(j, z)?;
         }
         let fleet = problem.fleet();
         let fixed = problem.fixed_sensors();

@@ -64,14 +64,17 @@ impl<V: Vector, const M: usize> Memory<V, M> {
         self.len == 0
     }
 
-    /// Storage index of the `j`-th oldest pair (`j < len`).
+    /// Storage index of the `j`-th oldest pair (`j < len`): `(start + j) mod M`, so always below
+    /// `M`, the length of every array it indexes (0 when `M = 0`, when no pair is ever stored).
     fn slot(&self, j: usize) -> usize {
-        let i = self.start + j;
-        if i >= M { i - M } else { i }
+        self.start.saturating_add(j).checked_rem(M).unwrap_or(0)
     }
 
     /// Stores the pair `s = x_new - x`, `y = g_new - g` if its curvature is positive; returns
     /// whether it was stored.
+    // Every index is a `slot`, a remainder modulo `M`, into arrays of length `M`: in range by
+    // the const-generic bound (and `M = 0` returns before any index).
+    #[allow(clippy::indexing_slicing)]
     pub fn push(&mut self, x_new: &V, x: &V, g_new: &V, g: &V) -> bool {
         if M == 0 {
             return false;
@@ -99,6 +102,8 @@ impl<V: Vector, const M: usize> Memory<V, M> {
 
     /// Writes `d = -H g` (on the free variables of `mask`, 0 elsewhere). Returns whether any
     /// pair took part; if none did, `d` is the (projected) steepest descent `-g`.
+    // Every index is a `slot`, a remainder modulo `M`, into arrays of length `M`.
+    #[allow(clippy::indexing_slicing)]
     pub fn direction(&mut self, d: &mut V, g: &V, mask: Option<&V>) -> bool {
         let zero = Scalar::<V>::ZERO;
         d.negate_from(g);

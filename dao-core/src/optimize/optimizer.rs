@@ -238,7 +238,9 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
                         f = value;
                         iteration += 1;
                         report.record(f);
-                        self.recent[iteration % RING] = f;
+                        if let Some(r) = self.recent.get_mut(iteration % RING) {
+                            *r = f;
+                        }
                         previous = Some((step, dphi0));
                         break;
                     }
@@ -284,7 +286,8 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
         }
         let w = s.decrease_window;
         if w > 0 && iteration >= w {
-            let old = self.recent[(iteration - w) % RING];
+            // `% RING` keeps the index in range; the fallback is never taken.
+            let old = self.recent.get((iteration - w) % RING).copied().unwrap_or(f);
             if old - f <= s.decrease_rel * old.abs().max(f.abs()) {
                 return Some(Status::Converged { reason: ConvergenceReason::RelativeDecrease });
             }

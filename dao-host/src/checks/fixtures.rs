@@ -219,7 +219,7 @@ fn compare<T: Real>(bytes: &[u8], golden: &Golden) -> Result<(f64, f64)> {
     for (i, (vehicle, g)) in problem.fleet().iter().zip(&golden.gradient).enumerate() {
         let nu = vehicle.dynamics.control_dim();
         for (k, gk) in g.iter().enumerate() {
-            let c = grad.get(i, k);
+            let c = grad.get(i, k).map_err(core)?;
             got.extend((0..nu).map(|j| c[j].as_f64()));
             want.extend(gk.iter().copied());
         }

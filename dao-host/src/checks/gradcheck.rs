@@ -159,20 +159,20 @@ pub fn run<T: Real>(
     let mut u = reference.controls_of(&table)?;
     let mut out = Vec::new();
     for (vehicle, step, component) in picks(adjoint.shape(), samples) {
-        let base = u.get(vehicle, step);
+        let base = u.get(vehicle, step)?;
         let x = base[component];
         let h = rule.relative_step * x.abs().max(1.0);
         let (up, down) = (x + h, x - h);
         let mut at = |value: f64, u: &mut HostControls<f64>| {
             let mut c = base;
             c[component] = value;
-            u.set(vehicle, step, c);
+            u.set(vehicle, step, c)?;
             reference.cost(u).map(|c| c.total)
         };
         let (j_up, j_down) = (at(up, &mut u)?, at(down, &mut u)?);
-        u.set(vehicle, step, base);
+        u.set(vehicle, step, base)?;
         let fd = (j_up - j_down) / (up - down);
-        let g = grad.get(vehicle, step)[component].as_f64();
+        let g = grad.get(vehicle, step)?[component].as_f64();
         let denom = g.abs().max(fd.abs()).max(FLOOR * scale);
         let relative_error = if denom > 0.0 { (g - fd).abs() / denom } else { 0.0 };
         out.push(Sample { vehicle, step, component, adjoint: g, finite_difference: fd, relative_error });

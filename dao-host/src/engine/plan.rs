@@ -106,7 +106,10 @@ pub fn plan<T: Real>(
     let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
     let problem = &loaded.problem;
     let (grid, field) = (problem.grid(), problem.field());
-    let p0 = (0..grid.cells()).map(|j| field.p0.at(j, grid.position(j)).as_f64()).collect();
+    let p0 = (0..grid.cells())
+        .map(|j| field.p0.at(j, grid.position(j)).map(|p| p.as_f64()))
+        .collect::<dao_core::Result<_>>()
+        .in_file(source)?;
     let mut forecast = vec![T::ZERO; grid.cells()];
     engine
         .evaluate(problem, search.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })

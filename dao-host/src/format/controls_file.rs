@@ -86,7 +86,13 @@ impl ControlShape {
             .iter()
             .enumerate()
             .map(|(i, &dim)| {
-                (0..self.steps).map(|k| controls.get(i, k).iter().take(dim).map(|x| x.as_f64()).collect()).collect()
+                // Outside the plan's shape a row reads as zeros (the table is this shape's).
+                (0..self.steps)
+                    .map(|k| {
+                        let u = controls.get(i, k).unwrap_or_default();
+                        u.iter().take(dim).map(|x| x.as_f64()).collect()
+                    })
+                    .collect()
             })
             .collect()
     }

@@ -424,7 +424,10 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Pro
     let mut arc = Box::new(PaperControls::empty());
     preset::arc_controls(config.steps, &mut arc).map_err(core)?;
     let cells = problem.grid().cells();
-    let p0: Vec<f64> = (0..cells).map(|j| problem.field().p0.at(j, problem.grid().position(j))).collect();
+    let p0: Vec<f64> = (0..cells)
+        .map(|j| problem.field().p0.at(j, problem.grid().position(j)))
+        .collect::<dao_core::Result<_>>()
+        .map_err(core)?;
 
     let mut forecast_initial = vec![0.0; cells];
     let maps = Maps { forecast: Some(&mut forecast_initial), sensitivity: None };
@@ -510,9 +513,10 @@ pub fn nudge_antisymmetric(u: &mut PaperControls, size: f64) {
     for k in 0..u.steps() {
         // A fixed pattern that is not itself aligned with the arc.
         let d = [if k % 3 == 0 { size } else { -size }, if k % 2 == 0 { size } else { -size }];
-        let (a, b) = (u.get(0, k), u.get(1, k));
-        u.set(0, k, Control::new(a[0] + d[0], a[1] + d[1]));
-        u.set(1, k, Control::new(b[0] - d[1], b[1] - d[0]));
+        // The paper's plans have two vehicles, so every index here is inside the shape.
+        let (Ok(a), Ok(b)) = (u.get(0, k), u.get(1, k)) else { continue };
+        let _ = u.set(0, k, Control::new(a[0] + d[0], a[1] + d[1]));
+        let _ = u.set(1, k, Control::new(b[0] - d[1], b[1] - d[0]));
     }
 }
 
@@ -639,10 +643,11 @@ impl Objective<PaperControls> for Tracked<'_> {
 /// multiples of such vectors).
 pub fn symmetrise(v: &mut PaperControls) {
     for k in 0..v.steps() {
-        let (a, b) = (v.get(0, k), v.get(1, k));
+        // The paper's plans have two vehicles, so every index here is inside the shape.
+        let (Ok(a), Ok(b)) = (v.get(0, k), v.get(1, k)) else { continue };
         let (x, y) = ((a[0] + b[1]) * 0.5, (a[1] + b[0]) * 0.5);
-        v.set(0, k, Control::new(x, y));
-        v.set(1, k, Control::new(y, x));
+        let _ = v.set(0, k, Control::new(x, y));
+        let _ = v.set(1, k, Control::new(y, x));
     }
 }
 
