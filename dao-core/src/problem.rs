@@ -9,7 +9,7 @@ use heapless::Vec;
 
 use crate::Real;
 use crate::error::{Error, Location, Result};
-use crate::field::{Field, Growth};
+use crate::field::{CellValue, Field, Growth};
 use crate::grid::Grid;
 use crate::sensor::FixedSensor;
 use crate::vehicle::Vehicle;
@@ -45,12 +45,96 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
         forecast: usize,
         fleet: Vec<Vehicle<T>, NV>,
     ) -> Result<Self> {
+        let mut problem = Self::empty();
+        problem.reset(grid, field, steps, forecast)?;
+        for vehicle in fleet {
+            problem.push_vehicle(vehicle)?;
+        }
+        Ok(problem)
+    }
+
+    /// A problem with no cells, no steps and no vehicles: the value that
+    /// [`crate::scenario::load_into`] fills in place (so a device can keep its problem in a
+    /// `static` and never build one on its stack). A `const fn`. Nothing can be planned on it.
+    pub const fn empty() -> Self {
+        let zero = CellValue::Uniform(T::ZERO);
+        Self {
+            grid: Grid::empty(),
+            field: Field {
+                a: zero,
+                w: CellValue::Uniform(T::ZERO),
+                p0: CellValue::Uniform(T::ZERO),
+                t: CellValue::Uniform(T::ZERO),
+            },
+            steps: 0,
+            forecast: 0,
+            fleet: Vec::new(),
+            fixed: Vec::new(),
+            growth: None,
+        }
+    }
+
+    /// Makes `self` the problem of `grid`, `field` and the horizon, with no vehicles, fixed
+    /// sensors or growth yet (the first step of building in place). On error `self` is left
+    /// empty.
+    pub(crate) fn reset(
+        &mut self,
+        grid: Grid<T, NC>,
+        field: Field<'a, T>,
+        steps: usize,
+        forecast: usize,
+    ) -> Result<()> {
+        self.clear();
         Self::check_horizon(steps, forecast)?;
         field.validate(grid.cells())?;
-        for (i, v) in fleet.iter().enumerate() {
-            v.validate(i)?;
+        self.grid = grid;
+        self.field = field;
+        self.steps = steps;
+        self.forecast = forecast;
+        Ok(())
+    }
+
+    /// Back to [`Self::empty`], in place.
+    pub(crate) fn clear(&mut self) {
+        self.grid = Grid::empty();
+        self.field = Field {
+            a: CellValue::Uniform(T::ZERO),
+            w: CellValue::Uniform(T::ZERO),
+            p0: CellValue::Uniform(T::ZERO),
+            t: CellValue::Uniform(T::ZERO),
+        };
+        self.steps = 0;
+        self.forecast = 0;
+        self.fleet.clear();
+        self.fixed.clear();
+        self.growth = None;
+    }
+
+    /// Checks the next vehicle (it is vehicle `fleet().len()`) and adds it to the fleet.
+    pub(crate) fn push_vehicle(&mut self, vehicle: Vehicle<T>) -> Result<()> {
+        let i = self.fleet.len();
+        vehicle.validate(i)?;
+        self.fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: i + 1, max: NV })
+    }
+
+    /// Checks the next routine sensor and adds it.
+    pub(crate) fn push_fixed_sensor(&mut self, sensor: FixedSensor<T>) -> Result<()> {
+        let i = self.fixed.len();
+        sensor.validate(i)?;
+        self.fixed.push(sensor).map_err(|_| Error::Capacity { what: "fixed sensors", got: i + 1, max: MAX_FIXED })
+    }
+
+    /// Checks the growth model and the lead it allows, and sets it.
+    pub(crate) fn set_growth(&mut self, growth: Growth<'a, T>) -> Result<()> {
+        growth.validate(self.grid.cells())?;
+        if self.forecast.saturating_sub(self.steps) > MAX_GROWTH_LEAD {
+            return Err(Error::Invalid {
+                at: Location::field("horizon.forecast"),
+                rule: "a growing field's forecast may lie at most MAX_GROWTH_LEAD = 10000 steps past horizon.steps",
+            });
         }
-        Ok(Self { grid, field, steps, forecast, fleet, fixed: Vec::new(), growth: None })
+        self.growth = Some(growth);
+        Ok(())
     }
 
     /// The horizon's rules: `steps = K >= 1` and `forecast = F >= K` (both in steps).
@@ -66,10 +150,10 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
 
     /// The same problem with routine sensors at fixed positions (paper section IV-D).
     pub fn with_fixed_sensors(mut self, fixed: Vec<FixedSensor<T>, MAX_FIXED>) -> Result<Self> {
-        for (i, f) in fixed.iter().enumerate() {
-            f.validate(i)?;
+        self.fixed.clear();
+        for sensor in fixed {
+            self.push_fixed_sensor(sensor)?;
         }
-        self.fixed = fixed;
         Ok(self)
     }
 
@@ -81,14 +165,7 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// The growth model's own errors, and [`Error::Invalid`] at `horizon.forecast` when
     /// `F - K` exceeds [`MAX_GROWTH_LEAD`].
     pub fn with_growth(mut self, growth: Growth<'a, T>) -> Result<Self> {
-        growth.validate(self.grid.cells())?;
-        if self.forecast.saturating_sub(self.steps) > MAX_GROWTH_LEAD {
-            return Err(Error::Invalid {
-                at: Location::field("horizon.forecast"),
-                rule: "a growing field's forecast may lie at most MAX_GROWTH_LEAD = 10000 steps past horizon.steps",
-            });
-        }
-        self.growth = Some(growth);
+        self.set_growth(growth)?;
         Ok(self)
     }
 

@@ -4,7 +4,7 @@
 use heapless::Vec;
 
 use super::{
-    CellSpec, DynamicsSpec, FieldSpec, FixedSensorSpec, Floats, GridSpec, HorizonSpec, Loaded, MethodSpec,
+    CellSpec, DynamicsSpec, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, Loaded, MethodSpec,
     OptimizerSpec, RunningSpec, Scenario, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
 };
 use crate::Real;
@@ -18,86 +18,105 @@ use crate::optimize::{Method, Settings};
 use crate::problem::MAX_FIXED;
 use crate::problem::Problem;
 use crate::sensor::{FixedSensor, Schedule, Sensor};
-use crate::vehicle::{CONTROL_CAP, Control, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle, Vehicle};
+use crate::vehicle::{CONTROL_CAP, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle, Vehicle};
 
 impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
-    /// already decoded as a whole (a host's path; a device's [`load`](super::load) streams the
-    /// bytes through the same checks, in the same order, without the whole scenario on its
-    /// stack).
+    /// already decoded as a whole (a host's path; a device's [`load_into`](super::load_into)
+    /// streams the bytes through the same checks, in the same order, into storage it is lent).
     pub fn build<T: Real, const NV: usize, const NC: usize, const NK: usize>(
         &self,
         controls: &mut Controls<T, NV, NK>,
     ) -> Result<Loaded<'a, T, NV, NC>> {
-        let mut assembly = Assembly::<T, NV, NC>::start(&self.grid, &self.field, self.horizon, self.vehicles.len())?;
-        assembly.begin_controls(controls)?;
+        let mut out = Loaded::empty();
+        let built = self.build_into(controls, &mut out);
+        built.map(|()| out)
+    }
+
+    fn build_into<T: Real, const NV: usize, const NC: usize, const NK: usize>(
+        &self,
+        controls: &mut Controls<T, NV, NK>,
+        out: &mut Loaded<'a, T, NV, NC>,
+    ) -> Result<()> {
+        let f = &self.field;
+        let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
+        let mut b = Builder::start(out, &self.grid, [&f.a, &f.w, &f.p0, &f.t], self.horizon, self.vehicles.len())?;
+        b.begin_controls(controls)?;
         for spec in &self.vehicles {
-            assembly.vehicle(spec, controls)?;
+            b.vehicle(spec, controls)?;
         }
-        assembly.finish(&self.field, &self.fixed_sensors, &self.optimizer)
+        b.fixed_count(self.fixed_sensors.len())?;
+        for spec in &self.fixed_sensors {
+            b.fixed(spec)?;
+        }
+        b.finish(growth, &self.optimizer)
     }
 
     /// Validates and builds the problem alone.
     pub fn problem<T: Real, const NV: usize, const NC: usize>(&self) -> Result<Problem<'a, T, NV, NC>> {
-        let mut assembly = Assembly::<T, NV, NC>::start(&self.grid, &self.field, self.horizon, self.vehicles.len())?;
+        let mut out = Loaded::empty();
+        let f = &self.field;
+        let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
+        let mut b = Builder::start(&mut out, &self.grid, [&f.a, &f.w, &f.p0, &f.t], self.horizon, self.vehicles.len())?;
         for spec in &self.vehicles {
-            assembly.fleet_push(spec)?;
+            b.fleet_push(spec)?;
         }
-        assembly.problem(&self.field, &self.fixed_sensors)
+        b.fixed_count(self.fixed_sensors.len())?;
+        for spec in &self.fixed_sensors {
+            b.fixed(spec)?;
+        }
+        b.finish(growth, &self.optimizer)?;
+        Ok(out.problem)
     }
 }
 
-/// A problem being assembled one wire piece at a time, in the wire's order: grid and field, then
-/// each vehicle (with its initial controls and limits), then the fixed sensors, the growth and
-/// the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the streaming
-/// [`load`](super::load) feeds it each piece as it is decoded, so both check the same rules in
-/// the same order.
-pub(super) struct Assembly<'a, T: Real, const NV: usize, const NC: usize> {
-    grid: Grid<T, NC>,
-    field: Field<'a, T>,
-    horizon: HorizonSpec,
+/// Builds a [`Loaded`] in place, one wire piece at a time in the wire's order: grid, field and
+/// horizon, then each vehicle (with its initial controls and limits), then the fixed sensors,
+/// the growth and the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the
+/// streaming [`load_into`](super::load_into) feeds it each piece as it is decoded, so both check
+/// the same rules in the same order and neither holds a second copy of the problem.
+pub(super) struct Builder<'o, 'a, T: Real, const NV: usize, const NC: usize> {
+    out: &'o mut Loaded<'a, T, NV, NC>,
     vehicles: usize,
-    fleet: Vec<Vehicle<T>, NV>,
-    limits: Vec<Option<[T; CONTROL_CAP]>, NV>,
 }
 
-impl<'a, T: Real, const NV: usize, const NC: usize> Assembly<'a, T, NV, NC> {
-    /// Checks the grid, the field's four quantities, the horizon's rules, and that `vehicles`
-    /// fit `NV`.
+impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, NC> {
+    /// Clears `out`, then checks the grid, the field's four quantities (`a, w, p0, t`), the
+    /// horizon's rules, and that `vehicles` fit `NV`.
     pub(super) fn start(
+        out: &'o mut Loaded<'a, T, NV, NC>,
         g: &GridSpec,
-        f: &FieldSpec<Floats<'a>>,
+        field: [&CellSpec<Floats<'a>>; 4],
         horizon: HorizonSpec,
         vehicles: usize,
     ) -> Result<Self> {
+        out.clear();
         for (name, v) in [("grid.origin", g.origin), ("grid.spacing", g.spacing)] {
             for (i, x) in v.iter().enumerate() {
                 finite(Location::field(name).at(i), *x)?;
             }
         }
         let grid = Grid::new(g.nx as usize, g.ny as usize, g.origin.map(T::of_f64), g.spacing.map(T::of_f64))?;
-        let field = Field {
-            a: f.a.cells("field.a")?,
-            w: f.w.cells("field.w")?,
-            p0: f.p0.cells("field.p0")?,
-            t: f.t.cells("field.t")?,
-        };
-        Problem::<T, NV, NC>::check_horizon(horizon.steps as usize, horizon.forecast as usize)?;
+        let [a, w, p0, t] = field;
+        let field =
+            Field { a: a.cells("field.a")?, w: w.cells("field.w")?, p0: p0.cells("field.p0")?, t: t.cells("field.t")? };
+        out.problem.reset(grid, field, horizon.steps as usize, horizon.forecast as usize)?;
         fits("vehicles", vehicles, NV)?;
-        Ok(Self { grid, field, horizon, vehicles, fleet: Vec::new(), limits: Vec::new() })
+        Ok(Self { out, vehicles })
     }
 
     /// Shapes `controls` for the fleet and the horizon (all zero until the vehicles fill them).
     pub(super) fn begin_controls<const NK: usize>(&self, controls: &mut Controls<T, NV, NK>) -> Result<()> {
-        controls.reset(self.vehicles, self.horizon.steps as usize)
+        controls.reset(self.vehicles, self.out.problem.steps())
     }
 
-    /// Validates the next vehicle and adds it to the fleet; returns it.
-    fn fleet_push(&mut self, spec: &VehicleSpec<Floats<'a>>) -> Result<&Vehicle<T>> {
-        let i = self.fleet.len();
+    /// Validates the next vehicle and adds it to the fleet; returns its control size.
+    fn fleet_push(&mut self, spec: &VehicleSpec<Floats<'a>>) -> Result<usize> {
+        let i = self.out.problem.fleet().len();
         let vehicle = spec.vehicle::<T>(i)?;
-        self.fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })?;
-        self.fleet.last().ok_or(Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
+        let nu = vehicle.dynamics.control_dim();
+        self.out.problem.push_vehicle(vehicle)?;
+        Ok(nu)
     }
 
     /// Validates the next vehicle, writes its initial controls into `controls` and records its
@@ -107,20 +126,22 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Assembly<'a, T, NV, NC> {
         spec: &VehicleSpec<Floats<'a>>,
         controls: &mut Controls<T, NV, NK>,
     ) -> Result<()> {
-        let i = self.fleet.len();
-        let steps = self.horizon.steps as usize;
-        let nu = self.fleet_push(spec)?.dynamics.control_dim();
+        let i = self.out.problem.fleet().len();
+        let steps = self.out.problem.steps();
+        let nu = self.fleet_push(spec)?;
         let at = Location::vehicle(i, "controls");
         if !spec.controls.is_empty() {
             if spec.controls.len() != steps * nu {
                 return Err(Error::SizeMismatch { at, expected: steps * nu, got: spec.controls.len() });
             }
-            for k in 0..steps {
-                let mut u = Control::zeros();
-                for c in 0..nu {
-                    u[c] = T::of_f64(finite(at.at(k * nu + c), spec.controls.get(k * nu + c))?);
+            let row = controls.vehicle_mut(i);
+            if row.len() != steps {
+                return Err(Error::SizeMismatch { at, expected: steps, got: row.len() });
+            }
+            for (k, entry) in row.iter_mut().enumerate() {
+                for (c, x) in entry.iter_mut().enumerate().take(nu) {
+                    *x = T::of_f64(finite(at.at(k * nu + c), spec.controls.get(k * nu + c))?);
                 }
-                controls.set(i, k, u);
             }
         }
         let limit = match &spec.control_limits {
@@ -131,13 +152,12 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Assembly<'a, T, NV, NC> {
                     return Err(Error::SizeMismatch { at, expected: nu, got: l.len() });
                 }
                 let mut out = [T::ZERO; CONTROL_CAP];
-                for (c, v) in l.iter().enumerate() {
-                    out[c] = T::of_f64(positive(at.at(c), *v)?);
+                for (c, (o, v)) in out.iter_mut().zip(l.iter()).enumerate() {
+                    *o = T::of_f64(positive(at.at(c), *v)?);
                 }
-                for k in 0..steps {
-                    let u = controls.get(i, k);
-                    for c in 0..nu {
-                        if u[c].abs() > out[c] {
+                for entry in controls.vehicle(i) {
+                    for (c, (x, limit)) in entry.iter().zip(&out).enumerate().take(nu) {
+                        if x.abs() > *limit {
                             return Err(Error::Invalid { at: at.at(c), rule: "initial controls exceed the limit" });
                         }
                     }
@@ -145,62 +165,52 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Assembly<'a, T, NV, NC> {
                 Some(out)
             }
         };
-        self.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
+        self.out.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
     }
 
-    /// The problem: the horizon's rules, the fixed sensors and the growth model.
-    fn problem(self, f: &FieldSpec<Floats<'a>>, fixed_sensors: &[FixedSensorSpec]) -> Result<Problem<'a, T, NV, NC>> {
-        let h = self.horizon;
-        let mut problem = Problem::new(self.grid, self.field, h.steps as usize, h.forecast as usize, self.fleet)?;
-        if !fixed_sensors.is_empty() {
-            let mut fixed = Vec::new();
-            for (i, f) in fixed_sensors.iter().enumerate() {
-                let at = |name| Location { vehicle: None, name, index: Some(i) };
-                let sensor = FixedSensor {
-                    position: [
-                        T::of_f64(finite(at("fixed_sensors.position"), f.position[0])?),
-                        T::of_f64(finite(at("fixed_sensors.position"), f.position[1])?),
-                    ],
-                    sensor: f.sensor.sensor(at("fixed_sensors"))?,
-                    schedule: f.schedule.schedule(),
-                };
-                fixed.push(sensor).map_err(|_| Error::Capacity {
-                    what: "fixed sensors",
-                    got: fixed_sensors.len(),
-                    max: MAX_FIXED,
-                })?;
-            }
-            problem = problem.with_fixed_sensors(fixed)?;
+    /// Checks that every announced vehicle came, and that `n` fixed sensors fit.
+    pub(super) fn fixed_count(&self, n: usize) -> Result<()> {
+        let got = self.out.problem.fleet().len();
+        if got != self.vehicles {
+            return Err(Error::SizeMismatch { at: Location::field("vehicles"), expected: self.vehicles, got });
         }
-        if let Some(g) = &f.growth {
-            let growth = Growth {
-                gamma: T::of_f64(finite(Location::field("field.growth.gamma"), g.gamma)?),
-                kappa: T::of_f64(positive(Location::field("field.growth.kappa"), g.kappa)?),
-                estimate: g.estimate.cells("field.growth.estimate")?,
-            };
-            problem = problem.with_growth(growth)?;
-        }
-        Ok(problem)
+        fits("fixed sensors", n, MAX_FIXED)
     }
 
-    /// What [`load`](super::load) returns: the problem, the limits and the validated settings.
-    pub(super) fn finish(
-        mut self,
-        f: &FieldSpec<Floats<'a>>,
-        fixed_sensors: &[FixedSensorSpec],
-        optimizer: &OptimizerSpec,
-    ) -> Result<Loaded<'a, T, NV, NC>> {
-        if self.fleet.len() != self.vehicles {
-            return Err(Error::SizeMismatch {
-                at: Location::field("vehicles"),
-                expected: self.vehicles,
-                got: self.fleet.len(),
-            });
+    /// Validates the next fixed sensor and adds it.
+    pub(super) fn fixed(&mut self, f: &FixedSensorSpec) -> Result<()> {
+        let i = self.out.problem.fixed_sensors().len();
+        let at = |name| Location { vehicle: None, name, index: Some(i) };
+        let sensor = FixedSensor {
+            position: [
+                T::of_f64(finite(at("fixed_sensors.position"), f.position[0])?),
+                T::of_f64(finite(at("fixed_sensors.position"), f.position[1])?),
+            ],
+            sensor: f.sensor.sensor(at("fixed_sensors"))?,
+            schedule: f.schedule.schedule(),
+        };
+        self.out.problem.push_fixed_sensor(sensor)
+    }
+
+    /// Sets the growth model and validates the optimiser settings: `out` is complete.
+    pub(super) fn finish(self, growth: Option<Growth<'a, T>>, optimizer: &OptimizerSpec) -> Result<()> {
+        if let Some(g) = growth {
+            self.out.problem.set_growth(g)?;
         }
-        let limits = core::mem::take(&mut self.limits);
-        let problem = self.problem(f, fixed_sensors)?;
-        let optimizer = optimizer.validated()?;
-        Ok(Loaded { problem, limits, optimizer })
+        self.out.optimizer = optimizer.validated()?;
+        Ok(())
+    }
+}
+
+impl<'a> GrowthSpec<Floats<'a>> {
+    /// The core's growth model, its numbers checked in `f64` first (a problem takes it last,
+    /// once its horizon and grid are known).
+    pub(super) fn growth<T: Real>(&self) -> Result<Growth<'a, T>> {
+        Ok(Growth {
+            gamma: T::of_f64(finite(Location::field("field.growth.gamma"), self.gamma)?),
+            kappa: T::of_f64(positive(Location::field("field.growth.kappa"), self.kappa)?),
+            estimate: self.estimate.cells("field.growth.estimate")?,
+        })
     }
 }
 

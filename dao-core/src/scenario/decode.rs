@@ -3,10 +3,10 @@
 
 use heapless::Vec;
 
-use super::build::Assembly;
+use super::build::Builder;
 use super::{
-    FORMAT_VERSION, FieldSpec, FixedSensorSpec, Floats, GridSpec, HorizonSpec, OptimizerSpec, Scenario, VehicleSpec,
-    WIRE_VEHICLES,
+    CellSpec, FORMAT_VERSION, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, OptimizerSpec, Scenario,
+    VehicleSpec, WIRE_VEHICLES,
 };
 
 use crate::Real;
@@ -26,6 +26,21 @@ pub struct Loaded<'a, T: Real, const NV: usize, const NC: usize> {
     pub optimizer: OptimizerSpec,
 }
 
+impl<T: Real, const NV: usize, const NC: usize> Loaded<'_, T, NV, NC> {
+    /// Nothing loaded yet: an empty problem, no limits, the default settings. A `const fn`, so a
+    /// device can keep its loaded scenario in a `static` and [`load_into`] it in place.
+    pub const fn empty() -> Self {
+        Self { problem: Problem::empty(), limits: Vec::new(), optimizer: OptimizerSpec::DEFAULT }
+    }
+
+    /// Back to [`Self::empty`], in place.
+    pub fn clear(&mut self) {
+        self.problem.clear();
+        self.limits.clear();
+        self.optimizer = OptimizerSpec::DEFAULT;
+    }
+}
+
 /// Decodes `bytes` (postcard) into a scenario with room for `NV` vehicles, borrowing them, after
 /// checking the leading format version. Does not validate the contents: [`load`] does.
 pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>> {
@@ -41,47 +56,91 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 }
 
 /// Decodes, validates and builds: the problem, the initial controls (into `controls`) and the
-/// limits. Every number is checked; the first problem found is returned naming its field.
-///
-/// The bytes are streamed: the header (version, grid, field, horizon), then one vehicle at a
-/// time, then the fixed sensors and the optimiser settings are each decoded and checked as they
-/// come, so only one wire vehicle is ever on the stack (a whole [`Scenario`] is not), and each
-/// vehicle goes straight into the problem's fleet. It accepts exactly the bytes [`decode`] does
-/// and builds the same result as [`Scenario::build`] on them, with the same first error.
+/// limits. Every number is checked; the first problem found is returned naming its field. This is
+/// [`load_into`] into a value it returns; a device that must keep its stack small keeps a
+/// [`Loaded`] in a `static` and calls [`load_into`] itself.
 pub fn load<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
 ) -> Result<Loaded<'a, T, NV, NC>> {
+    let mut out = Loaded::empty();
+    load_into(bytes, controls, &mut out)?;
+    Ok(out)
+}
+
+/// [`load`] into storage the caller lends, `out`, which is overwritten in place (on error it is
+/// left [`Loaded::empty`]).
+///
+/// The bytes are streamed: the version, the grid, each of the field's quantities and the horizon,
+/// then one vehicle at a time, then one fixed sensor at a time and the optimiser settings, each
+/// decoded and checked as it comes and written straight into `out`, so that neither a whole wire
+/// `Scenario` nor a second copy of the problem is ever on the stack: only one wire vehicle at a
+/// time. It accepts exactly the bytes [`decode`] does and builds the same result as
+/// [`Scenario::build`] on them (when bytes are both malformed and invalid, the two may name
+/// different first faults).
+pub fn load_into<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    bytes: &'a [u8],
+    controls: &mut Controls<T, NV, NK>,
+    out: &mut Loaded<'a, T, NV, NC>,
+) -> Result<()> {
+    let loaded = stream(bytes, controls, out);
+    if loaded.is_err() {
+        out.clear();
+    }
+    loaded
+}
+
+fn stream<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    bytes: &'a [u8],
+    controls: &mut Controls<T, NV, NK>,
+    out: &mut Loaded<'a, T, NV, NC>,
+) -> Result<()> {
     let mut r = Reader(bytes);
     let version: u16 = r.take()?;
     if version != FORMAT_VERSION {
         return Err(Error::Version { got: version, supported: FORMAT_VERSION });
     }
     let grid: GridSpec = r.take()?;
-    let field: FieldSpec<Floats<'a>> = r.take()?;
+    let a: CellSpec<Floats<'a>> = r.take()?;
+    let w: CellSpec<Floats<'a>> = r.take()?;
+    let p0: CellSpec<Floats<'a>> = r.take()?;
+    let t: CellSpec<Floats<'a>> = r.take()?;
+    let growth: Option<GrowthSpec<Floats<'a>>> = r.take()?;
     let horizon: HorizonSpec = r.take()?;
-    let vehicles: usize = r.take()?;
-    if vehicles > WIRE_VEHICLES {
-        return Err(Error::Decode { reason: "a value does not fit its field (too many entries, or a bad array)" });
-    }
-    let mut assembly = Assembly::<T, NV, NC>::start(&grid, &field, horizon, vehicles)?;
-    assembly.begin_controls(controls)?;
+    let vehicles = r.len(WIRE_VEHICLES)?;
+    let growth = growth.as_ref().map(GrowthSpec::growth).transpose()?;
+    let mut b = Builder::start(out, &grid, [&a, &w, &p0, &t], horizon, vehicles)?;
+    b.begin_controls(controls)?;
     for _ in 0..vehicles {
         let spec: VehicleSpec<Floats<'a>> = r.take()?;
-        assembly.vehicle(&spec, controls)?;
+        b.vehicle(&spec, controls)?;
     }
-    let fixed: Vec<FixedSensorSpec, MAX_FIXED> = r.take()?;
+    let fixed = r.len(MAX_FIXED)?;
+    b.fixed_count(fixed)?;
+    for _ in 0..fixed {
+        let spec: FixedSensorSpec = r.take()?;
+        b.fixed(&spec)?;
+    }
     let optimizer: OptimizerSpec = r.take()?;
     if !r.0.is_empty() {
         return Err(Error::Decode { reason: "trailing bytes after the scenario" });
     }
-    assembly.finish(&field, &fixed, &optimizer)
+    b.finish(growth, &optimizer)
 }
 
 /// The bytes not yet decoded.
 struct Reader<'a>(&'a [u8]);
 
 impl<'a> Reader<'a> {
+    /// The length of the next list, at most `max` (the wire format's capacity).
+    fn len(&mut self, max: usize) -> Result<usize> {
+        let n: usize = self.take()?;
+        if n > max {
+            return Err(Error::Decode { reason: "a value does not fit its field (too many entries, or a bad array)" });
+        }
+        Ok(n)
+    }
+
     /// Decodes the next value (postcard) and moves past it.
     #[inline(never)]
     fn take<D: serde::Deserialize<'a>>(&mut self) -> Result<D> {

@@ -59,9 +59,9 @@ fn postcard_round_trip_borrows_the_arrays() {
     assert_eq!(back, s);
     let mut controls = Controls::<f64, 2, 8>::empty();
     let loaded = load::<f64, 2, 16, 8>(bytes, &mut controls).unwrap();
-    assert_eq!(controls.get(0, 1), Control::new(-0.3, 0.4));
+    assert_eq!(controls.get(0, 1), Ok(Control::new(-0.3, 0.4)));
     assert_eq!(loaded.limits[0], Some([1.0, 1.0]));
-    assert_eq!(loaded.problem.field().p0.at(4, [0.0, 0.0]), 5.0);
+    assert_eq!(loaded.problem.field().p0.at(4, [0.0, 0.0]), Ok(5.0));
 }
 
 #[test]
@@ -118,4 +118,32 @@ fn errors_name_the_field() {
     let s = sample(&p0, &big);
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
     assert!(matches!(load::<f32, 2, 16, 8>(bytes, &mut controls), Err(Error::Invalid { .. })));
+}
+
+#[test]
+fn load_into_fills_lent_storage_and_empties_it_on_error() {
+    let p0: [u8; 48] = floats_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let u: [u8; 32] = floats_bytes([0.1, 0.2, -0.3, 0.4]);
+    let mut buf = [0u8; 512];
+    let mut controls = Controls::<f64, 2, 8>::empty();
+    let s = sample(&p0, &u);
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let whole = s.build::<f64, 2, 16, 8>(&mut controls).unwrap();
+    let mut out = Loaded::<f64, 2, 16>::empty();
+    let mut streamed = Controls::<f64, 2, 8>::empty();
+    load_into(bytes, &mut streamed, &mut out).unwrap();
+    assert_eq!(out.problem, whole.problem);
+    assert_eq!(out.limits, whole.limits);
+    assert_eq!(out.optimizer, whole.optimizer);
+    assert_eq!(streamed, controls);
+
+    // A bad vehicle: an error naming it, and the storage is empty again (not half filled).
+    let mut bad = sample(&p0, &u);
+    bad.vehicles[0].sensor = SensorSpec::Camera { beta: -0.1, eps: 0.001 };
+    let mut buf2 = [0u8; 512];
+    let bytes = postcard::to_slice(&bad, &mut buf2).unwrap();
+    let e = load_into(bytes, &mut streamed, &mut out).unwrap_err();
+    assert_eq!(e, Error::NotPositive { at: Location::vehicle(0, "sensor.beta"), value: -0.1 });
+    assert_eq!(out.problem, crate::problem::Problem::empty());
+    assert!(out.limits.is_empty());
 }

@@ -312,15 +312,21 @@ pub enum MethodSpec {
     SteepestDescent,
 }
 
+impl OptimizerSpec {
+    /// The default settings: L-BFGS, at most 200 iterations and 400 evaluations, a relative
+    /// gradient tolerance of `1e-6` and a relative decrease of `1e-9`.
+    pub const DEFAULT: Self = Self {
+        method: MethodSpec::Lbfgs,
+        max_iterations: 200,
+        max_evaluations: 400,
+        gradient_tolerance: 0.0,
+        relative_gradient_tolerance: 1e-6,
+        relative_decrease: 1e-9,
+    };
+}
+
 impl Default for OptimizerSpec {
     fn default() -> Self {
-        Self {
-            method: MethodSpec::Lbfgs,
-            max_iterations: 200,
-            max_evaluations: 400,
-            gradient_tolerance: 0.0,
-            relative_gradient_tolerance: 1e-6,
-            relative_decrease: 1e-9,
-        }
+        Self::DEFAULT
     }
 }
