@@ -251,7 +251,7 @@ impl Default for MissionOptions {
 }
 
 /// Growth rate of the growing mission preset (per step).
-pub const MISSION_GAMMA: f64 = 0.05;
+pub const MISSION_GAMMA: f64 = 0.01;
 
 /// Carrying capacity of the growing mission preset (field units).
 pub const MISSION_KAPPA: f64 = 3.0;
@@ -267,20 +267,29 @@ pub const MISSION_KAPPA: f64 = 3.0;
 /// about 37 length units of drift over the mission, which the planner does not know about).
 ///
 /// With `growing`, the field also grows logistically, `f+ = a f + gamma f (1 - f / kappa)` with
-/// [`MISSION_GAMMA`] and [`MISSION_KAPPA`], from the estimate `fhat_0 = 1 + 2.5 exp(-|z -
-/// (50, 50)|^2 / (2 * 25^2))`: about 1 near the edges (growing), 3.5 in the middle (above the
-/// capacity, shrinking), so the filter's linearisation moves with the data.
+/// [`MISSION_GAMMA`] and [`MISSION_KAPPA`], from the estimate `fhat_0 = 1.5 + 1.5 exp(-|z -
+/// (50, 50)|^2 / (2 * 25^2))` (about 1.5 near the edges, growing; 3 = kappa in the middle). The
+/// logistic map diverges from any negative value, so the prior must keep the true field
+/// positive: the growing variant's `p0` is a tenth of the paper's bumps (standard deviations
+/// at most 0.55, at least four of them above zero everywhere), and its target weights are
+/// `t = 10`, which keeps the trace term's weight against the effort that of the linear preset.
 ///
 /// Fails on `G < 2`, `K = 0` or `K` above the host's step capacity.
 pub fn mission(options: &MissionOptions) -> Result<HostScenario, Error> {
     let mut s = paper(&PaperOptions { prior: Prior::Bumps, beta: 0.1, grid: options.grid, steps: options.steps })?;
     if options.growing {
-        let centre = BumpSpec { amplitude: 2.5, center: [50.0, 50.0], width: 25.0 };
+        let centre = BumpSpec { amplitude: 1.5, center: [50.0, 50.0], width: 25.0 };
         s.field.growth = Some(GrowthSpec {
             gamma: MISSION_GAMMA,
             kappa: MISSION_KAPPA,
-            estimate: CellSpec::Bumps { base: 1.0, bumps: vec_of("bumps", &[centre])? },
+            estimate: CellSpec::Bumps { base: 1.5, bumps: vec_of("bumps", &[centre])? },
         });
+        let mut tenth = paper_bumps()?;
+        for b in tenth.iter_mut() {
+            b.amplitude *= 0.1;
+        }
+        s.field.p0 = CellSpec::Bumps { base: 0.0, bumps: tenth };
+        s.field.t = CellSpec::Uniform(10.0);
     }
     Ok(s)
 }

@@ -223,8 +223,9 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let g = &setup.scenario.grid;
     let names: Vec<&'static str> = o.strategies.iter().map(|s| s.name()).collect();
     if !args.no_figures {
+        let lost = o.lose.map_or(String::new(), |(i, at)| format!(" · vehicle {} lost at step {at}", i + 1));
         let title = format!(
-            "{} · T = {}, M = {}, current ({}, {}) · {} seeds",
+            "{} · T = {}, M = {}, current ({}, {}){lost} · {} seeds",
             args.scenario.file_name().map_or(source.clone(), |n| n.to_string_lossy().into_owned()),
             o.steps,
             o.replan_every,

@@ -31,7 +31,8 @@ pub enum Preset {
 /// Arguments of `preset mission`.
 #[derive(Debug, Args)]
 pub struct MissionPresetArgs {
-    /// A logistically growing field (gamma 0.05, kappa 3, estimate 1 + 2.5 at the centre).
+    /// A logistically growing field (gamma 0.01, kappa 3, estimate 1.5 + 1.5 at the centre;
+    /// p0 a tenth of the paper's bumps so the field stays positive, t = 10).
     #[arg(long)]
     pub growing: bool,
     /// Grid points per side (>= 2; spacing 100 / (G - 1)).
