@@ -270,3 +270,25 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     }
     io::write_stdout(text.as_bytes())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_parse_or_name_themselves() {
+        assert_eq!(parse_current("0.15,-0.1").unwrap(), [0.15, -0.1]);
+        assert_eq!(parse_current(" 1 , 2 ").unwrap(), [1.0, 2.0]);
+        for bad in ["", "1", "1,2,3", "a,b", "inf,0", "1;2"] {
+            let e = parse_current(bad).unwrap_err().to_string();
+            assert!(e.starts_with("--current: expected CX,CY"), "{bad}: {e}");
+        }
+        assert_eq!(parse_loss("1@100", 2, 200).unwrap(), (1, 100));
+        assert_eq!(parse_loss("0@0", 2, 200).unwrap(), (0, 0));
+        assert!(parse_loss("2@5", 2, 200).unwrap_err().to_string().contains("vehicle 2 does not exist"));
+        assert!(parse_loss("1@200", 2, 200).unwrap_err().to_string().contains("step 200 is not before"));
+        for bad in ["1", "@5", "1@", "x@1", "1@-3"] {
+            assert!(parse_loss(bad, 2, 200).unwrap_err().to_string().contains("expected I@STEP"), "{bad}");
+        }
+    }
+}

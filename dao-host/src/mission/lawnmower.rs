@@ -121,13 +121,13 @@ impl Lawnmower {
         let (mut tp, mut tp2) = (0.0, 0.0);
         for j in 0..grid.cells() {
             let z = grid.position(j);
-            let t = field.t.at(j, z);
+            let t = field.t.at(j, z).map_err(|e| Error::usage(format_args!("lawnmower: {e}")))?;
             if t > 0.0 {
                 for a in 0..2 {
                     lo[a] = lo[a].min(z[a]);
                     hi[a] = hi[a].max(z[a]);
                 }
-                let p = field.p0.at(j, z);
+                let p = field.p0.at(j, z).map_err(|e| Error::usage(format_args!("lawnmower: {e}")))?;
                 tp += t * p;
                 tp2 += t * p * p;
             }

@@ -87,7 +87,7 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
 
     let (mut e, mut p) = (vec![T::ZERO; n], vec![T::ZERO; n]);
     let mut filter = Filter::prior(base, &mut e, &mut p).in_file(source)?;
-    let mut truth = Truth::new(truth_model, seed);
+    let mut truth = Truth::new(truth_model, seed).in_file(source)?;
     let mut current = Current::new(o.current, o.current_walk, seed);
     let mut states: Vec<State<T>> = base.fleet().iter().map(|v| v.initial).collect();
     let mut lost = vec![false; nv];

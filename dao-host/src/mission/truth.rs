@@ -81,20 +81,30 @@ pub struct Truth {
 impl Truth {
     /// The field at step 0 of seed `seed`, drawn from the prior of `model` (`fhat_0` plus
     /// `sqrt(p0)` times a standard draw per cell).
-    pub fn new<const NV: usize, const NC: usize>(model: &Problem<'_, f64, NV, NC>, seed: u64) -> Self {
+    ///
+    /// # Errors
+    ///
+    /// A per-cell value of the model that cannot be read (the core's error).
+    pub fn new<const NV: usize, const NC: usize>(
+        model: &Problem<'_, f64, NV, NC>,
+        seed: u64,
+    ) -> dao_core::Result<Self> {
         let (grid, field) = (model.grid(), model.field());
         let mut rng = generator(seed, Stream::Field, 0, 0);
         let cells = grid.cells();
         let (mut values, mut a, mut noise) = (Vec::with_capacity(cells), Vec::with_capacity(cells), Vec::new());
         for j in 0..cells {
             let z = grid.position(j);
-            let mean = model.growth().map_or(0.0, |g| g.estimate.at(j, z));
-            values.push(mean + field.p0.at(j, z).max(0.0).sqrt() * normal(&mut rng));
-            a.push(field.a.at(j, z));
-            noise.push(field.w.at(j, z).max(0.0).sqrt());
+            let mean = match model.growth() {
+                Some(g) => g.estimate.at(j, z)?,
+                None => 0.0,
+            };
+            values.push(mean + field.p0.at(j, z)?.max(0.0).sqrt() * normal(&mut rng));
+            a.push(field.a.at(j, z)?);
+            noise.push(field.w.at(j, z)?.max(0.0).sqrt());
         }
         let growth = model.growth().map(|g| (g.gamma, g.kappa));
-        Self { values, a, noise, growth, rng }
+        Ok(Self { values, a, noise, growth, rng })
     }
 
     /// One step of the field's dynamics with fresh process noise.
@@ -196,7 +206,7 @@ mod tests {
         // Uniform prior 1, a = sqrt(1.01), w = 0: the field is drawn with unit variance and then
         // only multiplied by a.
         let model = paper::<f64, 2, 441>(Prior::Uniform, 0.1, 21, 4).unwrap();
-        let mut truth = Truth::new(&model, 7);
+        let mut truth = Truth::new(&model, 7).unwrap();
         let f0 = truth.values().to_vec();
         let mean = f0.iter().sum::<f64>() / f0.len() as f64;
         let var = f0.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (f0.len() - 1) as f64;
@@ -206,8 +216,8 @@ mod tests {
         for (f1, f0) in truth.values().iter().zip(&f0) {
             assert_eq!(*f1, a * f0);
         }
-        assert_eq!(Truth::new(&model, 7).values(), &f0[..]);
-        assert_ne!(Truth::new(&model, 8).values(), &f0[..]);
+        assert_eq!(Truth::new(&model, 7).unwrap().values(), &f0[..]);
+        assert_ne!(Truth::new(&model, 8).unwrap().values(), &f0[..]);
     }
 
     #[test]
