@@ -164,8 +164,8 @@ fn the_first_window_flies_the_predicted_variance() {
 /// windows look K steps ahead; where the current does not matter that mismatch can favour the
 /// open loop (on the 51 x 51 preset with K = 50, T = 150 and no current we measured it 0.4 %
 /// ahead). The current costs the open-loop plan far more than the margin here, which the test
-/// checks too, so the comparison is not vacuous (measured: 212 without the current, 237 with
-/// it, DAO 199).
+/// checks too, so the comparison is not vacuous (measured: open loop 224 under the random walk
+/// alone, 237 with the current, DAO 199).
 #[test]
 fn replanning_is_no_worse_than_open_loop_under_a_current() {
     let dir = tempfile::tempdir().unwrap();
