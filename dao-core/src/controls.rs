@@ -263,7 +263,8 @@ mod tests {
         assert_eq!(c.get(1, 4), Err(step(4)));
         assert_eq!(c.get(2, 0), Err(vehicle(2)));
         assert_eq!(c.get(0, usize::MAX), Err(step(usize::MAX)));
-        assert_eq!(Controls::<f64, 2, 10>::empty().get(0, 0), Err(vehicle(0)));
+        let none = Error::OutOfRange { what: "controls.vehicle", index: 0, len: 0 };
+        assert_eq!(Controls::<f64, 2, 10>::empty().get(0, 0), Err(none));
     }
 
     #[test]

@@ -100,8 +100,8 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
     /// cell of the grid is [`Self::cells`]'s to say.
     #[inline]
     pub fn position(&self, j: usize) -> [T; 2] {
-        // `nx >= 1` by construction; the checked forms only keep a division by zero out of the
-        // code.
+        // `nx >= 1` for a grid from `new`; the empty placeholder has `nx = 0` (and no cells), so
+        // the checked forms keep a division by zero out of the code.
         let ix = T::of_usize(j.checked_rem(self.nx).unwrap_or(0));
         let iy = T::of_usize(j.checked_div(self.nx).unwrap_or(0));
         [self.origin[0] + ix * self.spacing[0], self.origin[1] + iy * self.spacing[1]]

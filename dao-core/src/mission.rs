@@ -551,7 +551,7 @@ mod tests {
         assert!(mission.advance(9).is_err());
         mission.advance(3).unwrap();
         assert!(mission.replan_due());
-        assert_eq!(mission.control(1, 3), Some(mission.plan().get(1, 3)));
+        assert_eq!(mission.control(1, 3), Some(mission.plan().get(1, 3).unwrap()));
         assert!(mission.lose(2).is_err());
         mission.lose(0).unwrap();
         assert_eq!(mission.vehicles(), &[1]);

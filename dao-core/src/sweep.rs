@@ -56,7 +56,8 @@ impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
     }
 
     /// Sets the trace and the first `vehicles x steps` sensitivities to zero (the rest is never
-    /// read), in time proportional to the problem rather than the capacity.
+    /// read), in time proportional to the problem rather than the capacity. Sizes past the
+    /// capacity `NV x NK` clear the whole storage (there is nothing past it to clear).
     pub fn clear(&mut self, vehicles: usize, steps: usize) {
         self.trace = T::ZERO;
         for row in self.d.iter_mut().take(vehicles) {
@@ -65,7 +66,8 @@ impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
     }
 
     /// Adds the trace and the first `vehicles x steps` sensitivities of `other` into `self`,
-    /// component by component (the fixed-order band reduction).
+    /// component by component (the fixed-order band reduction). Sizes past the capacity
+    /// `NV x NK` add the whole storage.
     pub fn add(&mut self, other: &Self, vehicles: usize, steps: usize) {
         self.trace += other.trace;
         for (a, b) in self.d.iter_mut().zip(other.d.iter()).take(vehicles) {
@@ -588,6 +590,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `band` checks its arguments instead of clamping: a problem longer than `NK`, a range
+    /// past the grid or backwards, maps shorter than the range; nothing is swept then.
+    #[test]
+    fn band_checks_its_arguments() {
+        use crate::error::Location;
+        use crate::preset::{Prior, paper};
+        let mut sweep = Sweep::<f64, 2, 4, 2>::new();
+        let positions = [[[50.0; 2]; 4]; 2];
+        let mut out = Partial::<f64, 2, 4>::new();
+        let mut none = Maps::default();
+        let long = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 6).unwrap();
+        let e = sweep.band(&long, &positions, 0..25, true, &mut none, &mut out);
+        assert_eq!(e, Err(Error::Capacity { what: "steps", got: 6, max: 4 }));
+        let p = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 4).unwrap();
+        let e = sweep.band(&p, &positions, 20..26, true, &mut none, &mut out);
+        assert_eq!(e, Err(Error::OutOfRange { what: "sweep.cells", index: 25, len: 25 }));
+        #[allow(clippy::reversed_empty_ranges)]
+        let backwards = 5..3;
+        let e = sweep.band(&p, &positions, backwards, true, &mut none, &mut out);
+        assert!(matches!(e, Err(Error::Invalid { .. })));
+        let mut short = [0.0; 9];
+        let mut maps = Maps { forecast: None, sensitivity: Some(&mut short[..]) };
+        let e = sweep.band(&p, &positions, 0..10, true, &mut maps, &mut out);
+        let at = Location::field("maps.sensitivity");
+        assert_eq!(e, Err(Error::SizeMismatch { at, expected: 10, got: 9 }));
+        assert!(short.iter().all(|&x| x == 0.0));
+        let mut enough = [0.0; 10];
+        let mut maps = Maps { forecast: Some(&mut enough[..]), sensitivity: None };
+        assert_eq!(sweep.band(&p, &positions, 15..25, false, &mut maps, &mut out), Ok(()));
+        assert!(enough.iter().all(|&x| x > 0.0));
     }
 
     #[test]

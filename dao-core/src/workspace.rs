@@ -303,6 +303,40 @@ mod tests {
         s * (nv * nk * (STATE_CAP + 2) + (3 + 3 * nv) * nk * b + 2 * (1 + 2 * nv * nk))
     }
 
+    use crate::preset::{Prior, arc_controls, paper};
+
+    /// A problem longer than the workspace's step capacity, or controls of another shape, are
+    /// errors of `finish` (as of `rollout`), not a shorter adjoint.
+    #[test]
+    fn finish_checks_the_shapes() {
+        let ws = Workspace::<f64, 2, 4, 1>::new();
+        let total = Partial::<f64, 2, 4>::new();
+        let long = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 6).unwrap();
+        let mut u = Controls::<f64, 2, 4>::zeros(2, 4).unwrap();
+        assert_eq!(ws.finish(&long, &u, &total, None), Err(Error::Capacity { what: "steps", got: 6, max: 4 }));
+        let short = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 3).unwrap();
+        let e = ws.finish(&short, &u, &total, None);
+        assert_eq!(e, Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: 3, got: 4 }));
+        u.reset(1, 3).unwrap();
+        let e = ws.finish(&short, &u, &total, None);
+        assert_eq!(e, Err(Error::SizeMismatch { at: Location::field("controls"), expected: 2, got: 1 }));
+        u.reset(2, 3).unwrap();
+        assert!(ws.finish(&short, &u, &total, None).is_ok());
+    }
+
+    /// `states` names a vehicle past the capacity or more steps than it holds as an error.
+    #[test]
+    fn states_are_checked() {
+        let mut ws = Box::new(Workspace::<f64, 2, 8, 1>::new());
+        let problem = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 8).unwrap();
+        let mut u = Controls::<f64, 2, 8>::empty();
+        arc_controls(8, &mut u).unwrap();
+        ws.rollout(&problem, &u).unwrap();
+        assert_eq!(ws.states(1, 8).map(|s| s.len()), Ok(8));
+        assert_eq!(ws.states(2, 8), Err(Error::OutOfRange { what: "workspace.vehicle", index: 2, len: 2 }));
+        assert_eq!(ws.states(0, 9), Err(Error::Capacity { what: "steps", got: 9, max: 8 }));
+    }
+
     #[test]
     fn memory_follows_the_documented_formula() {
         assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));

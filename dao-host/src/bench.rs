@@ -533,7 +533,7 @@ mod tests {
             let scale = g_core.max_abs();
             for v in 0..NV {
                 for k in 0..40 {
-                    let (a, b) = (g_naive.get(v, k), g_core.get(v, k));
+                    let (a, b) = (g_naive.get(v, k).unwrap(), g_core.get(v, k).unwrap());
                     for c in 0..2 {
                         assert!((a[c] - b[c]).abs() <= 1e-9 * scale, "{prior:?} v{v} k{k}: {} {}", a[c], b[c]);
                     }
@@ -561,7 +561,7 @@ mod tests {
         let scale = g_core.max_abs();
         for v in 0..NV {
             for k in 0..24 {
-                let (a, b) = (g_naive.get(v, k), g_core.get(v, k));
+                let (a, b) = (g_naive.get(v, k).unwrap(), g_core.get(v, k).unwrap());
                 assert!((a[0] - b[0]).abs().max((a[1] - b[1]).abs()) <= 1e-9 * scale, "v{v} k{k}");
             }
         }

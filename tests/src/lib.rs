@@ -177,7 +177,7 @@ pub fn controls_from<T: Real>(u: &[Vec<[f64; 2]>]) -> Result<TestControls<T>> {
     let mut out = TestControls::zeros(u.len(), steps)?;
     for (i, row) in u.iter().enumerate() {
         for (k, e) in row.iter().enumerate() {
-            out.set(i, k, Control::new(T::of_f64(e[0]), T::of_f64(e[1])));
+            out.set(i, k, Control::new(T::of_f64(e[0]), T::of_f64(e[1])))?;
         }
     }
     Ok(out)

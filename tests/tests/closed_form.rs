@@ -116,7 +116,7 @@ fn mirrored_vehicles_get_mirrored_gradients() {
         let scale = grad.max_abs();
         let mut worst = 0.0f64;
         for k in 0..40 {
-            let (g1, g2) = (grad.get(0, k), grad.get(1, k));
+            let (g1, g2) = (grad.get(0, k).unwrap(), grad.get(1, k).unwrap());
             worst = worst.max((g1[0] - g2[1]).abs()).max((g1[1] - g2[0]).abs());
         }
         assert!(worst <= 1e-12 * scale, "beta {beta}: mirror mismatch {worst:e} of {scale:e}");

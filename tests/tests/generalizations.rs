@@ -47,7 +47,7 @@ fn controls(p: &P, seed: u64) -> U {
     let mut u = U::zeros(p.fleet().len(), STEPS).unwrap();
     for v in 0..p.fleet().len() {
         for k in 0..STEPS {
-            u.set(v, k, Control::new(r.range(-0.4, 0.4), r.range(-0.4, 0.4)));
+            u.set(v, k, Control::new(r.range(-0.4, 0.4), r.range(-0.4, 0.4))).unwrap();
         }
     }
     u
@@ -67,17 +67,17 @@ fn gradient_error(p: &P, u: &U) -> f64 {
             for c in 0..p.fleet()[v].dynamics.control_dim() {
                 let h = 1e-5;
                 let mut plus = u.clone();
-                let mut e = plus.get(v, k);
+                let mut e = plus.get(v, k).unwrap();
                 e[c] += h;
-                plus.set(v, k, e);
+                plus.set(v, k, e).unwrap();
                 let mut minus = u.clone();
-                let mut e = minus.get(v, k);
+                let mut e = minus.get(v, k).unwrap();
                 e[c] -= h;
-                minus.set(v, k, e);
+                minus.set(v, k, e).unwrap();
                 let jp = ws.evaluate(p, &plus, Maps::default()).unwrap().total;
                 let jm = ws.evaluate(p, &minus, Maps::default()).unwrap().total;
                 let fd = (jp - jm) / (2.0 * h);
-                let ad = grad.get(v, k)[c];
+                let ad = grad.get(v, k).unwrap()[c];
                 worst = worst.max((fd - ad).abs() / ad.abs().max(1e-3 * scale));
             }
         }

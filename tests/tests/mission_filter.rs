@@ -113,8 +113,8 @@ fn identity<T: Real>() -> f64 {
     // One plan: a few planner iterations from constant pushes.
     let mut initial = Controls::<T, NV, NK>::zeros(2, 12).unwrap();
     for k in 0..12 {
-        initial.set(0, k, Control::new(T::of_f64(0.3), T::of_f64(0.2)));
-        initial.set(1, k, Control::new(T::of_f64(-0.2), T::of_f64(0.1)));
+        initial.set(0, k, Control::new(T::of_f64(0.3), T::of_f64(0.2))).unwrap();
+        initial.set(1, k, Control::new(T::of_f64(-0.2), T::of_f64(0.1))).unwrap();
     }
     let mut planner = Box::new(Planner::<T, NV, NK, 4, 4>::new());
     let mut polls = 0;

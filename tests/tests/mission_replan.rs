@@ -60,7 +60,7 @@ fn initial(vehicles: usize, steps: usize) -> Controls<f64, NV, NK> {
     let mut c = Controls::zeros(vehicles, steps).unwrap();
     for v in 0..vehicles {
         for k in 0..steps {
-            c.set(v, k, Control::new(0.1 * (v as f64 - 1.0), 0.3));
+            c.set(v, k, Control::new(0.1 * (v as f64 - 1.0), 0.3)).unwrap();
         }
     }
     c
@@ -136,7 +136,7 @@ fn zero_budget_replanning_returns_the_shifted_plan() {
         let k = if verification == Verification::Rolling { 10 } else { 8 };
         assert_eq!((problem.steps(), problem.forecast()), (k, k));
         for j in [0, 220, 440] {
-            assert_eq!(problem.field().p0.at(j, problem.grid().position(j)), filter.variance()[j]);
+            assert_eq!(problem.field().p0.at(j, problem.grid().position(j)).unwrap(), filter.variance()[j]);
         }
         for (r, v) in problem.fleet().iter().enumerate() {
             assert_eq!(v.initial, states[r]);
@@ -239,7 +239,7 @@ fn a_lost_vehicle_is_dropped_and_the_rest_replan() {
     assert_eq!(mission.vehicles(), &[0, 2]);
     assert_eq!(mission.plan().vehicles(), 2);
     assert_eq!(mission.control(1, 4), None);
-    assert_eq!(mission.control(2, 4), Some(mission.plan().get(1, 4)));
+    assert_eq!(mission.control(2, 4), Some(mission.plan().get(1, 4).unwrap()));
     // A problem made before the loss no longer fits, and nothing changes.
     let before = mission.clone();
     let err =

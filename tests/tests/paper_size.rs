@@ -36,7 +36,7 @@ fn paper_example_runs_in_the_documented_workspace() {
     let dominant = g64.max_abs();
     for k in 0..300 {
         for v in 0..2 {
-            let (a, b) = (g32.get(v, k), g64.get(v, k));
+            let (a, b) = (g32.get(v, k).unwrap(), g64.get(v, k).unwrap());
             for c in 0..2 {
                 assert!((f64::from(a[c]) - b[c]).abs() < 2e-3 * dominant, "step {k} vehicle {v}");
             }
@@ -57,10 +57,10 @@ fn shape_and_capacity_errors_are_reported() {
     let mut short = vec![0.0; 10];
     let maps = Maps { forecast: Some(&mut short), sensitivity: None };
     assert!(matches!(ws.evaluate(&p, &u, maps), Err(Error::SizeMismatch { expected: 441, got: 10, .. })));
-    u.set(1, 3, dao_core::vehicle::Control::new(f64::NAN, 0.0));
+    u.set(1, 3, dao_core::vehicle::Control::new(f64::NAN, 0.0)).unwrap();
     let e = ws.evaluate(&p, &u, Maps::default()).unwrap_err();
     assert_eq!(e.to_string(), "vehicles[1].controls[6]: must be finite, got NaN");
-    u.set(1, 3, dao_core::vehicle::Control::new(1e300, 0.0));
+    u.set(1, 3, dao_core::vehicle::Control::new(1e300, 0.0)).unwrap();
     assert_eq!(ws.evaluate(&p, &u, Maps::default()), Err(Error::NonFiniteResult { stage: "cost" }));
     assert!(paper::<f64, 2, 400>(Prior::Uniform, 0.1, 21, 40).is_err());
     assert!(matches!(paper::<f64, 1, 441>(Prior::Uniform, 0.1, 21, 40), Err(Error::Capacity { what: "vehicles", .. })));

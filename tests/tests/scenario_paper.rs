@@ -27,7 +27,8 @@ fn core_paper<T: Real, const NC: usize, const NK: usize>(
     let mut grad = Box::new(Controls::<T, 2, NK>::empty());
     let mut ws = Box::new(Workspace::<T, 2, NK, LANES>::new());
     let c = ws.gradient(&problem, &u, &mut grad, Maps::default()).unwrap();
-    let g = (0..2).map(|v| (0..NK).map(|k| [grad.get(v, k)[0], grad.get(v, k)[1]]).collect()).collect();
+    let g =
+        (0..2).map(|v| (0..NK).map(|k| [grad.get(v, k).unwrap()[0], grad.get(v, k).unwrap()[1]]).collect()).collect();
     (c.total, c.trace, c.effort, g)
 }
 
@@ -41,7 +42,8 @@ fn host_paper<T: Real>(prior: Prior, beta: f64, g: u32, steps: u32) -> (T, T, T,
     let mut grad = Box::new(HostControls::<T>::empty());
     let c = ev.gradient(&u, &mut grad).unwrap();
     let n = steps as usize;
-    let g = (0..2).map(|v| (0..n).map(|k| [grad.get(v, k)[0], grad.get(v, k)[1]]).collect()).collect();
+    let g =
+        (0..2).map(|v| (0..n).map(|k| [grad.get(v, k).unwrap()[0], grad.get(v, k).unwrap()[1]]).collect()).collect();
     (c.total, c.trace, c.effort, g)
 }
 

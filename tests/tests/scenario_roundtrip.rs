@@ -65,7 +65,7 @@ fn host_bytes_are_what_the_device_decodes() {
     let mut controls = Box::new(dao_core::controls::Controls::<f32, 4, 64>::empty());
     let loaded = wire::load::<f32, 4, 64, 64>(&bytes, &mut controls).unwrap();
     assert_eq!(loaded.problem.steps(), 4);
-    assert_eq!(controls.get(1, 0)[1], 0.35);
+    assert_eq!(controls.get(1, 0).unwrap()[1], 0.35);
 }
 
 #[test]

@@ -88,7 +88,8 @@ pub struct Report<T, const H: usize> {
     pub value: T,
     /// Iterations (accepted steps) done.
     pub iterations: usize,
-    /// Evaluations of the objective, the start point included.
+    /// Evaluations of the objective, the start point included (a trial evaluation the budget
+    /// stopped part way counts as one).
     pub evaluations: usize,
     /// Infinity norm of the projected gradient at the last iterate. The last iterate is the best
     /// point except when a line search that did not finish evaluated a lower value.

@@ -111,7 +111,7 @@ impl ControlShape {
                 for (dst, src) in c.iter_mut().zip(u) {
                     *dst = T::of_f64(*src);
                 }
-                out.set(i, k, c);
+                out.set(i, k, c)?;
             }
         }
         Ok(())

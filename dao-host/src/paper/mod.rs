@@ -756,9 +756,9 @@ mod tests {
         assert_ne!(u, arc);
         symmetrise(&mut u);
         for k in 0..12 {
-            let (a, b) = (u.get(0, k), u.get(1, k));
+            let (a, b) = (u.get(0, k).unwrap(), u.get(1, k).unwrap());
             assert_eq!((a[0], a[1]), (b[1], b[0]), "step {k} is an exact mirror image");
-            let c = arc.get(0, k);
+            let c = arc.get(0, k).unwrap();
             assert!((a[0] - c[0]).abs() < 1e-15 && (a[1] - c[1]).abs() < 1e-15, "step {k}");
         }
     }
