@@ -327,7 +327,7 @@ mod tests {
     /// `states` names a vehicle past the capacity or more steps than it holds as an error.
     #[test]
     fn states_are_checked() {
-        let mut ws = Box::new(Workspace::<f64, 2, 8, 1>::new());
+        let mut ws = Workspace::<f64, 2, 8, 1>::new();
         let problem = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 8).unwrap();
         let mut u = Controls::<f64, 2, 8>::empty();
         arc_controls(8, &mut u).unwrap();
