@@ -1,20 +1,21 @@
-//! dao-core on a Cortex-M4F: the paper example planned on board in `f32`, printed over
-//! semihosting, run under `qemu-system-arm -M netduinoplus2` by `.ci/firmware`.
+//! dao-core on a Cortex-M4F (the STM32F405's real map: statics in SRAM, stack in CCM), printed
+//! over semihosting, run under `qemu-system-arm -M netduinoplus2` (QEMU 10) by `.ci/firmware`.
+//! Without features the image plans the paper example; with the feature `mission` it flies the
+//! receding-horizon mission of [`dao_paper::mission`]; with `profile-64k` it plans the paper
+//! example (K = 150) in a 64 KiB RAM region.
 //!
-//! The image embeds the paper scenario as postcard bytes ([`dao_paper::SCENARIO`], in flash),
-//! decodes and validates it with `dao_core::scenario::load`'s two halves (`decode`, then
-//! `Scenario::build`: see [`dao_paper::load`]; the per-cell arrays and the initial controls are
-//! borrowed from the bytes, nothing is copied, there is no heap), then runs
-//! `dao_core::plan::Planner` (L-BFGS, [`dao_paper::M`] pairs, [`dao_paper::B`] lanes) for
-//! [`dao_paper::ITERATIONS`] iterations under a deadline read from SysTick. Decoding needs a
-//! deep stack (61.6 KB, nearly all of it dao-core's decoder) and planning a shallow one (7.8 KB),
-//! so the stack is measured for each.
+//! The paper image embeds the paper scenario as postcard bytes ([`dao_paper::SCENARIO`], in
+//! flash), streams it into a `Loaded` kept in a `static` ([`dao_paper::load`], with
+//! `dao_core::scenario::load_into`: the per-cell arrays and the initial controls are borrowed
+//! from the bytes, nothing is copied, there is no heap), then runs `dao_core::plan::Planner`
+//! (L-BFGS, [`dao_paper::M`] pairs, [`dao_paper::B`] lanes) for [`dao_paper::ITERATIONS`]
+//! iterations under a deadline read from SysTick. The stack is measured while decoding and while
+//! planning; `.ci/firmware` requires the deepest to stay within 8 KiB.
 //!
-//! The planner (workspace, optimiser, bounds) and the initial controls live in `static`s; the
-//! decoded problem lives on the stack. There is no allocator. At the end the firmware scans the
-//! stack that cortex-m-rt painted with `0xCCCC_CCCC` at reset (feature `paint-stack`) and prints
-//! the deepest use, then exits through semihosting with status 0 (an error or a panic exits
-//! non-zero).
+//! The planner (workspace, optimiser, bounds), the initial controls and the loaded problem live in
+//! `static`s. There is no allocator. At the end the firmware scans the stack that cortex-m-rt
+//! painted with `0xCCCC_CCCC` at reset (feature `paint-stack`) and prints the deepest use, then
+//! exits through semihosting with status 0 (an error or a panic exits non-zero).
 //!
 //! Output, one fact per line (parsed by `.ci/firmware`; the host twin `dao-paper-host` prints the
 //! same `scenario`, `iter`, `result`, `bits`, `plan` and `u` lines, so the two can be compared
@@ -33,9 +34,12 @@
 //! budget <ticks> (deadline)
 //! cycles <DWT cycles>|n/a
 //! stack <deepest use> of <stack size> (load <deepest while decoding>, plan <deepest after>)
-//! ram static <bytes> (planner <bytes>, initial controls <bytes>)
+//! ram static <bytes> (planner <bytes>, initial controls <bytes>) ccm <bytes of .ccm buffers>
 //! sizes workspace <bytes> optimizer <bytes> controls <bytes> scenario <bytes> loaded <bytes>
 //! ```
+//!
+//! The mission image prints a `cycle` line per cycle (the same as its host twin's), a
+//! `cycle-ticks` line after each, then `mission cycles`, the stack and the RAM.
 //!
 //! QEMU implements SysTick (on the 168 MHz core clock of its STM32F405 model) but not the DWT
 //! cycle counter; run with `-icount shift=0` (one instruction per virtual nanosecond) the ticks
@@ -43,6 +47,9 @@
 
 #![no_std]
 #![no_main]
+
+#[cfg(all(feature = "mission", feature = "profile-64k"))]
+compile_error!("the mission image needs the real map's CCM: build it without profile-64k");
 
 #[cfg(not(feature = "mission"))]
 use core::fmt::Write;
@@ -83,6 +90,8 @@ fn main() -> ! {
     static mut PLANNER: PaperPlanner<f32> = PaperPlanner::new();
     #[cfg(not(feature = "mission"))]
     static mut INITIAL: Plan<f32> = Controls::empty();
+    #[cfg(not(feature = "mission"))]
+    static mut LOADED: PaperLoaded<f32> = PaperLoaded::empty();
     #[cfg(feature = "mission")]
     static mut MISSION: Storage<f32> = Storage::new();
 
@@ -93,7 +102,7 @@ fn main() -> ! {
     ticks::start(&mut cp.SYST);
     let dwt = cycles::start(&mut cp);
     #[cfg(not(feature = "mission"))]
-    paper(PLANNER, INITIAL, dwt);
+    paper(PLANNER, INITIAL, LOADED, dwt);
     #[cfg(feature = "mission")]
     mission(MISSION, dwt);
 }
@@ -113,7 +122,8 @@ fn mission(storage: &'static mut Storage<f32>, dwt: Option<u32>) -> ! {
         hprintln!("cycle-ticks {} {}", c.index, now - last);
         last = now;
     };
-    let cycles = dao_paper::mission::fly(storage, &mut budget, &mut report).unwrap_or_else(|e| fail(e));
+    let values = ccm_values();
+    let cycles = dao_paper::mission::fly(storage, values, &mut budget, &mut report).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
     hprintln!("mission cycles {} ticks {}", cycles, end - start);
     match cycles::read(dwt) {
@@ -122,17 +132,42 @@ fn mission(storage: &'static mut Storage<f32>, dwt: Option<u32>) -> ! {
     }
     let (used, size) = stack_use();
     hprintln!("stack {} of {}", used, size);
-    hprintln!("ram static {} (mission storage {})", ram_static(), size_of::<Storage<f32>>());
+    hprintln!("ram static {} (mission storage {}) ccm {}", ram_static(), size_of::<Storage<f32>>(), ccm_static());
     debug::exit(debug::EXIT_SUCCESS);
     #[allow(clippy::empty_loop)]
     loop {}
 }
 
+/// The mission's measurement buffer, one `f32` per cell, in the core-coupled memory (`.ccm`, see
+/// `stm32f405.x`): the SRAM holds the planner and the filter.
+#[cfg(feature = "mission")]
+#[unsafe(link_section = ".ccm")]
+static mut VALUES: core::mem::MaybeUninit<[f32; dao_paper::NC]> = core::mem::MaybeUninit::uninit();
+
+/// [`VALUES`], zeroed: `.ccm` is NOLOAD, so it holds whatever the memory held at reset.
+#[cfg(feature = "mission")]
+fn ccm_values() -> &'static mut [f32] {
+    // SAFETY: called once, from `mission`, with interrupts touching nothing of it: this is the
+    // only reference to VALUES ever made. All-zero bytes are a valid `[f32; NC]` (zeros), so
+    // after `write_bytes` the memory is initialised.
+    unsafe {
+        let p = (&raw mut VALUES).cast::<f32>();
+        core::ptr::write_bytes(p, 0, dao_paper::NC);
+        core::slice::from_raw_parts_mut(p, dao_paper::NC)
+    }
+}
+
 /// The paper plan: decode the embedded scenario, plan it, print the lines the module docs list.
 #[cfg(not(feature = "mission"))]
-fn paper(planner: &'static mut PaperPlanner<f32>, initial: &'static mut Plan<f32>, dwt: Option<u32>) -> ! {
+fn paper(
+    planner: &'static mut PaperPlanner<f32>,
+    initial: &'static mut Plan<f32>,
+    loaded: &'static mut PaperLoaded<f32>,
+    dwt: Option<u32>,
+) -> ! {
     let start = ticks::now();
-    let loaded = dao_paper::load(initial).unwrap_or_else(|e| fail(e));
+    dao_paper::load(initial, loaded).unwrap_or_else(|e| fail(e));
+    let loaded: &PaperLoaded<f32> = loaded;
     let loaded_at = ticks::now();
     // The decoder's stack is gone: measure it, then paint the stack again to measure the
     // planner's alone.
@@ -164,7 +199,7 @@ fn paper(planner: &'static mut PaperPlanner<f32>, initial: &'static mut Plan<f32
         );
         last = now;
     };
-    let s = dao_paper::plan_loaded(planner, &loaded, initial, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
+    let s = dao_paper::plan_loaded(planner, loaded, initial, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
     let cycles = cycles::read(dwt);
     let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
@@ -188,10 +223,11 @@ fn paper(planner: &'static mut PaperPlanner<f32>, initial: &'static mut Plan<f32
     let (plan_stack, size) = stack_use();
     hprintln!("stack {} of {} (load {}, plan {})", load_stack.max(plan_stack), size, load_stack, plan_stack);
     hprintln!(
-        "ram static {} (planner {}, initial controls {})",
+        "ram static {} (planner {}, initial controls {}) ccm {}",
         ram_static(),
         size_of::<PaperPlanner<f32>>(),
-        size_of::<Plan<f32>>()
+        size_of::<Plan<f32>>(),
+        ccm_static()
     );
     hprintln!(
         "sizes workspace {} optimizer {} controls {} scenario {} loaded {}",
@@ -271,6 +307,10 @@ unsafe extern "C" {
     static _stack_end: u32;
     static __sdata: u32;
     static __euninit: u32;
+    #[cfg(not(feature = "profile-64k"))]
+    static __sccm: u32;
+    #[cfg(not(feature = "profile-64k"))]
+    static __eccm: u32;
 }
 
 /// Deepest stack use since reset, found as the lowest word that is no longer paint, and the
@@ -308,6 +348,18 @@ fn repaint_stack() {
         unsafe { core::ptr::write_volatile(p as *mut u32, cortex_m_rt::STACK_PAINT_VALUE) };
         p += 4;
     }
+}
+
+/// Bytes of CCM taken by the `.ccm` buffers (0 without any; the 64 KiB profile has no CCM).
+#[cfg(not(feature = "profile-64k"))]
+fn ccm_static() -> usize {
+    addr_of!(__eccm) as usize - addr_of!(__sccm) as usize
+}
+
+/// The 64 KiB profile maps no CCM.
+#[cfg(feature = "profile-64k")]
+fn ccm_static() -> usize {
+    0
 }
 
 /// Bytes of RAM taken by statics (.data, .bss and .uninit, which link.x places in that order).

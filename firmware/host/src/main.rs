@@ -15,7 +15,7 @@ use std::process::exit;
 
 use dao_core::optimize::{Progress, Unlimited};
 use dao_paper::mission::{Cycle, Storage};
-use dao_paper::{Bits, PaperPlanner, Plan, Summary};
+use dao_paper::{Bits, PaperLoaded, PaperPlanner, Plan, Summary};
 
 /// Steps per `u` line (as the firmware prints them).
 const STEPS_PER_LINE: usize = 10;
@@ -36,7 +36,8 @@ fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T
             );
         }
     };
-    let loaded = dao_paper::load(&mut initial)?;
+    let mut loaded: Box<PaperLoaded<T>> = Box::new(PaperLoaded::empty());
+    dao_paper::load(&mut initial, &mut loaded)?;
     if print {
         let p = &loaded.problem;
         println!(
@@ -106,9 +107,10 @@ fn main() {
 /// `mission-compare identical <yes|no> cycles <device> vs <host>`, comparing the lines whole.
 fn mission(device_log: Option<&String>) {
     let mut storage: Box<Storage<f32>> = Box::new(Storage::new());
+    let mut values = vec![0.0f32; dao_paper::NC];
     let mut lines = Vec::new();
     let t = std::time::Instant::now();
-    let cycles = dao_paper::mission::fly(&mut storage, &mut Unlimited, &mut |c: &Cycle<f32>| {
+    let cycles = dao_paper::mission::fly(&mut storage, &mut values, &mut Unlimited, &mut |c: &Cycle<f32>| {
         let line = c.to_string();
         println!("{line}");
         lines.push(line);

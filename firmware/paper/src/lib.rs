@@ -5,7 +5,7 @@
 //! The scenario is [`SCENARIO`], the postcard bytes of `dao-host preset paper` (bump prior,
 //! `beta = 0.1`, 101 x 101 points over `[0, 100]^2`, `K = F = 300`, two point-mass vehicles from
 //! rest at the origin, the arc initial controls, default optimiser settings), embedded with
-//! `include_bytes!`. [`load`] decodes and validates it as [`dao_core::scenario::load`] does (the
+//! `include_bytes!`. [`load`] decodes and validates it with [`dao_core::scenario::load`] (the
 //! per-cell arrays and the initial controls stay in the bytes, borrowed), then [`plan_loaded`]
 //! runs [`dao_core::plan::Planner`] (L-BFGS with [`M`] pairs, [`B`] sweep lanes) for a fixed
 //! number of iterations, [`ITERATIONS`].
@@ -22,30 +22,43 @@ pub mod mission;
 use dao_core::controls::Controls;
 use dao_core::optimize::{Budget, Observer, Settings};
 use dao_core::plan::{Outcome, Planner};
-use dao_core::scenario::{self, Floats, Loaded, OptimizerSpec, Scenario};
+use dao_core::scenario::{self, Loaded, OptimizerSpec};
 use dao_core::{Real, Result};
 
 /// The paper scenario, postcard (`dao-host preset paper -o firmware/paper/paper.dao`).
+#[cfg(not(feature = "profile-64k"))]
 pub static SCENARIO: &[u8] = include_bytes!("../paper.dao");
+/// The paper scenario with a 150-step horizon, the longest the 64 KiB profile holds, postcard
+/// (`dao-host preset paper --steps 150 -o firmware/paper/paper-150.dao`).
+#[cfg(feature = "profile-64k")]
+pub static SCENARIO: &[u8] = include_bytes!("../paper-150.dao");
 
 /// Vehicles (capacity).
 pub const NV: usize = 2;
 /// Grid cells (capacity: 101 x 101).
 pub const NC: usize = 101 * 101;
 /// Steps `K` (capacity).
+#[cfg(not(feature = "profile-64k"))]
 pub const NK: usize = 300;
-/// Lanes of the sweep, and [`M`], L-BFGS pairs: chosen so that the planner's statics plus the
-/// decoder's stack (61.6 KB) fit the board's 192 KiB with room to spare, and so that the statics
-/// alone fit the STM32F405's 128 KiB SRAM block (the stack then fitting its 64 KiB CCM).
-///
-/// Measured on the Cortex-M4F (QEMU, 20 iterations): `B = 4, M = 4` takes 149.1 KB of statics
-/// and 308 M instructions per gradient and ends at `J = 798.58`; the deepest stack, 29.4 KB, is
-/// reached while the scenario is decoded (into a `Scenario` sized for this image's two
-/// vehicles) and validated, 7.9 KB while planning; 178.5 KB of the 192 KiB in all. (With room
-/// for 16 vehicles the decoder needed 61.6 KB of stack and only `B = 2, M = 3` fitted.)
-pub const B: usize = 4;
+/// Steps `K` (capacity) of the 64 KiB profile.
+#[cfg(feature = "profile-64k")]
+pub const NK: usize = 150;
+/// Lanes of the sweep, and [`M`], L-BFGS pairs, chosen for the real STM32F405 map: the statics
+/// (planner and initial controls, `Planner<f32, 2, 300, 2, 4>` = 122,720 bytes + 4,816) must fit
+/// its 128 KiB SRAM, the stack going to the 64 KiB CCM. `B = 4` (149 KB of statics, a fifth fewer
+/// instructions per gradient) would not fit the SRAM. The memory formulas are in the root README
+/// and in `dao_core::workspace`, `dao_core::plan`.
+#[cfg(not(feature = "profile-64k"))]
+pub const B: usize = 2;
 /// L-BFGS pairs (see [`B`]).
+#[cfg(not(feature = "profile-64k"))]
 pub const M: usize = 4;
+/// Lanes of the 64 KiB profile: one, the smallest workspace.
+#[cfg(feature = "profile-64k")]
+pub const B: usize = 1;
+/// L-BFGS pairs of the 64 KiB profile: three, the most that fit beside a 150-step plan.
+#[cfg(feature = "profile-64k")]
+pub const M: usize = 3;
 /// Iterations the planner runs (the scenario's `max_iterations` if lower).
 pub const ITERATIONS: u32 = 20;
 /// Most evaluations of `J` and its gradient (the scenario's `max_evaluations` if lower). Twice
@@ -72,35 +85,14 @@ pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
     s
 }
 
-/// Decodes and validates [`SCENARIO`], writing its initial controls into `initial`: what
-/// [`dao_core::scenario::load`] does, in its two halves ([`scenario::decode`], then
-/// [`Scenario::build`]), each in a function of its own.
-///
-/// The split is for the stack. A decoded `Scenario` is 17.5 KB on a 32-bit target (its wire
-/// capacities: 16 vehicles, each with room for 64 scheduled steps and several penalties), and
-/// postcard builds it, then moves it out of its result: `scenario::load` itself, kept out of
-/// line, takes a 73.5 KB frame on the Cortex-M4F, and inlined into the firmware's `main` it made
-/// a 76 KB one. Here `decode` takes 36.7 KB, its result 17.5 KB in this frame, and `build` 16.8
-/// KB after it; all of it is gone before the planner runs.
+/// Decodes and validates [`SCENARIO`] into `loaded` (caller storage: a `static` on the device)
+/// with [`scenario::load_into`], writing its initial controls into `initial`. The load streams
+/// the bytes (header, then one vehicle at a time, then the rest) straight into `loaded`, so
+/// neither a whole wire `Scenario` nor the problem is ever on the stack; the per-cell arrays and
+/// the initial controls are borrowed from the bytes.
 #[inline(never)]
-pub fn load<T: Real>(initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
-    let decoded = decode();
-    match &decoded {
-        Ok(s) => build(s, initial),
-        Err(e) => Err(*e),
-    }
-}
-
-/// [`scenario::decode`] of [`SCENARIO`], out of line.
-#[inline(never)]
-fn decode() -> Result<Scenario<Floats<'static>, NV>> {
-    scenario::decode::<NV>(SCENARIO)
-}
-
-/// [`Scenario::build`] with the paper capacities, out of line.
-#[inline(never)]
-fn build<T: Real>(s: &Scenario<Floats<'static>, NV>, initial: &mut Plan<T>) -> Result<PaperLoaded<T>> {
-    s.build::<T, NV, NC, NK>(initial)
+pub fn load<T: Real>(initial: &mut Plan<T>, loaded: &mut PaperLoaded<T>) -> Result<()> {
+    scenario::load_into::<T, NV, NC, NK>(SCENARIO, initial, loaded)
 }
 
 /// What a planning run produced (the plan itself is `planner.best()`).

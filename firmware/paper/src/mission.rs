@@ -17,10 +17,12 @@
 //! variances, which for this linear field depend only on where the cameras were, are what the
 //! next plan starts from.
 //!
-//! Memory (all lent by the caller, [`Storage`]): the filter's estimate and variance and one
+//! Memory (all lent by the caller): the filter's estimate and variance ([`Storage`]) and one
 //! measurement buffer, `3 x 4 x 10,201 = 122,412` bytes in `f32`, beside a planner for
-//! [`HORIZON`] steps. The planner of the paper plan (300 steps) is not needed at the same time,
-//! which is why the mission is an image of its own: the two do not fit the board side by side.
+//! [`HORIZON`] steps (about 20 KB). On the STM32F405 the first two and the planner take 102 KB of
+//! the 128 KiB SRAM and the buffer 40.8 KB of the 64 KiB CCM, the stack the rest of the CCM. The
+//! planner of the paper plan (300 steps) is not needed at the same time, which is why the mission
+//! is an image of its own: the two do not fit the board side by side.
 
 use core::fmt;
 
@@ -28,9 +30,9 @@ use dao_core::controls::Controls;
 use dao_core::filter::{Filter, Measurement, Source};
 use dao_core::mission::{Mission, MissionSettings, Verification};
 use dao_core::optimize::{Budget, Progress};
-use dao_core::plan::Planner;
+use dao_core::plan::{Outcome, Planner};
 use dao_core::preset::{Prior, arc_controls, paper};
-use dao_core::problem::MAX_FIXED;
+use dao_core::problem::{MAX_FIXED, Problem};
 use dao_core::scenario::OptimizerSpec;
 use dao_core::vehicle::State;
 use dao_core::{Error, Location, Real, Result};
@@ -57,8 +59,10 @@ pub type MissionPlanner<T> = Planner<T, NV, HORIZON, B, M>;
 /// Controls of one plan.
 pub type MissionPlan<T> = Controls<T, NV, HORIZON>;
 
-/// Everything the mission needs, lent by the caller (a `static` on the device). About 143 KB in
-/// `f32`: three per-cell arrays of [`NC`] values and the planner.
+/// What the mission keeps from cycle to cycle, lent by the caller (a `static` on the device):
+/// the planner, the mission's state and the filter's two per-cell arrays, about 102 KB in `f32`.
+/// The measurement buffer is lent to [`fly`] apart, so that a device can place it elsewhere
+/// (the firmware puts it in the STM32F405's core-coupled memory).
 pub struct Storage<T: Real> {
     /// The planner.
     pub planner: MissionPlanner<T>,
@@ -70,8 +74,9 @@ pub struct Storage<T: Real> {
     pub estimate: [T; NC],
     /// The filter's variance per cell (field units²).
     pub variance: [T; NC],
-    /// One camera's measurement of every cell (field units).
-    pub values: [T; NC],
+    /// The mission's scenario (the paper preset with a [`HORIZON`]-step horizon), kept here
+    /// rather than on the stack.
+    pub base: Problem<'static, T, NV, NC>,
 }
 
 impl<T: Real> Storage<T> {
@@ -83,7 +88,7 @@ impl<T: Real> Storage<T> {
             initial: Controls::empty(),
             estimate: [T::ZERO; NC],
             variance: [T::ZERO; NC],
-            values: [T::ZERO; NC],
+            base: Problem::empty(),
         }
     }
 }
@@ -166,61 +171,32 @@ pub fn synthetic<T: Real>(step: usize, source: usize, j: usize) -> T {
     (unit * T::of_f64(2.0) - T::ONE) * T::of_f64(3.0).sqrt()
 }
 
-/// Flies the mission in `storage`, calling `report` after every cycle; `budget` can end a plan
-/// early (the device's clock; the host passes none). Returns the number of cycles.
+/// Flies the mission in `storage`, with `values` (one entry per cell, [`NC`]) as the buffer of
+/// one camera's measurement, calling `report` after every cycle; `budget` can end a plan early
+/// (the device's clock; the host passes none). Returns the number of cycles.
 pub fn fly<T: Bits, Bu: Budget + ?Sized>(
     storage: &mut Storage<T>,
+    values: &mut [T],
     budget: &mut Bu,
     report: &mut dyn FnMut(&Cycle<T>),
 ) -> Result<usize> {
-    let Storage { planner, mission, initial, estimate, variance, values } = storage;
-    let base = paper::<T, NV, NC>(Prior::Bumps, T::of_f64(0.1), GRID, HORIZON)?;
-    arc_controls(HORIZON, initial)?;
-    let settings = MissionSettings {
-        steps: MISSION_STEPS,
-        replan_every: REPLAN_EVERY,
-        verification: Verification::Rolling,
-    };
-    mission.start(&base, settings, initial)?;
-    let mut filter = Filter::prior(&base, &mut estimate[..], &mut variance[..])?;
+    let Storage { planner, mission, initial, estimate, variance, base } = storage;
+    if values.len() != NC {
+        return Err(Error::SizeMismatch { at: Location::field("mission.values"), expected: NC, got: values.len() });
+    }
+    setup(base, initial, mission)?;
+    let base: &Problem<'static, T, NV, NC> = base;
+    let mut filter = Filter::prior(base, &mut estimate[..], &mut variance[..])?;
     let mut states = [State::<T>::zeros(); NV];
     for (q, v) in states.iter_mut().zip(base.fleet()) {
         *q = v.initial;
     }
-    let limits = [None; NV];
-    let mut quiet = |_: &Progress<T>| {};
     let mut index = 0;
     while !mission.is_over() {
         let at = mission.step();
-        let mut optimizer = OptimizerSpec::default().settings::<T>();
-        optimizer.stopping.max_iterations = if index == 0 { FIRST_ITERATIONS } else { REPLAN_ITERATIONS };
-        let problem = mission.problem(&base, &filter, &states)?;
-        let steps = problem.steps();
-        let outcome =
-            mission.replan::<NC, B, M, HISTORY, _, _>(planner, &problem, &limits, &optimizer, budget, &mut quiet)?;
-        let window = mission.window();
-        for s in window.clone() {
-            for &v in mission.vehicles() {
-                let (Some(vehicle), Some(u)) = (base.fleet().get(v), mission.control(v, s)) else {
-                    return Err(Error::Invalid { at: Location::vehicle(v, "mission"), rule: "has no control" });
-                };
-                if let Some(q) = states.get_mut(v) {
-                    *q = vehicle.dynamics.step(q, &u);
-                }
-            }
-            filter.predict(&base)?;
-            let sources = mission.sources::<{ NV + MAX_FIXED }, NC>(&base, s + 1, &states)?;
-            for (i, source) in sources.iter().enumerate() {
-                let Source::Carried { sensor, position } = *source else { continue };
-                for (j, y) in values.iter_mut().enumerate() {
-                    let z = base.grid().position(j);
-                    let d2 = (z[0] - position[0]) * (z[0] - position[0]) + (z[1] - position[1]) * (z[1] - position[1]);
-                    *y = truth(z) + sensor.variance(d2).sqrt() * synthetic::<T>(s + 1, i, j);
-                }
-                filter.assimilate(&base, &[Measurement { source: *source, values: &values[..] }])?;
-            }
-        }
-        mission.advance(window.len())?;
+        let iterations = if index == 0 { FIRST_ITERATIONS } else { REPLAN_ITERATIONS };
+        let (steps, outcome) = replan(planner, mission, base, &filter, &states, iterations, budget)?;
+        execute(mission, base, &mut filter, &mut states, values)?;
         report(&Cycle {
             index,
             step: at,
@@ -231,10 +207,84 @@ pub fn fly<T: Bits, Bu: Budget + ?Sized>(
             iterations: outcome.report.iterations,
             evaluations: outcome.report.evaluations,
             plan: crate::checksum(mission.plan()),
-            weighted_variance: filter.weighted_variance(&base)?,
+            weighted_variance: filter.weighted_variance(base)?,
             filter: [checksum_bits(filter.variance()), checksum_bits(filter.estimate())],
         });
         index += 1;
     }
     Ok(index)
+}
+
+/// The mission's scenario into `base`, the arc controls into `initial`, and the mission started.
+/// Out of line, like the two steps of a cycle: each has its own frame, so the deepest stack is the
+/// deepest of them, not their sum.
+#[inline(never)]
+fn setup<T: Real>(
+    base: &mut Problem<'static, T, NV, NC>,
+    initial: &mut MissionPlan<T>,
+    mission: &mut Mission<T, NV, HORIZON>,
+) -> Result<()> {
+    *base = paper::<T, NV, NC>(Prior::Bumps, T::of_f64(0.1), GRID, HORIZON)?;
+    arc_controls(HORIZON, initial)?;
+    let settings =
+        MissionSettings { steps: MISSION_STEPS, replan_every: REPLAN_EVERY, verification: Verification::Rolling };
+    mission.start(base, settings, initial)
+}
+
+/// One plan: the next problem from the filter and the vehicles' states, improved from the
+/// shifted previous plan within `iterations`; returns its horizon and the outcome.
+#[inline(never)]
+fn replan<T: Real, Bu: Budget + ?Sized>(
+    planner: &mut MissionPlanner<T>,
+    mission: &mut Mission<T, NV, HORIZON>,
+    base: &Problem<'static, T, NV, NC>,
+    filter: &Filter<'_, T>,
+    states: &[State<T>; NV],
+    iterations: usize,
+    budget: &mut Bu,
+) -> Result<(usize, Outcome<T, HISTORY>)> {
+    let mut settings = OptimizerSpec::DEFAULT.settings::<T>();
+    settings.stopping.max_iterations = iterations;
+    let problem = mission.problem(base, filter, states)?;
+    let limits = [None; NV];
+    let mut quiet = |_: &Progress<T>| {};
+    let outcome =
+        mission.replan::<NC, B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
+    Ok((problem.steps(), outcome))
+}
+
+/// Executes the plan's window: the vehicles move without disturbance, and at every step the
+/// filter predicts and assimilates one synthetic measurement per camera, one camera at a time
+/// through the one buffer `values`.
+#[inline(never)]
+fn execute<T: Real>(
+    mission: &mut Mission<T, NV, HORIZON>,
+    base: &Problem<'static, T, NV, NC>,
+    filter: &mut Filter<'_, T>,
+    states: &mut [State<T>; NV],
+    values: &mut [T],
+) -> Result<()> {
+    let window = mission.window();
+    for s in window.clone() {
+        for &v in mission.vehicles() {
+            let (Some(vehicle), Some(u)) = (base.fleet().get(v), mission.control(v, s)) else {
+                return Err(Error::Invalid { at: Location::vehicle(v, "mission"), rule: "has no control" });
+            };
+            if let Some(q) = states.get_mut(v) {
+                *q = vehicle.dynamics.step(q, &u);
+            }
+        }
+        filter.predict(base)?;
+        let sources = mission.sources::<{ NV + MAX_FIXED }, NC>(base, s + 1, states)?;
+        for (i, source) in sources.iter().enumerate() {
+            let Source::Carried { sensor, position } = *source else { continue };
+            for (j, y) in values.iter_mut().enumerate() {
+                let z = base.grid().position(j);
+                let d2 = (z[0] - position[0]) * (z[0] - position[0]) + (z[1] - position[1]) * (z[1] - position[1]);
+                *y = truth(z) + sensor.variance(d2).sqrt() * synthetic::<T>(s + 1, i, j);
+            }
+            filter.assimilate(base, &[Measurement { source: *source, values: &values[..] }])?;
+        }
+    }
+    mission.advance(window.len())
 }
