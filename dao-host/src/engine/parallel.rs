@@ -130,6 +130,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             }
             out
         };
+        if others.is_empty() || threads == 1 {
+            // One thread: no scope, so that the sweep inlines into this loop as before.
+            return run(&mut first[0], mine, &mut caller).and_then(|()| self.finish(problem, controls, bands, grad));
+        }
         let results: Vec<Result<()>> = std::thread::scope(|scope| {
             let handles: Vec<_> = others
                 .iter_mut()
@@ -152,6 +156,17 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
                 .collect()
         });
         results.into_iter().collect::<Result<Vec<()>>>()?;
+        self.finish(problem, controls, bands, grad)
+    }
+
+    /// Adds the band partials in band order and completes the evaluation.
+    fn finish<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        bands: usize,
+        grad: Option<&mut Controls<T, NV, NK>>,
+    ) -> Result<Cost<T>> {
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
         self.total.clear(vehicles, steps);
         for partial in self.partials.iter().take(bands) {
