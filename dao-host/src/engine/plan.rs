@@ -81,6 +81,7 @@ pub fn plan<T: Real>(
             p.evaluations
         ));
     };
+    dao_core::plan::check_limits(&loaded.problem, &loaded.limits).in_file(source)?;
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search = Box::new(HostSearch::<T>::new());
