@@ -72,9 +72,6 @@ impl<V: Vector, const M: usize> Memory<V, M> {
 
     /// Stores the pair `s = x_new - x`, `y = g_new - g` if its curvature is positive; returns
     /// whether it was stored.
-    // Every index is a `slot`, a remainder modulo `M`, into arrays of length `M`: in range by
-    // the const-generic bound (and `M = 0` returns before any index).
-    #[allow(clippy::indexing_slicing)]
     pub fn push(&mut self, x_new: &V, x: &V, g_new: &V, g: &V) -> bool {
         if M == 0 {
             return false;
@@ -92,11 +89,16 @@ impl<V: Vector, const M: usize> Memory<V, M> {
             i
         };
         let one = Scalar::<V>::ONE;
-        self.s[i].copy_from(x_new);
-        self.s[i].axpy(-one, x);
-        self.y[i].copy_from(g_new);
-        self.y[i].axpy(-one, g);
-        self.rho[i] = one / sy;
+        // `i` is below `M` (a slot, or `start`, which only ever holds a slot), but through a
+        // field the optimiser cannot see it: `get_mut` keeps a panic out of the image.
+        let (Some(s), Some(y), Some(rho)) = (self.s.get_mut(i), self.y.get_mut(i), self.rho.get_mut(i)) else {
+            return false;
+        };
+        s.copy_from(x_new);
+        s.axpy(-one, x);
+        y.copy_from(g_new);
+        y.axpy(-one, g);
+        *rho = one / sy;
         true
     }
 

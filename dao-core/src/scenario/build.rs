@@ -275,8 +275,8 @@ impl<A> VehicleSpec<A> {
             return Err(Error::SizeMismatch { at, expected: nq, got: self.initial.len() });
         }
         let mut initial = State::zeros();
-        for (c, v) in self.initial.iter().enumerate() {
-            initial[c] = T::of_f64(finite(at.at(c), *v)?);
+        for (c, (q, v)) in initial.iter_mut().zip(self.initial.iter()).enumerate() {
+            *q = T::of_f64(finite(at.at(c), *v)?);
         }
         let at = Location::vehicle(i, "control_weight");
         if self.control_weight.len() != nu * nu {
@@ -284,7 +284,12 @@ impl<A> VehicleSpec<A> {
         }
         let mut control_weight = ControlWeight::zeros();
         for (c, v) in self.control_weight.iter().enumerate() {
-            control_weight[(c / nu, c % nu)] = T::of_f64(finite(at.at(c), *v)?);
+            // `nu >= 1` here (the length is `nu * nu > 0`) and `c < nu * nu`; the checked forms
+            // and `get_mut` keep a division by zero and an index panic out of the code anyway.
+            let (Some(row), Some(col)) = (c.checked_div(nu), c.checked_rem(nu)) else { break };
+            if let Some(w) = control_weight.get_mut((row, col)) {
+                *w = T::of_f64(finite(at.at(c), *v)?);
+            }
         }
         let mut penalties = Penalties::default();
         for (j, p) in self.penalties.running.iter().enumerate() {
@@ -297,9 +302,11 @@ impl<A> VehicleSpec<A> {
                         }
                     }
                     let (mut w, mut r) = (State::zeros(), State::zeros());
-                    for c in 0..nq {
-                        w[c] = T::of_f64(finite(at, weights[c])?);
-                        r[c] = T::of_f64(finite(at, reference[c])?);
+                    for (wc, v) in w.iter_mut().zip(weights.iter()) {
+                        *wc = T::of_f64(finite(at, *v)?);
+                    }
+                    for (rc, v) in r.iter_mut().zip(reference.iter()) {
+                        *rc = T::of_f64(finite(at, *v)?);
                     }
                     Running::Quadratic { weights: w, reference: r }
                 }
