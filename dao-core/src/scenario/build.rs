@@ -10,7 +10,7 @@ use super::{
 use crate::Real;
 use crate::controls::Controls;
 use crate::cost::{MAX_RUNNING, MAX_TERMINAL, Penalties, Running, Terminal};
-use crate::error::{Error, Location, Result, finite, fits, positive};
+use crate::error::{Error, Location, Result, finite, finite_in, fits, positive_in};
 use crate::field::Growth;
 use crate::field::{Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
@@ -140,7 +140,7 @@ impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, N
             }
             for (k, entry) in row.iter_mut().enumerate() {
                 for (c, x) in entry.iter_mut().enumerate().take(nu) {
-                    *x = T::of_f64(finite(at.at(k * nu + c), spec.controls.get(k * nu + c))?);
+                    *x = finite_in::<T>(at.at(k * nu + c), spec.controls.get(k * nu + c))?;
                 }
             }
         }
@@ -153,7 +153,7 @@ impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, N
                 }
                 let mut out = [T::ZERO; CONTROL_CAP];
                 for (c, (o, v)) in out.iter_mut().zip(l.iter()).enumerate() {
-                    *o = T::of_f64(positive(at.at(c), *v)?);
+                    *o = positive_in::<T>(at.at(c), *v)?;
                 }
                 for entry in controls.vehicle(i) {
                     for (c, (x, limit)) in entry.iter().zip(&out).enumerate().take(nu) {
@@ -183,8 +183,8 @@ impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, N
         let at = |name| Location { vehicle: None, name, index: Some(i) };
         let sensor = FixedSensor {
             position: [
-                T::of_f64(finite(at("fixed_sensors.position"), f.position[0])?),
-                T::of_f64(finite(at("fixed_sensors.position"), f.position[1])?),
+                finite_in::<T>(at("fixed_sensors.position"), f.position[0])?,
+                finite_in::<T>(at("fixed_sensors.position"), f.position[1])?,
             ],
             sensor: f.sensor.sensor(at("fixed_sensors"))?,
             schedule: f.schedule.schedule(),
@@ -207,8 +207,8 @@ impl<'a> GrowthSpec<Floats<'a>> {
     /// once its horizon and grid are known).
     pub(super) fn growth<T: Real>(&self) -> Result<Growth<'a, T>> {
         Ok(Growth {
-            gamma: T::of_f64(finite(Location::field("field.growth.gamma"), self.gamma)?),
-            kappa: T::of_f64(positive(Location::field("field.growth.kappa"), self.kappa)?),
+            gamma: finite_in::<T>(Location::field("field.growth.gamma"), self.gamma)?,
+            kappa: positive_in::<T>(Location::field("field.growth.kappa"), self.kappa)?,
             estimate: self.estimate.cells("field.growth.estimate")?,
         })
     }
@@ -220,19 +220,19 @@ impl<'a> CellSpec<Floats<'a>> {
     fn cells<T: Real>(&self, name: &'static str) -> Result<CellValue<'a, T>> {
         let at = Location::field(name);
         Ok(match self {
-            CellSpec::Uniform(v) => CellValue::Uniform(T::of_f64(finite(at, *v)?)),
+            CellSpec::Uniform(v) => CellValue::Uniform(finite_in::<T>(at, *v)?),
             CellSpec::Bumps { base, bumps } => {
                 let mut out = Vec::new();
                 for (i, b) in bumps.iter().enumerate() {
                     let at = at.at(i);
                     let bump = Bump {
-                        amplitude: T::of_f64(finite(at, b.amplitude)?),
-                        center: [T::of_f64(finite(at, b.center[0])?), T::of_f64(finite(at, b.center[1])?)],
-                        width: T::of_f64(positive(at, b.width)?),
+                        amplitude: finite_in::<T>(at, b.amplitude)?,
+                        center: [finite_in::<T>(at, b.center[0])?, finite_in::<T>(at, b.center[1])?],
+                        width: positive_in::<T>(at, b.width)?,
                     };
                     out.push(bump).map_err(|_| Error::Capacity { what: "bumps", got: bumps.len(), max: MAX_BUMPS })?;
                 }
-                CellValue::Bumps { base: T::of_f64(finite(at, *base)?), bumps: out }
+                CellValue::Bumps { base: finite_in::<T>(at, *base)?, bumps: out }
             }
             CellSpec::Explicit(values) => CellValue::Encoded(values.bytes()),
         })
@@ -244,16 +244,16 @@ impl<A> VehicleSpec<A> {
     fn vehicle<T: Real>(&self, i: usize) -> Result<Vehicle<T>> {
         let dynamics = match &self.dynamics {
             DynamicsSpec::PointMass { dt } => {
-                Linear::point_mass_with_drag(T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?))
+                Linear::point_mass_with_drag(positive_in::<T>(Location::vehicle(i, "dynamics.dt"), *dt)?)
                     .map(Dynamics::Linear)
             }
             DynamicsSpec::Unicycle { dt } => {
-                Ok(Dynamics::Unicycle(Unicycle { dt: T::of_f64(positive(Location::vehicle(i, "dynamics.dt"), *dt)?) }))
+                Ok(Dynamics::Unicycle(Unicycle { dt: positive_in::<T>(Location::vehicle(i, "dynamics.dt"), *dt)? }))
             }
             DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
                 let conv = |name: &'static str, v: &[f64], out: &mut [T]| -> Result<()> {
                     for (j, (o, x)) in out.iter_mut().zip(v).enumerate() {
-                        *o = T::of_f64(finite(Location::vehicle(i, name).at(j), *x)?);
+                        *o = finite_in::<T>(Location::vehicle(i, name).at(j), *x)?;
                     }
                     Ok(())
                 };
@@ -276,7 +276,7 @@ impl<A> VehicleSpec<A> {
         }
         let mut initial = State::zeros();
         for (c, (q, v)) in initial.iter_mut().zip(self.initial.iter()).enumerate() {
-            *q = T::of_f64(finite(at.at(c), *v)?);
+            *q = finite_in::<T>(at.at(c), *v)?;
         }
         let at = Location::vehicle(i, "control_weight");
         if self.control_weight.len() != nu * nu {
@@ -288,7 +288,7 @@ impl<A> VehicleSpec<A> {
             // and `get_mut` keep a division by zero and an index panic out of the code anyway.
             let (Some(row), Some(col)) = (c.checked_div(nu), c.checked_rem(nu)) else { break };
             if let Some(w) = control_weight.get_mut((row, col)) {
-                *w = T::of_f64(finite(at.at(c), *v)?);
+                *w = finite_in::<T>(at.at(c), *v)?;
             }
         }
         let mut penalties = Penalties::default();
@@ -303,17 +303,17 @@ impl<A> VehicleSpec<A> {
                     }
                     let (mut w, mut r) = (State::zeros(), State::zeros());
                     for (wc, v) in w.iter_mut().zip(weights.iter()) {
-                        *wc = T::of_f64(finite(at, *v)?);
+                        *wc = finite_in::<T>(at, *v)?;
                     }
                     for (rc, v) in r.iter_mut().zip(reference.iter()) {
-                        *rc = T::of_f64(finite(at, *v)?);
+                        *rc = finite_in::<T>(at, *v)?;
                     }
                     Running::Quadratic { weights: w, reference: r }
                 }
                 RunningSpec::KeepIn { min, max, weight } => Running::KeepIn {
-                    min: [T::of_f64(finite(at, min[0])?), T::of_f64(finite(at, min[1])?)],
-                    max: [T::of_f64(finite(at, max[0])?), T::of_f64(finite(at, max[1])?)],
-                    weight: T::of_f64(finite(at, *weight)?),
+                    min: [finite_in::<T>(at, min[0])?, finite_in::<T>(at, min[1])?],
+                    max: [finite_in::<T>(at, max[0])?, finite_in::<T>(at, max[1])?],
+                    weight: finite_in::<T>(at, *weight)?,
                 },
             };
             penalties.running.push(penalty).map_err(|_| Error::Capacity {
@@ -326,8 +326,8 @@ impl<A> VehicleSpec<A> {
             let at = Location::vehicle(i, "penalties.terminal").at(j);
             let penalty = match p {
                 TerminalSpec::ReturnTo { point, weight } => Terminal::ReturnTo {
-                    point: [T::of_f64(finite(at, point[0])?), T::of_f64(finite(at, point[1])?)],
-                    weight: T::of_f64(finite(at, *weight)?),
+                    point: [finite_in::<T>(at, point[0])?, finite_in::<T>(at, point[1])?],
+                    weight: finite_in::<T>(at, *weight)?,
                 },
             };
             penalties.terminal.push(penalty).map_err(|_| Error::Capacity {
@@ -392,12 +392,12 @@ impl SensorSpec {
         let field = |name| Location { name, ..at };
         Ok(match *self {
             SensorSpec::Camera { beta, eps } => Sensor::camera(
-                T::of_f64(positive(field("sensor.beta"), beta)?),
-                T::of_f64(positive(field("sensor.eps"), eps)?),
+                positive_in::<T>(field("sensor.beta"), beta)?,
+                positive_in::<T>(field("sensor.eps"), eps)?,
             ),
             SensorSpec::Probe { r0, sigma } => Sensor::probe(
-                T::of_f64(positive(field("sensor.r0"), r0)?),
-                T::of_f64(positive(field("sensor.sigma"), sigma)?),
+                positive_in::<T>(field("sensor.r0"), r0)?,
+                positive_in::<T>(field("sensor.sigma"), sigma)?,
             ),
         })
     }

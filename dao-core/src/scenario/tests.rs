@@ -147,3 +147,22 @@ fn load_into_fills_lent_storage_and_empties_it_on_error() {
     assert_eq!(out.problem, crate::problem::Problem::empty());
     assert!(out.limits.is_empty());
 }
+
+#[test]
+fn limits_are_checked_in_the_precision_they_are_used_in() {
+    let p0: [u8; 48] = floats_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let u: [u8; 0] = [];
+    let mut buf = [0u8; 512];
+    let mut s = sample(&p0, &u);
+    // 1e-50 is a fine f64 limit but rounds to 0 in f32, which would freeze the vehicle.
+    s.vehicles[0].control_limits = Some(Vec::from_slice(&[1e-50, 1.0]).unwrap());
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let mut c64 = Controls::<f64, 2, 8>::empty();
+    assert!(load::<f64, 2, 16, 8>(bytes, &mut c64).is_ok());
+    let mut c32 = Controls::<f32, 2, 8>::empty();
+    let e = load::<f32, 2, 16, 8>(bytes, &mut c32).unwrap_err();
+    assert!(
+        matches!(e, Error::Precision { at, precision: "f32", .. } if at == Location::vehicle(0, "control_limits").at(0)),
+        "{e}"
+    );
+}
