@@ -48,15 +48,17 @@
 #![no_std]
 #![no_main]
 
+#[cfg(all(feature = "panic-report", feature = "panic-never"))]
+compile_error!("panic-never replaces panic-report: build with --no-default-features --features panic-never");
+
 #[cfg(all(feature = "mission", feature = "profile-64k"))]
 compile_error!("the mission image needs the real map's CCM: build it without profile-64k");
 
-#[cfg(not(feature = "mission"))]
 use core::fmt::Write;
 use core::ptr::addr_of;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::{debug, hio};
 #[cfg(not(feature = "mission"))]
 use dao_core::controls::Controls;
 #[cfg(not(feature = "mission"))]
@@ -69,7 +71,29 @@ use dao_core::workspace::Workspace;
 use dao_paper::mission::Storage;
 #[cfg(not(feature = "mission"))]
 use dao_paper::{PaperLoaded, PaperPlanner, Plan};
+#[cfg(feature = "panic-report")]
 use panic_semihosting as _;
+
+/// Prints one line over semihosting: the text is formatted into a [`Line`] on the stack and
+/// written to the host's stdout. Unlike `hprintln!` (a `RefCell` around a shared stream, whose
+/// borrow can panic), nothing here can panic, and nothing formats a float: floats are printed as
+/// their IEEE bits (`{:08x}` of `to_bits()`), and the host twin prints their decimal values.
+macro_rules! say {
+    ($($arg:tt)*) => { crate::out(format_args!($($arg)*)) };
+}
+
+/// The body of [`say!`]: a line longer than [`Line`] holds is cut (the output is for people and
+/// for `.ci/firmware`, whose lines are all shorter). Out of line, so that callers' frames do not
+/// each hold a [`Line`].
+#[inline(never)]
+fn out(args: core::fmt::Arguments<'_>) {
+    let mut line = Line::new();
+    let _ = line.write_fmt(args);
+    let _ = line.write_str("\n");
+    if let Ok(mut stdout) = hio::hstdout() {
+        let _ = stdout.write_all(line.as_bytes());
+    }
+}
 
 /// The planner's deadline: 300 s of the 168 MHz core clock, read from SysTick by the budget
 /// closure. The paper plan is about 10 G instructions: 10 s of QEMU's virtual time (one
@@ -96,7 +120,7 @@ fn main() -> ! {
     static mut MISSION: Storage<f32> = Storage::new();
 
     let Some(mut cp) = cortex_m::Peripherals::take() else {
-        hprintln!("error core peripherals already taken");
+        say!("error core peripherals already taken");
         exit_failure();
     };
     ticks::start(&mut cp.SYST);
@@ -118,21 +142,21 @@ fn mission(storage: &'static mut Storage<f32>, dwt: Option<u32>) -> ! {
     let mut last = start;
     let mut report = |c: &dao_paper::mission::Cycle<f32>| {
         let now = ticks::now();
-        hprintln!("{}", c);
-        hprintln!("cycle-ticks {} {}", c.index, now - last);
+        say!("{}", c);
+        say!("cycle-ticks {} {}", c.index, now - last);
         last = now;
     };
     let values = ccm_values();
     let cycles = dao_paper::mission::fly(storage, values, &mut budget, &mut report).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
-    hprintln!("mission cycles {} ticks {}", cycles, end - start);
+    say!("mission cycles {} ticks {}", cycles, end - start);
     match cycles::read(dwt) {
-        Some(n) => hprintln!("cycles {}", n),
-        None => hprintln!("cycles n/a"),
+        Some(n) => say!("cycles {}", n),
+        None => say!("cycles n/a"),
     }
     let (used, size) = stack_use();
-    hprintln!("stack {} of {}", used, size);
-    hprintln!("ram static {} (mission storage {}) ccm {}", ram_static(), size_of::<Storage<f32>>(), ccm_static());
+    say!("stack {} of {}", used, size);
+    say!("ram static {} (mission storage {}) ccm {}", ram_static(), size_of::<Storage<f32>>(), ccm_static());
     debug::exit(debug::EXIT_SUCCESS);
     #[allow(clippy::empty_loop)]
     loop {}
@@ -174,7 +198,7 @@ fn paper(
     let (load_stack, _) = stack_use();
     repaint_stack();
     let p = &loaded.problem;
-    hprintln!(
+    say!(
         "scenario bytes {} cells {} steps {} vehicles {}",
         dao_paper::SCENARIO.len(),
         p.grid().cells(),
@@ -188,13 +212,12 @@ fn paper(
     let mut last = ticks::now();
     let mut observer = |p: &Progress<f32>| {
         let now = ticks::now();
-        hprintln!(
-            "iter {} evals {} J {} bits {:08x} pg {} ticks {}",
+        say!(
+            "iter {} evals {} J {:08x} pg {:08x} ticks {}",
             p.iteration,
             p.evaluations,
-            p.value,
             p.value.to_bits(),
-            p.pg_norm,
+            p.pg_norm.to_bits(),
             now - last
         );
         last = now;
@@ -204,9 +227,8 @@ fn paper(
     let cycles = cycles::read(dwt);
     let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
     let r = &s.outcome.report;
-    hprintln!("result J {} -> {}", before, after);
-    hprintln!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
-    hprintln!(
+    say!("result J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+    say!(
         "plan fnv1a {:08x} iterations {} evaluations {} status {}",
         s.checksum,
         r.iterations,
@@ -214,22 +236,22 @@ fn paper(
         r.status.name()
     );
     dump(planner.best());
-    hprintln!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);
-    hprintln!("budget {} (deadline)", DEADLINE_TICKS);
+    say!("ticks load {} plan {} total {}", loaded_at - start, end - loaded_at, end - start);
+    say!("budget {} (deadline)", DEADLINE_TICKS);
     match cycles {
-        Some(n) => hprintln!("cycles {}", n),
-        None => hprintln!("cycles n/a"),
+        Some(n) => say!("cycles {}", n),
+        None => say!("cycles n/a"),
     }
     let (plan_stack, size) = stack_use();
-    hprintln!("stack {} of {} (load {}, plan {})", load_stack.max(plan_stack), size, load_stack, plan_stack);
-    hprintln!(
+    say!("stack {} of {} (load {}, plan {})", load_stack.max(plan_stack), size, load_stack, plan_stack);
+    say!(
         "ram static {} (planner {}, initial controls {}) ccm {}",
         ram_static(),
         size_of::<PaperPlanner<f32>>(),
         size_of::<Plan<f32>>(),
         ccm_static()
     );
-    hprintln!(
+    say!(
         "sizes workspace {} optimizer {} controls {} scenario {} loaded {}",
         size_of::<Workspace<f32, { dao_paper::NV }, { dao_paper::NK }, { dao_paper::B }>>(),
         size_of::<Optimizer<Plan<f32>, { dao_paper::M }>>(),
@@ -244,7 +266,11 @@ fn paper(
 
 /// Prints the error and exits with a failure status.
 fn fail(e: dao_core::Error) -> ! {
-    hprintln!("error {}", e);
+    // The error's text holds its numbers, and formatting a float is code with panics in it
+    // (core's float printing), which this image does not link: print what kind of error it was
+    // (the host twin, run on the same bytes, names the field and the value).
+    let _ = e;
+    say!("error (run the host twin, dao-paper-host, for the field and the value)");
     exit_failure()
 }
 
@@ -256,6 +282,7 @@ fn exit_failure() -> ! {
 
 #[cfg(not(feature = "mission"))]
 /// Prints the plan's bits, `STEPS_PER_LINE` steps per `u` line.
+#[inline(never)]
 fn dump(u: &Plan<f32>) {
     for v in 0..u.vehicles() {
         for (n, chunk) in u.vehicle(v).chunks(STEPS_PER_LINE).enumerate() {
@@ -266,30 +293,32 @@ fn dump(u: &Plan<f32>) {
                     let _ = write!(line, " {:08x}", x.to_bits());
                 }
             }
-            hprintln!("{}", line.as_str());
+            say!("{}", line.as_str());
         }
     }
 }
 
-#[cfg(not(feature = "mission"))]
 /// A line of text on the stack.
 struct Line {
-    buf: [u8; 256],
+    buf: [u8; 320],
     len: usize,
 }
 
-#[cfg(not(feature = "mission"))]
 impl Line {
     fn new() -> Self {
-        Self { buf: [0; 256], len: 0 }
+        Self { buf: [0; 320], len: 0 }
     }
 
+    fn as_bytes(&self) -> &[u8] {
+        self.buf.get(..self.len).unwrap_or(&[])
+    }
+
+    #[cfg(not(feature = "mission"))]
     fn as_str(&self) -> &str {
-        core::str::from_utf8(&self.buf[..self.len]).unwrap_or("?")
+        core::str::from_utf8(self.as_bytes()).unwrap_or("?")
     }
 }
 
-#[cfg(not(feature = "mission"))]
 impl Write for Line {
     fn write_str(&mut self, s: &str) -> core::fmt::Result {
         let end = self.len + s.len();
@@ -441,4 +470,17 @@ mod cycles {
     pub fn read(_: Option<u32>) -> Option<u32> {
         None
     }
+}
+
+/// The "panic never" handler: it calls a function that exists nowhere, so the image links only
+/// when the optimiser has removed every path to a panic, i.e. when no panic is reachable.
+#[cfg(feature = "panic-never")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+    unsafe extern "C" {
+        /// Deliberately undefined (see above).
+        fn dao_firmware_a_panic_is_reachable() -> !;
+    }
+    // SAFETY: never executed; if it could be reached, the link would already have failed.
+    unsafe { dao_firmware_a_panic_is_reachable() }
 }

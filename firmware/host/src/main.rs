@@ -1,5 +1,6 @@
-//! The firmware's plan computed natively: prints the same `scenario`, `iter`, `result`, `bits`,
-//! `plan` and `u` lines as the firmware (without its timings), so `.ci/firmware` can tell whether
+//! The firmware's plan computed natively: prints the same `scenario`, `iter`, `result`, `plan`
+//! and `u` lines as the firmware (without its timings; floats as their bits, as the firmware
+//! prints them, each with a `*-values` line in decimal), so `.ci/firmware` can tell whether
 //! the device's `f32` bits equal the host's. Then plans in `f64` for scale.
 //!
 //! `dao-paper-host --compare DEVICE.log` also reads the firmware's output and ends with one line,
@@ -27,13 +28,13 @@ fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T
     let mut observer = |p: &Progress<T>| {
         if print {
             println!(
-                "iter {} evals {} J {} bits {:0w$x} pg {}",
+                "iter {} evals {} J {:0w$x} pg {:0w$x}",
                 p.iteration,
                 p.evaluations,
-                p.value,
                 p.value.bits(),
-                p.pg_norm
+                p.pg_norm.bits()
             );
+            println!("iter-values {} J {} pg {}", p.iteration, p.value, p.pg_norm);
         }
     };
     let mut loaded: Box<PaperLoaded<T>> = Box::new(PaperLoaded::empty());
@@ -70,8 +71,8 @@ fn main() {
     let best = planner.best();
     let (before, after) = (s.outcome.initial.total, s.outcome.cost.total);
     let r = &s.outcome.report;
-    println!("result J {before} -> {after}");
-    println!("bits J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+    println!("result J {:08x} -> {:08x}", before.to_bits(), after.to_bits());
+    println!("result-values J {before} -> {after}");
     println!(
         "plan fnv1a {:08x} iterations {} evaluations {} status {}",
         s.checksum,
@@ -113,6 +114,8 @@ fn mission(device_log: Option<&String>) {
     let cycles = dao_paper::mission::fly(&mut storage, &mut values, &mut Unlimited, &mut |c: &Cycle<f32>| {
         let line = c.to_string();
         println!("{line}");
+        let [initial, cost, trace, variance] = c.values();
+        println!("cycle-values {} J {initial} -> {cost} trace {trace} filter weighted-variance {variance}", c.index);
         lines.push(line);
     })
     .unwrap_or_else(|e| fail(e));
@@ -150,7 +153,7 @@ fn compare(path: &str, host: &Plan<f32>, host_j: f32) {
     for line in text.lines() {
         let f: Vec<&str> = line.split_whitespace().collect();
         match f.as_slice() {
-            ["bits", "J", _, "->", after] => device_j = Some(hex(after)),
+            ["result", "J", _, "->", after] => device_j = Some(hex(after)),
             ["u", v, _, rest @ ..] => {
                 let v: usize = v.parse().unwrap_or(usize::MAX);
                 if v >= device.len() {
@@ -166,7 +169,7 @@ fn compare(path: &str, host: &Plan<f32>, host_j: f32) {
         }
     }
     let Some(device_j) = device_j else {
-        eprintln!("error: {path}: no `bits J` line");
+        eprintln!("error: {path}: no `result J` line");
         exit(1)
     };
     let (mut n, mut differing, mut max_abs) = (0usize, 0usize, 0f64);

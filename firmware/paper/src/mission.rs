@@ -126,29 +126,36 @@ pub struct Cycle<T> {
     pub filter: [u32; 2],
 }
 
+/// The line both sides print and `.ci/firmware` compares: every number that is a float as its
+/// IEEE bits (the device formats no floats; [`Cycle::values`] gives them in decimal on the host).
 impl<T: Bits> fmt::Display for Cycle<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let w = 2 * T::BYTES;
         write!(
             f,
-            "cycle {} step {} steps {} J {} -> {} bits {:0w$x} -> {:0w$x} trace {} iterations {} evaluations {} plan fnv1a \
-             {:08x} filter weighted-variance {} bits {:0w$x} variance fnv1a {:08x} estimate fnv1a {:08x}",
+            "cycle {} step {} steps {} J {:0w$x} -> {:0w$x} trace {:0w$x} iterations {} evaluations {} plan fnv1a \
+             {:08x} filter weighted-variance {:0w$x} variance fnv1a {:08x} estimate fnv1a {:08x}",
             self.index,
             self.step,
             self.steps,
-            self.initial,
-            self.cost,
             self.initial.bits(),
             self.cost.bits(),
-            self.trace,
+            self.trace.bits(),
             self.iterations,
             self.evaluations,
             self.plan,
-            self.weighted_variance,
             self.weighted_variance.bits(),
             self.filter[0],
             self.filter[1]
         )
+    }
+}
+
+impl<T: Real> Cycle<T> {
+    /// The cycle's floats in decimal, for people (the host twin prints it beside each line):
+    /// `(J of the warm start, J of the plan, its trace term, the filter's weighted variance)`.
+    pub fn values(&self) -> [T; 4] {
+        [self.initial, self.cost, self.trace, self.weighted_variance]
     }
 }
 
