@@ -181,8 +181,16 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     pub fn remove_vehicle(&mut self, v: usize) -> Result<()> {
         let n = self.vehicles.min(NV);
         in_range("controls.vehicle", v, n)?;
-        if let Some(rows) = self.u.get_mut(v..n) {
-            rows.rotate_left(1);
+        // Move the rows after `v` up one place, entry by entry (no row-sized temporary on the
+        // stack, no slice method with a length assertion).
+        for r in v..n.saturating_sub(1) {
+            if let Some((head, tail)) = self.u.split_at_mut_checked(r.saturating_add(1))
+                && let (Some(row), Some(next)) = (head.last_mut(), tail.first())
+            {
+                for (e, x) in row.iter_mut().zip(next.iter()) {
+                    *e = *x;
+                }
+            }
         }
         self.vehicles = n - 1;
         Ok(())
