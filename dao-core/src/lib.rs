@@ -52,9 +52,6 @@ pub mod plan;
 pub mod preset;
 pub mod problem;
 pub mod real;
-// The scenario module is being rewritten (decoding into caller storage); its indexing is
-// cleaned up there.
-#[allow(clippy::indexing_slicing)]
 pub mod scenario;
 pub mod sensor;
 pub mod sweep;

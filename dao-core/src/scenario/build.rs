@@ -261,10 +261,9 @@ impl<A> VehicleSpec<A> {
                 conv("dynamics.f", f, &mut fb)?;
                 conv("dynamics.g", g, &mut gb)?;
                 let (nq, nu) = (*state_dim as usize, *control_dim as usize);
-                let fl = f.len().min(fb.len());
-                let gl = g.len().min(gb.len());
-                Linear::new(&fb[..fl], &gb[..gl], nq, nu, [position[0] as usize, position[1] as usize])
-                    .map(Dynamics::Linear)
+                // The wire's capacities are those of the buffers, so the prefixes always exist.
+                let (fs, gs) = (fb.get(..f.len()).unwrap_or(&fb), gb.get(..g.len()).unwrap_or(&gb));
+                Linear::new(fs, gs, nq, nu, [usize::from(position[0]), usize::from(position[1])]).map(Dynamics::Linear)
             }
         }
         .map_err(|e| e.in_vehicle(i))?;
