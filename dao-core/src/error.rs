@@ -220,7 +220,7 @@ impl fmt::Display for Error {
                 write!(f, "numerical failure: the {stage} is not finite")
             }
             Error::Precision { at, value, precision } => {
-                write!(f, "{at}: {value} rounds to zero or overflows in {precision}")
+                write!(f, "{at}: {value:e} rounds to zero or overflows in {precision}")
             }
             Error::OutOfRange { what, index, len } => write!(f, "{what}: index {index} is outside 0..{len}"),
             Error::Interrupted { band, bands } => {

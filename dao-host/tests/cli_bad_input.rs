@@ -140,7 +140,12 @@ fn bad_numbers_in_json_are_named() {
     fails(d, &["eval", "syntax.json"], &["syntax.json: ", "line 2 column"], None);
     // Beyond f32's range: fine in f64, an error in f32.
     edited(d, "big.json", |v| v["field"]["p0"] = serde_json::json!({"uniform": 1e300}));
-    fails(d, &["eval", "big.json", "--precision", "f32"], &["big.json: field.p0: must be finite, got inf"], None);
+    fails(
+        d,
+        &["eval", "big.json", "--precision", "f32"],
+        &["big.json: field.p0: 1e300 rounds to zero or overflows in f32"],
+        None,
+    );
 }
 
 #[test]
