@@ -8,6 +8,12 @@
 //! `d^i_k = dJ/d(position of vehicle i at step k)` (section 4). Memory therefore grows with
 //! `K x B`, never with `K x cells`.
 //!
+//! Work: one band costs `O(cells x (K x (vehicles + fixed sensors) + 1))` operations, whatever
+//! the forecast time `F`: a linear field's tail past `K` is a geometric series summed in closed
+//! form (`geometric`), and a growing field's tail adds at most
+//! [`crate::problem::MAX_GROWTH_LEAD`] steps per cell. Every input a problem validates therefore
+//! has a bounded cost.
+//!
 //! Determinism: the lanes of a block are summed by a fixed pairwise tree, blocks are added in
 //! cell order into a band partial, and callers add band partials in band order. The bands are
 //! fixed by [`BAND_CELLS`], not by the number of threads, so a threaded host and a sequential
