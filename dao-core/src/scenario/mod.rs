@@ -3,7 +3,7 @@
 //! A [`Scenario`] is a plain serde structure: grid, per-cell field model, horizon, vehicles
 //! (dynamics, sensor, start, control weight, optional actuator limits, initial controls) and
 //! optimiser settings. On the wire it is postcard, led by [`FORMAT_VERSION`] so that a vehicle
-//! rejects a scenario from a newer ground station with [`Error::Version`] instead of misreading
+//! rejects a scenario from a newer ground station with [`Error::Version`](crate::Error::Version) instead of misreading
 //! it. All numbers travel as `f64`, whatever precision the receiver computes in.
 //!
 //! Per-cell arrays and control sequences are [`Floats`]: on the wire, a byte string of

@@ -20,7 +20,7 @@ pub const FORMAT_VERSION: u16 = 1;
 /// Most vehicles a scenario can carry on the wire (a receiver's own capacity may be lower).
 pub const WIRE_VEHICLES: usize = 16;
 
-/// A scenario with arrays of type `A` ([`Floats`] on a device, a growable array on the host)
+/// A scenario with arrays of type `A` ([`Floats`](super::Floats) on a device, a growable array on the host)
 /// and room for `NV` vehicles.
 ///
 /// `NV` does not change the wire form (a vehicle list is a length and its entries); it is the
