@@ -57,20 +57,24 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// [`crate::scenario::load_into`] fills in place (so a device can keep its problem in a
     /// `static` and never build one on its stack). A `const fn`. Nothing can be planned on it.
     pub const fn empty() -> Self {
-        let zero = CellValue::Uniform(T::ZERO);
         Self {
             grid: Grid::empty(),
-            field: Field {
-                a: zero,
-                w: CellValue::Uniform(T::ZERO),
-                p0: CellValue::Uniform(T::ZERO),
-                t: CellValue::Uniform(T::ZERO),
-            },
+            field: Self::no_field(),
             steps: 0,
             forecast: 0,
             fleet: Vec::new(),
             fixed: Vec::new(),
             growth: None,
+        }
+    }
+
+    /// The field of an empty problem: every quantity zero.
+    const fn no_field() -> Field<'a, T> {
+        Field {
+            a: CellValue::Uniform(T::ZERO),
+            w: CellValue::Uniform(T::ZERO),
+            p0: CellValue::Uniform(T::ZERO),
+            t: CellValue::Uniform(T::ZERO),
         }
     }
 
@@ -97,12 +101,7 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// Back to [`Self::empty`], in place.
     pub(crate) fn clear(&mut self) {
         self.grid = Grid::empty();
-        self.field = Field {
-            a: CellValue::Uniform(T::ZERO),
-            w: CellValue::Uniform(T::ZERO),
-            p0: CellValue::Uniform(T::ZERO),
-            t: CellValue::Uniform(T::ZERO),
-        };
+        self.field = Self::no_field();
         self.steps = 0;
         self.forecast = 0;
         self.fleet.clear();
