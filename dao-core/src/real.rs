@@ -19,6 +19,9 @@ pub trait Real: RealField + Copy + Default + Debug + Display + PartialOrd + 'sta
     const ONE: Self;
     /// The type's name, `"f32"` or `"f64"`, for reports.
     const NAME: &'static str;
+    /// The largest binary exponent of a finite value (127 for `f32`, 1023 for `f64`): the sweep
+    /// sizes its products of noise variances by it.
+    const MAX_EXPONENT: i32;
 
     /// Converts from `f64`, rounding to nearest.
     fn of_f64(x: f64) -> Self;
@@ -41,6 +44,7 @@ impl Real for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f32";
+    const MAX_EXPONENT: i32 = f32::MAX_EXP - 1;
 
     fn of_f64(x: f64) -> Self {
         x as f32
@@ -69,6 +73,7 @@ impl Real for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f64";
+    const MAX_EXPONENT: i32 = f64::MAX_EXP - 1;
 
     fn of_f64(x: f64) -> Self {
         x

@@ -132,6 +132,69 @@ impl<T: Real> Sensor<T> {
     }
 }
 
+/// A sensor's constants in the form the sweep's lane loops use, with every division done once
+/// per sensor and step instead of once per cell.
+///
+/// A camera is handled through its noise variance `r = h (d2 + eps)` (`h = beta / 2`), so that
+/// the sweep can add several cameras' information `sum_i 1 / r_i` as one fraction and pay one
+/// division for all of them; a probe is handled through its information
+/// `phi = exp(q d2) / r0` (`q = -1 / (2 sigma^2)`), which needs no division at all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Prepared<T> {
+    /// A camera: `r = h (d2 + eps)`.
+    Camera {
+        /// `beta / 2` (field unit² per length unit²).
+        h: T,
+        /// `eps` (length unit²).
+        eps: T,
+    },
+    /// A probe: `phi = exp(q d2) * inv_r0`.
+    Probe {
+        /// `-1 / (2 sigma^2)` (per length unit²).
+        q: T,
+        /// `1 / r0` (per field unit²).
+        inv_r0: T,
+    },
+}
+
+impl<T: Real> Prepared<T> {
+    /// The noise variance of a camera at squared distance `d2` (the caller knows it is one; a
+    /// probe gives its information's reciprocal through [`Prepared::information`] instead).
+    #[inline(always)]
+    pub(crate) fn camera_variance(h: T, eps: T, d2: T) -> T {
+        h * (d2 + eps)
+    }
+
+    /// A probe's information at squared distance `d2`.
+    #[inline(always)]
+    pub(crate) fn probe_information(q: T, inv_r0: T, d2: T) -> T {
+        (q * d2).exp_libm() * inv_r0
+    }
+
+    /// `-2 dphi/dd2` as a function of the information `phi`: the weight that turns
+    /// `-dJ/drho` into the position sensitivity `dJ/dx = weight * (-dJ/drho) * (x - z)`.
+    /// Camera: `2 h phi^2`; probe: `-2 q phi`.
+    #[inline(always)]
+    pub(crate) fn weight(&self, phi: T) -> T {
+        match *self {
+            Prepared::Camera { h, .. } => (h + h) * phi * phi,
+            Prepared::Probe { q, .. } => -(q + q) * phi,
+        }
+    }
+}
+
+impl<T: Real> Sensor<T> {
+    /// The sensor's constants for the sweep ([`Prepared`]).
+    pub(crate) fn prepared(&self) -> Prepared<T> {
+        match *self {
+            Sensor::Camera(c) => Prepared::Camera { h: c.beta * T::of_f64(0.5), eps: c.eps },
+            Sensor::Probe(p) => {
+                Prepared::Probe { q: -T::ONE / (T::of_f64(2.0) * p.sigma * p.sigma), inv_r0: T::ONE / p.r0 }
+            }
+        }
+    }
+}
+
 /// Most steps an explicit [`Schedule::Steps`] list holds.
 pub const MAX_SCHEDULE_STEPS: usize = 64;
 
@@ -238,6 +301,24 @@ mod tests {
         let fd = (s.information(d2 + h) - s.information(d2 - h)) / (2.0 * h);
         let an = s.slope(s.information(d2), d2);
         assert!((fd - an).abs() <= 1e-8 * an.abs(), "{fd} vs {an}");
+    }
+
+    /// The sweep's prepared form gives the same information and slope as the models (closed
+    /// forms, eq. 26 and the probe's), to rounding.
+    #[test]
+    fn prepared_form_matches_the_models() {
+        for s in [Sensor::camera(0.1f64, 0.001), Sensor::camera(1.0, 0.5), Sensor::probe(0.02, 3.0)] {
+            for d2 in [0.0, 0.3, 5.3, 400.0] {
+                let phi = s.information(d2);
+                let (info, weight) = match s.prepared() {
+                    p @ Prepared::Camera { h, eps } => (1.0 / Prepared::camera_variance(h, eps, d2), p.weight(phi)),
+                    p @ Prepared::Probe { q, inv_r0 } => (Prepared::probe_information(q, inv_r0, d2), p.weight(phi)),
+                };
+                assert!((info - phi).abs() <= 1e-14 * phi, "{s:?} d2 {d2}: {info} vs {phi}");
+                let slope = s.slope(phi, d2);
+                assert!((weight + 2.0 * slope).abs() <= 1e-14 * slope.abs().max(1e-300), "{s:?} d2 {d2}");
+            }
+        }
     }
 
     #[test]

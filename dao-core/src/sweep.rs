@@ -35,8 +35,9 @@ use core::ops::Range;
 
 use crate::Real;
 use crate::error::{Error, Result};
+use crate::problem::MAX_FIXED;
 use crate::problem::Problem;
-use crate::sensor::{FixedSensor, Radial, Sensor};
+use crate::sensor::{Prepared, Schedule};
 
 /// Cells per band. A multiple of every supported lane count `B` (1, 2, 4, 8, 16).
 pub const BAND_CELLS: usize = 512;
@@ -174,6 +175,131 @@ struct Block<T, const B: usize> {
     t: [T; B],
     /// The field estimate `f_hat_0` (used only by a growing field).
     estimate: [T; B],
+    /// `1 / a^2`, for the information form (one for unused lanes).
+    shrink: [T; B],
+    /// `1 / p0`, for the information form (one for unused lanes).
+    y0: [T; B],
+    /// Whether the block runs in information form: a linear field without process noise in
+    /// every used lane, with `1 / a^2` and `1 / p0` finite.
+    information: bool,
+}
+
+/// What the forward pass of a block hands to the adjoint pass and to the trace term.
+struct End<T, const B: usize> {
+    /// Forecast variance `pF` per lane.
+    forecast: [T; B],
+    /// `prod_{k=K+1..F} a_k^2`, which carries the adjoint back from `F` to `K`.
+    tail: [T; B],
+    /// Posterior variance `p+_K` at the end of the window.
+    last: [T; B],
+}
+
+/// The sensors of a problem in their lane-loop form, prepared once per band.
+struct Sensors<T, const NV: usize> {
+    vehicles: [Prepared<T>; NV],
+    fixed: [Prepared<T>; MAX_FIXED],
+    /// Most cameras whose noise variances one fraction multiplies together (see [`group_length`]).
+    group: usize,
+    /// The fleet size `n` when every vehicle carries a camera that measures at every step, there
+    /// are no routine sensors and one division can serve all `n <= CHUNK` cameras; 0 otherwise.
+    /// The sweep then runs a copy of its loops with the `n` cameras unrolled (the common case).
+    uniform: usize,
+}
+
+impl<T: Real, const NV: usize> Sensors<T, NV> {
+    fn new<const NC: usize, const NK: usize>(
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+    ) -> Self {
+        let none = Prepared::Probe { q: T::ZERO, inv_r0: T::ZERO };
+        let mut s = Self { vehicles: [none; NV], fixed: [none; MAX_FIXED], group: 1, uniform: 0 };
+        for (p, v) in s.vehicles.iter_mut().zip(problem.fleet()) {
+            *p = v.sensor.prepared();
+        }
+        for (p, f) in s.fixed.iter_mut().zip(problem.fixed_sensors()) {
+            *p = f.sensor.prepared();
+        }
+        s.group = group_length(problem, positions, &s);
+        let fleet = problem.fleet();
+        let cameras = fleet.iter().all(|v| {
+            matches!(v.sensor, crate::sensor::Sensor::Camera(_))
+                && matches!(v.schedule, Schedule::Every { period: 1, .. })
+        });
+        if cameras && problem.fixed_sensors().is_empty() && fleet.len() <= CHUNK.min(s.group) {
+            s.uniform = fleet.len();
+        }
+        s
+    }
+}
+
+/// How many cameras' noise variances the sweep may multiply into one denominator without leaving
+/// the range of `T`: the guard of the one-division fraction.
+///
+/// Every camera's variance over the grid lies in `[h eps, h (d_max^2 + eps)]`, where `d_max` is
+/// the largest distance between any of its positions (over the window) and the grid's corners.
+/// With `e` the largest `|log2|` of those bounds over the cameras, a product of `n` of them,
+/// the sum of `n` products of `n - 1` of them (the numerator) and the quotients the gradient forms
+/// stay within `2^(+-(n e + log2 n))`; the group is the largest `n` with `n e + 8 <= MAX_EXPONENT`
+/// (at least 1, which is one division per camera, as for non-finite bounds). The paper example has
+/// `e` of about 14 in either precision, so its two cameras always share one division (a group of
+/// 8 in `f32`, 72 in `f64`).
+fn group_length<T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    problem: &Problem<'_, T, NV, NC>,
+    positions: &Positions<T, NV, NK>,
+    sensors: &Sensors<T, NV>,
+) -> usize {
+    let g = problem.grid();
+    let (o, h) = (g.origin(), g.spacing());
+    let far = [
+        o[0].as_f64(),
+        o[1].as_f64(),
+        o[0].as_f64() + h[0].as_f64() * (g.nx().saturating_sub(1)) as f64,
+        o[1].as_f64() + h[1].as_f64() * (g.ny().saturating_sub(1)) as f64,
+    ];
+    // Squared distance from `p` to the grid's farthest corner.
+    let reach = |p: [T; 2]| {
+        let (x, y) = (p[0].as_f64(), p[1].as_f64());
+        let dx = libm::fmax(libm::fabs(x - far[0]), libm::fabs(x - far[2]));
+        let dy = libm::fmax(libm::fabs(y - far[1]), libm::fabs(y - far[3]));
+        dx * dx + dy * dy
+    };
+    let magnitude = |p: &Prepared<T>, d2: f64| match *p {
+        Prepared::Camera { h, eps } => {
+            let (h, eps) = (h.as_f64(), eps.as_f64());
+            libm::fmax(libm::fabs(libm::log2(h * eps)), libm::fabs(libm::log2(h * (d2 + eps))))
+        }
+        Prepared::Probe { .. } => 0.0,
+    };
+    let steps = problem.steps().min(NK);
+    let mut e = 0.0f64;
+    for (row, p) in positions.iter().zip(sensors.vehicles.iter()).take(problem.fleet().len()) {
+        let d2 = row.iter().take(steps).fold(0.0f64, |m, &q| libm::fmax(m, reach(q)));
+        e = libm::fmax(e, magnitude(p, d2));
+    }
+    for (f, p) in problem.fixed_sensors().iter().zip(sensors.fixed.iter()) {
+        e = libm::fmax(e, magnitude(p, reach(f.position)));
+    }
+    let room = f64::from(T::MAX_EXPONENT - 8);
+    if !e.is_finite() {
+        return 1;
+    }
+    // `room / e` is finite and non-negative here; the cast saturates.
+    let n = if e < 1.0 { room } else { libm::floor(room / e) };
+    (n as usize).max(1)
+}
+
+/// Most cameras that share one division (see [`cameras`]).
+const CHUNK: usize = 4;
+
+/// A camera that measures at the current step, in scalar form: where it is, its constants, and
+/// the vehicle that carries it (`NV` or more for a routine sensor, whose information the
+/// gradient does not need).
+#[derive(Clone, Copy)]
+struct Measuring<T> {
+    pos: [T; 2],
+    h: T,
+    eps: T,
+    vehicle: usize,
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK, B> {
@@ -226,27 +352,33 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 per_vehicle.iter_mut().take(vehicles).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
             }
         }
+        let sensors = Sensors::new(problem, positions);
         let first = cells.start;
         let mut start = cells.start;
         while start < cells.end {
             let lanes = (cells.end - start).min(B);
             let block = Self::block(problem, start, lanes);
-            let (pf, tail) = if gradient {
-                self.forward::<true, NC>(problem, positions, &block)
-            } else {
-                self.forward::<false, NC>(problem, positions, &block)
+            let end = match (gradient, block.information) {
+                (true, true) => self.forward_uniform::<true, true, NC>(problem, positions, &block, &sensors),
+                (true, false) => self.forward_uniform::<true, false, NC>(problem, positions, &block, &sensors),
+                (false, true) => self.forward_uniform::<false, true, NC>(problem, positions, &block, &sensors),
+                (false, false) => self.forward_uniform::<false, false, NC>(problem, positions, &block, &sensors),
             };
             let mut weighted = [T::ZERO; B];
             for l in 0..B {
-                weighted[l] = block.t[l] * pf[l];
+                weighted[l] = block.t[l] * end.forecast[l];
             }
             out.trace += lane_sum(weighted);
             let offset = start - first;
             if let Some(m) = maps.forecast.as_deref_mut() {
-                write_lanes(m, offset, &pf, lanes);
+                write_lanes(m, offset, &end.forecast, lanes);
             }
             if gradient {
-                let s0 = self.backward(problem, positions, &block, &tail);
+                let s0 = if block.information {
+                    self.backward_uniform::<true, NC>(problem, positions, &block, &sensors, &end)
+                } else {
+                    self.backward_uniform::<false, NC>(problem, positions, &block, &sensors, &end)
+                };
                 if let Some(m) = maps.sensitivity.as_deref_mut() {
                     write_lanes(m, offset, &s0, lanes);
                 }
@@ -266,12 +398,26 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     }
 
     /// Per-lane constants of the cells `start..start + lanes`; unused lanes get all-zero
-    /// constants, which contribute exactly zero.
+    /// constants (and ones for the information form's `1 / a^2` and `1 / p0`), which contribute
+    /// exactly zero.
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn block<const NC: usize>(problem: &Problem<'_, T, NV, NC>, start: usize, lanes: usize) -> Block<T, B> {
-        let z = [T::ZERO; B];
-        let mut b = Block { zx: z, zy: z, a: z, a2: z, w: z, p0: z, t: z, estimate: z };
+        let (z, one) = ([T::ZERO; B], [T::ONE; B]);
+        let mut b = Block {
+            zx: z,
+            zy: z,
+            a: z,
+            a2: z,
+            w: z,
+            p0: z,
+            t: z,
+            estimate: z,
+            shrink: one,
+            y0: one,
+            information: true,
+        };
         let f = problem.field();
+        let growing = problem.growth().is_some();
         for l in 0..lanes.min(B) {
             let j = start + l;
             let pos = problem.grid().position(j);
@@ -283,63 +429,101 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             b.w[l] = f.w.value(j, pos);
             b.p0[l] = f.p0.value(j, pos);
             b.t[l] = f.t.value(j, pos);
+            b.shrink[l] = T::ONE / b.a2[l];
+            b.y0[l] = T::ONE / b.p0[l];
+            b.information &= b.w[l] == T::ZERO && b.shrink[l].is_finite() && b.y0[l].is_finite();
             if let Some(g) = problem.growth() {
                 b.estimate[l] = g.estimate.value(j, pos);
             }
         }
+        b.information &= !growing;
         b
     }
 
-    /// Forward recursion of one block; returns the forecast variances `pF` and the factor
-    /// `prod_{k=K+1..F} a_k^2` that carries the adjoint back from `F` to `K`, per lane.
+    /// [`Self::forward`] with the fleet unrolled when it is uniform ([`Sensors::uniform`]).
     #[inline(always)]
-    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn forward<const GRAD: bool, const NC: usize>(
+    fn forward_uniform<const GRAD: bool, const INFO: bool, const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
-    ) -> ([T; B], [T; B]) {
-        let fleet = problem.fleet();
+        sensors: &Sensors<T, NV>,
+    ) -> End<T, B> {
+        match sensors.uniform {
+            1 => self.forward::<GRAD, INFO, 1, NC>(problem, positions, b, sensors),
+            2 => self.forward::<GRAD, INFO, 2, NC>(problem, positions, b, sensors),
+            3 => self.forward::<GRAD, INFO, 3, NC>(problem, positions, b, sensors),
+            4 => self.forward::<GRAD, INFO, 4, NC>(problem, positions, b, sensors),
+            _ => self.forward::<GRAD, INFO, 0, NC>(problem, positions, b, sensors),
+        }
+    }
+
+    /// [`Self::backward`] with the fleet unrolled when it is uniform ([`Sensors::uniform`]).
+    #[inline(always)]
+    fn backward_uniform<const INFO: bool, const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        b: &Block<T, B>,
+        sensors: &Sensors<T, NV>,
+        end: &End<T, B>,
+    ) -> [T; B] {
+        match sensors.uniform {
+            1 => self.backward::<INFO, 1, NC>(problem, positions, b, sensors, end),
+            2 => self.backward::<INFO, 2, NC>(problem, positions, b, sensors, end),
+            3 => self.backward::<INFO, 3, NC>(problem, positions, b, sensors, end),
+            4 => self.backward::<INFO, 4, NC>(problem, positions, b, sensors, end),
+            _ => self.backward::<INFO, 0, NC>(problem, positions, b, sensors, end),
+        }
+    }
+
+    /// Forward recursion of one block: the variance `p` (or, with `INFO`, the information
+    /// `y = 1 / p`, dao-math.md section 4 in information form) over the window, then on to `F`.
+    #[inline(always)]
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+    fn forward<const GRAD: bool, const INFO: bool, const N: usize, const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        b: &Block<T, B>,
+        sensors: &Sensors<T, NV>,
+    ) -> End<T, B> {
         let growth = problem.growth().map(|g| (g.gamma, g.kappa));
         let mut estimate = b.estimate;
         let mut a2 = b.a2;
-        let mut p = b.p0;
+        // The variance `p`, or with `INFO` the information `y`.
+        let mut p = if INFO { b.y0 } else { b.p0 };
         for k in 0..problem.steps().min(NK) {
-            let step = k + 1;
             if let Some((gamma, kappa)) = growth {
                 linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
                 if GRAD {
                     self.trans[k] = a2;
                 }
             }
-            let mut rho = [T::ZERO; B];
-            for (i, vehicle) in fleet.iter().enumerate().take(NV) {
-                let info = &mut self.info[k][i];
-                if vehicle.schedule.active(step) {
-                    let pos = positions[i][k];
-                    match vehicle.sensor {
-                        Sensor::Camera(c) => add_information::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
-                        Sensor::Probe(c) => add_information_outlined::<GRAD, _, _, B>(&c, pos, b, &mut rho, info),
-                    }
-                } else if GRAD {
-                    *info = [T::ZERO; B];
+            let rho = self.information::<GRAD, N, NC>(problem, positions, b, sensors, k);
+            if INFO {
+                for l in 0..B {
+                    p[l] = b.shrink[l] * p[l] + rho[l];
                 }
-            }
-            if !problem.fixed_sensors().is_empty() {
-                add_fixed(problem.fixed_sensors(), step, b, &mut rho);
-            }
-            let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
-            for l in 0..B {
-                let prior = a2[l] * p[l] + b.w[l];
-                let c = T::ONE / (T::ONE + prior * rho[l]);
-                p[l] = prior * c;
-                if GRAD {
-                    post[l] = p[l];
-                    gain[l] = c;
+            } else {
+                let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
+                for l in 0..B {
+                    let prior = a2[l] * p[l] + b.w[l];
+                    let c = T::ONE / (T::ONE + prior * rho[l]);
+                    p[l] = prior * c;
+                    if GRAD {
+                        post[l] = p[l];
+                        gain[l] = c;
+                    }
                 }
             }
         }
+        if INFO {
+            for l in 0..B {
+                p[l] = T::ONE / p[l];
+            }
+        }
+        let last = p;
         let mut tail = [T::ONE; B];
         let lead = problem.forecast().saturating_sub(problem.steps());
         if growth.is_some() {
@@ -361,92 +545,140 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 tail[l] = factor;
             }
         }
-        (p, tail)
+        End { forecast: p, tail, last }
     }
 
-    /// Adjoint recursion of one block after [`Self::forward`], from `s_K = t * tail`; adds the
-    /// position sensitivities into the lane accumulators and returns `s_0 = dJ/dp0` per lane.
+    /// The information `rho_k` of every sensor that measures at step `k + 1` about each lane's
+    /// cell. The cameras' information is summed as fractions of up to [`CHUNK`] cameras (fewer
+    /// when [`group_length`] says their product could leave the range of `T`), one division
+    /// each, so a fleet of up to four cameras costs one division per cell-step; probes need
+    /// none. For the gradient, each measuring vehicle's own information `phi_i` is left in
+    /// `info[k][i]`.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn backward<const NC: usize>(
+    fn information<const GRAD: bool, const N: usize, const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
-        tail: &[T; B],
+        sensors: &Sensors<T, NV>,
+        k: usize,
+    ) -> [T; B] {
+        let step = k + 1;
+        let mut rho = [T::ZERO; B];
+        let info = &mut self.info[k];
+        if N > 0 {
+            let group: [Measuring<T>; N] =
+                core::array::from_fn(|m| match (sensors.vehicles.get(m), positions.get(m)) {
+                    (Some(&Prepared::Camera { h, eps }), Some(row)) => Measuring { pos: row[k], h, eps, vehicle: m },
+                    _ => Measuring { pos: [T::ZERO; 2], h: T::ONE, eps: T::ONE, vehicle: usize::MAX },
+                });
+            cameras::<GRAD, T, NV, B, N>(&group, b, &mut rho, info);
+            return rho;
+        }
+        let mut pending = Pending::new(sensors.group.clamp(1, CHUNK));
+        for (f, prepared) in problem.fixed_sensors().iter().zip(sensors.fixed.iter()) {
+            if f.schedule.active(step) {
+                match *prepared {
+                    Prepared::Camera { h, eps } => {
+                        pending.push::<GRAD, NV, B>(
+                            Measuring { pos: f.position, h, eps, vehicle: NV },
+                            b,
+                            &mut rho,
+                            info,
+                        );
+                    }
+                    Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, f.position, b, &mut rho, &mut [T::ZERO; B]),
+                }
+            }
+        }
+        for (i, vehicle) in problem.fleet().iter().enumerate().take(NV) {
+            if vehicle.schedule.active(step) {
+                let pos = positions[i][k];
+                match sensors.vehicles[i] {
+                    Prepared::Camera { h, eps } => {
+                        pending.push::<GRAD, NV, B>(Measuring { pos, h, eps, vehicle: i }, b, &mut rho, info);
+                    }
+                    Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, pos, b, &mut rho, &mut info[i]),
+                }
+            }
+        }
+        pending.flush::<GRAD, NV, B>(b, &mut rho, info);
+        rho
+    }
+
+    /// Adjoint recursion of one block after [`Self::forward`]; adds the position sensitivities
+    /// into the lane accumulators and returns `s_0 = dJ/dp0` per lane.
+    ///
+    /// Variance form: `s_K = t tail`, `-dJ/drho_k = s_k (p+_k)^2`,
+    /// `s_{k-1} = s_k a^2 c_k^2`. Information form (`INFO`, `w = 0`): `y_k = y_{k-1} / a^2 +
+    /// rho_k` is linear in every `rho_k`, so `-dJ/drho_k = t tail (p+_K)^2 a^(-2 (K - k))`, one
+    /// multiplication per step, and `s_0 = -dJ/drho_0 / p0^2`.
+    #[inline(always)]
+    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+    fn backward<const INFO: bool, const N: usize, const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        positions: &Positions<T, NV, NK>,
+        b: &Block<T, B>,
+        sensors: &Sensors<T, NV>,
+        end: &End<T, B>,
     ) -> [T; B] {
         let fleet = problem.fleet();
         let growing = problem.growth().is_some();
         let mut s = [T::ZERO; B];
         for l in 0..B {
-            s[l] = b.t[l] * tail[l];
+            s[l] = b.t[l] * end.tail[l];
+            if INFO {
+                s[l] = s[l] * end.last[l] * end.last[l];
+            }
         }
         for k in (0..problem.steps().min(NK)).rev() {
             let step = k + 1;
             // g = -dJ/drho_k per lane.
-            let mut g = [T::ZERO; B];
-            for l in 0..B {
-                let post = self.post[k][l];
-                g[l] = s[l] * post * post;
-            }
-            for (i, vehicle) in fleet.iter().enumerate().take(NV) {
-                if !vehicle.schedule.active(step) {
-                    continue;
-                }
-                let pos = positions[i][k];
-                let info = &self.info[k][i];
-                let acc = &mut self.lanes[k][i];
-                match vehicle.sensor {
-                    Sensor::Camera(c) => position_sensitivity(&c, pos, b, &g, info, acc),
-                    Sensor::Probe(c) => position_sensitivity_outlined(&c, pos, b, &g, info, acc),
+            let mut g = s;
+            if !INFO {
+                for l in 0..B {
+                    let post = self.post[k][l];
+                    g[l] = s[l] * post * post;
                 }
             }
-            let a2 = if growing { &self.trans[k] } else { &b.a2 };
+            if N > 0 {
+                for i in 0..N.min(NV) {
+                    if let Prepared::Camera { h, eps } = sensors.vehicles[i] {
+                        let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
+                        position_sensitivity(&Prepared::Camera { h, eps }, positions[i][k], b, &g, info, acc);
+                    }
+                }
+            }
+            for (i, vehicle) in fleet.iter().enumerate().take(if N > 0 { 0 } else { NV }) {
+                if vehicle.schedule.active(step) {
+                    let pos = positions[i][k];
+                    let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
+                    match sensors.vehicles[i] {
+                        p @ Prepared::Camera { .. } => position_sensitivity(&p, pos, b, &g, info, acc),
+                        p @ Prepared::Probe { .. } => position_sensitivity_outlined(&p, pos, b, &g, info, acc),
+                    }
+                }
+            }
+            if INFO {
+                for l in 0..B {
+                    s[l] *= b.shrink[l];
+                }
+            } else {
+                let a2 = if growing { &self.trans[k] } else { &b.a2 };
+                for l in 0..B {
+                    let c = self.gain[k][l];
+                    s[l] = s[l] * a2[l] * c * c;
+                }
+            }
+        }
+        if INFO {
             for l in 0..B {
-                let c = self.gain[k][l];
-                s[l] = s[l] * a2[l] * c * c;
+                s[l] = s[l] * b.y0[l] * b.y0[l];
             }
         }
         s
-    }
-}
-
-/// [`add_information`] kept out of line: for sensors whose information calls a library function
-/// (the probe's `exp`), so that the call does not make the compiler spill the camera's hot loop.
-#[inline(never)]
-fn add_information_outlined<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
-    sensor: &S,
-    pos: [T; 2],
-    b: &Block<T, B>,
-    rho: &mut [T; B],
-    info: &mut [T; B],
-) {
-    add_information::<GRAD, T, S, B>(sensor, pos, b, rho, info)
-}
-
-/// [`position_sensitivity`] kept out of line, for the same reason.
-#[inline(never)]
-fn position_sensitivity_outlined<T: Real, S: Radial<T>, const B: usize>(
-    sensor: &S,
-    pos: [T; 2],
-    b: &Block<T, B>,
-    g: &[T; B],
-    info: &[T; B],
-    acc: &mut [[T; B]; 2],
-) {
-    position_sensitivity(sensor, pos, b, g, info, acc)
-}
-
-/// Adds the information of the routine sensors that measure at `step` (out of line, off the hot
-/// path of problems without them).
-#[inline(never)]
-fn add_fixed<T: Real, const B: usize>(fixed: &[FixedSensor<T>], step: usize, b: &Block<T, B>, rho: &mut [T; B]) {
-    let mut unused = [T::ZERO; B];
-    for f in fixed.iter().filter(|f| f.schedule.active(step)) {
-        match f.sensor {
-            Sensor::Camera(c) => add_information::<false, _, _, B>(&c, f.position, b, rho, &mut unused),
-            Sensor::Probe(c) => add_information::<false, _, _, B>(&c, f.position, b, rho, &mut unused),
-        }
     }
 }
 
@@ -471,12 +703,27 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Swee
     }
 }
 
-/// Adds one sensor's information about every lane's cell to `rho`, storing it per lane when the
-/// gradient will need it.
+/// A camera's noise variance `r = h (d2 + eps)` about every lane's cell, from position `pos`.
 #[inline(always)]
 #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
-    sensor: &S,
+fn variances<T: Real, const B: usize>(h: T, eps: T, pos: [T; 2], b: &Block<T, B>) -> [T; B] {
+    let mut r = [T::ZERO; B];
+    for l in 0..B {
+        let dx = pos[0] - b.zx[l];
+        let dy = pos[1] - b.zy[l];
+        r[l] = Prepared::camera_variance(h, eps, dx * dx + dy * dy);
+    }
+    r
+}
+
+/// Adds a probe's information about every lane's cell to `rho` and stores it in `info`. Kept
+/// out of line: its `exp` is a library call, which would make the compiler spill the cameras'
+/// hot loop.
+#[inline(never)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+fn add_probe<T: Real, const B: usize>(
+    q: T,
+    inv_r0: T,
     pos: [T; 2],
     b: &Block<T, B>,
     rho: &mut [T; B],
@@ -485,34 +732,141 @@ fn add_information<const GRAD: bool, T: Real, S: Radial<T>, const B: usize>(
     for l in 0..B {
         let dx = pos[0] - b.zx[l];
         let dy = pos[1] - b.zy[l];
-        let phi = sensor.information(dx * dx + dy * dy);
+        let phi = Prepared::probe_information(q, inv_r0, dx * dx + dy * dy);
         rho[l] += phi;
-        if GRAD {
-            info[l] = phi;
+        info[l] = phi;
+    }
+}
+
+/// The cameras of one step waiting to share a division, at most `chunk` (<= [`CHUNK`]) of them.
+struct Pending<T> {
+    list: [Measuring<T>; CHUNK],
+    len: usize,
+    chunk: usize,
+}
+
+impl<T: Real> Pending<T> {
+    #[inline(always)]
+    fn new(chunk: usize) -> Self {
+        let none = Measuring { pos: [T::ZERO; 2], h: T::ZERO, eps: T::ZERO, vehicle: usize::MAX };
+        Self { list: [none; CHUNK], len: 0, chunk }
+    }
+
+    /// Adds a camera, handing the group to [`cameras`] when it is full.
+    #[inline(always)]
+    fn push<const GRAD: bool, const NV: usize, const B: usize>(
+        &mut self,
+        m: Measuring<T>,
+        b: &Block<T, B>,
+        rho: &mut [T; B],
+        info: &mut [[T; B]; NV],
+    ) {
+        if let Some(slot) = self.list.get_mut(self.len) {
+            *slot = m;
+            self.len += 1;
+        }
+        if self.len >= self.chunk {
+            self.flush::<GRAD, NV, B>(b, rho, info);
+        }
+    }
+
+    /// Hands the waiting cameras to [`cameras`] (one division), if there are any.
+    #[inline(always)]
+    fn flush<const GRAD: bool, const NV: usize, const B: usize>(
+        &mut self,
+        b: &Block<T, B>,
+        rho: &mut [T; B],
+        info: &mut [[T; B]; NV],
+    ) {
+        let [m0, m1, m2, m3] = self.list;
+        match self.len {
+            0 => {}
+            1 => cameras::<GRAD, T, NV, B, 1>(&[m0], b, rho, info),
+            2 => cameras::<GRAD, T, NV, B, 2>(&[m0, m1], b, rho, info),
+            3 => cameras::<GRAD, T, NV, B, 3>(&[m0, m1, m2], b, rho, info),
+            _ => cameras::<GRAD, T, NV, B, 4>(&[m0, m1, m2, m3], b, rho, info),
+        }
+        self.len = 0;
+    }
+}
+
+/// Adds the information of `N` cameras about every lane's cell to `rho` with one division:
+/// with their noise variances `r_m`, `sum_m 1 / r_m = num / den`, `den = prod_m r_m` and
+/// `num = sum_m prod_{m' != m} r_m'` built up as `num <- num r + den`, `den <- den r`. For the
+/// gradient, the walk back from `q = 1 / den` recovers each camera's own information
+/// `1 / r_m = q before_m` (`before_m` the product of the variances before it), multiplying `q`
+/// by `r_m` as it goes, and stores it in `info[vehicle]`.
+#[inline(always)]
+#[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+fn cameras<const GRAD: bool, T: Real, const NV: usize, const B: usize, const N: usize>(
+    group: &[Measuring<T>; N],
+    b: &Block<T, B>,
+    rho: &mut [T; B],
+    info: &mut [[T; B]; NV],
+) {
+    let mut r = [[T::ZERO; B]; N];
+    let mut before = [[T::ONE; B]; N];
+    let (mut num, mut den) = ([T::ZERO; B], [T::ONE; B]);
+    for m in 0..N {
+        r[m] = variances(group[m].h, group[m].eps, group[m].pos, b);
+        before[m] = den;
+        for l in 0..B {
+            num[l] = num[l] * r[m][l] + den[l];
+            den[l] *= r[m][l];
+        }
+    }
+    let mut q = [T::ZERO; B];
+    for l in 0..B {
+        q[l] = T::ONE / den[l];
+        rho[l] += num[l] * q[l];
+    }
+    if GRAD {
+        for m in (0..N).rev() {
+            if let Some(phi) = info.get_mut(group[m].vehicle) {
+                for l in 0..B {
+                    phi[l] = q[l] * before[m][l];
+                }
+            }
+            for l in 0..B {
+                q[l] *= r[m][l];
+            }
         }
     }
 }
 
-/// Adds one sensor's `dJ/d(x, y)` from every lane, `-g_l * 2 * dphi/dd2 * (pos - z_l)` with
-/// `g = -dJ/drho`, into the lane accumulators `acc` (`[x or y][lane]`).
+/// Adds one sensor's `dJ/d(x, y)` from every lane, `g_l * weight(phi_l) * (pos - z_l)` with
+/// `g = -dJ/drho` ([`Prepared::weight`]), into the lane accumulators `acc` (`[x or y][lane]`).
 #[inline(always)]
 #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-fn position_sensitivity<T: Real, S: Radial<T>, const B: usize>(
-    sensor: &S,
+fn position_sensitivity<T: Real, const B: usize>(
+    sensor: &Prepared<T>,
     pos: [T; 2],
     b: &Block<T, B>,
     g: &[T; B],
     info: &[T; B],
     acc: &mut [[T; B]; 2],
 ) {
-    let two = T::of_f64(2.0);
     for l in 0..B {
         let dx = pos[0] - b.zx[l];
         let dy = pos[1] - b.zy[l];
-        let w = -(g[l] * two * sensor.slope(info[l], dx * dx + dy * dy));
+        let w = g[l] * sensor.weight(info[l]);
         acc[0][l] += w * dx;
         acc[1][l] += w * dy;
     }
+}
+
+/// [`position_sensitivity`] kept out of line, for sensors other than cameras (off the cameras'
+/// hot path).
+#[inline(never)]
+fn position_sensitivity_outlined<T: Real, const B: usize>(
+    sensor: &Prepared<T>,
+    pos: [T; 2],
+    b: &Block<T, B>,
+    g: &[T; B],
+    info: &[T; B],
+    acc: &mut [[T; B]; 2],
+) {
+    position_sensitivity(sensor, pos, b, g, info, acc)
 }
 
 /// Sum of the lanes by a fixed pairwise tree (the same order for every call with the same `B`).
