@@ -493,6 +493,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         let mut a2 = b.a2;
         // The variance `p`, or with `INFO` the information `y`.
         let mut p = if INFO { b.y0 } else { b.p0 };
+        let uniform: [(T, T); N] = core::array::from_fn(|m| match sensors.vehicles.get(m) {
+            Some(&Prepared::Camera { h, eps }) => (h, eps),
+            _ => (T::ONE, T::ONE),
+        });
         for k in 0..problem.steps().min(NK) {
             if let Some((gamma, kappa)) = growth {
                 linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
@@ -500,7 +504,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     self.trans[k] = a2;
                 }
             }
-            let rho = self.information::<GRAD, N, NC>(problem, positions, b, sensors, k);
+            let rho = self.information::<GRAD, N, NC>(problem, positions, b, sensors, &uniform, k);
             if INFO {
                 for l in 0..B {
                     p[l] = b.shrink[l] * p[l] + rho[l];
@@ -556,24 +560,27 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// `info[k][i]`.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+    #[allow(clippy::too_many_arguments)]
     fn information<const GRAD: bool, const N: usize, const NC: usize>(
         &mut self,
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
+        uniform: &[(T, T); N],
         k: usize,
     ) -> [T; B] {
         let step = k + 1;
         let mut rho = [T::ZERO; B];
         let info = &mut self.info[k];
         if N > 0 {
-            let group: [Measuring<T>; N] =
-                core::array::from_fn(|m| match (sensors.vehicles.get(m), positions.get(m)) {
-                    (Some(&Prepared::Camera { h, eps }), Some(row)) => Measuring { pos: row[k], h, eps, vehicle: m },
-                    _ => Measuring { pos: [T::ZERO; 2], h: T::ONE, eps: T::ONE, vehicle: usize::MAX },
-                });
-            cameras::<GRAD, T, NV, B, N>(&group, b, &mut rho, info);
+            // The uniform fleet's cameras: `uniform[m]` is vehicle `m`'s `(h, eps)`.
+            let group: [Measuring<T>; N] = core::array::from_fn(|m| {
+                let pos = positions.get(m).map_or([T::ZERO; 2], |row| row[k]);
+                let (h, eps) = uniform.get(m).copied().unwrap_or((T::ONE, T::ONE));
+                Measuring { pos, h, eps, vehicle: m }
+            });
+            cameras::<GRAD, true, T, NV, B, N>(&group, b, &mut rho, info);
             return rho;
         }
         let mut pending = Pending::new(sensors.group.clamp(1, CHUNK));
@@ -781,10 +788,10 @@ impl<T: Real> Pending<T> {
         let [m0, m1, m2, m3] = self.list;
         match self.len {
             0 => {}
-            1 => cameras::<GRAD, T, NV, B, 1>(&[m0], b, rho, info),
-            2 => cameras::<GRAD, T, NV, B, 2>(&[m0, m1], b, rho, info),
-            3 => cameras::<GRAD, T, NV, B, 3>(&[m0, m1, m2], b, rho, info),
-            _ => cameras::<GRAD, T, NV, B, 4>(&[m0, m1, m2, m3], b, rho, info),
+            1 => cameras::<GRAD, false, T, NV, B, 1>(&[m0], b, rho, info),
+            2 => cameras::<GRAD, false, T, NV, B, 2>(&[m0, m1], b, rho, info),
+            3 => cameras::<GRAD, false, T, NV, B, 3>(&[m0, m1, m2], b, rho, info),
+            _ => cameras::<GRAD, false, T, NV, B, 4>(&[m0, m1, m2, m3], b, rho, info),
         }
         self.len = 0;
     }
@@ -795,30 +802,44 @@ impl<T: Real> Pending<T> {
 /// `num = sum_m prod_{m' != m} r_m'` built up as `num <- num r + den`, `den <- den r`. For the
 /// gradient, the walk back from `q = 1 / den` recovers each camera's own information
 /// `1 / r_m = q before_m` (`before_m` the product of the variances before it), multiplying `q`
-/// by `r_m` as it goes, and stores it in `info[vehicle]`.
+/// by `r_m` as it goes, and stores it in `info[vehicle]`. With `RESET` the sum replaces `rho`
+/// instead of adding to it.
 #[inline(always)]
 #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-fn cameras<const GRAD: bool, T: Real, const NV: usize, const B: usize, const N: usize>(
+fn cameras<const GRAD: bool, const RESET: bool, T: Real, const NV: usize, const B: usize, const N: usize>(
     group: &[Measuring<T>; N],
     b: &Block<T, B>,
     rho: &mut [T; B],
     info: &mut [[T; B]; NV],
 ) {
-    let mut r = [[T::ZERO; B]; N];
+    // The first camera starts the fraction at `1 / r_0`, the others fold in.
+    let mut r = [[T::ONE; B]; N];
     let mut before = [[T::ONE; B]; N];
-    let (mut num, mut den) = ([T::ZERO; B], [T::ONE; B]);
+    let (mut num, mut den) = ([T::ONE; B], [T::ONE; B]);
     for m in 0..N {
         r[m] = variances(group[m].h, group[m].eps, group[m].pos, b);
-        before[m] = den;
-        for l in 0..B {
-            num[l] = num[l] * r[m][l] + den[l];
-            den[l] *= r[m][l];
+        if m == 0 {
+            den = r[m];
+        } else {
+            before[m] = den;
+            for l in 0..B {
+                num[l] = num[l] * r[m][l] + den[l];
+                den[l] *= r[m][l];
+            }
         }
     }
     let mut q = [T::ZERO; B];
     for l in 0..B {
         q[l] = T::ONE / den[l];
-        rho[l] += num[l] * q[l];
+    }
+    if RESET {
+        for l in 0..B {
+            rho[l] = num[l] * q[l];
+        }
+    } else {
+        for l in 0..B {
+            rho[l] += num[l] * q[l];
+        }
     }
     if GRAD {
         for m in (0..N).rev() {
