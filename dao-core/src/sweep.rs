@@ -242,7 +242,7 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
 /// stay within `2^(+-(n e + log2 n))`; the group is the largest `n` with `n e + 8 <= MAX_EXPONENT`
 /// (at least 1, which is one division per camera, as for non-finite bounds). The paper example has
 /// `e` of about 14 in either precision, so its two cameras always share one division (a group of
-/// 8 in `f32`, 72 in `f64`).
+/// 8 in `f32`, 71 in `f64`).
 fn group_length<T: Real, const NV: usize, const NC: usize, const NK: usize>(
     problem: &Problem<'_, T, NV, NC>,
     positions: &Positions<T, NV, NK>,
@@ -973,6 +973,91 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The one-division fraction against the closed form `sum_m 1 / r_m` of five cameras, for
+    /// every group size (one division per camera up to all four in one), and each camera's own
+    /// information `1 / r_m` recovered by the walk back, in f64 (relative 1e-14).
+    #[test]
+    fn cameras_fraction_matches_the_sum_of_reciprocals() {
+        let z = [0.0f64; 4];
+        let b = Block::<f64, 4> {
+            zx: [0.0, 1.0, 2.5, 40.0],
+            zy: [0.0, -3.0, 7.0, 12.0],
+            a: z,
+            a2: z,
+            w: z,
+            p0: z,
+            t: z,
+            estimate: z,
+            shrink: z,
+            y0: z,
+            information: false,
+        };
+        let cams: [Measuring<f64>; 5] = core::array::from_fn(|m| Measuring {
+            pos: [m as f64 * 3.0 - 2.0, 10.0 - m as f64],
+            h: 0.05 * (m as f64 + 1.0),
+            eps: 0.001 + m as f64,
+            vehicle: m,
+        });
+        let mut want = [0.0f64; 4];
+        for c in &cams {
+            let r = variances(c.h, c.eps, c.pos, &b);
+            for l in 0..4 {
+                want[l] += 1.0 / r[l];
+            }
+        }
+        for chunk in 1..=CHUNK {
+            let (mut rho, mut info) = ([0.0f64; 4], [[0.0f64; 4]; 5]);
+            let mut pending = Pending::new(chunk);
+            for c in cams {
+                pending.push::<true, 5, 4>(c, &b, &mut rho, &mut info);
+            }
+            pending.flush::<true, 5, 4>(&b, &mut rho, &mut info);
+            for l in 0..4 {
+                assert!(
+                    (rho[l] - want[l]).abs() <= 1e-14 * want[l],
+                    "chunk {chunk} lane {l}: {} vs {}",
+                    rho[l],
+                    want[l]
+                );
+            }
+            for (c, phi) in cams.iter().zip(info.iter()) {
+                let r = variances(c.h, c.eps, c.pos, &b);
+                for l in 0..4 {
+                    assert!((phi[l] * r[l] - 1.0).abs() <= 1e-14, "chunk {chunk} camera {} lane {l}", c.vehicle);
+                }
+            }
+        }
+    }
+
+    /// The guard of the fraction: the paper example lets 8 cameras share a division in f32 and
+    /// 71 in f64 (as documented on `group_length`); a grid in metres over 1,000 km with a tiny
+    /// `eps` lets fewer do so in f32, and non-finite positions fall back to one division per camera.
+    #[test]
+    fn group_length_follows_the_range_of_the_products() {
+        use crate::preset::{Prior, paper};
+        fn group<T: Real>(problem: &Problem<'_, T, 2, 121>, at: T) -> usize {
+            let positions = [[[at; 2]; 4]; 2];
+            let sensors = Sensors::new(problem, &positions);
+            sensors.group
+        }
+        let p32 = paper::<f32, 2, 121>(Prior::Uniform, 0.1, 11, 4).unwrap();
+        let p64 = paper::<f64, 2, 121>(Prior::Uniform, 0.1, 11, 4).unwrap();
+        assert_eq!(group(&p32, 50.0), 8);
+        assert_eq!(group(&p64, 50.0), 71);
+        assert_eq!(group(&p32, f32::INFINITY), 1);
+        let field = p32.field().clone();
+        let mut fleet = heapless::Vec::new();
+        for v in p32.fleet() {
+            let mut v = v.clone();
+            v.sensor = crate::sensor::Sensor::camera(0.1, 1e-9);
+            assert!(fleet.push(v).is_ok());
+        }
+        let grid = crate::grid::Grid::new(11, 11, [0.0, 0.0], [1e5, 1e5]).unwrap();
+        let wide = Problem::new(grid, field, 4, 4, fleet).unwrap();
+        let g = group(&wide, 5e5);
+        assert!((1..8).contains(&g), "group {g}");
     }
 
     /// `band` checks its arguments instead of clamping: a problem longer than `NK`, a range
