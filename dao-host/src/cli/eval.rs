@@ -2,7 +2,9 @@
 //! those of a controls file, as a summary or as JSON.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use clap::Args;
 use dao_core::Real;
@@ -33,26 +35,76 @@ pub struct EvalArgs {
     /// count).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: u16,
+    /// Print on stderr the wall time of each stage: read, load (decode, validate, storage),
+    /// controls, evaluate (J and the gradient), output.
+    #[arg(long)]
+    pub timings: bool,
 }
 
 /// Runs `dao-host eval`: J and the gradient at the initial or the given controls.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    let mut stages = Stages::start();
     let bytes = scenario::read_bytes(&args.scenario)?;
+    stages.done("read");
     let e = match args.precision {
-        Precision::F32 => evaluate::<f32>(&bytes, &args.scenario, args.controls.as_deref(), args.threads)?,
-        Precision::F64 => evaluate::<f64>(&bytes, &args.scenario, args.controls.as_deref(), args.threads)?,
+        Precision::F32 => evaluate::<f32>(&bytes, args, &mut stages)?,
+        Precision::F64 => evaluate::<f64>(&bytes, args, &mut stages)?,
     };
     let text = if args.json { json_text::to_text(&e)? } else { summary(&e, &args.scenario) };
-    io::write_stdout(text.as_bytes())
+    io::write_stdout(text.as_bytes())?;
+    stages.done("output");
+    if args.timings {
+        // Diagnostics only: a closed stderr does not fail the command.
+        let _ = std::io::stderr().write_all(stages.report().as_bytes());
+    }
+    Ok(())
 }
 
 /// Loads `bytes` in precision `T` and evaluates at the initial controls or those of the file
-/// `controls`.
-fn evaluate<T: Real>(bytes: &[u8], scenario: &Path, controls: Option<&Path>, threads: u16) -> Result<Evaluation> {
-    let mut ev = Session::<T>::load(bytes).in_file(scenario.display())?;
-    ev.set_threads(usize::from(threads));
-    let (u, source) = controls_at(&ev, scenario, controls)?;
-    ev.evaluation(&u).in_file(source)
+/// `args.controls`, timing the stages into `stages`.
+fn evaluate<T: Real>(bytes: &[u8], args: &EvalArgs, stages: &mut Stages) -> Result<Evaluation> {
+    let mut ev = Session::<T>::load(bytes).in_file(args.scenario.display())?;
+    ev.set_threads(usize::from(args.threads));
+    stages.done("load");
+    let (u, source) = controls_at(&ev, &args.scenario, args.controls.as_deref())?;
+    stages.done("controls");
+    let e = ev.evaluation(&u).in_file(source)?;
+    stages.done("evaluate");
+    Ok(e)
+}
+
+/// The wall time of each finished stage of `eval` (`--timings`).
+struct Stages {
+    /// When the current stage began.
+    began: Instant,
+    /// Each finished stage's name and duration, in order.
+    done: Vec<(&'static str, Duration)>,
+}
+
+impl Stages {
+    /// Starts timing the first stage now.
+    fn start() -> Self {
+        Self { began: Instant::now(), done: Vec::new() }
+    }
+
+    /// Ends the current stage, naming it `name`, and starts the next.
+    fn done(&mut self, name: &'static str) {
+        let now = Instant::now();
+        self.done.push((name, now - self.began));
+        self.began = now;
+    }
+
+    /// One line, `timings (ms): read 0.012, load 0.210, ..., total 12.345`.
+    fn report(&self) -> String {
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let mut out = String::from("timings (ms):");
+        for (name, d) in &self.done {
+            let _ = write!(out, " {name} {:.3},", ms(*d));
+        }
+        let total: Duration = self.done.iter().map(|(_, d)| *d).sum();
+        let _ = writeln!(out, " total {:.3}", ms(total));
+        out
+    }
 }
 
 /// The controls to evaluate at (the scenario's, or the file's) and the file they came from.
@@ -62,7 +114,7 @@ pub fn controls_at<T: Real>(
     controls: Option<&Path>,
 ) -> Result<(Box<HostControls<T>>, String)> {
     match controls {
-        None => Ok((Box::new(ev.initial().clone()), scenario.display().to_string())),
+        None => Ok((ev.initial_copy().in_file(scenario.display())?, scenario.display().to_string())),
         Some(path) => {
             let table = controls_file::read(path, ev.shape())?;
             let label = path.display().to_string();

@@ -20,6 +20,8 @@ use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Error, Real, Result};
 
+use crate::engine::zeroed::boxed;
+
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band.
 pub struct Parallel<T: Real, const NV: usize, const NK: usize, const B: usize> {
@@ -35,10 +37,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     pub fn new(threads: usize) -> Self {
         let threads = threads.max(1);
         Self {
-            workspace: boxed(Workspace::new),
-            sweeps: (0..threads).map(|_| boxed(Sweep::new)).collect(),
+            workspace: boxed(),
+            sweeps: (0..threads).map(|_| boxed()).collect(),
             partials: Vec::new(),
-            total: boxed(Partial::new),
+            total: boxed(),
             avx2: detect_avx2(),
         }
     }
@@ -92,7 +94,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
         while self.partials.len() < bands {
-            self.partials.push(boxed(Partial::new));
+            self.partials.push(boxed());
         }
         let gradient = grad.is_some();
         let mut forecast = split(maps.forecast, bands);
@@ -215,12 +217,6 @@ fn split<T>(map: Option<&mut [T]>, bands: usize) -> Vec<Option<&mut [T]>> {
         Some(m) => m.chunks_mut(BAND_CELLS).map(Some).collect(),
         None => (0..bands).map(|_| None).collect(),
     }
-}
-
-/// Builds a large value directly on the heap's behalf without a big stack temporary in
-/// optimised builds.
-fn boxed<V>(make: impl FnOnce() -> V) -> Box<V> {
-    Box::new(make())
 }
 
 /// Whether this processor runs AVX2.

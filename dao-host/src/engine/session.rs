@@ -11,6 +11,7 @@ use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
 use crate::engine::capacity::{CELLS, HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
+use crate::engine::zeroed::boxed;
 use crate::format::controls_file::{ControlShape, ControlTable};
 
 /// The arithmetic an evaluation runs in (also the `--precision` argument).
@@ -44,7 +45,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// Decodes, validates and loads the postcard `bytes` (see [`crate::engine::stack`] about the stack
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
-        let mut initial = Box::new(HostControls::<T>::empty());
+        let mut initial = boxed::<HostControls<T>>();
         let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
         Ok(Self { loaded, initial, engine: HostEngine::new(1), shape })
@@ -78,10 +79,22 @@ impl<'a, T: Real> Session<'a, T> {
         &self.initial
     }
 
+    /// A copy of the scenario's initial controls on the heap, in time proportional to the
+    /// scenario (only its vehicles x steps are copied, not the capacity).
+    pub fn initial_copy(&self) -> dao_core::Result<Box<HostControls<T>>> {
+        let mut out = boxed::<HostControls<T>>();
+        let (vehicles, steps) = (self.initial.vehicles(), self.initial.steps());
+        out.reset(vehicles, steps)?;
+        for v in 0..vehicles {
+            out.vehicle_mut(v).copy_from_slice(self.initial.vehicle(v));
+        }
+        Ok(out)
+    }
+
     /// Controls from a table of the right shape (check it with [`ControlShape::check`] first),
     /// rounded to `T`.
     pub fn controls_of(&self, table: &ControlTable) -> dao_core::Result<Box<HostControls<T>>> {
-        let mut out = Box::new(HostControls::<T>::empty());
+        let mut out = boxed::<HostControls<T>>();
         self.shape.fill(table, &mut out)?;
         Ok(out)
     }
@@ -105,7 +118,7 @@ impl<'a, T: Real> Session<'a, T> {
 
     /// The summary of `J` and its gradient at `controls`, in `f64`.
     pub fn evaluation(&mut self, controls: &HostControls<T>) -> dao_core::Result<Evaluation> {
-        let mut grad = Box::new(HostControls::<T>::empty());
+        let mut grad = boxed::<HostControls<T>>();
         let cost = self.gradient(controls, &mut grad)?;
         Ok(Evaluation {
             precision: T::NAME,
