@@ -40,6 +40,25 @@ fn thread_count_and_avx2_do_not_change_the_bits() {
     }
 }
 
+/// Changing the thread count of an engine in place (more sweeps, then fewer) keeps the bits.
+#[test]
+fn set_threads_keeps_the_bits() {
+    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let mut u = Controls::empty();
+    arc_controls(120, &mut u).unwrap();
+    let mut par = Parallel::<f32, 2, 120, 8>::new(1);
+    let mut g_one = Controls::empty();
+    let one = par.evaluate(&problem, &u, Some(&mut g_one), Maps::default()).unwrap();
+    for threads in [3, 2, 1, 0] {
+        par.set_threads(threads);
+        assert_eq!(par.threads(), threads.max(1));
+        let mut g = Controls::empty();
+        let c = par.evaluate(&problem, &u, Some(&mut g), Maps::default()).unwrap();
+        assert_eq!(c.total.to_bits(), one.total.to_bits(), "threads {threads}");
+        assert_eq!(bits(&g), bits(&g_one), "threads {threads}");
+    }
+}
+
 /// A budget lent to the threaded evaluation: when it never fires the bits are those of the
 /// sequential evaluation (and this thread polls before each of its bands but band 0); when it
 /// fires at its first poll the evaluation stops with `Interrupted` and leaves the gradient as it

@@ -45,6 +45,16 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         }
     }
 
+    /// Evaluates on `threads >= 1` threads from now on (0 is taken as 1), keeping the
+    /// workspace and the partials: only sweep scratch is added or dropped.
+    pub fn set_threads(&mut self, threads: usize) {
+        let threads = threads.max(1);
+        self.sweeps.truncate(threads);
+        while self.sweeps.len() < threads {
+            self.sweeps.push(boxed());
+        }
+    }
+
     /// Number of threads used.
     pub fn threads(&self) -> usize {
         self.sweeps.len()

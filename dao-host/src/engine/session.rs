@@ -54,9 +54,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// Evaluates on `threads` threads from now on (bands of cells in parallel, summed in a fixed
     /// order: the results are the same bits for any count).
     pub fn set_threads(&mut self, threads: usize) {
-        if threads != self.engine.threads() {
-            self.engine = HostEngine::new(threads);
-        }
+        self.engine.set_threads(threads);
     }
 
     /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
