@@ -5,7 +5,8 @@
 //! dao-host preset fleet [--grid G] [--steps S] [-o FILE]
 //! dao-host encode IN.json -o OUT.dao
 //! dao-host decode IN.dao [-o OUT.json]
-//! dao-host eval SCENARIO [--controls CONTROLS.json] [--precision f64|f32] [--json]
+//! dao-host eval SCENARIO [--controls CONTROLS.json] [--precision f64|f32] [--json] [--threads N]
+//!               [--timings]
 //! dao-host gradcheck SCENARIO [--precision f64|f32] [--samples N]
 //! dao-host plan SCENARIO [--precision f32|f64] [--max-iters N] [--time-limit SECS] [-o PLAN.json]
 //!               [--picture OUT.png]

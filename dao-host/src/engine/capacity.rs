@@ -5,10 +5,12 @@
 //! a scenario beyond them is rejected with a capacity error (for example
 //! `steps: 5000 exceeds the compiled capacity of 4096`), never truncated.
 //!
-//! The big structs are large (a [`HostWorkspace<f64>`] is about 10 MB, a
-//! [`HostControls<f64>`] 1 MB), so the host keeps them in `Box`es and runs its commands on a
-//! thread with a large stack (see [`crate::engine::stack`]), because building them may pass through the
-//! stack in unoptimised builds.
+//! The big structs are large (a [`HostWorkspace<f64>`] is about 18 MB, a
+//! [`HostControls<f64>`] 1 MB), so the host keeps them in `Box`es. The evaluation engine and
+//! the sessions allocate theirs as untouched zero pages ([`crate::engine::zeroed`]), so that a
+//! process pays for the rows its scenario uses, not for these capacities; the rest of the host
+//! runs its commands on a thread with a large stack (see [`crate::engine::stack`]), because
+//! building them with `Box::new` may pass through the stack in unoptimised builds.
 
 use dao_core::controls::Controls;
 use dao_core::problem::Problem;
