@@ -5,7 +5,8 @@
 //! bands `t, t + n, t + 2n, ...` with its own [`Sweep`] scratch and keeps one [`Partial`] per
 //! band; the partials are then added in band order, exactly as
 //! [`Workspace::gradient`](dao_core::workspace::Workspace::gradient) adds them, so the result
-//! does not depend on the thread count. The per-band work runs in a function compiled for
+//! does not depend on the thread count. One thread adds each band's partial as soon as it is
+//! swept, in the same order, and so needs one partial in all. The per-band work runs in a function compiled for
 //! AVX2 when the processor reports it at run time: with the same lane count `B` every lane
 //! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
 //! an add on its own), so AVX2 changes the speed, not the bits.
@@ -23,7 +24,7 @@ use dao_core::{Error, Real, Result};
 use crate::engine::zeroed::boxed;
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
-/// adjoint, one sweep scratch per thread, one partial per band.
+/// adjoint, one sweep scratch per thread, one partial per band (one in all on one thread).
 pub struct Parallel<T: Real, const NV: usize, const NK: usize, const B: usize> {
     workspace: Box<Workspace<T, NV, NK, B>>,
     sweeps: Vec<Box<Sweep<T, NV, NK, B>>>,
@@ -103,6 +104,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         maps.check(problem.grid().cells())?;
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
+        let threads = self.sweeps.len().min(bands).max(1);
+        if threads == 1 {
+            return self.sequential(problem, controls, grad, maps, bands, budget);
+        }
         while self.partials.len() < bands {
             self.partials.push(boxed());
         }
@@ -110,7 +115,6 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         let mut forecast = split(maps.forecast, bands);
         let mut sensitivity = split(maps.sensitivity, bands);
         let positions = self.workspace.positions();
-        let threads = self.sweeps.len().min(bands).max(1);
         let avx2 = self.avx2;
         // Hand every thread its bands: band b goes to thread b % threads (thread 0 is this one).
         let mut jobs: Vec<Vec<Job<'_, T, NV, NK>>> = (0..threads).map(|_| Vec::new()).collect();
@@ -142,10 +146,6 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             }
             out
         };
-        if others.is_empty() || threads == 1 {
-            // One thread: no scope, so that the sweep inlines into this loop as before.
-            return run(&mut first[0], mine, &mut caller).and_then(|()| self.finish(problem, controls, bands, grad));
-        }
         let results: Vec<Result<()>> = std::thread::scope(|scope| {
             let handles: Vec<_> = others
                 .iter_mut()
@@ -169,6 +169,50 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         });
         results.into_iter().collect::<Result<Vec<()>>>()?;
         self.finish(problem, controls, bands, grad)
+    }
+
+    /// The evaluation on this thread alone: each band is swept into one partial and added to
+    /// the total at once, in band order, which are the additions of [`Self::finish`] (and of the
+    /// core's sequential evaluation) in the same order, so the same bits, with one partial in
+    /// memory instead of one per band. Polls `budget` before every band but band 0.
+    fn sequential<const NC: usize>(
+        &mut self,
+        problem: &Problem<'_, T, NV, NC>,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        mut maps: Maps<'_, T>,
+        bands: usize,
+        budget: &mut dyn Budget,
+    ) -> Result<Cost<T>> {
+        if self.partials.is_empty() {
+            self.partials.push(boxed());
+        }
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        let gradient = grad.is_some();
+        self.total.clear(vehicles, steps);
+        for b in 0..bands {
+            if b > 0 && budget.exhausted() {
+                return Err(Error::Interrupted { band: b, bands });
+            }
+            let range = problem.grid().band(b, BAND_CELLS);
+            let mut band_maps = Maps {
+                forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+                sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+            };
+            let partial = &mut self.partials[0];
+            band(
+                self.avx2,
+                &mut self.sweeps[0],
+                problem,
+                self.workspace.positions(),
+                range,
+                gradient,
+                &mut band_maps,
+                partial,
+            )?;
+            self.total.add(partial, vehicles, steps);
+        }
+        self.workspace.finish(problem, controls, &self.total, grad)
     }
 
     /// Adds the band partials in band order and completes the evaluation.
