@@ -6,11 +6,13 @@
 //! [`HostControls<f64>`](crate::engine::capacity::HostControls) 1 MB), but an evaluation only
 //! reads and writes the rows of the scenario's vehicles and steps (the core's `clear` and
 //! `reset` methods clear in time proportional to the problem). `Box::new(Workspace::new())`
-//! writes every byte of the capacity, or builds the value on the stack first; [`boxed`] instead
-//! asks the allocator for zeroed memory, which for allocations this large is fresh pages from
-//! the operating system that cost nothing until first touched. A process that evaluates a
-//! 5 x 5 grid over 5 steps therefore touches kilobytes, not the tens of megabytes of the
-//! capacities, and builds nothing on the stack.
+//! may write every byte of the capacity (whether it does is up to the optimiser), and builds
+//! the value on the stack first in unoptimised builds. [`boxed`] instead asks the allocator
+//! for zeroed memory: an allocation this large that the allocator has not recycled is fresh
+//! pages from the operating system, which cost nothing until first touched (recycled memory
+//! the allocator clears itself). A process that evaluates a 5 x 5 grid over 5 steps therefore
+//! touches a few hundred kilobytes, not the tens of megabytes of the capacities, and builds
+//! nothing on the stack.
 //!
 //! Only the core's storage types can be made so (the trait [`Zeroed`] is sealed): their
 //! all-zero bytes in `f32` and `f64` are a valid value, and the same value as their
