@@ -18,6 +18,8 @@
 //! - [`cost`]: running and terminal penalties on the vehicles' states.
 //! - [`problem`]: a validated problem: grid, field, horizon and fleet.
 //! - [`controls`]: fixed-capacity storage for controls and their gradients.
+//! - [`start`]: the default start of a vehicle given no controls, which keeps identical
+//!   vehicles apart.
 //! - [`sweep`]: the cell-major forward and adjoint passes over bands of cells, the hot loop.
 //! - [`workspace`]: the storage one evaluation needs, and the evaluation itself: rollout, sweep,
 //!   vehicle adjoint.
@@ -54,6 +56,7 @@ pub mod problem;
 pub mod real;
 pub mod scenario;
 pub mod sensor;
+pub mod start;
 pub mod sweep;
 pub mod vehicle;
 pub mod workspace;

@@ -234,3 +234,26 @@ fn a_budget_that_fires_inside_an_evaluation_keeps_the_best_plan() {
     }
     assert!(inside >= 5, "only {inside} of 10 budgets fired inside an evaluation");
 }
+
+/// Two identical vehicles from zero controls stay together (the planner moves them alike); the
+/// default start of a blank scenario nudges the copy, and they part for a lower `J` (79.0
+/// against 84.0 when this test was written).
+#[test]
+fn a_blank_start_does_not_keep_identical_vehicles_together() {
+    let (problem, _) = setup();
+    let run = |u: &Controls<f64, 2, STEPS>| {
+        let mut planner = Box::new(SmallPlanner::new());
+        let out = planner.plan::<_, 2, _, _>(&problem, u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
+        let best = planner.best();
+        let apart = best.vehicle(0).iter().zip(best.vehicle(1)).any(|(a, b)| a != b);
+        (out.cost.total, apart)
+    };
+    let zero = Controls::zeros(2, STEPS).unwrap();
+    let mut nudged = zero.clone();
+    dao_core::start::blank(nudged.vehicle_mut(1), 2, 1, None);
+    let (together, apart) = run(&zero);
+    assert!(!apart, "identical vehicles from identical controls stay identical");
+    let (parted, apart) = run(&nudged);
+    assert!(apart);
+    assert!(parted < 0.97 * together, "J {parted} from the nudged start, {together} from zero");
+}

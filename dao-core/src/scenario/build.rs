@@ -119,8 +119,8 @@ impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, N
         Ok(nu)
     }
 
-    /// Validates the next vehicle, writes its initial controls into `controls` and records its
-    /// actuator limits.
+    /// Validates the next vehicle, writes its initial controls into `controls` (for a blank
+    /// vehicle, the default start of [`crate::start`]) and records its actuator limits.
     pub(super) fn vehicle<const NK: usize>(
         &mut self,
         spec: &VehicleSpec<Floats<'a>>,
@@ -165,7 +165,12 @@ impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, N
                 Some(out)
             }
         };
-        self.out.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })
+        self.out.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })?;
+        if spec.controls.is_empty() {
+            let copies = crate::start::copies(self.out.problem.fleet(), &self.out.limits, i);
+            crate::start::blank(controls.vehicle_mut(i), nu, copies, limit.as_ref());
+        }
+        Ok(())
     }
 
     /// Checks that every announced vehicle came, and that `n` fixed sensors fit.

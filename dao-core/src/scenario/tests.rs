@@ -166,3 +166,26 @@ fn limits_are_checked_in_the_precision_they_are_used_in() {
         "{e}"
     );
 }
+
+#[test]
+fn blank_copies_of_a_vehicle_start_apart_the_same_way_when_streamed() {
+    let p0: [u8; 48] = floats_bytes([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    let u: [u8; 0] = [];
+    let mut s = sample(&p0, &u);
+    let first = s.vehicles[0].clone();
+    s.vehicles.push(first.clone()).unwrap();
+    let mut other = first;
+    other.sensor = SensorSpec::Camera { beta: 1.0, eps: 0.001 };
+    s.vehicles.push(other).unwrap();
+    let mut controls = Controls::<f64, 3, 8>::empty();
+    s.build::<f64, 3, 16, 8>(&mut controls).unwrap();
+    let a = crate::start::NUDGE;
+    assert_eq!(controls.vehicle(0), &[[0.0, 0.0]; 2], "the first of its kind starts from zero");
+    assert_eq!(controls.vehicle(1), &[[a, a], [-a, -a]], "its copy is nudged away");
+    assert_eq!(controls.vehicle(2), &[[0.0, 0.0]; 2], "another sensor: not a copy");
+    let mut buf = [0u8; 1024];
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let mut streamed = Controls::<f64, 3, 8>::empty();
+    load::<f64, 3, 16, 8>(bytes, &mut streamed).unwrap();
+    assert_eq!(streamed, controls);
+}

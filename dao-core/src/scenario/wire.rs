@@ -221,7 +221,8 @@ pub struct VehicleSpec<A> {
     pub control_weight: Vec<f64, { CONTROL_CAP * CONTROL_CAP }>,
     /// Actuator limits `|u_c| <= limit_c` per control component (`> 0`), or none.
     pub control_limits: Option<Vec<f64, CONTROL_CAP>>,
-    /// Initial controls, `steps x control_dim` values, step-major; empty means all zero.
+    /// Initial controls, `steps x control_dim` values, step-major; empty means the default
+    /// start of [`crate::start`] (zero, nudged for copies of earlier vehicles).
     pub controls: A,
     /// When its sensor measures (default: every step).
     #[serde(default)]
