@@ -48,7 +48,7 @@ pub use bounds::Bounds;
 pub use budget::{Budget, Observer, Progress, Silent, Unlimited};
 pub use optimizer::Optimizer;
 pub use report::{ConvergenceReason, Report, Status};
-pub use settings::{DECREASE_WINDOW_MAX, LineSearch, Method, Settings, Stopping};
+pub use settings::{DECREASE_REL_MIN, DECREASE_WINDOW_MAX, LineSearch, Method, Settings, Stopping};
 
 /// A point (or gradient, or step) of the search space, held in fixed-size storage.
 ///

@@ -12,6 +12,10 @@ use crate::error::{Error, Location, Result};
 /// `DECREASE_WINDOW_MAX + 1` iterations in a ring.
 pub const DECREASE_WINDOW_MAX: usize = 31;
 
+/// The smallest default [`Stopping::decrease_rel`]: ten times scipy's L-BFGS-B per-iteration
+/// tolerance `ftol = 2.2e-9`, for the default window of 10 iterations.
+pub const DECREASE_REL_MIN: f64 = 2.2e-8;
+
 /// Which direction the optimiser follows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
@@ -54,8 +58,13 @@ pub struct Stopping<T> {
     /// Number of iterations `w` over which the relative decrease is measured; 0 disables the
     /// rule. Default 10; at most [`DECREASE_WINDOW_MAX`].
     pub decrease_window: usize,
-    /// Relative-decrease tolerance. Default `10 * eps` (`2.2e-15` in `f64`, `1.2e-6` in
-    /// `f32`): the run stops when `w` iterations together gained almost nothing.
+    /// Relative-decrease tolerance. Default `max(10 eps, DECREASE_REL_MIN)` (`2.2e-8` in
+    /// `f64`, `1.2e-6` in `f32`): the run stops when `w` iterations together gained almost
+    /// nothing. In `f64` this is scipy's L-BFGS-B rule (`ftol = 2.2e-9`, factr `1e7`, per
+    /// iteration) over the window of 10: with `10 eps` (`2.2e-15`) the rule never fired on the
+    /// paper's bumps case (`beta = 0.1`), which ran 889 iterations to the gradient test, the last
+    /// ~460 of them for a relative gain of `1e-6` (778.3827 to 778.3819); with `2.2e-8` it stops
+    /// at iteration 425, where scipy's own rule would have stopped the same run at 389.
     pub decrease_rel: T,
 }
 
@@ -100,7 +109,7 @@ impl<T: Real> Default for Stopping<T> {
             gradient_abs: eps.sqrt(),
             gradient_rel: eps.sqrt(),
             decrease_window: 10,
-            decrease_rel: T::of_f64(10.0) * eps,
+            decrease_rel: (T::of_f64(10.0) * eps).max(T::of_f64(DECREASE_REL_MIN)),
         }
     }
 }

@@ -460,6 +460,13 @@ fn relative_decrease_stops_a_stalled_run() {
 }
 
 #[test]
+fn the_default_decrease_rule_is_scipys_in_f64_and_ten_eps_in_f32() {
+    assert_eq!(Stopping::<f64>::default().decrease_rel, DECREASE_REL_MIN);
+    assert_eq!(Stopping::<f32>::default().decrease_rel, 10.0 * f32::EPSILON);
+    assert_eq!(Stopping::<f64>::default().decrease_window, 10);
+}
+
+#[test]
 fn invalid_input_is_an_error() {
     let mut opt = Optimizer::<V10, 8>::new();
     let x0 = standard_start::<f64, 10>(4);
