@@ -30,7 +30,7 @@ pub const CELLS: usize = 1 << 20;
 pub const LANES: usize = 8;
 
 /// L-BFGS pairs the host's planner keeps.
-pub const PLAN_PAIRS: usize = 8;
+pub const PLAN_PAIRS: usize = 20;
 
 /// Most values of `J` a plan's history records (the start and one per iteration).
 pub const PLAN_HISTORY: usize = 4096;

@@ -60,7 +60,7 @@ use crate::preset::PAPER_SIDE;
 pub const MAX_STEPS: usize = 512;
 
 /// L-BFGS pairs kept by the optimiser (as the host's planner does).
-pub const PAIRS: usize = 8;
+pub const PAIRS: usize = 20;
 
 /// The pictures ring every this many steps of the paths.
 pub const RING_EVERY: usize = 20;

@@ -47,7 +47,7 @@ fn header(s: &mut String, summary: &Summary, planning: &Planning) {
     let _ = writeln!(
         s,
         "Every plan: L-BFGS with {pairs} pairs in f64, the core's default stopping rules (gradient \
-         tolerance sqrt(eps) absolute and relative to J, relative decrease 10 eps over 10 iterations) \
+         tolerance sqrt(eps) absolute and relative to J, relative decrease max(10 eps, 2.2e-8) over 10 iterations) \
          with at most {it} iterations, on the host's threaded evaluation ({threads} thread{plural}, AVX2 \
          {avx}), which gives the same bits as the on-board planner with 8 lanes. Units: lengths in the \
          grid's length units, time in steps (dt = 1), variances in field units².\n",
