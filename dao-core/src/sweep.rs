@@ -207,6 +207,16 @@ struct Sensors<T, const NV: usize> {
 }
 
 impl<T: Real, const NV: usize> Sensors<T, NV> {
+    /// The `(h, eps)` of the first `N` vehicles' cameras, for the loops that unroll a uniform
+    /// fleet (`(1, 1)` for a vehicle without a camera, which a uniform fleet does not have).
+    #[inline(always)]
+    fn unrolled<const N: usize>(&self) -> [(T, T); N] {
+        core::array::from_fn(|m| match self.vehicles.get(m) {
+            Some(&Prepared::Camera { h, eps }) => (h, eps),
+            _ => (T::ONE, T::ONE),
+        })
+    }
+
     fn new<const NC: usize, const NK: usize>(
         problem: &Problem<'_, T, NV, NC>,
         positions: &Positions<T, NV, NK>,
@@ -491,10 +501,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         let mut a2 = b.a2;
         // The variance `p`, or with `INFO` the information `y`.
         let mut p = if INFO { b.y0 } else { b.p0 };
-        let uniform: [(T, T); N] = core::array::from_fn(|m| match sensors.vehicles.get(m) {
-            Some(&Prepared::Camera { h, eps }) => (h, eps),
-            _ => (T::ONE, T::ONE),
-        });
+        let uniform = sensors.unrolled::<N>();
         for k in 0..problem.steps().min(NK) {
             if let Some((gamma, kappa)) = growth {
                 linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
@@ -632,6 +639,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     ) -> [T; B] {
         let fleet = problem.fleet();
         let growing = problem.growth().is_some();
+        let uniform = sensors.unrolled::<N>();
         let mut s = [T::ZERO; B];
         for l in 0..B {
             s[l] = b.t[l] * end.tail[l];
@@ -649,13 +657,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     g[l] = s[l] * post * post;
                 }
             }
-            if N > 0 {
-                for i in 0..N.min(NV) {
-                    if let Prepared::Camera { h, eps } = sensors.vehicles[i] {
-                        let (info, acc) = (&self.info[i][k], &mut self.lanes[i][k]);
-                        position_sensitivity(&Prepared::Camera { h, eps }, positions[i][k], b, &g, info, acc);
-                    }
-                }
+            for (i, &(h, eps)) in uniform.iter().enumerate().take(NV) {
+                let (info, acc) = (&self.info[i][k], &mut self.lanes[i][k]);
+                position_sensitivity(&Prepared::Camera { h, eps }, positions[i][k], b, &g, info, acc);
             }
             for (i, vehicle) in fleet.iter().enumerate().take(if N > 0 { 0 } else { NV }) {
                 if vehicle.schedule.active(step) {
