@@ -2,12 +2,14 @@
 
     python peer.py check --dao-eval EVAL.json [--prior bumps] [--beta 0.1] [--grid 101] [--steps 300]
     python peer.py bench [--runs 5] [--plan-runs 1] [--reference CASES.json] [--out PEER.json]
+                         [--prior uniform|bumps|sum] [--beta B]
 
 `check` compares J and dJ/du at the arc controls with the output of
 `dao-host eval SCENARIO --precision f64 --json` for the same case and exits 1 if J differs by more
 than 1e-10 relative or any gradient entry by more than 1e-8 of the gradient's largest entry.
 
-`bench` times, for the six paper cases (priors uniform, bumps, sum x beta 0.1, 1), the median of
+`bench` times, for the six paper cases (priors uniform, bumps, sum x beta 0.1, 1; or those that
+`--prior` and `--beta` select), the median of
 `runs` evaluations of J and of J with its gradient (after one warm-up) by both evaluators of
 `paper.py`, and a scipy L-BFGS-B plan from the arc controls (`maxcor` 20, every other option
 scipy's default), and writes JSON. With `--reference` (a file
@@ -106,8 +108,10 @@ def bench(args):
             for case in json.load(f)["cases"]:
                 reference[(case["prior"], float(case["beta"]))] = case
     cases = []
-    for prior in PRIORS:
-        for beta in BETAS:
+    priors = [args.prior] if args.prior else PRIORS
+    betas = [args.beta] if args.beta is not None else BETAS
+    for prior in priors:
+        for beta in betas:
             print(f"peer: {prior} beta {beta}", file=sys.stderr)
             paper = Paper(prior, beta, args.grid, args.steps)
             u = arc_controls(args.steps)
@@ -187,6 +191,8 @@ def main(argv=None):
     b.add_argument("--plan-runs", type=int, default=1, help="repetitions per plan (0 skips the plans)")
     b.add_argument("--reference", help="dao's f64 J and gradient per case, to check agreement")
     b.add_argument("--out", help="write the JSON here instead of stdout")
+    b.add_argument("--prior", choices=PRIORS, help="only this prior (default: all three)")
+    b.add_argument("--beta", type=float, help="only this beta (default: 0.1 and 1)")
     for p in (c, b):
         p.add_argument("--grid", type=int, default=101, help="points per side")
         p.add_argument("--steps", type=int, default=300, help="steps K = F")

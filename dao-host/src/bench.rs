@@ -17,7 +17,24 @@
 //! It reports the medians, the speed-ups over the naive sweep, the memory each evaluator
 //! allocates and the ratio, as JSON ([`BenchSummary`]). The naive sweep agrees with the core on
 //! `J` to about `1e-12` relative in `f64` (checked by a unit test, and its `J` is in the summary).
+//!
+//! Optionally, in the same run:
+//!
+//! - the start-up row ([`startup`]): a whole-process `dao-host eval` of the paper scenario
+//!   against the same evaluation in process;
+//! - the numpy/scipy peer ([`peer`]): its evaluations and scipy L-BFGS-B plans of the six paper
+//!   cases beside dao's (f32 plans on two threads), with its agreement with dao's f64 result.
+//!
+//! The issue's targets are checked against the medians ([`Target`]) and everything is also
+//! rendered as a table ([`table`]). Nothing here bends a result towards its target: a missed
+//! target is reported as missed.
 
+pub mod peer;
+pub mod startup;
+pub mod table;
+
+use std::fmt::Display;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use dao_core::controls::Controls;
@@ -30,7 +47,7 @@ use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use crate::engine::capacity::{CELLS, LANES};
+use crate::engine::capacity::{CELLS, LANES, PLAN_PAIRS};
 use crate::engine::parallel::Parallel;
 use crate::error::{Error, Result};
 
@@ -42,9 +59,6 @@ pub const STEPS: usize = 300;
 
 /// Points per side of the paper example.
 pub const GRID: usize = 101;
-
-/// L-BFGS pairs of the timed plans.
-const PAIRS: usize = 8;
 
 /// The benchmark's controls.
 type BenchControls<T> = Controls<T, NV, STEPS>;
@@ -63,12 +77,17 @@ pub struct BenchOptions {
     pub plan_runs: usize,
     /// Whether to report progress on stderr.
     pub progress: bool,
+    /// The `dao-host` binary whose whole-process `eval` the start-up row times (no row if
+    /// absent).
+    pub startup: Option<PathBuf>,
+    /// The peer's directory (`bench/peer`): run the numpy/scipy peer beside dao (not if absent).
+    pub peer: Option<PathBuf>,
 }
 
 impl Default for BenchOptions {
     /// Five evaluation runs, one thread, one plan run.
     fn default() -> Self {
-        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true }
+        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true, startup: None, peer: None }
     }
 }
 
@@ -102,6 +121,34 @@ pub struct BenchSummary {
     pub avx2: bool,
     /// One entry per precision (`f32`, then `f64`).
     pub precisions: Vec<PrecisionBench>,
+    /// The start-up row, if measured.
+    pub startup: Option<startup::StartupBench>,
+    /// The numpy/scipy peer beside dao, if run.
+    pub peer: Option<peer::PeerComparison>,
+    /// The issue's targets against what was measured.
+    pub targets: Vec<Target>,
+}
+
+/// One target of issue 13 against its measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Target {
+    /// What is measured.
+    pub what: String,
+    /// The measured value, in `unit`.
+    pub measured: f64,
+    /// The target: `measured <= limit`.
+    pub limit: f64,
+    /// The unit of `measured` and `limit` (`ms`, `s`, or `x` for a ratio).
+    pub unit: &'static str,
+    /// `measured <= limit`.
+    pub met: bool,
+}
+
+impl Target {
+    /// The target `measured <= limit`.
+    fn new(what: impl Into<String>, measured: f64, limit: f64, unit: &'static str) -> Self {
+        Self { what: what.into(), measured, limit, unit, met: measured <= limit }
+    }
 }
 
 /// The timings of one precision.
@@ -189,25 +236,124 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
     if options.threads.is_empty() || options.threads.contains(&0) {
         return Err(Error::usage("--threads: every thread count must be >= 1"));
     }
+    // The peer's environment first, so that a missing python3 fails before the long timings.
+    let python = match &options.peer {
+        Some(dir) => Some(peer::python(dir, options.progress)?),
+        None => None,
+    };
     let precisions = vec![precision::<f32>(options)?, precision::<f64>(options)?];
+    let startup = match &options.startup {
+        Some(exe) => {
+            if options.progress {
+                eprintln!("bench: start-up, whole-process eval against in-process");
+            }
+            Some(startup::measure(exe, options.runs)?)
+        }
+        None => None,
+    };
+    let peer = match (&python, &options.peer) {
+        (Some(python), Some(dir)) => {
+            Some(peer::compare(python, dir, options.runs, options.plan_runs, options.progress)?)
+        }
+        _ => None,
+    };
+    let avx2 = Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2();
+    let targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     Ok(BenchSummary {
         problem: BenchCase { grid: GRID, cells: GRID * GRID, steps: STEPS, vehicles: NV, prior: "bumps", beta: 0.1 },
         runs: options.runs,
         plan_runs: options.plan_runs,
-        avx2: Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2(),
+        avx2,
         precisions,
+        startup,
+        peer,
+        targets,
     })
 }
 
-/// Runs `dao-host bench` and prints the JSON summary on stdout.
+/// Runs `dao-host bench`: the JSON summary on stdout, the table on stderr. A check failure
+/// (exit 1) if the peer disagrees with dao.
 pub fn command(options: &BenchOptions) -> Result<()> {
     let summary = run(options)?;
-    crate::format::io::write_stdout(summary.to_json()?.as_bytes())
+    crate::format::io::write_stdout(summary.to_json()?.as_bytes())?;
+    eprint!("{}", table::render(&summary));
+    let disagreeing: Vec<String> = summary
+        .peer
+        .iter()
+        .flat_map(|p| &p.cases)
+        .filter(|c| !c.peer.agreement.as_ref().is_some_and(|a| a.agrees))
+        .map(|c| format!("{} beta {}", c.prior, c.beta))
+        .collect();
+    if disagreeing.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::check(format_args!(
+            "bench --peer: the peer disagrees with dao's f64 result on {}",
+            disagreeing.join(", ")
+        )))
+    }
+}
+
+/// The configuration of `p` that the targets are about: one thread, the best build.
+pub fn headline(p: &PrecisionBench, avx2: bool) -> Option<&CellMajorBench> {
+    p.cell_major.iter().find(|c| c.threads == 1 && c.avx2 == avx2)
+}
+
+/// The issue's targets against the measurements.
+fn targets(
+    avx2: bool,
+    precisions: &[PrecisionBench],
+    startup: Option<&startup::StartupBench>,
+    peer: Option<&peer::PeerComparison>,
+) -> Vec<Target> {
+    let build = if avx2 { "AVX2" } else { "portable (no AVX2 here)" };
+    let mut out = Vec::new();
+    for p in precisions {
+        let Some(best) = headline(p, avx2) else { continue };
+        let limit = if p.precision == "f32" { 3.0 } else { 6.0 };
+        out.push(Target::new(
+            format!("{} J+gradient, 1 thread, {build}", p.precision),
+            best.gradient_seconds * 1e3,
+            limit,
+            "ms",
+        ));
+        if let Some(portable) = p.cell_major.iter().find(|c| c.threads == 1 && !c.avx2).filter(|_| avx2) {
+            out.push(Target::new(
+                format!("{} J+gradient portable / AVX2", p.precision),
+                portable.gradient_seconds / best.gradient_seconds,
+                1.5,
+                "x",
+            ));
+        }
+        out.push(Target::new(
+            format!("{} J+gradient / J, 1 thread, {build}", p.precision),
+            best.gradient_seconds / best.j_seconds,
+            2.0,
+            "x",
+        ));
+    }
+    if let Some(s) = startup {
+        out.push(Target::new("start-up: whole-process eval - in-process", s.difference_seconds * 1e3, 2.0, "ms"));
+    }
+    for c in peer.iter().flat_map(|p| &p.cases) {
+        if let Some(d) = &c.dao_plan {
+            out.push(Target::new(
+                format!("plan {} beta {}: dao seconds (f32, 2 threads)", c.prior, c.beta),
+                d.seconds,
+                1.0,
+                "s",
+            ));
+        }
+        if let Some(r) = c.plan_cost_ratio {
+            out.push(Target::new(format!("plan {} beta {}: dao J / scipy J", c.prior, c.beta), r, 1.0, "x"));
+        }
+    }
+    out
 }
 
 /// The median of `runs` timings of `work` (after one untimed warm-up), in seconds.
-fn median<R>(runs: usize, mut work: impl FnMut() -> CoreResult<R>) -> Result<f64> {
-    let fail = |e: dao_core::Error| Error::internal(format_args!("bench: {e}"));
+fn median<R, E: Display>(runs: usize, mut work: impl FnMut() -> std::result::Result<R, E>) -> Result<f64> {
+    let fail = |e: E| Error::internal(format_args!("bench: {e}"));
     work().map_err(fail)?;
     let mut t = Vec::with_capacity(runs);
     for _ in 0..runs {
@@ -304,7 +450,8 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
         + (bands + 1) * size_of::<Partial<T, NV, STEPS>>()
 }
 
-/// Times `runs` full plans from `initial` on `par`.
+/// Times `runs` full plans from `initial` on `par`: L-BFGS with the host's [`PLAN_PAIRS`] pairs
+/// and the core's default [`Settings`].
 fn plan<T: Real>(
     problem: &BenchProblem<T>,
     initial: &BenchControls<T>,
@@ -312,7 +459,7 @@ fn plan<T: Real>(
     runs: usize,
 ) -> Result<PlanBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench plan: {e}"));
-    let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PAIRS>::new());
+    let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PLAN_PAIRS>::new());
     let settings = Settings::<T>::default();
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
