@@ -257,12 +257,14 @@ fn reference(prior: Prior, beta: f64) -> Result<Reference> {
     let mut g = Box::new(BenchControls::<f64>::empty());
     let mut par = Parallel::<f64, NV, STEPS, LANES>::new(1);
     let cost = par.evaluate(&problem, &u, Some(&mut g), Maps::default()).map_err(core)?.total;
-    let mut gradient = vec![Vec::with_capacity(STEPS); NV];
-    for (v, row) in gradient.iter_mut().enumerate() {
+    let mut gradient = Vec::with_capacity(NV);
+    for v in 0..NV {
+        let mut row = Vec::with_capacity(STEPS);
         for k in 0..STEPS {
             let c = g.get(v, k).map_err(core)?;
             row.push([c[0], c[1]]);
         }
+        gradient.push(row);
     }
     Ok(Reference { prior: prior_name(prior), beta, cost, gradient })
 }
