@@ -12,7 +12,7 @@
 //! dao-host fixtures init|bless [DIR]
 //! dao-host check [DIR]
 //! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
-//! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N]
+//! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N] [--no-startup] [--peer [--peer-dir DIR]]
 //! dao-host preset mission [--growing] [-o FILE]
 //! dao-host mission SCENARIO [--steps T] [--replan-every M] [--budget SECS|--evals N] [--current CX,CY]
 //!               [--seeds N] [--lose-vehicle I@STEP] [--strategies dao,open-loop,lawnmower]
@@ -91,7 +91,8 @@ pub enum Command {
     Check(DirArgs),
     /// Plan the paper's six cases (section V); write pictures, plans and report.md.
     Paper(PaperRunArgs),
-    /// Time the cell-major sweep against a textbook step-major one (JSON on stdout).
+    /// Time the cell-major sweep against a textbook step-major one, start-up, and with --peer
+    /// the numpy/scipy peer (JSON on stdout, a table with the targets on stderr).
     Bench(BenchArgs),
     /// Simulate a mission (truth, measurements, filter, replanning) of DAO, the open-loop plan
     /// and a lawnmower on the same seeded worlds; write CSVs, a summary, report.md and figures.
