@@ -721,6 +721,83 @@ mod tests {
         assert!(median_of(&mut []).is_nan());
     }
 
+    /// A summary with made-up timings: one thread, both builds, a start-up row.
+    fn made_up() -> BenchSummary {
+        let config = |avx2: bool, j: f64, grad: f64| CellMajorBench {
+            threads: 1,
+            avx2,
+            j_seconds: j,
+            gradient_seconds: grad,
+            j_speedup: 1.0,
+            gradient_speedup: 1.0,
+            memory_bytes: 1,
+            memory_ratio: 1.0,
+            cost: 1.0,
+            cost_difference: 0.0,
+            plan: None,
+        };
+        let naive =
+            NaiveBench { j_seconds: 0.08, gradient_seconds: 0.16, memory_bytes: 1, history_bytes: 1, cost: 1.0 };
+        let precisions = vec![
+            PrecisionBench {
+                precision: "f32",
+                naive: naive.clone(),
+                cell_major: vec![config(false, 0.004, 0.0045), config(true, 0.002, 0.0025)],
+            },
+            PrecisionBench {
+                precision: "f64",
+                naive,
+                cell_major: vec![config(false, 0.01, 0.03), config(true, 0.005, 0.012)],
+            },
+        ];
+        let startup = startup::StartupBench {
+            scenario: "paper",
+            runs: 5,
+            process_seconds: 0.021,
+            in_process_seconds: 0.0125,
+            difference_seconds: 0.0085,
+        };
+        let targets = targets(true, &precisions, Some(&startup), None);
+        BenchSummary {
+            problem: BenchCase {
+                grid: GRID,
+                cells: GRID * GRID,
+                steps: STEPS,
+                vehicles: NV,
+                prior: "bumps",
+                beta: 0.1,
+            },
+            runs: 5,
+            plan_runs: 0,
+            avx2: true,
+            precisions,
+            startup: Some(startup),
+            peer: None,
+            targets,
+        }
+    }
+
+    /// The targets take the one-thread AVX2 medians and say plainly which are missed.
+    #[test]
+    fn targets_compare_the_headline_medians() {
+        let s = made_up();
+        let find = |what: &str| s.targets.iter().find(|t| t.what.starts_with(what)).unwrap();
+        let t = find("f32 J+gradient, 1 thread");
+        assert!((t.measured - 2.5).abs() < 1e-12 && t.met);
+        let t = find("f32 J+gradient portable / AVX2");
+        assert!((t.measured - 1.8).abs() < 1e-12 && !t.met);
+        let t = find("f64 J+gradient / J");
+        assert!((t.measured - 2.4).abs() < 1e-12 && !t.met);
+        let t = find("start-up");
+        assert!((t.measured - 8.5).abs() < 1e-9 && !t.met);
+        assert_eq!(s.targets.len(), 7);
+        let text = table::render(&s);
+        assert!(
+            text.contains("f64 cell-major") && text.contains("NO") && text.contains("difference 8.50 ms"),
+            "{text}"
+        );
+    }
+
     #[test]
     fn memory_counts_the_history() {
         let n = Naive::<f32>::new(100, 30);
