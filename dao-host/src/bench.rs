@@ -43,6 +43,7 @@ use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sensor::FixedSensor;
 use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
+use dao_core::vehicle::Control;
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
@@ -219,6 +220,8 @@ pub struct PlanBench {
     pub cost: f64,
     /// Median seconds per evaluation within the plan.
     pub seconds_per_evaluation: f64,
+    /// Why the optimiser stopped (the core's status name).
+    pub status: String,
 }
 
 impl BenchSummary {
@@ -421,7 +424,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
         let grad = median(options.runs, || par.evaluate(&problem, &u, Some(&mut g), Maps::default()))?;
         let plan = if with_plan {
             note(&format!("plan, {threads} thread(s)"));
-            Some(plan(&problem, &u, &mut par, options.plan_runs)?)
+            Some(plan(&problem, &u, &mut par, options.plan_runs, None)?)
         } else {
             None
         };
@@ -451,12 +454,14 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
 }
 
 /// Times `runs` full plans from `initial` on `par`: L-BFGS with the host's [`PLAN_PAIRS`] pairs
-/// and the core's default [`Settings`].
+/// and the core's default [`Settings`]. The last run's controls are copied into `last_controls`
+/// (widened to `f64`) when given.
 fn plan<T: Real>(
     problem: &BenchProblem<T>,
     initial: &BenchControls<T>,
     par: &mut Parallel<T, NV, STEPS, LANES>,
     runs: usize,
+    last_controls: Option<&mut BenchControls<f64>>,
 ) -> Result<PlanBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench plan: {e}"));
     let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PLAN_PAIRS>::new());
@@ -473,6 +478,17 @@ fn plan<T: Real>(
         last = Some(report);
     }
     let report = last.ok_or_else(|| Error::internal("bench plan: no run"))?;
+    if let Some(out) = last_controls {
+        let best = optimizer.best();
+        let steps = problem.steps();
+        out.reset(NV, steps).map_err(core)?;
+        for v in 0..NV {
+            for k in 0..steps {
+                let c = best.get(v, k).map_err(core)?;
+                out.set(v, k, Control::new(c[0].as_f64(), c[1].as_f64())).map_err(core)?;
+            }
+        }
+    }
     let seconds = median_of(&mut times);
     Ok(PlanBench {
         seconds,
@@ -480,6 +496,7 @@ fn plan<T: Real>(
         evaluations: report.evaluations,
         cost: report.value.as_f64(),
         seconds_per_evaluation: seconds / report.evaluations.max(1) as f64,
+        status: report.status.name().to_string(),
     })
 }
 

@@ -144,13 +144,16 @@ pub struct CaseComparison {
     pub dao_cost: f64,
     /// dao's plan: f32, [`PLAN_THREADS`] threads, default settings, from the arc controls.
     pub dao_plan: Option<PlanBench>,
+    /// `J` of dao's planned controls evaluated in f64 (the number compared with scipy's, which
+    /// is f64 too).
+    pub dao_plan_cost_f64: Option<f64>,
     /// What the peer measured.
     pub peer: PeerCase,
     /// dao's plan seconds over scipy's.
     pub plan_time_ratio: Option<f64>,
-    /// dao's final `J` over scipy's.
+    /// dao's final `J` (in f64) over scipy's.
     pub plan_cost_ratio: Option<f64>,
-    /// dao's final `J` is at most scipy's.
+    /// dao's final `J` (in f64) is at most scipy's.
     pub dao_cost_at_most_scipy: Option<bool>,
     /// dao's plan took at most one second.
     pub dao_plan_within_one_second: Option<bool>,
@@ -332,28 +335,36 @@ pub fn parse(json: &str) -> Result<PeerSummary> {
     serde_json::from_str(json).map_err(|e| Error::internal(format_args!("bench peer: the peer's JSON: {e}")))
 }
 
-/// dao's plan of one case: f32 on [`PLAN_THREADS`] threads from the arc controls.
-fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<PlanBench> {
+/// dao's plan of one case: f32 on [`PLAN_THREADS`] threads from the arc controls, and `J` of
+/// its controls evaluated in f64.
+fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench peer plan: {e}"));
     let problem: BenchProblem<f32> = preset::paper(prior, beta as f32, GRID, STEPS).map_err(core)?;
     let mut u = Box::new(BenchControls::<f32>::empty());
     preset::arc_controls(STEPS, &mut u).map_err(core)?;
     let mut par = Parallel::<f32, NV, STEPS, LANES>::new(PLAN_THREADS);
-    plan(&problem, &u, &mut par, runs)
+    let mut planned = Box::new(BenchControls::<f64>::empty());
+    let report = plan(&problem, &u, &mut par, runs, Some(&mut planned))?;
+    let exact: BenchProblem<f64> = preset::paper(prior, beta, GRID, STEPS).map_err(core)?;
+    let mut par = Parallel::<f64, NV, STEPS, LANES>::new(PLAN_THREADS);
+    let cost = par.evaluate(&exact, &planned, None, Maps::default()).map_err(core)?.total;
+    Ok((report, cost))
 }
 
-/// dao's and the peer's results on one case, and their ratios.
-fn pair(prior: Prior, beta: f64, dao_cost: f64, dao_plan: Option<PlanBench>, peer: PeerCase) -> CaseComparison {
+/// dao's and the peer's results on one case, and their ratios. `dao_plan` carries dao's plan
+/// and the f64 `J` of its controls.
+fn pair(prior: Prior, beta: f64, dao_cost: f64, dao_plan: Option<(PlanBench, f64)>, peer: PeerCase) -> CaseComparison {
     let both = dao_plan.as_ref().zip(peer.plan.as_ref());
     CaseComparison {
         prior: prior_name(prior),
         beta,
         dao_cost,
-        plan_time_ratio: both.map(|(d, s)| d.seconds / s.seconds),
-        plan_cost_ratio: both.map(|(d, s)| d.cost / s.cost),
-        dao_cost_at_most_scipy: both.map(|(d, s)| d.cost <= s.cost),
-        dao_plan_within_one_second: dao_plan.as_ref().map(|d| d.seconds <= 1.0),
-        dao_plan,
+        plan_time_ratio: both.map(|((d, _), s)| d.seconds / s.seconds),
+        plan_cost_ratio: both.map(|((_, j), s)| j / s.cost),
+        dao_cost_at_most_scipy: both.map(|((_, j), s)| *j <= s.cost),
+        dao_plan_within_one_second: dao_plan.as_ref().map(|(d, _)| d.seconds <= 1.0),
+        dao_plan_cost_f64: dao_plan.as_ref().map(|(_, j)| *j),
+        dao_plan: dao_plan.map(|(d, _)| d),
         peer,
     }
 }
@@ -383,10 +394,17 @@ mod tests {
     #[test]
     fn pairing_reports_the_ratios_as_measured() {
         let peer = parse(SAMPLE).unwrap().cases.remove(0);
-        let dao =
-            PlanBench { seconds: 2.0, iterations: 500, evaluations: 520, cost: 779.0, seconds_per_evaluation: 0.004 };
-        let c = pair(Prior::Bumps, 0.1, 1171.9, Some(dao), peer.clone());
+        let dao = PlanBench {
+            seconds: 2.0,
+            iterations: 500,
+            evaluations: 520,
+            cost: 779.0,
+            seconds_per_evaluation: 0.004,
+            status: "converged".into(),
+        };
+        let c = pair(Prior::Bumps, 0.1, 1171.9, Some((dao, 778.9)), peer.clone());
         assert!((c.plan_time_ratio.unwrap() - 2.0 / 14.4).abs() < 1e-12);
+        assert!((c.plan_cost_ratio.unwrap() - 778.9 / 778.3).abs() < 1e-12);
         assert_eq!((c.dao_cost_at_most_scipy, c.dao_plan_within_one_second), (Some(false), Some(false)));
         let none = pair(Prior::Bumps, 0.1, 1171.9, None, peer);
         assert_eq!((none.plan_time_ratio, none.dao_cost_at_most_scipy), (None, None));

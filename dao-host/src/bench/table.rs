@@ -73,8 +73,8 @@ fn evaluations(out: &mut String, s: &BenchSummary) {
             if let Some(plan) = &c.plan {
                 let _ = writeln!(
                     out,
-                    "{} plan on {} thread(s): {:.3} s, {} iterations, {} evaluations, J {:.4}",
-                    p.precision, c.threads, plan.seconds, plan.iterations, plan.evaluations, plan.cost
+                    "{} plan on {} thread(s): {:.3} s, {} iterations, {} evaluations, J {:.4}, stopped: {}",
+                    p.precision, c.threads, plan.seconds, plan.iterations, plan.evaluations, plan.cost, plan.status
                 );
             }
         }
@@ -162,8 +162,14 @@ fn peer(out: &mut String, s: &BenchSummary) {
     }
     let _ = writeln!(
         out,
-        "\nplans from the arc start: dao f32 on 2 threads (L-BFGS, core defaults) vs scipy L-BFGS-B (maxcor {}, otherwise defaults)",
-        pe.maxcor
+        "\nplans from the arc start: dao f32 on 2 threads (L-BFGS, core defaults) vs scipy L-BFGS-B (maxcor {}, otherwise defaults);\n\
+         dao's J is its planned controls evaluated in f64, like scipy's; dao stopped: {}",
+        pe.maxcor,
+        c.cases
+            .iter()
+            .filter_map(|k| k.dao_plan.as_ref().map(|d| format!("{} {} {}", k.prior, k.beta, d.status)))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let _ = writeln!(
         out,
@@ -173,7 +179,10 @@ fn peer(out: &mut String, s: &BenchSummary) {
         let name = format!("{} beta {}", case.prior, case.beta);
         let dao = case.dao_plan.as_ref().map_or_else(
             || format!("{:>36}", "(not planned)"),
-            |d| format!("{:>6.2} {:>6} {:>6} {:>14.6}", d.seconds, d.iterations, d.evaluations, d.cost),
+            |d| {
+                let j = case.dao_plan_cost_f64.unwrap_or(f64::NAN);
+                format!("{:>6.2} {:>6} {:>6} {:>14.6}", d.seconds, d.iterations, d.evaluations, j)
+            },
         );
         let scipy = case.peer.plan.as_ref().map_or_else(
             || format!("{:>37}", "(not planned)"),
