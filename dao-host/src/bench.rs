@@ -17,7 +17,24 @@
 //! It reports the medians, the speed-ups over the naive sweep, the memory each evaluator
 //! allocates and the ratio, as JSON ([`BenchSummary`]). The naive sweep agrees with the core on
 //! `J` to about `1e-12` relative in `f64` (checked by a unit test, and its `J` is in the summary).
+//!
+//! Optionally, in the same run:
+//!
+//! - the start-up row ([`startup`]): a whole-process `dao-host eval` of the paper scenario
+//!   against the same evaluation in process;
+//! - the numpy/scipy peer ([`peer`]): its evaluations and scipy L-BFGS-B plans of the six paper
+//!   cases beside dao's (f32 plans on two threads), with its agreement with dao's f64 result.
+//!
+//! The issue's targets are checked against the medians ([`Target`]) and everything is also
+//! rendered as a table ([`table`]). Nothing here bends a result towards its target: a missed
+//! target is reported as missed.
 
+pub mod peer;
+pub mod startup;
+pub mod table;
+
+use std::fmt::Display;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use dao_core::controls::Controls;
@@ -26,11 +43,12 @@ use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sensor::FixedSensor;
 use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
+use dao_core::vehicle::Control;
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use crate::engine::capacity::{CELLS, LANES};
+use crate::engine::capacity::{CELLS, LANES, PLAN_PAIRS};
 use crate::engine::parallel::Parallel;
 use crate::error::{Error, Result};
 
@@ -42,9 +60,6 @@ pub const STEPS: usize = 300;
 
 /// Points per side of the paper example.
 pub const GRID: usize = 101;
-
-/// L-BFGS pairs of the timed plans.
-const PAIRS: usize = 8;
 
 /// The benchmark's controls.
 type BenchControls<T> = Controls<T, NV, STEPS>;
@@ -63,12 +78,17 @@ pub struct BenchOptions {
     pub plan_runs: usize,
     /// Whether to report progress on stderr.
     pub progress: bool,
+    /// The `dao-host` binary whose whole-process `eval` the start-up row times (no row if
+    /// absent).
+    pub startup: Option<PathBuf>,
+    /// The peer's directory (`bench/peer`): run the numpy/scipy peer beside dao (not if absent).
+    pub peer: Option<PathBuf>,
 }
 
 impl Default for BenchOptions {
     /// Five evaluation runs, one thread, one plan run.
     fn default() -> Self {
-        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true }
+        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true, startup: None, peer: None }
     }
 }
 
@@ -102,6 +122,34 @@ pub struct BenchSummary {
     pub avx2: bool,
     /// One entry per precision (`f32`, then `f64`).
     pub precisions: Vec<PrecisionBench>,
+    /// The start-up row, if measured.
+    pub startup: Option<startup::StartupBench>,
+    /// The numpy/scipy peer beside dao, if run.
+    pub peer: Option<peer::PeerComparison>,
+    /// The issue's targets against what was measured.
+    pub targets: Vec<Target>,
+}
+
+/// One target of issue 13 against its measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Target {
+    /// What is measured.
+    pub what: String,
+    /// The measured value, in `unit`.
+    pub measured: f64,
+    /// The target: `measured <= limit`.
+    pub limit: f64,
+    /// The unit of `measured` and `limit` (`ms`, `s`, or `x` for a ratio).
+    pub unit: &'static str,
+    /// `measured <= limit`.
+    pub met: bool,
+}
+
+impl Target {
+    /// The target `measured <= limit`.
+    fn new(what: impl Into<String>, measured: f64, limit: f64, unit: &'static str) -> Self {
+        Self { what: what.into(), measured, limit, unit, met: measured <= limit }
+    }
 }
 
 /// The timings of one precision.
@@ -172,6 +220,8 @@ pub struct PlanBench {
     pub cost: f64,
     /// Median seconds per evaluation within the plan.
     pub seconds_per_evaluation: f64,
+    /// Why the optimiser stopped (the core's status name).
+    pub status: String,
 }
 
 impl BenchSummary {
@@ -189,25 +239,124 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
     if options.threads.is_empty() || options.threads.contains(&0) {
         return Err(Error::usage("--threads: every thread count must be >= 1"));
     }
+    // The peer's environment first, so that a missing python3 fails before the long timings.
+    let python = match &options.peer {
+        Some(dir) => Some(peer::python(dir, options.progress)?),
+        None => None,
+    };
     let precisions = vec![precision::<f32>(options)?, precision::<f64>(options)?];
+    let startup = match &options.startup {
+        Some(exe) => {
+            if options.progress {
+                eprintln!("bench: start-up, whole-process eval against in-process");
+            }
+            Some(startup::measure(exe, options.runs)?)
+        }
+        None => None,
+    };
+    let peer = match (&python, &options.peer) {
+        (Some(python), Some(dir)) => {
+            Some(peer::compare(python, dir, options.runs, options.plan_runs, options.progress)?)
+        }
+        _ => None,
+    };
+    let avx2 = Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2();
+    let targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     Ok(BenchSummary {
         problem: BenchCase { grid: GRID, cells: GRID * GRID, steps: STEPS, vehicles: NV, prior: "bumps", beta: 0.1 },
         runs: options.runs,
         plan_runs: options.plan_runs,
-        avx2: Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2(),
+        avx2,
         precisions,
+        startup,
+        peer,
+        targets,
     })
 }
 
-/// Runs `dao-host bench` and prints the JSON summary on stdout.
+/// Runs `dao-host bench`: the JSON summary on stdout, the table on stderr. A check failure
+/// (exit 1) if the peer disagrees with dao.
 pub fn command(options: &BenchOptions) -> Result<()> {
     let summary = run(options)?;
-    crate::format::io::write_stdout(summary.to_json()?.as_bytes())
+    crate::format::io::write_stdout(summary.to_json()?.as_bytes())?;
+    eprint!("{}", table::render(&summary));
+    let disagreeing: Vec<String> = summary
+        .peer
+        .iter()
+        .flat_map(|p| &p.cases)
+        .filter(|c| !c.peer.agreement.as_ref().is_some_and(|a| a.agrees))
+        .map(|c| format!("{} beta {}", c.prior, c.beta))
+        .collect();
+    if disagreeing.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::check(format_args!(
+            "bench --peer: the peer disagrees with dao's f64 result on {}",
+            disagreeing.join(", ")
+        )))
+    }
+}
+
+/// The configuration of `p` that the targets are about: one thread, the best build.
+pub fn headline(p: &PrecisionBench, avx2: bool) -> Option<&CellMajorBench> {
+    p.cell_major.iter().find(|c| c.threads == 1 && c.avx2 == avx2)
+}
+
+/// The issue's targets against the measurements.
+fn targets(
+    avx2: bool,
+    precisions: &[PrecisionBench],
+    startup: Option<&startup::StartupBench>,
+    peer: Option<&peer::PeerComparison>,
+) -> Vec<Target> {
+    let build = if avx2 { "AVX2" } else { "portable (no AVX2 here)" };
+    let mut out = Vec::new();
+    for p in precisions {
+        let Some(best) = headline(p, avx2) else { continue };
+        let limit = if p.precision == "f32" { 3.0 } else { 6.0 };
+        out.push(Target::new(
+            format!("{} J+gradient, 1 thread, {build}", p.precision),
+            best.gradient_seconds * 1e3,
+            limit,
+            "ms",
+        ));
+        if let Some(portable) = p.cell_major.iter().find(|c| c.threads == 1 && !c.avx2).filter(|_| avx2) {
+            out.push(Target::new(
+                format!("{} J+gradient portable / AVX2", p.precision),
+                portable.gradient_seconds / best.gradient_seconds,
+                1.5,
+                "x",
+            ));
+        }
+        out.push(Target::new(
+            format!("{} J+gradient / J, 1 thread, {build}", p.precision),
+            best.gradient_seconds / best.j_seconds,
+            2.0,
+            "x",
+        ));
+    }
+    if let Some(s) = startup {
+        out.push(Target::new("start-up: whole-process eval - in-process", s.difference_seconds * 1e3, 2.0, "ms"));
+    }
+    for c in peer.iter().flat_map(|p| &p.cases) {
+        if let Some(d) = &c.dao_plan {
+            out.push(Target::new(
+                format!("plan {} beta {}: dao seconds (f32, 2 threads)", c.prior, c.beta),
+                d.seconds,
+                1.0,
+                "s",
+            ));
+        }
+        if let Some(r) = c.plan_cost_ratio {
+            out.push(Target::new(format!("plan {} beta {}: dao J / scipy J", c.prior, c.beta), r, 1.0, "x"));
+        }
+    }
+    out
 }
 
 /// The median of `runs` timings of `work` (after one untimed warm-up), in seconds.
-fn median<R>(runs: usize, mut work: impl FnMut() -> CoreResult<R>) -> Result<f64> {
-    let fail = |e: dao_core::Error| Error::internal(format_args!("bench: {e}"));
+fn median<R, E: Display>(runs: usize, mut work: impl FnMut() -> std::result::Result<R, E>) -> Result<f64> {
+    let fail = |e: E| Error::internal(format_args!("bench: {e}"));
     work().map_err(fail)?;
     let mut t = Vec::with_capacity(runs);
     for _ in 0..runs {
@@ -275,7 +424,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
         let grad = median(options.runs, || par.evaluate(&problem, &u, Some(&mut g), Maps::default()))?;
         let plan = if with_plan {
             note(&format!("plan, {threads} thread(s)"));
-            Some(plan(&problem, &u, &mut par, options.plan_runs)?)
+            Some(plan(&problem, &u, &mut par, options.plan_runs, None)?)
         } else {
             None
         };
@@ -304,15 +453,18 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
         + (bands + 1) * size_of::<Partial<T, NV, STEPS>>()
 }
 
-/// Times `runs` full plans from `initial` on `par`.
+/// Times `runs` full plans from `initial` on `par`: L-BFGS with the host's [`PLAN_PAIRS`] pairs
+/// and the core's default [`Settings`]. The last run's controls are copied into `last_controls`
+/// (widened to `f64`) when given.
 fn plan<T: Real>(
     problem: &BenchProblem<T>,
     initial: &BenchControls<T>,
     par: &mut Parallel<T, NV, STEPS, LANES>,
     runs: usize,
+    last_controls: Option<&mut BenchControls<f64>>,
 ) -> Result<PlanBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench plan: {e}"));
-    let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PAIRS>::new());
+    let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PLAN_PAIRS>::new());
     let settings = Settings::<T>::default();
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
@@ -326,6 +478,17 @@ fn plan<T: Real>(
         last = Some(report);
     }
     let report = last.ok_or_else(|| Error::internal("bench plan: no run"))?;
+    if let Some(out) = last_controls {
+        let best = optimizer.best();
+        let steps = problem.steps();
+        out.reset(NV, steps).map_err(core)?;
+        for v in 0..NV {
+            for k in 0..steps {
+                let c = best.get(v, k).map_err(core)?;
+                out.set(v, k, Control::new(c[0].as_f64(), c[1].as_f64())).map_err(core)?;
+            }
+        }
+    }
     let seconds = median_of(&mut times);
     Ok(PlanBench {
         seconds,
@@ -333,6 +496,7 @@ fn plan<T: Real>(
         evaluations: report.evaluations,
         cost: report.value.as_f64(),
         seconds_per_evaluation: seconds / report.evaluations.max(1) as f64,
+        status: report.status.name().to_string(),
     })
 }
 
@@ -572,6 +736,83 @@ mod tests {
         assert_eq!(median_of(&mut [3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median_of(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
         assert!(median_of(&mut []).is_nan());
+    }
+
+    /// A summary with made-up timings: one thread, both builds, a start-up row.
+    fn made_up() -> BenchSummary {
+        let config = |avx2: bool, j: f64, grad: f64| CellMajorBench {
+            threads: 1,
+            avx2,
+            j_seconds: j,
+            gradient_seconds: grad,
+            j_speedup: 1.0,
+            gradient_speedup: 1.0,
+            memory_bytes: 1,
+            memory_ratio: 1.0,
+            cost: 1.0,
+            cost_difference: 0.0,
+            plan: None,
+        };
+        let naive =
+            NaiveBench { j_seconds: 0.08, gradient_seconds: 0.16, memory_bytes: 1, history_bytes: 1, cost: 1.0 };
+        let precisions = vec![
+            PrecisionBench {
+                precision: "f32",
+                naive: naive.clone(),
+                cell_major: vec![config(false, 0.004, 0.0045), config(true, 0.002, 0.0025)],
+            },
+            PrecisionBench {
+                precision: "f64",
+                naive,
+                cell_major: vec![config(false, 0.01, 0.03), config(true, 0.005, 0.012)],
+            },
+        ];
+        let startup = startup::StartupBench {
+            scenario: "paper",
+            runs: 5,
+            process_seconds: 0.021,
+            in_process_seconds: 0.0125,
+            difference_seconds: 0.0085,
+        };
+        let targets = targets(true, &precisions, Some(&startup), None);
+        BenchSummary {
+            problem: BenchCase {
+                grid: GRID,
+                cells: GRID * GRID,
+                steps: STEPS,
+                vehicles: NV,
+                prior: "bumps",
+                beta: 0.1,
+            },
+            runs: 5,
+            plan_runs: 0,
+            avx2: true,
+            precisions,
+            startup: Some(startup),
+            peer: None,
+            targets,
+        }
+    }
+
+    /// The targets take the one-thread AVX2 medians and say plainly which are missed.
+    #[test]
+    fn targets_compare_the_headline_medians() {
+        let s = made_up();
+        let find = |what: &str| s.targets.iter().find(|t| t.what.starts_with(what)).unwrap();
+        let t = find("f32 J+gradient, 1 thread");
+        assert!((t.measured - 2.5).abs() < 1e-12 && t.met);
+        let t = find("f32 J+gradient portable / AVX2");
+        assert!((t.measured - 1.8).abs() < 1e-12 && !t.met);
+        let t = find("f64 J+gradient / J");
+        assert!((t.measured - 2.4).abs() < 1e-12 && !t.met);
+        let t = find("start-up");
+        assert!((t.measured - 8.5).abs() < 1e-9 && !t.met);
+        assert_eq!(s.targets.len(), 7);
+        let text = table::render(&s);
+        assert!(
+            text.contains("f64 cell-major") && text.contains("NO") && text.contains("difference 8.50 ms"),
+            "{text}"
+        );
     }
 
     #[test]
