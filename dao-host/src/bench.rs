@@ -35,10 +35,10 @@ pub mod table;
 
 use std::fmt::Display;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use dao_core::controls::Controls;
-use dao_core::optimize::{Objective, Optimizer, Settings, Silent, Unlimited};
+use dao_core::optimize::{Objective, Optimizer, Settings, Silent};
 use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sensor::FixedSensor;
@@ -424,7 +424,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
         let grad = median(options.runs, || par.evaluate(&problem, &u, Some(&mut g), Maps::default()))?;
         let plan = if with_plan {
             note(&format!("plan, {threads} thread(s)"));
-            Some(plan(&problem, &u, &mut par, options.plan_runs, None)?)
+            Some(plan(&problem, &u, &mut par, options.plan_runs, None, None)?)
         } else {
             None
         };
@@ -454,25 +454,34 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
 }
 
 /// Times `runs` full plans from `initial` on `par`: L-BFGS with the host's [`PLAN_PAIRS`] pairs
-/// and the core's default [`Settings`]. The last run's controls are copied into `last_controls`
-/// (widened to `f64`) when given.
+/// and the core's default [`Settings`]; with `within`, the gradient tests off, no iteration or
+/// evaluation cap and a wall-clock budget of `within` instead, so the plan reports the `J` it
+/// reaches in that time (or earlier, by the relative-decrease rule or a failed line search).
+/// The last run's controls are copied into `last_controls` (widened to `f64`) when given.
 fn plan<T: Real>(
     problem: &BenchProblem<T>,
     initial: &BenchControls<T>,
     par: &mut Parallel<T, NV, STEPS, LANES>,
     runs: usize,
     last_controls: Option<&mut BenchControls<f64>>,
+    within: Option<Duration>,
 ) -> Result<PlanBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench plan: {e}"));
     let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PLAN_PAIRS>::new());
-    let settings = Settings::<T>::default();
+    let mut settings = Settings::<T>::default();
+    if within.is_some() {
+        let stop = &mut settings.stopping;
+        (stop.gradient_abs, stop.gradient_rel) = (T::ZERO, T::ZERO);
+        (stop.max_iterations, stop.max_evaluations) = (usize::MAX / 2, usize::MAX / 2);
+    }
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
     for _ in 0..runs {
         let mut objective = OnParallel { problem, par: &mut *par };
         let start = Instant::now();
+        let mut budget = || within.is_some_and(|w| start.elapsed() >= w);
         let report = optimizer
-            .minimize::<_, _, _, 2>(&mut objective, initial, None, &settings, &mut Unlimited, &mut Silent)
+            .minimize::<_, _, _, 2>(&mut objective, initial, None, &settings, &mut budget, &mut Silent)
             .map_err(core)?;
         times.push(start.elapsed().as_secs_f64());
         last = Some(report);

@@ -11,6 +11,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use dao_core::preset::{self, Prior};
 use dao_core::sweep::Maps;
@@ -335,8 +336,9 @@ pub fn parse(json: &str) -> Result<PeerSummary> {
     serde_json::from_str(json).map_err(|e| Error::internal(format_args!("bench peer: the peer's JSON: {e}")))
 }
 
-/// dao's plan of one case: f32 on [`PLAN_THREADS`] threads from the arc controls, and `J` of
-/// its controls evaluated in f64.
+/// dao's plan of one case: f32 on [`PLAN_THREADS`] threads from the arc controls for one second
+/// of wall time (the planning target: the `J` reached within 1 s), and `J` of its
+/// controls evaluated in f64.
 fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench peer plan: {e}"));
     let problem: BenchProblem<f32> = preset::paper(prior, beta as f32, GRID, STEPS).map_err(core)?;
@@ -344,7 +346,7 @@ fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     preset::arc_controls(STEPS, &mut u).map_err(core)?;
     let mut par = Parallel::<f32, NV, STEPS, LANES>::new(PLAN_THREADS);
     let mut planned = Box::new(BenchControls::<f64>::empty());
-    let report = plan(&problem, &u, &mut par, runs, Some(&mut planned))?;
+    let report = plan(&problem, &u, &mut par, runs, Some(&mut planned), Some(Duration::from_secs(1)))?;
     let exact: BenchProblem<f64> = preset::paper(prior, beta, GRID, STEPS).map_err(core)?;
     let mut par = Parallel::<f64, NV, STEPS, LANES>::new(PLAN_THREADS);
     let cost = par.evaluate(&exact, &planned, None, Maps::default()).map_err(core)?.total;
