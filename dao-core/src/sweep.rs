@@ -129,8 +129,8 @@ impl<T> Maps<'_, T> {
 pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
     post: [[T; B]; NK],
     gain: [[T; B]; NK],
-    info: [[[T; B]; NK]; NV],
-    lanes: [[[[T; B]; 2]; NK]; NV],
+    info: [[[T; B]; NV]; NK],
+    lanes: [[[[T; B]; 2]; NV]; NK],
     trans: [[T; B]; NK],
 }
 
@@ -321,8 +321,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         Self {
             post: [[T::ZERO; B]; NK],
             gain: [[T::ZERO; B]; NK],
-            info: [[[T::ZERO; B]; NK]; NV],
-            lanes: [[[[T::ZERO; B]; 2]; NK]; NV],
+            info: [[[T::ZERO; B]; NV]; NK],
+            lanes: [[[[T::ZERO; B]; 2]; NV]; NK],
             trans: [[T::ZERO; B]; NK],
         }
     }
@@ -358,8 +358,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         let (vehicles, steps) = (problem.fleet().len(), problem.steps().min(NK));
         out.clear(vehicles, steps);
         if gradient {
-            for per_step in self.lanes.iter_mut().take(vehicles) {
-                per_step.iter_mut().take(steps).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
+            for per_vehicle in self.lanes.iter_mut().take(steps) {
+                per_vehicle.iter_mut().take(vehicles).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
             }
         }
         let sensors = Sensors::new(problem, positions);
@@ -396,9 +396,11 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             start += lanes;
         }
         if gradient {
-            for (per_step, d) in self.lanes.iter().zip(out.d.iter_mut()).take(vehicles) {
-                for (acc, dk) in per_step.iter().zip(d.iter_mut()).take(steps) {
-                    *dk = [lane_sum(acc[0]), lane_sum(acc[1])];
+            for (k, per_vehicle) in self.lanes.iter().enumerate().take(steps) {
+                for (acc, d) in per_vehicle.iter().zip(out.d.iter_mut()).take(vehicles) {
+                    if let Some(dk) = d.get_mut(k) {
+                        *dk = [lane_sum(acc[0]), lane_sum(acc[1])];
+                    }
                 }
             }
         }
@@ -577,7 +579,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     ) -> [T; B] {
         let step = k + 1;
         let mut rho = [T::ZERO; B];
-        let info = &mut self.info;
+        let info = &mut self.info[k];
         if N > 0 {
             // The uniform fleet's cameras: `uniform[m]` is vehicle `m`'s `(h, eps)`.
             let group: [Measuring<T>; N] = core::array::from_fn(|m| {
@@ -585,7 +587,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 let (h, eps) = uniform.get(m).copied().unwrap_or((T::ONE, T::ONE));
                 Measuring { pos, h, eps, vehicle: m }
             });
-            cameras::<GRAD, true, T, NV, NK, B, N>(&group, b, &mut rho, info, k);
+            cameras::<GRAD, true, T, NV, B, N>(&group, b, &mut rho, info);
             return rho;
         }
         let mut pending = Pending::new(sensors.group.clamp(1, CHUNK));
@@ -593,12 +595,11 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             if f.schedule.active(step) {
                 match *prepared {
                     Prepared::Camera { h, eps } => {
-                        pending.push::<GRAD, NV, NK, B>(
+                        pending.push::<GRAD, NV, B>(
                             Measuring { pos: f.position, h, eps, vehicle: NV },
                             b,
                             &mut rho,
                             info,
-                            k,
                         );
                     }
                     Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, f.position, b, &mut rho, &mut [T::ZERO; B]),
@@ -610,13 +611,13 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 let pos = positions[i][k];
                 match sensors.vehicles[i] {
                     Prepared::Camera { h, eps } => {
-                        pending.push::<GRAD, NV, NK, B>(Measuring { pos, h, eps, vehicle: i }, b, &mut rho, info, k);
+                        pending.push::<GRAD, NV, B>(Measuring { pos, h, eps, vehicle: i }, b, &mut rho, info);
                     }
-                    Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, pos, b, &mut rho, &mut info[i][k]),
+                    Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, pos, b, &mut rho, &mut info[i]),
                 }
             }
         }
-        pending.flush::<GRAD, NV, NK, B>(b, &mut rho, info, k);
+        pending.flush::<GRAD, NV, B>(b, &mut rho, info);
         rho
     }
 
@@ -658,13 +659,13 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 }
             }
             for (i, &(h, eps)) in uniform.iter().enumerate().take(NV) {
-                let (info, acc) = (&self.info[i][k], &mut self.lanes[i][k]);
+                let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
                 position_sensitivity(&Prepared::Camera { h, eps }, positions[i][k], b, &g, info, acc);
             }
             for (i, vehicle) in fleet.iter().enumerate().take(if N > 0 { 0 } else { NV }) {
                 if vehicle.schedule.active(step) {
                     let pos = positions[i][k];
-                    let (info, acc) = (&self.info[i][k], &mut self.lanes[i][k]);
+                    let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
                     match sensors.vehicles[i] {
                         p @ Prepared::Camera { .. } => position_sensitivity(&p, pos, b, &g, info, acc),
                         p @ Prepared::Probe { .. } => position_sensitivity_outlined(&p, pos, b, &g, info, acc),
@@ -764,39 +765,37 @@ impl<T: Real> Pending<T> {
 
     /// Adds a camera, handing the group to [`cameras`] when it is full.
     #[inline(always)]
-    fn push<const GRAD: bool, const NV: usize, const NK: usize, const B: usize>(
+    fn push<const GRAD: bool, const NV: usize, const B: usize>(
         &mut self,
         m: Measuring<T>,
         b: &Block<T, B>,
         rho: &mut [T; B],
-        info: &mut [[[T; B]; NK]; NV],
-        k: usize,
+        info: &mut [[T; B]; NV],
     ) {
         if let Some(slot) = self.list.get_mut(self.len) {
             *slot = m;
             self.len += 1;
         }
         if self.len >= self.chunk {
-            self.flush::<GRAD, NV, NK, B>(b, rho, info, k);
+            self.flush::<GRAD, NV, B>(b, rho, info);
         }
     }
 
     /// Hands the waiting cameras to [`cameras`] (one division), if there are any.
     #[inline(always)]
-    fn flush<const GRAD: bool, const NV: usize, const NK: usize, const B: usize>(
+    fn flush<const GRAD: bool, const NV: usize, const B: usize>(
         &mut self,
         b: &Block<T, B>,
         rho: &mut [T; B],
-        info: &mut [[[T; B]; NK]; NV],
-        k: usize,
+        info: &mut [[T; B]; NV],
     ) {
         let [m0, m1, m2, m3] = self.list;
         match self.len {
             0 => {}
-            1 => cameras::<GRAD, false, T, NV, NK, B, 1>(&[m0], b, rho, info, k),
-            2 => cameras::<GRAD, false, T, NV, NK, B, 2>(&[m0, m1], b, rho, info, k),
-            3 => cameras::<GRAD, false, T, NV, NK, B, 3>(&[m0, m1, m2], b, rho, info, k),
-            _ => cameras::<GRAD, false, T, NV, NK, B, 4>(&[m0, m1, m2, m3], b, rho, info, k),
+            1 => cameras::<GRAD, false, T, NV, B, 1>(&[m0], b, rho, info),
+            2 => cameras::<GRAD, false, T, NV, B, 2>(&[m0, m1], b, rho, info),
+            3 => cameras::<GRAD, false, T, NV, B, 3>(&[m0, m1, m2], b, rho, info),
+            _ => cameras::<GRAD, false, T, NV, B, 4>(&[m0, m1, m2, m3], b, rho, info),
         }
         self.len = 0;
     }
@@ -807,24 +806,15 @@ impl<T: Real> Pending<T> {
 /// `num = sum_m prod_{m' != m} r_m'` built up as `num <- num r + den`, `den <- den r`. For the
 /// gradient, the walk back from `q = 1 / den` recovers each camera's own information
 /// `1 / r_m = q before_m` (`before_m` the product of the variances before it), multiplying `q`
-/// by `r_m` as it goes, and stores it in `info[vehicle][k]`. With `RESET` the sum replaces `rho`
+/// by `r_m` as it goes, and stores it in `info[vehicle]`. With `RESET` the sum replaces `rho`
 /// instead of adding to it.
 #[inline(always)]
 #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-fn cameras<
-    const GRAD: bool,
-    const RESET: bool,
-    T: Real,
-    const NV: usize,
-    const NK: usize,
-    const B: usize,
-    const N: usize,
->(
+fn cameras<const GRAD: bool, const RESET: bool, T: Real, const NV: usize, const B: usize, const N: usize>(
     group: &[Measuring<T>; N],
     b: &Block<T, B>,
     rho: &mut [T; B],
-    info: &mut [[[T; B]; NK]; NV],
-    k: usize,
+    info: &mut [[T; B]; NV],
 ) {
     // The first camera starts the fraction at `1 / r_0`, the others fold in.
     let mut r = [[T::ONE; B]; N];
@@ -857,7 +847,7 @@ fn cameras<
     }
     if GRAD {
         for m in (0..N).rev() {
-            if let Some(phi) = info.get_mut(group[m].vehicle).and_then(|row| row.get_mut(k)) {
+            if let Some(phi) = info.get_mut(group[m].vehicle) {
                 for l in 0..B {
                     phi[l] = q[l] * before[m][l];
                 }
@@ -1022,12 +1012,12 @@ mod tests {
             }
         }
         for chunk in 1..=CHUNK {
-            let (mut rho, mut info) = ([0.0f64; 4], [[[0.0f64; 4]; 1]; 5]);
+            let (mut rho, mut info) = ([0.0f64; 4], [[0.0f64; 4]; 5]);
             let mut pending = Pending::new(chunk);
             for c in cams {
-                pending.push::<true, 5, 1, 4>(c, &b, &mut rho, &mut info, 0);
+                pending.push::<true, 5, 4>(c, &b, &mut rho, &mut info);
             }
-            pending.flush::<true, 5, 1, 4>(&b, &mut rho, &mut info, 0);
+            pending.flush::<true, 5, 4>(&b, &mut rho, &mut info);
             for l in 0..4 {
                 assert!(
                     (rho[l] - want[l]).abs() <= 1e-14 * want[l],
@@ -1036,7 +1026,7 @@ mod tests {
                     want[l]
                 );
             }
-            for (c, [phi]) in cams.iter().zip(info.iter()) {
+            for (c, phi) in cams.iter().zip(info.iter()) {
                 let r = variances(c.h, c.eps, c.pos, &b);
                 for l in 0..4 {
                     assert!((phi[l] * r[l] - 1.0).abs() <= 1e-14, "chunk {chunk} camera {} lane {l}", c.vehicle);
