@@ -19,13 +19,14 @@
 //! ```
 //!
 //! The computed forms are the same quantities without a division by `p-`, so `p- = 0` needs no
-//! special case (`c = 1`, `p+ = 0`, `fhat+ = fhat-`). They are also the sweep's own arithmetic
+//! special case (`c = 1`, `p+ = 0`, `fhat+ = fhat-`). They follow the sweep's variance form
 //! ([`crate::sweep`]): `a^2` is formed first, `rho` is summed from zero in the order the
-//! measurements are given, and `p+ = p- * (1 / (1 + p- rho))`. Give the carried sensors in fleet
-//! order and then the fixed sensors in the problem's order (as
-//! [`crate::mission::Mission::sources`] does) and, for a linear field, the variances after
-//! executing a plan without disturbance are bit for bit the sweep's `p+_{K,j}`: the identity of
-//! mission-math.md section 3, to the rounding of the final sum over cells.
+//! measurements are given, and `p+ = p- * (1 / (1 + p- rho))`. The sweep itself sums the
+//! cameras' information as one fraction and, for a field without process noise, runs the
+//! information form (docs/math.md sections 4 and 5), so after executing a plan without
+//! disturbance the filter's variances are the sweep's `p+_{K,j}` to a few units in the last
+//! place: the identity of mission-math.md section 3, to rounding (tested in
+//! `tests/tests/mission_filter.rs`).
 //!
 //! For a linear field the variances do not depend on the measured values, so
 //! [`Filter::assimilate_variance`] updates them from where and when the sensors measured alone:

@@ -339,16 +339,11 @@ fn targets(
         out.push(Target::new("start-up: whole-process eval - in-process", s.difference_seconds * 1e3, 2.0, "ms"));
     }
     for c in peer.iter().flat_map(|p| &p.cases) {
-        if let Some(d) = &c.dao_plan {
-            out.push(Target::new(
-                format!("plan {} beta {}: dao seconds (f32, 2 threads)", c.prior, c.beta),
-                d.seconds,
-                1.0,
-                "s",
-            ));
-        }
+        // dao's plan runs under a 1 s budget, so its time is not a target of its own: the target
+        // is the J it reaches within that second.
         if let Some(r) = c.plan_cost_ratio {
-            out.push(Target::new(format!("plan {} beta {}: dao J / scipy J", c.prior, c.beta), r, 1.0, "x"));
+            let name = format!("plan {} beta {}: dao J in 1 s (f32, 2 thr) / scipy J", c.prior, c.beta);
+            out.push(Target::new(name, r, 1.0, "x"));
         }
     }
     out

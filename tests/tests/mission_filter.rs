@@ -28,6 +28,8 @@ use rand_distr::{Distribution, StandardNormal};
 const NV: usize = 2;
 const NK: usize = 16;
 const NC: usize = 1024;
+/// Units in the last place by which a cell's filtered variance may differ from the sweep's.
+const CELL_ULPS: f64 = 16.0;
 
 /// Per-cell arrays of a test model, in `f64`, converted to the precision under test.
 struct Arrays {
@@ -133,15 +135,16 @@ fn identity<T: Real>() -> f64 {
         let (mut e, mut p) = (vec![T::ZERO; cells], vec![T::ZERO; cells]);
         let mut filter = Filter::prior(&problem, &mut e, &mut p).unwrap();
         fly(&problem, positions, &mut filter);
-        // Per cell: the same operations in the same order, so the same bits.
+        // Per cell: the same recursion, with the sensors' information summed in a different
+        // order (the sweep folds the cameras into one fraction, the filter adds them one by
+        // one), so the same value to a few units in the last place.
         for j in 0..cells {
-            assert_eq!(
-                filter.variance()[j].as_f64().to_bits(),
-                map[j].as_f64().to_bits(),
-                "{} B = {lanes}: cell {j}: filter {} vs sweep {}",
+            let (f, m) = (filter.variance()[j].as_f64(), map[j].as_f64());
+            assert!(
+                (f - m).abs() <= CELL_ULPS * u * m.abs(),
+                "{} B = {lanes}: cell {j}: filter {f} vs sweep {m}: {:.1} ulp",
                 T::NAME,
-                filter.variance()[j],
-                map[j]
+                (f - m).abs() / (u * m.abs())
             );
         }
         // The sum over cells: the sweep adds lanes pairwise, blocks and bands in order, the filter
@@ -150,7 +153,7 @@ fn identity<T: Real>() -> f64 {
         // u (trace + effort) each.
         let weighted = filter.weighted_variance(&problem).unwrap().as_f64();
         let (trace, effort) = (cost.trace.as_f64(), cost.effort.as_f64());
-        let bound = 2.0 * (cells as f64 - 1.0) * u * trace + 2.0 * u * (trace + effort);
+        let bound = 2.0 * (cells as f64 - 1.0) * u * trace + 2.0 * u * (trace + effort) + CELL_ULPS * u * trace;
         let gap = (weighted - trace).abs();
         assert!(
             gap <= bound,
@@ -172,13 +175,15 @@ fn identity<T: Real>() -> f64 {
 
 /// mission-math.md section 3: no disturbance, a linear field (with process noise), one plan
 /// flown whole, with a probe on every other step and a fixed camera on every third. The
-/// filter's variances are the sweep's `p+_K` bit for bit (the same operations in the same
-/// order), for 1 and 4 sweep lanes. Its weighted variance is the plan's trace term within
-/// `2 (n - 1) u trace + 2 u (trace + effort)` (`u` the unit roundoff, `n = 750` cells): the
-/// sweep and the filter sum the same n non-negative terms in different orders (lanes pairwise,
-/// blocks and bands in order, against cell order), each within `(n - 1) u` of the exact sum, and
-/// `Cost::trace` is `(trace + effort) - effort`, two more roundings. Measured: about 1e-15
-/// relative in f64 and 3e-7 in f32.
+/// filter's variances are the sweep's `p+_K` within [`CELL_ULPS`] units in the last place, for 1
+/// and 4 sweep lanes (the same recursion; the sweep sums the cameras' information as one
+/// fraction, docs/math.md section 5, the filter one camera at a time). Its weighted variance is
+/// the plan's trace term within `2 (n - 1) u trace + 2 u (trace + effort) + CELL_ULPS u trace`
+/// (`u` the unit roundoff, `n = 750` cells): the sweep and the filter sum the n non-negative
+/// terms in different orders (lanes pairwise, blocks and bands in order, against cell order),
+/// each within `(n - 1) u` of the exact sum, `Cost::trace` is `(trace + effort) - effort`, two
+/// more roundings, and the terms themselves differ by the per-cell bound. Measured: about
+/// 1e-15 relative in f64 and 3e-7 in f32.
 #[test]
 fn flying_a_plan_gives_its_predicted_trace_f64_and_f32() {
     let gap64 = identity::<f64>();

@@ -154,8 +154,8 @@ fn zero_budget_replanning_returns_the_shifted_plan() {
 
 /// The section-3 identity after a replan: the problem made at mission step 4 (prior from the
 /// filter, actual states, sensor schedules shifted by 4: a fixed sensor on mission steps 3, 7
-/// and 12, a vehicle on every third step) predicts, cell for cell and bit for bit, the
-/// variances the filter reaches by flying its plan whole.
+/// and 12, a vehicle on every third step) predicts, cell for cell to 16 units in the last place,
+/// the variances the filter reaches by flying its plan whole.
 #[test]
 fn flying_a_replanned_plan_gives_its_predicted_variances() {
     let mut base = base(10);
@@ -193,14 +193,12 @@ fn flying_a_replanned_plan_gives_its_predicted_variances() {
         let sources: HVec<_, 8> = mission.sources(&base, s + 1, &states).unwrap();
         filter.assimilate_variance(&base, &sources).unwrap();
     }
+    // The same recursion with the sensors' information summed in a different order (the sweep
+    // folds the cameras into one fraction, docs/math.md section 5): equal to a few ulps.
+    let u = f64::EPSILON / 2.0;
     for j in 0..441 {
-        assert_eq!(
-            filter.variance()[j].to_bits(),
-            map[j].to_bits(),
-            "cell {j}: {} vs {}",
-            filter.variance()[j],
-            map[j]
-        );
+        let (f, m) = (filter.variance()[j], map[j]);
+        assert!((f - m).abs() <= 16.0 * u * m.abs(), "cell {j}: {f} vs {m}: {:.1} ulp", (f - m).abs() / (u * m.abs()));
     }
     let gap = (filter.weighted_variance(&base).unwrap() - cost.trace).abs() / cost.trace;
     assert!(gap < 1e-12, "{gap:e}");

@@ -156,8 +156,6 @@ pub struct CaseComparison {
     pub plan_cost_ratio: Option<f64>,
     /// dao's final `J` (in f64) is at most scipy's.
     pub dao_cost_at_most_scipy: Option<bool>,
-    /// dao's plan took at most one second.
-    pub dao_plan_within_one_second: Option<bool>,
 }
 
 /// The whole comparison.
@@ -364,7 +362,6 @@ fn pair(prior: Prior, beta: f64, dao_cost: f64, dao_plan: Option<(PlanBench, f64
         plan_time_ratio: both.map(|((d, _), s)| d.seconds / s.seconds),
         plan_cost_ratio: both.map(|((_, j), s)| j / s.cost),
         dao_cost_at_most_scipy: both.map(|((_, j), s)| *j <= s.cost),
-        dao_plan_within_one_second: dao_plan.as_ref().map(|(d, _)| d.seconds <= 1.0),
         dao_plan_cost_f64: dao_plan.as_ref().map(|(_, j)| *j),
         dao_plan: dao_plan.map(|(d, _)| d),
         peer,
@@ -407,7 +404,7 @@ mod tests {
         let c = pair(Prior::Bumps, 0.1, 1171.9, Some((dao, 778.9)), peer.clone());
         assert!((c.plan_time_ratio.unwrap() - 2.0 / 14.4).abs() < 1e-12);
         assert!((c.plan_cost_ratio.unwrap() - 778.9 / 778.3).abs() < 1e-12);
-        assert_eq!((c.dao_cost_at_most_scipy, c.dao_plan_within_one_second), (Some(false), Some(false)));
+        assert_eq!(c.dao_cost_at_most_scipy, Some(false));
         let none = pair(Prior::Bumps, 0.1, 1171.9, None, peer);
         assert_eq!((none.plan_time_ratio, none.dao_cost_at_most_scipy), (None, None));
     }

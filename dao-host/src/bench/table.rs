@@ -162,7 +162,7 @@ fn peer(out: &mut String, s: &BenchSummary) {
     }
     let _ = writeln!(
         out,
-        "\nplans from the arc start: dao f32 on 2 threads (L-BFGS, core defaults) vs scipy L-BFGS-B (maxcor {}, otherwise defaults);\n\
+        "\nplans from the arc start: dao f32 on 2 threads for at most 1 s (L-BFGS, core defaults, gradient tests off) vs scipy L-BFGS-B (maxcor {}, otherwise defaults);\n\
          dao's J is its planned controls evaluated in f64, like scipy's; dao stopped: {}",
         pe.maxcor,
         c.cases
@@ -173,7 +173,7 @@ fn peer(out: &mut String, s: &BenchSummary) {
     );
     let _ = writeln!(
         out,
-        "case             dao s  iters  evals          dao J | scipy s  iters  evals        scipy J | time dao/scipy  J dao/scipy  dao J<=scipy  dao<=1s"
+        "case             dao s  iters  evals          dao J | scipy s  iters  evals        scipy J | time dao/scipy  J dao/scipy  dao J<=scipy"
     );
     for case in &c.cases {
         let name = format!("{} beta {}", case.prior, case.beta);
@@ -196,14 +196,13 @@ fn peer(out: &mut String, s: &BenchSummary) {
         };
         let _ = writeln!(
             out,
-            "{:<16} {} | {} | {:>14} {:>12} {:>13} {:>8}",
+            "{:<16} {} | {} | {:>14} {:>12} {:>13}",
             name,
             dao,
             scipy,
             ratio(case.plan_time_ratio),
             ratio(case.plan_cost_ratio),
-            yes(case.dao_cost_at_most_scipy),
-            yes(case.dao_plan_within_one_second)
+            yes(case.dao_cost_at_most_scipy)
         );
     }
 }
