@@ -8,6 +8,15 @@
 //! `d^i_k = dJ/d(position of vehicle i at step k)` (section 4). Memory therefore grows with
 //! `K x B`, never with `K x cells`.
 //!
+//! Two forms (docs/math.md sections 2, 4 and 5). A block whose cells have no process noise and
+//! whose field does not grow runs the information form: `y = 1 / p` follows
+//! `y_k = y_{k-1} / a^2 + rho_k`, a multiply-add, and the adjoint is one multiplication per step,
+//! with no tape of the variance. Any other block runs the variance form with its division on the
+//! variance chain. In both, the cameras' information is summed as one fraction, so up to four
+//! cameras cost one division per cell-step (`CHUNK`, guarded against overflow by
+//! `group_length`); a fleet of up to four cameras that all measure every step, without routine
+//! sensors, runs a copy of the step loops with the cameras unrolled.
+//!
 //! Work: one band costs `O(cells x (K x (vehicles + fixed sensors) + 1))` operations, whatever
 //! the forecast time `F`: a linear field's tail past `K` is a geometric series summed in closed
 //! form (`geometric`), and a growing field's tail adds at most
