@@ -1073,6 +1073,28 @@ mod tests {
         assert!((1..8).contains(&g), "group {g}");
     }
 
+    /// A camera so far away that its noise variance overflows `f32` adds no information (as
+    /// `1 / inf = 0` would), instead of turning the fraction into `inf * 0`: the guard then puts
+    /// every camera in a fraction of its own. The two-vehicle trace equals the one-vehicle
+    /// trace, bit for bit.
+    #[test]
+    fn a_camera_beyond_the_range_adds_nothing() {
+        use crate::preset::{Prior, paper};
+        let two = paper::<f32, 2, 121>(Prior::Bumps, 0.1, 11, 4).unwrap();
+        let mut fleet = heapless::Vec::<_, 2>::new();
+        assert!(fleet.push(two.fleet()[0].clone()).is_ok());
+        let one = Problem::new(*two.grid(), two.field().clone(), 4, 4, fleet).unwrap();
+        let mut positions = [[[30.0f32, 40.0]; 4]; 2];
+        positions[1] = [[1e20, -1e20]; 4];
+        let mut sweep = Sweep::<f32, 2, 4, 4>::new();
+        let (mut a, mut b) = (Partial::<f32, 2, 4>::new(), Partial::<f32, 2, 4>::new());
+        sweep.band(&two, &positions, 0..121, true, &mut Maps::default(), &mut a).unwrap();
+        sweep.band(&one, &positions, 0..121, true, &mut Maps::default(), &mut b).unwrap();
+        assert!(a.trace.is_finite());
+        assert_eq!(a.trace.to_bits(), b.trace.to_bits());
+        assert_eq!(a.d[0], b.d[0]);
+    }
+
     /// `band` checks its arguments instead of clamping: a problem longer than `NK`, a range
     /// past the grid or backwards, maps shorter than the range; nothing is swept then.
     #[test]
