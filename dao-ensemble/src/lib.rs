@@ -1,0 +1,18 @@
+//! Ensemble DAO: `J` and `dJ/du` for fields that move, over an ensemble factor of the forecast
+//! covariance (the paper's announced extension; the mathematics is in `docs/math.md`, section
+//! "Ensemble DAO").
+//!
+//! With no process noise, every covariance of the Kalman filter stays in the span of the free
+//! forecast factor `E_k` ([`factor`]), and the whole filter over the horizon is one `m x m`
+//! information matrix `C = I + sum_k E_k^T diag(rho_k) E_k`; `J = trace(Q C^-1)` plus the
+//! vehicles' costs, and the gradient needs no backward sweep over the field. The vehicles'
+//! models, rollout, adjoint and the planner are dao-core's, unchanged.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod factor;
+
+pub use error::{Error, Result};
+pub use factor::{Factor, Shape, Source};
