@@ -95,7 +95,7 @@ impl<T: Real> Factor<T> {
         if forecast.len() != per_step {
             return Err(Error::Shape { what: "forecast factor entries", expected: per_step, got: forecast.len() });
         }
-        if steps.len() % per_step != 0 {
+        if !steps.len().is_multiple_of(per_step) {
             return Err(Error::Shape {
                 what: "step factor entries (a multiple of cells x members)",
                 expected: per_step * (steps.len() / per_step + 1),
@@ -104,7 +104,11 @@ impl<T: Real> Factor<T> {
         }
         let k = steps.len() / per_step;
         if forecast_step < k {
-            return Err(Error::Shape { what: "forecast step (at least the steps held)", expected: k, got: forecast_step });
+            return Err(Error::Shape {
+                what: "forecast step (at least the steps held)",
+                expected: k,
+                got: forecast_step,
+            });
         }
         let check = |values: &[T], step_of: &dyn Fn(usize) -> usize| -> Result<()> {
             match values.iter().position(|x| !x.is_finite()) {

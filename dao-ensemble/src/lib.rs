@@ -11,8 +11,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cholesky;
+pub mod engine;
 pub mod error;
 pub mod factor;
+pub mod kernel;
 
+pub use engine::{BAND_CELLS, Ensemble, Maps};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};

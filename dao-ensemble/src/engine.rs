@@ -1,0 +1,487 @@
+//! `J` and `dJ/du` over an ensemble factor (ensemble-math.md sections 2 and 3), as a
+//! dao-core [`Evaluator`], so dao-core's planner runs on it unchanged.
+//!
+//! One evaluation:
+//! 1. dao-core's rollout of every vehicle ([`Workspace::rollout`]);
+//! 2. pass 1, forward in `k`: `C = I + sum_k E_k^T diag(rho_k) E_k`, where `rho_{k,j}` is the
+//!    information about cell `j` of the sensors active at step `k` (vehicles at their rolled-out
+//!    positions, and the fixed sensors);
+//! 3. `C^-1` by Cholesky, `J_field = trace(Q C^-1)` with `Q = E_F^T diag(t) E_F` (made once);
+//! 4. for the gradient, pass 2, forward in `k` again: `S = C^-1 Q C^-1`, `s_{k,j} = e_{k,j}^T S
+//!    e_{k,j}` (`= -dJ/drho_{k,j}`), and each vehicle's position sensitivity
+//!    `d_k = sum_j -s_{k,j} dphi/dx(x_k, z_j)`;
+//! 5. dao-core's vehicle adjoint and costs ([`Workspace::finish`]).
+//!
+//! Cells are taken in fixed bands of [`BAND_CELLS`]; each band's partial `C` and partial
+//! sensitivities are kept apart and added in band order, so the bits do not depend on how many
+//! threads ran the bands. The model behind `E_k` must have no process noise (`W = 0`); the
+//! problem's diagonal field contributes only its target weights `t`.
+
+use std::ops::Range;
+
+use dao_core::Real;
+use dao_core::controls::Controls;
+use dao_core::plan::Evaluator;
+use dao_core::problem::Problem;
+use dao_core::sensor::Sensor;
+use dao_core::sweep::Partial;
+use dao_core::workspace::{Cost, Workspace};
+
+use crate::cholesky;
+use crate::error::{Error, Result};
+use crate::factor::Source;
+use crate::kernel;
+
+/// Cells per band (the unit of work of a thread and of the fixed-order reduction).
+pub const BAND_CELLS: usize = 256;
+
+/// Per-cell maps an evaluation can fill (each `cells` long, in grid order).
+#[derive(Debug, Default)]
+pub struct Maps<'m, T> {
+    /// Forecast variance `pF_j = e_{F,j}^T C^-1 e_{F,j}` (field unit²).
+    pub forecast: Option<&'m mut [T]>,
+    /// Sensitivity at the first step, `s_{1,j} = -dJ/drho_{1,j}`: how much `J` falls per unit
+    /// of information about cell `j` measured at step 1 (field unit² per unit of information).
+    pub sensitivity: Option<&'m mut [T]>,
+}
+
+/// The ensemble evaluator of one problem over one factor, with the storage it borrows.
+pub struct Ensemble<
+    'w,
+    'p,
+    'a,
+    's,
+    T: Real,
+    S: Source<T> + ?Sized,
+    const NV: usize,
+    const NC: usize,
+    const NK: usize,
+    const B: usize,
+> {
+    problem: &'p Problem<'a, T, NV, NC>,
+    source: &'s S,
+    workspace: &'w mut Workspace<T, NV, NK, B>,
+    total: &'w mut Partial<T, NV, NK>,
+    /// `Q = E_F^T diag(t) E_F`, `m x m` row-major.
+    q: Vec<f64>,
+    threads: usize,
+    failure: Option<Error>,
+}
+
+/// What one band's pass-2 work leaves: `d[i * K + k - 1]` of its cells, and `s_{1,j}` if asked.
+struct BandD<T> {
+    d: Vec<[T; 2]>,
+    first: Vec<T>,
+}
+
+/// Per-thread buffers.
+struct Scratch<T> {
+    read: Vec<T>,
+    e: Vec<T>,
+    we: Vec<T>,
+    s: Vec<T>,
+    rho: Vec<T>,
+}
+
+impl<T: Real> Scratch<T> {
+    fn new(m: usize, mp: usize) -> Self {
+        let cells = BAND_CELLS;
+        Self {
+            read: vec![T::ZERO; cells * m],
+            e: vec![T::ZERO; cells * mp],
+            we: vec![T::ZERO; cells * mp],
+            s: vec![T::ZERO; cells],
+            rho: vec![T::ZERO; cells],
+        }
+    }
+}
+
+impl<'w, 'p, 'a, 's, T, S, const NV: usize, const NC: usize, const NK: usize, const B: usize>
+    Ensemble<'w, 'p, 'a, 's, T, S, NV, NC, NK, B>
+where
+    T: Real + Send + Sync,
+    S: Source<T> + ?Sized,
+{
+    /// An evaluator of `problem` over `source` on `threads` threads (at least 1), with the
+    /// caller's `workspace` (for the rollout and the adjoint) and `total` (the summed band
+    /// sensitivities). Computes `Q` from the problem's target weights and `E_F`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Shape`] when the factor's cells differ from the grid's, it holds fewer steps
+    /// than `K`, or its forecast step is not the problem's `F`; [`Error::Parameter`] for a
+    /// problem with process noise (`w > 0` in some cell) or logistic growth, which the factor
+    /// form cannot represent; the source's read errors.
+    pub fn new(
+        problem: &'p Problem<'a, T, NV, NC>,
+        source: &'s S,
+        workspace: &'w mut Workspace<T, NV, NK, B>,
+        total: &'w mut Partial<T, NV, NK>,
+        threads: usize,
+    ) -> Result<Self> {
+        let shape = source.shape();
+        let grid = problem.grid();
+        let cells = grid.cells();
+        if shape.cells != cells {
+            return Err(Error::Shape {
+                what: "ensemble factor cells vs grid cells",
+                expected: cells,
+                got: shape.cells,
+            });
+        }
+        if shape.steps < problem.steps() {
+            return Err(Error::MissingStep { step: problem.steps(), available: shape.steps });
+        }
+        if shape.forecast != problem.forecast() {
+            return Err(Error::Shape {
+                what: "ensemble forecast step vs F",
+                expected: problem.forecast(),
+                got: shape.forecast,
+            });
+        }
+        if problem.growth().is_some() {
+            return Err(Error::Parameter { what: "logistic growth (unsupported by the ensemble form)", value: 1.0 });
+        }
+        let field = problem.field();
+        let m = shape.members;
+        let mut q = vec![0.0; m * m];
+        let mut rows = vec![T::ZERO; BAND_CELLS * m];
+        for b in 0..grid.band_count(BAND_CELLS) {
+            let range = grid.band(b, BAND_CELLS);
+            let rows = &mut rows[..range.len() * m];
+            source.forecast(range.clone(), rows)?;
+            for (j, e) in range.zip(rows.chunks_exact(m)) {
+                let z = grid.position(j);
+                let w = field.w.at(j, z)?.as_f64();
+                if w != 0.0 {
+                    return Err(Error::Parameter { what: "process noise w (the ensemble form needs w = 0)", value: w });
+                }
+                let t = field.t.at(j, z)?.as_f64();
+                if t == 0.0 {
+                    continue;
+                }
+                for r in 0..m {
+                    let tr = t * e[r].as_f64();
+                    for c in r..m {
+                        q[r * m + c] += tr * e[c].as_f64();
+                    }
+                }
+            }
+        }
+        for r in 0..m {
+            for c in 0..r {
+                q[r * m + c] = q[c * m + r];
+            }
+        }
+        Ok(Self { problem, source, workspace, total, q, threads: threads.max(1), failure: None })
+    }
+
+    /// Sets the number of threads (at least 1); the results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
+    }
+
+    /// The ensemble error that stopped the last evaluation run through the [`Evaluator`] trait
+    /// (which can only return dao-core's errors), if any; taking it clears it.
+    pub fn take_failure(&mut self) -> Option<Error> {
+        self.failure.take()
+    }
+
+    /// The workspace of the last evaluation (its rollout: states and positions).
+    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
+        self.workspace
+    }
+
+    /// `J`, its parts and, if `grad` is given, `dJ/du` at `controls`; fills the maps given.
+    ///
+    /// # Errors
+    ///
+    /// dao-core's rollout and adjoint errors (shapes, non-finite controls or results);
+    /// [`Error::Shape`] for maps of the wrong length; [`Error::NotPositiveDefinite`] if `C`
+    /// overflowed; the source's read errors.
+    pub fn run(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        maps: Maps<'_, T>,
+    ) -> Result<Cost<T>> {
+        let cells = self.problem.grid().cells();
+        for map in [maps.forecast.as_deref(), maps.sensitivity.as_deref()].into_iter().flatten() {
+            if map.len() != cells {
+                return Err(Error::Shape { what: "map length vs grid cells", expected: cells, got: map.len() });
+            }
+        }
+        self.workspace.rollout(self.problem, controls)?;
+        let m = self.source.shape().members;
+        let mp = kernel::padded(m);
+        let c = self.information(m, mp)?;
+        let cinv = cholesky::inverse(&c, m)?;
+        let trace = cholesky::trace_of_product(&cinv, &self.q, m);
+        let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
+        self.total.clear(vehicles, steps);
+        self.total.trace = T::of_f64(trace);
+        if grad.is_some() || maps.sensitivity.is_some() {
+            let s = cholesky::product(&cholesky::product(&cinv, &self.q, m), &cinv, m);
+            let ut = upper_by_columns::<T>(&s, m, mp);
+            self.sensitivities(&ut, m, mp, grad.is_some(), maps.sensitivity)?;
+        }
+        if let Some(out) = maps.forecast {
+            let ut = upper_by_columns::<T>(&cinv, m, mp);
+            self.forecast_map(&ut, m, mp, out)?;
+        }
+        Ok(self.workspace.finish(self.problem, controls, self.total, grad)?)
+    }
+
+    /// Pass 1: `C = I + sum_b C_b` (`m x m`, row-major, upper triangle filled), the band
+    /// partials added in band order.
+    fn information(&self, m: usize, mp: usize) -> Result<Vec<f64>> {
+        let steps = self.problem.steps();
+        let partials = self.bands(m, mp, |range, scratch| {
+            let mut cb = vec![T::ZERO; mp * mp];
+            for k in 1..=steps {
+                if !self.information_at(k, range.clone(), scratch) {
+                    continue;
+                }
+                self.padded_rows(k, range.clone(), m, mp, scratch)?;
+                let n = range.len();
+                for (j, (we, e)) in
+                    scratch.we[..n * mp].chunks_exact_mut(mp).zip(scratch.e.chunks_exact(mp)).enumerate()
+                {
+                    let rho = scratch.rho[j];
+                    for (w, x) in we.iter_mut().zip(e) {
+                        *w = rho * *x;
+                    }
+                }
+                kernel::accumulate(&scratch.e[..n * mp], &scratch.we[..n * mp], mp, &mut cb);
+            }
+            Ok(cb)
+        })?;
+        let mut sum = vec![T::ZERO; mp * mp];
+        for cb in &partials {
+            for (s, x) in sum.iter_mut().zip(cb) {
+                *s += *x;
+            }
+        }
+        let mut c = vec![0.0; m * m];
+        for r in 0..m {
+            for col in r..m {
+                let v = sum[r * mp + col].as_f64() + if r == col { 1.0 } else { 0.0 };
+                c[r * m + col] = v;
+                c[col * m + r] = v;
+            }
+        }
+        Ok(c)
+    }
+
+    /// Pass 2: every vehicle's `d_k` from the band's cells, added in band order into
+    /// `self.total`; `s_{1,j}` into `first` if given.
+    fn sensitivities(&mut self, ut: &[T], m: usize, mp: usize, gradient: bool, first: Option<&mut [T]>) -> Result<()> {
+        let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
+        let want_first = first.is_some();
+        let this = &*self;
+        let partials = this.bands(m, mp, |range, scratch| {
+            let n = range.len();
+            let mut out = BandD { d: vec![[T::ZERO; 2]; vehicles * steps], first: Vec::new() };
+            for k in 1..=steps {
+                let measured = this.information_at(k, range.clone(), scratch);
+                let record = want_first && k == 1;
+                if !(record || gradient && measured) {
+                    continue;
+                }
+                this.padded_rows(k, range.clone(), m, mp, scratch)?;
+                kernel::quadratic(&scratch.e[..n * mp], ut, mp, &mut scratch.s[..n]);
+                if record {
+                    out.first = scratch.s[..n].to_vec();
+                }
+                if gradient && measured {
+                    this.position_sensitivity(k, range.clone(), &scratch.s[..n], &mut out.d);
+                }
+            }
+            Ok(out)
+        })?;
+        let mut first = first;
+        for (b, band) in partials.iter().enumerate() {
+            for (i, row) in self.total.d.iter_mut().enumerate().take(vehicles) {
+                for (x, y) in row.iter_mut().zip(&band.d[i * steps..(i + 1) * steps]) {
+                    x[0] += y[0];
+                    x[1] += y[1];
+                }
+            }
+            if let Some(map) = first.as_deref_mut() {
+                let range = self.problem.grid().band(b, BAND_CELLS);
+                map[range].copy_from_slice(&band.first);
+            }
+        }
+        Ok(())
+    }
+
+    /// `pF_j = e_{F,j} . (U e_{F,j})` with `U` from `C^-1`, into `out`.
+    fn forecast_map(&self, ut: &[T], m: usize, mp: usize, out: &mut [T]) -> Result<()> {
+        let maps = self.bands(m, mp, |range, scratch| {
+            let n = range.len();
+            self.source.forecast(range.clone(), &mut scratch.read[..n * m])?;
+            pad(&scratch.read[..n * m], m, mp, &mut scratch.e[..n * mp]);
+            let mut pf = vec![T::ZERO; n];
+            kernel::quadratic(&scratch.e[..n * mp], ut, mp, &mut pf);
+            Ok(pf)
+        })?;
+        for (b, pf) in maps.iter().enumerate() {
+            out[self.problem.grid().band(b, BAND_CELLS)].copy_from_slice(pf);
+        }
+        Ok(())
+    }
+
+    /// Writes `rho_{k,j}` of the band's cells into `scratch.rho`; false when no sensor measures
+    /// at step `k` (then `rho` is all zero and the step adds nothing).
+    fn information_at(&self, k: usize, range: Range<usize>, scratch: &mut Scratch<T>) -> bool {
+        let grid = self.problem.grid();
+        let rho = &mut scratch.rho[..range.len()];
+        rho.iter_mut().for_each(|x| *x = T::ZERO);
+        let mut any = false;
+        let positions = self.workspace.positions();
+        let vehicles =
+            self.problem.fleet().iter().zip(positions.iter()).map(|(v, p)| (&v.sensor, &v.schedule, p[k - 1]));
+        let fixed = self.problem.fixed_sensors().iter().map(|f| (&f.sensor, &f.schedule, f.position));
+        for (sensor, schedule, x) in vehicles.chain(fixed) {
+            if !schedule.active(k) {
+                continue;
+            }
+            any = true;
+            for (r, j) in rho.iter_mut().zip(range.clone()) {
+                *r += sensor.information(squared_distance(x, grid.position(j)));
+            }
+        }
+        any
+    }
+
+    /// Adds `-s_j dphi_i/dx` over the band's cells to `d[i * K + k - 1]` for every vehicle
+    /// measuring at step `k`.
+    fn position_sensitivity(&self, k: usize, range: Range<usize>, s: &[T], d: &mut [[T; 2]]) {
+        let grid = self.problem.grid();
+        let steps = self.problem.steps();
+        let positions = self.workspace.positions();
+        for (i, (vehicle, p)) in self.problem.fleet().iter().zip(positions.iter()).enumerate() {
+            if !vehicle.schedule.active(k) {
+                continue;
+            }
+            let x = p[k - 1];
+            let sensor: &Sensor<T> = &vehicle.sensor;
+            let mut acc = [T::ZERO; 2];
+            for (sj, j) in s.iter().zip(range.clone()) {
+                let z = grid.position(j);
+                let d2 = squared_distance(x, z);
+                let phi = sensor.information(d2);
+                // dJ/dx = dJ/drho * dphi/dd2 * 2 (x - z), with dJ/drho = -s.
+                let g = -(*sj) * sensor.slope(phi, d2) * T::of_f64(2.0);
+                acc[0] += g * (x[0] - z[0]);
+                acc[1] += g * (x[1] - z[1]);
+            }
+            if let Some(slot) = d.get_mut(i * steps + k - 1) {
+                slot[0] += acc[0];
+                slot[1] += acc[1];
+            }
+        }
+    }
+
+    /// The band's rows of `E_k`, padded to `mp` columns, into `scratch.e`.
+    fn padded_rows(&self, k: usize, range: Range<usize>, m: usize, mp: usize, scratch: &mut Scratch<T>) -> Result<()> {
+        let n = range.len();
+        match self.source.rows(k, range.clone()) {
+            Some(rows) => pad(rows, m, mp, &mut scratch.e[..n * mp]),
+            None => {
+                self.source.read(k, range, &mut scratch.read[..n * m])?;
+                pad(&scratch.read[..n * m], m, mp, &mut scratch.e[..n * mp]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs `work` on every band (on `self.threads` threads, band `b` on thread `b % threads`)
+    /// and returns the results in band order.
+    fn bands<R: Send>(
+        &self,
+        m: usize,
+        mp: usize,
+        work: impl Fn(Range<usize>, &mut Scratch<T>) -> Result<R> + Sync,
+    ) -> Result<Vec<R>> {
+        let grid = self.problem.grid();
+        let count = grid.band_count(BAND_CELLS);
+        let threads = self.threads.min(count).max(1);
+        let run = |t: usize| -> Result<Vec<(usize, R)>> {
+            let mut scratch = Scratch::new(m, mp);
+            (t..count).step_by(threads).map(|b| Ok((b, work(grid.band(b, BAND_CELLS), &mut scratch)?))).collect()
+        };
+        let mut done: Vec<Option<R>> = (0..count).map(|_| None).collect();
+        let results: Vec<Result<Vec<(usize, R)>>> = if threads == 1 {
+            vec![run(0)]
+        } else {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (1..threads).map(|t| scope.spawn(move || run(t))).collect();
+                let mut all = vec![run(0)];
+                for h in handles {
+                    all.push(
+                        h.join().unwrap_or(Err(Error::Parameter { what: "a worker thread panicked", value: 0.0 })),
+                    );
+                }
+                all
+            })
+        };
+        for r in results {
+            for (b, x) in r? {
+                done[b] = Some(x);
+            }
+        }
+        done.into_iter().map(|x| x.ok_or(Error::Parameter { what: "a band was not evaluated", value: 0.0 })).collect()
+    }
+}
+
+/// Copies `n` rows of `m` into rows of `mp` (zero-padded).
+fn pad<T: Real>(rows: &[T], m: usize, mp: usize, out: &mut [T]) {
+    for (src, dst) in rows.chunks_exact(m).zip(out.chunks_exact_mut(mp)) {
+        dst[..m].copy_from_slice(src);
+        dst[m..].iter_mut().for_each(|x| *x = T::ZERO);
+    }
+}
+
+/// The upper triangle of `U = 2 A - diag(A)` for a symmetric `m x m` `a`, by columns and padded
+/// to `mp` (see [`kernel::quadratic`]), converted to `T`.
+fn upper_by_columns<T: Real>(a: &[f64], m: usize, mp: usize) -> Vec<T> {
+    let mut ut = vec![T::ZERO; mp * mp];
+    for col in 0..m {
+        for r in 0..=col {
+            let v = a[r * m + col];
+            ut[col * mp + r] = T::of_f64(if r == col { v } else { 2.0 * v });
+        }
+    }
+    ut
+}
+
+fn squared_distance<T: Real>(x: [T; 2], z: [T; 2]) -> T {
+    let (dx, dy) = (x[0] - z[0], x[1] - z[1]);
+    dx * dx + dy * dy
+}
+
+impl<T, S, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for Ensemble<'_, '_, '_, '_, T, S, NV, NC, NK, B>
+where
+    T: Real + Send + Sync,
+    S: Source<T> + ?Sized,
+{
+    /// [`Ensemble::run`] without maps. dao-core's errors pass through; an error of the
+    /// ensemble's own (a file that fails mid-plan, `C` not positive definite) stops the
+    /// planner with [`dao_core::Error::NonFiniteResult`] at stage `"ensemble evaluation"` and
+    /// is kept whole for [`Ensemble::take_failure`].
+    fn evaluate(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+    ) -> dao_core::Result<Cost<T>> {
+        self.run(controls, grad, Maps::default()).map_err(|e| match e {
+            Error::Core(core) => core,
+            other => {
+                self.failure = Some(other);
+                dao_core::Error::NonFiniteResult { stage: "ensemble evaluation" }
+            }
+        })
+    }
+}

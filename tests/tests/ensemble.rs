@@ -1,0 +1,205 @@
+//! The ensemble engine (ensemble-math.md section 4): its diagonal limit against dao-core's
+//! sweep, its dense limit against the float64 dense Kalman filter of `dao-reference` (Joseph
+//! form, dense `P0`, an advection `A`), central finite differences on its gradient, and the same
+//! bits on 1, 2 and 3 threads.
+
+use dao_core::Real;
+use dao_core::sweep::Partial;
+use dao_core::workspace::Workspace;
+use dao_ensemble::{Ensemble, Factor, Maps};
+use dao_tests::{Case, NC, NK, NV, PerStep, Rng, TestControls, controls_from, cost_and_gradient};
+use nalgebra::{DMatrix, DVector};
+
+/// `J` and `dJ/du` (as `f64`) of `case` over `factor`, on `threads` threads.
+fn ensemble_eval<T: Real + Send + Sync>(
+    case: &Case,
+    factor: &Factor<T>,
+    threads: usize,
+    u: &PerStep,
+) -> (f64, PerStep) {
+    let arrays = case.arrays::<T>();
+    let problem = case.problem(&arrays).expect("valid case");
+    let mut ws = Box::new(Workspace::<T, NV, NK, 1>::new());
+    let mut total = Box::new(Partial::<T, NV, NK>::new());
+    let mut engine =
+        Ensemble::<T, _, NV, NC, NK, 1>::new(&problem, factor, &mut ws, &mut total, threads).expect("engine");
+    let mut grad = TestControls::<T>::empty();
+    let controls = controls_from::<T>(u).expect("controls");
+    let cost = engine.run(&controls, Some(&mut grad), Maps::default()).expect("evaluation");
+    let g = (0..grad.vehicles())
+        .map(|i| grad.vehicle(i).iter().map(|e| [e[0].as_f64(), e[1].as_f64()]).collect())
+        .collect();
+    (cost.total.as_f64(), g)
+}
+
+/// The factor `E_k = A^k Z0` for `k = 1..=K` and `k = F`, from a dense `A` and `Z0`.
+fn factor_of<T: Real>(a: &DMatrix<f64>, z0: &DMatrix<f64>, steps: usize, forecast: usize) -> Factor<T> {
+    let (n, m) = z0.shape();
+    let mut e = z0.clone();
+    let mut stacked = Vec::with_capacity(steps * n * m);
+    let mut last = Vec::new();
+    for k in 1..=forecast {
+        e = a * &e;
+        if k <= steps || k == forecast {
+            let rows: Vec<T> =
+                (0..n).flat_map(|j| (0..m).map(move |c| (j, c))).map(|(j, c)| T::of_f64(e[(j, c)])).collect();
+            if k <= steps {
+                stacked.extend_from_slice(&rows);
+            }
+            if k == forecast {
+                last = rows;
+            }
+        }
+    }
+    Factor::new(n, m, forecast, stacked, last).expect("valid factor")
+}
+
+fn worst_relative(a: &PerStep, b: &PerStep) -> f64 {
+    let flat = |g: &PerStep| g.iter().flatten().flatten().copied().collect::<Vec<f64>>();
+    let (a, b) = (flat(a), flat(b));
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    a.iter().zip(&b).map(|(x, y)| (x - y).abs() / scale).fold(0.0, f64::max)
+}
+
+/// A random case with no process noise (the factor form's scope).
+fn case(seed: u64, nx: usize, ny: usize, vehicles: usize, k: usize, f: usize) -> Case {
+    let mut c = Case::random(seed, nx, ny, vehicles, k, f);
+    c.w.iter_mut().for_each(|w| *w = 0.0);
+    c
+}
+
+#[test]
+fn diagonal_limit_matches_the_diagonal_sweep() {
+    for (seed, nx, ny, nv, k, f) in [(21, 7, 9, 2, 12, 15), (22, 5, 4, 3, 8, 8), (23, 9, 7, 1, 10, 30)] {
+        let c = case(seed, nx, ny, nv, k, f);
+        let n = nx * ny;
+        // E_k = diag(a^k sqrt(p0)): the factor of the diagonal model's free forecast.
+        let a = DMatrix::from_diagonal(&DVector::from_vec(c.a.clone()));
+        let z0 = DMatrix::from_diagonal(&DVector::from_iterator(n, c.p0.iter().map(|p| p.sqrt())));
+        let factor = factor_of::<f64>(&a, &z0, k, f);
+        let (j, g) = ensemble_eval(&c, &factor, 1, &c.controls);
+        let arrays = c.arrays::<f64>();
+        let problem = c.problem(&arrays).expect("valid");
+        let (cost, grad) = cost_and_gradient::<f64, 4>(&problem, &c.controls().expect("controls")).expect("sweep");
+        let (rel_j, rel_g) = ((j - cost.total).abs() / cost.total, worst_relative(&g, &grad));
+        println!("case {seed}: J {j:.17e} vs sweep {:.17e}: relative {rel_j:.2e}, gradient {rel_g:.2e}", cost.total);
+        assert!(rel_j < 1e-12, "case {seed}: J relative {rel_j:e}");
+        assert!(rel_g < 1e-12, "case {seed}: gradient relative {rel_g:e}");
+    }
+}
+
+/// The dense reference's problem for `case` with a dense `P0` and the advection operator.
+fn reference_problem(c: &Case, p0: DMatrix<f64>, courant: f64) -> dao_reference::Problem {
+    use dao_reference::{Field, Grid};
+    let grid = Grid::new(c.nx, c.ny, c.origin, c.spacing).expect("grid");
+    let n = grid.len();
+    let t = DMatrix::from_diagonal(&DVector::from_vec(c.t.clone()));
+    let field = Field::advection(&grid, courant, DMatrix::zeros(n, n), p0, t).expect("field");
+    let vehicles = c
+        .vehicles
+        .iter()
+        .map(|v| {
+            let dynamics = dao_reference::Dynamics::point_mass_drag(v.dt).expect("dynamics");
+            let q0 = DVector::from_column_slice(&v.initial);
+            let sensor = dao_reference::SensorModel::camera(v.beta, v.eps).expect("sensor");
+            dao_reference::Vehicle::new(dynamics, q0, [0, 2], sensor)
+                .expect("vehicle")
+                .with_control_weight(DMatrix::identity(2, 2) * v.qu)
+        })
+        .collect();
+    dao_reference::Problem::new(field, c.steps, c.forecast, vehicles, Vec::new()).expect("reference problem")
+}
+
+/// A smooth dense prior: squared-exponential covariance (length 2 cells) plus a small nugget.
+fn smooth_prior(c: &Case) -> DMatrix<f64> {
+    let grid = dao_reference::Grid::new(c.nx, c.ny, c.origin, c.spacing).expect("grid");
+    let p = dao_reference::gaussian_covariance(&grid.positions(), 1.5, 2.0 * c.spacing[0]).expect("kernel");
+    p + DMatrix::identity(grid.len(), grid.len()) * 1e-3
+}
+
+#[test]
+fn dense_limit_matches_the_dense_kalman_filter() {
+    for (seed, nx, ny, nv, k, f, courant) in [(31, 7, 9, 2, 12, 15, 0.4), (32, 6, 5, 3, 8, 20, 0.9)] {
+        let c = case(seed, nx, ny, nv, k, f);
+        let p0 = smooth_prior(&c);
+        let reference = reference_problem(&c, p0.clone(), courant);
+        let z0 = p0.clone().cholesky().expect("definite prior").l();
+        let factor = factor_of::<f64>(&reference.field.a, &z0, k, f);
+        let (j, g) = ensemble_eval(&c, &factor, 1, &c.controls);
+        let u: Vec<Vec<Vec<f64>>> = c.controls.iter().map(|v| v.iter().map(|e| e.to_vec()).collect()).collect();
+        let exact = reference.evaluate(&u).expect("reference evaluation");
+        let grad: PerStep = exact.gradient.iter().map(|v| v.iter().map(|e| [e[0], e[1]]).collect()).collect();
+        let (rel_j, rel_g) = ((j - exact.cost).abs() / exact.cost, worst_relative(&g, &grad));
+        println!("case {seed}: J {j:.17e} vs dense {:.17e}: relative {rel_j:.2e}, gradient {rel_g:.2e}", exact.cost);
+        assert!(rel_j < 1e-10, "case {seed}: J relative {rel_j:e}");
+        assert!(rel_g < 1e-10, "case {seed}: gradient relative {rel_g:e}");
+    }
+}
+
+/// A random ensemble factor: `m` columns of `chol(P0) xi / sqrt(m - 1)`, centred.
+fn random_factor<T: Real>(c: &Case, m: usize, courant: f64, seed: u64) -> (Factor<T>, DMatrix<f64>) {
+    let p0 = smooth_prior(c);
+    let a = reference_problem(c, p0.clone(), courant).field.a;
+    let l = p0.cholesky().expect("definite prior").l();
+    let mut rng = Rng::new(seed);
+    let n = l.nrows();
+    let xi = DMatrix::from_fn(n, m, |_, _| {
+        // Box-Muller from two uniforms in (0, 1].
+        let (u1, u2) = (1.0 - rng.unit(), rng.unit());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    });
+    let mut x = l * xi;
+    for mut row in x.row_iter_mut() {
+        let mean = row.mean();
+        row.add_scalar_mut(-mean);
+    }
+    let z0 = x / ((m - 1) as f64).sqrt();
+    (factor_of::<T>(&a, &z0, c.steps, c.forecast), a)
+}
+
+#[test]
+fn gradient_matches_central_differences() {
+    let c = case(41, 8, 7, 2, 10, 14);
+    let (factor, _) = random_factor::<f64>(&c, 12, 0.5, 7);
+    let (_, g) = ensemble_eval(&c, &factor, 1, &c.controls);
+    let (mut worst, h) = (0.0f64, 1e-5);
+    let scale = g.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..c.vehicles.len() {
+        for k in 0..c.steps {
+            for comp in 0..2 {
+                let (mut up, mut down) = (c.controls.clone(), c.controls.clone());
+                up[i][k][comp] += h;
+                down[i][k][comp] -= h;
+                let fd = (ensemble_eval(&c, &factor, 1, &up).0 - ensemble_eval(&c, &factor, 1, &down).0) / (2.0 * h);
+                worst = worst.max((fd - g[i][k][comp]).abs() / scale);
+            }
+        }
+    }
+    println!("ensemble gradient vs central differences: worst error / max |g| = {worst:.2e}");
+    assert!(worst < 1e-7, "worst {worst:e}");
+}
+
+#[test]
+fn one_two_and_three_threads_give_the_same_bits() {
+    // 23 x 23 = 529 cells: three bands of 256.
+    let c = case(51, 23, 23, 2, 6, 9);
+    for threads in [2, 3] {
+        let (factor, _) = random_factor::<f32>(&c, 10, 0.3, 3);
+        let one = ensemble_eval(&c, &factor, 1, &c.controls);
+        let more = ensemble_eval(&c, &factor, threads, &c.controls);
+        assert_eq!(one.0.to_bits(), more.0.to_bits(), "J on {threads} threads");
+        assert_eq!(one.1, more.1, "gradient on {threads} threads");
+    }
+}
+
+#[test]
+fn f32_matches_f64_to_single_precision() {
+    let c = case(61, 9, 8, 2, 10, 12);
+    let (f64_factor, _) = random_factor::<f64>(&c, 16, 0.5, 11);
+    let (f32_factor, _) = random_factor::<f32>(&c, 16, 0.5, 11);
+    let (j64, g64) = ensemble_eval(&c, &f64_factor, 1, &c.controls);
+    let (j32, g32) = ensemble_eval(&c, &f32_factor, 1, &c.controls);
+    let (rel_j, rel_g) = ((j32 - j64).abs() / j64, worst_relative(&g32, &g64));
+    println!("f32 vs f64: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
+    assert!(rel_j < 1e-4 && rel_g < 1e-3, "J {rel_j:e}, gradient {rel_g:e}");
+}
