@@ -38,11 +38,45 @@ fn cols<T>() -> usize {
 /// `e` holds the band's padded rows (`cells * mp`), `we` the same rows scaled by their weights
 /// (`we_j = w_j e_j`), `c` is `mp x mp`. `mp` must be a multiple of [`PAD`].
 pub fn accumulate<T: Real>(e: &[T], we: &[T], mp: usize, c: &mut [T]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the processor reported AVX2 at run time.
+        #[allow(unsafe_code)]
+        return unsafe { accumulate_avx2(e, we, mp, c) };
+    }
+    accumulate_any(e, we, mp, c);
+}
+
+#[inline(always)]
+fn accumulate_any<T: Real>(e: &[T], we: &[T], mp: usize, c: &mut [T]) {
     if cols::<T>() == 16 {
         accumulate_with::<T, 16>(e, we, mp, c);
     } else {
         accumulate_with::<T, 8>(e, we, mp, c);
     }
+}
+
+/// [`accumulate`] compiled with AVX2 (no FMA: the bits are the portable build's).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn accumulate_avx2<T: Real>(e: &[T], we: &[T], mp: usize, c: &mut [T]) {
+    accumulate_any(e, we, mp, c);
+}
+
+/// Whether the kernels run their AVX2 build: the processor has AVX2 and `DAO_PORTABLE` is not
+/// set in the environment (read once).
+pub fn avx2() -> bool {
+    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVX2.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::env::var_os("DAO_PORTABLE").is_none() && std::arch::is_x86_feature_detected!("avx2")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
 }
 
 #[inline(always)]
@@ -74,6 +108,24 @@ fn accumulate_with<T: Real, const C: usize>(e: &[T], we: &[T], mp: usize, c: &mu
 /// upper triangle of `U` stored by columns (`ut[col * mp + r] = U_r,col` for `r <= col`, zero
 /// below the diagonal). `s.len()` is the band's cell count.
 pub fn quadratic<T: Real>(e: &[T], ut: &[T], mp: usize, s: &mut [T]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the processor reported AVX2 at run time.
+        #[allow(unsafe_code)]
+        return unsafe { quadratic_avx2(e, ut, mp, s) };
+    }
+    quadratic_any(e, ut, mp, s);
+}
+
+/// [`quadratic`] compiled with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn quadratic_avx2<T: Real>(e: &[T], ut: &[T], mp: usize, s: &mut [T]) {
+    quadratic_any(e, ut, mp, s);
+}
+
+#[inline(always)]
+fn quadratic_any<T: Real>(e: &[T], ut: &[T], mp: usize, s: &mut [T]) {
     if cols::<T>() == 16 {
         quadratic_with::<T, 16>(e, ut, mp, s);
     } else {

@@ -8,7 +8,7 @@
 //! vehicles' costs, and the gradient needs no backward sweep over the field. The vehicles'
 //! models, rollout, adjoint and the planner are dao-core's, unchanged.
 
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod cholesky;
