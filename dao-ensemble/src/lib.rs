@@ -14,6 +14,7 @@
 pub mod advection;
 pub mod error;
 pub mod factor;
+pub mod prior;
 
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
