@@ -117,7 +117,7 @@ impl Model {
             }
         }
         let needed = (worst / MAX_SUBSTEP_CFL).ceil();
-        if !(needed <= MAX_SUBSTEPS as f64) {
+        if needed.is_nan() || needed > MAX_SUBSTEPS as f64 {
             return Err(Error::Parameter { what: "substeps per planning step (at most MAX_SUBSTEPS)", value: needed });
         }
         // `needed` is a non-negative integer no larger than MAX_SUBSTEPS here.
@@ -263,7 +263,7 @@ pub fn free_forecast<T: Real>(
         return Err(Error::Parameter { what: "inflation lambda (at least 1)", value: inflation });
     }
     if let Some(i) = z0.iter().position(|x| !x.is_finite()) {
-        let (cell, member) = if members == 0 { (i, 0) } else { (i / members, i % members) };
+        let (cell, member) = i.checked_div(members).map_or((i, 0), |cell| (cell, i % members));
         return Err(Error::NonFinite { step: 0, cell, member });
     }
     let stored = steps.checked_mul(entries).ok_or(Error::Shape {

@@ -14,7 +14,13 @@
 pub mod advection;
 pub mod error;
 pub mod factor;
+#[cfg(feature = "netcdf")]
+pub mod netcdf;
 pub mod prior;
 
+pub use advection::{Current, Model, free_forecast};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
+#[cfg(feature = "netcdf")]
+pub use netcdf::{Axes, NetcdfSource, write_ensemble};
+pub use prior::{ensemble_variance, gaussian_prior};

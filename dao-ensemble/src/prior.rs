@@ -132,7 +132,7 @@ pub fn ensemble_variance<T: Real>(z: &[T], members: usize) -> Vec<f64> {
 /// The sampled Gaussian `exp(-i² / (2 s²))`, `i = -r..=r`, `r = ceil(4 s)` (s in cells).
 fn kernel(s: f64) -> Result<Vec<f64>> {
     let radius = (KERNEL_RADIUS_SIGMAS * s).ceil();
-    if !(radius <= MAX_KERNEL_RADIUS as f64) {
+    if radius.is_nan() || radius > MAX_KERNEL_RADIUS as f64 {
         return Err(Error::Parameter {
             what: "prior correlation length in cells (kernel radius at most 65536)",
             value: s,
