@@ -13,6 +13,10 @@
 //! every substep is a convex combination of a cell and its four neighbours: the update is
 //! monotone, has no new extrema, and never grows the largest absolute value.
 //!
+//! The advection is in advective form, each cell using its own velocity for the upwind
+//! difference: with a per-cell current that converges or diverges this keeps the maximum
+//! principle but not the sum of the field (a flux form would do the reverse).
+//!
 //! The boundaries are zero-gradient: a neighbour outside the grid takes the value of the edge
 //! cell itself. A uniform field therefore stays uniform, diffusion alone conserves the sum of
 //! the field, and what the current brings in at an inflow edge is the edge value (not zero).
@@ -340,7 +344,7 @@ mod tests {
         }
         let end = centroid(nx, &c);
         // Away from the edges, upwind moves the first moment by exactly the current per step;
-        // the blob's tails at the edges (more than 6 widths away) are below 1e-7.
+        // the blob stays six or more of its (numerically widened) widths from every edge.
         for d in 0..2 {
             let moved = end[d] - start[d];
             let expected = current[d] * steps as f64;

@@ -60,7 +60,8 @@ fn file_error(path: &Path, message: impl core::fmt::Display) -> Error {
 /// # Errors
 ///
 /// [`Error::Shape`] if the factor does not have `nx * ny` cells or `z0` does not hold
-/// `nx * ny * N` values; [`Error::File`] for a variable name that is empty or taken by a
+/// `nx * ny * N` values; [`Error::TooFewMembers`] for a factor of one column (a square factor
+/// of one cell: one member has no spread to write); [`Error::File`] for a variable name that is empty or taken by a
 /// coordinate, or a failure to create or write the file.
 pub fn write_ensemble<T: Real>(
     path: impl AsRef<Path>,
@@ -75,6 +76,9 @@ pub fn write_ensemble<T: Real>(
     let cells = nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
     if shape.cells != cells {
         return Err(Error::Shape { what: "factor cells vs grid nx * ny", expected: cells, got: shape.cells });
+    }
+    if m < 2 {
+        return Err(Error::TooFewMembers { got: m });
     }
     if z0.len() != cells * m {
         return Err(Error::Shape { what: "prior z0 entries vs cells x members", expected: cells * m, got: z0.len() });
@@ -276,11 +280,13 @@ impl<T: Real> NetcdfSource<T> {
             .rposition(|l| *l == Some(forecast))
             .ok_or(Error::MissingStep { step: forecast, available })?;
         index.push(last);
+        let cells =
+            nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
         Ok(Self {
             path: path.display().to_string(),
             variable: variable.to_owned(),
             nx,
-            shape: Shape { cells: nx * ny, members, steps, forecast },
+            shape: Shape { cells, members, steps, forecast },
             index,
             open: Mutex::new(Open { file, buffer: Vec::new() }),
             precision: PhantomData,
@@ -549,6 +555,9 @@ mod tests {
         assert!(matches!(write_ensemble(&other, &bad_axes, &z0, &factor, "field"), Err(Error::Shape { .. })));
         assert!(matches!(write_ensemble(&other, &axes(), &z0[1..], &factor, "field"), Err(Error::Shape { .. })));
         assert!(matches!(write_ensemble(&other, &axes(), &z0, &factor, "x"), Err(Error::File { .. })));
+        let single = Factor::new(1, 1, 1, vec![0.5_f64], vec![0.5]).expect("a 1 x 1 square factor");
+        let tiny = Axes { nx: 1, ny: 1, ..axes() };
+        assert_eq!(write_ensemble(&other, &tiny, &[0.5], &single, "field"), Err(Error::TooFewMembers { got: 1 }));
     }
 
     #[test]
