@@ -104,11 +104,7 @@ impl<T: Real> Factor<T> {
         }
         let k = steps.len() / per_step;
         if forecast_step < k {
-            return Err(Error::Shape {
-                what: "forecast step (at least the steps held)",
-                expected: k,
-                got: forecast_step,
-            });
+            return Err(Error::Shape { what: "forecast step (at least the steps held)", expected: k, got: forecast_step });
         }
         let check = |values: &[T], step_of: &dyn Fn(usize) -> usize| -> Result<()> {
             match values.iter().position(|x| !x.is_finite()) {
