@@ -11,12 +11,20 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod advection;
 pub mod cholesky;
 pub mod engine;
 pub mod error;
 pub mod factor;
 pub mod kernel;
+#[cfg(feature = "netcdf")]
+pub mod netcdf;
+pub mod prior;
 
+pub use advection::{Current, Model, free_forecast};
 pub use engine::{BAND_CELLS, Ensemble, Maps};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
+#[cfg(feature = "netcdf")]
+pub use netcdf::{Axes, NetcdfSource, write_ensemble};
+pub use prior::{ensemble_variance, gaussian_prior};
