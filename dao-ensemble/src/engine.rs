@@ -23,7 +23,7 @@ use dao_core::Real;
 use dao_core::controls::Controls;
 use dao_core::plan::Evaluator;
 use dao_core::problem::Problem;
-use dao_core::sensor::Sensor;
+use dao_core::sensor::{Radial, Sensor};
 use dao_core::sweep::Partial;
 use dao_core::workspace::{Cost, Workspace};
 
@@ -81,6 +81,9 @@ struct Scratch<T> {
     we: Vec<T>,
     s: Vec<T>,
     rho: Vec<T>,
+    /// The band's cell positions, x and y.
+    zx: Vec<T>,
+    zy: Vec<T>,
 }
 
 impl<T: Real> Scratch<T> {
@@ -92,6 +95,19 @@ impl<T: Real> Scratch<T> {
             we: vec![T::ZERO; cells * mp],
             s: vec![T::ZERO; cells],
             rho: vec![T::ZERO; cells],
+            zx: Vec::with_capacity(cells),
+            zy: Vec::with_capacity(cells),
+        }
+    }
+
+    /// Fills the cell positions of `range`.
+    fn locate<const NC: usize>(&mut self, grid: &dao_core::grid::Grid<T, NC>, range: Range<usize>) {
+        self.zx.clear();
+        self.zy.clear();
+        for j in range {
+            let z = grid.position(j);
+            self.zx.push(z[0]);
+            self.zy.push(z[1]);
         }
     }
 }
@@ -238,21 +254,20 @@ where
         let steps = self.problem.steps();
         let partials = self.bands(m, mp, |range, scratch| {
             let mut cb = vec![T::ZERO; mp * mp];
+            scratch.locate(self.problem.grid(), range.clone());
+            let n = range.len();
             for k in 1..=steps {
-                if !self.information_at(k, range.clone(), scratch) {
+                if !self.information_at(k, scratch) {
                     continue;
                 }
-                self.padded_rows(k, range.clone(), m, mp, scratch)?;
-                let n = range.len();
-                for (j, (we, e)) in
-                    scratch.we[..n * mp].chunks_exact_mut(mp).zip(scratch.e.chunks_exact(mp)).enumerate()
-                {
-                    let rho = scratch.rho[j];
-                    for (w, x) in we.iter_mut().zip(e) {
-                        *w = rho * *x;
+                let Scratch { read, e, we, rho, .. } = scratch;
+                let rows = self.rows_for(k, range.clone(), m, mp, read, e)?;
+                for ((w, x), r) in we[..n * mp].chunks_exact_mut(mp).zip(rows.chunks_exact(mp)).zip(rho.iter()) {
+                    for (wc, xc) in w.iter_mut().zip(x) {
+                        *wc = *r * *xc;
                     }
                 }
-                kernel::accumulate(&scratch.e[..n * mp], &scratch.we[..n * mp], mp, &mut cb);
+                kernel::accumulate(rows, &we[..n * mp], mp, &mut cb);
             }
             Ok(cb)
         })?;
@@ -282,19 +297,21 @@ where
         let partials = this.bands(m, mp, |range, scratch| {
             let n = range.len();
             let mut out = BandD { d: vec![[T::ZERO; 2]; vehicles * steps], first: Vec::new() };
+            scratch.locate(this.problem.grid(), range.clone());
             for k in 1..=steps {
-                let measured = this.information_at(k, range.clone(), scratch);
+                let measured = this.measuring(k);
                 let record = want_first && k == 1;
                 if !(record || gradient && measured) {
                     continue;
                 }
-                this.padded_rows(k, range.clone(), m, mp, scratch)?;
-                kernel::quadratic(&scratch.e[..n * mp], ut, mp, &mut scratch.s[..n]);
+                let Scratch { read, e, s, .. } = scratch;
+                let rows = this.rows_for(k, range.clone(), m, mp, read, e)?;
+                kernel::quadratic(rows, ut, mp, &mut s[..n]);
                 if record {
                     out.first = scratch.s[..n].to_vec();
                 }
                 if gradient && measured {
-                    this.position_sensitivity(k, range.clone(), &scratch.s[..n], &mut out.d);
+                    this.position_sensitivity(k, scratch, &mut out.d);
                 }
             }
             Ok(out)
@@ -331,11 +348,17 @@ where
         Ok(())
     }
 
-    /// Writes `rho_{k,j}` of the band's cells into `scratch.rho`; false when no sensor measures
-    /// at step `k` (then `rho` is all zero and the step adds nothing).
-    fn information_at(&self, k: usize, range: Range<usize>, scratch: &mut Scratch<T>) -> bool {
-        let grid = self.problem.grid();
-        let rho = &mut scratch.rho[..range.len()];
+    /// Whether some vehicle or fixed sensor measures at step `k`.
+    fn measuring(&self, k: usize) -> bool {
+        self.problem.fleet().iter().any(|v| v.schedule.active(k))
+            || self.problem.fixed_sensors().iter().any(|f| f.schedule.active(k))
+    }
+
+    /// Writes `rho_{k,j}` of the band's cells (located in `scratch`) into `scratch.rho`; false
+    /// when no sensor measures at step `k` (then the step adds nothing).
+    fn information_at(&self, k: usize, scratch: &mut Scratch<T>) -> bool {
+        let n = scratch.zx.len();
+        let rho = &mut scratch.rho[..n];
         rho.iter_mut().for_each(|x| *x = T::ZERO);
         let mut any = false;
         let positions = self.workspace.positions();
@@ -347,35 +370,32 @@ where
                 continue;
             }
             any = true;
-            for (r, j) in rho.iter_mut().zip(range.clone()) {
-                *r += sensor.information(squared_distance(x, grid.position(j)));
+            match sensor {
+                Sensor::Camera(c) => add_information(c, x, &scratch.zx, &scratch.zy, rho),
+                Sensor::Probe(p) => add_information(p, x, &scratch.zx, &scratch.zy, rho),
+                other => add_information(&AnyKind(other), x, &scratch.zx, &scratch.zy, rho),
             }
         }
         any
     }
 
-    /// Adds `-s_j dphi_i/dx` over the band's cells to `d[i * K + k - 1]` for every vehicle
-    /// measuring at step `k`.
-    fn position_sensitivity(&self, k: usize, range: Range<usize>, s: &[T], d: &mut [[T; 2]]) {
-        let grid = self.problem.grid();
+    /// Adds `-s_j dphi_i/dx` over the band's cells (located in `scratch`, `s_j` in
+    /// `scratch.s`) to `d[i * K + k - 1]` for every vehicle measuring at step `k`.
+    fn position_sensitivity(&self, k: usize, scratch: &Scratch<T>, d: &mut [[T; 2]]) {
         let steps = self.problem.steps();
         let positions = self.workspace.positions();
+        let n = scratch.zx.len();
+        let (s, zx, zy) = (&scratch.s[..n], &scratch.zx[..n], &scratch.zy[..n]);
         for (i, (vehicle, p)) in self.problem.fleet().iter().zip(positions.iter()).enumerate() {
             if !vehicle.schedule.active(k) {
                 continue;
             }
             let x = p[k - 1];
-            let sensor: &Sensor<T> = &vehicle.sensor;
-            let mut acc = [T::ZERO; 2];
-            for (sj, j) in s.iter().zip(range.clone()) {
-                let z = grid.position(j);
-                let d2 = squared_distance(x, z);
-                let phi = sensor.information(d2);
-                // dJ/dx = dJ/drho * dphi/dd2 * 2 (x - z), with dJ/drho = -s.
-                let g = -(*sj) * sensor.slope(phi, d2) * T::of_f64(2.0);
-                acc[0] += g * (x[0] - z[0]);
-                acc[1] += g * (x[1] - z[1]);
-            }
+            let acc = match &vehicle.sensor {
+                Sensor::Camera(c) => pull(c, x, zx, zy, s),
+                Sensor::Probe(p) => pull(p, x, zx, zy, s),
+                other => pull(&AnyKind(other), x, zx, zy, s),
+            };
             if let Some(slot) = d.get_mut(i * steps + k - 1) {
                 slot[0] += acc[0];
                 slot[1] += acc[1];
@@ -383,17 +403,27 @@ where
         }
     }
 
-    /// The band's rows of `E_k`, padded to `mp` columns, into `scratch.e`.
-    fn padded_rows(&self, k: usize, range: Range<usize>, m: usize, mp: usize, scratch: &mut Scratch<T>) -> Result<()> {
+    /// The band's rows of `E_k` with `mp` columns: the source's own rows when they need no
+    /// padding, else copied (through `read` for a source that is not in memory) into `e`.
+    fn rows_for<'b>(
+        &'b self,
+        k: usize,
+        range: Range<usize>,
+        m: usize,
+        mp: usize,
+        read: &mut [T],
+        e: &'b mut [T],
+    ) -> Result<&'b [T]> {
         let n = range.len();
         match self.source.rows(k, range.clone()) {
-            Some(rows) => pad(rows, m, mp, &mut scratch.e[..n * mp]),
+            Some(rows) if m == mp => return Ok(rows),
+            Some(rows) => pad(rows, m, mp, &mut e[..n * mp]),
             None => {
-                self.source.read(k, range, &mut scratch.read[..n * m])?;
-                pad(&scratch.read[..n * m], m, mp, &mut scratch.e[..n * mp]);
+                self.source.read(k, range, &mut read[..n * m])?;
+                pad(&read[..n * m], m, mp, &mut e[..n * mp]);
             }
         }
-        Ok(())
+        Ok(&e[..n * mp])
     }
 
     /// Runs `work` on every band (on `self.threads` threads, band `b` on thread `b % threads`)
@@ -456,9 +486,42 @@ fn upper_by_columns<T: Real>(a: &[f64], m: usize, mp: usize) -> Vec<T> {
     ut
 }
 
-fn squared_distance<T: Real>(x: [T; 2], z: [T; 2]) -> T {
-    let (dx, dy) = (x[0] - z[0], x[1] - z[1]);
-    dx * dx + dy * dy
+/// `rho_j += phi(|x - z_j|^2)` for one sensor over cells at `(zx_j, zy_j)`.
+#[inline(always)]
+fn add_information<T: Real, R: Radial<T>>(sensor: &R, x: [T; 2], zx: &[T], zy: &[T], rho: &mut [T]) {
+    for ((r, &px), &py) in rho.iter_mut().zip(zx).zip(zy) {
+        let (dx, dy) = (x[0] - px, x[1] - py);
+        *r += sensor.information(dx * dx + dy * dy);
+    }
+}
+
+/// `sum_j -s_j dphi/dx(x, z_j)` for one sensor at `x` (`dphi/dx = 2 (x - z) dphi/dd2`).
+#[inline(always)]
+fn pull<T: Real, R: Radial<T>>(sensor: &R, x: [T; 2], zx: &[T], zy: &[T], s: &[T]) -> [T; 2] {
+    let mut acc = [T::ZERO; 2];
+    let two = T::of_f64(2.0);
+    for ((&sj, &px), &py) in s.iter().zip(zx).zip(zy) {
+        let (dx, dy) = (x[0] - px, x[1] - py);
+        let d2 = dx * dx + dy * dy;
+        let g = -sj * sensor.slope(sensor.information(d2), d2) * two;
+        acc[0] += g * dx;
+        acc[1] += g * dy;
+    }
+    acc
+}
+
+/// Any sensor kind through its enum (for kinds added to dao-core after this engine was written).
+#[derive(Clone, Copy)]
+struct AnyKind<'s, T>(&'s Sensor<T>);
+
+impl<T: Real> Radial<T> for AnyKind<'_, T> {
+    fn information(&self, d2: T) -> T {
+        self.0.information(d2)
+    }
+
+    fn slope(&self, phi: T, d2: T) -> T {
+        self.0.slope(phi, d2)
+    }
 }
 
 impl<T, S, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>

@@ -139,31 +139,48 @@ const GROUP: usize = 4;
 #[inline(always)]
 fn quadratic_with<T: Real, const C: usize>(e: &[T], ut: &[T], mp: usize, s: &mut [T]) {
     let group = GROUP * mp;
-    for (rows, out) in e.chunks(group).zip(s.chunks_mut(GROUP)) {
-        let n = out.len();
-        out.iter_mut().for_each(|x| *x = T::ZERO);
-        for r0 in (0..mp).step_by(C) {
-            // v_g[r0..r0 + C] = sum_{col >= r0} U[r0.., col] e_g[col].
-            let mut acc = [[T::ZERO; C]; GROUP];
-            for col in r0..mp {
-                let Some(u) = ut.get(col * mp + r0..col * mp + r0 + C) else { continue };
-                for (g, a) in acc.iter_mut().enumerate().take(n) {
-                    let x = rows[g * mp + col];
-                    for (v, &uc) in a.iter_mut().zip(u) {
-                        *v += uc * x;
-                    }
+    let full = s.len() / GROUP;
+    for (rows, out) in e.chunks_exact(group).zip(s.chunks_exact_mut(GROUP)).take(full) {
+        quadratic_group::<T, C>(rows, ut, mp, out);
+    }
+    // The last, partial group: its rows copied beside zero rows.
+    let done = full * GROUP;
+    let left = s.len() - done;
+    if left > 0 {
+        let mut rows = vec![T::ZERO; group];
+        rows[..left * mp].copy_from_slice(&e[done * mp..(done + left) * mp]);
+        let mut out = [T::ZERO; GROUP];
+        quadratic_group::<T, C>(&rows, ut, mp, &mut out);
+        s[done..].copy_from_slice(&out[..left]);
+    }
+}
+
+/// [`quadratic`] for exactly [`GROUP`] cells (`rows.len() == GROUP * mp`).
+#[inline(always)]
+fn quadratic_group<T: Real, const C: usize>(rows: &[T], ut: &[T], mp: usize, out: &mut [T]) {
+    let mut total = [T::ZERO; GROUP];
+    for r0 in (0..mp).step_by(C) {
+        // v_g[r0..r0 + C] = sum_{col >= r0} U[r0.., col] e_g[col].
+        let mut acc = [[T::ZERO; C]; GROUP];
+        for (col, u) in ut.chunks_exact(mp).enumerate().skip(r0) {
+            let Some(u) = u.get(r0..r0 + C) else { continue };
+            let x = [rows[col], rows[mp + col], rows[2 * mp + col], rows[3 * mp + col]];
+            for (a, &xg) in acc.iter_mut().zip(&x) {
+                for (v, &uc) in a.iter_mut().zip(u) {
+                    *v += uc * xg;
                 }
-            }
-            for (g, (a, o)) in acc.iter().zip(out.iter_mut()).enumerate() {
-                let Some(eg) = rows.get(g * mp + r0..g * mp + r0 + C) else { continue };
-                let mut dot = T::ZERO;
-                for (v, x) in a.iter().zip(eg) {
-                    dot += *v * *x;
-                }
-                *o += dot;
             }
         }
+        for (g, (a, t)) in acc.iter().zip(total.iter_mut()).enumerate() {
+            let Some(eg) = rows.get(g * mp + r0..g * mp + r0 + C) else { continue };
+            let mut dot = T::ZERO;
+            for (v, x) in a.iter().zip(eg) {
+                dot += *v * *x;
+            }
+            *t += dot;
+        }
     }
+    out.copy_from_slice(&total);
 }
 
 #[cfg(test)]
