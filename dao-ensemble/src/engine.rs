@@ -203,6 +203,22 @@ where
         self.failure.take()
     }
 
+    /// Bytes of the engine's own storage at its largest during an evaluation, beyond the factor
+    /// and the lent workspace: the per-band partials of pass 1 (`mp x mp` each) or pass 2
+    /// (`2 K` per vehicle each), whichever is larger, the per-thread scratch, and the `m x m`
+    /// matrices in `f64` (`Q`, `C`, `C^-1`, `S` and two products). `O(n m^2 / BAND_CELLS + m^2)`.
+    pub fn memory_bytes(&self) -> usize {
+        let m = self.source.shape().members;
+        let mp = kernel::padded(m);
+        let bands = self.problem.grid().band_count(BAND_CELLS);
+        let t = core::mem::size_of::<T>();
+        let pass1 = bands * mp * mp * t;
+        let pass2 = bands * self.problem.fleet().len() * self.problem.steps() * 2 * t + self.problem.grid().cells() * t;
+        let threads = self.threads.min(bands).max(1);
+        let scratch = threads * (BAND_CELLS * (m + 2 * mp + 4) * t);
+        pass1.max(pass2) + scratch + 6 * m * m * 8 + 2 * mp * mp * t
+    }
+
     /// The workspace of the last evaluation (its rollout: states and positions).
     pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
         self.workspace

@@ -29,6 +29,7 @@
 //! rendered as a table ([`table`]). Nothing here bends a result towards its target: a missed
 //! target is reported as missed.
 
+pub mod ensemble;
 pub mod peer;
 pub mod startup;
 pub mod table;
@@ -83,12 +84,14 @@ pub struct BenchOptions {
     pub startup: Option<PathBuf>,
     /// The peer's directory (`bench/peer`): run the numpy/scipy peer beside dao (not if absent).
     pub peer: Option<PathBuf>,
+    /// Whether to time the ensemble engine too ([`ensemble`]).
+    pub ensemble: bool,
 }
 
 impl Default for BenchOptions {
     /// Five evaluation runs, one thread, one plan run.
     fn default() -> Self {
-        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true, startup: None, peer: None }
+        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true, startup: None, peer: None, ensemble: false }
     }
 }
 
@@ -126,6 +129,8 @@ pub struct BenchSummary {
     pub startup: Option<startup::StartupBench>,
     /// The numpy/scipy peer beside dao, if run.
     pub peer: Option<peer::PeerComparison>,
+    /// The ensemble engine's row, if measured.
+    pub ensemble: Option<ensemble::EnsembleBench>,
     /// The targets against what was measured.
     pub targets: Vec<Target>,
 }
@@ -147,7 +152,7 @@ pub struct Target {
 
 impl Target {
     /// The target `measured <= limit`.
-    fn new(what: impl Into<String>, measured: f64, limit: f64, unit: &'static str) -> Self {
+    pub(crate) fn new(what: impl Into<String>, measured: f64, limit: f64, unit: &'static str) -> Self {
         Self { what: what.into(), measured, limit, unit, met: measured <= limit }
     }
 }
@@ -260,8 +265,18 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
         }
         _ => None,
     };
+    let ensemble = if options.ensemble {
+        let mut threads = options.threads.clone();
+        if !threads.contains(&2) {
+            threads.push(2);
+        }
+        Some(ensemble::measure(options.runs, &threads, options.progress)?)
+    } else {
+        None
+    };
     let avx2 = Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2();
-    let targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
+    let mut targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
+    targets.extend(ensemble.iter().flat_map(ensemble::targets));
     Ok(BenchSummary {
         problem: BenchCase { grid: GRID, cells: GRID * GRID, steps: STEPS, vehicles: NV, prior: "bumps", beta: 0.1 },
         runs: options.runs,
@@ -270,6 +285,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
         precisions,
         startup,
         peer,
+        ensemble,
         targets,
     })
 }
@@ -363,7 +379,7 @@ fn median<R, E: Display>(runs: usize, mut work: impl FnMut() -> std::result::Res
 }
 
 /// The median of `t` (the mean of the middle two for an even count).
-fn median_of(t: &mut [f64]) -> f64 {
+pub(crate) fn median_of(t: &mut [f64]) -> f64 {
     t.sort_by(f64::total_cmp);
     let n = t.len();
     if n == 0 {
@@ -794,6 +810,7 @@ mod tests {
             precisions,
             startup: Some(startup),
             peer: None,
+            ensemble: None,
             targets,
         }
     }

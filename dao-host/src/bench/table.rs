@@ -36,7 +36,38 @@ pub fn render(s: &BenchSummary) -> String {
         );
     }
     peer(&mut out, s);
+    ensemble(&mut out, s);
     out
+}
+
+/// The ensemble engine's rows, its multiply-adds, memory and fraction of peak.
+fn ensemble(out: &mut String, s: &BenchSummary) {
+    let Some(e) = &s.ensemble else { return };
+    let _ = writeln!(
+        out,
+        "\nensemble engine ({} cells, K {}, m {}): factor {:.1} MB, engine {:.2} MB; {:.3e} multiply-adds per J+gradient ({:.3e} executed), {:.0} % of f32 peak",
+        e.cells,
+        e.steps,
+        e.members,
+        e.factor_bytes as f64 / 1e6,
+        e.engine_bytes as f64 / 1e6,
+        e.multiply_adds,
+        e.executed_multiply_adds,
+        e.peak_fraction * 100.0
+    );
+    let _ = writeln!(out, "precision  threads  J (ms)   J+grad (ms)  J+grad CPU (ms)");
+    for r in &e.rows {
+        let cpu = r.gradient_cpu_seconds.map_or("-".to_string(), |c| format!("{:.1}", c * 1e3));
+        let _ = writeln!(
+            out,
+            "{:<10} {:>7} {:>8.1} {:>12.1} {:>16}",
+            r.precision,
+            r.threads,
+            r.j_seconds * 1e3,
+            r.gradient_seconds * 1e3,
+            cpu
+        );
+    }
 }
 
 /// The evaluation rows: every configuration of both precisions and the naive sweep.

@@ -29,6 +29,10 @@ pub struct BenchArgs {
     /// python3 and pip on first use. Takes minutes: scipy's plans dominate.
     #[arg(long)]
     pub peer: bool,
+    /// Also time the ensemble engine (paper size, m = 32 members, f32 on the given thread
+    /// counts and on 2, f64 on 1).
+    #[arg(long)]
+    pub ensemble: bool,
     /// The peer's directory (its peer.py and requirements.txt).
     #[arg(long, value_name = "DIR", default_value = peer::DEFAULT_DIR)]
     pub peer_dir: PathBuf,
@@ -48,5 +52,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         progress: true,
         startup,
         peer: args.peer.then(|| args.peer_dir.clone()),
+        ensemble: args.ensemble,
     })
 }
