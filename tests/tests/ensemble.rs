@@ -203,3 +203,34 @@ fn f32_matches_f64_to_single_precision() {
     println!("f32 vs f64: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
     assert!(rel_j < 1e-4 && rel_g < 1e-3, "J {rel_j:e}, gradient {rel_g:e}");
 }
+
+#[test]
+fn j_converges_in_the_number_of_members() {
+    // A 12 x 12 grid, smooth prior (length 2 cells), advection at Courant 0.5, two vehicles.
+    let c = case(71, 12, 12, 2, 10, 16);
+    let p0 = smooth_prior(&c);
+    let reference = reference_problem(&c, p0.clone(), 0.5);
+    let z0 = p0.cholesky().expect("definite prior").l();
+    let exact_factor = factor_of::<f64>(&reference.field.a, &z0, c.steps, c.forecast);
+    let exact = ensemble_eval(&c, &exact_factor, 1, &c.controls).0;
+    println!("J exact (m = n = {}) {exact:.6}", c.nx * c.ny);
+    println!("    m   mean |J_m - J| / J over 8 ensembles   worst");
+    let mut errors = Vec::new();
+    for m in [8, 16, 32, 64, 128, 256] {
+        let rel: Vec<f64> = (0..8)
+            .map(|seed| {
+                let (factor, _) = random_factor::<f64>(&c, m, 0.5, 100 + seed);
+                (ensemble_eval(&c, &factor, 1, &c.controls).0 - exact).abs() / exact
+            })
+            .collect();
+        let mean = rel.iter().sum::<f64>() / rel.len() as f64;
+        let worst = rel.iter().copied().fold(0.0, f64::max);
+        println!("{m:>5}   {mean:>36.4} {worst:>9.4}");
+        errors.push(mean);
+    }
+    // Pure sampling noise would fall like 1/sqrt(m) (a factor 5.7 from m = 8 to 256); the
+    // measured error falls about like 1/m (it is mostly the bias of a finite ensemble). Either
+    // way, 32 times the members must cut it by more than 3.
+    let (first, last) = (errors[0], errors[errors.len() - 1]);
+    assert!(last < first / 3.0, "no convergence: {first:e} at m = 8, {last:e} at m = 256");
+}
