@@ -18,7 +18,10 @@
 //! - the same engine's plan over the exact factor (`m = n`, `Z0 = chol(P0)`), which is the
 //!   exact filter's own plan (ensemble-math.md section 2): the best that modelling can do here.
 //!
-//! Run with `cargo run --release -p dao-ensemble --example value_of_the_model`.
+//! Run with `cargo run --release -p dao-ensemble --example value_of_the_model [G]`: `G` points per
+//! side (default 21, the geometry scaled with it: K = 4G/5, F = K + 3G/10, the target box and
+//! the starts at the same fractions of the domain). The dense filter is O(n^3) per step: G = 41
+//! takes minutes.
 
 use dao_core::controls::Controls;
 use dao_core::field::{CellValue, Field};
@@ -33,36 +36,66 @@ use dao_core::workspace::Workspace;
 use dao_ensemble::{Ensemble, Factor, gaussian_prior};
 use nalgebra::{DMatrix, DVector};
 
-const G: usize = 21;
-const N: usize = G * G;
-const K: usize = 16;
-const F: usize = 22;
+/// Cell capacity (the grid has `g * g <= NC` cells).
+const NC: usize = 4096;
+/// Step capacity (`K <= NK`).
+const NK: usize = 64;
 const MEMBERS: usize = 32;
 const COURANT: f64 = 0.5;
 const DT: f64 = 1.0;
 const R0: f64 = 0.05;
 const SIGMA: f64 = 1.5;
 const QU: f64 = 0.2;
-const STARTS: [[f64; 2]; 2] = [[10.0, 3.0], [10.0, 17.0]];
 
 type Plan = Vec<Vec<Vec<f64>>>;
 
-fn target(j: usize) -> f64 {
-    let (ix, iy) = (j % G, j / G);
-    if (15..20).contains(&ix) && (8..13).contains(&iy) { 1.0 } else { 0.0 }
+/// The geometry for `g` points per side (`g = 21` is the default; the doc above gives it).
+struct Geometry {
+    g: usize,
+    steps: usize,
+    forecast: usize,
+    starts: [[f64; 2]; 2],
+    /// Target box: `x` in `[x0, x1)`, `y` in `[y0, y1)` (cell indices).
+    target: [usize; 4],
+}
+
+impl Geometry {
+    fn of(g: usize) -> Self {
+        let at = |f: f64| (f * (g - 1) as f64).round();
+        let steps = (g * 4) / 5;
+        Self {
+            g,
+            steps,
+            forecast: steps + (g * 3) / 10,
+            starts: [[at(0.5), at(0.15)], [at(0.5), at(0.85)]],
+            target: [at(0.75) as usize, at(0.75) as usize + g / 4, at(0.4) as usize, at(0.4) as usize + g / 4],
+        }
+    }
+
+    fn target(&self, j: usize) -> f64 {
+        let (ix, iy) = (j % self.g, j / self.g);
+        let [x0, x1, y0, y1] = self.target;
+        if (x0..x1).contains(&ix) && (y0..y1).contains(&iy) { 1.0 } else { 0.0 }
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let positions: Vec<[f64; 2]> = (0..N).map(|j| [(j % G) as f64, (j / G) as f64]).collect();
-    let ref_grid = dao_reference::Grid::new(G, G, [0.0, 0.0], [1.0, 1.0])?;
-    let p0 = dao_reference::gaussian_covariance(&positions, 1.0, 2.0)? + DMatrix::identity(N, N) * 1e-3;
+    let g: usize = std::env::args().nth(1).map(|a| a.parse()).transpose()?.unwrap_or(21);
+    let geo = Geometry::of(g);
+    let (n, big_k, f) = (g * g, geo.steps, geo.forecast);
+    if n > NC || big_k > NK || g < 8 {
+        return Err(format!("grid {g}: needs 8 <= g and g * g <= {NC}").into());
+    }
+    let positions: Vec<[f64; 2]> = (0..n).map(|j| [(j % g) as f64, (j / g) as f64]).collect();
+    let ref_grid = dao_reference::Grid::new(g, g, [0.0, 0.0], [1.0, 1.0])?;
+    let p0 = dao_reference::gaussian_covariance(&positions, 1.0, 2.0)? + DMatrix::identity(n, n) * 1e-3;
     let a = dao_reference::advection_operator(&ref_grid, COURANT)?;
-    let t: Vec<f64> = (0..N).map(target).collect();
+    let t: Vec<f64> = (0..n).map(|j| geo.target(j)).collect();
 
     // The planning problem for dao-core: p0 = diag(P0), a = 1 (the diagonal model); the
     // ensemble engine uses only its grid, targets, horizon and fleet.
-    let p0_diag: Vec<f64> = (0..N).map(|j| p0[(j, j)]).collect();
-    let grid = Grid::<f64, N>::new(G, G, [0.0, 0.0], [1.0, 1.0])?;
+    let p0_diag: Vec<f64> = (0..n).map(|j| p0[(j, j)]).collect();
+    let grid = Grid::<f64, NC>::new(g, g, [0.0, 0.0], [1.0, 1.0])?;
     let field = Field {
         a: CellValue::Uniform(1.0),
         w: CellValue::Uniform(0.0),
@@ -70,40 +103,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t: CellValue::Explicit(&t),
     };
     let mut fleet = heapless::Vec::<Vehicle<f64>, 2>::new();
-    for s in STARTS {
+    for s in geo.starts {
         let d = Dynamics::Linear(Linear::point_mass_with_drag(DT)?);
         let _ = fleet.push(Vehicle::new(d, Sensor::probe(R0, SIGMA), State::new(s[0], 0.0, s[1], 0.0), QU));
     }
-    let problem = Problem::new(grid, field, K, F, fleet)?;
-    let initial = Controls::<f64, 2, K>::zeros(2, K)?;
+    let problem = Problem::new(grid, field, big_k, f, fleet)?;
+    let initial = Controls::<f64, 2, NK>::zeros(2, big_k)?;
     let settings = Settings::<f64>::default();
     let limits = [None, None];
 
     // The diagonal model's plan.
-    let mut ws = Box::new(Workspace::<f64, 2, K, 4>::new());
-    let mut search = Box::new(Search::<f64, 2, K, 8>::new());
+    let mut ws = Box::new(Workspace::<f64, 2, NK, 4>::new());
+    let mut search = Box::new(Search::<f64, 2, NK, 8>::new());
     let mut evaluator = WorkspaceEvaluator { problem: &problem, workspace: &mut ws };
     let diag = search.run::<_, 1024, _, _>(&mut evaluator, &initial, &limits, &settings, &mut || false, &mut Silent)?;
     let diagonal_plan = table(search.best());
     eprintln!("diagonal model: {} iterations, J (its own model) {:.4}", diag.report.iterations, diag.cost.total);
 
     // The ensemble engine's plan: 32 members of the prior, run forward by the true A.
-    let z0: Vec<f64> = gaussian_prior(G, G, [1.0, 1.0], MEMBERS, 1.0, 2.0, 7)?;
-    let factor = factor_of(&a, &DMatrix::from_row_slice(N, MEMBERS, &z0));
-    let mut ews = Box::new(Workspace::<f64, 2, K, 1>::new());
-    let mut total = Box::new(Partial::<f64, 2, K>::new());
-    let mut ensemble = Ensemble::<f64, _, 2, N, K, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
-    let mut esearch = Box::new(Search::<f64, 2, K, 8>::new());
+    let z0: Vec<f64> = gaussian_prior(g, g, [1.0, 1.0], MEMBERS, 1.0, 2.0, 7)?;
+    let factor = factor_of(&a, &DMatrix::from_row_slice(n, MEMBERS, &z0), big_k, f);
+    let mut ews = Box::new(Workspace::<f64, 2, NK, 1>::new());
+    let mut total = Box::new(Partial::<f64, 2, NK>::new());
+    let mut ensemble = Ensemble::<f64, _, 2, NC, NK, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
+    let mut esearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let ens = esearch.run::<_, 1024, _, _>(&mut ensemble, &initial, &limits, &settings, &mut || false, &mut Silent)?;
     let ensemble_plan = table(esearch.best());
     eprintln!("ensemble engine: {} iterations, J (its ensemble) {:.4}", ens.report.iterations, ens.cost.total);
 
     // The same engine over the exact factor (m = n, Z0 = chol(P0)): the plan of the exact filter.
-    let exact_factor = factor_of(&a, &p0.clone().cholesky().ok_or("P0 is not positive definite")?.l());
-    let mut xws = Box::new(Workspace::<f64, 2, K, 1>::new());
-    let mut xtotal = Box::new(Partial::<f64, 2, K>::new());
-    let mut exact_engine = Ensemble::<f64, _, 2, N, K, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
-    let mut xsearch = Box::new(Search::<f64, 2, K, 8>::new());
+    let exact_factor = factor_of(&a, &p0.clone().cholesky().ok_or("P0 is not positive definite")?.l(), big_k, f);
+    let mut xws = Box::new(Workspace::<f64, 2, NK, 1>::new());
+    let mut xtotal = Box::new(Partial::<f64, 2, NK>::new());
+    let mut exact_engine = Ensemble::<f64, _, 2, NC, NK, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
+    let mut xsearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let x =
         xsearch.run::<_, 1024, _, _>(&mut exact_engine, &initial, &limits, &settings, &mut || false, &mut Silent)?;
     let exact_plan = table(xsearch.best());
@@ -111,8 +144,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // Score them all with the exact dense filter and the true model.
     let tm = DMatrix::from_diagonal(&DVector::from_vec(t.clone()));
-    let field = dao_reference::Field::advection(&ref_grid, COURANT, DMatrix::zeros(N, N), p0.clone(), tm)?;
-    let vehicles = STARTS
+    let field = dao_reference::Field::advection(&ref_grid, COURANT, DMatrix::zeros(n, n), p0.clone(), tm)?;
+    let vehicles = geo
+        .starts
         .iter()
         .map(|s| {
             let d = dao_reference::Dynamics::point_mass_drag(DT)?;
@@ -121,14 +155,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Ok(dao_reference::Vehicle::new(d, q0, [0, 2], sensor)?.with_control_weight(DMatrix::identity(2, 2) * QU))
         })
         .collect::<Result<Vec<_>, dao_reference::RefError>>()?;
-    let exact = dao_reference::Problem::new(field, K, F, vehicles, Vec::new())?;
-    let zero: Plan = vec![vec![vec![0.0; 2]; K]; 2];
+    let exact = dao_reference::Problem::new(field, big_k, f, vehicles, Vec::new())?;
+    let zero: Plan = vec![vec![vec![0.0; 2]; big_k]; 2];
     let cells = t.iter().filter(|x| **x > 0.0).count() as f64;
-    println!("exact dense Kalman filter, true model (advection), {G} x {G} cells, K = {K}, F = {F}, m = {MEMBERS}");
+    println!("exact dense Kalman filter, true model (advection), {g} x {g} cells, K = {big_k}, F = {f}, m = {MEMBERS}");
     println!(
         "plan                      target variance (sum)  mean per target cell  effort   mean (x, y) of the vehicles"
     );
-    let prior_target: f64 = (0..N).map(|j| t[j] * p0[(j, j)]).sum();
+    let prior_target: f64 = (0..n).map(|j| t[j] * p0[(j, j)]).sum();
     println!("{:<25} {:>21.4} {:>21.4}", "prior at step 0", prior_target, prior_target / cells);
     for (name, plan) in [
         ("initial (no control)", &zero),
@@ -139,11 +173,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let e = exact.evaluate(plan)?;
         let count = e.positions.iter().map(|p| p.len()).sum::<usize>() as f64;
         let mean = |c: usize| e.positions.iter().flat_map(|p| p.iter().map(move |q| q[c])).sum::<f64>() / count;
-        // The two vehicles start mirror images about y = 10: the mean |y - 10| says how close to
-        // the stream's axis they went.
-        let off = e.positions.iter().flat_map(|p| p.iter().map(|q| (q[1] - 10.0).abs())).sum::<f64>() / count;
+        // The two vehicles start mirror images about the middle line y = c: the mean |y - c|
+        // says how close to the stream's axis they went.
+        let c = (g - 1) as f64 / 2.0;
+        let off = e.positions.iter().flat_map(|p| p.iter().map(|q| (q[1] - c).abs())).sum::<f64>() / count;
         println!(
-            "{name:<25} {:>21.4} {:>21.4} {:>8.4}   x {:>5.2}, |y - 10| {:>5.2}",
+            "{name:<25} {:>21.4} {:>21.4} {:>8.4}   x {:>5.2}, {:>5.2}",
             e.trace_term,
             e.trace_term / cells,
             e.effort,
@@ -155,24 +190,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// `[vehicle][step][component]` of a plan.
-fn table(u: &Controls<f64, 2, K>) -> Plan {
+fn table(u: &Controls<f64, 2, NK>) -> Plan {
     (0..u.vehicles()).map(|i| u.vehicle(i).iter().map(|c| vec![c[0], c[1]]).collect()).collect()
 }
 
-/// `E_k = A^k Z0` for `k = 1..=K` and `E_F`.
-fn factor_of(a: &DMatrix<f64>, z0: &DMatrix<f64>) -> Factor<f64> {
+/// `E_k = A^k Z0` for `k = 1..=steps` and `E_forecast`.
+fn factor_of(a: &DMatrix<f64>, z0: &DMatrix<f64>, steps: usize, forecast: usize) -> Factor<f64> {
     let (n, m) = z0.shape();
     let mut e = z0.clone();
-    let (mut steps, mut last) = (Vec::with_capacity(K * n * m), Vec::new());
-    for k in 1..=F {
+    let (mut stacked, mut last) = (Vec::with_capacity(steps * n * m), Vec::new());
+    for k in 1..=forecast {
         e = a * &e;
         let rows = || (0..n).flat_map(|j| (0..m).map(move |c| (j, c)));
-        if k <= K {
-            steps.extend(rows().map(|(j, c)| e[(j, c)]));
+        if k <= steps {
+            stacked.extend(rows().map(|(j, c)| e[(j, c)]));
         }
-        if k == F {
+        if k == forecast {
             last = rows().map(|(j, c)| e[(j, c)]).collect();
         }
     }
-    Factor::new(n, m, F, steps, last).expect("sizes agree by construction")
+    Factor::new(n, m, forecast, stacked, last).expect("sizes agree by construction")
 }
