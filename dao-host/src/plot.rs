@@ -13,9 +13,14 @@
 //! - [`convergence_figure`]: `J` per iteration, its gap to the final value on a log scale, and
 //!   optionally the mirror mismatch of the two paths per iteration.
 //!
+//! - [`ensemble::ensemble_figure`]: an ensemble plan in three panels (ensemble spread,
+//!   sensitivity at the initial controls, forecast variance of the plan) with the target box.
+//!
 //! Text is drawn with DejaVu Sans, embedded in the binary from `assets/fonts` (licence beside
 //! it), so the pictures look the same on every machine and need no system fonts. Heat maps are
 //! drawn one rectangle per run of equal-coloured cells in a row, which keeps the SVGs small.
+
+pub mod ensemble;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -37,7 +42,7 @@ pub(crate) const VEHICLE: [RGBColor; 4] =
     [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
 /// Lighter tints of the vehicle colours, for the initial paths.
-const VEHICLE_INITIAL: [RGBColor; 4] =
+pub(crate) const VEHICLE_INITIAL: [RGBColor; 4] =
     [RGBColor(240, 140, 140), RGBColor(130, 180, 225), RGBColor(140, 210, 140), RGBColor(200, 175, 225)];
 
 /// Colour of the fixed sensors' triangles.

@@ -10,6 +10,10 @@
 //! cameras, a slow boat with a probe), measurement schedules, running and terminal penalties,
 //! a buoy network of fixed sensors, and process noise.
 //!
+//! [`targeting`] is a field that moves, for the ensemble planner (`dao-host plan` over the
+//! scenario's host-only `ensemble` member): a current carries the field toward a target
+//! region at the downstream edge, and the forecast time lies well past the plan.
+//!
 //! [`mission`] is the paper's field and fleet sized for `dao-host mission`: a grid and horizon
 //! small enough that several horizons, ten seeds and three strategies fly in minutes, and a
 //! variant whose field grows logistically.
@@ -27,6 +31,7 @@ use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
 use crate::engine::capacity::{CELLS, STEPS};
+use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
 
@@ -294,6 +299,131 @@ pub fn mission(options: &MissionOptions) -> Result<HostScenario, Error> {
     Ok(s)
 }
 
+/// The choices of the targeting preset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetingOptions {
+    /// Points per side `G >= 2` over `[0, 100]^2`.
+    pub grid: u32,
+    /// Planned steps `K >= 1` (the forecast time is `F = K +` [`TARGETING_LEAD`]).
+    pub steps: u32,
+    /// Ensemble members `N >= 2`.
+    pub members: usize,
+}
+
+impl Default for TargetingOptions {
+    /// `G = 41` (spacing 2.5), `K = 60`, `N = 32`: a plan runs in seconds.
+    fn default() -> Self {
+        Self { grid: 41, steps: 60, members: 32 }
+    }
+}
+
+/// The current of the targeting preset: along `+x` (length units per step).
+pub const TARGETING_CURRENT: [f64; 2] = [0.5, 0.0];
+
+/// Steps from the end of the plan to the forecast time, `F - K`: the current carries the field
+/// 50 length units in that time, half the domain; over the whole of `F = K + 100` (160 by
+/// default) it carries it 80 of the domain's 100.
+pub const TARGETING_LEAD: u32 = 100;
+
+/// The target region of the targeting preset, `[[x0, y0], [x1, y1]]` (length units): a box at
+/// the downstream (east) edge.
+pub const TARGETING_BOX: [[f64; 2]; 2] = [[80.0, 35.0], [95.0, 65.0]];
+
+/// Where the two vehicles of the targeting preset start, at rest (length units).
+pub const TARGETING_STARTS: [[f64; 2]; 2] = [[50.0, 40.0], [50.0, 60.0]];
+
+/// The cameras' `[beta, eps]` in the targeting preset: the paper's camera model
+/// `r = beta/2 (d² + eps)`, blunted. With the paper's `beta = 0.1, eps = 0.001` one cell under
+/// each vehicle is measured almost exactly every step and the far field well enough that a
+/// 32-member ensemble without localisation is pinned down wherever the vehicles fly (the trace
+/// term falls to 1 % of its prior value, and the plan is only about effort); a blunter camera
+/// leaves the position something to matter.
+pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
+
+/// The targeting preset: a field that moves, for the ensemble planner.
+///
+/// - `G x G` points over `[0, 100]^2`, horizon `K` (default 60) and forecast time
+///   `F = K +` [`TARGETING_LEAD`];
+/// - field: `t = 1` inside [`TARGETING_BOX`] and 0 outside (`t` given cell by cell), `w = 0`;
+///   `a = 1` and `p0 = 1` are not used by the ensemble planner (a vehicle planning this
+///   scenario's diagonal field would use them);
+/// - ensemble: built in, `N` members (default 32) of point variance 1 and correlation length
+///   12, seed 1, carried by [`TARGETING_CURRENT`] and diffused with `kappa = 0.25`
+///   (length² per step), no inflation. The water in the target box at `F` is, at the end of
+///   the plan, 50 length units upstream (`x` in 30..45), and at the start 80 upstream, at the
+///   west edge;
+/// - two point masses with drag (`dt = 1`) at rest at [`TARGETING_STARTS`], the paper's
+///   camera model with [`TARGETING_CAMERA`] (`beta = 10`, `eps = 10`), `Qu = I`, a keep-in penalty for the domain
+///   (weight 10); initial controls: a steady push of the paper's arc size (0.35) downstream,
+///   toward the target (the naive plan);
+/// - the default optimiser settings with at most 300 iterations.
+///
+/// Fails on `G < 2`, `K = 0`, `K` above the host's step capacity or `N < 2`.
+pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSpec), Error> {
+    let g = options.grid;
+    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
+    if options.steps == 0 || options.steps as usize > STEPS {
+        return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be in 1..=the step capacity" });
+    }
+    if options.members < 2 {
+        return Err(Error::Invalid { at: Location::field("ensemble.builtin.members"), rule: "must be >= 2" });
+    }
+    let steps = options.steps as usize;
+    let n = g as usize;
+    let [lo, hi] = TARGETING_BOX;
+    let t: Vec<f64> = (0..n * n)
+        .map(|j| {
+            let (x, y) = ((j % n) as f64 * spacing, (j / n) as f64 * spacing);
+            let inside = x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1];
+            if inside { 1.0 } else { 0.0 }
+        })
+        .collect();
+    let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: [PAPER_SIDE, PAPER_SIDE], weight: 10.0 };
+    let push = dao_core::preset::ARC_PUSH;
+    let mut vehicles = heapless::Vec::new();
+    for start in TARGETING_STARTS {
+        let vehicle = VehicleSpec {
+            dynamics: DynamicsSpec::PointMass { dt: 1.0 },
+            sensor: SensorSpec::Camera { beta: TARGETING_CAMERA[0], eps: TARGETING_CAMERA[1] },
+            initial: vec_of("vehicle state", &[start[0], 0.0, start[1], 0.0])?,
+            control_weight: vec_of("control weight", &[1.0, 0.0, 0.0, 1.0])?,
+            control_limits: None,
+            controls: FloatVec([push, 0.0].repeat(steps)),
+            schedule: ScheduleSpec::default(),
+            penalties: PenaltiesSpec {
+                running: vec_of("running penalties", std::slice::from_ref(&keep_in))?,
+                terminal: heapless::Vec::new(),
+            },
+        };
+        vehicles.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: WIRE_VEHICLES })?;
+    }
+    let scenario = HostScenario {
+        version: FORMAT_VERSION,
+        grid: GridSpec { nx: g, ny: g, origin: [0.0, 0.0], spacing: [spacing, spacing] },
+        field: FieldSpec {
+            a: CellSpec::Uniform(1.0),
+            w: CellSpec::Uniform(0.0),
+            p0: CellSpec::Uniform(1.0),
+            t: CellSpec::Explicit(FloatVec(t)),
+            growth: None,
+        },
+        horizon: HorizonSpec { steps: options.steps, forecast: options.steps + TARGETING_LEAD },
+        vehicles,
+        fixed_sensors: heapless::Vec::new(),
+        optimizer: OptimizerSpec { max_iterations: 300, ..OptimizerSpec::default() },
+    };
+    let ensemble = EnsembleSpec::Builtin(BuiltinSpec {
+        members: options.members,
+        variance: 1.0,
+        length: 12.0,
+        seed: 1,
+        current: TARGETING_CURRENT,
+        diffusion: 0.25,
+        inflation: 1.0,
+    });
+    Ok((scenario, ensemble))
+}
+
 /// A fixed-capacity list of `items`, or a capacity error naming `what`.
 fn vec_of<X: Clone, const N: usize>(what: &'static str, items: &[X]) -> Result<heapless::Vec<X, N>, Error> {
     heapless::Vec::from_slice(items).map_err(|_| Error::Capacity { what, got: items.len(), max: N })
@@ -331,5 +461,21 @@ mod tests {
         }
         assert_eq!(s.grid.spacing, [25.0, 25.0]);
         assert!(paper(&PaperOptions { grid: 1, ..Default::default() }).is_err());
+    }
+
+    #[test]
+    fn the_targeting_preset_round_trips_through_its_json() {
+        let (s, e) = crate::engine::stack::on_large_stack(|| targeting(&TargetingOptions::default())).unwrap().unwrap();
+        assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 160));
+        let text = crate::format::ensemble::to_json(&s, &e).unwrap();
+        let (back, ensemble) = crate::format::ensemble::from_json(&text).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(ensemble, Some(e));
+        crate::format::scenario::encode_checked(&s, "preset targeting").unwrap();
+        let CellSpec::Explicit(t) = &s.field.t else { panic!("t is given cell by cell") };
+        // The box [80, 95] x [35, 65] on a 2.5 grid: 7 x 13 cells.
+        assert_eq!(t.0.iter().filter(|w| **w == 1.0).count(), 7 * 13);
+        assert!(targeting(&TargetingOptions { members: 1, ..Default::default() }).is_err());
+        assert!(targeting(&TargetingOptions { steps: 0, ..Default::default() }).is_err());
     }
 }

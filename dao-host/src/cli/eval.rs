@@ -1,5 +1,6 @@
 //! `dao-host eval`: `J`, its parts and the gradient at the scenario's initial controls or at
-//! those of a controls file, as a summary or as JSON.
+//! those of a controls file, as a summary or as JSON; over the ensemble
+//! ([`crate::engine::ensemble::evaluate`]) when the scenario has an `ensemble` member.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -9,10 +10,11 @@ use std::time::{Duration, Instant};
 use clap::Args;
 use dao_core::Real;
 
+use crate::engine;
 use crate::engine::capacity::HostControls;
 use crate::engine::session::{Evaluation, Precision, Session};
 use crate::error::{InFile, Result};
-use crate::format::{controls_file, io, json_text, scenario};
+use crate::format::{controls_file, ensemble, io, json_text};
 
 /// Arguments of `eval`.
 #[derive(Debug, Args)]
@@ -44,11 +46,22 @@ pub struct EvalArgs {
 /// Runs `dao-host eval`: J and the gradient at the initial or the given controls.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let mut stages = Stages::start();
-    let bytes = scenario::read_bytes(&args.scenario)?;
+    let file = ensemble::read(&args.scenario)?;
     stages.done("read");
-    let e = match args.precision {
-        Precision::F32 => evaluate::<f32>(&bytes, args, &mut stages)?,
-        Precision::F64 => evaluate::<f64>(&bytes, args, &mut stages)?,
+    let bytes = &file.bytes;
+    let e = match (&file.ensemble, args.precision) {
+        (Some(spec), precision) => {
+            let (source, grid) = (args.scenario.display().to_string(), &file.scenario.grid);
+            let (controls, threads) = (args.controls.as_deref(), usize::from(args.threads));
+            let e = match precision {
+                Precision::F32 => engine::ensemble::evaluate::<f32>(bytes, grid, spec, &source, controls, threads)?,
+                Precision::F64 => engine::ensemble::evaluate::<f64>(bytes, grid, spec, &source, controls, threads)?,
+            };
+            stages.done("ensemble and evaluate");
+            e
+        }
+        (None, Precision::F32) => evaluate::<f32>(bytes, args, &mut stages)?,
+        (None, Precision::F64) => evaluate::<f64>(bytes, args, &mut stages)?,
     };
     let text = if args.json { json_text::to_text(&e)? } else { summary(&e, &args.scenario) };
     io::write_stdout(text.as_bytes())?;

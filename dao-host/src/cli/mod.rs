@@ -15,10 +15,15 @@
 //! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
 //! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N] [--no-startup] [--peer [--peer-dir DIR]]
 //! dao-host preset mission [--growing] [-o FILE]
+//! dao-host preset targeting [--grid N] [--steps K] [--members M] [-o FILE]
+//! dao-host ensemble write SCENARIO -o OUT.nc [--precision f32|f64] [--variable NAME]   (feature netcdf)
 //! dao-host mission SCENARIO [--steps T] [--replan-every M] [--budget SECS|--evals N] [--current CX,CY]
 //!               [--seeds N] [--lose-vehicle I@STEP] [--strategies dao,open-loop,lawnmower]
 //!               [--verification rolling|fixed] [--precision f32|f64] [--threads N] [--out DIR]
 //! ```
+//!
+//! `plan` and `eval` plan and evaluate over an ensemble when a JSON scenario has the host-only
+//! `ensemble` member ([`crate::format::ensemble`]).
 //!
 //! A SCENARIO is read as postcard when its name ends in `.dao` and as JSON otherwise. Each command
 //! has its own file here: its arguments and what it does. Every command reads its inputs,
@@ -34,6 +39,7 @@ pub mod bench;
 pub mod check;
 pub mod decode;
 pub mod encode;
+pub mod ensemble;
 pub mod eval;
 pub mod fixtures;
 pub mod gradcheck;
@@ -45,6 +51,7 @@ pub mod preset;
 use bench::BenchArgs;
 use decode::DecodeArgs;
 use encode::EncodeArgs;
+use ensemble::EnsembleCommand;
 use eval::EvalArgs;
 use fixtures::{DirArgs, Fixtures};
 use gradcheck::GradcheckArgs;
@@ -95,6 +102,9 @@ pub enum Command {
     /// Time the cell-major sweep against a textbook step-major one, start-up, and with --peer
     /// the numpy/scipy peer (JSON on stdout, a table with the targets on stderr).
     Bench(BenchArgs),
+    /// Ensemble files: write a scenario's built-in ensemble as NetCDF.
+    #[command(subcommand)]
+    Ensemble(EnsembleCommand),
     /// Simulate a mission (truth, measurements, filter, replanning) of DAO, the open-loop plan
     /// and a lawnmower on the same seeded worlds; write CSVs, a summary, report.md and figures.
     Mission(MissionArgs),
@@ -115,6 +125,7 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Paper(args) => paper::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Mission(args) => mission::run(args),
+        Command::Ensemble(command) => ensemble::run(command),
     }
 }
 

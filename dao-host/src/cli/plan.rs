@@ -4,6 +4,11 @@
 //! With `--picture OUT.png`, [`picture`] also draws the plan as the `paper` command draws a
 //! case ([`crate::plot::case_figure`]): the initial and optimised waypoints over `p0`, fixed
 //! sensors as triangles, and the forecast variance of the plan; into `OUT.png` and `OUT.svg`.
+//!
+//! A JSON scenario with an `ensemble` member ([`crate::format::ensemble`]) is planned over the
+//! ensemble ([`crate::engine::ensemble`]); its picture ([`ensemble_picture`]) shows the
+//! ensemble spread, the sensitivity at the initial controls and the forecast variance of the
+//! plan, with the target region.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -12,9 +17,13 @@ use clap::Args;
 use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
 
 use crate::cli::positive_number;
+use crate::engine;
+use crate::engine::capacity::{CELLS, STEPS, VEHICLES};
+use crate::engine::ensemble::EnsembleRun;
 use crate::engine::plan::{Run, plan};
 use crate::engine::session::Precision;
 use crate::error::{Error, InFile, Result};
+use crate::format::ensemble::{self, EnsembleSpec};
 use crate::format::io::{self, Destination};
 use crate::format::json_text;
 use crate::format::scenario::{self, HostScenario};
@@ -53,15 +62,9 @@ pub struct PlanArgs {
 /// `OUT.svg`, where `OUT` is `path` without a `.png` or `.svg` extension; returns the paths.
 /// Fails unless the grid is square with origin `(0, 0)`.
 pub fn picture(path: &Path, scenario: &HostScenario, run: &Run, source: &str) -> Result<Vec<PathBuf>> {
+    let side = drawable_side(scenario, source)?;
     let g = &scenario.grid;
-    if g.nx != g.ny || g.spacing[0] != g.spacing[1] || g.origin != [0.0, 0.0] {
-        return Err(Error::input(source, "--picture needs a square grid (nx = ny, equal spacing) with origin (0, 0)"));
-    }
-    let side = g.spacing[0] * f64::from(g.nx.max(2) - 1);
-    let stem = match path.extension().and_then(|e| e.to_str()) {
-        Some("png" | "svg") => path.with_extension(""),
-        _ => path.to_path_buf(),
-    };
+    let stem = stem_of(path);
     let names: Vec<String> = scenario.vehicles.iter().enumerate().map(|(i, v)| vehicle_name(i, v)).collect();
     let fixed: Vec<[f64; 2]> = scenario.fixed_sensors.iter().map(|f| f.position).collect();
     let p = &run.plan;
@@ -91,6 +94,81 @@ pub fn picture(path: &Path, scenario: &HostScenario, run: &Run, source: &str) ->
         names: &names,
     };
     plot::case_figure(&stem, &figure)
+}
+
+/// The stem of a picture path: `path` without a `.png` or `.svg` extension.
+fn stem_of(path: &Path) -> PathBuf {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("png" | "svg") => path.with_extension(""),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Checks that `scenario`'s grid can be drawn (square, origin `(0, 0)`); returns the side of
+/// the domain (length units).
+fn drawable_side(scenario: &HostScenario, source: &str) -> Result<f64> {
+    let g = &scenario.grid;
+    if g.nx != g.ny || g.spacing[0] != g.spacing[1] || g.origin != [0.0, 0.0] {
+        return Err(Error::input(source, "--picture needs a square grid (nx = ny, equal spacing) with origin (0, 0)"));
+    }
+    Ok(g.spacing[0] * f64::from(g.nx.max(2) - 1))
+}
+
+/// Draws the ensemble plan `e` of `scenario` (ensemble `spec`, named `source` in the title)
+/// into `OUT.png` and `OUT.svg` ([`plot::ensemble::ensemble_figure`]); returns the paths.
+/// Fails unless the grid is square with origin `(0, 0)`.
+pub fn ensemble_picture(
+    path: &Path,
+    scenario: &HostScenario,
+    spec: &EnsembleSpec,
+    e: &EnsembleRun,
+    source: &str,
+) -> Result<Vec<PathBuf>> {
+    let side = drawable_side(scenario, source)?;
+    let g = &scenario.grid;
+    let grid = g.nx as usize;
+    let t = target_weights(scenario, source)?;
+    let run = &e.run;
+    let p = &run.plan;
+    let name = Path::new(source).file_name().map_or_else(|| source.into(), |n| n.to_string_lossy().into_owned());
+    let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
+    let (kind, current) = match spec {
+        EnsembleSpec::Builtin(b) => (format!("built-in ensemble, {} members", b.members), Some(b.current)),
+        EnsembleSpec::File(_) => (format!("file ensemble, {} members", e.members), None),
+    };
+    let figure = plot::ensemble::EnsembleFigure {
+        title: format!(
+            "{name} · {kind} · {} vehicles · {}x{} grid, K = {}, F = {} · J: {:.5e} → {:.5e} ({change:+.1}%)",
+            scenario.vehicles.len(),
+            g.nx,
+            g.ny,
+            scenario.horizon.steps,
+            scenario.horizon.forecast,
+            run.initial_cost,
+            p.cost,
+        ),
+        grid,
+        side,
+        spread: &run.p0,
+        spread_of: e.spread_of,
+        sensitivity: &e.sensitivity,
+        forecast: &run.forecast,
+        initial: &run.initial_waypoints,
+        planned: &p.waypoints,
+        target: plot::ensemble::target_box(&t, grid, side),
+        note: format!("{}, {} after {} iterations", run.precision.name(), p.status, p.iterations),
+        current,
+    };
+    plot::ensemble::ensemble_figure(&stem_of(path), &figure)
+}
+
+/// The target weights `t` per cell of `scenario`, as the loaded problem has them.
+fn target_weights(scenario: &HostScenario, source: &str) -> Result<Vec<f64>> {
+    let bytes = scenario::to_postcard(scenario)?;
+    let mut initial = crate::engine::zeroed::boxed::<crate::engine::capacity::HostControls<f64>>();
+    let loaded = dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(&bytes, &mut initial).in_file(source)?;
+    let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
+    (0..grid.cells()).map(|j| field.t.at(j, grid.position(j))).collect::<dao_core::Result<Vec<f64>>>().in_file(source)
 }
 
 /// The legend name of vehicle `i`: number, dynamics, sensor and schedule.
@@ -129,22 +207,39 @@ pub fn summary(run: &Run, source: &str) -> String {
     )
 }
 
-/// Runs `dao-host plan`.
+/// Runs `dao-host plan`: over the ensemble when the scenario has one, otherwise the diagonal
+/// field as a vehicle plans it.
 pub fn run(args: &PlanArgs) -> Result<()> {
-    let bytes = scenario::read_bytes(&args.scenario)?;
+    let file = ensemble::read(&args.scenario)?;
     let source = args.scenario.display().to_string();
     let limit = args.time_limit.map(Duration::from_secs_f64);
-    let run = match args.precision {
-        Precision::F32 => plan::<f32>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
-        Precision::F64 => plan::<f64>(&bytes, &source, args.max_iters, limit, usize::from(args.threads), true)?,
+    let threads = usize::from(args.threads);
+    let bytes = &file.bytes;
+    let mut ensemble_run = None;
+    let run = match (&file.ensemble, args.precision) {
+        (Some(spec), precision) => {
+            let grid = &file.scenario.grid;
+            let limits = (args.max_iters, limit);
+            let e = match precision {
+                Precision::F32 => engine::ensemble::plan::<f32>(bytes, grid, spec, &source, limits, threads, true)?,
+                Precision::F64 => engine::ensemble::plan::<f64>(bytes, grid, spec, &source, limits, threads, true)?,
+            };
+            let run = e.run.clone();
+            ensemble_run = Some(e);
+            run
+        }
+        (None, Precision::F32) => plan::<f32>(bytes, &source, args.max_iters, limit, threads, true)?,
+        (None, Precision::F64) => plan::<f64>(bytes, &source, args.max_iters, limit, threads, true)?,
     };
     let text = json_text::to_text(&run.plan)?;
     let out = Destination::of(args.output.as_deref());
     out.write(text.as_bytes())?;
     let mut summary = summary(&run, &source);
     if let Some(path) = &args.picture {
-        let s = scenario::from_postcard(&bytes).in_file(&source)?;
-        let files = picture(path, &s, &run, &source)?;
+        let files = match (&ensemble_run, &file.ensemble) {
+            (Some(e), Some(spec)) => ensemble_picture(path, &file.scenario, spec, e, &source)?,
+            _ => picture(path, &file.scenario, &run, &source)?,
+        };
         let shown: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
         summary.push_str(&format!("picture: {}\n", shown.join(", ")));
     }

@@ -1,4 +1,4 @@
-//! `dao-host preset paper|fleet|mission`: ready-made scenarios, validated through the bytes a vehicle
+//! `dao-host preset paper|fleet|mission|targeting`: ready-made scenarios, validated through the bytes a vehicle
 //! would receive, written as JSON or postcard.
 
 use std::path::{Path, PathBuf};
@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand, ValueEnum};
 
 use crate::cli::positive_number;
-use crate::error::{InFile, Result};
+use crate::error::{Error, InFile, Result};
+use crate::format::ensemble;
 use crate::format::io::{Destination, Format};
 use crate::format::scenario::{self, HostScenario};
-use crate::preset::{self, FleetOptions, MissionOptions, PaperOptions};
+use crate::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
 
 /// The ready-made scenarios.
 #[derive(Debug, Subcommand)]
@@ -26,6 +27,28 @@ pub enum Preset {
     /// T = 4 K = 200 steps, replanning every M = K / 5 = 10, with no current unless given
     /// (docs/mission-report.md uses --current 0.15,0.1). --growing adds logistic growth.
     Mission(MissionPresetArgs),
+    /// A field that moves, for the ensemble planner: 41 x 41 points over [0,100]^2, a current
+    /// along +x (0.5 per step), a target box at the east edge, K = 60, F = K + 100, a built-in
+    /// ensemble of 32 members, two camera vehicles starting in the middle (JSON only: the
+    /// ensemble member is host only).
+    Targeting(TargetingArgs),
+}
+
+/// Arguments of `preset targeting`.
+#[derive(Debug, Args)]
+pub struct TargetingArgs {
+    /// Grid points per side (>= 2; spacing 100 / (G - 1)).
+    #[arg(long, default_value_t = 41, value_parser = clap::value_parser!(u32).range(2..))]
+    pub grid: u32,
+    /// Planned steps K (>= 1); the forecast time is F = K + 100.
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(1..))]
+    pub steps: u32,
+    /// Ensemble members (>= 2).
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(2..))]
+    pub members: u32,
+    /// Output file (JSON) [default: stdout].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
 }
 
 /// Arguments of `preset mission`.
@@ -107,6 +130,7 @@ pub fn run(preset: &Preset) -> Result<()> {
         Preset::Paper(args) => paper(args),
         Preset::Fleet(args) => fleet(args),
         Preset::Mission(args) => mission(args),
+        Preset::Targeting(args) => targeting(args),
     }
 }
 
@@ -131,6 +155,24 @@ fn mission(args: &MissionPresetArgs) -> Result<()> {
     let options = MissionOptions { growing: args.growing, grid: args.grid, steps: args.steps };
     let s = preset::mission(&options).in_file(source)?;
     write_preset(&s, source, args.output.as_deref())
+}
+
+/// `preset targeting`: builds, validates through the bytes, writes JSON with the ensemble.
+fn targeting(args: &TargetingArgs) -> Result<()> {
+    let source = "preset targeting";
+    let output = args.output.as_deref();
+    if output.map(Format::of_path) == Some(Format::Postcard) {
+        return Err(Error::input(
+            source,
+            "the targeting preset has a host-only ensemble member, which postcard scenarios do not carry: write JSON",
+        ));
+    }
+    let options = TargetingOptions { grid: args.grid, steps: args.steps, members: args.members as usize };
+    let (s, e) = preset::targeting(&options).in_file(source)?;
+    scenario::encode_checked(&s, source)?;
+    let text = ensemble::to_json(&s, &e)?;
+    ensemble::from_json(&text).in_file(source)?;
+    Destination::of(output).write(text.as_bytes())
 }
 
 /// Validates a preset through the bytes and writes it as postcard (`.dao`) or JSON.

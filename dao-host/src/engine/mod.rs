@@ -4,6 +4,7 @@
 //! zeroed allocation that makes the storage cost follow the scenario ([`zeroed`]).
 
 pub mod capacity;
+pub mod ensemble;
 pub mod parallel;
 pub mod plan;
 pub mod session;

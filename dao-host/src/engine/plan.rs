@@ -54,6 +54,29 @@ pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settin
     s
 }
 
+/// The planner's progress bar on stderr (hidden unless `shown`) for at most `iterations`.
+pub(crate) fn progress_bar(shown: bool, iterations: u64) -> ProgressBar {
+    let bar = if shown { ProgressBar::new(iterations) } else { ProgressBar::hidden() };
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] iteration {pos}/{len}  {msg}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// The planner's observer: moves `bar` and shows `J`, the projected-gradient norm and the
+/// evaluations.
+pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) + '_ {
+    move |p: &Progress<T>| {
+        bar.set_position(p.iteration as u64);
+        bar.set_message(format!(
+            "J {:.8e}  |pg| {:.3e}  evaluations {}",
+            p.value.as_f64(),
+            p.pg_norm.as_f64(),
+            p.evaluations
+        ));
+    }
+}
+
 /// Plans the validated postcard scenario `bytes` in precision `T`. `source` names the scenario
 /// in errors; `progress` shows a progress bar on stderr.
 pub fn plan<T: Real>(
@@ -68,19 +91,8 @@ pub fn plan<T: Real>(
     let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
     let settings = settings::<T>(&loaded.optimizer, max_iters);
     let shape = ControlShape::of(&loaded.problem);
-    let bar = if progress { ProgressBar::new(settings.stopping.max_iterations as u64) } else { ProgressBar::hidden() };
-    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] iteration {pos}/{len}  {msg}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    let mut observer = |p: &Progress<T>| {
-        bar.set_position(p.iteration as u64);
-        bar.set_message(format!(
-            "J {:.8e}  |pg| {:.3e}  evaluations {}",
-            p.value.as_f64(),
-            p.pg_norm.as_f64(),
-            p.evaluations
-        ));
-    };
+    let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
+    let mut observer = observer::<T>(&bar);
     dao_core::plan::check_limits(&loaded.problem, &loaded.limits).in_file(source)?;
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);

@@ -4,6 +4,7 @@
 //! ([`io`]).
 
 pub mod controls_file;
+pub mod ensemble;
 pub mod float_vec;
 pub mod io;
 pub mod json_text;

@@ -34,26 +34,42 @@ pub type HostScenario = Scenario<FloatVec>;
 /// Parses the JSON form. The error message names the member path and the line and column, for
 /// example `vehicles[0].sensor.camera.beta: invalid type: string "x", expected f64 at line 40
 /// column 19`.
+///
+/// A top-level `ensemble` member (host only, [`crate::format::ensemble`]) is refused here with
+/// a message saying which commands read it; [`crate::format::ensemble::from_json`] reads it.
 pub fn from_json(text: &str) -> std::result::Result<HostScenario, String> {
+    from_json_with(text, &[])
+}
+
+/// [`from_json`], except that the top-level members named in `host_members` are skipped (their
+/// own parser reads them from the same text, so line and column numbers stay those of the
+/// file).
+pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::Result<HostScenario, String> {
     check_json_version(text)?;
     let mut unknown: Option<String> = None;
     let mut de = serde_json::Deserializer::from_str(text);
     let mut note = |path: serde_ignored::Path<'_>| {
-        if unknown.is_none() {
-            unknown = Some(member_path(&path));
+        let name = member_path(&path);
+        if unknown.is_none() && !host_members.contains(&name.as_str()) {
+            unknown = Some(name);
         }
     };
     let scenario: HostScenario = serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note))
         .map_err(|e| json_error(text, e))?;
     de.end().map_err(|e| with_hint(text, e.to_string(), &e))?;
     if let Some(path) = unknown {
+        if path == crate::format::ensemble::MEMBER {
+            return Err(format!(
+                "{path}: the ensemble section is host only: `dao-host plan`, `dao-host eval` and `dao-host ensemble write` read it; postcard scenarios and the other commands do not carry it (remove it to use the diagonal field)"
+            ));
+        }
         return Err(format!("{path}: unknown member (not part of scenario format version {FORMAT_VERSION})"));
     }
     Ok(scenario)
 }
 
 /// Checks the `version` member of a JSON scenario before the rest is parsed.
-fn check_json_version(text: &str) -> std::result::Result<(), String> {
+pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), String> {
     #[derive(serde::Deserialize)]
     struct Probe {
         version: Option<u64>,

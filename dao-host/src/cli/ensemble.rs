@@ -1,0 +1,96 @@
+//! `dao-host ensemble write SCENARIO -o OUT.nc`: the built-in ensemble of a scenario (its prior
+//! `Z0`, `E_1..E_K` and `E_F`) as a NetCDF file that a `{"file": ...}` ensemble reads back
+//! (needs dao-host's `netcdf` feature).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use crate::engine::session::Precision;
+use crate::error::{Error, Result};
+use crate::format::ensemble;
+
+/// The `ensemble` commands.
+#[derive(Debug, Subcommand)]
+pub enum EnsembleCommand {
+    /// Write the scenario's built-in ensemble as NetCDF: variable (member, time, y, x), times
+    /// 0 (the prior), 1..K and F (needs dao-host built with --features netcdf).
+    Write(WriteArgs),
+}
+
+/// Arguments of `ensemble write`.
+#[derive(Debug, Args)]
+pub struct WriteArgs {
+    /// The scenario (JSON, with a builtin `ensemble` member).
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// The NetCDF file to write.
+    #[arg(short, long, value_name = "OUT.nc")]
+    pub output: PathBuf,
+    /// The values' type: f32 writes NetCDF `float`, f64 `double`.
+    #[arg(long, value_enum, default_value_t = Precision::F64)]
+    pub precision: Precision,
+    /// The variable's name.
+    #[arg(long, default_value = ensemble::DEFAULT_VARIABLE)]
+    pub variable: String,
+}
+
+/// Runs `dao-host ensemble`.
+pub fn run(command: &EnsembleCommand) -> Result<()> {
+    match command {
+        EnsembleCommand::Write(args) => write(args),
+    }
+}
+
+/// `ensemble write`.
+fn write(args: &WriteArgs) -> Result<()> {
+    let file = ensemble::read(&args.scenario)?;
+    let source = args.scenario.display().to_string();
+    let Some(spec) = &file.ensemble else {
+        return Err(Error::input(&source, "ensemble: the scenario has no ensemble member to write"));
+    };
+    let s = &file.scenario;
+    match args.precision {
+        Precision::F32 => write_as::<f32>(args, s, spec, &source),
+        Precision::F64 => write_as::<f64>(args, s, spec, &source),
+    }
+}
+
+#[cfg(feature = "netcdf")]
+fn write_as<T: dao_core::Real>(
+    args: &WriteArgs,
+    s: &crate::format::scenario::HostScenario,
+    spec: &ensemble::EnsembleSpec,
+    source: &str,
+) -> Result<()> {
+    let (steps, forecast) = (s.horizon.steps as usize, s.horizon.forecast as usize);
+    let (z0, factor) = crate::engine::ensemble::builtin_members::<T>(spec, &s.grid, steps, forecast, source)?;
+    let axes = dao_ensemble::Axes {
+        nx: s.grid.nx as usize,
+        ny: s.grid.ny as usize,
+        origin: s.grid.origin,
+        spacing: s.grid.spacing,
+    };
+    if args.output.exists() {
+        return Err(Error::input(
+            args.output.display(),
+            "exists already (remove it first; NetCDF files are not overwritten)",
+        ));
+    }
+    dao_ensemble::write_ensemble(&args.output, &axes, &z0, &factor, &args.variable)
+        .map_err(|e| Error::input(args.output.display(), e))?;
+    crate::format::io::write_stdout(format!("{}: wrote {}\n", source, args.output.display()).as_bytes())
+}
+
+#[cfg(not(feature = "netcdf"))]
+fn write_as<T: dao_core::Real>(
+    args: &WriteArgs,
+    _s: &crate::format::scenario::HostScenario,
+    _spec: &ensemble::EnsembleSpec,
+    _source: &str,
+) -> Result<()> {
+    Err(Error::input(
+        args.output.display(),
+        "writing NetCDF needs dao-host built with `--features netcdf` (and the system libnetcdf)",
+    ))
+}

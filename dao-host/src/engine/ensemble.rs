@@ -1,0 +1,381 @@
+//! Evaluating and planning a scenario over an ensemble factor (a field that moves), with the
+//! [`dao_ensemble`] engine at the host's capacities.
+//!
+//! The scenario is loaded exactly as for the diagonal path (its field contributes only the
+//! target weights `t`; `w` must be 0, `a` and `p0` are not used), the factor `E_1..E_K`, `E_F`
+//! is made once ([`Members::build`]: the built-in prior and advection-diffusion model, or a
+//! NetCDF file with the `netcdf` feature), and dao-core's planner runs on
+//! [`dao_ensemble::Ensemble`] as its evaluator. A plan is written in the ordinary plan-file
+//! format; [`EnsembleRun`] also keeps the three maps the `plan --picture` figure draws.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use dao_core::Real;
+use dao_core::plan::Search;
+use dao_core::scenario::GridSpec;
+use dao_core::sweep::Partial;
+use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, Source, ensemble_variance, free_forecast, gaussian_prior};
+
+use crate::engine::capacity::{CELLS, HostControls, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES};
+use crate::engine::plan::{HostSearch, Run, progress_bar, settings};
+use crate::engine::session::{Evaluation, Precision, waypoints};
+use crate::engine::zeroed::boxed;
+use crate::error::{Error, InFile, Result};
+use crate::format::controls_file::{self, ControlShape};
+use crate::format::ensemble::{EnsembleSpec, FileSpec};
+use crate::format::plan_file::PlanFile;
+
+/// The band sensitivities the ensemble engine sums, at the host's capacities.
+pub type HostPartial<T> = Partial<T, VEHICLES, STEPS>;
+
+/// The ensemble factor of a plan, held in memory or read from a file.
+pub enum Members<T> {
+    /// The built-in ensemble: its prior anomalies `Z0` (`cells x members`, row-major) and the
+    /// free forecast factor.
+    Built {
+        /// `Z0[j * members + c]` (field units).
+        z0: Vec<T>,
+        /// `E_1..E_K` and `E_F`.
+        factor: Factor<T>,
+    },
+    /// A NetCDF file of ensemble members, read a band of rows at a time.
+    #[cfg(feature = "netcdf")]
+    File(dao_ensemble::NetcdfSource<T>),
+}
+
+impl<T: Real> Members<T> {
+    /// Makes the factor of `spec` on the grid `grid` for `steps = K` and `forecast = F`;
+    /// `source` names the scenario in errors.
+    ///
+    /// # Errors
+    ///
+    /// The ensemble crate's errors (a prior or model it refuses, a non-finite value naming its
+    /// step, cell and member, a file it cannot read), as input errors about `source` (a file's
+    /// errors name the file); a file ensemble when dao-host was built without `netcdf`.
+    pub fn build(spec: &EnsembleSpec, grid: &GridSpec, steps: usize, forecast: usize, source: &str) -> Result<Self> {
+        let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+        match spec {
+            EnsembleSpec::Builtin(b) => {
+                let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble.builtin: {e}"));
+                let z0 =
+                    gaussian_prior::<T>(nx, ny, grid.spacing, b.members, b.variance, b.length, b.seed).map_err(fail)?;
+                let model = Model::new(nx, ny, grid.spacing, Current::Uniform(b.current), b.diffusion).map_err(fail)?;
+                let factor = free_forecast(&model, &z0, b.members, steps, forecast, b.inflation).map_err(fail)?;
+                Ok(Members::Built { z0, factor })
+            }
+            EnsembleSpec::File(f) => Self::open(f, nx, ny, steps, forecast, source),
+        }
+    }
+
+    #[cfg(feature = "netcdf")]
+    fn open(f: &FileSpec, nx: usize, ny: usize, steps: usize, forecast: usize, source: &str) -> Result<Self> {
+        let file =
+            dao_ensemble::NetcdfSource::open(&f.path, &f.variable, nx, ny, steps, forecast).map_err(|e| match e {
+                dao_ensemble::Error::File { .. } => Error::input(source, format_args!("ensemble.file: {e}")),
+                other => Error::input(
+                    source,
+                    format_args!("ensemble.file: {} (variable {}): {other}", f.path.display(), f.variable),
+                ),
+            })?;
+        Ok(Members::File(file))
+    }
+
+    #[cfg(not(feature = "netcdf"))]
+    fn open(f: &FileSpec, _nx: usize, _ny: usize, _steps: usize, _forecast: usize, source: &str) -> Result<Self> {
+        Err(Error::input(
+            source,
+            format_args!(
+                "ensemble.file: reading the ensemble file {} needs dao-host built with `--features netcdf`",
+                f.path.display()
+            ),
+        ))
+    }
+
+    /// The factor as the engine reads it.
+    pub fn source(&self) -> &dyn Source<T> {
+        match self {
+            Members::Built { factor, .. } => factor,
+            #[cfg(feature = "netcdf")]
+            Members::File(file) => file,
+        }
+    }
+
+    /// The ensemble's spread per cell (field units², `cells` long, grid order) and what it is
+    /// of: the prior `Z0` for the built-in ensemble, the first step `E_1` for a file (whose
+    /// prior the engine does not read).
+    pub fn spread(&self) -> Result<(Vec<f64>, &'static str)> {
+        match self {
+            Members::Built { z0, factor } => Ok((ensemble_variance(z0, factor.shape().members), "prior")),
+            #[cfg(feature = "netcdf")]
+            Members::File(file) => {
+                let shape = file.shape();
+                let mut rows = vec![T::ZERO; shape.cells * shape.members];
+                file.read(1, 0..shape.cells, &mut rows).in_file(file.path())?;
+                Ok((ensemble_variance(&rows, shape.members), "step 1"))
+            }
+        }
+    }
+}
+
+/// An ensemble plan and the maps of its picture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnsembleRun {
+    /// The plan, `J` at the initial controls, both waypoint sets and the forecast variance of
+    /// the plan (`run.p0` holds the ensemble spread, see [`Members::spread`]).
+    pub run: Run,
+    /// What `run.p0` is the spread of (`"prior"` or `"step 1"`).
+    pub spread_of: &'static str,
+    /// `s_{1,j} = -dJ/drho_{1,j}` at the initial controls, per cell (field unit² per unit of
+    /// information).
+    pub sensitivity: Vec<f64>,
+    /// Members of the ensemble.
+    pub members: usize,
+}
+
+/// Loads the validated postcard `bytes` in precision `T` and makes the factor of `spec`.
+fn load<'b, T: Real>(
+    bytes: &'b [u8],
+    grid: &GridSpec,
+    spec: &EnsembleSpec,
+    source: &str,
+) -> Result<(dao_core::scenario::Loaded<'b, T, VEHICLES, CELLS>, Box<HostControls<T>>, Members<T>)> {
+    let mut initial = boxed::<HostControls<T>>();
+    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
+    let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
+    let members = Members::build(spec, grid, steps, forecast, source)?;
+    Ok((loaded, initial, members))
+}
+
+/// The evaluator over `members` at the host capacities, borrowing `workspace` and `total`.
+fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
+    problem: &'p HostProblem<'a, T>,
+    members: &'s Members<T>,
+    workspace: &'w mut HostWorkspace<T>,
+    total: &'w mut HostPartial<T>,
+    threads: usize,
+    source: &str,
+) -> Result<HostEnsemble<'w, 'p, 'a, 's, T>> {
+    Ensemble::new(problem, members.source(), workspace, total, threads).in_file(source)
+}
+
+/// The ensemble evaluator at the host capacities.
+pub type HostEnsemble<'w, 'p, 'a, 's, T> =
+    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, CELLS, STEPS, { crate::engine::capacity::LANES }>;
+
+/// `J`, its parts and the gradient over the ensemble of `spec` at the scenario's initial
+/// controls, or at those of the controls file `controls`; `source` names the scenario.
+///
+/// # Errors
+///
+/// Load, factor and evaluation errors as input errors about `source` (or the controls file).
+pub fn evaluate<T: Real + Send + Sync>(
+    bytes: &[u8],
+    grid: &GridSpec,
+    spec: &EnsembleSpec,
+    source: &str,
+    controls: Option<&Path>,
+    threads: usize,
+) -> Result<Evaluation> {
+    let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
+    let problem = &loaded.problem;
+    let shape = ControlShape::of(problem);
+    let (u, label) = match controls {
+        None => (initial, source.to_string()),
+        Some(path) => {
+            let table = controls_file::read(path, &shape)?;
+            let label = path.display().to_string();
+            let mut u = boxed::<HostControls<T>>();
+            shape.fill(&table, &mut u).in_file(&label)?;
+            (u, label)
+        }
+    };
+    let mut workspace = boxed::<HostWorkspace<T>>();
+    let mut total = boxed::<HostPartial<T>>();
+    let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
+    let mut grad = boxed::<HostControls<T>>();
+    let cost = ensemble.run(&u, Some(&mut grad), Maps::default()).in_file(&label)?;
+    Ok(Evaluation {
+        precision: T::NAME,
+        cost: cost.total.as_f64(),
+        trace_term: cost.trace.as_f64(),
+        effort_term: cost.effort.as_f64(),
+        gradient: shape.table(&grad),
+    })
+}
+
+/// Plans the scenario `bytes` (grid `grid`) over the ensemble of `spec` in precision `T`, with
+/// the scenario's optimiser settings (`max_iters` and `time_limit` as for the diagonal plan);
+/// `progress` shows a progress bar on stderr.
+///
+/// # Errors
+///
+/// Load, factor and planning errors as input errors about `source`; an ensemble error that
+/// stopped the planner (a file that fails mid-plan) is reported whole.
+pub fn plan<T: Real + Send + Sync>(
+    bytes: &[u8],
+    grid: &GridSpec,
+    spec: &EnsembleSpec,
+    source: &str,
+    limits: (Option<u32>, Option<Duration>),
+    threads: usize,
+    progress: bool,
+) -> Result<EnsembleRun> {
+    let (max_iters, time_limit) = limits;
+    let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
+    let problem = &loaded.problem;
+    let settings = settings::<T>(&loaded.optimizer, max_iters);
+    let shape = ControlShape::of(problem);
+    dao_core::plan::check_limits(problem, &loaded.limits).in_file(source)?;
+    let (spread, spread_of) = members.spread()?;
+    let mut workspace = boxed::<HostWorkspace<T>>();
+    let mut total = boxed::<HostPartial<T>>();
+    let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
+    let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
+    let mut observer = crate::engine::plan::observer::<T>(&bar);
+    let start = Instant::now();
+    let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
+    let mut search: Box<HostSearch<T>> = Box::new(Search::new());
+    let outcome = search.run::<_, PLAN_HISTORY, _, _>(
+        &mut ensemble,
+        &initial,
+        &loaded.limits,
+        &settings,
+        &mut budget,
+        &mut observer,
+    );
+    bar.finish_and_clear();
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => {
+            return Err(match ensemble.take_failure() {
+                Some(failure) => Error::input(source, failure),
+                None => Error::input(source, e),
+            });
+        }
+    };
+    let report = &outcome.report;
+    let cells = problem.grid().cells();
+    let mut forecast = vec![T::ZERO; cells];
+    let best = search.best();
+    ensemble.run(best, None, Maps { forecast: Some(&mut forecast), sensitivity: None }).in_file(source)?;
+    let plan = PlanFile {
+        controls: shape.table(best),
+        waypoints: waypoints(problem, ensemble.workspace()),
+        cost: outcome.cost.total.as_f64(),
+        trace_term: outcome.cost.trace.as_f64(),
+        effort_term: outcome.cost.effort.as_f64(),
+        status: report.status.name().to_string(),
+        iterations: report.iterations,
+        evaluations: report.evaluations,
+        history: report.history.iter().map(|v| v.as_f64()).collect(),
+    };
+    let mut sensitivity = vec![T::ZERO; cells];
+    ensemble.run(&initial, None, Maps { forecast: None, sensitivity: Some(&mut sensitivity) }).in_file(source)?;
+    let initial_waypoints = waypoints(problem, ensemble.workspace());
+    let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
+    let run = Run {
+        plan,
+        initial_cost: outcome.initial.total.as_f64(),
+        precision,
+        initial_waypoints,
+        p0: spread,
+        forecast: forecast.iter().map(|v| v.as_f64()).collect(),
+    };
+    let m = members.source().shape().members;
+    Ok(EnsembleRun { run, spread_of, sensitivity: sensitivity.iter().map(|v| v.as_f64()).collect(), members: m })
+}
+
+/// The built-in ensemble of `spec` (its prior `Z0` and factor) for writing to a file.
+///
+/// # Errors
+///
+/// As [`Members::build`]; an error for a file ensemble (it is a file already).
+pub fn builtin_members<T: Real>(
+    spec: &EnsembleSpec,
+    grid: &GridSpec,
+    steps: usize,
+    forecast: usize,
+    source: &str,
+) -> Result<(Vec<T>, Factor<T>)> {
+    if let EnsembleSpec::File(_) = spec {
+        return Err(Error::input(
+            source,
+            "ensemble: this scenario's ensemble is a file already (only a builtin one is written)",
+        ));
+    }
+    match Members::<T>::build(spec, grid, steps, forecast, source)? {
+        Members::Built { z0, factor } => Ok((z0, factor)),
+        #[cfg(feature = "netcdf")]
+        Members::File(_) => Err(Error::internal("a builtin ensemble was built as a file")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::stack::on_large_stack;
+    use crate::format::ensemble::{BuiltinSpec, FileSpec};
+    use crate::format::scenario::to_postcard;
+    use crate::preset::{TargetingOptions, targeting};
+
+    /// The targeting preset, smaller: its bytes, grid and ensemble.
+    fn small() -> (Vec<u8>, GridSpec, EnsembleSpec) {
+        let (s, e) = targeting(&TargetingOptions { grid: 21, steps: 20, members: 12 }).unwrap();
+        (to_postcard(&s).unwrap(), s.grid, e)
+    }
+
+    #[test]
+    fn the_targeting_preset_evaluates_alike_in_both_precisions() {
+        on_large_stack(|| {
+            let (bytes, grid, spec) = small();
+            let a = evaluate::<f64>(&bytes, &grid, &spec, "t", None, 1).unwrap();
+            let b = evaluate::<f32>(&bytes, &grid, &spec, "t", None, 2).unwrap();
+            assert!(a.cost.is_finite() && a.cost > 0.0 && a.trace_term > 0.0, "{a:?}");
+            assert!(a.gradient.iter().flatten().flatten().all(|g| g.is_finite()));
+            assert!(a.gradient_norm() > 0.0);
+            let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+            assert!(rel(a.cost, b.cost) < 1e-3, "{} vs {}", a.cost, b.cost);
+            assert!(rel(a.trace_term, b.trace_term) < 1e-3);
+            let scale = a.gradient_max();
+            for (x, y) in a.gradient.iter().flatten().flatten().zip(b.gradient.iter().flatten().flatten()) {
+                assert!((x - y).abs() <= 1e-3 * scale, "{x} vs {y}");
+            }
+        })
+        .unwrap();
+    }
+
+    #[test]
+    fn a_short_plan_lowers_j_and_fills_the_maps() {
+        on_large_stack(|| {
+            let (bytes, grid, spec) = small();
+            let e = plan::<f64>(&bytes, &grid, &spec, "t", (Some(5), None), 2, false).unwrap();
+            let cells = 21 * 21;
+            assert!(e.run.plan.cost <= e.run.initial_cost);
+            assert_eq!((e.run.p0.len(), e.sensitivity.len(), e.run.forecast.len()), (cells, cells, cells));
+            assert!(e.sensitivity.iter().all(|s| s.is_finite() && *s >= -1e-12));
+            assert!(e.run.forecast.iter().all(|p| p.is_finite() && *p >= -1e-12));
+            assert_eq!((e.spread_of, e.members), ("prior", 12));
+            assert_eq!(e.run.plan.waypoints[0].len(), 21);
+        })
+        .unwrap();
+    }
+
+    #[test]
+    fn bad_ensembles_are_input_errors() {
+        on_large_stack(|| {
+            let (bytes, grid, spec) = small();
+            let EnsembleSpec::Builtin(b) = spec else { panic!("builtin") };
+            let huge = EnsembleSpec::Builtin(BuiltinSpec { current: [1e9, 0.0], ..b });
+            let e = evaluate::<f64>(&bytes, &grid, &huge, "t.json", None, 1).unwrap_err();
+            assert!(e.to_string().starts_with("t.json: ensemble.builtin: "), "{e}");
+            let file = EnsembleSpec::File(FileSpec { path: "members.nc".into(), variable: "field".into() });
+            let e = evaluate::<f64>(&bytes, &grid, &file, "t.json", None, 1).unwrap_err();
+            #[cfg(not(feature = "netcdf"))]
+            assert!(e.to_string().contains("--features netcdf"), "{e}");
+            #[cfg(feature = "netcdf")]
+            assert!(e.to_string().contains("members.nc"), "{e}");
+        })
+        .unwrap();
+    }
+}

@@ -1,0 +1,331 @@
+//! The host-only `ensemble` member of a JSON scenario: where the planner takes the ensemble
+//! factor `E_k` of a field that moves (`docs/scenario.md`, section "ensemble (host only)").
+//!
+//! A vehicle plans with the diagonal field of the scenario; the host can instead plan over an
+//! ensemble of the field's forecasts ([`dao_ensemble`]). The ensemble is described by one
+//! top-level member, which the postcard form does not carry:
+//!
+//! - `{"builtin": {...}}`: a seeded Gaussian random field prior carried by a uniform current
+//!   and diffused ([`BuiltinSpec`]);
+//! - `{"file": {"path": "...", "variable": "field"}}`: the members of a NetCDF file
+//!   ([`FileSpec`], needs dao-host's `netcdf` feature).
+//!
+//! [`from_json`] reads the member strictly (unknown members and wrong types are errors naming
+//! the member path, with serde_json's line and column), validates it ([`EnsembleSpec::check`]),
+//! and parses the rest of the text as the ordinary scenario, with the `ensemble` member left
+//! out. The scenario's field must then have no process noise (`w = 0`) and no logistic growth
+//! ([`check_field`]), which the ensemble form cannot represent.
+
+use std::path::{Path, PathBuf};
+
+use dao_core::scenario::CellSpec;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{InFile, Result};
+use crate::format::io::{self, Format};
+use crate::format::scenario::{self, HostScenario};
+
+/// The name of the top-level member.
+pub const MEMBER: &str = "ensemble";
+
+/// The variable name a file ensemble is read from when none is given.
+pub const DEFAULT_VARIABLE: &str = "field";
+
+/// Where the ensemble factor comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum EnsembleSpec {
+    /// The built-in prior and advection-diffusion model.
+    Builtin(BuiltinSpec),
+    /// The members of a NetCDF file.
+    File(FileSpec),
+}
+
+/// The built-in ensemble: `members` random fields of the Gaussian correlation
+/// `exp(-d² / (2 length²))` and point variance `variance`, run forward by a uniform `current`
+/// and `diffusion`, inflated by `inflation` per step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuiltinSpec {
+    /// Members `N >= 2` (the factor has `N` columns).
+    pub members: usize,
+    /// Point variance of the prior (field units², `> 0`).
+    pub variance: f64,
+    /// Correlation length of the prior (length units, `> 0`).
+    pub length: f64,
+    /// Seed of the random fields (the same seed gives the same ensemble).
+    pub seed: u64,
+    /// The uniform current `[u, v]` (length units per step, finite).
+    pub current: [f64; 2],
+    /// Diffusivity (length² per step, `>= 0`).
+    pub diffusion: f64,
+    /// Multiplicative inflation per step (`>= 1`, default 1: none).
+    #[serde(default = "one")]
+    pub inflation: f64,
+}
+
+/// A file ensemble: the variable `variable` over `(member, time, y, x)` of the NetCDF file
+/// `path`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileSpec {
+    /// The file; a relative path is taken from the scenario file's directory.
+    pub path: PathBuf,
+    /// The variable (default [`DEFAULT_VARIABLE`]).
+    #[serde(default = "default_variable")]
+    pub variable: String,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn default_variable() -> String {
+    DEFAULT_VARIABLE.to_string()
+}
+
+impl EnsembleSpec {
+    /// Checks the rules of the member; the error names the member path, for example
+    /// `ensemble.builtin.members: an ensemble needs at least 2 members, got 1`.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        match self {
+            EnsembleSpec::Builtin(b) => b.check(),
+            EnsembleSpec::File(f) => {
+                if f.path.as_os_str().is_empty() {
+                    return Err("ensemble.file.path: must name a file".into());
+                }
+                if f.variable.is_empty() {
+                    return Err("ensemble.file.variable: must name a variable".into());
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// A file ensemble's relative path taken from `dir` (the scenario file's directory).
+    pub fn resolve(&mut self, dir: &Path) {
+        if let EnsembleSpec::File(f) = self
+            && f.path.is_relative()
+        {
+            f.path = dir.join(&f.path);
+        }
+    }
+}
+
+impl BuiltinSpec {
+    fn check(&self) -> std::result::Result<(), String> {
+        let at = |name: &str, rule: String| Err(format!("ensemble.builtin.{name}: {rule}"));
+        if self.members < 2 {
+            return at("members", format!("an ensemble needs at least 2 members, got {}", self.members));
+        }
+        if !(self.variance.is_finite() && self.variance > 0.0) {
+            return at("variance", format!("must be finite and > 0 (field units²), got {}", self.variance));
+        }
+        if !(self.length.is_finite() && self.length > 0.0) {
+            return at("length", format!("must be finite and > 0 (length units), got {}", self.length));
+        }
+        if let Some(c) = self.current.iter().position(|v| !v.is_finite()) {
+            return at(&format!("current[{c}]"), format!("must be finite, got {}", self.current[c]));
+        }
+        if !(self.diffusion.is_finite() && self.diffusion >= 0.0) {
+            return at("diffusion", format!("must be finite and >= 0 (length² per step), got {}", self.diffusion));
+        }
+        if !(self.inflation.is_finite() && self.inflation >= 1.0) {
+            return at("inflation", format!("must be finite and >= 1, got {}", self.inflation));
+        }
+        Ok(())
+    }
+}
+
+/// Parses a JSON scenario that may carry an `ensemble` member: the ordinary scenario (strict,
+/// as [`scenario::from_json`]) and the validated ensemble, if present. Errors name the member
+/// path (and, for parse errors, the line and column).
+pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<EnsembleSpec>), String> {
+    #[derive(Deserialize)]
+    struct Probe {
+        #[serde(default)]
+        ensemble: Option<EnsembleSpec>,
+    }
+    scenario::check_json_version(text)?;
+    let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+        .map_err(|e| scenario::json_error(text, e))?;
+    if let Some(e) = &probe.ensemble {
+        e.check()?;
+    }
+    let s = scenario::from_json_with(text, &[MEMBER])?;
+    if probe.ensemble.is_some() {
+        check_field(&s)?;
+    }
+    Ok((s, probe.ensemble))
+}
+
+/// Checks that the scenario's field suits the ensemble form: no process noise (`field.w` zero
+/// everywhere) and no logistic growth.
+pub fn check_field(s: &HostScenario) -> std::result::Result<(), String> {
+    let nonzero = match &s.field.w {
+        CellSpec::Uniform(v) => (*v != 0.0).then_some(*v),
+        CellSpec::Bumps { base, bumps } => {
+            std::iter::once(*base).chain(bumps.iter().map(|b| b.amplitude)).find(|v| *v != 0.0)
+        }
+        CellSpec::Explicit(values) => values.0.iter().copied().find(|v| *v != 0.0),
+    };
+    if let Some(w) = nonzero {
+        return Err(format!(
+            "field.w: the ensemble form needs no process noise (w = 0 everywhere; use ensemble inflation instead), got {w}"
+        ));
+    }
+    if s.field.growth.is_some() {
+        return Err("field.growth: logistic growth is not supported with an ensemble (set it to null)".into());
+    }
+    Ok(())
+}
+
+/// A scenario file as the host's ensemble-aware commands read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HostFile {
+    /// The validated postcard bytes of the ordinary scenario.
+    pub bytes: Vec<u8>,
+    /// The ordinary scenario.
+    pub scenario: HostScenario,
+    /// The ensemble member, validated, a file's path taken from the scenario's directory;
+    /// `None` for a postcard scenario or a JSON one without it.
+    pub ensemble: Option<EnsembleSpec>,
+}
+
+/// Reads the scenario file `path` (postcard if it ends in `.dao`, JSON otherwise) with its
+/// ensemble member, if any. Errors name the file.
+pub fn read(path: &Path) -> Result<HostFile> {
+    let label = path.display();
+    if Format::of_path(path) == Format::Postcard {
+        let bytes = scenario::read_bytes(path)?;
+        let s = scenario::from_postcard(&bytes).in_file(&label)?;
+        return Ok(HostFile { bytes, scenario: s, ensemble: None });
+    }
+    let text = io::read_text(path)?;
+    let (s, ensemble) = from_json(&text).in_file(&label)?;
+    let bytes = scenario::to_postcard(&s)?;
+    scenario::validate(&bytes).in_file(&label)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let ensemble = ensemble.map(|mut e| {
+        e.resolve(dir);
+        e
+    });
+    Ok(HostFile { bytes, scenario: s, ensemble })
+}
+
+/// The JSON text of `scenario` with the `ensemble` member added (after the ordinary members),
+/// in dao-host's layout.
+pub fn to_json(s: &HostScenario, ensemble: &EnsembleSpec) -> Result<String> {
+    let text = scenario::to_json(s)?;
+    let member = crate::format::json_text::to_text(ensemble)?;
+    let body = text
+        .trim_end()
+        .strip_suffix('}')
+        .ok_or_else(|| crate::error::Error::internal("the scenario's JSON text does not end in a closing brace"))?;
+    let indented = member.trim_end().replace('\n', "\n  ");
+    Ok(format!("{},\n  \"{MEMBER}\": {indented}\n}}\n", body.trim_end()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_text(ensemble: &str, w: f64) -> String {
+        let mut s = crate::engine::stack::on_large_stack(|| {
+            crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
+        })
+        .unwrap()
+        .unwrap();
+        s.field.w = CellSpec::Uniform(w);
+        let text = scenario::to_json(&s).unwrap();
+        let body = text.trim_end().strip_suffix('}').unwrap().trim_end();
+        format!("{body},\n  \"ensemble\": {ensemble}\n}}\n")
+    }
+
+    fn builtin(change: &str) -> String {
+        let base =
+            r#""members": 8, "variance": 1.0, "length": 20.0, "seed": 3, "current": [0.5, 0.0], "diffusion": 0.1"#;
+        format!("{{\"builtin\": {{{base}{change}}}}}")
+    }
+
+    #[test]
+    fn reads_a_builtin_ensemble_and_its_default_inflation() {
+        let (s, e) = from_json(&paper_text(&builtin(""), 0.0)).unwrap();
+        assert_eq!(s.grid.nx, 5);
+        match e {
+            Some(EnsembleSpec::Builtin(b)) => {
+                assert_eq!((b.members, b.seed, b.inflation, b.current), (8, 3, 1.0, [0.5, 0.0]));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn errors_name_the_member() {
+        let text = paper_text(&builtin("").replace("\"members\": 8", "\"members\": 1"), 0.0);
+        assert_eq!(
+            from_json(&text).unwrap_err(),
+            "ensemble.builtin.members: an ensemble needs at least 2 members, got 1"
+        );
+        let text = paper_text(&builtin("").replace("\"variance\": 1.0", "\"variance\": -1.0"), 0.0);
+        assert!(from_json(&text).unwrap_err().starts_with("ensemble.builtin.variance: must be finite and > 0"));
+        let e = from_json(&paper_text(&builtin(", \"membres\": 3"), 0.0)).unwrap_err();
+        assert!(e.starts_with("ensemble.builtin.membres: unknown field `membres`"), "{e}");
+        assert!(e.contains("line"), "{e}");
+        let e = from_json(&paper_text(&builtin(", \"inflation\": 0.5"), 0.0)).unwrap_err();
+        assert!(e.starts_with("ensemble.builtin.inflation: must be finite and >= 1"), "{e}");
+        let e = from_json(&paper_text(r#"{"fil": {"path": "x.nc"}}"#, 0.0)).unwrap_err();
+        assert!(e.starts_with("ensemble: unknown variant `fil`"), "{e}");
+        let e = from_json(&paper_text(r#"{"file": {"path": "x.nc", "variable": ""}}"#, 0.0)).unwrap_err();
+        assert_eq!(e, "ensemble.file.variable: must name a variable");
+    }
+
+    #[test]
+    fn process_noise_is_refused_naming_field_w() {
+        let e = from_json(&paper_text(&builtin(""), 0.01)).unwrap_err();
+        assert!(e.starts_with("field.w: the ensemble form needs no process noise"), "{e}");
+    }
+
+    #[test]
+    fn the_ordinary_parser_refuses_the_member_and_says_why() {
+        let e = scenario::from_json(&paper_text(&builtin(""), 0.0)).unwrap_err();
+        assert!(e.starts_with("ensemble: the ensemble section is host only"), "{e}");
+        let (s, e) = from_json(&paper_text("null", 0.0)).unwrap();
+        assert_eq!((s.grid.nx, e), (5, None));
+    }
+
+    #[test]
+    fn relative_files_are_taken_from_the_scenario_directory() {
+        let text = paper_text(r#"{"file": {"path": "members.nc"}}"#, 0.0);
+        let (_, e) = from_json(&text).unwrap();
+        let mut e = e.unwrap();
+        e.resolve(Path::new("/data/run"));
+        assert_eq!(
+            e,
+            EnsembleSpec::File(FileSpec { path: PathBuf::from("/data/run/members.nc"), variable: "field".into() })
+        );
+    }
+
+    #[test]
+    fn to_json_reads_back() {
+        let spec = EnsembleSpec::Builtin(BuiltinSpec {
+            members: 4,
+            variance: 2.0,
+            length: 7.5,
+            seed: 9,
+            current: [0.25, -0.5],
+            diffusion: 0.0,
+            inflation: 1.01,
+        });
+        let s = crate::engine::stack::on_large_stack(|| {
+            crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
+        })
+        .unwrap()
+        .unwrap();
+        let mut s = s;
+        s.field.w = CellSpec::Uniform(0.0);
+        let text = to_json(&s, &spec).unwrap();
+        let (back, e) = from_json(&text).unwrap();
+        assert_eq!((back, e), (s, Some(spec)));
+    }
+}
