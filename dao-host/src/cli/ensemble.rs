@@ -50,9 +50,20 @@ fn write(args: &WriteArgs) -> Result<()> {
         return Err(Error::input(&source, "ensemble: the scenario has no ensemble member to write"));
     };
     let s = &file.scenario;
-    match args.precision {
-        Precision::F32 => write_as::<f32>(args, s, spec, &source),
-        Precision::F64 => write_as::<f64>(args, s, spec, &source),
+    #[cfg(feature = "netcdf")]
+    {
+        match args.precision {
+            Precision::F32 => write_as::<f32>(args, s, spec, &source),
+            Precision::F64 => write_as::<f64>(args, s, spec, &source),
+        }
+    }
+    #[cfg(not(feature = "netcdf"))]
+    {
+        let _ = (s, spec, args.precision);
+        Err(Error::input(
+            args.output.display(),
+            "writing NetCDF needs dao-host built with `--features netcdf` (and the system libnetcdf)",
+        ))
     }
 }
 
@@ -80,17 +91,4 @@ fn write_as<T: dao_core::Real>(
     dao_ensemble::write_ensemble(&args.output, &axes, &z0, &factor, &args.variable)
         .map_err(|e| Error::input(args.output.display(), e))?;
     crate::format::io::write_stdout(format!("{}: wrote {}\n", source, args.output.display()).as_bytes())
-}
-
-#[cfg(not(feature = "netcdf"))]
-fn write_as<T: dao_core::Real>(
-    args: &WriteArgs,
-    _s: &crate::format::scenario::HostScenario,
-    _spec: &ensemble::EnsembleSpec,
-    _source: &str,
-) -> Result<()> {
-    Err(Error::input(
-        args.output.display(),
-        "writing NetCDF needs dao-host built with `--features netcdf` (and the system libnetcdf)",
-    ))
 }

@@ -17,7 +17,9 @@ use dao_core::scenario::GridSpec;
 use dao_core::sweep::Partial;
 use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, Source, ensemble_variance, free_forecast, gaussian_prior};
 
-use crate::engine::capacity::{CELLS, HostControls, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES};
+use crate::engine::capacity::{
+    CELLS, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES,
+};
 use crate::engine::plan::{HostSearch, Run, progress_bar, settings};
 use crate::engine::session::{Evaluation, Precision, waypoints};
 use crate::engine::zeroed::boxed;
@@ -133,13 +135,16 @@ pub struct EnsembleRun {
     pub members: usize,
 }
 
+/// A loaded scenario, its initial controls and its ensemble factor.
+type LoadedEnsemble<'b, T> = (HostLoaded<'b, T>, Box<HostControls<T>>, Members<T>);
+
 /// Loads the validated postcard `bytes` in precision `T` and makes the factor of `spec`.
 fn load<'b, T: Real>(
     bytes: &'b [u8],
     grid: &GridSpec,
     spec: &EnsembleSpec,
     source: &str,
-) -> Result<(dao_core::scenario::Loaded<'b, T, VEHICLES, CELLS>, Box<HostControls<T>>, Members<T>)> {
+) -> Result<LoadedEnsemble<'b, T>> {
     let mut initial = boxed::<HostControls<T>>();
     let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
     let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
