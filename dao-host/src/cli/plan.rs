@@ -49,8 +49,9 @@ pub struct PlanArgs {
     #[arg(short, long, value_name = "PLAN.json")]
     pub output: Option<PathBuf>,
     /// Also draw the plan (initial and optimised waypoints over p0, fixed sensors as
-    /// triangles, and the forecast variance) into this PNG and the SVG beside it; needs a
-    /// square grid with origin (0, 0).
+    /// triangles, and the forecast variance; for an ensemble scenario the ensemble spread, the
+    /// sensitivity at the initial controls and the forecast variance, with the target box)
+    /// into this PNG and the SVG beside it; needs a square grid with origin (0, 0).
     #[arg(long, value_name = "OUT.png")]
     pub picture: Option<PathBuf>,
     /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).

@@ -74,7 +74,9 @@ impl<T: Real> Members<T> {
     fn open(f: &FileSpec, nx: usize, ny: usize, steps: usize, forecast: usize, source: &str) -> Result<Self> {
         let file =
             dao_ensemble::NetcdfSource::open(&f.path, &f.variable, nx, ny, steps, forecast).map_err(|e| match e {
-                dao_ensemble::Error::File { .. } => Error::input(source, format_args!("ensemble.file: {e}")),
+                dao_ensemble::Error::File { .. } => {
+                    Error::input(source, format_args!("ensemble.file: {e} (variable `{}`)", f.variable))
+                }
                 other => Error::input(
                     source,
                     format_args!("ensemble.file: {} (variable {}): {other}", f.path.display(), f.variable),
