@@ -335,7 +335,9 @@ mod tests {
     #[test]
     fn the_targeting_preset_evaluates_alike_in_both_precisions() {
         on_large_stack(|| {
-            let (bytes, grid, spec) = small();
+            // The preset as `dao-host preset targeting` writes it: 41 x 41, K = 60, 32 members.
+            let (s, spec) = targeting(&TargetingOptions::default()).unwrap();
+            let (bytes, grid) = (to_postcard(&s).unwrap(), s.grid);
             let a = evaluate::<f64>(&bytes, &grid, &spec, "t", None, 1).unwrap();
             let b = evaluate::<f32>(&bytes, &grid, &spec, "t", None, 2).unwrap();
             assert!(a.cost.is_finite() && a.cost > 0.0 && a.trace_term > 0.0, "{a:?}");
