@@ -79,7 +79,7 @@ impl<T: Real> Members<T> {
                 }
                 other => Error::input(
                     source,
-                    format_args!("ensemble.file: {} (variable {}): {other}", f.path.display(), f.variable),
+                    format_args!("ensemble.file: {} (variable `{}`): {other}", f.path.display(), f.variable),
                 ),
             })?;
         Ok(Members::File(file))
