@@ -353,9 +353,9 @@ pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
 ///   the plan, 50 length units upstream (`x` in 30..45), and at the start 80 upstream, at the
 ///   west edge;
 /// - two point masses with drag (`dt = 1`) at rest at [`TARGETING_STARTS`], the paper's
-///   camera model with [`TARGETING_CAMERA`] (`beta = 10`, `eps = 10`), `Qu = I`, a keep-in penalty for the domain
-///   (weight 10); initial controls: a steady push of the paper's arc size (0.35) downstream,
-///   toward the target (the naive plan);
+///   camera model with [`TARGETING_CAMERA`] (`beta = 10`, `eps = 10`), `Qu = I`, a keep-in
+///   penalty for the domain (weight 10); initial controls: a steady push of the paper's arc
+///   size (0.35) downstream, toward the target (the naive plan);
 /// - the default optimiser settings with at most 300 iterations.
 ///
 /// Fails on `G < 2`, `K = 0`, `K` above the host's step capacity or `N < 2`.
