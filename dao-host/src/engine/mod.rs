@@ -1,6 +1,7 @@
 //! The evaluation engine: the host's capacities for the core's storage, a loaded scenario
 //! ([`session`]), threaded and AVX2-dispatched evaluation of bands of cells ([`parallel`]),
-//! planning over it ([`plan`]), the large-stack thread commands run on ([`stack`]), and the
+//! planning over it ([`plan`]), evaluation and planning over an ensemble factor for fields
+//! that move ([`ensemble`]), the large-stack thread commands run on ([`stack`]), and the
 //! zeroed allocation that makes the storage cost follow the scenario ([`zeroed`]).
 
 pub mod capacity;

@@ -1,7 +1,7 @@
 //! The file formats of the host: scenarios in JSON or postcard ([`scenario`], with the owning
-//! array type [`float_vec`]), controls files ([`controls_file`]), plan files ([`plan_file`]),
-//! the layout of the JSON text written ([`json_text`]), and reading and atomic writing
-//! ([`io`]).
+//! array type [`float_vec`]) and the host-only `ensemble` member of a JSON scenario
+//! ([`ensemble`]), controls files ([`controls_file`]), plan files ([`plan_file`]), the layout
+//! of the JSON text written ([`json_text`]), and reading and atomic writing ([`io`]).
 
 pub mod controls_file;
 pub mod ensemble;
