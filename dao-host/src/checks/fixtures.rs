@@ -164,14 +164,15 @@ pub struct Row {
     pub value: f64,
     /// Worst relative error on the gradient.
     pub gradient: f64,
-    /// Whether the postcard file is byte-identical to the encoding of the JSON file.
-    pub bytes_match: bool,
+    /// Whether the postcard file is byte-identical to the encoding of the JSON file (`None` for
+    /// an ensemble fixture, which has no postcard file).
+    pub bytes_match: Option<bool>,
     /// Whether everything is within tolerance.
     pub pass: bool,
 }
 
 /// Worst relative error of `got` against `want` with the floor of `tol`.
-fn worst(got: &[f64], want: &[f64], floor: f64) -> f64 {
+pub(crate) fn worst(got: &[f64], want: &[f64], floor: f64) -> f64 {
     if got.len() != want.len() {
         return f64::INFINITY;
     }
@@ -245,7 +246,7 @@ pub fn check(dir: &Path) -> Result<Vec<Row>> {
                 if precision == "f64" { compare::<f64>(&bytes, &golden)? } else { compare::<f32>(&bytes, &golden)? };
             let tol = Tolerance::of(precision);
             let pass = bytes_match && value <= tol.value && gradient <= tol.gradient;
-            rows.push(Row { name: name.clone(), precision, value, gradient, bytes_match, pass });
+            rows.push(Row { name: name.clone(), precision, value, gradient, bytes_match: Some(bytes_match), pass });
         }
     }
     Ok(rows)
@@ -264,7 +265,11 @@ pub fn table(rows: &[Row]) -> String {
             r.precision,
             r.value,
             r.gradient,
-            if r.bytes_match { "same" } else { "DIFF" },
+            match r.bytes_match {
+                Some(true) => "same",
+                Some(false) => "DIFF",
+                None => "-",
+            },
             if r.pass { "pass" } else { "FAIL" }
         );
     }

@@ -1,14 +1,15 @@
-//! `dao-host check`: dao-core in f64 and f32 against the golden fixtures of a directory (exit 1
-//! on any failure).
+//! `dao-host check`: dao-core in f64 and f32 against the golden fixtures of a directory, and the
+//! ensemble engine against those of its `ensemble/` subdirectory (exit 1 on any failure).
 
-use crate::checks::fixtures;
+use crate::checks::{ensemble, fixtures};
 use crate::cli::fixtures::DirArgs;
 use crate::error::{Error, Result};
 use crate::format::io;
 
 /// Runs `dao-host check`.
 pub fn run(args: &DirArgs) -> Result<()> {
-    let rows = fixtures::check(&args.dir)?;
+    let mut rows = fixtures::check(&args.dir)?;
+    rows.extend(ensemble::check(&args.dir)?);
     io::write_stdout(fixtures::table(&rows).as_bytes())?;
     let failed = rows.iter().filter(|r| !r.pass).count();
     if failed > 0 {
