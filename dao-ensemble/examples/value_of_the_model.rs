@@ -20,7 +20,8 @@
 //!
 //! Run with `cargo run --release -p dao-ensemble --example value_of_the_model [G]`: `G` points per
 //! side (default 21, the geometry scaled with it: K = 4G/5, F = K + 3G/10, the target box and
-//! the starts at the same fractions of the domain). The dense filter is O(n^3) per step: G = 41
+//! the starts at the same fractions of the domain, the probes' reach and the prior's correlation
+//! length in proportion). The dense filter is O(n^3) per step: G = 41
 //! takes minutes.
 
 use dao_core::controls::Controls;
@@ -44,7 +45,10 @@ const MEMBERS: usize = 32;
 const COURANT: f64 = 0.5;
 const DT: f64 = 1.0;
 const R0: f64 = 0.05;
+/// The probes' reach and the prior's correlation length on the 21 x 21 grid, in cells (both
+/// scale with the grid: `scale = (g - 1) / 20`).
 const SIGMA: f64 = 1.5;
+const LENGTH: f64 = 2.0;
 const QU: f64 = 0.2;
 
 type Plan = Vec<Vec<Vec<f64>>>;
@@ -83,12 +87,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let g: usize = std::env::args().nth(1).map(|a| a.parse()).transpose()?.unwrap_or(21);
     let geo = Geometry::of(g);
     let (n, big_k, f) = (g * g, geo.steps, geo.forecast);
+    let scale = (g - 1) as f64 / 20.0;
+    let (sigma, length) = (SIGMA * scale, LENGTH * scale);
     if n > NC || big_k > NK || g < 8 {
         return Err(format!("grid {g}: needs 8 <= g and g * g <= {NC}").into());
     }
     let positions: Vec<[f64; 2]> = (0..n).map(|j| [(j % g) as f64, (j / g) as f64]).collect();
     let ref_grid = dao_reference::Grid::new(g, g, [0.0, 0.0], [1.0, 1.0])?;
-    let p0 = dao_reference::gaussian_covariance(&positions, 1.0, 2.0)? + DMatrix::identity(n, n) * 1e-3;
+    let p0 = dao_reference::gaussian_covariance(&positions, 1.0, length)? + DMatrix::identity(n, n) * 1e-3;
     let a = dao_reference::advection_operator(&ref_grid, COURANT)?;
     let t: Vec<f64> = (0..n).map(|j| geo.target(j)).collect();
 
@@ -105,7 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut fleet = heapless::Vec::<Vehicle<f64>, 2>::new();
     for s in geo.starts {
         let d = Dynamics::Linear(Linear::point_mass_with_drag(DT)?);
-        let _ = fleet.push(Vehicle::new(d, Sensor::probe(R0, SIGMA), State::new(s[0], 0.0, s[1], 0.0), QU));
+        let _ = fleet.push(Vehicle::new(d, Sensor::probe(R0, sigma), State::new(s[0], 0.0, s[1], 0.0), QU));
     }
     let problem = Problem::new(grid, field, big_k, f, fleet)?;
     let initial = Controls::<f64, 2, NK>::zeros(2, big_k)?;
@@ -121,7 +127,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     eprintln!("diagonal model: {} iterations, J (its own model) {:.4}", diag.report.iterations, diag.cost.total);
 
     // The ensemble engine's plan: 32 members of the prior, run forward by the true A.
-    let z0: Vec<f64> = gaussian_prior(g, g, [1.0, 1.0], MEMBERS, 1.0, 2.0, 7)?;
+    let z0: Vec<f64> = gaussian_prior(g, g, [1.0, 1.0], MEMBERS, 1.0, length, 7)?;
     let factor = factor_of(&a, &DMatrix::from_row_slice(n, MEMBERS, &z0), big_k, f);
     let mut ews = Box::new(Workspace::<f64, 2, NK, 1>::new());
     let mut total = Box::new(Partial::<f64, 2, NK>::new());
@@ -151,7 +157,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|s| {
             let d = dao_reference::Dynamics::point_mass_drag(DT)?;
             let q0 = DVector::from_column_slice(&[s[0], 0.0, s[1], 0.0]);
-            let sensor = dao_reference::SensorModel::probe(R0, SIGMA)?;
+            let sensor = dao_reference::SensorModel::probe(R0, sigma)?;
             Ok(dao_reference::Vehicle::new(d, q0, [0, 2], sensor)?.with_control_weight(DMatrix::identity(2, 2) * QU))
         })
         .collect::<Result<Vec<_>, dao_reference::RefError>>()?;
@@ -160,7 +166,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cells = t.iter().filter(|x| **x > 0.0).count() as f64;
     println!("exact dense Kalman filter, true model (advection), {g} x {g} cells, K = {big_k}, F = {f}, m = {MEMBERS}");
     println!(
-        "plan                      target variance (sum)  mean per target cell  effort   mean (x, y) of the vehicles"
+        "plan                      target variance (sum)  mean per target cell  effort   mean x, |y - middle| of the vehicles"
     );
     let prior_target: f64 = (0..n).map(|j| t[j] * p0[(j, j)]).sum();
     println!("{:<25} {:>21.4} {:>21.4}", "prior at step 0", prior_target, prior_target / cells);
