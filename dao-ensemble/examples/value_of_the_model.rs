@@ -16,7 +16,7 @@
 //! - the ensemble engine's plan: dao-core's planner over a 32-member ensemble of the prior run
 //!   forward by the true model (`E_k = A^k Z0`);
 //! - the same engine's plan over the exact factor (`m = n`, `Z0 = chol(P0)`), which is the
-//!   exact filter's own plan (ensemble-math.md section 2): the best that modelling can do here.
+//!   exact filter's own plan (docs/math.md section 7): the best that modelling can do here.
 //!
 //! Run with `cargo run --release -p dao-ensemble --example value_of_the_model [G]`: `G` points per
 //! side (default 21, the geometry scaled with it: K = 4G/5, F = K + 3G/10, the target box and

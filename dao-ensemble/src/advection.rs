@@ -1,5 +1,5 @@
 //! A linear advection-diffusion field model on the grid, and the free forecast of an ensemble
-//! factor under it (ensemble-math.md section 1: `E_k = A^k Z0`, optionally inflated).
+//! factor under it (docs/math.md section 7, "The factor": `E_k = A^k Z0`, optionally inflated).
 //!
 //! The field is carried by a steady current and spread by diffusion:
 //!

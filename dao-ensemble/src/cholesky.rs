@@ -1,6 +1,6 @@
 //! The `m x m` algebra of one evaluation, in `f64` whatever the evaluation's precision: the
 //! Cholesky factorisation of `C`, its inverse, and the products `trace(Q C^-1)` and
-//! `S = C^-1 Q C^-1` (ensemble-math.md sections 2 and 3). It is `O(m^3)` once per evaluation,
+//! `S = C^-1 Q C^-1` (docs/math.md section 7, "The filter in m x m" and "The gradient"). It is `O(m^3)` once per evaluation,
 //! against `O(K n m^2)` for the sums over cells, so it costs nothing to do it in double.
 
 use crate::error::{Error, Result};

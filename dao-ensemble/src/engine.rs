@@ -1,5 +1,5 @@
-//! `J` and `dJ/du` over an ensemble factor (ensemble-math.md sections 2 and 3), as a
-//! dao-core [`Evaluator`], so dao-core's planner runs on it unchanged.
+//! `J` and `dJ/du` over an ensemble factor (docs/math.md section 7, "The filter in m x m" and
+//! "The gradient"), as a dao-core [`Evaluator`], so dao-core's planner runs on it unchanged.
 //!
 //! One evaluation:
 //! 1. dao-core's rollout of every vehicle ([`Workspace::rollout`]);

@@ -1,4 +1,4 @@
-//! The free-forecast factor `E_k` (ensemble-math.md section 1): where the field's uncertainty
+//! The free-forecast factor `E_k` (docs/math.md section 7, "The factor"): where the field's uncertainty
 //! lives, step by step, in ensemble coordinates.
 //!
 //! `E_k` is an `n x m` matrix (cells x columns) with `P_k = E_k E_k^T` when no measurement is

@@ -1,5 +1,5 @@
 //! A seeded prior ensemble: `N` Gaussian random fields with a squared-exponential correlation,
-//! turned into the anomaly factor `Z0` of ensemble-math.md section 1
+//! turned into the anomaly factor `Z0` of docs/math.md section 7
 //! (`Z0 = (X0 - mean) / sqrt(N - 1)`, so `Z0 Z0^T` is the sample covariance).
 //!
 //! Each field is white noise convolved with a separable Gaussian kernel of standard deviation

@@ -1,4 +1,4 @@
-//! The ensemble engine (ensemble-math.md section 4): its diagonal limit against dao-core's
+//! The ensemble engine (docs/math.md section 7, "Checks"): its diagonal limit against dao-core's
 //! sweep, its dense limit against the float64 dense Kalman filter of `dao-reference` (Joseph
 //! form, dense `P0`, an advection `A`), central finite differences on its gradient, and the same
 //! bits on 1, 2 and 3 threads.
