@@ -1,6 +1,6 @@
 //! Ensemble DAO: `J` and `dJ/du` for fields that move, over an ensemble factor of the forecast
 //! covariance (the paper's announced extension; the mathematics is in `docs/math.md`, section
-//! "Ensemble DAO").
+//! 7).
 //!
 //! With no process noise, every covariance of the Kalman filter stays in the span of the free
 //! forecast factor `E_k` ([`factor`]), and the whole filter over the horizon is one `m x m`
