@@ -366,7 +366,7 @@ fn targets(
 }
 
 /// The median of `runs` timings of `work` (after one untimed warm-up), in seconds.
-fn median<R, E: Display>(runs: usize, mut work: impl FnMut() -> std::result::Result<R, E>) -> Result<f64> {
+pub(crate) fn median<R, E: Display>(runs: usize, mut work: impl FnMut() -> std::result::Result<R, E>) -> Result<f64> {
     let fail = |e: E| Error::internal(format_args!("bench: {e}"));
     work().map_err(fail)?;
     let mut t = Vec::with_capacity(runs);

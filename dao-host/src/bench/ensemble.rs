@@ -15,8 +15,6 @@
 //! peak uses the executed count against 16 `f32` multiply-adds per cycle (two 8-lane multiplies
 //! and two 8-lane adds per cycle on this core) at the nominal clock.
 
-use std::time::Instant;
-
 use dao_core::Real;
 use dao_core::controls::Controls;
 use dao_core::preset::{self, Prior};
@@ -25,7 +23,7 @@ use dao_core::workspace::Workspace;
 use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, free_forecast, gaussian_prior, kernel};
 use serde::Serialize;
 
-use crate::bench::{GRID, STEPS, Target, median_of};
+use crate::bench::{GRID, STEPS, Target, median, median_of};
 use crate::engine::capacity::CELLS;
 use crate::error::{Error, Result};
 
@@ -159,8 +157,8 @@ fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Ve
     for &t in threads {
         engine.set_threads(t);
         let cost = engine.run(&u, None, Maps::default()).map_err(ens)?.total.as_f64();
-        let j = wall(runs, || engine.run(&u, None, Maps::default()).map(|_| ()))?;
-        let gradient = wall(runs, || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ()))?;
+        let j = median(runs, || engine.run(&u, None, Maps::default()).map(|_| ()))?;
+        let gradient = median(runs, || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ()))?;
         let gradient_cpu =
             if t == 1 { thread_cpu(runs, || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ()))? } else { None };
         rows.push(EnsembleRow {
@@ -175,19 +173,6 @@ fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Ve
     engine.set_threads(2);
     let factor_bytes = STEPS * GRID * GRID * MEMBERS * size_of::<T>();
     Ok((rows, (factor_bytes, engine.memory_bytes())))
-}
-
-/// The median wall time of `runs` runs of `work` after one warm-up (seconds).
-fn wall(runs: usize, mut work: impl FnMut() -> dao_ensemble::Result<()>) -> Result<f64> {
-    let fail = |e: dao_ensemble::Error| Error::internal(format_args!("bench ensemble: {e}"));
-    work().map_err(fail)?;
-    let mut t = Vec::with_capacity(runs);
-    for _ in 0..runs {
-        let start = Instant::now();
-        work().map_err(fail)?;
-        t.push(start.elapsed().as_secs_f64());
-    }
-    Ok(median_of(&mut t))
 }
 
 /// The median CPU time of the calling thread over `runs` runs of `work` (seconds), `None` where
