@@ -151,8 +151,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// [`Error::SizeMismatch`] at `filter.estimate` or `filter.variance` if a slice does not
     /// have one entry per cell of the model's grid (then nothing is written).
-    pub fn prior<const NV: usize, const NC: usize>(
-        model: &Problem<'_, T, NV, NC>,
+    pub fn prior<const NV: usize>(
+        model: &Problem<'_, T, NV>,
         estimate: &'s mut [T],
         variance: &'s mut [T],
     ) -> Result<Self> {
@@ -194,7 +194,7 @@ impl<'s, T: Real> Filter<'s, T> {
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells; [`Error::NonFiniteResult`] (stage `"filter prediction"`) if a result overflows.
     /// The state is unchanged on error.
-    pub fn predict<const NV: usize, const NC: usize>(&mut self, model: &Problem<'_, T, NV, NC>) -> Result<()> {
+    pub fn predict<const NV: usize>(&mut self, model: &Problem<'_, T, NV>) -> Result<()> {
         self.check_model(model)?;
         for j in 0..self.cells() {
             let (e, p) = self.predicted(model, j);
@@ -220,9 +220,9 @@ impl<'s, T: Real> Filter<'s, T> {
     /// sensor, a non-finite position or an invalid carried sensor);
     /// [`Error::NonFiniteResult`] (stage `"filter update"`) if a result overflows. The state is
     /// unchanged on error.
-    pub fn assimilate<const NV: usize, const NC: usize>(
+    pub fn assimilate<const NV: usize>(
         &mut self,
-        model: &Problem<'_, T, NV, NC>,
+        model: &Problem<'_, T, NV>,
         measurements: &[Measurement<'_, T>],
     ) -> Result<()> {
         self.update(model, measurements)
@@ -236,9 +236,9 @@ impl<'s, T: Real> Filter<'s, T> {
     /// # Errors
     ///
     /// As [`Filter::assimilate`], without the value checks. The state is unchanged on error.
-    pub fn assimilate_variance<const NV: usize, const NC: usize>(
+    pub fn assimilate_variance<const NV: usize>(
         &mut self,
-        model: &Problem<'_, T, NV, NC>,
+        model: &Problem<'_, T, NV>,
         sources: &[Source<T>],
     ) -> Result<()> {
         self.update(model, sources)
@@ -251,7 +251,7 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells.
-    pub fn weighted_variance<const NV: usize, const NC: usize>(&self, model: &Problem<'_, T, NV, NC>) -> Result<T> {
+    pub fn weighted_variance<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<T> {
         self.check_model(model)?;
         let mut sum = T::ZERO;
         for (j, p) in self.variance.iter().enumerate() {
@@ -268,11 +268,7 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// [`Error::SizeMismatch`] at `filter.variance` (model) or `metrics.truth` (truth) on a
     /// length other than the number of cells; [`Error::NonFinite`] at `metrics.truth[j]`.
-    pub fn metrics<const NV: usize, const NC: usize>(
-        &self,
-        model: &Problem<'_, T, NV, NC>,
-        truth: &[T],
-    ) -> Result<Metrics<T>> {
+    pub fn metrics<const NV: usize>(&self, model: &Problem<'_, T, NV>, truth: &[T]) -> Result<Metrics<T>> {
         self.check_model(model)?;
         if truth.len() != self.cells() {
             let at = Location::field("metrics.truth");
@@ -308,7 +304,7 @@ impl<'s, T: Real> Filter<'s, T> {
     }
 
     /// Checks that `model`'s grid has as many cells as the filter.
-    fn check_model<const NV: usize, const NC: usize>(&self, model: &Problem<'_, T, NV, NC>) -> Result<()> {
+    fn check_model<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<()> {
         let cells = model.grid().cells();
         if cells == self.cells() {
             Ok(())
@@ -318,9 +314,9 @@ impl<'s, T: Real> Filter<'s, T> {
     }
 
     /// The checked update shared by [`Self::assimilate`] and [`Self::assimilate_variance`].
-    fn update<O: Observation<T>, const NV: usize, const NC: usize>(
+    fn update<O: Observation<T>, const NV: usize>(
         &mut self,
-        model: &Problem<'_, T, NV, NC>,
+        model: &Problem<'_, T, NV>,
         observations: &[O],
     ) -> Result<()> {
         self.check_model(model)?;
@@ -355,7 +351,7 @@ impl<'s, T: Real> Filter<'s, T> {
 
     /// The predicted `(fhat-, p-)` of cell `j`.
     #[inline]
-    fn predicted<const NV: usize, const NC: usize>(&self, model: &Problem<'_, T, NV, NC>, j: usize) -> (T, T) {
+    fn predicted<const NV: usize>(&self, model: &Problem<'_, T, NV>, j: usize) -> (T, T) {
         let (f, p) = self.at(j);
         let z = model.grid().position(j);
         let a = model.field().a.value(j, z);
@@ -377,9 +373,9 @@ impl<'s, T: Real> Filter<'s, T> {
 
     /// The assimilated `(fhat+, p+)` of cell `j`.
     #[inline]
-    fn updated<O: Observation<T>, const NV: usize, const NC: usize>(
+    fn updated<O: Observation<T>, const NV: usize>(
         &self,
-        model: &Problem<'_, T, NV, NC>,
+        model: &Problem<'_, T, NV>,
         observations: &[O],
         j: usize,
     ) -> (T, T) {
@@ -460,7 +456,7 @@ mod tests {
     use crate::sensor::Schedule;
     use heapless::Vec;
 
-    type P = Problem<'static, f64, 2, 64>;
+    type P = Problem<'static, f64, 2>;
 
     fn model(a: f64, w: f64) -> P {
         let grid = Grid::new(4, 3, [0.0, 0.0], [1.0, 2.0]).unwrap();

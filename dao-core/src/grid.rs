@@ -5,38 +5,43 @@
 //! `z_j = origin + (ix * hx, iy * hy)`, in the same length unit as the vehicle positions (the
 //! paper preset uses metres-like units on `[0, 100]^2`).
 //!
-//! The cell capacity `NC` is a const generic: a firmware image built for `Grid<f32, 10201>`
-//! rejects a larger scenario with [`Error::Capacity`] instead of overrunning fixed storage. The
-//! grid itself stores no per-cell data.
+//! The grid stores no per-cell data, so its cell count is a run-time size, not a capacity: any
+//! grid of at most [`MAX_CELLS`] cells is accepted. A device that wants a smaller ceiling (to
+//! bound its planning time) checks [`Grid::cells`] with [`Grid::within`].
 
 use core::ops::Range;
 
 use crate::Real;
 use crate::error::{Error, Location, Result, fits, positive};
 
-/// A rectangular grid of at most `NC` cells.
+/// Most cells of any grid, `2^30`: cell indices and counts then stay exact in `f64` and far from
+/// `usize` overflow on 32-bit targets.
+pub const MAX_CELLS: usize = 1 << 30;
+
+/// A rectangular grid of at most [`MAX_CELLS`] cells.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Grid<T, const NC: usize> {
+pub struct Grid<T> {
     nx: usize,
     ny: usize,
     origin: [T; 2],
     spacing: [T; 2],
 }
 
-impl<T: Real, const NC: usize> Grid<T, NC> {
+impl<T: Real> Grid<T> {
     /// A grid of `nx x ny` cells whose first cell sits at `origin` and whose neighbours are
     /// `spacing = [hx, hy]` apart (length units).
     ///
-    /// Fails if a size is zero, `nx * ny > NC`, a number is not finite or a spacing is not
-    /// positive.
+    /// Fails if a size is zero, `nx * ny > MAX_CELLS`, a number is not finite or a spacing is
+    /// not positive.
     pub fn new(nx: usize, ny: usize, origin: [T; 2], spacing: [T; 2]) -> Result<Self> {
         for (name, n) in [("grid.nx", nx), ("grid.ny", ny)] {
             if n == 0 {
                 return Err(Error::Invalid { at: Location::field(name), rule: "must be >= 1" });
             }
         }
-        let cells = nx.checked_mul(ny).ok_or(Error::Capacity { what: "grid cells", got: usize::MAX, max: NC })?;
-        fits("grid cells", cells, NC)?;
+        let cells =
+            nx.checked_mul(ny).ok_or(Error::Capacity { what: "grid cells", got: usize::MAX, max: MAX_CELLS })?;
+        fits("grid cells", cells, MAX_CELLS)?;
         for (i, o) in origin.iter().enumerate() {
             crate::error::finite(Location::field("grid.origin").at(i), *o)?;
         }
@@ -44,6 +49,15 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
             positive(Location::field("grid.spacing").at(i), *h)?;
         }
         Ok(Self { nx, ny, origin, spacing })
+    }
+
+    /// Checks that the grid has at most `max` cells: a run-time ceiling a device sets for itself.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Capacity`] for `grid cells` when it has more.
+    pub fn within(&self, max: usize) -> Result<()> {
+        fits("grid cells", self.cells(), max)
     }
 
     /// No cells: the placeholder of an empty problem ([`crate::problem::Problem::empty`]).
@@ -89,9 +103,9 @@ impl<T: Real, const NC: usize> Grid<T, NC> {
         self.spacing
     }
 
-    /// Number of cells, `nx * ny` (never more than `NC`).
+    /// Number of cells, `nx * ny` (never more than [`MAX_CELLS`]).
     pub fn cells(&self) -> usize {
-        // Checked against `NC` (so without overflow) when the grid was made.
+        // Checked against `MAX_CELLS` (so without overflow) when the grid was made.
         self.nx.saturating_mul(self.ny)
     }
 
@@ -127,7 +141,7 @@ mod tests {
 
     #[test]
     fn numbering_is_x_fastest() {
-        let g = Grid::<f64, 100>::new(4, 3, [1.0, -2.0], [0.5, 2.0]).unwrap();
+        let g = Grid::<f64>::new(4, 3, [1.0, -2.0], [0.5, 2.0]).unwrap();
         assert_eq!(g.cells(), 12);
         assert_eq!(g.position(0), [1.0, -2.0]);
         assert_eq!(g.position(3), [2.5, -2.0]);
@@ -137,20 +151,23 @@ mod tests {
 
     #[test]
     fn rejects_bad_geometry() {
+        let g = Grid::<f32>::new(4, 3, [0.0; 2], [1.0; 2]).unwrap();
+        assert_eq!(g.within(12), Ok(()));
+        assert_eq!(g.within(10), Err(Error::Capacity { what: "grid cells", got: 12, max: 10 }));
         assert_eq!(
-            Grid::<f32, 10>::new(4, 3, [0.0; 2], [1.0; 2]),
-            Err(Error::Capacity { what: "grid cells", got: 12, max: 10 })
+            Grid::<f32>::new(1 << 15, (1 << 15) + 1, [0.0; 2], [1.0; 2]),
+            Err(Error::Capacity { what: "grid cells", got: (1 << 30) + (1 << 15), max: MAX_CELLS })
         );
-        let e = Grid::<f32, 100>::new(4, 3, [0.0; 2], [1.0, -1.0]).unwrap_err();
+        let e = Grid::<f32>::new(4, 3, [0.0; 2], [1.0, -1.0]).unwrap_err();
         assert_eq!(e, Error::NotPositive { at: Location::field("grid.spacing").at(1), value: -1.0 });
-        assert!(Grid::<f32, 100>::new(0, 3, [0.0; 2], [1.0; 2]).is_err());
-        assert!(Grid::<f32, 100>::new(2, 3, [f32::NAN, 0.0], [1.0; 2]).is_err());
-        assert!(Grid::<f32, { usize::MAX }>::new(usize::MAX, 3, [0.0; 2], [1.0; 2]).is_err());
+        assert!(Grid::<f32>::new(0, 3, [0.0; 2], [1.0; 2]).is_err());
+        assert!(Grid::<f32>::new(2, 3, [f32::NAN, 0.0], [1.0; 2]).is_err());
+        assert!(Grid::<f32>::new(usize::MAX, 3, [0.0; 2], [1.0; 2]).is_err());
     }
 
     #[test]
     fn bands_cover_the_grid_once() {
-        let g = Grid::<f64, 200>::square(11, 10.0).unwrap();
+        let g = Grid::<f64>::square(11, 10.0).unwrap();
         assert_eq!(g.band_count(32), 4);
         let total: usize = (0..g.band_count(32)).map(|b| g.band(b, 32).len()).sum();
         assert_eq!(total, 121);

@@ -149,9 +149,9 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     ///
     /// Invalid `settings`; [`Error::SizeMismatch`] at `mission.initial` if `initial` has another
     /// number of vehicles than `base`. Nothing changes on error.
-    pub fn start<const NC: usize>(
+    pub fn start(
         &mut self,
-        base: &Problem<'_, T, NV, NC>,
+        base: &Problem<'_, T, NV>,
         settings: MissionSettings,
         initial: &Controls<T, NV, NK>,
     ) -> Result<()> {
@@ -267,7 +267,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     }
 
     /// `(K', F')` of a plan made now (see [`MissionSettings::horizon`]).
-    pub fn horizon<const NC: usize>(&self, base: &Problem<'_, T, NV, NC>) -> Result<(usize, usize)> {
+    pub fn horizon(&self, base: &Problem<'_, T, NV>) -> Result<(usize, usize)> {
         self.settings.horizon(base.steps(), base.forecast(), self.step)
     }
 
@@ -282,12 +282,12 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// [`Error::SizeMismatch`] at `filter.variance` or `mission.states` on a grid or fleet of
     /// another size; any validation error of the new problem (a non-finite state is
     /// `vehicles[i].initial[c]`, with the scenario's index `i`).
-    pub fn problem<'p, const NC: usize>(
+    pub fn problem<'p>(
         &self,
-        base: &Problem<'p, T, NV, NC>,
+        base: &Problem<'p, T, NV>,
         filter: &'p Filter<'_, T>,
         states: &[State<T>],
-    ) -> Result<Problem<'p, T, NV, NC>> {
+    ) -> Result<Problem<'p, T, NV>> {
         if self.vehicles.is_empty() {
             return Err(Error::Invalid {
                 at: Location::field("mission.vehicles"),
@@ -345,10 +345,10 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// [`Error::SizeMismatch`] at `mission.problem` if the problem's fleet is not the vehicles
     /// still flying (nothing changes then); the planner's errors (the plan is then the shifted
     /// warm start, starting now, which can still be flown).
-    pub fn replan<const NC: usize, const B: usize, const M: usize, const H: usize, Bu, Ob>(
+    pub fn replan<const B: usize, const M: usize, const H: usize, Bu, Ob>(
         &mut self,
         planner: &mut Planner<T, NV, NK, B, M>,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
         budget: &mut Bu,
@@ -400,9 +400,9 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     ///
     /// [`Error::SizeMismatch`] at `mission.states`; [`Error::Capacity`] if more than `N` sensors
     /// measure.
-    pub fn sources<const N: usize, const NC: usize>(
+    pub fn sources<const N: usize>(
         &self,
-        base: &Problem<'_, T, NV, NC>,
+        base: &Problem<'_, T, NV>,
         at: usize,
         states: &[State<T>],
     ) -> Result<Vec<Source<T>, N>> {
@@ -431,7 +431,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     }
 
     /// Checks that there is one state per vehicle of `base`.
-    fn check_states<const NC: usize>(&self, base: &Problem<'_, T, NV, NC>, states: &[State<T>]) -> Result<()> {
+    fn check_states(&self, base: &Problem<'_, T, NV>, states: &[State<T>]) -> Result<()> {
         let n = base.fleet().len();
         if states.len() == n {
             Ok(())
@@ -527,7 +527,7 @@ mod tests {
 
     #[test]
     fn loop_keeps_track_of_plan_steps_and_vehicles() {
-        let base = paper::<f64, 3, 441>(Prior::Uniform, 0.1, 21, 8).unwrap();
+        let base = paper::<f64, 3>(Prior::Uniform, 0.1, 21, 8).unwrap();
         let mut initial = Controls::<f64, 3, 8>::empty();
         arc_controls(8, &mut initial).unwrap();
         let mut mission = Mission::<f64, 3, 8>::new();
@@ -558,7 +558,7 @@ mod tests {
         assert_eq!(mission.control(0, 3), None);
         let sources: Vec<Source<f64>, 4> = mission.sources(&base, 4, &states).unwrap();
         assert_eq!(sources.len(), 1);
-        assert!(mission.sources::<4, 441>(&base, 4, &states[..1]).is_err());
+        assert!(mission.sources::<4>(&base, 4, &states[..1]).is_err());
         let problem = mission.problem(&base, &filter, &states).unwrap();
         assert_eq!((problem.fleet().len(), problem.steps(), problem.forecast()), (1, 8, 8));
         mission.lose(1).unwrap();

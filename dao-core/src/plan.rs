@@ -53,15 +53,15 @@ pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
 }
 
 /// The core's [`Evaluator`]: `J(u)` of one problem, evaluated sequentially in a [`Workspace`].
-pub struct WorkspaceEvaluator<'w, 'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
+pub struct WorkspaceEvaluator<'w, 'p, 'a, T: Real, const NV: usize, const NK: usize, const B: usize> {
     /// The problem.
-    pub problem: &'p Problem<'a, T, NV, NC>,
+    pub problem: &'p Problem<'a, T, NV>,
     /// Where evaluations run.
     pub workspace: &'w mut Workspace<T, NV, NK, B>,
 }
 
-impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for WorkspaceEvaluator<'_, '_, '_, T, NV, NC, NK, B>
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for WorkspaceEvaluator<'_, '_, '_, T, NV, NK, B>
 {
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
         match grad {
@@ -193,8 +193,8 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Default for Sear
 /// [`Error::SizeMismatch`] at `control_limits` for more entries than vehicles;
 /// [`Error::NonFinite`], [`Error::NotPositive`] or [`Error::Negative`] at
 /// `vehicles[i].control_limits[c]`.
-pub fn check_limits<T: Real, const NV: usize, const NC: usize>(
-    problem: &Problem<'_, T, NV, NC>,
+pub fn check_limits<T: Real, const NV: usize>(
+    problem: &Problem<'_, T, NV>,
     limits: &[Option<[T; CONTROL_CAP]>],
 ) -> Result<()> {
     let fleet = problem.fleet();
@@ -234,9 +234,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     /// # Errors
     ///
     /// The errors of [`check_limits`], then those of [`Search::run`].
-    pub fn plan<const NC: usize, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    pub fn plan<const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         initial: &Controls<T, NV, NK>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
@@ -273,7 +273,7 @@ mod tests {
     /// Limits that would freeze a vehicle or that name a vehicle the problem lacks are errors.
     #[test]
     fn limits_are_checked() {
-        let problem = crate::preset::paper::<f32, 2, 121>(crate::preset::Prior::Uniform, 0.1, 11, 5).unwrap();
+        let problem = crate::preset::paper::<f32, 2>(crate::preset::Prior::Uniform, 0.1, 11, 5).unwrap();
         assert_eq!(check_limits(&problem, &[Some([0.5, 0.5]), None]), Ok(()));
         let at = Location::vehicle(1, "control_limits").at(1);
         assert_eq!(check_limits(&problem, &[None, Some([0.5, 0.0])]), Err(Error::NotPositive { at, value: 0.0 }));

@@ -55,12 +55,12 @@ pub fn paper_prior<T: Real>(prior: Prior) -> Result<CellValue<'static, T>> {
 }
 
 /// The paper's problem on a `grid x grid` grid with `steps` steps and camera `beta`.
-pub fn paper<T: Real, const NV: usize, const NC: usize>(
+pub fn paper<T: Real, const NV: usize>(
     prior: Prior,
     beta: T,
     grid: usize,
     steps: usize,
-) -> Result<Problem<'static, T, NV, NC>> {
+) -> Result<Problem<'static, T, NV>> {
     let g = Grid::square(grid, T::of_f64(100.0))?;
     let field = Field {
         a: CellValue::Uniform(T::of_f64(1.01).sqrt()),

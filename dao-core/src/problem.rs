@@ -14,11 +14,11 @@ use crate::grid::Grid;
 use crate::sensor::FixedSensor;
 use crate::vehicle::Vehicle;
 
-/// A checked problem with at most `NV` vehicles on a grid of at most `NC` cells; per-cell arrays
+/// A checked problem with at most `NV` vehicles on a grid of at most [`crate::grid::MAX_CELLS`] cells; per-cell arrays
 /// (if any) are borrowed for `'a`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Problem<'a, T: Real, const NV: usize, const NC: usize> {
-    grid: Grid<T, NC>,
+pub struct Problem<'a, T: Real, const NV: usize> {
+    grid: Grid<T>,
     field: Field<'a, T>,
     steps: usize,
     forecast: usize,
@@ -35,11 +35,11 @@ pub const MAX_FIXED: usize = 8;
 /// for any lead, see [`crate::sweep`]).
 pub const MAX_GROWTH_LEAD: usize = 10_000;
 
-impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
+impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
     /// `forecast = F >= K` (both in steps).
     pub fn new(
-        grid: Grid<T, NC>,
+        grid: Grid<T>,
         field: Field<'a, T>,
         steps: usize,
         forecast: usize,
@@ -81,13 +81,7 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     /// Makes `self` the problem of `grid`, `field` and the horizon, with no vehicles, fixed
     /// sensors or growth yet (the first step of building in place). On error `self` is left
     /// empty.
-    pub(crate) fn reset(
-        &mut self,
-        grid: Grid<T, NC>,
-        field: Field<'a, T>,
-        steps: usize,
-        forecast: usize,
-    ) -> Result<()> {
+    pub(crate) fn reset(&mut self, grid: Grid<T>, field: Field<'a, T>, steps: usize, forecast: usize) -> Result<()> {
         self.clear();
         Self::check_horizon(steps, forecast)?;
         field.validate(grid.cells())?;
@@ -179,7 +173,7 @@ impl<'a, T: Real, const NV: usize, const NC: usize> Problem<'a, T, NV, NC> {
     }
 
     /// The grid.
-    pub fn grid(&self) -> &Grid<T, NC> {
+    pub fn grid(&self) -> &Grid<T> {
         &self.grid
     }
 

@@ -144,8 +144,8 @@ pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
 }
 
 /// The checks of [`Sweep::band`] on its arguments, before anything is swept.
-fn check_band<T: Real, const NV: usize, const NC: usize>(
-    problem: &Problem<'_, T, NV, NC>,
+fn check_band<T: Real, const NV: usize>(
+    problem: &Problem<'_, T, NV>,
     cells: &Range<usize>,
     maps: &Maps<'_, T>,
     capacity: usize,
@@ -226,10 +226,7 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
         })
     }
 
-    fn new<const NC: usize, const NK: usize>(
-        problem: &Problem<'_, T, NV, NC>,
-        positions: &Positions<T, NV, NK>,
-    ) -> Self {
+    fn new<const NK: usize>(problem: &Problem<'_, T, NV>, positions: &Positions<T, NV, NK>) -> Self {
         let none = Prepared::Probe { q: T::ZERO, inv_r0: T::ZERO };
         let mut s = Self { vehicles: [none; NV], fixed: [none; MAX_FIXED], group: 1, uniform: 0 };
         for (p, v) in s.vehicles.iter_mut().zip(problem.fleet()) {
@@ -262,8 +259,8 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
 /// (at least 1, which is one division per camera, as for non-finite bounds). The paper example has
 /// `e` of about 14 in either precision, so its two cameras always share one division (a group of
 /// 8 in `f32`, 71 in `f64`).
-fn group_length<T: Real, const NV: usize, const NC: usize, const NK: usize>(
-    problem: &Problem<'_, T, NV, NC>,
+fn group_length<T: Real, const NV: usize, const NK: usize>(
+    problem: &Problem<'_, T, NV>,
     positions: &Positions<T, NV, NK>,
     sensors: &Sensors<T, NV>,
 ) -> usize {
@@ -352,9 +349,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// path) gets the whole sweep in that instruction set.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    pub fn band<const NC: usize>(
+    pub fn band(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         cells: Range<usize>,
         gradient: bool,
@@ -378,10 +375,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             let lanes = (cells.end - start).min(B);
             let block = Self::block(problem, start, lanes);
             let end = match (gradient, block.information) {
-                (true, true) => self.forward_uniform::<true, true, NC>(problem, positions, &block, &sensors),
-                (true, false) => self.forward_uniform::<true, false, NC>(problem, positions, &block, &sensors),
-                (false, true) => self.forward_uniform::<false, true, NC>(problem, positions, &block, &sensors),
-                (false, false) => self.forward_uniform::<false, false, NC>(problem, positions, &block, &sensors),
+                (true, true) => self.forward_uniform::<true, true>(problem, positions, &block, &sensors),
+                (true, false) => self.forward_uniform::<true, false>(problem, positions, &block, &sensors),
+                (false, true) => self.forward_uniform::<false, true>(problem, positions, &block, &sensors),
+                (false, false) => self.forward_uniform::<false, false>(problem, positions, &block, &sensors),
             };
             let mut weighted = [T::ZERO; B];
             for l in 0..B {
@@ -394,9 +391,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             }
             if gradient {
                 let s0 = if block.information {
-                    self.backward_uniform::<true, NC>(problem, positions, &block, &sensors, &end)
+                    self.backward_uniform::<true>(problem, positions, &block, &sensors, &end)
                 } else {
-                    self.backward_uniform::<false, NC>(problem, positions, &block, &sensors, &end)
+                    self.backward_uniform::<false>(problem, positions, &block, &sensors, &end)
                 };
                 if let Some(m) = maps.sensitivity.as_deref_mut() {
                     write_lanes(m, offset, &s0, lanes);
@@ -420,7 +417,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// constants (and ones for the information form's `1 / a^2` and `1 / p0`), which contribute
     /// exactly zero.
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn block<const NC: usize>(problem: &Problem<'_, T, NV, NC>, start: usize, lanes: usize) -> Block<T, B> {
+    fn block(problem: &Problem<'_, T, NV>, start: usize, lanes: usize) -> Block<T, B> {
         let (z, one) = ([T::ZERO; B], [T::ONE; B]);
         let mut b = Block {
             zx: z,
@@ -461,38 +458,38 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
 
     /// [`Self::forward`] with the fleet unrolled when it is uniform ([`Sensors::uniform`]).
     #[inline(always)]
-    fn forward_uniform<const GRAD: bool, const INFO: bool, const NC: usize>(
+    fn forward_uniform<const GRAD: bool, const INFO: bool>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
     ) -> End<T, B> {
         match sensors.uniform {
-            1 => self.forward::<GRAD, INFO, 1, NC>(problem, positions, b, sensors),
-            2 => self.forward::<GRAD, INFO, 2, NC>(problem, positions, b, sensors),
-            3 => self.forward::<GRAD, INFO, 3, NC>(problem, positions, b, sensors),
-            4 => self.forward::<GRAD, INFO, 4, NC>(problem, positions, b, sensors),
-            _ => self.forward::<GRAD, INFO, 0, NC>(problem, positions, b, sensors),
+            1 => self.forward::<GRAD, INFO, 1>(problem, positions, b, sensors),
+            2 => self.forward::<GRAD, INFO, 2>(problem, positions, b, sensors),
+            3 => self.forward::<GRAD, INFO, 3>(problem, positions, b, sensors),
+            4 => self.forward::<GRAD, INFO, 4>(problem, positions, b, sensors),
+            _ => self.forward::<GRAD, INFO, 0>(problem, positions, b, sensors),
         }
     }
 
     /// [`Self::backward`] with the fleet unrolled when it is uniform ([`Sensors::uniform`]).
     #[inline(always)]
-    fn backward_uniform<const INFO: bool, const NC: usize>(
+    fn backward_uniform<const INFO: bool>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
         end: &End<T, B>,
     ) -> [T; B] {
         match sensors.uniform {
-            1 => self.backward::<INFO, 1, NC>(problem, positions, b, sensors, end),
-            2 => self.backward::<INFO, 2, NC>(problem, positions, b, sensors, end),
-            3 => self.backward::<INFO, 3, NC>(problem, positions, b, sensors, end),
-            4 => self.backward::<INFO, 4, NC>(problem, positions, b, sensors, end),
-            _ => self.backward::<INFO, 0, NC>(problem, positions, b, sensors, end),
+            1 => self.backward::<INFO, 1>(problem, positions, b, sensors, end),
+            2 => self.backward::<INFO, 2>(problem, positions, b, sensors, end),
+            3 => self.backward::<INFO, 3>(problem, positions, b, sensors, end),
+            4 => self.backward::<INFO, 4>(problem, positions, b, sensors, end),
+            _ => self.backward::<INFO, 0>(problem, positions, b, sensors, end),
         }
     }
 
@@ -500,9 +497,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// `y = 1 / p`, dao-math.md section 4 in information form) over the window, then on to `F`.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn forward<const GRAD: bool, const INFO: bool, const N: usize, const NC: usize>(
+    fn forward<const GRAD: bool, const INFO: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
@@ -520,7 +517,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     self.trans[k] = a2;
                 }
             }
-            let rho = self.information::<GRAD, N, NC>(problem, positions, b, sensors, &uniform, k);
+            let rho = self.information::<GRAD, N>(problem, positions, b, sensors, &uniform, k);
             if INFO {
                 for l in 0..B {
                     p[l] = b.shrink[l] * p[l] + rho[l];
@@ -577,9 +574,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     #[allow(clippy::too_many_arguments)]
-    fn information<const GRAD: bool, const N: usize, const NC: usize>(
+    fn information<const GRAD: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
@@ -639,9 +636,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// multiplication per step, and `s_0 = -dJ/drho_0 / p0^2`.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn backward<const INFO: bool, const N: usize, const NC: usize>(
+    fn backward<const INFO: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         positions: &Positions<T, NV, NK>,
         b: &Block<T, B>,
         sensors: &Sensors<T, NV>,
@@ -1050,13 +1047,13 @@ mod tests {
     #[test]
     fn group_length_follows_the_range_of_the_products() {
         use crate::preset::{Prior, paper};
-        fn group<T: Real>(problem: &Problem<'_, T, 2, 121>, at: T) -> usize {
+        fn group<T: Real>(problem: &Problem<'_, T, 2>, at: T) -> usize {
             let positions = [[[at; 2]; 4]; 2];
             let sensors = Sensors::new(problem, &positions);
             sensors.group
         }
-        let p32 = paper::<f32, 2, 121>(Prior::Uniform, 0.1, 11, 4).unwrap();
-        let p64 = paper::<f64, 2, 121>(Prior::Uniform, 0.1, 11, 4).unwrap();
+        let p32 = paper::<f32, 2>(Prior::Uniform, 0.1, 11, 4).unwrap();
+        let p64 = paper::<f64, 2>(Prior::Uniform, 0.1, 11, 4).unwrap();
         assert_eq!(group(&p32, 50.0), 8);
         assert_eq!(group(&p64, 50.0), 71);
         assert_eq!(group(&p32, f32::INFINITY), 1);
@@ -1080,7 +1077,7 @@ mod tests {
     #[test]
     fn a_camera_beyond_the_range_adds_nothing() {
         use crate::preset::{Prior, paper};
-        let two = paper::<f32, 2, 121>(Prior::Bumps, 0.1, 11, 4).unwrap();
+        let two = paper::<f32, 2>(Prior::Bumps, 0.1, 11, 4).unwrap();
         let mut fleet = heapless::Vec::<_, 2>::new();
         assert!(fleet.push(two.fleet()[0].clone()).is_ok());
         let one = Problem::new(*two.grid(), two.field().clone(), 4, 4, fleet).unwrap();
@@ -1105,10 +1102,10 @@ mod tests {
         let positions = [[[50.0; 2]; 4]; 2];
         let mut out = Partial::<f64, 2, 4>::new();
         let mut none = Maps::default();
-        let long = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 6).unwrap();
+        let long = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 6).unwrap();
         let e = sweep.band(&long, &positions, 0..25, true, &mut none, &mut out);
         assert_eq!(e, Err(Error::Capacity { what: "steps", got: 6, max: 4 }));
-        let p = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 4).unwrap();
+        let p = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 4).unwrap();
         let e = sweep.band(&p, &positions, 20..26, true, &mut none, &mut out);
         assert_eq!(e, Err(Error::OutOfRange { what: "sweep.cells", index: 25, len: 25 }));
         #[allow(clippy::reversed_empty_ranges)]

@@ -74,9 +74,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 
     /// `J` and its parts at `controls`, without the gradient (forward pass only). Fills
     /// `maps.forecast` if given (one entry per cell); `maps.sensitivity` is left untouched.
-    pub fn evaluate<const NC: usize>(
+    pub fn evaluate(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
@@ -85,9 +85,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 
     /// `J`, its parts and `dJ/du` (written into `grad`, reshaped to the controls' shape) at
     /// `controls`. Fills the per-cell maps that are given (one entry per cell).
-    pub fn gradient<const NC: usize>(
+    pub fn gradient(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: &mut Controls<T, NV, NK>,
         maps: Maps<'_, T>,
@@ -99,9 +99,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// when it answers `true` the evaluation stops there with [`Error::Interrupted`] and
     /// `maps.forecast` is partly written. A grid of `n` bands is polled at most `n - 1` times;
     /// when the budget never fires the result is bit for bit that of [`Self::evaluate`].
-    pub fn evaluate_within<const NC: usize>(
+    pub fn evaluate_within(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         maps: Maps<'_, T>,
         budget: &mut dyn Budget,
@@ -111,9 +111,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 
     /// [`Self::gradient`], polling `budget` between two bands as [`Self::evaluate_within`] does
     /// (`grad` is left untouched when the evaluation is interrupted).
-    pub fn gradient_within<const NC: usize>(
+    pub fn gradient_within(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: &mut Controls<T, NV, NK>,
         maps: Maps<'_, T>,
@@ -122,9 +122,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         self.run(problem, controls, Some(grad), maps, budget)
     }
 
-    fn run<const NC: usize>(
+    fn run(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
         mut maps: Maps<'_, T>,
@@ -154,11 +154,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// Checks the shapes of `problem` and `controls` against each other and the capacities, then
     /// rolls every vehicle out: states `q_1..q_K` and positions, kept for the sweep and the
     /// adjoint.
-    pub fn rollout<const NC: usize>(
-        &mut self,
-        problem: &Problem<'_, T, NV, NC>,
-        controls: &Controls<T, NV, NK>,
-    ) -> Result<()> {
+    pub fn rollout(&mut self, problem: &Problem<'_, T, NV>, controls: &Controls<T, NV, NK>) -> Result<()> {
         check_shape(problem, controls)?;
         for ((i, vehicle), (states, positions)) in
             problem.fleet().iter().enumerate().zip(self.states.iter_mut().zip(self.positions.iter_mut()))
@@ -191,9 +187,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// The shape errors of [`Self::rollout`] ([`Error::Capacity`] for a problem with more steps
     /// than `NK`, [`Error::SizeMismatch`] for controls of another shape), checked here too;
     /// [`Error::NonFiniteResult`] for a non-finite gradient or cost.
-    pub fn finish<const NC: usize>(
+    pub fn finish(
         &self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         total: &Partial<T, NV, NK>,
         mut grad: Option<&mut Controls<T, NV, NK>>,
@@ -263,8 +259,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 }
 
 /// Checks the shapes of `problem` and `controls` against each other and the capacities.
-fn check_shape<T: Real, const NV: usize, const NC: usize, const NK: usize>(
-    problem: &Problem<'_, T, NV, NC>,
+fn check_shape<T: Real, const NV: usize, const NK: usize>(
+    problem: &Problem<'_, T, NV>,
     controls: &Controls<T, NV, NK>,
 ) -> Result<()> {
     let steps = problem.steps();
@@ -311,10 +307,10 @@ mod tests {
     fn finish_checks_the_shapes() {
         let ws = Workspace::<f64, 2, 4, 1>::new();
         let total = Partial::<f64, 2, 4>::new();
-        let long = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 6).unwrap();
+        let long = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 6).unwrap();
         let mut u = Controls::<f64, 2, 4>::zeros(2, 4).unwrap();
         assert_eq!(ws.finish(&long, &u, &total, None), Err(Error::Capacity { what: "steps", got: 6, max: 4 }));
-        let short = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 3).unwrap();
+        let short = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 3).unwrap();
         let e = ws.finish(&short, &u, &total, None);
         assert_eq!(e, Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: 3, got: 4 }));
         u.reset(1, 3).unwrap();
@@ -328,7 +324,7 @@ mod tests {
     #[test]
     fn states_are_checked() {
         let mut ws = Workspace::<f64, 2, 8, 1>::new();
-        let problem = paper::<f64, 2, 25>(Prior::Uniform, 0.1, 5, 8).unwrap();
+        let problem = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 8).unwrap();
         let mut u = Controls::<f64, 2, 8>::empty();
         arc_controls(8, &mut u).unwrap();
         ws.rollout(&problem, &u).unwrap();

@@ -37,7 +37,7 @@ use dao_core::workspace::Workspace;
 use dao_ensemble::{Ensemble, Factor, gaussian_prior};
 use nalgebra::{DMatrix, DVector};
 
-/// Cell capacity (the grid has `g * g <= NC` cells).
+/// Largest grid this example plans (`g * g <= NC` cells: the dense reference it compares with grows as `(g^2)^2`).
 const NC: usize = 4096;
 /// Step capacity (`K <= NK`).
 const NK: usize = 64;
@@ -101,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The planning problem for dao-core: p0 = diag(P0), a = 1 (the diagonal model); the
     // ensemble engine uses only its grid, targets, horizon and fleet.
     let p0_diag: Vec<f64> = (0..n).map(|j| p0[(j, j)]).collect();
-    let grid = Grid::<f64, NC>::new(g, g, [0.0, 0.0], [1.0, 1.0])?;
+    let grid = Grid::<f64>::new(g, g, [0.0, 0.0], [1.0, 1.0])?;
     let field = Field {
         a: CellValue::Uniform(1.0),
         w: CellValue::Uniform(0.0),
@@ -131,7 +131,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let factor = factor_of(&a, &DMatrix::from_row_slice(n, MEMBERS, &z0), big_k, f);
     let mut ews = Box::new(Workspace::<f64, 2, NK, 1>::new());
     let mut total = Box::new(Partial::<f64, 2, NK>::new());
-    let mut ensemble = Ensemble::<f64, _, 2, NC, NK, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
+    let mut ensemble = Ensemble::<f64, _, 2, NK, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
     let mut esearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let ens = esearch.run::<_, 1024, _, _>(&mut ensemble, &initial, &limits, &settings, &mut || false, &mut Silent)?;
     let ensemble_plan = table(esearch.best());
@@ -141,7 +141,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let exact_factor = factor_of(&a, &p0.clone().cholesky().ok_or("P0 is not positive definite")?.l(), big_k, f);
     let mut xws = Box::new(Workspace::<f64, 2, NK, 1>::new());
     let mut xtotal = Box::new(Partial::<f64, 2, NK>::new());
-    let mut exact_engine = Ensemble::<f64, _, 2, NC, NK, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
+    let mut exact_engine = Ensemble::<f64, _, 2, NK, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
     let mut xsearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let x =
         xsearch.run::<_, 1024, _, _>(&mut exact_engine, &initial, &limits, &settings, &mut || false, &mut Silent)?;

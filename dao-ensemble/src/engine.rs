@@ -46,19 +46,8 @@ pub struct Maps<'m, T> {
 }
 
 /// The ensemble evaluator of one problem over one factor, with the storage it borrows.
-pub struct Ensemble<
-    'w,
-    'p,
-    'a,
-    's,
-    T: Real,
-    S: Source<T> + ?Sized,
-    const NV: usize,
-    const NC: usize,
-    const NK: usize,
-    const B: usize,
-> {
-    problem: &'p Problem<'a, T, NV, NC>,
+pub struct Ensemble<'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, const NV: usize, const NK: usize, const B: usize> {
+    problem: &'p Problem<'a, T, NV>,
     source: &'s S,
     workspace: &'w mut Workspace<T, NV, NK, B>,
     total: &'w mut Partial<T, NV, NK>,
@@ -101,7 +90,7 @@ impl<T: Real> Scratch<T> {
     }
 
     /// Fills the cell positions of `range`.
-    fn locate<const NC: usize>(&mut self, grid: &dao_core::grid::Grid<T, NC>, range: Range<usize>) {
+    fn locate(&mut self, grid: &dao_core::grid::Grid<T>, range: Range<usize>) {
         self.zx.clear();
         self.zy.clear();
         for j in range {
@@ -112,8 +101,7 @@ impl<T: Real> Scratch<T> {
     }
 }
 
-impl<'w, 'p, 'a, 's, T, S, const NV: usize, const NC: usize, const NK: usize, const B: usize>
-    Ensemble<'w, 'p, 'a, 's, T, S, NV, NC, NK, B>
+impl<'w, 'p, 'a, 's, T, S, const NV: usize, const NK: usize, const B: usize> Ensemble<'w, 'p, 'a, 's, T, S, NV, NK, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,
@@ -129,7 +117,7 @@ where
     /// problem with process noise (`w > 0` in some cell) or logistic growth, which the factor
     /// form cannot represent; the source's read errors.
     pub fn new(
-        problem: &'p Problem<'a, T, NV, NC>,
+        problem: &'p Problem<'a, T, NV>,
         source: &'s S,
         workspace: &'w mut Workspace<T, NV, NK, B>,
         total: &'w mut Partial<T, NV, NK>,
@@ -540,8 +528,8 @@ impl<T: Real> Radial<T> for AnyKind<'_, T> {
     }
 }
 
-impl<T, S, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for Ensemble<'_, '_, '_, '_, T, S, NV, NC, NK, B>
+impl<T, S, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for Ensemble<'_, '_, '_, '_, T, S, NV, NK, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,

@@ -13,7 +13,7 @@ use dao_core::workspace::Workspace;
 use dao_host::engine::parallel::Parallel;
 
 fn bench_precision<T: Real>(c: &mut Criterion) {
-    let problem: Problem<'static, T, 2, 10_201> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300).expect("paper preset");
+    let problem: Problem<'static, T, 2> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300).expect("paper preset");
     let mut ws = Box::new(Workspace::<T, 2, 300, 8>::new());
     let mut u = Controls::empty();
     arc_controls(300, &mut u).expect("arc controls");

@@ -14,7 +14,7 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
 
 fn run<T: Real>(gradient: bool) -> Result<f64, dao_core::Error> {
-    let problem: Problem<'static, T, 2, 10_201> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300)?;
+    let problem: Problem<'static, T, 2> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300)?;
     let mut ws = Box::new(Workspace::<T, 2, 300, 8>::new());
     let mut u = Controls::empty();
     arc_controls(300, &mut u)?;

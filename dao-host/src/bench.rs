@@ -49,7 +49,7 @@ use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use crate::engine::capacity::{CELLS, LANES, PLAN_PAIRS};
+use crate::engine::capacity::{LANES, PLAN_PAIRS};
 use crate::engine::parallel::Parallel;
 use crate::error::{Error, Result};
 
@@ -66,7 +66,7 @@ pub const GRID: usize = 101;
 type BenchControls<T> = Controls<T, NV, STEPS>;
 
 /// The benchmark's problem.
-type BenchProblem<T> = Problem<'static, T, NV, CELLS>;
+type BenchProblem<T> = Problem<'static, T, NV>;
 
 /// What to time.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -30,7 +30,7 @@ use dao_core::scenario::{
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
-use crate::engine::capacity::{CELLS, STEPS};
+use crate::engine::capacity::STEPS;
 use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
@@ -67,7 +67,7 @@ impl Default for PaperOptions {
 /// `beta > 0`, are checked when the scenario is loaded, like those of any scenario.)
 pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
-    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
+    let spacing = Grid::<f64>::square_spacing(g as usize, PAPER_SIDE)?;
     let steps = options.steps as usize;
     let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
     arc_controls(steps, &mut arc)?;
@@ -158,7 +158,7 @@ pub const FLEET_BOAT_SPEED: f64 = 0.3;
 /// Fails on `G < 2`, `S < 2` or `S` above the host's step capacity.
 pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
-    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
+    let spacing = Grid::<f64>::square_spacing(g as usize, PAPER_SIDE)?;
     if options.steps < 2 {
         return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "the fleet preset needs >= 2 steps" });
     }
@@ -361,7 +361,7 @@ pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
 /// Fails on `G < 2`, `K = 0`, `K` above the host's step capacity or `N < 2`.
 pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSpec), Error> {
     let g = options.grid;
-    let spacing = Grid::<f64, CELLS>::square_spacing(g as usize, PAPER_SIDE)?;
+    let spacing = Grid::<f64>::square_spacing(g as usize, PAPER_SIDE)?;
     if options.steps == 0 || options.steps as usize > STEPS {
         return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be in 1..=the step capacity" });
     }

@@ -3,8 +3,9 @@
 //! For every input, in `f32` and in `f64`:
 //!
 //! 1. `dao_core::scenario::load_into` streams the bytes into a lent `Loaded::empty()` with small
-//!    capacities ([`NV`] vehicles, [`NK`] steps, [`NC`] cells); it must return `Ok` or `Err`
-//!    (a scenario beyond the capacities is a `Capacity` error, which is fine).
+//!    capacities ([`NV`] vehicles, [`NK`] steps); it must return `Ok` or `Err` (a scenario
+//!    beyond the capacities is a `Capacity` error, which is fine). A grid of more than [`NC`]
+//!    cells is then refused with `Grid::within`, the run-time ceiling, to keep each run short.
 //! 2. For a scenario that loads: `Workspace::evaluate` (with the forecast map) and
 //!    `Workspace::gradient` (with both maps) at the scenario's initial controls, then the same
 //!    through `evaluate_within` / `gradient_within` with a budget that never fires (the result
@@ -33,7 +34,7 @@ use libfuzzer_sys::fuzz_target;
 const NV: usize = 4;
 /// Step capacity.
 const NK: usize = 32;
-/// Cell capacity: two bands of `BAND_CELLS = 512`, so the budget is polled inside an evaluation.
+/// Cell ceiling (run time): two bands of `BAND_CELLS = 512`, so the budget is polled inside an evaluation.
 const NC: usize = 1024;
 /// Sweep lanes.
 const B: usize = 4;
@@ -52,13 +53,16 @@ fuzz_target!(|data: &[u8]| {
 
 fn run<T: Real>(data: &[u8]) {
     let mut controls = Box::new(Controls::<T, NV, NK>::empty());
-    let mut loaded = Box::new(Loaded::<T, NV, NC>::empty());
-    if load_into::<T, NV, NC, NK>(data, &mut controls, &mut loaded).is_err() {
+    let mut loaded = Box::new(Loaded::<T, NV>::empty());
+    if load_into::<T, NV, NK>(data, &mut controls, &mut loaded).is_err() {
         return;
     }
     let problem = &loaded.problem;
     let cells = problem.grid().cells();
-    assert!(cells >= 1 && cells <= NC, "loaded {cells} cells, capacity {NC}");
+    assert!(cells >= 1);
+    if problem.grid().within(NC).is_err() {
+        return;
+    }
     assert!(problem.steps() >= 1 && problem.steps() <= NK);
     assert!(problem.forecast() >= problem.steps());
     assert!(problem.fleet().len() <= NV);

@@ -11,5 +11,5 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let mut controls = Box::new(Controls::<f32, 4, 512>::empty());
-    let _ = dao_core::scenario::load::<f32, 4, 4096, 512>(data, &mut controls);
+    let _ = dao_core::scenario::load::<f32, 4, 512>(data, &mut controls);
 });

@@ -15,8 +15,6 @@ use dao_core::{Real, Result};
 pub const NV: usize = 4;
 /// Step capacity of the test problems.
 pub const NK: usize = 64;
-/// Cell capacity of the test problems.
-pub const NC: usize = 4096;
 
 /// Test controls.
 pub type TestControls<T> = Controls<T, NV, NK>;
@@ -142,7 +140,7 @@ impl Case {
     }
 
     /// The problem in precision `T`, borrowing `arrays` (from [`Case::arrays`]).
-    pub fn problem<'a, T: Real>(&self, arrays: &'a CellArrays<T>) -> Result<Problem<'a, T, NV, NC>> {
+    pub fn problem<'a, T: Real>(&self, arrays: &'a CellArrays<T>) -> Result<Problem<'a, T, NV>> {
         let c = |x: f64| T::of_f64(x);
         let grid = Grid::new(self.nx, self.ny, self.origin.map(c), self.spacing.map(c))?;
         let field = Field {
@@ -185,7 +183,7 @@ pub fn controls_from<T: Real>(u: &[Vec<[f64; 2]>]) -> Result<TestControls<T>> {
 
 /// `J` and `dJ/du` as `f64`, `[vehicle][step][component]`, with `B` lanes.
 pub fn cost_and_gradient<T: Real, const B: usize>(
-    problem: &Problem<'_, T, NV, NC>,
+    problem: &Problem<'_, T, NV>,
     controls: &TestControls<T>,
 ) -> Result<(Cost<f64>, PerStep)> {
     let mut ws = Box::new(Workspace::<T, NV, NK, B>::new());

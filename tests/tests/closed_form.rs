@@ -5,7 +5,7 @@ use dao_core::controls::Controls;
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::workspace::Workspace;
-use dao_tests::{Case, NC, NV, cost_and_gradient};
+use dao_tests::{Case, NV, cost_and_gradient};
 
 /// With `w = 0` the information form telescopes:
 /// `1/p+_K = a^-2K / p0 + sum_{k=1..K} a^-2(K-k) rho_k`, and `pF = a^2(F-K) p+_K`.
@@ -107,7 +107,7 @@ fn blind_sensors_leave_the_prior_and_the_effort_gradient() {
 #[test]
 fn mirrored_vehicles_get_mirrored_gradients() {
     for beta in [0.1, 1.0] {
-        let problem: Problem<'_, f64, NV, NC> = paper(Prior::Uniform, beta, 21, 40).unwrap();
+        let problem: Problem<'_, f64, NV> = paper(Prior::Uniform, beta, 21, 40).unwrap();
         let mut u = Controls::empty();
         arc_controls(40, &mut u).unwrap();
         let mut grad = Controls::empty();

@@ -7,7 +7,7 @@ use dao_core::Real;
 use dao_core::sweep::Partial;
 use dao_core::workspace::Workspace;
 use dao_ensemble::{Ensemble, Factor, Maps};
-use dao_tests::{Case, NC, NK, NV, PerStep, Rng, TestControls, controls_from, cost_and_gradient};
+use dao_tests::{Case, NK, NV, PerStep, Rng, TestControls, controls_from, cost_and_gradient};
 use nalgebra::{DMatrix, DVector};
 
 /// `J` and `dJ/du` (as `f64`) of `case` over `factor`, on `threads` threads.
@@ -21,8 +21,7 @@ fn ensemble_eval<T: Real + Send + Sync>(
     let problem = case.problem(&arrays).expect("valid case");
     let mut ws = Box::new(Workspace::<T, NV, NK, 1>::new());
     let mut total = Box::new(Partial::<T, NV, NK>::new());
-    let mut engine =
-        Ensemble::<T, _, NV, NC, NK, 1>::new(&problem, factor, &mut ws, &mut total, threads).expect("engine");
+    let mut engine = Ensemble::<T, _, NV, NK, 1>::new(&problem, factor, &mut ws, &mut total, threads).expect("engine");
     let mut grad = TestControls::<T>::empty();
     let controls = controls_from::<T>(u).expect("controls");
     let cost = engine.run(&controls, Some(&mut grad), Maps::default()).expect("evaluation");

@@ -15,7 +15,7 @@ use dao_core::workspace::Workspace;
 use dao_tests::Rng;
 
 const STEPS: usize = 12;
-type P = Problem<'static, f64, 4, 64>;
+type P = Problem<'static, f64, 4>;
 type U = Controls<f64, 4, 16>;
 
 fn field() -> Field<'static, f64> {

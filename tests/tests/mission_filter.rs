@@ -27,7 +27,6 @@ use rand_distr::{Distribution, StandardNormal};
 
 const NV: usize = 2;
 const NK: usize = 16;
-const NC: usize = 1024;
 /// Units in the last place by which a cell's filtered variance may differ from the sweep's.
 const CELL_ULPS: f64 = 16.0;
 
@@ -54,7 +53,7 @@ impl Arrays {
 
 /// Two vehicles (a camera measuring every step, a probe every other step) and a fixed camera
 /// every third step over a 30 x 25 grid (750 cells: two bands of the sweep), `K = F = 12`.
-fn identity_problem<'a, T: Real>(a: &'a [T], w: &'a [T], t: &'a [T]) -> Problem<'a, T, NV, NC> {
+fn identity_problem<'a, T: Real>(a: &'a [T], w: &'a [T], t: &'a [T]) -> Problem<'a, T, NV> {
     let c = T::of_f64;
     let grid = Grid::new(30, 25, [T::ZERO; 2], [T::ONE; 2]).unwrap();
     let mut bumps = HVec::new();
@@ -85,7 +84,7 @@ fn identity_problem<'a, T: Real>(a: &'a [T], w: &'a [T], t: &'a [T]) -> Problem<
 
 /// Flies `positions` (the rollout of a plan, `[i][k - 1]`) with the filter: predict, then the
 /// variance-only update with every sensor scheduled at step `k`, for `k = 1..=K`.
-fn fly<T: Real>(problem: &Problem<'_, T, NV, NC>, positions: &[[[T; 2]; NK]; NV], filter: &mut Filter<'_, T>) {
+fn fly<T: Real>(problem: &Problem<'_, T, NV>, positions: &[[[T; 2]; NK]; NV], filter: &mut Filter<'_, T>) {
     for k in 1..=problem.steps() {
         filter.predict(problem).unwrap();
         let mut sources = Vec::new();
@@ -242,7 +241,7 @@ fn filter_matches_a_dense_kalman_update() {
     *w5 = 0.0;
     *p5 = 0.0;
     let t = vec![1.0; n];
-    let grid = Grid::<f64, NC>::new(nx, ny, [0.5, -1.0], [1.0, 1.5]).unwrap();
+    let grid = Grid::<f64>::new(nx, ny, [0.5, -1.0], [1.0, 1.5]).unwrap();
     let field = Field {
         a: CellValue::Explicit(&a),
         w: CellValue::Explicit(&w),
@@ -250,7 +249,7 @@ fn filter_matches_a_dense_kalman_update() {
         t: CellValue::Explicit(&t),
     };
     let fixed = FixedSensor { position: [1.5, 2.5], sensor: Sensor::camera(1.5, 0.2), schedule: Schedule::default() };
-    let model = Problem::<f64, NV, NC>::new(grid, field, 4, 4, HVec::new())
+    let model = Problem::<f64, NV>::new(grid, field, 4, 4, HVec::new())
         .unwrap()
         .with_fixed_sensors(HVec::from_slice(std::slice::from_ref(&fixed)).unwrap())
         .unwrap();
@@ -348,7 +347,7 @@ fn filter_is_consistent_over_seeded_runs() {
     let p0: Vec<f64> = (0..n).map(|_| setup.range(0.5, 2.0)).collect();
     let fhat0: Vec<f64> = (0..n).map(|_| setup.range(-1.0, 1.0)).collect();
     let t = vec![1.0; n];
-    let grid = Grid::<f64, NC>::new(nx, ny, [0.0; 2], [1.0; 2]).unwrap();
+    let grid = Grid::<f64>::new(nx, ny, [0.0; 2], [1.0; 2]).unwrap();
     let field = Field {
         a: CellValue::Explicit(&a),
         w: CellValue::Explicit(&w),
@@ -360,7 +359,7 @@ fn filter_is_consistent_over_seeded_runs() {
         sensor: Sensor::camera(2.0, 0.5),
         schedule: Schedule::Every { period: 2, offset: 0 },
     };
-    let model = Problem::<f64, NV, NC>::new(grid, field, 4, 4, HVec::new())
+    let model = Problem::<f64, NV>::new(grid, field, 4, 4, HVec::new())
         .unwrap()
         .with_fixed_sensors(HVec::from_slice(std::slice::from_ref(&fixed)).unwrap())
         .unwrap();
@@ -484,7 +483,7 @@ fn bad_input_changes_nothing() {
     assert!(same(&filter));
 
     // A grid of another size.
-    let small = dao_core::preset::paper::<f64, NV, NC>(dao_core::preset::Prior::Uniform, 0.1, 11, 4).unwrap();
+    let small = dao_core::preset::paper::<f64, NV>(dao_core::preset::Prior::Uniform, 0.1, 11, 4).unwrap();
     assert!(matches!(filter.predict(&small), Err(Error::SizeMismatch { .. })));
     assert!(matches!(filter.assimilate_variance(&small, &[camera]), Err(Error::SizeMismatch { .. })));
     assert!(same(&filter));

@@ -23,14 +23,13 @@ use heapless::Vec as HVec;
 
 const NV: usize = 3;
 const NK: usize = 16;
-const NC: usize = 1024;
 
 type TestPlanner = Planner<f64, NV, NK, 4, 4>;
 type TestMission = Mission<f64, NV, NK>;
 
 /// Three camera point masses on a 21 x 21 grid over [0, 20]^2, `K = 10`, forecast `forecast`,
 /// and a fixed camera on a list of steps.
-fn base(forecast: usize) -> Problem<'static, f64, NV, NC> {
+fn base(forecast: usize) -> Problem<'static, f64, NV> {
     let grid = Grid::square(21, 20.0).unwrap();
     let field = Field {
         a: CellValue::Uniform(1.01f64.sqrt()),
@@ -79,7 +78,7 @@ fn polls(n: usize) -> impl FnMut() -> bool {
 /// disturbance), then predicts and assimilates (positions only) each step.
 fn execute(
     mission: &mut TestMission,
-    base: &Problem<'_, f64, NV, NC>,
+    base: &Problem<'_, f64, NV>,
     filter: &mut Filter<'_, f64>,
     states: &mut [State<f64>],
 ) {
@@ -241,7 +240,7 @@ fn a_lost_vehicle_is_dropped_and_the_rest_replan() {
     // A problem made before the loss no longer fits, and nothing changes.
     let before = mission.clone();
     let err =
-        mission.replan::<NC, 4, 4, 8, _, _>(&mut planner, &stale, &[], &Settings::default(), &mut || true, &mut Silent);
+        mission.replan::<4, 4, 8, _, _>(&mut planner, &stale, &[], &Settings::default(), &mut || true, &mut Silent);
     assert!(matches!(err, Err(Error::SizeMismatch { .. })));
     assert_eq!(mission, before);
 

@@ -9,7 +9,7 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
 
 /// The paper example's capacities: 2 vehicles, 300 steps, 10,201 cells.
-type PaperProblem<T> = Problem<'static, T, 2, 10_201>;
+type PaperProblem<T> = Problem<'static, T, 2>;
 
 #[test]
 fn paper_example_runs_in_the_documented_workspace() {
@@ -46,7 +46,7 @@ fn paper_example_runs_in_the_documented_workspace() {
 
 #[test]
 fn shape_and_capacity_errors_are_reported() {
-    let p: Problem<'static, f64, 2, 441> = paper(Prior::Uniform, 0.1, 21, 40).unwrap();
+    let p: Problem<'static, f64, 2> = paper(Prior::Uniform, 0.1, 21, 40).unwrap();
     let mut ws = Box::new(Workspace::<f64, 2, 30, 4>::new());
     let u = Controls::<f64, 2, 30>::zeros(2, 30).unwrap();
     assert_eq!(ws.evaluate(&p, &u, Maps::default()), Err(Error::Capacity { what: "steps", got: 40, max: 30 }));
@@ -62,6 +62,6 @@ fn shape_and_capacity_errors_are_reported() {
     assert_eq!(e.to_string(), "vehicles[1].controls[6]: must be finite, got NaN");
     u.set(1, 3, dao_core::vehicle::Control::new(1e300, 0.0)).unwrap();
     assert_eq!(ws.evaluate(&p, &u, Maps::default()), Err(Error::NonFiniteResult { stage: "cost" }));
-    assert!(paper::<f64, 2, 400>(Prior::Uniform, 0.1, 21, 40).is_err());
-    assert!(matches!(paper::<f64, 1, 441>(Prior::Uniform, 0.1, 21, 40), Err(Error::Capacity { what: "vehicles", .. })));
+    assert!(matches!(p.grid().within(400), Err(Error::Capacity { what: "grid cells", got: 441, max: 400 })));
+    assert!(matches!(paper::<f64, 1>(Prior::Uniform, 0.1, 21, 40), Err(Error::Capacity { what: "vehicles", .. })));
 }

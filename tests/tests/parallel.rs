@@ -15,7 +15,7 @@ fn bits(c: &Controls<f32, 2, 120>) -> Vec<u32> {
 #[test]
 fn thread_count_and_avx2_do_not_change_the_bits() {
     // 41 x 41 = 1,681 cells: four bands, the last one partial.
-    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let problem: Problem<'static, f32, 2> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
     let mut u = Controls::empty();
     arc_controls(120, &mut u).unwrap();
     let mut g_seq = Controls::empty();
@@ -43,7 +43,7 @@ fn thread_count_and_avx2_do_not_change_the_bits() {
 /// Changing the thread count of an engine in place (more sweeps, then fewer) keeps the bits.
 #[test]
 fn set_threads_keeps_the_bits() {
-    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let problem: Problem<'static, f32, 2> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
     let mut u = Controls::empty();
     arc_controls(120, &mut u).unwrap();
     let mut par = Parallel::<f32, 2, 120, 8>::new(1);
@@ -66,7 +66,7 @@ fn set_threads_keeps_the_bits() {
 #[test]
 fn a_budget_stops_the_threaded_evaluation_between_bands() {
     use dao_core::Error;
-    let problem: Problem<'static, f32, 2, 1681> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
+    let problem: Problem<'static, f32, 2> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
     let mut u = Controls::empty();
     arc_controls(120, &mut u).unwrap();
     let mut ws = Box::new(Workspace::<f32, 2, 120, 8>::new());

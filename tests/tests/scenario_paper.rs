@@ -16,12 +16,8 @@ use dao_host::format::scenario;
 use dao_host::preset::{self, PaperOptions};
 
 /// `(J, trace, effort, gradient[vehicle][step])` of the core preset.
-fn core_paper<T: Real, const NC: usize, const NK: usize>(
-    prior: Prior,
-    beta: f64,
-    g: usize,
-) -> (T, T, T, Vec<Vec<[T; 2]>>) {
-    let problem: Problem<'static, T, 2, NC> = paper(prior, T::of_f64(beta), g, NK).unwrap();
+fn core_paper<T: Real, const NK: usize>(prior: Prior, beta: f64, g: usize) -> (T, T, T, Vec<Vec<[T; 2]>>) {
+    let problem: Problem<'static, T, 2> = paper(prior, T::of_f64(beta), g, NK).unwrap();
     let mut u = Box::new(Controls::<T, 2, NK>::empty());
     arc_controls(NK, &mut u).unwrap();
     let mut grad = Box::new(Controls::<T, 2, NK>::empty());
@@ -53,10 +49,10 @@ fn small_paper_scenarios_match_the_core_preset_bit_for_bit() {
         for prior in [Prior::Uniform, Prior::Bumps, Prior::Sum] {
             for beta in [0.1, 1.0] {
                 let host = host_paper::<f64>(prior, beta, 21, 40);
-                let core = core_paper::<f64, 441, 40>(prior, beta, 21);
+                let core = core_paper::<f64, 40>(prior, beta, 21);
                 assert_eq!(host, core, "{prior:?}, beta {beta}");
                 let host = host_paper::<f32>(prior, beta, 21, 40);
-                let core = core_paper::<f32, 441, 40>(prior, beta, 21);
+                let core = core_paper::<f32, 40>(prior, beta, 21);
                 assert!((host.0 - core.0).abs() <= 1e-5 * core.0, "f32 J: {} vs {}", host.0, core.0);
                 let flat = |g: &Vec<Vec<[f32; 2]>>| g.iter().flatten().flatten().copied().collect::<Vec<f32>>();
                 let (h, c) = (flat(&host.3), flat(&core.3));
@@ -75,7 +71,7 @@ fn small_paper_scenarios_match_the_core_preset_bit_for_bit() {
 fn the_full_paper_scenario_matches_the_core_preset_bit_for_bit() {
     on_large_stack(|| {
         let host = host_paper::<f64>(Prior::Bumps, 0.1, 101, 300);
-        let core = core_paper::<f64, 10_201, 300>(Prior::Bumps, 0.1, 101);
+        let core = core_paper::<f64, 300>(Prior::Bumps, 0.1, 101);
         assert_eq!(host.0.to_bits(), core.0.to_bits(), "J {} vs {}", host.0, core.0);
         assert_eq!(host, core);
         println!("paper J = {} (trace {}, effort {})", host.0, host.1, host.2);

@@ -22,7 +22,7 @@ fn fnv(hash: u64, word: u64) -> u64 {
 
 /// `J` and an FNV-1a hash of the gradient, as bit patterns widened to `u64`.
 fn evaluate<T: Real>(bits: fn(T) -> u64) -> Result<(u64, u64)> {
-    let problem: Problem<'static, T, 2, { GRID * GRID }> = paper(Prior::Bumps, T::of_f64(0.1), GRID, STEPS)?;
+    let problem: Problem<'static, T, 2> = paper(Prior::Bumps, T::of_f64(0.1), GRID, STEPS)?;
     let mut ws = Workspace::<T, 2, STEPS, 4>::new();
     let mut u = Controls::empty();
     let mut g = Controls::empty();

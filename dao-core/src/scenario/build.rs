@@ -24,19 +24,19 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
     /// already decoded as a whole (a host's path; a device's [`load_into`](super::load_into)
     /// streams the bytes through the same checks, in the same order, into storage it is lent).
-    pub fn build<T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    pub fn build<T: Real, const NV: usize, const NK: usize>(
         &self,
         controls: &mut Controls<T, NV, NK>,
-    ) -> Result<Loaded<'a, T, NV, NC>> {
+    ) -> Result<Loaded<'a, T, NV>> {
         let mut out = Loaded::empty();
         let built = self.build_into(controls, &mut out);
         built.map(|()| out)
     }
 
-    fn build_into<T: Real, const NV: usize, const NC: usize, const NK: usize>(
+    fn build_into<T: Real, const NV: usize, const NK: usize>(
         &self,
         controls: &mut Controls<T, NV, NK>,
-        out: &mut Loaded<'a, T, NV, NC>,
+        out: &mut Loaded<'a, T, NV>,
     ) -> Result<()> {
         let f = &self.field;
         let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
@@ -53,7 +53,7 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     }
 
     /// Validates and builds the problem alone.
-    pub fn problem<T: Real, const NV: usize, const NC: usize>(&self) -> Result<Problem<'a, T, NV, NC>> {
+    pub fn problem<T: Real, const NV: usize>(&self) -> Result<Problem<'a, T, NV>> {
         let mut out = Loaded::empty();
         let f = &self.field;
         let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
@@ -75,16 +75,16 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
 /// the growth and the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the
 /// streaming [`load_into`](super::load_into) feeds it each piece as it is decoded, so both check
 /// the same rules in the same order and neither holds a second copy of the problem.
-pub(super) struct Builder<'o, 'a, T: Real, const NV: usize, const NC: usize> {
-    out: &'o mut Loaded<'a, T, NV, NC>,
+pub(super) struct Builder<'o, 'a, T: Real, const NV: usize> {
+    out: &'o mut Loaded<'a, T, NV>,
     vehicles: usize,
 }
 
-impl<'o, 'a, T: Real, const NV: usize, const NC: usize> Builder<'o, 'a, T, NV, NC> {
+impl<'o, 'a, T: Real, const NV: usize> Builder<'o, 'a, T, NV> {
     /// Clears `out`, then checks the grid, the field's four quantities (`a, w, p0, t`), the
     /// horizon's rules, and that `vehicles` fit `NV`.
     pub(super) fn start(
-        out: &'o mut Loaded<'a, T, NV, NC>,
+        out: &'o mut Loaded<'a, T, NV>,
         g: &GridSpec,
         field: [&CellSpec<Floats<'a>>; 4],
         horizon: HorizonSpec,

@@ -17,16 +17,16 @@ use crate::vehicle::CONTROL_CAP;
 
 /// A decoded and validated scenario, ready to plan.
 #[derive(Debug, Clone)]
-pub struct Loaded<'a, T: Real, const NV: usize, const NC: usize> {
+pub struct Loaded<'a, T: Real, const NV: usize> {
     /// The problem (its explicit arrays borrow the scenario bytes).
-    pub problem: Problem<'a, T, NV, NC>,
+    pub problem: Problem<'a, T, NV>,
     /// Actuator limits per vehicle (`None`: unbounded), per control component.
     pub limits: Vec<Option<[T; CONTROL_CAP]>, NV>,
     /// The optimiser settings, validated.
     pub optimizer: OptimizerSpec,
 }
 
-impl<T: Real, const NV: usize, const NC: usize> Loaded<'_, T, NV, NC> {
+impl<T: Real, const NV: usize> Loaded<'_, T, NV> {
     /// Nothing loaded yet: an empty problem, no limits, the default settings. A `const fn`, so a
     /// device can keep its loaded scenario in a `static` and [`load_into`] it in place.
     pub const fn empty() -> Self {
@@ -59,10 +59,10 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 /// limits. Every number is checked; the first problem found is returned naming its field. This is
 /// [`load_into`] into a value it returns; a device that must keep its stack small keeps a
 /// [`Loaded`] in a `static` and calls [`load_into`] itself.
-pub fn load<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
+pub fn load<'a, T: Real, const NV: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
-) -> Result<Loaded<'a, T, NV, NC>> {
+) -> Result<Loaded<'a, T, NV>> {
     let mut out = Loaded::empty();
     load_into(bytes, controls, &mut out)?;
     Ok(out)
@@ -78,10 +78,10 @@ pub fn load<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
 /// time. It accepts exactly the bytes [`decode`] does and builds the same result as
 /// [`Scenario::build`] on them (when bytes are both malformed and invalid, the two may name
 /// different first faults).
-pub fn load_into<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
+pub fn load_into<'a, T: Real, const NV: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
-    out: &mut Loaded<'a, T, NV, NC>,
+    out: &mut Loaded<'a, T, NV>,
 ) -> Result<()> {
     let loaded = stream(bytes, controls, out);
     if loaded.is_err() {
@@ -90,10 +90,10 @@ pub fn load_into<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>
     loaded
 }
 
-fn stream<'a, T: Real, const NV: usize, const NC: usize, const NK: usize>(
+fn stream<'a, T: Real, const NV: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,
-    out: &mut Loaded<'a, T, NV, NC>,
+    out: &mut Loaded<'a, T, NV>,
 ) -> Result<()> {
     let mut r = Reader(bytes);
     let version: u16 = r.take()?;

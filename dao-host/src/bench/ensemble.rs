@@ -24,7 +24,6 @@ use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, free_forecast, gaussi
 use serde::Serialize;
 
 use crate::bench::{GRID, STEPS, Target, median, median_of};
-use crate::engine::capacity::CELLS;
 use crate::error::{Error, Result};
 
 /// Vehicles of the paper example.
@@ -138,7 +137,7 @@ pub fn targets(bench: &EnsembleBench) -> Vec<Target> {
 fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Vec<EnsembleRow>, (usize, usize))> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench ensemble: {e}"));
     let ens = |e: dao_ensemble::Error| Error::internal(format_args!("bench ensemble: {e}"));
-    let problem: dao_core::problem::Problem<'static, T, NV, CELLS> =
+    let problem: dao_core::problem::Problem<'static, T, NV> =
         preset::paper(Prior::Uniform, T::of_f64(0.1), GRID, STEPS).map_err(core)?;
     let grid = problem.grid();
     let spacing = grid.spacing().map(|h| h.as_f64());
@@ -151,8 +150,7 @@ fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Ve
     let mut g = Box::new(Controls::<T, NV, STEPS>::empty());
     let mut ws = Box::new(Workspace::<T, NV, STEPS, 1>::new());
     let mut total = Box::new(Partial::<T, NV, STEPS>::new());
-    let mut engine =
-        Ensemble::<T, _, NV, CELLS, STEPS, 1>::new(&problem, &factor, &mut ws, &mut total, 1).map_err(ens)?;
+    let mut engine = Ensemble::<T, _, NV, STEPS, 1>::new(&problem, &factor, &mut ws, &mut total, 1).map_err(ens)?;
     let mut rows = Vec::new();
     for &t in threads {
         engine.set_threads(t);

@@ -21,7 +21,7 @@ use nalgebra::DMatrix;
 
 use crate::checks::adapter::reference_problem;
 use crate::checks::fixtures::{Golden, MAP_CELLS, Provenance, Row, Tolerance, worst};
-use crate::engine::capacity::{CELLS, HostControls, HostWorkspace, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
 use crate::engine::ensemble::{HostPartial, Members};
 use crate::engine::zeroed::boxed;
 use crate::error::{Error, Result};
@@ -177,7 +177,7 @@ fn compare<T: Real + Send + Sync>(
     let core = |e: dao_core::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
     let ens = |e: dao_ensemble::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
     let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(&file.bytes, &mut initial).map_err(core)?;
+    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(&file.bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let members = Members::<T>::build(spec, &file.scenario.grid, problem.steps(), problem.forecast(), name)?;
     let mut workspace = boxed::<HostWorkspace<T>>();

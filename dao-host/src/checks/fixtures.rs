@@ -23,7 +23,7 @@ use dao_core::sensor::MAX_SCHEDULE_STEPS;
 use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
-use crate::engine::capacity::{CELLS, HostControls, HostWorkspace, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
 use crate::error::{Error, Result};
 use crate::format::float_vec::FloatVec;
 use crate::format::io;
@@ -191,7 +191,7 @@ fn compare<T: Real>(bytes: &[u8], golden: &Golden) -> Result<(f64, f64)> {
     let tol = Tolerance::of(T::NAME);
     let core = |e: dao_core::Error| Error::check(format!("dao-core ({}): {e}", T::NAME));
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).map_err(core)?;
+    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let cells = problem.grid().cells();
     let mut ws = Box::new(HostWorkspace::<T>::new());

@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 use dao_core::mission::Verification;
 
 use crate::cli::positive_number;
-use crate::engine::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, STEPS, VEHICLES};
 use crate::engine::session::Precision;
 use crate::error::{Error, InFile, Result};
 use crate::format::io::{self, write_atomic};
@@ -179,7 +179,7 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
     let mut init = Box::new(HostControls::<f64>::empty());
-    let model = dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(&setup.bytes, &mut init).in_file(&source)?;
+    let model = dao_core::scenario::load::<f64, VEHICLES, STEPS>(&setup.bytes, &mut init).in_file(&source)?;
     let lawnmower = if o.strategies.contains(&Strategy::Lawnmower) {
         let limits: Vec<_> = model.limits.iter().copied().collect();
         Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps).in_file(&source)?)

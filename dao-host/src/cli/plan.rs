@@ -18,7 +18,7 @@ use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
 
 use crate::cli::positive_number;
 use crate::engine;
-use crate::engine::capacity::{CELLS, STEPS, VEHICLES};
+use crate::engine::capacity::{STEPS, VEHICLES};
 use crate::engine::ensemble::EnsembleRun;
 use crate::engine::plan::{Run, plan};
 use crate::engine::session::Precision;
@@ -167,7 +167,7 @@ pub fn ensemble_picture(
 fn target_weights(scenario: &HostScenario, source: &str) -> Result<Vec<f64>> {
     let bytes = scenario::to_postcard(scenario)?;
     let mut initial = crate::engine::zeroed::boxed::<crate::engine::capacity::HostControls<f64>>();
-    let loaded = dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(&bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<f64, VEHICLES, STEPS>(&bytes, &mut initial).in_file(source)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     (0..grid.cells()).map(|j| field.t.at(j, grid.position(j))).collect::<dao_core::Result<Vec<f64>>>().in_file(source)
 }

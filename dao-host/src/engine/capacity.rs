@@ -23,9 +23,6 @@ pub const VEHICLES: usize = WIRE_VEHICLES;
 /// Most planned steps `K`.
 pub const STEPS: usize = 4096;
 
-/// Most grid cells `nx * ny`.
-pub const CELLS: usize = 1 << 20;
-
 /// Cells per block of the sweep (SIMD lanes; 8 suits AVX hosts).
 pub const LANES: usize = 8;
 
@@ -45,7 +42,7 @@ pub type HostWorkspace<T> = Workspace<T, VEHICLES, STEPS, LANES>;
 pub type HostEngine<T> = crate::engine::parallel::Parallel<T, VEHICLES, STEPS, LANES>;
 
 /// A validated problem with the host capacities, borrowing the scenario bytes.
-pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES, CELLS>;
+pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES>;
 
 /// A loaded scenario with the host capacities, borrowing the scenario bytes.
-pub type HostLoaded<'a, T> = Loaded<'a, T, VEHICLES, CELLS>;
+pub type HostLoaded<'a, T> = Loaded<'a, T, VEHICLES>;

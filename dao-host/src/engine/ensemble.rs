@@ -17,9 +17,7 @@ use dao_core::scenario::GridSpec;
 use dao_core::sweep::Partial;
 use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, Source, ensemble_variance, free_forecast, gaussian_prior};
 
-use crate::engine::capacity::{
-    CELLS, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES,
-};
+use crate::engine::capacity::{HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES};
 use crate::engine::plan::{HostSearch, Run, progress_bar, settings};
 use crate::engine::session::{Evaluation, Precision, waypoints};
 use crate::engine::zeroed::boxed;
@@ -148,7 +146,7 @@ fn load<'b, T: Real>(
     source: &str,
 ) -> Result<LoadedEnsemble<'b, T>> {
     let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
     let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
     let members = Members::build(spec, grid, steps, forecast, source)?;
     Ok((loaded, initial, members))
@@ -168,7 +166,7 @@ fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
 
 /// The ensemble evaluator at the host capacities.
 pub type HostEnsemble<'w, 'p, 'a, 's, T> =
-    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, CELLS, STEPS, { crate::engine::capacity::LANES }>;
+    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, STEPS, { crate::engine::capacity::LANES }>;
 
 /// `J`, its parts and the gradient over the ensemble of `spec` at the scenario's initial
 /// controls, or at those of the controls file `controls`; `source` names the scenario.

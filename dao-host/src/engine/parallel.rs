@@ -78,9 +78,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
 
     /// `J`, its parts and, if `grad` is given, `dJ/du`; fills the given per-cell maps (one entry
     /// per cell). Same bits as the core's sequential evaluation with `B` lanes.
-    pub fn evaluate<const NC: usize>(
+    pub fn evaluate(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
         maps: Maps<'_, T>,
@@ -93,9 +93,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// them but band 0; when it fires it raises a flag that the other threads read before each
     /// of their bands, so every thread stops within one band. When the budget never fires the
     /// bits are those of [`Self::evaluate`].
-    pub fn evaluate_within<const NC: usize>(
+    pub fn evaluate_within(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
         maps: Maps<'_, T>,
@@ -175,9 +175,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// the total at once, in band order, which are the additions of [`Self::finish`] (and of the
     /// core's sequential evaluation) in the same order, so the same bits, with one partial in
     /// memory instead of one per band. Polls `budget` before every band but band 0.
-    fn sequential<const NC: usize>(
+    fn sequential(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
         mut maps: Maps<'_, T>,
@@ -216,9 +216,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     }
 
     /// Adds the band partials in band order and completes the evaluation.
-    fn finish<const NC: usize>(
+    fn finish(
         &mut self,
-        problem: &Problem<'_, T, NV, NC>,
+        problem: &Problem<'_, T, NV>,
         controls: &Controls<T, NV, NK>,
         bands: usize,
         grad: Option<&mut Controls<T, NV, NK>>,
@@ -233,15 +233,15 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
 }
 
 /// A problem bound to a [`Parallel`], as the planner's [`Evaluator`].
-pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> {
+pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NK: usize, const B: usize> {
     /// The problem.
-    pub problem: &'p Problem<'a, T, NV, NC>,
+    pub problem: &'p Problem<'a, T, NV>,
     /// Where it is evaluated.
     pub parallel: &'p mut Parallel<T, NV, NK, B>,
 }
 
-impl<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for ParallelEvaluator<'_, '_, T, NV, NC, NK, B>
+impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for ParallelEvaluator<'_, '_, T, NV, NK, B>
 {
     fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
         self.parallel.evaluate(self.problem, controls, grad, Maps::default())
@@ -287,10 +287,10 @@ fn detect_avx2() -> bool {
 
 /// One band, in the AVX2 build when `avx2` is set (and detected), else the portable build.
 #[allow(clippy::too_many_arguments)]
-fn band<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>(
+fn band<T: Real, const NV: usize, const NK: usize, const B: usize>(
     avx2: bool,
     sweep: &mut Sweep<T, NV, NK, B>,
-    problem: &Problem<'_, T, NV, NC>,
+    problem: &Problem<'_, T, NV>,
     positions: &dao_core::sweep::Positions<T, NV, NK>,
     range: std::ops::Range<usize>,
     gradient: bool,
@@ -310,9 +310,9 @@ fn band<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usi
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-fn band_avx2<T: Real, const NV: usize, const NC: usize, const NK: usize, const B: usize>(
+fn band_avx2<T: Real, const NV: usize, const NK: usize, const B: usize>(
     sweep: &mut Sweep<T, NV, NK, B>,
-    problem: &Problem<'_, T, NV, NC>,
+    problem: &Problem<'_, T, NV>,
     positions: &dao_core::sweep::Positions<T, NV, NK>,
     range: std::ops::Range<usize>,
     gradient: bool,

@@ -17,7 +17,7 @@ use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::engine::capacity::{CELLS, HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::engine::parallel::ParallelEvaluator;
 use crate::engine::session::{Precision, waypoints};
 use crate::error::{InFile, Result};
@@ -88,7 +88,7 @@ pub fn plan<T: Real>(
     progress: bool,
 ) -> Result<Run> {
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
     let settings = settings::<T>(&loaded.optimizer, max_iters);
     let shape = ControlShape::of(&loaded.problem);
     let bar = progress_bar(progress, settings.stopping.max_iterations as u64);

@@ -10,7 +10,7 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
-use crate::engine::capacity::{CELLS, HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
 use crate::engine::zeroed::boxed;
 use crate::format::controls_file::{ControlShape, ControlTable};
 
@@ -46,7 +46,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
         let mut initial = boxed::<HostControls<T>>();
-        let loaded = dao_core::scenario::load::<T, VEHICLES, CELLS, STEPS>(bytes, &mut initial)?;
+        let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
         Ok(Self { loaded, initial, engine: HostEngine::new(1), shape })
     }

@@ -43,7 +43,7 @@ pub struct ControlShape {
 
 impl ControlShape {
     /// The shape of `problem`'s controls.
-    pub fn of<T: Real, const NV: usize, const NC: usize>(problem: &Problem<'_, T, NV, NC>) -> Self {
+    pub fn of<T: Real, const NV: usize>(problem: &Problem<'_, T, NV>) -> Self {
         Self { steps: problem.steps(), dims: problem.fleet().iter().map(|v| v.dynamics.control_dim()).collect() }
     }
 

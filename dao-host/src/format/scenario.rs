@@ -22,7 +22,7 @@ use std::path::Path;
 
 use dao_core::scenario::{FORMAT_VERSION, Scenario};
 
-use crate::engine::capacity::{CELLS, HostControls, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, STEPS, VEHICLES};
 use crate::error::{Error, InFile, Result};
 use crate::format::float_vec::FloatVec;
 use crate::format::io::{self, Format};
@@ -134,7 +134,7 @@ pub fn to_postcard(scenario: &HostScenario) -> Result<Vec<u8>> {
 /// `f64`, with the host's capacities).
 pub fn validate(bytes: &[u8]) -> dao_core::Result<()> {
     let mut controls = Box::new(HostControls::<f64>::empty());
-    dao_core::scenario::load::<f64, VEHICLES, CELLS, STEPS>(bytes, &mut controls).map(|_| ())
+    dao_core::scenario::load::<f64, VEHICLES, STEPS>(bytes, &mut controls).map(|_| ())
 }
 
 /// The owned scenario of validated postcard `bytes`.

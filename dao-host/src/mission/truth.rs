@@ -85,10 +85,7 @@ impl Truth {
     /// # Errors
     ///
     /// A per-cell value of the model that cannot be read (the core's error).
-    pub fn new<const NV: usize, const NC: usize>(
-        model: &Problem<'_, f64, NV, NC>,
-        seed: u64,
-    ) -> dao_core::Result<Self> {
+    pub fn new<const NV: usize>(model: &Problem<'_, f64, NV>, seed: u64) -> dao_core::Result<Self> {
         let (grid, field) = (model.grid(), model.field());
         let mut rng = generator(seed, Stream::Field, 0, 0);
         let cells = grid.cells();
@@ -205,7 +202,7 @@ mod tests {
     fn the_truth_follows_its_model() {
         // Uniform prior 1, a = sqrt(1.01), w = 0: the field is drawn with unit variance and then
         // only multiplied by a.
-        let model = paper::<f64, 2, 441>(Prior::Uniform, 0.1, 21, 4).unwrap();
+        let model = paper::<f64, 2>(Prior::Uniform, 0.1, 21, 4).unwrap();
         let mut truth = Truth::new(&model, 7).unwrap();
         let f0 = truth.values().to_vec();
         let mean = f0.iter().sum::<f64>() / f0.len() as f64;

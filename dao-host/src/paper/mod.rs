@@ -49,12 +49,13 @@ use dao_core::workspace::Cost;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::engine::capacity::{CELLS, LANES};
+use crate::engine::capacity::LANES;
 use crate::engine::parallel::Parallel;
 use crate::error::{Error, InFile, Result};
 use crate::format::io;
 use crate::plot;
 use crate::preset::PAPER_SIDE;
+use dao_core::grid::MAX_CELLS;
 
 /// Most steps `S` the `paper` command plans (its storage is sized for this).
 pub const MAX_STEPS: usize = 512;
@@ -72,7 +73,7 @@ pub const VEHICLES: usize = 2;
 pub type PaperControls = Controls<f64, VEHICLES, MAX_STEPS>;
 
 /// The paper's problem with the `paper` command's capacities.
-pub type PaperProblem = Problem<'static, f64, VEHICLES, CELLS>;
+pub type PaperProblem = Problem<'static, f64, VEHICLES>;
 
 /// The threaded evaluation with the `paper` command's capacities.
 pub type PaperEvaluation = Parallel<f64, VEHICLES, MAX_STEPS, LANES>;
@@ -99,10 +100,10 @@ impl Config {
 
     /// Checks the sizes against the rules and the command's capacities.
     pub fn check(&self) -> Result<()> {
-        if self.grid < 2 || self.grid.saturating_mul(self.grid) > CELLS {
+        if self.grid < 2 || self.grid.saturating_mul(self.grid) > MAX_CELLS {
             return Err(Error::usage(format_args!(
                 "--grid: must be between 2 and {} points per side, got {}",
-                CELLS.isqrt(),
+                MAX_CELLS.isqrt(),
                 self.grid
             )));
         }

@@ -73,7 +73,7 @@ pub type PaperPlanner<T> = Planner<T, NV, NK, B, M>;
 /// Controls of the paper problem (the initial controls and the plan).
 pub type Plan<T> = Controls<T, NV, NK>;
 /// The decoded scenario, borrowing [`SCENARIO`].
-pub type PaperLoaded<T> = Loaded<'static, T, NV, NC>;
+pub type PaperLoaded<T> = Loaded<'static, T, NV>;
 
 /// The optimiser settings the scenario asks for ([`OptimizerSpec::settings`], as `dao-host plan`
 /// uses them), with the iterations capped at [`ITERATIONS`] and the evaluations at
@@ -92,7 +92,7 @@ pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
 /// the initial controls are borrowed from the bytes.
 #[inline(never)]
 pub fn load<T: Real>(initial: &mut Plan<T>, loaded: &mut PaperLoaded<T>) -> Result<()> {
-    scenario::load_into::<T, NV, NC, NK>(SCENARIO, initial, loaded)
+    scenario::load_into::<T, NV, NK>(SCENARIO, initial, loaded)
 }
 
 /// What a planning run produced (the plan itself is `planner.best()`).
@@ -116,7 +116,7 @@ pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
 ) -> Result<Summary<T>> {
     let settings = settings::<T>(&loaded.optimizer);
     let p = &loaded.problem;
-    let outcome = planner.plan::<NC, HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
+    let outcome = planner.plan::<HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
     Ok(Summary { checksum: checksum(planner.best()), outcome })
 }
 

@@ -76,7 +76,7 @@ pub struct Storage<T: Real> {
     pub variance: [T; NC],
     /// The mission's scenario (the paper preset with a [`HORIZON`]-step horizon), kept here
     /// rather than on the stack.
-    pub base: Problem<'static, T, NV, NC>,
+    pub base: Problem<'static, T, NV>,
 }
 
 impl<T: Real> Storage<T> {
@@ -192,7 +192,7 @@ pub fn fly<T: Bits, Bu: Budget + ?Sized>(
         return Err(Error::SizeMismatch { at: Location::field("mission.values"), expected: NC, got: values.len() });
     }
     setup(base, initial, mission)?;
-    let base: &Problem<'static, T, NV, NC> = base;
+    let base: &Problem<'static, T, NV> = base;
     let mut filter = Filter::prior(base, &mut estimate[..], &mut variance[..])?;
     let mut states = [State::<T>::zeros(); NV];
     for (q, v) in states.iter_mut().zip(base.fleet()) {
@@ -227,11 +227,11 @@ pub fn fly<T: Bits, Bu: Budget + ?Sized>(
 /// deepest of them, not their sum.
 #[inline(never)]
 fn setup<T: Real>(
-    base: &mut Problem<'static, T, NV, NC>,
+    base: &mut Problem<'static, T, NV>,
     initial: &mut MissionPlan<T>,
     mission: &mut Mission<T, NV, HORIZON>,
 ) -> Result<()> {
-    *base = paper::<T, NV, NC>(Prior::Bumps, T::of_f64(0.1), GRID, HORIZON)?;
+    *base = paper::<T, NV>(Prior::Bumps, T::of_f64(0.1), GRID, HORIZON)?;
     arc_controls(HORIZON, initial)?;
     let settings =
         MissionSettings { steps: MISSION_STEPS, replan_every: REPLAN_EVERY, verification: Verification::Rolling };
@@ -244,7 +244,7 @@ fn setup<T: Real>(
 fn replan<T: Real, Bu: Budget + ?Sized>(
     planner: &mut MissionPlanner<T>,
     mission: &mut Mission<T, NV, HORIZON>,
-    base: &Problem<'static, T, NV, NC>,
+    base: &Problem<'static, T, NV>,
     filter: &Filter<'_, T>,
     states: &[State<T>; NV],
     iterations: usize,
@@ -256,7 +256,7 @@ fn replan<T: Real, Bu: Budget + ?Sized>(
     let limits = [None; NV];
     let mut quiet = |_: &Progress<T>| {};
     let outcome =
-        mission.replan::<NC, B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
+        mission.replan::<B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
     Ok((problem.steps(), outcome))
 }
 
@@ -266,7 +266,7 @@ fn replan<T: Real, Bu: Budget + ?Sized>(
 #[inline(never)]
 fn execute<T: Real>(
     mission: &mut Mission<T, NV, HORIZON>,
-    base: &Problem<'static, T, NV, NC>,
+    base: &Problem<'static, T, NV>,
     filter: &mut Filter<'_, T>,
     states: &mut [State<T>; NV],
     values: &mut [T],
@@ -282,7 +282,7 @@ fn execute<T: Real>(
             }
         }
         filter.predict(base)?;
-        let sources = mission.sources::<{ NV + MAX_FIXED }, NC>(base, s + 1, states)?;
+        let sources = mission.sources::<{ NV + MAX_FIXED }>(base, s + 1, states)?;
         for (i, source) in sources.iter().enumerate() {
             let Source::Carried { sensor, position } = *source else { continue };
             for (j, y) in values.iter_mut().enumerate() {
