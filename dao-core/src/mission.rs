@@ -376,7 +376,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
             })?;
         }
         self.warm_start(problem.steps())?;
-        let outcome = planner.plan(problem, &self.plan, &active, settings, budget, observer)?;
+        let outcome = planner.plan_with(problem, &self.plan, &active, settings, budget, observer)?;
         self.plan.copy_from(planner.best());
         Ok(outcome)
     }

@@ -14,18 +14,20 @@
 //! size_of::<Planner<T, NV, NK, B, M>>() = size_of::<Workspace<T, NV, NK, B>>()
 //!                                       + size_of::<Optimizer<Controls<T, NV, NK>, M>>()
 //!                                       + 2 * C                  // lower and upper bounds
-//! size_of::<Optimizer<..>>() = (6 + 2M) * C + (2M + 33) * size_of::<T>() + 2 * size_of::<usize>()
+//! size_of::<Optimizer<..>>() = (6 + 2M) * C + (2M + 33) * size_of::<T>() + 3 * size_of::<usize>()
 //! ```
 //!
 //! (rounded up to alignment; pinned by a test). The optimiser's part grows with history length
 //! x vehicles x steps x control size. For the paper example in `f32` (`NV = 2`, `NK = 300`, so
-//! `C = 4,816` bytes) with `M = 8` and `B = 1`: 34,808 + 106,168 + 9,632 = 150,608 bytes.
+//! `C = 4,816` bytes) with `M = 8` and `B = 1`, on a 64-bit host: 34,808 + 106,176 + 9,632 =
+//! 150,616 bytes.
 
 use crate::Real;
 use crate::controls::Controls;
 use crate::error::{Error, Location, Result, non_negative, positive};
-use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Vector};
+use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Silent, Vector};
 use crate::problem::Problem;
+use crate::scenario::Loaded;
 use crate::sweep::Maps;
 use crate::vehicle::CONTROL_CAP;
 use crate::workspace::{Cost, Workspace};
@@ -216,9 +218,62 @@ pub fn check_limits<T: Real, const NV: usize>(
     Ok(())
 }
 
-/// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and an L-BFGS
-/// history of `M` pairs: a [`Workspace`] and a [`Search`].
-pub struct Planner<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> {
+/// Sweep lanes of a [`Planner`] whose type does not name them: 4 cells per block, which suits
+/// a microcontroller's registers and a host's 128-bit vectors alike.
+pub const DEFAULT_LANES: usize = 4;
+
+/// L-BFGS pairs of a [`Planner`] whose type does not name them.
+pub const DEFAULT_PAIRS: usize = 8;
+
+/// Values of `J` that [`Planner::plan`] records in its report's history (the start point and
+/// the first iterations; later ones are counted in `history_dropped`).
+pub const SUMMARY_HISTORY: usize = 64;
+
+/// What [`Planner::plan`] returns: an [`Outcome`] with [`SUMMARY_HISTORY`] values of history.
+pub type Summary<T> = Outcome<T, SUMMARY_HISTORY>;
+
+/// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and room for
+/// `M` L-BFGS pairs: a [`Workspace`] and a [`Search`]. `B` and `M` default to
+/// [`DEFAULT_LANES`] and [`DEFAULT_PAIRS`], so `Planner<f32, 2, 300>` is a complete type.
+///
+/// **What changes the bits of a plan.** The precision `T`, the lane count `B` (it sets how the
+/// cells are grouped, so the order of the additions) and the pairs the run keeps
+/// ([`Settings::pairs`], `M` when not set); and, of course, the scenario and the settings. Not
+/// `NV` or `NK`, which are capacities only, nor the processor: the same `T`, `B` and pairs give
+/// the same bits on a Cortex-M and on an x86-64 host (neither side fuses multiply-adds). So a host
+/// reproduces a vehicle's plan with `dao-host plan --lanes B --pairs M`.
+///
+/// The planner is large (about 150 KB for the paper example in `f32`), so keep it out of a small
+/// stack: in a `static` (its constructor is a `const fn`) or, on a host, in a `Box`.
+///
+/// ```
+/// use dao_core::plan::Planner;
+/// use dao_core::controls::Controls;
+/// use dao_core::optimize::Unlimited;
+/// use dao_core::scenario;
+///
+/// # fn main() -> dao_core::Result<()> {
+/// // The paper's example as `dao-host preset paper` writes it (postcard bytes).
+/// let bytes = include_bytes!("../../firmware/paper/paper.dao");
+/// let mut initial = Controls::empty();
+/// let mut loaded = scenario::load(bytes, &mut initial)?;
+/// loaded.optimizer.max_iterations = 3; // the scenario's own limit would apply otherwise
+///
+/// let mut planner = Box::new(Planner::<f32, 2, 300>::new());
+/// let outcome = planner.plan(&loaded, &initial, &mut Unlimited)?;
+/// assert!(outcome.cost.total < outcome.initial.total);
+/// assert_eq!(outcome.report.iterations, 3);
+/// assert_eq!(planner.best().steps(), 300);
+/// # Ok(())
+/// # }
+/// ```
+pub struct Planner<
+    T: Real,
+    const NV: usize,
+    const NK: usize,
+    const B: usize = DEFAULT_LANES,
+    const M: usize = DEFAULT_PAIRS,
+> {
     workspace: Workspace<T, NV, NK, B>,
     search: Search<T, NV, NK, M>,
 }
@@ -229,12 +284,40 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
         Self { workspace: Workspace::new(), search: Search::new() }
     }
 
-    /// Plans `problem` from `initial` within the actuator limits (see [`Search::run`]).
+    /// Plans a loaded scenario from `initial` (the controls [`scenario::load`] wrote), with the
+    /// scenario's actuator limits and its optimiser settings, until one of the settings'
+    /// stopping rules or the `budget` ends the run. The settings are the scenario's own:
+    /// `max_iterations`, for example, is `loaded.optimizer.max_iterations` (20 in the paper
+    /// preset), which the caller may change before planning; the report's status says which
+    /// rule stopped the run. For other settings, a progress observer or a longer history, use
+    /// [`Self::plan_with`].
+    ///
+    /// `budget` is any `FnMut() -> bool` that returns `true` when time is up (see
+    /// [`crate::optimize::budget`]), or [`crate::optimize::Unlimited`].
     ///
     /// # Errors
     ///
-    /// The errors of [`check_limits`], then those of [`Search::run`].
-    pub fn plan<const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    /// Those of [`Self::plan_with`].
+    ///
+    /// [`scenario::load`]: crate::scenario::load
+    pub fn plan<Bu: Budget + ?Sized>(
+        &mut self,
+        loaded: &Loaded<'_, T, NV>,
+        initial: &Controls<T, NV, NK>,
+        budget: &mut Bu,
+    ) -> Result<Summary<T>> {
+        let settings = loaded.optimizer.settings::<T>();
+        self.plan_with(&loaded.problem, initial, &loaded.limits, &settings, budget, &mut Silent)
+    }
+
+    /// Plans `problem` from `initial` within the actuator limits, with explicit settings and an
+    /// observer, keeping the first `H` values of `J` in the report (see [`Search::run`]).
+    ///
+    /// # Errors
+    ///
+    /// The errors of [`check_limits`], then those of [`Search::run`] (among them
+    /// [`Error::Capacity`] when `settings.pairs` exceeds `M`).
+    pub fn plan_with<const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
         problem: &Problem<'_, T, NV>,
         initial: &Controls<T, NV, NK>,
@@ -285,7 +368,7 @@ mod tests {
         let mut u = Controls::empty();
         crate::preset::arc_controls(5, &mut u).unwrap();
         let settings = Settings::default();
-        let out: Result<Outcome<f32, 4>> = planner.plan(
+        let out: Result<Outcome<f32, 4>> = planner.plan_with(
             &problem,
             &u,
             &[Some([0.0, 1.0])],
@@ -300,10 +383,10 @@ mod tests {
     fn memory_follows_the_documented_formula() {
         let c = core::mem::size_of::<Controls<f32, 2, 300>>();
         assert_eq!(c, 4_816);
-        let optimizer = (6 + 2 * 8) * c + (2 * 8 + 33) * 4 + 2 * core::mem::size_of::<usize>();
+        let optimizer = (6 + 2 * 8) * c + (2 * 8 + 33) * 4 + 3 * core::mem::size_of::<usize>();
         assert_eq!(core::mem::size_of::<Optimizer<Controls<f32, 2, 300>, 8>>(), optimizer.next_multiple_of(8));
         let planner = core::mem::size_of::<Planner<f32, 2, 300, 1, 8>>();
         assert_eq!(planner, 34_808 + optimizer.next_multiple_of(8) + 2 * c);
-        assert_eq!(planner, 150_608);
+        assert_eq!(planner, 150_616);
     }
 }

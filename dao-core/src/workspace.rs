@@ -51,6 +51,32 @@ pub struct Cost<T> {
 
 /// Storage for evaluating problems of at most `NV` vehicles and `NK` steps, sweeping `B` cells
 /// per block.
+///
+/// `J` and its gradient at the paper's arc start, on a small grid, with the forecast variance
+/// map (one entry per cell):
+///
+/// ```
+/// use dao_core::controls::Controls;
+/// use dao_core::preset::{Prior, arc_controls, paper};
+/// use dao_core::sweep::Maps;
+/// use dao_core::workspace::Workspace;
+///
+/// # fn main() -> dao_core::Result<()> {
+/// let problem = paper::<f64, 2>(Prior::Bumps, 0.1, 21, 40)?; // 21 x 21 cells, K = 40
+/// let mut u = Controls::<f64, 2, 40>::empty();
+/// arc_controls(40, &mut u)?;
+/// let mut ws = Box::new(Workspace::<f64, 2, 40, 4>::new());
+/// let mut grad = Controls::empty();
+/// let mut forecast = vec![0.0; problem.grid().cells()];
+/// let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
+/// let cost = ws.gradient(&problem, &u, &mut grad, maps)?;
+/// assert!(cost.total > cost.effort && cost.effort > 0.0);
+/// assert_eq!((grad.vehicles(), grad.steps()), (2, 40));
+/// // Without the gradient: the same J, bit for bit.
+/// assert_eq!(ws.evaluate(&problem, &u, Maps::default())?.total, cost.total);
+/// # Ok(())
+/// # }
+/// ```
 #[derive(Debug, Clone)]
 pub struct Workspace<T, const NV: usize, const NK: usize, const B: usize> {
     states: [[[T; STATE_CAP]; NK]; NV],

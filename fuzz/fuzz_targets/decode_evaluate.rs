@@ -140,7 +140,7 @@ fn run<T: Real>(data: &[u8]) {
     };
     let mut planner = Box::new(Planner::<T, NV, NK, B, M>::new());
     let out: Result<Outcome<T, H>, Error> =
-        planner.plan(problem, &controls, &loaded.limits, &settings, &mut budget, &mut Silent);
+        planner.plan_with(problem, &controls, &loaded.limits, &settings, &mut budget, &mut Silent);
     check_outcome(&out, &settings);
 }
 

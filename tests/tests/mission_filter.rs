@@ -124,7 +124,7 @@ fn identity<T: Real>() -> f64 {
         polls > 40
     };
     let out: Outcome<T, 16> =
-        planner.plan(&problem, &initial, &[], &Settings::default(), &mut budget, &mut Silent).unwrap();
+        planner.plan_with(&problem, &initial, &[], &Settings::default(), &mut budget, &mut Silent).unwrap();
     assert!(out.cost.total < out.initial.total, "the planner must have moved the plan");
     let plan = planner.best().clone();
 

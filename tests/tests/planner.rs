@@ -33,7 +33,7 @@ fn settings(iterations: usize) -> Settings<f64> {
 fn lbfgs_decreases_j_monotonically_and_by_much() {
     let (problem, u) = setup();
     let mut planner = Box::new(SmallPlanner::new());
-    let out = planner.plan::<256, _, _>(&problem, &u, &[], &settings(150), &mut Unlimited, &mut Silent).unwrap();
+    let out = planner.plan_with::<256, _, _>(&problem, &u, &[], &settings(150), &mut Unlimited, &mut Silent).unwrap();
     let h = &out.report.history;
     assert!(h.len() > 10, "{} iterations", h.len());
     for w in h.windows(2) {
@@ -62,7 +62,7 @@ fn every_method_improves_the_plan() {
         let mut planner = Box::new(SmallPlanner::new());
         let mut s = settings(40);
         s.method = method;
-        let out = planner.plan::<64, _, _>(&problem, &u, &[], &s, &mut Unlimited, &mut Silent).unwrap();
+        let out = planner.plan_with::<64, _, _>(&problem, &u, &[], &s, &mut Unlimited, &mut Silent).unwrap();
         // 40 iterations of either gets at least half of L-BFGS's decrease (0.806).
         assert!(out.cost.total < 0.9 * out.initial.total, "{method:?}: {} -> {}", out.initial.total, out.cost.total);
     }
@@ -79,7 +79,7 @@ fn budget_stops_early_with_the_best_plan_seen() {
     };
     let mut seen = Vec::new();
     let mut observer = |p: &Progress<f64>| seen.push(p.value);
-    let out = planner.plan::<64, _, _>(&problem, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
+    let out = planner.plan_with::<64, _, _>(&problem, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
     assert_eq!(out.report.status, Status::Budget);
     assert!(out.report.evaluations <= 13);
     let best_seen = seen.iter().copied().fold(f64::INFINITY, f64::min);
@@ -92,7 +92,7 @@ fn two_runs_give_identical_bits() {
     let (problem, u) = setup();
     let run = || {
         let mut planner = Box::new(SmallPlanner::new());
-        let out = planner.plan::<64, _, _>(&problem, &u, &[], &settings(25), &mut Unlimited, &mut Silent).unwrap();
+        let out = planner.plan_with::<64, _, _>(&problem, &u, &[], &settings(25), &mut Unlimited, &mut Silent).unwrap();
         let bits: Vec<u64> =
             (0..2).flat_map(|v| planner.best().vehicle(v).to_vec()).flatten().map(f64::to_bits).collect();
         (out.cost.total.to_bits(), bits)
@@ -106,11 +106,11 @@ fn actuator_limits_are_never_exceeded() {
     let mut planner = Box::new(SmallPlanner::new());
     let limit = 0.4;
     let limits = [Some([limit, limit]), Some([limit, limit])];
-    let out = planner.plan::<64, _, _>(&problem, &u, &limits, &settings(60), &mut Unlimited, &mut Silent).unwrap();
+    let out = planner.plan_with::<64, _, _>(&problem, &u, &limits, &settings(60), &mut Unlimited, &mut Silent).unwrap();
     assert!(planner.best().max_abs() <= limit);
     // Unconstrained plans push harder than 0.4 somewhere, so the limit is active.
     let mut free = Box::new(SmallPlanner::new());
-    free.plan::<64, _, _>(&problem, &u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
+    free.plan_with::<64, _, _>(&problem, &u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
     assert!(free.best().max_abs() > limit);
     assert!(out.cost.total < out.initial.total);
 }
@@ -119,7 +119,7 @@ fn actuator_limits_are_never_exceeded() {
 fn warm_start_from_a_shifted_plan_starts_lower() {
     let (problem, u) = setup();
     let mut planner = Box::new(SmallPlanner::new());
-    planner.plan::<64, _, _>(&problem, &u, &[], &settings(80), &mut Unlimited, &mut Silent).unwrap();
+    planner.plan_with::<64, _, _>(&problem, &u, &[], &settings(80), &mut Unlimited, &mut Silent).unwrap();
     // Receding horizon: the vehicles have flown 5 steps of the plan; re-plan from there.
     let mut shifted = planner.best().clone();
     shifted.shift(5, Tail::RepeatLast);
@@ -243,7 +243,7 @@ fn a_blank_start_does_not_keep_identical_vehicles_together() {
     let (problem, _) = setup();
     let run = |u: &Controls<f64, 2, STEPS>| {
         let mut planner = Box::new(SmallPlanner::new());
-        let out = planner.plan::<2, _, _>(&problem, u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
+        let out = planner.plan_with::<2, _, _>(&problem, u, &[], &settings(60), &mut Unlimited, &mut Silent).unwrap();
         let best = planner.best();
         let apart = best.vehicle(0).iter().zip(best.vehicle(1)).any(|(a, b)| a != b);
         (out.cost.total, apart)

@@ -14,7 +14,10 @@
 //! [`Observer::iteration`] is called once per iteration, before the stopping rules are checked,
 //! with the iteration number, the current value and projected-gradient norm (a host shows them in
 //! a progress bar). Any `FnMut(&Progress<T>)` closure is an observer; [`Silent`] ignores
-//! everything.
+//! everything. A closure written in place, `&mut |p| ...`, cannot have its argument's type
+//! inferred through the trait bound (the borrow needs a higher-ranked signature), so wrap it
+//! with [`observe`], which gives it one: `&mut observe(|p: &Progress<f32>| ...)` or, where `T`
+//! is known from the call, `&mut observe(|p| ...)`.
 
 /// A budget the optimiser polls; see the [module documentation](self).
 pub trait Budget {
@@ -69,4 +72,20 @@ impl<T, F: FnMut(&Progress<T>)> Observer<T> for F {
     fn iteration(&mut self, progress: &Progress<T>) {
         self(progress);
     }
+}
+
+/// The closure `f` as an observer, its argument typed `&Progress<T>` for every borrow (see the
+/// [module documentation](self)).
+///
+/// ```
+/// use dao_core::optimize::{Observer, Progress, observe};
+///
+/// let mut best = f32::INFINITY;
+/// let mut watch = observe(|p: &Progress<f32>| best = best.min(p.value));
+/// watch.iteration(&Progress { iteration: 0, evaluations: 1, value: 2.5, pg_norm: 1.0 });
+/// drop(watch);
+/// assert_eq!(best, 2.5);
+/// ```
+pub fn observe<T, F: FnMut(&Progress<T>)>(f: F) -> F {
+    f
 }

@@ -1,7 +1,11 @@
-//! The L-BFGS memory: the last `M` step and gradient-change pairs and the two-loop recursion.
+//! The L-BFGS memory: the last `m <= M` step and gradient-change pairs and the two-loop
+//! recursion.
 //!
-//! After every accepted step the pair `s = x_new - x`, `y = g_new - g` is stored, overwriting the
-//! oldest one when `M` are held, provided it has positive curvature, `s . y > eps y . y` (always
+//! `M` is the capacity (the storage); `m`, set with [`Memory::limit`] at the start of a run, is
+//! how many pairs the run keeps. A memory of capacity `M` limited to `m` does exactly the same
+//! operations as one of capacity `m`, so the same bits, which lets a host with a large capacity
+//! reproduce a vehicle built with a small one. After every accepted step the pair
+//! `s = x_new - x`, `y = g_new - g` is stored, overwriting the oldest one when `m` are held, provided it has positive curvature, `s . y > eps y . y` (always
 //! so after a strong Wolfe step; not guaranteed after a projected one, which is then skipped).
 //! The direction is `d = -H g` with `H` the L-BFGS inverse-Hessian approximation built from the
 //! pairs on top of `H0 = gamma I`, `gamma = s . y / y . y` of the newest pair (Nocedal and
@@ -18,7 +22,7 @@ use crate::optimize::bounds::{Scalar, apply_mask, axpy_masked, dot_masked};
 use nalgebra::ComplexField;
 
 /// The pairs `(s, y)`, their `rho = 1 / s . y`, and the scratch `alpha` of the two-loop
-/// recursion: `2 M size_of::<V>() + 2 M size_of::<V::Scalar>() + 2 size_of::<usize>()` bytes.
+/// recursion: `2 M size_of::<V>() + 2 M size_of::<V::Scalar>() + 3 size_of::<usize>()` bytes.
 #[derive(Debug, Clone)]
 pub struct Memory<V: Vector, const M: usize> {
     s: [V; M],
@@ -27,6 +31,8 @@ pub struct Memory<V: Vector, const M: usize> {
     alpha: [Scalar<V>; M],
     start: usize,
     len: usize,
+    /// Pairs kept, `m <= M`.
+    limit: usize,
 }
 
 impl<V: Vector, const M: usize> Default for Memory<V, M> {
@@ -45,7 +51,15 @@ impl<V: Vector, const M: usize> Memory<V, M> {
             alpha: [Scalar::<V>::ZERO; M],
             start: 0,
             len: 0,
+            limit: M,
         }
+    }
+
+    /// Keeps at most `m` pairs from now on (`m` is capped at the capacity `M`) and forgets every
+    /// pair held.
+    pub fn limit(&mut self, m: usize) {
+        self.limit = m.min(M);
+        self.clear();
     }
 
     /// Forgets every pair (the storage stays).
@@ -64,23 +78,24 @@ impl<V: Vector, const M: usize> Memory<V, M> {
         self.len == 0
     }
 
-    /// Storage index of the `j`-th oldest pair (`j < len`): `(start + j) mod M`, so always below
-    /// `M`, the length of every array it indexes (0 when `M = 0`, when no pair is ever stored).
+    /// Storage index of the `j`-th oldest pair (`j < len`): `(start + j) mod m`, so always below
+    /// `m <= M`, the length of every array it indexes (0 when `m = 0`, when no pair is ever
+    /// stored).
     fn slot(&self, j: usize) -> usize {
-        self.start.saturating_add(j).checked_rem(M).unwrap_or(0)
+        self.start.saturating_add(j).checked_rem(self.limit).unwrap_or(0)
     }
 
     /// Stores the pair `s = x_new - x`, `y = g_new - g` if its curvature is positive; returns
     /// whether it was stored.
     pub fn push(&mut self, x_new: &V, x: &V, g_new: &V, g: &V) -> bool {
-        if M == 0 {
+        if self.limit == 0 {
             return false;
         }
         let (sy, yy) = curvature(x_new, x, g_new, g);
         if !(sy.is_finite() && yy.is_finite() && sy > super::epsilon::<Scalar<V>>() * yy) {
             return false;
         }
-        let i = if self.len < M {
+        let i = if self.len < self.limit {
             self.len += 1;
             self.slot(self.len - 1)
         } else {

@@ -45,7 +45,7 @@ pub mod settings;
 mod tests;
 
 pub use bounds::Bounds;
-pub use budget::{Budget, Observer, Progress, Silent, Unlimited};
+pub use budget::{Budget, Observer, Progress, Silent, Unlimited, observe};
 pub use optimizer::Optimizer;
 pub use report::{ConvergenceReason, Report, Status};
 pub use settings::{DECREASE_REL_MIN, DECREASE_WINDOW_MAX, LineSearch, Method, Settings, Stopping};

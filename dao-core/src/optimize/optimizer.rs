@@ -16,12 +16,12 @@
 //! ```text
 //! size_of::<Optimizer<V, M>>() = (6 + 2 M) * size_of::<V>()                        // x g d xt gt best, s y
 //!                              + (2 M + DECREASE_WINDOW_MAX + 2) * S               // rho alpha, ring, best value
-//!                              + 2 * size_of::<usize>()                            // ring indices of the pairs
+//!                              + 3 * size_of::<usize>()                            // ring indices and limit of the pairs
 //! ```
 //!
 //! rounded up to the alignment of `V`. For example with `V = Controls<f32, 2, 300>` (4,816
-//! bytes) and `M = 5`: 77,056 + 172 + 16 = 77,244, padded to 77,248 bytes; with `M = 0`
-//! (conjugate gradient and steepest descent do not use the pairs) 29,048 bytes. Place it in a
+//! bytes) and `M = 5`, on a 64-bit host: 77,056 + 172 + 24 = 77,252, padded to 77,256 bytes;
+//! with `M = 0` (conjugate gradient and steepest descent do not use the pairs) 29,056 bytes. Place it in a
 //! `static`: its constructor is a `const fn`.
 //!
 //! An iteration: compute the active set and projected gradient at `x`; report progress; check
@@ -159,7 +159,7 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
         if let Some(b) = bounds {
             b.project(&mut self.x);
         }
-        self.memory.clear();
+        self.memory.limit(settings.pairs_in(M));
 
         let mut f = evaluate(objective, &self.x, &mut self.g)?;
         if !(f.is_finite() && self.g.is_finite()) {

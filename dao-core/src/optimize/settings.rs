@@ -98,6 +98,10 @@ pub struct Settings<T> {
     /// Conjugate gradient only: restart along the steepest descent every this many iterations;
     /// 0 (the default) means the number of variables.
     pub cg_restart: usize,
+    /// L-BFGS only: how many pairs to keep, at most the optimiser's capacity `M`; `None` (the
+    /// default) keeps `M`. The result depends on it (not its accuracy, its bits): a host set
+    /// to a vehicle's pair count reproduces the vehicle's plan.
+    pub pairs: Option<usize>,
 }
 
 impl<T: Real> Default for Stopping<T> {
@@ -127,6 +131,7 @@ impl<T: Real> Default for Settings<T> {
             stopping: Stopping::default(),
             line_search: LineSearch::default(),
             cg_restart: 0,
+            pairs: None,
         }
     }
 }
@@ -145,16 +150,30 @@ impl<T: Real> Settings<T> {
         })
     }
 
-    /// Checks every rule, for an optimiser that keeps `m` L-BFGS pairs.
+    /// The L-BFGS pairs a run keeps in an optimiser with room for `capacity`.
+    pub fn pairs_in(&self, capacity: usize) -> usize {
+        self.pairs.unwrap_or(capacity)
+    }
+
+    /// Checks every rule, for an optimiser with room for `m` L-BFGS pairs.
     ///
     /// # Errors
     ///
     /// [`Error::Invalid`] at the first offending field, for example `optimizer.line_search.c2`
-    /// or `optimizer.method` (L-BFGS with `m = 0`).
+    /// or `optimizer.method` (L-BFGS with `m = 0`); [`Error::Capacity`] for `L-BFGS pairs` when
+    /// `pairs` asks for more than `m`.
     pub fn validate(&self, m: usize) -> Result<()> {
         let invalid = |name, rule| Err(Error::Invalid { at: Location::field(name), rule });
         if self.method == Method::Lbfgs && m == 0 {
             return invalid("optimizer.method", "L-BFGS needs an optimiser with M >= 1 pairs");
+        }
+        if let Some(pairs) = self.pairs {
+            if pairs > m {
+                return Err(Error::Capacity { what: "L-BFGS pairs", got: pairs, max: m });
+            }
+            if pairs == 0 && self.method == Method::Lbfgs {
+                return invalid("optimizer.pairs", "L-BFGS needs >= 1 pair");
+            }
         }
         let s = &self.stopping;
         if s.max_evaluations == 0 {

@@ -358,15 +358,15 @@ fn state_size_follows_the_formula() {
     use core::mem::size_of;
     let v = size_of::<V10>();
     assert_eq!(v, 8 + 10 * 8);
-    let scalars = |m: usize| (2 * m + DECREASE_WINDOW_MAX + 2) * 8 + 2 * size_of::<usize>();
+    let scalars = |m: usize| (2 * m + DECREASE_WINDOW_MAX + 2) * 8 + 3 * size_of::<usize>();
     assert_eq!(size_of::<Optimizer<V10, 8>>(), (6 + 2 * 8) * v + scalars(8));
     assert_eq!(size_of::<Optimizer<V10, 0>>(), 6 * v + scalars(0));
     type C = crate::controls::Controls<f32, 2, 300>;
     let v = size_of::<C>();
-    let expected = (6 + 2 * 5) * v + (2 * 5 + DECREASE_WINDOW_MAX + 2) * 4 + 2 * size_of::<usize>();
+    let expected = (6 + 2 * 5) * v + (2 * 5 + DECREASE_WINDOW_MAX + 2) * 4 + 3 * size_of::<usize>();
     assert_eq!(size_of::<Optimizer<C, 5>>(), expected.next_multiple_of(core::mem::align_of::<C>()));
-    assert_eq!(size_of::<Optimizer<C, 5>>(), 77_248);
-    assert_eq!(size_of::<Optimizer<C, 0>>(), 29_048);
+    assert_eq!(size_of::<Optimizer<C, 5>>(), 77_256);
+    assert_eq!(size_of::<Optimizer<C, 0>>(), 29_056);
     assert_eq!(STATE.best().dim(), 0);
 }
 

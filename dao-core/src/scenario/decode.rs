@@ -59,6 +59,30 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 /// limits. Every number is checked; the first problem found is returned naming its field. This is
 /// [`load_into`] into a value it returns; a device that must keep its stack small keeps a
 /// [`Loaded`] in a `static` and calls [`load_into`] itself.
+///
+/// The capacities come from `controls`: a scenario with more vehicles than `NV` or more steps
+/// than `NK` is an [`Error::Capacity`]. The grid's size is not a capacity (nothing is stored per
+/// cell); a device that wants a ceiling checks `problem.grid().within(max)`.
+///
+/// ```
+/// use dao_core::controls::Controls;
+/// use dao_core::{Error, scenario};
+///
+/// # fn main() -> dao_core::Result<()> {
+/// let bytes = include_bytes!("../../../firmware/paper/paper.dao"); // `dao-host preset paper`
+/// let mut initial = Controls::<f32, 2, 300>::empty();
+/// let loaded = scenario::load(bytes, &mut initial)?;
+/// assert_eq!(loaded.problem.grid().cells(), 101 * 101);
+/// assert_eq!((initial.vehicles(), initial.steps()), (2, 300));
+///
+/// // Too few steps of capacity, and cut-off bytes: errors that say what is wrong.
+/// let mut short = Controls::<f32, 2, 100>::empty();
+/// let e = scenario::load(bytes, &mut short).unwrap_err();
+/// assert_eq!(e, Error::Capacity { what: "steps", got: 300, max: 100 });
+/// assert!(matches!(scenario::load(&bytes[..500], &mut initial), Err(Error::Decode { .. })));
+/// # Ok(())
+/// # }
+/// ```
 pub fn load<'a, T: Real, const NV: usize, const NK: usize>(
     bytes: &'a [u8],
     controls: &mut Controls<T, NV, NK>,

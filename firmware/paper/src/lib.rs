@@ -116,7 +116,7 @@ pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
 ) -> Result<Summary<T>> {
     let settings = settings::<T>(&loaded.optimizer);
     let p = &loaded.problem;
-    let outcome = planner.plan::<HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
+    let outcome = planner.plan_with::<HISTORY, _, _>(p, initial, &loaded.limits, &settings, budget, observer)?;
     Ok(Summary { checksum: checksum(planner.best()), outcome })
 }
 
