@@ -257,3 +257,28 @@ fn a_blank_start_does_not_keep_identical_vehicles_together() {
     assert!(apart);
     assert!(parted < 0.97 * together, "J {parted} from the nudged start, {together} from zero");
 }
+
+/// A planner with room for 8 pairs told to keep 3 plans exactly as one built with 3: the
+/// run-time pair count is what a host sets to reproduce a vehicle. Asking for more pairs than
+/// the capacity is a capacity error, and a different count gives a different plan (so the
+/// equality is not vacuous).
+#[test]
+fn run_time_pairs_reproduce_a_smaller_capacity_bit_for_bit() {
+    let (problem, u) = setup();
+    let mut small = Box::new(Planner::<f64, 2, STEPS, 4, 3>::new());
+    let mut large = Box::new(Planner::<f64, 2, STEPS, 4, 8>::new());
+    let built = small.plan_with::<64, _, _>(&problem, &u, &[], &settings(30), &mut Unlimited, &mut Silent).unwrap();
+    let mut three = settings(30);
+    three.pairs = Some(3);
+    let limited = large.plan_with::<64, _, _>(&problem, &u, &[], &three, &mut Unlimited, &mut Silent).unwrap();
+    assert_eq!(built.report.history, limited.report.history);
+    let bits = |c: &Controls<f64, 2, STEPS>| -> Vec<[u64; 2]> {
+        (0..2).flat_map(|v| c.vehicle(v).to_vec()).map(|e| e.map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(small.best()), bits(large.best()));
+    let full = large.plan_with::<64, _, _>(&problem, &u, &[], &settings(30), &mut Unlimited, &mut Silent).unwrap();
+    assert_ne!(full.report.history, built.report.history);
+    three.pairs = Some(9);
+    let e = large.plan_with::<64, _, _>(&problem, &u, &[], &three, &mut Unlimited, &mut Silent).unwrap_err();
+    assert_eq!(e, Error::Capacity { what: "L-BFGS pairs", got: 9, max: 8 });
+}
