@@ -48,7 +48,7 @@ fn eval_json_matches_the_library() {
         let text = ok(&["eval", "s.dao", "--json", "--precision", precision], d);
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let mut expected = vec!["cost", "effort_term", "gradient", "precision", "trace_term"];
+        let mut expected = vec!["cost", "effort_term", "gradient", "lanes", "precision", "trace_term"];
         expected.sort_unstable();
         let mut sorted = keys.clone();
         sorted.sort_unstable();
@@ -153,7 +153,39 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     assert!(out.status.success());
     let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(plan["status"], "budget");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("f32 plan, budget"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("f32 plan (lanes B = 8, L-BFGS pairs M = 20), budget"));
+}
+
+/// `--lanes` and `--pairs` are recorded with the result and change its bits (so a vehicle's
+/// configuration must be named to be reproduced); the thread count does not; counts the host
+/// is not built for are errors naming the option.
+#[test]
+fn lanes_and_pairs_are_reported_and_set_the_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&["preset", "paper", "--grid", "21", "--steps", "30", "-o", "s.json"], d);
+    let plan = |extra: &[&str], out: &str| -> serde_json::Value {
+        let mut args = vec!["plan", "s.json", "--max-iters", "12", "-o", out];
+        args.extend_from_slice(extra);
+        ok(&args, d);
+        serde_json::from_str(&fs::read_to_string(d.join(out)).unwrap()).unwrap()
+    };
+    let default = plan(&[], "a.json");
+    assert_eq!((default["lanes"].as_u64(), default["pairs"].as_u64()), (Some(8), Some(20)));
+    let vehicle = plan(&["--lanes", "2", "--pairs", "4"], "b.json");
+    assert_eq!((vehicle["lanes"].as_u64(), vehicle["pairs"].as_u64()), (Some(2), Some(4)));
+    assert_ne!(vehicle["controls"], default["controls"]);
+    let threaded = plan(&["--lanes", "2", "--pairs", "4", "--threads", "2"], "c.json");
+    assert_eq!(threaded["controls"], vehicle["controls"]);
+    let lanes4: serde_json::Value =
+        serde_json::from_str(&ok(&["eval", "s.json", "--json", "--lanes", "4"], d)).unwrap();
+    assert_eq!(lanes4["lanes"].as_u64(), Some(4));
+    for (option, value) in [("--lanes", "3"), ("--pairs", "21"), ("--pairs", "0")] {
+        let out = dao_host(&["plan", "s.json", option, value], d);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("{option} {value}")), "{err}");
+    }
 }
 
 #[test]

@@ -29,8 +29,8 @@ pub struct EvalArgs {
     /// The arithmetic.
     #[arg(long, value_enum, default_value_t = Precision::F64)]
     pub precision: Precision,
-    /// Print one JSON object {precision, cost, trace_term, effort_term, gradient} instead of a
-    /// summary.
+    /// Print one JSON object {precision, lanes, cost, trace_term, effort_term, gradient}
+    /// instead of a summary.
     #[arg(long)]
     pub json: bool,
     /// Threads that sweep bands of cells in parallel (the result is the same bits for any
@@ -41,6 +41,10 @@ pub struct EvalArgs {
     /// controls, evaluate (J and the gradient), output.
     #[arg(long)]
     pub timings: bool,
+    /// Sweep lanes B: 1, 2, 4 or 8 (the bits of J depend on it; a vehicle's B reproduces its
+    /// numbers).
+    #[arg(long, default_value_t = crate::engine::capacity::LANES)]
+    pub lanes: usize,
 }
 
 /// Runs `dao-host eval`: J and the gradient at the initial or the given controls.
@@ -50,6 +54,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     stages.done("read");
     let bytes = &file.bytes;
     let e = match (&file.ensemble, args.precision) {
+        (Some(_), _) if args.lanes != crate::engine::capacity::LANES => {
+            let why = format!("an ensemble scenario is evaluated with {} lanes only", crate::engine::capacity::LANES);
+            return Err(crate::error::Error::input(args.scenario.display().to_string(), why));
+        }
         (Some(spec), precision) => {
             let (source, grid) = (args.scenario.display().to_string(), &file.scenario.grid);
             let (controls, threads) = (args.controls.as_deref(), usize::from(args.threads));
@@ -78,6 +86,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 fn evaluate<T: Real>(bytes: &[u8], args: &EvalArgs, stages: &mut Stages) -> Result<Evaluation> {
     let mut ev = Session::<T>::load(bytes).in_file(args.scenario.display())?;
     ev.set_threads(usize::from(args.threads));
+    ev.set_lanes(args.lanes, &args.scenario.display().to_string())?;
     stages.done("load");
     let (u, source) = controls_at(&ev, &args.scenario, args.controls.as_deref())?;
     stages.done("controls");
@@ -140,7 +149,8 @@ pub fn controls_at<T: Real>(
 fn summary(e: &Evaluation, scenario: &Path) -> String {
     let mut out = String::new();
     let steps = e.gradient.first().map_or(0, Vec::len);
-    let _ = writeln!(out, "{}: {} vehicles, {} steps, {}", scenario.display(), e.gradient.len(), steps, e.precision);
+    let (vehicles, precision, lanes) = (e.gradient.len(), e.precision, e.lanes);
+    let _ = writeln!(out, "{}: {vehicles} vehicles, {steps} steps, {precision}, lanes B = {lanes}", scenario.display());
     let _ = writeln!(out, "J           = {:.10e}", e.cost);
     let _ = writeln!(out, "trace term  = {:.10e}", e.trace_term);
     let _ = writeln!(out, "effort term = {:.10e}", e.effort_term);

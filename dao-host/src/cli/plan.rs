@@ -18,9 +18,9 @@ use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
 
 use crate::cli::positive_number;
 use crate::engine;
-use crate::engine::capacity::{STEPS, VEHICLES};
+use crate::engine::capacity::{LANES, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::engine::ensemble::EnsembleRun;
-use crate::engine::plan::{Run, plan};
+use crate::engine::plan::{PlanOptions, Run, plan_with};
 use crate::engine::session::Precision;
 use crate::error::{Error, InFile, Result};
 use crate::format::ensemble::{self, EnsembleSpec};
@@ -57,6 +57,13 @@ pub struct PlanArgs {
     /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: u16,
+    /// Sweep lanes B: 1, 2, 4 or 8. With the precision and --pairs, what a plan's bits depend on
+    /// besides the scenario: set them to a vehicle's B and M to reproduce its plan bit for bit.
+    #[arg(long, default_value_t = LANES)]
+    pub lanes: usize,
+    /// L-BFGS pairs kept, 1 to 20 (see --lanes).
+    #[arg(long, default_value_t = PLAN_PAIRS)]
+    pub pairs: usize,
 }
 
 /// Draws the plan `run` of `scenario` (named `source` in the title) into `OUT.png` and
@@ -196,8 +203,10 @@ pub fn summary(run: &Run, source: &str) -> String {
     let p = &run.plan;
     let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
     format!(
-        "{source}: {} plan, {}: J {:.8e} -> {:.8e} ({change:+.2}%), trace term {:.8e}, effort term {:.8e}, {} iterations, {} evaluations\n",
+        "{source}: {} plan (lanes B = {}, L-BFGS pairs M = {}), {}: J {:.8e} -> {:.8e} ({change:+.2}%), trace term {:.8e}, effort term {:.8e}, {} iterations, {} evaluations\n",
         run.precision.name(),
+        p.lanes,
+        p.pairs,
         p.status,
         run.initial_cost,
         p.cost,
@@ -217,7 +226,19 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let threads = usize::from(args.threads);
     let bytes = &file.bytes;
     let mut ensemble_run = None;
+    let options = PlanOptions {
+        max_iters: args.max_iters,
+        time_limit: limit,
+        threads,
+        progress: true,
+        lanes: args.lanes,
+        pairs: args.pairs,
+    };
     let run = match (&file.ensemble, args.precision) {
+        (Some(_), _) if (args.lanes, args.pairs) != (LANES, PLAN_PAIRS) => {
+            let why = format!("an ensemble scenario is planned with {LANES} lanes and {PLAN_PAIRS} pairs only");
+            return Err(Error::input(&source, why));
+        }
         (Some(spec), precision) => {
             let grid = &file.scenario.grid;
             let limits = (args.max_iters, limit);
@@ -229,8 +250,8 @@ pub fn run(args: &PlanArgs) -> Result<()> {
             ensemble_run = Some(e);
             run
         }
-        (None, Precision::F32) => plan::<f32>(bytes, &source, args.max_iters, limit, threads, true)?,
-        (None, Precision::F64) => plan::<f64>(bytes, &source, args.max_iters, limit, threads, true)?,
+        (None, Precision::F32) => plan_with::<f32>(bytes, &source, &options)?,
+        (None, Precision::F64) => plan_with::<f64>(bytes, &source, &options)?,
     };
     let text = json_text::to_text(&run.plan)?;
     let out = Destination::of(args.output.as_deref());

@@ -23,10 +23,15 @@ pub const VEHICLES: usize = WIRE_VEHICLES;
 /// Most planned steps `K`.
 pub const STEPS: usize = 4096;
 
-/// Cells per block of the sweep (SIMD lanes; 8 suits AVX hosts).
+/// Cells per block of the sweep unless `--lanes` says otherwise (SIMD lanes; 8 suits AVX hosts).
 pub const LANES: usize = 8;
 
-/// L-BFGS pairs the host's planner keeps.
+/// The lane counts `--lanes` accepts (the host is compiled for each): a vehicle built with one
+/// of them is reproduced bit for bit.
+pub const LANE_CHOICES: [usize; 4] = [1, 2, 4, 8];
+
+/// Room for L-BFGS pairs in the host's planner, and the pairs it keeps unless `--pairs` says
+/// otherwise (any count from 1 to this one gives the bits of a planner built with that count).
 pub const PLAN_PAIRS: usize = 20;
 
 /// Most values of `J` a plan's history records (the start and one per iteration).

@@ -17,7 +17,9 @@ use dao_core::scenario::GridSpec;
 use dao_core::sweep::Partial;
 use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, Source, ensemble_variance, free_forecast, gaussian_prior};
 
-use crate::engine::capacity::{HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, STEPS, VEHICLES};
+use crate::engine::capacity::{
+    HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES,
+};
 use crate::engine::plan::{HostSearch, Run, progress_bar, settings};
 use crate::engine::session::{Evaluation, Precision, waypoints};
 use crate::engine::zeroed::boxed;
@@ -202,6 +204,7 @@ pub fn evaluate<T: Real + Send + Sync>(
     let cost = ensemble.run(&u, Some(&mut grad), Maps::default()).in_file(&label)?;
     Ok(Evaluation {
         precision: T::NAME,
+        lanes: crate::engine::capacity::LANES,
         cost: cost.total.as_f64(),
         trace_term: cost.trace.as_f64(),
         effort_term: cost.effort.as_f64(),
@@ -229,7 +232,7 @@ pub fn plan<T: Real + Send + Sync>(
     let (max_iters, time_limit) = limits;
     let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
     let problem = &loaded.problem;
-    let settings = settings::<T>(&loaded.optimizer, max_iters);
+    let settings = settings::<T>(&loaded.optimizer, max_iters, PLAN_PAIRS);
     let shape = ControlShape::of(problem);
     dao_core::plan::check_limits(problem, &loaded.limits).in_file(source)?;
     let (spread, spread_of) = members.spread()?;
@@ -274,6 +277,8 @@ pub fn plan<T: Real + Send + Sync>(
         iterations: report.iterations,
         evaluations: report.evaluations,
         history: report.history.iter().map(|v| v.as_f64()).collect(),
+        lanes: crate::engine::capacity::LANES,
+        pairs: PLAN_PAIRS,
     };
     let mut sensitivity = vec![T::ZERO; cells];
     ensemble.run(&initial, None, Maps { forecast: None, sensitivity: Some(&mut sensitivity) }).in_file(source)?;

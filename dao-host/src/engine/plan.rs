@@ -17,8 +17,8 @@ use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::engine::capacity::{HostControls, HostEngine, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
-use crate::engine::parallel::ParallelEvaluator;
+use crate::engine::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::engine::parallel::{Parallel, ParallelEvaluator};
 use crate::engine::session::{Precision, waypoints};
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
@@ -44,13 +44,37 @@ pub struct Run {
     pub forecast: Vec<f64>,
 }
 
+/// How the host plans: what the command line can change about a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    /// Most iterations (the scenario's `optimizer.max_iterations` when `None`).
+    pub max_iters: Option<u32>,
+    /// Wall-clock limit, keeping the best controls found.
+    pub time_limit: Option<Duration>,
+    /// Threads sweeping bands of cells (the bits do not depend on it).
+    pub threads: usize,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+    /// Sweep lanes `B`, one of [`LANE_CHOICES`] (the bits depend on it).
+    pub lanes: usize,
+    /// L-BFGS pairs kept, 1 to [`PLAN_PAIRS`] (the bits depend on it).
+    pub pairs: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self { max_iters: None, time_limit: None, threads: 1, progress: false, lanes: LANES, pairs: PLAN_PAIRS }
+    }
+}
+
 /// The planner settings a scenario's optimiser section asks for (`max_iterations` replaced by
-/// `max_iters` if given).
-pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>) -> Settings<T> {
+/// `max_iters` if given), keeping `pairs` L-BFGS pairs.
+pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>, pairs: usize) -> Settings<T> {
     let mut s = spec.settings::<T>();
     if let Some(n) = max_iters {
         s.stopping.max_iterations = n as usize;
     }
+    s.pairs = Some(pairs);
     s
 }
 
@@ -77,8 +101,8 @@ pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) +
     }
 }
 
-/// Plans the validated postcard scenario `bytes` in precision `T`. `source` names the scenario
-/// in errors; `progress` shows a progress bar on stderr.
+/// Plans the validated postcard scenario `bytes` in precision `T` with the host's default lanes
+/// and pairs. `source` names the scenario in errors; `progress` shows a progress bar on stderr.
 pub fn plan<T: Real>(
     bytes: &[u8],
     source: &str,
@@ -87,9 +111,45 @@ pub fn plan<T: Real>(
     threads: usize,
     progress: bool,
 ) -> Result<Run> {
+    plan_with::<T>(bytes, source, &PlanOptions { max_iters, time_limit, threads, progress, ..PlanOptions::default() })
+}
+
+/// Plans the validated postcard scenario `bytes` in precision `T` as `options` say. `source`
+/// names the scenario in errors.
+///
+/// # Errors
+///
+/// An input error for lanes outside [`LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
+/// those of loading and planning.
+pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
+    check_lanes(options.lanes, source)?;
+    if !(1..=PLAN_PAIRS).contains(&options.pairs) {
+        let why = format!("--pairs {} is outside 1..={PLAN_PAIRS}, the host planner's room", options.pairs);
+        return Err(crate::error::Error::input(source, why));
+    }
+    match options.lanes {
+        1 => plan_in::<T, 1>(bytes, source, options),
+        2 => plan_in::<T, 2>(bytes, source, options),
+        4 => plan_in::<T, 4>(bytes, source, options),
+        _ => plan_in::<T, 8>(bytes, source, options),
+    }
+}
+
+/// Fails unless `lanes` is one of [`LANE_CHOICES`].
+pub fn check_lanes(lanes: usize, source: &str) -> Result<()> {
+    if LANE_CHOICES.contains(&lanes) {
+        return Ok(());
+    }
+    let why = format!("--lanes {lanes} is not one of {LANE_CHOICES:?}, the lane counts the host is built for");
+    Err(crate::error::Error::input(source, why))
+}
+
+/// [`plan_with`] with `B` lanes.
+fn plan_in<T: Real, const B: usize>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
+    let &PlanOptions { max_iters, time_limit, threads, progress, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
     let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
-    let settings = settings::<T>(&loaded.optimizer, max_iters);
+    let settings = settings::<T>(&loaded.optimizer, max_iters, pairs);
     let shape = ControlShape::of(&loaded.problem);
     let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
     let mut observer = observer::<T>(&bar);
@@ -97,7 +157,7 @@ pub fn plan<T: Real>(
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search = Box::new(HostSearch::<T>::new());
-    let mut engine = HostEngine::<T>::new(threads);
+    let mut engine = Parallel::<T, VEHICLES, STEPS, B>::new(threads);
     let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
     let outcome = search
         .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
@@ -115,6 +175,8 @@ pub fn plan<T: Real>(
         iterations: report.iterations,
         evaluations: report.evaluations,
         history: report.history.iter().map(|v| v.as_f64()).collect(),
+        lanes: B,
+        pairs,
     };
     let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
     let problem = &loaded.problem;

@@ -10,7 +10,8 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
-use crate::engine::capacity::{HostControls, HostEngine, HostLoaded, HostProblem, STEPS, VEHICLES};
+use crate::engine::capacity::{HostControls, HostLoaded, HostProblem, LANES, STEPS, VEHICLES};
+use crate::engine::parallel::Parallel;
 use crate::engine::zeroed::boxed;
 use crate::format::controls_file::{ControlShape, ControlTable};
 
@@ -33,11 +34,59 @@ impl Precision {
     }
 }
 
+/// The threaded evaluation with each lane count the host is built for
+/// ([`crate::engine::capacity::LANE_CHOICES`]).
+enum Engine<T: Real> {
+    /// `B = 1`.
+    One(Parallel<T, VEHICLES, STEPS, 1>),
+    /// `B = 2`.
+    Two(Parallel<T, VEHICLES, STEPS, 2>),
+    /// `B = 4`.
+    Four(Parallel<T, VEHICLES, STEPS, 4>),
+    /// `B = 8`.
+    Eight(Parallel<T, VEHICLES, STEPS, 8>),
+}
+
+/// Runs `$body` with `$e` bound to the engine, whatever its lane count.
+macro_rules! with_engine {
+    ($engine:expr, $e:ident => $body:expr) => {
+        match $engine {
+            Engine::One($e) => $body,
+            Engine::Two($e) => $body,
+            Engine::Four($e) => $body,
+            Engine::Eight($e) => $body,
+        }
+    };
+}
+
+impl<T: Real> Engine<T> {
+    /// An engine with `lanes` lanes (one of the choices; anything else is taken as 8) on
+    /// `threads` threads.
+    fn new(lanes: usize, threads: usize) -> Self {
+        match lanes {
+            1 => Engine::One(Parallel::new(threads)),
+            2 => Engine::Two(Parallel::new(threads)),
+            4 => Engine::Four(Parallel::new(threads)),
+            _ => Engine::Eight(Parallel::new(threads)),
+        }
+    }
+
+    /// The lane count `B`.
+    fn lanes(&self) -> usize {
+        match self {
+            Engine::One(_) => 1,
+            Engine::Two(_) => 2,
+            Engine::Four(_) => 4,
+            Engine::Eight(_) => 8,
+        }
+    }
+}
+
 /// A loaded scenario and the storage to evaluate it in precision `T`.
 pub struct Session<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     initial: Box<HostControls<T>>,
-    engine: HostEngine<T>,
+    engine: Engine<T>,
     shape: ControlShape,
 }
 
@@ -48,13 +97,34 @@ impl<'a, T: Real> Session<'a, T> {
         let mut initial = boxed::<HostControls<T>>();
         let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
-        Ok(Self { loaded, initial, engine: HostEngine::new(1), shape })
+        Ok(Self { loaded, initial, engine: Engine::new(LANES, 1), shape })
     }
 
     /// Evaluates on `threads` threads from now on (bands of cells in parallel, summed in a fixed
     /// order: the results are the same bits for any count).
     pub fn set_threads(&mut self, threads: usize) {
-        self.engine.set_threads(threads);
+        with_engine!(&mut self.engine, e => e.set_threads(threads));
+    }
+
+    /// Sweeps `lanes` cells per block from now on, one of
+    /// [`LANE_CHOICES`](crate::engine::capacity::LANE_CHOICES) (the results' bits depend on it:
+    /// a vehicle's lane count reproduces its numbers). The thread count is kept.
+    ///
+    /// # Errors
+    ///
+    /// An input error naming `source` for any other count.
+    pub fn set_lanes(&mut self, lanes: usize, source: &str) -> crate::error::Result<()> {
+        crate::engine::plan::check_lanes(lanes, source)?;
+        if lanes != self.engine.lanes() {
+            let threads = with_engine!(&self.engine, e => e.threads());
+            self.engine = Engine::new(lanes, threads);
+        }
+        Ok(())
+    }
+
+    /// The lane count `B` evaluations use.
+    pub fn lanes(&self) -> usize {
+        self.engine.lanes()
     }
 
     /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
@@ -99,19 +169,24 @@ impl<'a, T: Real> Session<'a, T> {
 
     /// `J` and its parts at `controls` (forward pass only).
     pub fn cost(&mut self, controls: &HostControls<T>) -> dao_core::Result<Cost<T>> {
-        self.engine.evaluate(&self.loaded.problem, controls, None, Maps::default())
+        let problem = &self.loaded.problem;
+        with_engine!(&mut self.engine, e => e.evaluate(problem, controls, None, Maps::default()))
     }
 
     /// `J`, its parts and the gradient (into `grad`) at `controls`.
     pub fn gradient(&mut self, controls: &HostControls<T>, grad: &mut HostControls<T>) -> dao_core::Result<Cost<T>> {
-        self.engine.evaluate(&self.loaded.problem, controls, Some(grad), Maps::default())
+        let problem = &self.loaded.problem;
+        with_engine!(&mut self.engine, e => e.evaluate(problem, controls, Some(grad), Maps::default()))
     }
 
     /// Every vehicle's position `(x, y)` at steps `0..=K` under `controls`:
     /// `waypoints[i][k]`.
     pub fn waypoints(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<Vec<[f64; 2]>>> {
-        self.engine.evaluate(&self.loaded.problem, controls, None, Maps::default())?;
-        Ok(waypoints(&self.loaded.problem, self.engine.workspace()))
+        let problem = &self.loaded.problem;
+        with_engine!(&mut self.engine, e => {
+            e.evaluate(problem, controls, None, Maps::default())?;
+            Ok(waypoints(problem, e.workspace()))
+        })
     }
 
     /// The summary of `J` and its gradient at `controls`, in `f64`.
@@ -120,6 +195,7 @@ impl<'a, T: Real> Session<'a, T> {
         let cost = self.gradient(controls, &mut grad)?;
         Ok(Evaluation {
             precision: T::NAME,
+            lanes: self.lanes(),
             cost: cost.total.as_f64(),
             trace_term: cost.trace.as_f64(),
             effort_term: cost.effort.as_f64(),
@@ -152,6 +228,8 @@ pub fn waypoints<T: Real, const B: usize>(
 pub struct Evaluation {
     /// `"f32"` or `"f64"`: the arithmetic used (the numbers are converted to `f64` exactly).
     pub precision: &'static str,
+    /// Sweep lanes `B` used (with the precision, what the bits depend on besides the scenario).
+    pub lanes: usize,
     /// `J = trace_term + effort_term`.
     pub cost: f64,
     /// `trace(T P_F)`.

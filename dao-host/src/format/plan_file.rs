@@ -3,7 +3,7 @@
 //! ```json
 //! {"controls": [[[ux, uy] per step] per vehicle], "waypoints": [[[x, y] per step 0..=K] per vehicle],
 //!  "cost": J, "trace_term": ..., "effort_term": ..., "status": "converged_gradient",
-//!  "iterations": 41, "evaluations": 47, "history": [J_0, J_1, ...]}
+//!  "iterations": 41, "evaluations": 47, "history": [J_0, J_1, ...], "lanes": 8, "pairs": 20}
 //! ```
 //!
 //! Its `controls` member has the controls-file shape, so `dao-host eval SCENARIO --controls
@@ -38,4 +38,11 @@ pub struct PlanFile {
     /// `J` at the start and after every iteration (at most the first
     /// [`PLAN_HISTORY`] values).
     pub history: Vec<f64>,
+    /// Sweep lanes `B` the plan was computed with (with the precision and `pairs`, what the
+    /// plan's bits depend on besides the scenario; 0 in files written before it was recorded).
+    #[serde(default)]
+    pub lanes: usize,
+    /// L-BFGS pairs kept (0 in files written before it was recorded).
+    #[serde(default)]
+    pub pairs: usize,
 }

@@ -133,7 +133,7 @@ impl<'a, T: Real> Pilot<'a, T> {
     ) -> Result<Self> {
         let mut mission = Box::new(HostMission::<T>::new());
         mission.start(&loaded.problem, settings, initial).in_file(source)?;
-        let mut plan_settings = crate::engine::plan::settings::<T>(&loaded.optimizer, None);
+        let mut plan_settings = crate::engine::plan::settings::<T>(&loaded.optimizer, None, PLAN_PAIRS);
         if let Budget::Evaluations(n) = budget {
             plan_settings.stopping.max_evaluations = n.max(1);
         }
