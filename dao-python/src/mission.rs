@@ -1,0 +1,246 @@
+//! `dao.mission`: the adaptive loop simulated, as `dao-host mission` flies it
+//! (`dao_host::mission`): a seeded truth is measured with noise, a per-cell Kalman filter
+//! assimilates, DAO replans every `M` steps from the filter and the actual states, beside the
+//! open-loop plan and a lawnmower on the same worlds. The flags are checked by the command
+//! line's own `dao_host::cli::mission::options`; the metrics are those of its CSVs and
+//! `summary.json` (no files or figures are written).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use numpy::ndarray::{Array3, Array4};
+use numpy::{IntoPyArray, PyArray3, PyArray4};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use dao_host::cli::mission::{MissionArgs, VerificationArg, options};
+use dao_host::error::{Error, Result};
+use dao_host::mission::run::Record;
+use dao_host::mission::strategy::Strategy;
+use dao_host::mission::{Results, Setup, output, simulate};
+
+use crate::compute::detached;
+use crate::error::{from_flag, input};
+use crate::options as shared;
+use crate::scenario::{Data, Scenario};
+
+/// The columns of [`StrategyRuns::rows`], in order.
+pub const COLUMNS: [&str; 7] =
+    ["step", "weighted_variance", "weighted_rmse", "consistency", "within_two_sigma", "effort", "replan_evaluations"];
+
+/// Every seed's run of one strategy.
+#[pyclass(frozen, get_all, module = "dao")]
+pub struct StrategyRuns {
+    /// `"dao"`, `"open-loop"` or `"lawnmower"`.
+    pub name: String,
+    /// The seeds, in the order of the runs.
+    pub seeds: Vec<u64>,
+    /// The names of the last axis of `rows`.
+    pub columns: Vec<String>,
+    /// Per seed and mission step `0..=T`, float64 `(seeds, T + 1, 7)`: the step, the filter's
+    /// weighted variance `sum_j t_j p_j`, the weighted RMSE of the estimate against the truth
+    /// (field units), the mean normalised squared error, the share of cells within two sigma,
+    /// the control effort executed so far, and the evaluations of `J` of a replan made at that
+    /// step (0: none). Step 0 is the prior.
+    pub rows: Py<PyArray3<f64>>,
+    /// The executed positions `(x, y)` of every vehicle at steps `0..=T`, float64
+    /// `(seeds, vehicles, T + 1, 2)` (length units).
+    pub paths: Py<PyArray4<f64>>,
+    /// `|estimate - truth|` per cell at the end, float64 `(seeds, ny, nx)` (field units).
+    pub final_error: Py<PyArray3<f64>>,
+    /// Per seed, every plan made: dicts with `step`, `horizon`, `evaluations`, `status`,
+    /// `predicted_trace`, `predicted_effort` and `seconds`.
+    pub replans: Vec<Vec<Py<PyDict>>>,
+}
+
+#[pymethods]
+impl StrategyRuns {
+    fn __repr__(&self) -> String {
+        format!("StrategyRuns({}: {} seeds)", self.name, self.seeds.len())
+    }
+}
+
+/// A simulated mission: every strategy on every seed.
+#[pyclass(frozen, get_all, module = "dao")]
+pub struct Mission {
+    /// The strategies flown, in order.
+    pub strategies: Vec<String>,
+    /// The runs of each strategy, by name.
+    pub runs: BTreeMap<String, Py<StrategyRuns>>,
+    /// `dao-host mission`'s `summary.json` as a dict: the settings and, per strategy, the
+    /// spread over seeds (mean, std, min, max) of the final metrics, the plans and their wall
+    /// time.
+    pub summary: Py<PyAny>,
+    /// Wall time of the whole simulation (seconds).
+    pub seconds: f64,
+}
+
+#[pymethods]
+impl Mission {
+    fn __repr__(&self) -> String {
+        format!("Mission({}; {:.1} s)", self.strategies.join(", "), self.seconds)
+    }
+}
+
+/// The strategy named `name`.
+fn strategy(name: &str) -> PyResult<Strategy> {
+    [Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower].into_iter().find(|s| s.name() == name).ok_or_else(|| {
+        input("strategies", format_args!("expected \"dao\", \"open-loop\" or \"lawnmower\", got {name:?}"))
+    })
+}
+
+/// Flies the mission `args` over `data`, the summary as JSON text. Needs a large stack.
+fn compute(data: &Data, args: &MissionArgs) -> Result<(Results, String, dao_host::mission::Options)> {
+    let source = data.source.as_str();
+    if data.ensemble.is_some() {
+        return Err(Error::input(
+            source,
+            "ensemble: the mission flies the diagonal field; remove the host-only ensemble member",
+        ));
+    }
+    let s = &data.scenario;
+    let options = options(args, s.horizon.steps as usize, s.vehicles.len())?;
+    let setup = Setup::new(source, s.clone(), data.bytes.clone(), options)?;
+    let results = simulate(&setup, false)?;
+    let summary = output::summary(&setup.options, source, "dao.mission", &results.records, results.seconds);
+    let text = serde_json::to_string(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
+    Ok((results, text, setup.options))
+}
+
+/// The runs of one strategy as arrays.
+fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) -> PyResult<StrategyRuns> {
+    let seeds = records.len();
+    let points = records.first().map_or(0, |r| r.rows.len());
+    let vehicles = records.first().map_or(0, |r| r.paths.len());
+    let rows: Vec<f64> = records
+        .iter()
+        .flat_map(|r| r.rows.iter())
+        .flat_map(|w| {
+            [
+                w.step as f64,
+                w.weighted_variance,
+                w.weighted_rmse,
+                w.consistency,
+                w.within_two_sigma,
+                w.effort,
+                w.replan_evaluations as f64,
+            ]
+        })
+        .collect();
+    let rows = Array3::from_shape_vec((seeds, points, COLUMNS.len()), rows).map_err(|e| input("mission rows", e))?;
+    let paths: Vec<f64> = records.iter().flat_map(|r| r.paths.iter().flatten().flatten().copied()).collect();
+    let paths = Array4::from_shape_vec((seeds, vehicles, points, 2), paths).map_err(|e| input("mission paths", e))?;
+    let error: Vec<f64> = records.iter().flat_map(|r| r.final_error.iter().copied()).collect();
+    let error = Array3::from_shape_vec((seeds, ny, nx), error).map_err(|e| input("mission final error", e))?;
+    let mut replans = Vec::with_capacity(seeds);
+    for r in records {
+        let mut plans = Vec::with_capacity(r.replans.len());
+        for p in &r.replans {
+            let d = PyDict::new(py);
+            d.set_item("step", p.step)?;
+            d.set_item("horizon", p.horizon)?;
+            d.set_item("evaluations", p.evaluations)?;
+            d.set_item("status", p.status)?;
+            d.set_item("predicted_trace", p.predicted_trace)?;
+            d.set_item("predicted_effort", p.predicted_effort)?;
+            d.set_item("seconds", p.seconds)?;
+            plans.push(d.unbind());
+        }
+        replans.push(plans);
+    }
+    Ok(StrategyRuns {
+        name: name.to_string(),
+        seeds: records.iter().map(|r| r.seed).collect(),
+        columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
+        rows: rows.into_pyarray(py).unbind(),
+        paths: paths.into_pyarray(py).unbind(),
+        final_error: error.into_pyarray(py).unbind(),
+        replans,
+    })
+}
+
+/// Simulates the adaptive mission over `scenario` (its horizon `K` is the planning window),
+/// as `dao-host mission` does, and returns its metrics (no files are written).
+///
+/// `steps`: mission length `T` (default `4 K`). `replan_every`: DAO replans every `M` steps
+/// (default `max(1, K / 5)`). `evals`: evaluations of `J` per replan (deterministic);
+/// `budget`: seconds of wall clock per replan instead (not reproducible). `current`: `(cx,
+/// cy)` length units per step added to every vehicle's position; `current_walk`: standard
+/// deviation of its random walk per axis and step. `seeds` worlds from `seed` on.
+/// `lose_vehicle`: `(vehicle, step)`, the vehicle (from 0) lost at that mission step.
+/// `strategies`: some of `"dao"`, `"open-loop"`, `"lawnmower"` (default all three).
+/// `verification`: `"rolling"` or `"fixed"`. `precision`: of the filter and the planner.
+/// `threads`: runs (strategy x seed) flown in parallel; the results do not depend on it.
+/// The GIL is released while dao flies. Raises `DaoError` naming the argument.
+#[pyfunction]
+#[pyo3(signature = (
+    scenario, steps=None, replan_every=None, evals=40, budget=None, current=(0.0, 0.0), current_walk=0.0,
+    seeds=10, seed=0, lose_vehicle=None, strategies=None, verification="rolling", precision="f64", threads=1
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn mission(
+    py: Python<'_>,
+    scenario: &Bound<'_, Scenario>,
+    steps: Option<usize>,
+    replan_every: Option<usize>,
+    evals: usize,
+    budget: Option<f64>,
+    current: (f64, f64),
+    current_walk: f64,
+    seeds: u64,
+    seed: u64,
+    lose_vehicle: Option<(usize, usize)>,
+    strategies: Option<Vec<String>>,
+    verification: &str,
+    precision: &str,
+    threads: usize,
+) -> PyResult<Mission> {
+    let data = scenario.get().data.clone();
+    let precision = shared::precision(precision)?;
+    let verification = match verification {
+        "rolling" => VerificationArg::Rolling,
+        "fixed" => VerificationArg::Fixed,
+        other => return Err(input("verification", format_args!("expected \"rolling\" or \"fixed\", got {other:?}"))),
+    };
+    if let Some(b) = budget
+        && !(b.is_finite() && b > 0.0)
+    {
+        return Err(input("budget", format_args!("must be a finite number of seconds > 0, got {b}")));
+    }
+    let strategies = match strategies {
+        None => vec![Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower],
+        Some(names) => names.iter().map(|n| strategy(n)).collect::<PyResult<_>>()?,
+    };
+    if strategies.is_empty() {
+        return Err(input("strategies", "must name at least one strategy"));
+    }
+    let args = MissionArgs {
+        scenario: PathBuf::from(&data.source),
+        steps,
+        replan_every,
+        budget,
+        evals,
+        current: Some(format!("{},{}", current.0, current.1)),
+        current_walk,
+        seeds,
+        seed,
+        lose_vehicle: lose_vehicle.map(|(i, at)| format!("{i}@{at}")),
+        strategies,
+        verification,
+        precision,
+        threads,
+        out: PathBuf::new(),
+        no_figures: true,
+    };
+    let (results, summary, options) = detached(py, from_flag, || compute(&data, &args))?;
+    let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
+    let mut by_name = BTreeMap::new();
+    let mut names = Vec::new();
+    for (s, records) in options.strategies.iter().zip(&results.records) {
+        let r = runs(py, s.name(), records, nx, ny)?;
+        by_name.insert(s.name().to_string(), Py::new(py, r)?);
+        names.push(s.name().to_string());
+    }
+    let summary = py.import("json")?.call_method1("loads", (summary,))?.unbind();
+    Ok(Mission { strategies: names, runs: by_name, summary, seconds: results.seconds })
+}

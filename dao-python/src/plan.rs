@@ -1,0 +1,147 @@
+//! `dao.plan`: the on-board planner run over the host's threaded evaluation, as `dao-host
+//! plan` runs it (`dao_host::engine::plan::plan`, or `dao_host::engine::ensemble::plan` for a
+//! scenario with an ensemble): L-BFGS from the scenario's initial controls, within its
+//! actuator limits, with its optimiser settings.
+
+use std::time::Duration;
+
+use numpy::{PyArray1, PyArray2, PyArray3};
+use pyo3::prelude::*;
+
+use dao_core::Real;
+use dao_host::engine::ensemble;
+use dao_host::engine::plan::{self as host_plan, Run};
+use dao_host::engine::session::Precision;
+use dao_host::error::Result;
+
+use crate::arrays;
+use crate::compute::detached;
+use crate::error::{host, input};
+use crate::options;
+use crate::scenario::{Data, Scenario};
+
+/// A plan: the best controls found, where they take the vehicles, what they cost and how the
+/// search went.
+#[pyclass(frozen, get_all, module = "dao")]
+pub struct Plan {
+    /// `"f32"` or `"f64"`: the arithmetic the planner ran in.
+    pub precision: String,
+    /// The best controls, float64 `(vehicles, steps, components)`.
+    pub controls: Py<PyArray3<f64>>,
+    /// Every vehicle's position `(x, y)` at steps `0..=K` under them, float64
+    /// `(vehicles, steps + 1, 2)` (length units).
+    pub waypoints: Py<PyArray3<f64>>,
+    /// The same under the scenario's initial controls.
+    pub initial_waypoints: Py<PyArray3<f64>>,
+    /// `J` of the plan.
+    pub cost: f64,
+    /// `trace(T P_F)` of the plan.
+    pub trace_term: f64,
+    /// The control effort of the plan.
+    pub effort_term: f64,
+    /// `J` at the scenario's initial controls.
+    pub initial_cost: f64,
+    /// How the search ended: `converged_gradient`, `converged_relative_decrease`,
+    /// `iteration_limit`, `evaluation_limit`, `budget` (the time limit) or
+    /// `line_search_failed`.
+    pub status: String,
+    /// Iterations (accepted steps).
+    pub iterations: usize,
+    /// Evaluations of `J` and its gradient, the start included.
+    pub evaluations: usize,
+    /// `J` at the start and after every iteration, float64 `(iterations + 1,)` (at most the
+    /// first 4096 values).
+    pub history: Py<PyArray1<f64>>,
+    /// The prior variance `p0` per cell, float64 `(ny, nx)` (for an ensemble scenario, the
+    /// ensemble's spread).
+    pub p0: Py<PyArray2<f64>>,
+    /// The forecast variance `pF` under the plan, float64 `(ny, nx)`.
+    pub forecast: Py<PyArray2<f64>>,
+    /// For an ensemble scenario, the sensitivity `-dJ/drho` at step 1 under the initial
+    /// controls, float64 `(ny, nx)`; `None` otherwise.
+    pub sensitivity: Option<Py<PyArray2<f64>>>,
+}
+
+#[pymethods]
+impl Plan {
+    fn __repr__(&self) -> String {
+        format!(
+            "Plan({}: {}, J {:e} -> {:e}, {} iterations, {} evaluations)",
+            self.precision, self.status, self.initial_cost, self.cost, self.iterations, self.evaluations
+        )
+    }
+}
+
+/// What a plan computed: dao-host's run and, for an ensemble, the sensitivity map.
+type Computed = (Run, Option<Vec<f64>>);
+
+/// Plans `data` in precision `T`. Needs a large stack.
+fn compute<T: Real + Send + Sync>(
+    data: &Data,
+    max_iters: Option<u32>,
+    limit: Option<Duration>,
+    threads: usize,
+) -> Result<Computed> {
+    let (bytes, source) = (&data.bytes, data.source.as_str());
+    match &data.ensemble {
+        Some(spec) => {
+            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, (max_iters, limit), threads, false)?;
+            Ok((e.run, Some(e.sensitivity)))
+        }
+        None => Ok((host_plan::plan::<T>(bytes, source, max_iters, limit, threads, false)?, None)),
+    }
+}
+
+/// Plans `scenario`: L-BFGS (or the scenario's optimiser) from its initial controls, inside
+/// its actuator limits, exactly as `dao-host plan` does.
+///
+/// `precision`: `"f32"` (the default, what a vehicle runs) or `"f64"`. `max_iters`: at most
+/// this many iterations (default: the scenario's `optimizer.max_iterations`; its
+/// `max_evaluations` still applies). `time_limit`: stop after this many seconds of wall
+/// clock, keeping the best controls found. `threads`: threads sweeping bands of cells; the
+/// plan is the same bits for any count. The GIL is released while dao plans.
+#[pyfunction]
+#[pyo3(signature = (scenario, precision="f32", max_iters=None, time_limit=None, threads=1))]
+pub fn plan(
+    py: Python<'_>,
+    scenario: &Bound<'_, Scenario>,
+    precision: &str,
+    max_iters: Option<u32>,
+    time_limit: Option<f64>,
+    threads: usize,
+) -> PyResult<Plan> {
+    let data = scenario.get().data.clone();
+    let precision = options::precision(precision)?;
+    let threads = options::threads(threads)?;
+    if max_iters == Some(0) {
+        return Err(input("max_iters", "must be >= 1, got 0"));
+    }
+    let limit = match time_limit {
+        None => None,
+        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(s) => return Err(input("time_limit", format_args!("must be a finite number of seconds > 0, got {s}"))),
+    };
+    let (run, sensitivity) = detached(py, host, || match precision {
+        Precision::F32 => compute::<f32>(&data, max_iters, limit, threads),
+        Precision::F64 => compute::<f64>(&data, max_iters, limit, threads),
+    })?;
+    let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
+    let p = run.plan;
+    Ok(Plan {
+        precision: run.precision.name().to_string(),
+        controls: arrays::controls(py, &data.shape, &p.controls)?.unbind(),
+        waypoints: arrays::waypoints(py, &p.waypoints)?.unbind(),
+        initial_waypoints: arrays::waypoints(py, &run.initial_waypoints)?.unbind(),
+        cost: p.cost,
+        trace_term: p.trace_term,
+        effort_term: p.effort_term,
+        initial_cost: run.initial_cost,
+        status: p.status,
+        iterations: p.iterations,
+        evaluations: p.evaluations,
+        history: arrays::vector(py, p.history).unbind(),
+        p0: arrays::grid_map(py, run.p0, nx, ny)?.unbind(),
+        forecast: arrays::grid_map(py, run.forecast, nx, ny)?.unbind(),
+        sensitivity: sensitivity.map(|s| arrays::grid_map(py, s, nx, ny).map(Bound::unbind)).transpose()?,
+    })
+}

@@ -1,0 +1,257 @@
+//! `dao.Scenario`: a validated scenario, loaded from a JSON file, JSON text, a dict, postcard
+//! bytes or a preset.
+//!
+//! Every way in ends where dao-host's commands end: the scenario is encoded to the postcard
+//! bytes a vehicle receives and decoded and validated by dao-core's own loader
+//! (`dao_host::format::scenario::encode_checked`), so Python accepts a scenario exactly when
+//! `dao-host` and a vehicle would. A JSON scenario may carry dao-host's host-only `ensemble`
+//! member (a field that moves); `dao.evaluate` and `dao.plan` then use the ensemble engine, as
+//! `dao-host eval` and `dao-host plan` do.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::PyArray3;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyString};
+
+use dao_host::engine::session::Session;
+use dao_host::error::{Error, InFile, Result};
+use dao_host::format::controls_file::{ControlShape, ControlTable};
+use dao_host::format::ensemble::{self, EnsembleSpec};
+use dao_host::format::scenario::{self, HostScenario};
+
+use crate::compute::detached;
+use crate::error::{host, input};
+
+/// A validated scenario and what the functions need of it.
+#[derive(Debug, Clone)]
+pub struct Data {
+    /// Where it came from, as errors name it (a file path, `json text`, `dict`, `bytes`,
+    /// `preset paper`, ...).
+    pub source: String,
+    /// The scenario.
+    pub scenario: HostScenario,
+    /// The host-only ensemble member, if any (validated).
+    pub ensemble: Option<EnsembleSpec>,
+    /// The validated postcard bytes of the ordinary scenario.
+    pub bytes: Vec<u8>,
+    /// The shape of its controls.
+    pub shape: ControlShape,
+    /// Its initial controls, `[vehicle][step][component]`.
+    pub initial: ControlTable,
+}
+
+impl Data {
+    /// Validates `scenario` (and `ensemble`) through the postcard bytes; `source` names it in
+    /// errors. Needs a large stack (see [`crate::compute`]).
+    pub fn checked(source: &str, scenario: HostScenario, ensemble: Option<EnsembleSpec>) -> Result<Self> {
+        let bytes = scenario::encode_checked(&scenario, source)?;
+        if let Some(e) = &ensemble {
+            e.check().in_file(source)?;
+            ensemble::check_field(&scenario).in_file(source)?;
+        }
+        Self::of_bytes(source, scenario, ensemble, bytes)
+    }
+
+    /// The data of validated `bytes` of `scenario`.
+    fn of_bytes(source: &str, scenario: HostScenario, ensemble: Option<EnsembleSpec>, bytes: Vec<u8>) -> Result<Self> {
+        let session = Session::<f64>::load(&bytes).in_file(source)?;
+        let shape = session.shape().clone();
+        let initial = shape.table(session.initial());
+        drop(session);
+        Ok(Self { source: source.to_string(), scenario, ensemble, bytes, shape, initial })
+    }
+
+    /// The scenario's JSON text (with the ensemble member, if any), in dao-host's layout.
+    pub fn json(&self) -> Result<String> {
+        match &self.ensemble {
+            Some(e) => ensemble::to_json(&self.scenario, e),
+            None => scenario::to_json(&self.scenario),
+        }
+    }
+}
+
+/// Reads the scenario file `path`: postcard if it ends in `.dao`, JSON otherwise.
+fn read_file(path: PathBuf) -> Result<Data> {
+    let file = ensemble::read(&path)?;
+    Data::of_bytes(&path.display().to_string(), file.scenario, file.ensemble, file.bytes)
+}
+
+/// Parses JSON text, `source` naming it in errors.
+fn parse_json(text: &str, source: &str) -> Result<Data> {
+    let (s, e) = ensemble::from_json(text).in_file(source)?;
+    Data::checked(source, s, e)
+}
+
+/// Decodes postcard bytes.
+fn decode(bytes: Vec<u8>) -> Result<Data> {
+    let source = "bytes";
+    let s = scenario::from_postcard(&bytes).map_err(|e| Error::input(source, e))?;
+    Data::of_bytes(source, s, None, bytes)
+}
+
+/// A validated dao scenario (immutable). Make one with `dao.load`, the `Scenario.from_*`
+/// constructors or a preset (`dao.preset_paper`, ...); pass it to `dao.evaluate`, `dao.plan`,
+/// `dao.waypoints` and `dao.mission`.
+///
+/// Controls arrays have shape `(vehicles, steps, components)`: `components` is the largest
+/// control dimension of the fleet (2 for point masses and unicycles: accelerations or
+/// acceleration and turn rate per step); a vehicle with fewer components is padded with 0.
+#[pyclass(frozen, module = "dao")]
+pub struct Scenario {
+    /// The scenario and what the functions need of it.
+    pub data: Arc<Data>,
+}
+
+impl Scenario {
+    /// Wraps `data`.
+    pub fn of(data: Data) -> Self {
+        Self { data: Arc::new(data) }
+    }
+}
+
+#[pymethods]
+impl Scenario {
+    /// Reads a scenario file: postcard if the name ends in `.dao`, JSON otherwise
+    /// (`docs/scenario.md`). Raises `DaoError` naming the file and the field.
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        detached(py, host, move || read_file(path)).map(Self::of)
+    }
+
+    /// Parses a scenario from JSON text. Raises `DaoError` naming the member path (and line and
+    /// column for a parse error).
+    #[staticmethod]
+    fn from_json(py: Python<'_>, text: String) -> PyResult<Self> {
+        detached(py, host, move || parse_json(&text, "json text")).map(Self::of)
+    }
+
+    /// A scenario from a dict of the JSON form (converted with `json.dumps`). Raises
+    /// `DaoError` naming the member path.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = py.import("json")?.call_method1("dumps", (value,))?.extract()?;
+        detached(py, host, move || parse_json(&text, "dict")).map(Self::of)
+    }
+
+    /// Decodes and validates postcard bytes (what a vehicle receives).
+    #[staticmethod]
+    fn from_postcard(py: Python<'_>, data: Vec<u8>) -> PyResult<Self> {
+        detached(py, host, move || decode(data)).map(Self::of)
+    }
+
+    /// Where the scenario came from, as error messages name it.
+    #[getter]
+    fn source(&self) -> String {
+        self.data.source.clone()
+    }
+
+    /// Number of vehicles.
+    #[getter]
+    fn vehicles(&self) -> usize {
+        self.data.shape.dims.len()
+    }
+
+    /// Planned steps `K`.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.data.shape.steps
+    }
+
+    /// The forecast step `F >= K`.
+    #[getter]
+    fn forecast(&self) -> u32 {
+        self.data.scenario.horizon.forecast
+    }
+
+    /// Grid points along x.
+    #[getter]
+    fn nx(&self) -> u32 {
+        self.data.scenario.grid.nx
+    }
+
+    /// Grid points along y.
+    #[getter]
+    fn ny(&self) -> u32 {
+        self.data.scenario.grid.ny
+    }
+
+    /// Control components of each vehicle.
+    #[getter]
+    fn control_dims(&self) -> Vec<usize> {
+        self.data.shape.dims.clone()
+    }
+
+    /// True when the scenario has the host-only `ensemble` member (a field that moves).
+    #[getter]
+    fn has_ensemble(&self) -> bool {
+        self.data.ensemble.is_some()
+    }
+
+    /// The scenario's initial controls, float64 `(vehicles, steps, components)`.
+    #[getter]
+    fn initial_controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        crate::arrays::controls(py, &self.data.shape, &self.data.initial)
+    }
+
+    /// The JSON text of the scenario (with its ensemble member, if any).
+    fn to_json(&self) -> PyResult<String> {
+        self.data.json().map_err(host)
+    }
+
+    /// The scenario as a dict of its JSON form (`json.loads(self.to_json())`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = self.to_json()?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// The postcard bytes a vehicle receives (without the host-only ensemble member).
+    fn to_postcard<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.data.bytes)
+    }
+
+    fn __repr__(&self) -> String {
+        let g = &self.data.scenario.grid;
+        let ensemble = if self.data.ensemble.is_some() { ", ensemble" } else { "" };
+        format!(
+            "Scenario({}: {} x {} grid, {} vehicles, K = {}, F = {}{ensemble})",
+            self.data.source,
+            g.nx,
+            g.ny,
+            self.data.shape.dims.len(),
+            self.data.shape.steps,
+            self.data.scenario.horizon.forecast
+        )
+    }
+}
+
+/// Loads a scenario from any of: a path (`str` or `os.PathLike`; `.dao` is postcard, anything
+/// else JSON), JSON text (a `str` starting with `{`), a dict of the JSON form, or postcard
+/// `bytes`. Raises `DaoError` naming the source and the field.
+#[pyfunction]
+pub fn load(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if source.is_instance_of::<PyDict>() {
+        return Scenario::from_dict(py, source);
+    }
+    if let Ok(bytes) = source.cast::<PyBytes>() {
+        return Scenario::from_postcard(py, bytes.as_bytes().to_vec());
+    }
+    if let Ok(text) = source.cast::<PyString>() {
+        let text: String = text.extract()?;
+        if text.trim_start().starts_with('{') {
+            return Scenario::from_json(py, text);
+        }
+        return Scenario::from_file(py, PathBuf::from(text));
+    }
+    match source.extract::<PathBuf>() {
+        Ok(path) => Scenario::from_file(py, path),
+        Err(_) => Err(input(
+            "load",
+            format_args!(
+                "expected a path, JSON text, a dict or postcard bytes, got {}",
+                source.get_type().name().map_or_else(|_| "an unknown type".to_string(), |n| n.to_string())
+            ),
+        )),
+    }
+}
