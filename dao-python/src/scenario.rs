@@ -12,8 +12,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use numpy::PyArray3;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyString};
+use pyo3::types::{PyBytes, PyDict, PyFloat, PyList, PyString, PyTuple};
 
 use dao_host::engine::session::Session;
 use dao_host::error::{Error, InFile, Result};
@@ -127,12 +128,26 @@ impl Scenario {
         detached(py, host, move || parse_json(&text, "json text")).map(Self::of)
     }
 
-    /// A scenario from a dict of the JSON form (converted with `json.dumps`). Raises
-    /// `DaoError` naming the member path.
+    /// A scenario from a dict of the JSON form (converted with `json.dumps`; numpy arrays and
+    /// scalars inside are converted with their `tolist()`). Raises `DaoError` naming the
+    /// member path, also of a NaN or infinite number.
     #[staticmethod]
     fn from_dict(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let text: String = py.import("json")?.call_method1("dumps", (value,))?.extract()?;
-        detached(py, host, move || parse_json(&text, "dict")).map(Self::of)
+        let source = "dict";
+        if let Some((path, x)) = non_finite(value, String::new())? {
+            return Err(input(
+                source,
+                format_args!("{path}: must be a finite number (NaN and infinities are not JSON numbers), got {x}"),
+            ));
+        }
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("default", wrap_pyfunction!(json_default, py)?)?;
+        let text: String = py
+            .import("json")?
+            .call_method("dumps", (value,), Some(&kwargs))
+            .map_err(|e| input(source, format_args!("not a JSON form: {e}")))?
+            .extract()?;
+        detached(py, host, move || parse_json(&text, source)).map(Self::of)
     }
 
     /// Decodes and validates postcard bytes (what a vehicle receives).
@@ -224,6 +239,46 @@ impl Scenario {
             self.data.scenario.horizon.forecast
         )
     }
+}
+
+/// `json.dumps`'s fallback for what it cannot write itself: numpy arrays and scalars (anything
+/// with `tolist()`) become lists and numbers.
+#[pyfunction]
+fn json_default<'py>(value: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if value.hasattr("tolist")? {
+        value.call_method0("tolist")
+    } else {
+        Err(PyTypeError::new_err(format!("{} is not a JSON value", value.get_type().name()?)))
+    }
+}
+
+/// The member path (`vehicles[0].sensor.camera.beta`) and value of the first NaN or infinite
+/// float in the dicts, lists and tuples of `value` (numpy arrays through `tolist()`), below
+/// the path `at`.
+fn non_finite(value: &Bound<'_, PyAny>, at: String) -> PyResult<Option<(String, f64)>> {
+    if let Ok(d) = value.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            let key: String = k.str()?.extract()?;
+            let path = if at.is_empty() { key } else { format!("{at}.{key}") };
+            if let Some(found) = non_finite(&v, path)? {
+                return Ok(Some(found));
+            }
+        }
+    } else if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
+        for (i, v) in value.try_iter()?.enumerate() {
+            if let Some(found) = non_finite(&v?, format!("{at}[{i}]"))? {
+                return Ok(Some(found));
+            }
+        }
+    } else if value.is_instance_of::<PyFloat>() {
+        let x: f64 = value.extract()?;
+        if !x.is_finite() {
+            return Ok(Some((at, x)));
+        }
+    } else if !value.is_instance_of::<PyString>() && value.hasattr("tolist")? {
+        return non_finite(&value.call_method0("tolist")?, at);
+    }
+    Ok(None)
 }
 
 /// Loads a scenario from any of: a path (`str` or `os.PathLike`; `.dao` is postcard, anything
