@@ -1,0 +1,65 @@
+"""Plans and missions through the Python API: shapes, a J that decreases, sane metrics."""
+
+import numpy as np
+import pytest
+
+import dao
+
+
+@pytest.mark.parametrize("precision", ["f32", "f64"])
+def test_plan_shapes_and_a_decreasing_j(precision):
+    s = dao.preset_paper(grid=21, steps=40)
+    p = dao.plan(s, precision=precision, max_iters=25)
+    assert p.precision == precision
+    assert p.controls.shape == (2, 40, 2)
+    assert p.waypoints.shape == p.initial_waypoints.shape == (2, 41, 2)
+    assert p.p0.shape == p.forecast.shape == (21, 21)
+    assert p.sensitivity is None
+    assert 1 <= p.iterations <= 25 and p.evaluations >= p.iterations
+    assert p.history.shape == (p.iterations + 1,)
+    assert np.all(np.diff(p.history) <= 0), p.history
+    assert p.cost < p.initial_cost
+    assert p.history[-1] == p.cost
+    assert p.cost == pytest.approx(p.trace_term + p.effort_term)
+    assert isinstance(p.status, str) and p.status
+    # The plan's controls evaluate to its cost, and its waypoints are their rollout.
+    e = dao.evaluate(s, p.controls, precision=precision)
+    assert e.cost == pytest.approx(p.cost, rel=1e-6)
+    assert np.allclose(dao.waypoints(s, p.controls, precision=precision), p.waypoints)
+    assert np.array_equal(p.initial_waypoints, dao.waypoints(s, precision=precision))
+
+
+def test_plans_are_the_same_bits_for_any_thread_count():
+    s = dao.preset_paper(grid=17, steps=30)
+    a, b = dao.plan(s, max_iters=10, threads=1), dao.plan(s, max_iters=10, threads=2)
+    assert a.cost == b.cost and np.array_equal(a.controls, b.controls)
+
+
+def test_an_ensemble_plan_has_the_sensitivity():
+    s = dao.preset_targeting(grid=13, steps=8, members=6)
+    p = dao.plan(s, precision="f64", max_iters=5)
+    assert p.sensitivity is not None and p.sensitivity.shape == (13, 13)
+    assert p.cost <= p.initial_cost
+
+
+def test_mission_metrics():
+    s = dao.preset_mission(grid=11, steps=8)
+    m = dao.mission(s, steps=16, seeds=2, current=(0.15, 0.1), evals=10, threads=2)
+    assert m.strategies == ["dao", "open-loop", "lawnmower"]
+    for name in m.strategies:
+        r = m.runs[name]
+        assert r.name == name and r.seeds == [0, 1]
+        assert r.rows.shape == (2, 17, 7) and r.columns[1] == "weighted_variance"
+        assert r.paths.shape == (2, 2, 17, 2)
+        assert r.final_error.shape == (2, 11, 11)
+        assert np.all(np.diff(r.rows[:, :, 0], axis=1) == 1)
+        # The filter's variance only falls without process noise.
+        assert np.all(r.rows[:, -1, 1] < r.rows[:, 0, 1])
+    assert len(m.runs["dao"].replans[0]) >= 2
+    assert set(m.runs["dao"].replans[0][0]) >= {"step", "horizon", "evaluations", "status"}
+    names = [st["name"] for st in m.summary["strategies"]]
+    assert names == m.strategies
+    final = m.summary["strategies"][0]["final"]["weighted_variance"]["mean"]
+    assert final == pytest.approx(m.runs["dao"].rows[:, -1, 1].mean())
+    again = dao.mission(s, steps=16, seeds=2, current=(0.15, 0.1), evals=10, threads=1, strategies=["dao"])
+    assert np.array_equal(again.runs["dao"].rows, m.runs["dao"].rows)
