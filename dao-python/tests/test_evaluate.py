@@ -50,7 +50,11 @@ def test_controls_default_to_the_initial_ones(small):
     assert np.array_equal(a.gradient, b.gradient)
 
 
-@pytest.mark.parametrize("name", ["paper_bumps_b01", "three_vehicles", "process_noise"])
+#: Every golden fixture's scenario (NAME.json beside NAME.golden.json).
+FIXTURE_NAMES = sorted(p.name[: -len(".golden.json")] for p in FIXTURES.glob("*.golden.json"))
+
+
+@pytest.mark.parametrize("name", FIXTURE_NAMES)
 @pytest.mark.parametrize("precision", ["f64", "f32"])
 def test_equals_dao_host_eval_json(dao_host, name, precision):
     path = FIXTURES / f"{name}.json"
@@ -68,7 +72,11 @@ def test_equals_dao_host_eval_json(dao_host, name, precision):
         assert got.cost == expected["cost"]
         assert got.trace_term == expected["trace_term"]
         assert got.effort_term == expected["effort_term"]
-        assert np.array_equal(got.gradient, np.array(expected["gradient"]))
+        # The array pads a vehicle with fewer control components with zeros.
+        for i, rows in enumerate(expected["gradient"]):
+            dim = len(rows[0])
+            assert np.array_equal(got.gradient[i, :, :dim], np.array(rows))
+            assert not got.gradient[i, :, dim:].any()
 
 
 def test_postcard_and_json_forms_agree():
@@ -126,3 +134,33 @@ def test_the_gil_is_released_while_dao_computes():
     # With the GIL held the loop above would stall for the whole plan.
     assert result["seconds"] > 0.2, "the plan was too quick to tell"
     assert max(gaps) < 0.5 * result["seconds"], (max(gaps), result["seconds"])
+
+
+def one_input_fleet():
+    """single_integrator with its second vehicle driven by one input (a 2-state linear model)."""
+    form = json.loads((FIXTURES / "single_integrator.json").read_text())
+    v = form["vehicles"][1]
+    steps = form["horizon"]["steps"]
+    v["dynamics"]["linear"].update(control_dim=1, g=[2.0, 1.0])
+    v["control_weight"] = [1.0]
+    v["controls"] = [0.3] * steps
+    return dao.load(form)
+
+
+def test_a_vehicle_with_fewer_components_is_padded_with_zeros():
+    s = one_input_fleet()
+    assert s.control_dims == [2, 1]
+    u = s.initial_controls
+    assert u.shape == (2, s.steps, 2) and not u[1, :, 1].any() and np.all(u[1, :, 0] == 0.3)
+    e = dao.evaluate(s)
+    assert not e.gradient[1, :, 1].any()
+    h = 1e-6
+    for k in (0, s.steps - 1):
+        up, down = u.copy(), u.copy()
+        up[1, k, 0] += h
+        down[1, k, 0] -= h
+        fd = (dao.evaluate(s, up).cost - dao.evaluate(s, down).cost) / (2 * h)
+        assert fd == pytest.approx(e.gradient[1, k, 0], rel=1e-6, abs=1e-9)
+    u[1, 2, 1] = 1.0
+    with pytest.raises(dao.DaoError, match=r"controls\[1\]\[2\]\[1\]: vehicle 1 has 1 control components; padding must be 0"):
+        dao.evaluate(s, u)
