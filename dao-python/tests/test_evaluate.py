@@ -112,13 +112,14 @@ def test_ensemble_scenarios_evaluate_at_given_controls():
 
 
 def test_the_gil_is_released_while_dao_computes():
-    s = dao.preset_paper(grid=61, steps=200)
+    # The paper's full size in f64 plans for seconds; the time limit ends it after about 0.6 s.
+    s = dao.preset_paper(grid=101, steps=300)
     done = threading.Event()
     result = {}
 
     def work():
         start = time.perf_counter()
-        result["plan"] = dao.plan(s, precision="f64", max_iters=40)
+        result["plan"] = dao.plan(s, precision="f64", time_limit=0.6)
         result["seconds"] = time.perf_counter() - start
         done.set()
 
@@ -132,7 +133,8 @@ def test_the_gil_is_released_while_dao_computes():
         time.sleep(0.001)
     t.join()
     # With the GIL held the loop above would stall for the whole plan.
-    assert result["seconds"] > 0.2, "the plan was too quick to tell"
+    assert result["plan"].status == "budget"
+    assert result["seconds"] > 0.5, "the plan was too quick to tell"
     assert max(gaps) < 0.5 * result["seconds"], (max(gaps), result["seconds"])
 
 
