@@ -1,0 +1,61 @@
+//! The compiled capacities of the library and the dao-core types instantiated with them.
+//!
+//! dao-core sizes its storage with const generics; the C ABI instantiates it once. A scenario
+//! beyond a capacity is rejected at [`crate::api::dao_load`] with a capacity error naming it (for
+//! example `steps: 600 exceeds the compiled capacity of 512`), never truncated.
+//!
+//! Two of them change the bits of a plan, not only its size: the sweep's lanes
+//! [`DAO_LANES`] (`B`, cells per block: the order in which cell contributions are added) and
+//! the L-BFGS history [`DAO_LBFGS_PAIRS`] (`M`). They equal the host's (`dao-host`'s
+//! `engine::capacity::LANES` and `PLAN_PAIRS`), so that [`crate::api::dao_plan`] gives the same
+//! bits as `dao-host plan` (precision `f32`, one or any number of threads). The vehicle and step
+//! capacities only bound what fits.
+
+use dao_core::controls::Controls;
+use dao_core::plan::Search;
+use dao_core::scenario::Loaded;
+use dao_core::vehicle::CONTROL_CAP;
+use dao_core::workspace::Workspace;
+
+/// Most vehicles a scenario may have.
+pub const DAO_MAX_VEHICLES: usize = 4;
+
+/// Most planned steps `K` a scenario may have.
+pub const DAO_MAX_STEPS: usize = 512;
+
+/// Most grid cells `nx * ny` a scenario may have.
+pub const DAO_MAX_CELLS: usize = 1 << 20;
+
+/// Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
+/// with fewer inputs leaves the rest at zero).
+pub const DAO_CONTROL_COMPONENTS: usize = CONTROL_CAP;
+
+/// Coordinates per waypoint (`x, y`, length units).
+pub const DAO_WAYPOINT_COMPONENTS: usize = 2;
+
+/// Lanes `B` of the sweep (cells per block). Changes the bits: the host's value, 8.
+pub const DAO_LANES: usize = 8;
+
+/// L-BFGS pairs `M` the planner keeps. Changes the bits: the host's value, 20.
+pub const DAO_LBFGS_PAIRS: usize = 20;
+
+/// Bytes of the error message a context keeps, the terminating NUL included (longer messages
+/// are cut).
+pub const DAO_ERROR_CAPACITY: usize = 256;
+
+/// `J` values of the planner's history kept (the history is not part of the ABI; only its
+/// capacity must be named).
+pub(crate) const HISTORY: usize = 1;
+
+/// Controls or a gradient, `f32`, with the library's capacities.
+pub type FfiControls = Controls<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>;
+
+/// The evaluation storage.
+pub type FfiWorkspace = Workspace<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, DAO_LANES>;
+
+/// The optimiser's state and bounds.
+pub type FfiSearch = Search<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, DAO_LBFGS_PAIRS>;
+
+/// A loaded scenario. Its per-cell arrays borrow the caller's scenario bytes, which must
+/// outlive the context (see [`crate::api::dao_load`]): the `'static` is the caller's promise.
+pub type FfiLoaded = Loaded<'static, f32, DAO_MAX_VEHICLES, DAO_MAX_CELLS>;

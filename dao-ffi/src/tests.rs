@@ -1,0 +1,293 @@
+//! The extern functions called as C calls them: buffers, errors naming fields, the gradient
+//! against dao-core's `Workspace` bit for bit, the deadline callback.
+
+use std::alloc::{Layout, alloc_zeroed, dealloc};
+use std::boxed::Box;
+use std::ffi::CStr;
+use std::string::String;
+use std::vec;
+use std::vec::Vec;
+
+use core::ffi::c_void;
+use core::ptr::{null, null_mut};
+
+use dao_core::controls::Controls;
+use dao_core::scenario::{Floats, Scenario, SensorSpec, WIRE_VEHICLES};
+use dao_core::sweep::Maps;
+
+use crate::api::*;
+use crate::capacity::{DAO_MAX_CELLS, DAO_MAX_STEPS, DAO_MAX_VEHICLES, FfiControls, FfiWorkspace};
+use crate::context::{Context, DaoCost, DaoResult};
+use crate::status::{DaoPlanStatus, DaoStatus};
+
+/// The paper scenario with a 150-step horizon (`dao-host preset paper --steps 150`).
+static PAPER: &[u8] = include_bytes!("../../firmware/paper/paper-150.dao");
+
+/// A context in a zeroed heap buffer of the size and alignment the library asks for.
+struct Buffer {
+    ptr: *mut u8,
+    layout: Layout,
+}
+
+impl Buffer {
+    fn new(size: usize, align: usize) -> Self {
+        let layout = Layout::from_size_align(size, align).unwrap();
+        // SAFETY: a non-zero size.
+        let ptr = unsafe { alloc_zeroed(layout) };
+        assert!(!ptr.is_null());
+        Self { ptr, layout }
+    }
+
+    fn context() -> Self {
+        let b = Self::new(dao_context_size(), dao_context_align());
+        // SAFETY: the buffer has the size and alignment asked for.
+        assert_eq!(unsafe { dao_init(b.ptr.cast(), b.layout.size()) }, DaoStatus::Ok);
+        b
+    }
+
+    fn ctx(&self) -> *mut Context {
+        self.ptr.cast()
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: allocated with this layout.
+        unsafe { dealloc(self.ptr, self.layout) }
+    }
+}
+
+fn last_error(ctx: *const Context) -> String {
+    let mut buf = [0u8; 300];
+    // SAFETY: a buffer of that length.
+    let n = unsafe { dao_last_error(ctx, buf.as_mut_ptr().cast(), buf.len()) };
+    let s = CStr::from_bytes_until_nul(&buf).unwrap().to_str().unwrap();
+    assert_eq!(s.len(), n.min(buf.len() - 1));
+    s.into()
+}
+
+fn load(b: &Buffer, bytes: &'static [u8]) -> DaoStatus {
+    // SAFETY: a context and static bytes.
+    unsafe { dao_load(b.ctx(), bytes.as_ptr(), bytes.len()) }
+}
+
+fn shape(b: &Buffer) -> (usize, usize) {
+    let (mut v, mut k) = (0, 0);
+    // SAFETY: a context and two writable counts.
+    assert_eq!(unsafe { dao_shape(b.ctx(), &mut v, &mut k) }, DaoStatus::Ok);
+    (v, k)
+}
+
+/// The paper scenario re-encoded after `change`, leaked so that it outlives the context.
+fn paper_with(change: impl FnOnce(&mut Scenario<Floats<'static>, WIRE_VEHICLES>)) -> &'static [u8] {
+    let mut s = dao_core::scenario::decode::<WIRE_VEHICLES>(PAPER).unwrap();
+    change(&mut s);
+    let mut buf = vec![0u8; 8 * PAPER.len()];
+    let n = postcard::to_slice(&s, &mut buf).unwrap().len();
+    buf.truncate(n);
+    Vec::leak(buf)
+}
+
+#[test]
+fn a_small_or_misaligned_buffer_or_a_null_is_an_error() {
+    let size = dao_context_size();
+    let align = dao_context_align();
+    assert!(size > 100_000 && align >= 8, "size {size}, align {align}");
+    let b = Buffer::new(size + align, align);
+    // SAFETY: the buffer holds `size + align` bytes.
+    unsafe {
+        assert_eq!(dao_init(b.ptr.cast(), size - 1), DaoStatus::BadBuffer);
+        assert_eq!(dao_init(b.ptr.add(1).cast(), size), DaoStatus::BadBuffer);
+        assert_eq!(dao_init(null_mut(), size), DaoStatus::NullPointer);
+        // Never initialised (zeroed): every call refuses it.
+        assert_eq!(dao_load(b.ctx(), PAPER.as_ptr(), PAPER.len()), DaoStatus::NotInitialised);
+        assert_eq!(last_error(b.ctx()), "dao_last_error: ctx was not initialised by dao_init");
+        assert_eq!(dao_load(null_mut(), PAPER.as_ptr(), PAPER.len()), DaoStatus::NullPointer);
+        assert_eq!(last_error(null()), "dao_last_error: ctx is NULL");
+        assert_eq!(dao_init(b.ptr.cast(), size), DaoStatus::Ok);
+        assert_eq!(dao_load(b.ctx(), null(), 10), DaoStatus::NullPointer);
+        assert_eq!(last_error(b.ctx()), "dao_load: bytes is NULL");
+    }
+    let name = |code| {
+        // SAFETY: the function returns a static C string.
+        unsafe { CStr::from_ptr(dao_status_name(code)) }.to_str().unwrap()
+    };
+    assert_eq!(name(DaoStatus::BadBuffer as i32), "DAO_STATUS_BAD_BUFFER");
+    assert_eq!(name(99), "DAO_STATUS_UNKNOWN");
+}
+
+#[test]
+fn load_errors_name_the_field() {
+    let b = Buffer::context();
+    let bytes = paper_with(|s| s.vehicles[1].sensor = SensorSpec::Camera { beta: -0.1, eps: 1e-3 });
+    assert_eq!(load(&b, bytes), DaoStatus::Invalid);
+    assert_eq!(last_error(b.ctx()), "dao_load: vehicles[1].sensor.beta: must be > 0, got -0.1");
+    // Nothing is loaded after a failed load.
+    let (mut v, mut k) = (7, 7);
+    // SAFETY: a context and two writable counts.
+    assert_eq!(unsafe { dao_shape(b.ctx(), &mut v, &mut k) }, DaoStatus::NoScenario);
+    assert_eq!((v, k), (7, 7));
+
+    let bytes = paper_with(|s| {
+        while s.vehicles.len() <= DAO_MAX_VEHICLES {
+            let v = s.vehicles[0].clone();
+            s.vehicles.push(v).unwrap();
+        }
+    });
+    assert_eq!(load(&b, bytes), DaoStatus::Capacity);
+    assert_eq!(last_error(b.ctx()), "dao_load: vehicles: 5 exceeds the compiled capacity of 4");
+
+    assert_eq!(load(&b, &PAPER[..PAPER.len() - 3]), DaoStatus::Decode);
+    assert!(last_error(b.ctx()).starts_with("dao_load: scenario bytes: "), "{}", last_error(b.ctx()));
+
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    assert_eq!(last_error(b.ctx()), "");
+    assert_eq!(shape(&b), (2, 150));
+}
+
+#[test]
+fn short_arrays_are_errors_naming_the_array() {
+    let b = Buffer::context();
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    let mut u = vec![0.0f32; 2 * 150 * 2];
+    // SAFETY: arrays of the lengths given.
+    unsafe {
+        assert_eq!(dao_initial_controls(b.ctx(), u.as_mut_ptr(), u.len() - 1), DaoStatus::ArrayTooShort);
+        assert_eq!(
+            last_error(b.ctx()),
+            "dao_initial_controls: out: length 599 is shorter than 600 (vehicles x steps x DAO_CONTROL_COMPONENTS)"
+        );
+        assert_eq!(dao_initial_controls(b.ctx(), u.as_mut_ptr(), u.len()), DaoStatus::Ok);
+        let mut g = vec![0.0f32; 10];
+        let s = dao_evaluate(b.ctx(), u.as_ptr(), u.len(), g.as_mut_ptr(), g.len(), null_mut());
+        assert_eq!(s, DaoStatus::ArrayTooShort);
+        assert!(last_error(b.ctx()).starts_with("dao_evaluate: grad: length 10 is shorter than 600"));
+        let mut r = DaoResult {
+            j_initial: 0.0,
+            j_final: 0.0,
+            trace: 0.0,
+            effort: 0.0,
+            iterations: 0,
+            evaluations: 0,
+            status: DaoPlanStatus::Budget,
+        };
+        assert_eq!(dao_plan_result(b.ctx(), &mut r), DaoStatus::NoPlan);
+        assert_eq!(dao_plan_controls(b.ctx(), u.as_mut_ptr(), u.len()), DaoStatus::NoPlan);
+    }
+}
+
+/// `dao_evaluate` gives dao-core's `Workspace::gradient` bits, with the library's capacities.
+#[test]
+fn the_gradient_is_the_workspace_s_bit_for_bit() {
+    let b = Buffer::context();
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    let (v, k) = shape(&b);
+    let mut u = vec![0.0f32; v * k * 2];
+    // SAFETY: an array of that length.
+    assert_eq!(unsafe { dao_initial_controls(b.ctx(), u.as_mut_ptr(), u.len()) }, DaoStatus::Ok);
+    // Away from the initial controls, so that the point is not special.
+    for (i, x) in u.iter_mut().enumerate() {
+        *x += 0.01 * ((i % 7) as f32 - 3.0);
+    }
+    let mut g = vec![f32::NAN; u.len()];
+    let mut cost = DaoCost { total: 0.0, trace: 0.0, effort: 0.0 };
+    // SAFETY: arrays of the lengths given, a writable cost.
+    let s = unsafe { dao_evaluate(b.ctx(), u.as_ptr(), u.len(), g.as_mut_ptr(), g.len(), &mut cost) };
+    assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+
+    let mut initial = Box::new(FfiControls::empty());
+    let loaded =
+        dao_core::scenario::load::<f32, DAO_MAX_VEHICLES, DAO_MAX_CELLS, DAO_MAX_STEPS>(PAPER, &mut initial).unwrap();
+    let mut controls = Box::new(Controls::zeros(v, k).unwrap());
+    for (i, e) in (0..v).flat_map(|i| (0..k).map(move |s| (i, s))).enumerate() {
+        let c = dao_core::vehicle::Control::new(u[2 * i], u[2 * i + 1]);
+        controls.set(e.0, e.1, c).unwrap();
+    }
+    let mut ws = Box::new(FfiWorkspace::new());
+    let mut grad = Box::new(FfiControls::empty());
+    let want = ws.gradient(&loaded.problem, &controls, &mut grad, Maps::default()).unwrap();
+    assert_eq!(cost.total.to_bits(), want.total.to_bits());
+    assert_eq!(cost.trace.to_bits(), want.trace.to_bits());
+    assert_eq!(cost.effort.to_bits(), want.effort.to_bits());
+    let flat: Vec<u32> = (0..v).flat_map(|i| grad.vehicle(i).iter().flatten().map(|x| x.to_bits())).collect();
+    let got: Vec<u32> = g.iter().map(|x| x.to_bits()).collect();
+    assert_eq!(got, flat);
+
+    // J alone, without a gradient, is the same J.
+    let mut j = DaoCost { total: 0.0, trace: 0.0, effort: 0.0 };
+    // SAFETY: as above, no gradient.
+    let s = unsafe { dao_evaluate(b.ctx(), u.as_ptr(), u.len(), null_mut(), 0, &mut j) };
+    assert_eq!(s, DaoStatus::Ok);
+    assert_eq!(j.total.to_bits(), want.total.to_bits());
+}
+
+/// Counts the polls and asks to stop at the `n`-th.
+extern "C" fn stop_after(user: *mut c_void) -> bool {
+    // SAFETY: the tests pass a pointer to two `u32`s, polls and limit.
+    let counts = unsafe { &mut *user.cast::<[u32; 2]>() };
+    counts[0] += 1;
+    counts[0] >= counts[1]
+}
+
+#[test]
+fn the_deadline_stops_planning_and_the_plan_can_be_read() {
+    let b = Buffer::context();
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    let (v, k) = shape(&b);
+    let mut r = DaoResult {
+        j_initial: 0.0,
+        j_final: 0.0,
+        trace: 0.0,
+        effort: 0.0,
+        iterations: 0,
+        evaluations: 0,
+        status: DaoPlanStatus::ConvergedGradient,
+    };
+    let mut counts = [0u32, 40];
+    let user = (&raw mut counts).cast::<c_void>();
+    // SAFETY: a context, a writable result, a callback given its own counts.
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, 0, Some(stop_after), user, &mut r) };
+    assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+    assert_eq!(r.status, DaoPlanStatus::Budget);
+    assert_eq!(counts[0], 40);
+    assert!(r.iterations >= 1 && r.iterations < 40, "{r:?}");
+    assert!(r.j_final < r.j_initial, "{r:?}");
+
+    // Without a callback, an iteration limit ends the run.
+    // SAFETY: as above, no callback.
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, 3, None, null_mut(), &mut r) };
+    assert_eq!(s, DaoStatus::Ok);
+    assert_eq!((r.status, r.iterations), (DaoPlanStatus::IterationLimit, 3));
+    let mut u = vec![0.0f32; v * k * 2];
+    let mut w = vec![f32::NAN; v * (k + 1) * 2];
+    let mut again = r;
+    // SAFETY: arrays of the lengths given.
+    unsafe {
+        assert_eq!(dao_plan_controls(b.ctx(), u.as_mut_ptr(), u.len()), DaoStatus::Ok);
+        assert_eq!(dao_plan_waypoints(b.ctx(), w.as_mut_ptr(), w.len()), DaoStatus::Ok);
+        assert_eq!(dao_plan_result(b.ctx(), &mut again), DaoStatus::Ok);
+    }
+    assert_eq!(again, r);
+    assert!(w.iter().all(|x| x.is_finite()));
+    // The plan evaluates to the result's J.
+    let mut cost = DaoCost { total: 0.0, trace: 0.0, effort: 0.0 };
+    // SAFETY: an array of that length, a writable cost.
+    assert_eq!(unsafe { dao_evaluate(b.ctx(), u.as_ptr(), u.len(), null_mut(), 0, &mut cost) }, DaoStatus::Ok);
+    assert_eq!(cost.total.to_bits(), r.j_final.to_bits());
+    // Loading again discards the plan.
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    // SAFETY: a writable result.
+    assert_eq!(unsafe { dao_plan_result(b.ctx(), &mut again) }, DaoStatus::NoPlan);
+}
+
+#[test]
+fn messages_are_cut_to_the_caller_s_buffer() {
+    let b = Buffer::context();
+    let bytes = paper_with(|s| s.vehicles[1].sensor = SensorSpec::Camera { beta: -0.1, eps: 1e-3 });
+    assert_eq!(load(&b, bytes), DaoStatus::Invalid);
+    let mut small = [0xffu8; 9];
+    // SAFETY: a buffer of that length.
+    let n = unsafe { dao_last_error(b.ctx(), small.as_mut_ptr().cast(), small.len()) };
+    assert_eq!(n, "dao_load: vehicles[1].sensor.beta: must be > 0, got -0.1".len());
+    assert_eq!(&small, b"dao_load\0");
+}
