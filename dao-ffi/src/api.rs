@@ -16,7 +16,7 @@ use dao_core::optimize::Unlimited;
 
 use crate::context::{Context, DaoCost, DaoResult};
 use crate::message::copy_c_string;
-use crate::raw::{self, Callback, ShouldStop};
+use crate::raw::{self, Callback, DaoShouldStop};
 use crate::status::{DaoPlanStatus, DaoStatus};
 
 /// Bytes of the buffer a context needs (lend at least this many to [`dao_init`]).
@@ -220,7 +220,7 @@ pub unsafe extern "C" fn dao_plan(
     start: *const f32,
     start_len: usize,
     max_iterations: u32,
-    should_stop: ShouldStop,
+    should_stop: DaoShouldStop,
     user: *mut c_void,
     result: *mut DaoResult,
 ) -> DaoStatus {

@@ -14,7 +14,6 @@
 use dao_core::controls::Controls;
 use dao_core::plan::Search;
 use dao_core::scenario::Loaded;
-use dao_core::vehicle::CONTROL_CAP;
 use dao_core::workspace::Workspace;
 
 /// Most vehicles a scenario may have.
@@ -28,7 +27,7 @@ pub const DAO_MAX_CELLS: usize = 1 << 20;
 
 /// Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 /// with fewer inputs leaves the rest at zero).
-pub const DAO_CONTROL_COMPONENTS: usize = CONTROL_CAP;
+pub const DAO_CONTROL_COMPONENTS: usize = 2;
 
 /// Coordinates per waypoint (`x, y`, length units).
 pub const DAO_WAYPOINT_COMPONENTS: usize = 2;

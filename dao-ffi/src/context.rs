@@ -70,8 +70,8 @@ pub enum BadArgument {
     TooLong,
 }
 
-/// The library's state: everything lives here, nowhere else. Placed in the caller's buffer by
-/// `dao_init` ([`crate::raw::init`]).
+/// The opaque context (`dao_context` in C): all the library's state, in the caller's buffer,
+/// placed there by `dao_init`. Its size is `dao_context_size()`; C never looks inside.
 pub struct Context {
     /// [`Self::TAG`] once initialised: checked by every call, to catch a buffer that was never
     /// initialised or was overwritten.

@@ -20,7 +20,7 @@ use crate::message::Message;
 use crate::status::DaoStatus;
 
 /// The C deadline callback: `bool (*should_stop)(void *user)`, NULL for none.
-pub type ShouldStop = Option<unsafe extern "C" fn(user: *mut c_void) -> bool>;
+pub type DaoShouldStop = Option<unsafe extern "C" fn(user: *mut c_void) -> bool>;
 
 /// Places an empty [`Context`] into `buf`, `len` bytes, after checking them.
 ///
