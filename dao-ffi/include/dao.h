@@ -31,9 +31,6 @@
 // Most planned steps `K` a scenario may have.
 #define DAO_MAX_STEPS 512
 
-// Most grid cells `nx * ny` a scenario may have.
-#define DAO_MAX_CELLS (1 << 20)
-
 // Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 // with fewer inputs leaves the rest at zero).
 #define DAO_CONTROL_COMPONENTS 2

@@ -22,9 +22,6 @@ pub const DAO_MAX_VEHICLES: usize = 4;
 /// Most planned steps `K` a scenario may have.
 pub const DAO_MAX_STEPS: usize = 512;
 
-/// Most grid cells `nx * ny` a scenario may have.
-pub const DAO_MAX_CELLS: usize = 1 << 20;
-
 /// Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 /// with fewer inputs leaves the rest at zero).
 pub const DAO_CONTROL_COMPONENTS: usize = 2;
@@ -57,4 +54,4 @@ pub type FfiSearch = Search<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, DAO_LBFGS_PAIR
 
 /// A loaded scenario. Its per-cell arrays borrow the caller's scenario bytes, which must
 /// outlive the context (see [`crate::api::dao_load`]): the `'static` is the caller's promise.
-pub type FfiLoaded = Loaded<'static, f32, DAO_MAX_VEHICLES, DAO_MAX_CELLS>;
+pub type FfiLoaded = Loaded<'static, f32, DAO_MAX_VEHICLES>;

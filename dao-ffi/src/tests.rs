@@ -16,7 +16,7 @@ use dao_core::scenario::{Floats, Scenario, SensorSpec, WIRE_VEHICLES};
 use dao_core::sweep::Maps;
 
 use crate::api::*;
-use crate::capacity::{DAO_MAX_CELLS, DAO_MAX_STEPS, DAO_MAX_VEHICLES, FfiControls, FfiWorkspace};
+use crate::capacity::{DAO_MAX_STEPS, DAO_MAX_VEHICLES, FfiControls, FfiWorkspace};
 use crate::context::{Context, DaoCost, DaoResult};
 use crate::status::{DaoPlanStatus, DaoStatus};
 
@@ -196,8 +196,7 @@ fn the_gradient_is_the_workspace_s_bit_for_bit() {
     assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
 
     let mut initial = Box::new(FfiControls::empty());
-    let loaded =
-        dao_core::scenario::load::<f32, DAO_MAX_VEHICLES, DAO_MAX_CELLS, DAO_MAX_STEPS>(PAPER, &mut initial).unwrap();
+    let loaded = dao_core::scenario::load::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>(PAPER, &mut initial).unwrap();
     let mut controls = Box::new(Controls::zeros(v, k).unwrap());
     for (i, e) in (0..v).flat_map(|i| (0..k).map(move |s| (i, s))).enumerate() {
         let c = dao_core::vehicle::Control::new(u[2 * i], u[2 * i + 1]);
