@@ -137,6 +137,17 @@ typedef struct {
   float effort;
 } DaoCost;
 
+// How to plan (`DaoPlanOptions` in C); zero in a field keeps the scenario's or the library's
+// choice. `NULL` options to `dao_plan` are all zeros.
+typedef struct {
+  // Most iterations, replacing the scenario's `optimizer.max_iterations` (as `dao-host plan
+  // --max-iters`); 0 keeps the scenario's.
+  uint32_t max_iterations;
+  // L-BFGS pairs the run keeps, at most `DAO_LBFGS_PAIRS`; 0 keeps all `DAO_LBFGS_PAIRS`
+  // (dao-host's value). Changes the bits of the plan.
+  uint32_t lbfgs_pairs;
+} DaoPlanOptions;
+
 // The C deadline callback: `bool (*should_stop)(void *user)`, NULL for none.
 typedef bool (*DaoShouldStop)(void *user);
 
@@ -236,8 +247,8 @@ DaoStatus dao_evaluate(dao_context *ctx,
 
 // Plans the loaded scenario (L-BFGS or the method its optimiser settings name, inside the
 // actuator limits) from its initial controls, or from `start` (`start_len` floats, a controls
-// array) when `start` is not NULL. `max_iterations > 0` replaces the scenario's iteration limit
-// (as `dao-host plan --max-iters`); 0 keeps it. The result goes to `*result` (may be NULL; also
+// array) when `start` is not NULL, with `options` (NULL: all defaults; see `DaoPlanOptions`:
+// the iteration limit, as `dao-host plan --max-iters`, and the L-BFGS pairs). The result goes to `*result` (may be NULL; also
 // read later with [`dao_plan_result`]).
 //
 // The deadline: `should_stop(user)` is called between iterations, before every trial
@@ -251,12 +262,12 @@ DaoStatus dao_evaluate(dao_context *ctx,
 // # Safety
 //
 // `ctx` is a context from [`dao_init`] (or NULL); `start` is NULL or points to `start_len`
-// floats; `result` is NULL or writable; `should_stop` is NULL or a function that may be called
+// floats; `options` is NULL or readable; `result` is NULL or writable; `should_stop` is NULL or a function that may be called
 // with `user` during this call.
 DaoStatus dao_plan(dao_context *ctx,
                    const float *start,
                    size_t start_len,
-                   uint32_t max_iterations,
+                   const DaoPlanOptions *options,
                    DaoShouldStop should_stop,
                    void *user,
                    DaoResult *result);

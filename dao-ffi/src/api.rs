@@ -14,7 +14,7 @@ use core::ffi::{c_char, c_void};
 
 use dao_core::optimize::Unlimited;
 
-use crate::context::{Context, DaoCost, DaoResult};
+use crate::context::{Context, DaoCost, DaoPlanOptions, DaoResult};
 use crate::message::copy_c_string;
 use crate::raw::{self, Callback, DaoShouldStop};
 use crate::status::{DaoPlanStatus, DaoStatus};
@@ -197,8 +197,8 @@ pub unsafe extern "C" fn dao_evaluate(
 
 /// Plans the loaded scenario (L-BFGS or the method its optimiser settings name, inside the
 /// actuator limits) from its initial controls, or from `start` (`start_len` floats, a controls
-/// array) when `start` is not NULL. `max_iterations > 0` replaces the scenario's iteration limit
-/// (as `dao-host plan --max-iters`); 0 keeps it. The result goes to `*result` (may be NULL; also
+/// array) when `start` is not NULL, with `options` (NULL: all defaults; see `DaoPlanOptions`:
+/// the iteration limit, as `dao-host plan --max-iters`, and the L-BFGS pairs). The result goes to `*result` (may be NULL; also
 /// read later with [`dao_plan_result`]).
 ///
 /// The deadline: `should_stop(user)` is called between iterations, before every trial
@@ -212,14 +212,14 @@ pub unsafe extern "C" fn dao_evaluate(
 /// # Safety
 ///
 /// `ctx` is a context from [`dao_init`] (or NULL); `start` is NULL or points to `start_len`
-/// floats; `result` is NULL or writable; `should_stop` is NULL or a function that may be called
+/// floats; `options` is NULL or readable; `result` is NULL or writable; `should_stop` is NULL or a function that may be called
 /// with `user` during this call.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_plan(
     ctx: *mut Context,
     start: *const f32,
     start_len: usize,
-    max_iterations: u32,
+    options: *const DaoPlanOptions,
     should_stop: DaoShouldStop,
     user: *mut c_void,
     result: *mut DaoResult,
@@ -239,6 +239,11 @@ pub unsafe extern "C" fn dao_plan(
             Err(why) => return ctx.bad_argument(F, "start", why),
         }
     };
+    // SAFETY: the caller's promise about `options`.
+    let options = match unsafe { raw::read_or_default(options) } {
+        Ok(o) => o,
+        Err(why) => return ctx.bad_argument(F, "options", why),
+    };
     let result_out = if result.is_null() {
         None
     } else {
@@ -253,9 +258,9 @@ pub unsafe extern "C" fn dao_plan(
             // SAFETY: the caller promises that `f(user)` may be called during this call, which
             // is the callback's whole life.
             let mut budget = unsafe { Callback::new(f, user) };
-            ctx.plan(start, max_iterations, &mut budget)
+            ctx.plan(start, options, &mut budget)
         }
-        None => ctx.plan(start, max_iterations, &mut Unlimited),
+        None => ctx.plan(start, options, &mut Unlimited),
     };
     match run {
         Ok(r) => {

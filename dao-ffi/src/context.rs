@@ -59,6 +59,19 @@ pub struct DaoResult {
     pub status: DaoPlanStatus,
 }
 
+/// How to plan (`DaoPlanOptions` in C); zero in a field keeps the scenario's or the library's
+/// choice. `NULL` options to `dao_plan` are all zeros.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DaoPlanOptions {
+    /// Most iterations, replacing the scenario's `optimizer.max_iterations` (as `dao-host plan
+    /// --max-iters`); 0 keeps the scenario's.
+    pub max_iterations: u32,
+    /// L-BFGS pairs the run keeps, at most `DAO_LBFGS_PAIRS`; 0 keeps all `DAO_LBFGS_PAIRS`
+    /// (dao-host's value). Changes the bits of the plan.
+    pub lbfgs_pairs: u32,
+}
+
 /// A C argument that [`crate::raw`] could not turn into a reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BadArgument {
@@ -236,8 +249,8 @@ impl Context {
     }
 
     /// Plans the loaded scenario with its optimiser settings, from `start` (a controls array) or,
-    /// when `None`, from the scenario's initial controls; `max_iterations > 0` replaces the
-    /// scenario's iteration limit (as `dao-host plan --max-iters`). `budget` is polled between
+    /// when `None`, from the scenario's initial controls, with `options` (see [`DaoPlanOptions`]).
+    /// `budget` is polled between
     /// iterations, before every trial evaluation and between two bands of cells inside one; when
     /// it answers `true` the run ends with the best plan so far and status `BUDGET`.
     ///
@@ -246,7 +259,7 @@ impl Context {
     pub(crate) fn plan(
         &mut self,
         start: Option<&[f32]>,
-        max_iterations: u32,
+        options: DaoPlanOptions,
         budget: &mut dyn Budget,
     ) -> Result<DaoResult, DaoStatus> {
         const F: &str = "dao_plan";
@@ -258,8 +271,11 @@ impl Context {
             None => self.input.copy_from(&self.initial),
         }
         let mut settings = self.loaded.optimizer.settings::<f32>();
-        if max_iterations > 0 {
-            settings.stopping.max_iterations = max_iterations as usize;
+        if options.max_iterations > 0 {
+            settings.stopping.max_iterations = options.max_iterations as usize;
+        }
+        if options.lbfgs_pairs > 0 {
+            settings.pairs = Some(options.lbfgs_pairs as usize);
         }
         let problem = &self.loaded.problem;
         let mut evaluator = WorkspaceEvaluator { problem, workspace: &mut self.workspace };

@@ -167,6 +167,23 @@ pub unsafe fn out<'a, T>(p: *mut T) -> Result<&'a mut T, BadArgument> {
     Ok(unsafe { &mut *p })
 }
 
+/// A copy of the caller's value at `p` (a `#[repr(C)]` struct of integers, for which every bit
+/// pattern is valid), or `T::default()` for NULL.
+///
+/// # Safety
+///
+/// `p` is NULL or points to a readable, initialised `T`.
+pub unsafe fn read_or_default<T: Copy + Default>(p: *const T) -> Result<T, BadArgument> {
+    if p.is_null() {
+        return Ok(T::default());
+    }
+    if !p.is_aligned() {
+        return Err(BadArgument::Misaligned);
+    }
+    // SAFETY: non-NULL, aligned, readable and initialised (the caller's promise).
+    Ok(unsafe { p.read() })
+}
+
 /// The caller's deadline callback as a dao-core [`Budget`].
 pub struct Callback {
     should_stop: unsafe extern "C" fn(user: *mut c_void) -> bool,

@@ -17,7 +17,7 @@ use dao_core::sweep::Maps;
 
 use crate::api::*;
 use crate::capacity::{DAO_MAX_STEPS, DAO_MAX_VEHICLES, FfiControls, FfiWorkspace};
-use crate::context::{Context, DaoCost, DaoResult};
+use crate::context::{Context, DaoCost, DaoPlanOptions, DaoResult};
 use crate::status::{DaoPlanStatus, DaoStatus};
 
 /// The paper scenario with a 150-step horizon (`dao-host preset paper --steps 150`).
@@ -245,7 +245,7 @@ fn the_deadline_stops_planning_and_the_plan_can_be_read() {
     let mut counts = [0u32, 40];
     let user = (&raw mut counts).cast::<c_void>();
     // SAFETY: a context, a writable result, a callback given its own counts.
-    let s = unsafe { dao_plan(b.ctx(), null(), 0, 0, Some(stop_after), user, &mut r) };
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, null(), Some(stop_after), user, &mut r) };
     assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
     assert_eq!(r.status, DaoPlanStatus::Budget);
     assert_eq!(counts[0], 40);
@@ -254,7 +254,8 @@ fn the_deadline_stops_planning_and_the_plan_can_be_read() {
 
     // Without a callback, an iteration limit ends the run.
     // SAFETY: as above, no callback.
-    let s = unsafe { dao_plan(b.ctx(), null(), 0, 3, None, null_mut(), &mut r) };
+    let three = DaoPlanOptions { max_iterations: 3, lbfgs_pairs: 0 };
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, &three, None, null_mut(), &mut r) };
     assert_eq!(s, DaoStatus::Ok);
     assert_eq!((r.status, r.iterations), (DaoPlanStatus::IterationLimit, 3));
     let mut u = vec![0.0f32; v * k * 2];
@@ -273,6 +274,17 @@ fn the_deadline_stops_planning_and_the_plan_can_be_read() {
     // SAFETY: an array of that length, a writable cost.
     assert_eq!(unsafe { dao_evaluate(b.ctx(), u.as_ptr(), u.len(), null_mut(), 0, &mut cost) }, DaoStatus::Ok);
     assert_eq!(cost.total.to_bits(), r.j_final.to_bits());
+    // More L-BFGS pairs than the capacity is an error naming them; fewer is a different run.
+    let too_many = DaoPlanOptions { max_iterations: 3, lbfgs_pairs: 21 };
+    // SAFETY: as above.
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, &too_many, None, null_mut(), &mut again) };
+    assert_eq!(s, DaoStatus::Capacity);
+    assert!(last_error(b.ctx()).contains("21 exceeds the compiled capacity of 20"), "{}", last_error(b.ctx()));
+    let two = DaoPlanOptions { max_iterations: 3, lbfgs_pairs: 2 };
+    // SAFETY: as above.
+    let s = unsafe { dao_plan(b.ctx(), null(), 0, &two, None, null_mut(), &mut again) };
+    assert_eq!(s, DaoStatus::Ok);
+    assert_eq!(again.iterations, 3);
     // Loading again discards the plan.
     assert_eq!(load(&b, PAPER), DaoStatus::Ok);
     // SAFETY: a writable result.

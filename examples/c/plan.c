@@ -138,8 +138,9 @@ int main(int argc, char **argv) {
     deadline.deadline.tv_sec++;
     deadline.deadline.tv_nsec -= 1000000000L;
   }
+  DaoPlanOptions options = {.max_iterations = max_iters, .lbfgs_pairs = 0 /* all DAO_LBFGS_PAIRS */};
   DaoResult r;
-  s = dao_plan(ctx, NULL, 0, max_iters, should_stop, &deadline, &r);
+  s = dao_plan(ctx, NULL, 0, &options, should_stop, &deadline, &r);
   if (s != DAO_STATUS_OK) fail(ctx, "dao_plan", s);
 
   size_t nu = vehicles * steps * DAO_CONTROL_COMPONENTS;
