@@ -198,8 +198,8 @@ pub unsafe extern "C" fn dao_evaluate(
 /// Plans the loaded scenario (L-BFGS or the method its optimiser settings name, inside the
 /// actuator limits) from its initial controls, or from `start` (`start_len` floats, a controls
 /// array) when `start` is not NULL, with `options` (NULL: all defaults; see `DaoPlanOptions`:
-/// the iteration limit, as `dao-host plan --max-iters`, and the L-BFGS pairs). The result goes to `*result` (may be NULL; also
-/// read later with [`dao_plan_result`]).
+/// the iteration limit, as `dao-host plan --max-iters`, and the L-BFGS pairs). The result goes
+/// to `*result` (may be NULL; also read later with [`dao_plan_result`]).
 ///
 /// The deadline: `should_stop(user)` is called between iterations, before every trial
 /// evaluation and between two bands of 512 cells inside one; when it returns `true` the run

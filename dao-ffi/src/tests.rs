@@ -253,8 +253,8 @@ fn the_deadline_stops_planning_and_the_plan_can_be_read() {
     assert!(r.j_final < r.j_initial, "{r:?}");
 
     // Without a callback, an iteration limit ends the run.
-    // SAFETY: as above, no callback.
     let three = DaoPlanOptions { max_iterations: 3, lbfgs_pairs: 0 };
+    // SAFETY: as above, no callback.
     let s = unsafe { dao_plan(b.ctx(), null(), 0, &three, None, null_mut(), &mut r) };
     assert_eq!(s, DaoStatus::Ok);
     assert_eq!((r.status, r.iterations), (DaoPlanStatus::IterationLimit, 3));
