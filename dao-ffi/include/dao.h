@@ -144,7 +144,8 @@ typedef struct {
   // --max-iters`); 0 keeps the scenario's.
   uint32_t max_iterations;
   // L-BFGS pairs the run keeps, at most `DAO_LBFGS_PAIRS`; 0 keeps all `DAO_LBFGS_PAIRS`
-  // (dao-host's value). Changes the bits of the plan.
+  // (dao-host's value). Changes the bits of the plan: `m` pairs give the bits of a dao-core
+  // planner with `M = m` (the firmware's 4, say), lanes being equal.
   uint32_t lbfgs_pairs;
 } DaoPlanOptions;
 

@@ -68,7 +68,8 @@ pub struct DaoPlanOptions {
     /// --max-iters`); 0 keeps the scenario's.
     pub max_iterations: u32,
     /// L-BFGS pairs the run keeps, at most `DAO_LBFGS_PAIRS`; 0 keeps all `DAO_LBFGS_PAIRS`
-    /// (dao-host's value). Changes the bits of the plan.
+    /// (dao-host's value). Changes the bits of the plan: `m` pairs give the bits of a dao-core
+    /// planner with `M = m` (the firmware's 4, say), lanes being equal.
     pub lbfgs_pairs: u32,
 }
 
