@@ -102,7 +102,7 @@ pub unsafe extern "C" fn dao_shape(ctx: *mut Context, vehicles: *mut usize, step
         if !p.is_null() {
             // SAFETY: non-NULL, and writable (the caller's promise).
             match unsafe { raw::out(p) } {
-                Ok(r) => *r = n,
+                Ok(r) => r.set(n),
                 Err(why) => return ctx.bad_argument("dao_shape", "vehicles or steps", why),
             }
         }
@@ -125,7 +125,7 @@ pub unsafe extern "C" fn dao_initial_controls(ctx: *mut Context, out: *mut f32, 
         Err(s) => return s,
     };
     // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_mut(out, len) } {
+    match unsafe { raw::slice_out(out, len) } {
         Ok(out) => status(ctx.initial_controls(out)),
         Err(why) => ctx.bad_argument("dao_initial_controls", "out", why),
     }
@@ -170,7 +170,7 @@ pub unsafe extern "C" fn dao_evaluate(
         None
     } else {
         // SAFETY: the caller's promise about `grad`.
-        match unsafe { raw::slice_mut(grad, grad_len) } {
+        match unsafe { raw::slice_out(grad, grad_len) } {
             Ok(g) => Some(g),
             Err(why) => return ctx.bad_argument(F, "grad", why),
         }
@@ -187,7 +187,7 @@ pub unsafe extern "C" fn dao_evaluate(
     match ctx.evaluate(controls, grad) {
         Ok(c) => {
             if let Some(out) = cost_out {
-                *out = c;
+                out.set(c);
             }
             DaoStatus::Ok
         }
@@ -265,7 +265,7 @@ pub unsafe extern "C" fn dao_plan(
     match run {
         Ok(r) => {
             if let Some(out) = result_out {
-                *out = r;
+                out.set(r);
             }
             DaoStatus::Ok
         }
@@ -293,7 +293,7 @@ pub unsafe extern "C" fn dao_plan_result(ctx: *mut Context, result: *mut DaoResu
     };
     match ctx.plan_result("dao_plan_result") {
         Ok(r) => {
-            *out = r;
+            out.set(r);
             DaoStatus::Ok
         }
         Err(s) => s,
@@ -315,7 +315,7 @@ pub unsafe extern "C" fn dao_plan_controls(ctx: *mut Context, out: *mut f32, len
         Err(s) => return s,
     };
     // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_mut(out, len) } {
+    match unsafe { raw::slice_out(out, len) } {
         Ok(out) => status(ctx.plan_controls(out)),
         Err(why) => ctx.bad_argument("dao_plan_controls", "out", why),
     }
@@ -337,7 +337,7 @@ pub unsafe extern "C" fn dao_plan_waypoints(ctx: *mut Context, out: *mut f32, le
         Err(s) => return s,
     };
     // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_mut(out, len) } {
+    match unsafe { raw::slice_out(out, len) } {
         Ok(out) => status(ctx.plan_waypoints(out)),
         Err(why) => ctx.bad_argument("dao_plan_waypoints", "out", why),
     }
@@ -355,7 +355,7 @@ pub unsafe extern "C" fn dao_plan_waypoints(ctx: *mut Context, out: *mut f32, le
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_last_error(ctx: *const Context, buf: *mut c_char, len: usize) -> usize {
     // SAFETY: the caller's promise about `buf`.
-    let Ok(out) = (unsafe { raw::slice_mut(buf.cast::<u8>(), len) }) else { return 0 };
+    let Ok(out) = (unsafe { raw::slice_out(buf.cast::<u8>(), len) }) else { return 0 };
     // SAFETY: the caller's promise about `ctx`.
     match unsafe { raw::context_ref(ctx) } {
         Ok(c) => c.error.copy_to(out),

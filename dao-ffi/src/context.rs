@@ -13,6 +13,8 @@
 //! five more controls-sized arrays (bounds, initial controls, the evaluation's input and
 //! gradient). `dao_context_size()` returns it.
 
+use core::mem::MaybeUninit;
+
 use dao_core::controls::Controls;
 use dao_core::optimize::{Budget, Silent, Vector};
 use dao_core::plan::{Outcome, WorkspaceEvaluator};
@@ -197,7 +199,7 @@ impl Context {
     }
 
     /// Copies the scenario's initial controls into `out` (at least `controls_len` entries).
-    pub(crate) fn initial_controls(&mut self, out: &mut [f32]) -> Result<(), DaoStatus> {
+    pub(crate) fn initial_controls(&mut self, out: &mut [MaybeUninit<f32>]) -> Result<(), DaoStatus> {
         self.check_controls("dao_initial_controls", "out", out.len())?;
         write_controls(&self.initial, out);
         Ok(())
@@ -225,7 +227,11 @@ impl Context {
 
     /// `J` at `controls` (a controls array) and, when `grad` is given, `dJ/du` into it (same
     /// layout; at least `controls_len` entries).
-    pub(crate) fn evaluate(&mut self, controls: &[f32], grad: Option<&mut [f32]>) -> Result<DaoCost, DaoStatus> {
+    pub(crate) fn evaluate(
+        &mut self,
+        controls: &[f32],
+        grad: Option<&mut [MaybeUninit<f32>]>,
+    ) -> Result<DaoCost, DaoStatus> {
         const F: &str = "dao_evaluate";
         self.error.clear();
         self.read_input(F, controls)?;
@@ -313,7 +319,7 @@ impl Context {
     }
 
     /// Copies the last plan's controls into `out` (a controls array).
-    pub(crate) fn plan_controls(&mut self, out: &mut [f32]) -> Result<(), DaoStatus> {
+    pub(crate) fn plan_controls(&mut self, out: &mut [MaybeUninit<f32>]) -> Result<(), DaoStatus> {
         const F: &str = "dao_plan_controls";
         self.plan_result(F)?;
         self.check_controls(F, "out", out.len())?;
@@ -324,7 +330,7 @@ impl Context {
     /// Writes the last plan's waypoints into `out` (a waypoints array): every vehicle's position
     /// at steps `0..=K`, step 0 being its start, from a rollout of the plan (the same bits as
     /// `dao-host plan`'s `waypoints`).
-    pub(crate) fn plan_waypoints(&mut self, out: &mut [f32]) -> Result<(), DaoStatus> {
+    pub(crate) fn plan_waypoints(&mut self, out: &mut [MaybeUninit<f32>]) -> Result<(), DaoStatus> {
         const F: &str = "dao_plan_waypoints";
         self.plan_result(F)?;
         let need = self.waypoints_len(F)?;
@@ -341,7 +347,9 @@ impl Context {
             let start = vehicle.dynamics.position(&vehicle.initial);
             // The finite side first: `zip` pulls from its left iterator before its right one.
             for (p, d) in core::iter::once(&start).chain(later.iter().take(steps)).zip(&mut dst) {
-                d.iter_mut().zip(p).for_each(|(d, x)| *d = *x);
+                d.iter_mut().zip(p).for_each(|(d, x)| {
+                    d.write(*x);
+                });
             }
         }
         Ok(())
@@ -349,12 +357,14 @@ impl Context {
 }
 
 /// Copies `u` into the caller's array `out` (`[vehicle][step][component]`, long enough).
-fn write_controls<T: Real, const NV: usize, const NK: usize>(u: &Controls<T, NV, NK>, out: &mut [T]) {
+fn write_controls<T: Real, const NV: usize, const NK: usize>(u: &Controls<T, NV, NK>, out: &mut [MaybeUninit<T>]) {
     let mut dst = out.chunks_exact_mut(DAO_CONTROL_COMPONENTS);
     for v in 0..u.vehicles() {
         // The finite side first: `zip` pulls from its left iterator before its right one.
         for (e, d) in u.vehicle(v).iter().zip(&mut dst) {
-            d.iter_mut().zip(e).for_each(|(d, x)| *d = *x);
+            d.iter_mut().zip(e).for_each(|(d, x)| {
+                d.write(*x);
+            });
         }
     }
 }

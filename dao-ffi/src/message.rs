@@ -2,6 +2,7 @@
 //! `core::fmt` (dao-core's `Error` Display, which names the field), cut when longer.
 
 use core::fmt::{self, Write};
+use core::mem::MaybeUninit;
 
 use crate::capacity::DAO_ERROR_CAPACITY;
 
@@ -37,7 +38,7 @@ impl Message {
     /// Copies the text into `out` as a C string: at most `out.len() - 1` bytes and a NUL (nothing
     /// when `out` is empty). Returns the whole text's length in bytes, so that a caller can tell
     /// that it was cut (as `snprintf` does).
-    pub fn copy_to(&self, out: &mut [u8]) -> usize {
+    pub fn copy_to(&self, out: &mut [MaybeUninit<u8>]) -> usize {
         copy_c_string(self.as_bytes(), out)
     }
 }
@@ -65,15 +66,16 @@ impl Write for Message {
     }
 }
 
-/// Copies `text` into `out` as a NUL-terminated C string, cut to fit; returns `text.len()`.
-pub fn copy_c_string(text: &[u8], out: &mut [u8]) -> usize {
+/// Copies `text` into `out` (possibly uninitialised caller memory) as a NUL-terminated C
+/// string, cut to fit; returns `text.len()`.
+pub fn copy_c_string(text: &[u8], out: &mut [MaybeUninit<u8>]) -> usize {
     let Some(room) = out.len().checked_sub(1) else { return text.len() };
     let n = text.len().min(room);
-    if let (Some(dst), Some(src)) = (out.get_mut(..n), text.get(..n)) {
-        dst.copy_from_slice(src);
+    for (d, s) in out.iter_mut().zip(text.iter().take(n)) {
+        d.write(*s);
     }
     if let Some(nul) = out.get_mut(n) {
-        *nul = 0;
+        nul.write(0);
     }
     text.len()
 }

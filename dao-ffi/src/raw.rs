@@ -9,8 +9,9 @@
 //! pointer during `dao_plan`.
 
 use core::ffi::c_void;
-use core::mem::{align_of, size_of};
-use core::ptr::addr_of_mut;
+use core::marker::PhantomData;
+use core::mem::{MaybeUninit, align_of, size_of};
+use core::ptr::{NonNull, addr_of_mut};
 
 use dao_core::optimize::Budget;
 
@@ -135,36 +136,49 @@ pub unsafe fn slice<'a, T>(p: *const T, len: usize) -> Result<&'a [T], BadArgume
     Ok(unsafe { core::slice::from_raw_parts(p, len) })
 }
 
-/// The C array `p`, `len` elements, as a mutable slice.
+/// The C array `p`, `len` elements, as a mutable slice of possibly uninitialised elements (C
+/// output arrays are often fresh `malloc` memory), which the library only writes.
 ///
 /// # Safety
 ///
-/// `p` is NULL or points to `len` writable elements, initialised (any bit pattern is a valid
-/// `f32` or byte, the only element types used), that nothing else uses during `'a`.
-pub unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Result<&'a mut [T], BadArgument> {
+/// `p` is NULL or points to `len` writable elements that nothing else uses during `'a`.
+pub unsafe fn slice_out<'a, T>(p: *mut T, len: usize) -> Result<&'a mut [MaybeUninit<T>], BadArgument> {
     if !check_array(p, len)? {
         return Ok(&mut []);
     }
-    // SAFETY: as in `slice`, and nothing else uses the elements (the caller's promise).
-    Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
+    // SAFETY: as in `slice`, and nothing else uses the elements (the caller's promise);
+    // `MaybeUninit<T>` has `T`'s layout and needs no initialised contents.
+    Ok(unsafe { core::slice::from_raw_parts_mut(p.cast::<MaybeUninit<T>>(), len) })
 }
 
-/// A caller's pointer to one value of `T` to write, as a reference.
+/// A caller's place for one value of `T`, checked, that the library writes without reading it
+/// (the memory may hold anything, for example an invalid enum value, so no reference to it is
+/// made).
+pub struct Out<'a, T> {
+    p: NonNull<T>,
+    _place: PhantomData<&'a mut T>,
+}
+
+impl<T> Out<'_, T> {
+    /// Writes `value` into the caller's place.
+    pub fn set(self, value: T) {
+        // SAFETY: `p` is non-NULL, aligned and writable for `'a` with nothing else using it (the
+        // promise of `out`); `write` neither reads nor drops the old contents.
+        unsafe { self.p.as_ptr().write(value) }
+    }
+}
+
+/// The caller's place `p` for one `T`, after checking NULL and alignment.
 ///
 /// # Safety
 ///
 /// `p` is NULL or points to a writable `T` that nothing else uses during `'a`.
-pub unsafe fn out<'a, T>(p: *mut T) -> Result<&'a mut T, BadArgument> {
-    if p.is_null() {
-        return Err(BadArgument::Null);
-    }
-    if !p.is_aligned() {
+pub unsafe fn out<'a, T>(p: *mut T) -> Result<Out<'a, T>, BadArgument> {
+    let Some(p) = NonNull::new(p) else { return Err(BadArgument::Null) };
+    if !p.as_ptr().is_aligned() {
         return Err(BadArgument::Misaligned);
     }
-    // SAFETY: non-NULL, aligned and writable (the caller's promise). `T` is one of the
-    // library's `#[repr(C)]` structs of plain numbers and enums, which the library writes
-    // whole and never reads from such a pointer.
-    Ok(unsafe { &mut *p })
+    Ok(Out { p, _place: PhantomData })
 }
 
 /// A copy of the caller's value at `p` (a `#[repr(C)]` struct of integers, for which every bit
