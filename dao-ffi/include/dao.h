@@ -25,11 +25,25 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#if !defined(DAO_DEVICE)
 // Most vehicles a scenario may have.
 #define DAO_MAX_VEHICLES 4
+#endif
 
+#if defined(DAO_DEVICE)
+// Most vehicles a scenario may have (the `device` profile: the paper's two).
+#define DAO_MAX_VEHICLES 2
+#endif
+
+#if !defined(DAO_DEVICE)
 // Most planned steps `K` a scenario may have.
 #define DAO_MAX_STEPS 512
+#endif
+
+#if defined(DAO_DEVICE)
+// Most planned steps `K` a scenario may have (the `device` profile: the paper's 300).
+#define DAO_MAX_STEPS 300
+#endif
 
 // Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 // with fewer inputs leaves the rest at zero).
@@ -38,11 +52,25 @@
 // Coordinates per waypoint (`x, y`, length units).
 #define DAO_WAYPOINT_COMPONENTS 2
 
+#if !defined(DAO_DEVICE)
 // Lanes `B` of the sweep (cells per block). Changes the bits: the host's value, 8.
 #define DAO_LANES 8
+#endif
 
+#if defined(DAO_DEVICE)
+// Lanes `B` of the sweep (the `device` profile: the firmware's 2). Changes the bits.
+#define DAO_LANES 2
+#endif
+
+#if !defined(DAO_DEVICE)
 // L-BFGS pairs `M` the planner keeps. Changes the bits: the host's value, 20.
 #define DAO_LBFGS_PAIRS 20
+#endif
+
+#if defined(DAO_DEVICE)
+// L-BFGS pairs `M` the planner keeps (the `device` profile: the firmware's 4). Changes the bits.
+#define DAO_LBFGS_PAIRS 4
+#endif
 
 // Bytes of the error message a context keeps, the terminating NUL included (longer messages
 // are cut).

@@ -9,7 +9,13 @@
 //! the L-BFGS history [`DAO_LBFGS_PAIRS`] (`M`). They equal the host's (`dao-host`'s
 //! `engine::capacity::LANES` and `PLAN_PAIRS`), so that [`crate::api::dao_plan`] gives the same
 //! bits as `dao-host plan` (precision `f32`, one or any number of threads). The vehicle and step
-//! capacities only bound what fits.
+//! capacities only bound what fits. The grid has no compiled limit: nothing here grows with the
+//! cells (the per-cell arrays stay in the caller's scenario bytes).
+//!
+//! The cargo feature `device` selects the firmware's profile instead: 2 vehicles, 300 steps,
+//! `B = 2`, `M = 4` (`firmware/paper`'s values, so a plan has the firmware's bits), a context of
+//! about 140 KB rather than 1.1 MB. The header then needs `DAO_DEVICE` defined before it is
+//! included (`-DDAO_DEVICE`), so that its constants match the library.
 
 use dao_core::controls::Controls;
 use dao_core::plan::Search;
@@ -17,10 +23,18 @@ use dao_core::scenario::Loaded;
 use dao_core::workspace::Workspace;
 
 /// Most vehicles a scenario may have.
+#[cfg(not(feature = "device"))]
 pub const DAO_MAX_VEHICLES: usize = 4;
+/// Most vehicles a scenario may have (the `device` profile: the paper's two).
+#[cfg(feature = "device")]
+pub const DAO_MAX_VEHICLES: usize = 2;
 
 /// Most planned steps `K` a scenario may have.
+#[cfg(not(feature = "device"))]
 pub const DAO_MAX_STEPS: usize = 512;
+/// Most planned steps `K` a scenario may have (the `device` profile: the paper's 300).
+#[cfg(feature = "device")]
+pub const DAO_MAX_STEPS: usize = 300;
 
 /// Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 /// with fewer inputs leaves the rest at zero).
@@ -30,10 +44,18 @@ pub const DAO_CONTROL_COMPONENTS: usize = 2;
 pub const DAO_WAYPOINT_COMPONENTS: usize = 2;
 
 /// Lanes `B` of the sweep (cells per block). Changes the bits: the host's value, 8.
+#[cfg(not(feature = "device"))]
 pub const DAO_LANES: usize = 8;
+/// Lanes `B` of the sweep (the `device` profile: the firmware's 2). Changes the bits.
+#[cfg(feature = "device")]
+pub const DAO_LANES: usize = 2;
 
 /// L-BFGS pairs `M` the planner keeps. Changes the bits: the host's value, 20.
+#[cfg(not(feature = "device"))]
 pub const DAO_LBFGS_PAIRS: usize = 20;
+/// L-BFGS pairs `M` the planner keeps (the `device` profile: the firmware's 4). Changes the bits.
+#[cfg(feature = "device")]
+pub const DAO_LBFGS_PAIRS: usize = 4;
 
 /// Bytes of the error message a context keeps, the terminating NUL included (longer messages
 /// are cut).

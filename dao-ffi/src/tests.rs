@@ -88,6 +88,13 @@ fn paper_with(change: impl FnOnce(&mut Scenario<Floats<'static>, WIRE_VEHICLES>)
     Vec::leak(buf)
 }
 
+/// The context's size, printed for the README (`cargo test -- --nocapture context_size`).
+#[test]
+fn context_size_is_reported() {
+    std::println!("dao_context_size() = {} bytes, align {}", dao_context_size(), dao_context_align());
+    assert_eq!(dao_context_size() % dao_context_align(), 0);
+}
+
 #[test]
 fn a_small_or_misaligned_buffer_or_a_null_is_an_error() {
     let size = dao_context_size();
