@@ -309,3 +309,60 @@ fn messages_are_cut_to_the_caller_s_buffer() {
     assert_eq!(n, "dao_load: vehicles[1].sensor.beta: must be > 0, got -0.1".len());
     assert_eq!(&small, b"dao_load\0");
 }
+
+/// `lbfgs_pairs = 3` gives the bits of a dao-core planner with room for exactly 3 pairs (and
+/// the library's lanes), and a warm start from the plan starts at the plan's `J`.
+#[test]
+fn fewer_pairs_are_a_smaller_planner_s_bits_and_a_warm_start_starts_there() {
+    let b = Buffer::context();
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    let (v, k) = shape(&b);
+    let options = DaoPlanOptions { max_iterations: 6, lbfgs_pairs: 3 };
+    let mut r = DaoResult {
+        j_initial: 0.0,
+        j_final: 0.0,
+        trace: 0.0,
+        effort: 0.0,
+        iterations: 0,
+        evaluations: 0,
+        status: DaoPlanStatus::Budget,
+    };
+    // SAFETY: a context, readable options, a writable result.
+    assert_eq!(unsafe { dao_plan(b.ctx(), null(), 0, &options, None, null_mut(), &mut r) }, DaoStatus::Ok);
+    let mut u = vec![0.0f32; v * k * 2];
+    // SAFETY: an array of that length.
+    assert_eq!(unsafe { dao_plan_controls(b.ctx(), u.as_mut_ptr(), u.len()) }, DaoStatus::Ok);
+
+    let mut initial = Box::new(FfiControls::empty());
+    let loaded = dao_core::scenario::load::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>(PAPER, &mut initial).unwrap();
+    let mut planner =
+        Box::new(
+            dao_core::plan::Planner::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, { crate::capacity::DAO_LANES }, 3>::new(),
+        );
+    let mut settings = loaded.optimizer.settings::<f32>();
+    settings.stopping.max_iterations = 6;
+    let out: dao_core::plan::Outcome<f32, 1> = planner
+        .plan_with(
+            &loaded.problem,
+            &initial,
+            &loaded.limits,
+            &settings,
+            &mut dao_core::optimize::Unlimited,
+            &mut dao_core::optimize::Silent,
+        )
+        .unwrap();
+    assert_eq!(r.j_final.to_bits(), out.cost.total.to_bits());
+    assert_eq!(r.evaluations as usize, out.report.evaluations);
+    let want: Vec<u32> = (0..v).flat_map(|i| planner.best().vehicle(i).iter().flatten().map(|x| x.to_bits())).collect();
+    let got: Vec<u32> = u.iter().map(|x| x.to_bits()).collect();
+    assert_eq!(got, want);
+
+    // From the plan: the run starts at the plan's J.
+    let mut warm = r;
+    let one = DaoPlanOptions { max_iterations: 1, lbfgs_pairs: 0 };
+    // SAFETY: a controls array of that length, readable options, a writable result.
+    let s = unsafe { dao_plan(b.ctx(), u.as_ptr(), u.len(), &one, None, null_mut(), &mut warm) };
+    assert_eq!(s, DaoStatus::Ok);
+    assert_eq!(warm.j_initial.to_bits(), r.j_final.to_bits());
+    assert!(warm.j_final <= warm.j_initial);
+}
