@@ -136,6 +136,10 @@ class Plan:
     """Forecast variance under the plan, ``(ny, nx)``."""
     sensitivity: Optional[FloatArray]
     """Ensemble scenarios: -dJ/drho at step 1, ``(ny, nx)``; otherwise None."""
+    lanes: int
+    """Sweep lanes B used (with the precision and ``pairs``, what the bits depend on)."""
+    pairs: int
+    """L-BFGS pairs kept."""
 
 def plan(
     scenario: Scenario,
@@ -143,8 +147,11 @@ def plan(
     max_iters: Optional[int] = None,
     time_limit: Optional[float] = None,
     threads: int = 1,
+    lanes: int = 8,
+    pairs: int = 20,
 ) -> Plan:
-    """Plans from the initial controls as ``dao-host plan`` does. Releases the GIL."""
+    """Plans from the initial controls as ``dao-host plan`` does (``lanes`` 1, 2, 4 or 8 and
+    ``pairs`` 1 to 20 set the bits, as ``--lanes`` and ``--pairs``). Releases the GIL."""
 
 class StrategyRuns:
     """Every seed's run of one strategy."""

@@ -1,5 +1,5 @@
 //! `dao.plan`: the on-board planner run over the host's threaded evaluation, as `dao-host
-//! plan` runs it (`dao_host::engine::plan::plan`, or `dao_host::engine::ensemble::plan` for a
+//! plan` runs it (`dao_host::engine::plan::plan_with`, or `dao_host::engine::ensemble::plan` for a
 //! scenario with an ensemble): L-BFGS from the scenario's initial controls, within its
 //! actuator limits, with its optimiser settings.
 
@@ -10,7 +10,8 @@ use pyo3::prelude::*;
 
 use dao_core::Real;
 use dao_host::engine::ensemble;
-use dao_host::engine::plan::{self as host_plan, Run};
+use dao_host::engine::capacity::{LANES, PLAN_PAIRS};
+use dao_host::engine::plan::{self as host_plan, PlanOptions, Run};
 use dao_host::engine::session::Precision;
 use dao_host::error::Result;
 
@@ -60,6 +61,10 @@ pub struct Plan {
     /// For an ensemble scenario, the sensitivity `-dJ/drho` at step 1 under the initial
     /// controls, float64 `(ny, nx)`; `None` otherwise.
     pub sensitivity: Option<Py<PyArray2<f64>>>,
+    /// Sweep lanes `B` the plan was computed with.
+    pub lanes: usize,
+    /// L-BFGS pairs kept.
+    pub pairs: usize,
 }
 
 #[pymethods]
@@ -76,19 +81,20 @@ impl Plan {
 type Computed = (Run, Option<Vec<f64>>);
 
 /// Plans `data` in precision `T`. Needs a large stack.
-fn compute<T: Real + Send + Sync>(
-    data: &Data,
-    max_iters: Option<u32>,
-    limit: Option<Duration>,
-    threads: usize,
-) -> Result<Computed> {
+fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<Computed> {
     let (bytes, source) = (&data.bytes, data.source.as_str());
+    let &PlanOptions { max_iters, time_limit, threads, .. } = options;
     match &data.ensemble {
+        Some(_) if (options.lanes, options.pairs) != (LANES, PLAN_PAIRS) => {
+            let why = format!("an ensemble scenario is planned with {LANES} lanes and {PLAN_PAIRS} pairs only");
+            Err(dao_host::error::Error::input(source, why))
+        }
         Some(spec) => {
-            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, (max_iters, limit), threads, false)?;
+            let limits = (max_iters, time_limit);
+            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, limits, threads, false)?;
             Ok((e.run, Some(e.sensitivity)))
         }
-        None => Ok((host_plan::plan::<T>(bytes, source, max_iters, limit, threads, false)?, None)),
+        None => Ok((host_plan::plan_with::<T>(bytes, source, options)?, None)),
     }
 }
 
@@ -99,9 +105,12 @@ fn compute<T: Real + Send + Sync>(
 /// this many iterations (default: the scenario's `optimizer.max_iterations`; its
 /// `max_evaluations` still applies). `time_limit`: stop after this many seconds of wall
 /// clock, keeping the best controls found. `threads`: threads sweeping bands of cells; the
-/// plan is the same bits for any count. The GIL is released while dao plans.
+/// plan is the same bits for any count. `lanes` (1, 2, 4 or 8) and `pairs` (1 to 20): the
+/// sweep's lane count `B` and the L-BFGS pairs `M`, which set the plan's bits; a vehicle's
+/// values reproduce its plan. The GIL is released while dao plans.
 #[pyfunction]
-#[pyo3(signature = (scenario, precision="f32", max_iters=None, time_limit=None, threads=1))]
+#[pyo3(signature = (scenario, precision="f32", max_iters=None, time_limit=None, threads=1, lanes=LANES, pairs=PLAN_PAIRS))]
+#[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
     scenario: &Bound<'_, Scenario>,
@@ -109,6 +118,8 @@ pub fn plan(
     max_iters: Option<u32>,
     time_limit: Option<f64>,
     threads: usize,
+    lanes: usize,
+    pairs: usize,
 ) -> PyResult<Plan> {
     let data = scenario.get().data.clone();
     let precision = options::precision(precision)?;
@@ -121,9 +132,10 @@ pub fn plan(
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
         Some(s) => return Err(input("time_limit", format_args!("must be a finite number of seconds > 0, got {s}"))),
     };
+    let options = PlanOptions { max_iters, time_limit: limit, threads, progress: false, lanes, pairs };
     let (run, sensitivity) = detached(py, host, || match precision {
-        Precision::F32 => compute::<f32>(&data, max_iters, limit, threads),
-        Precision::F64 => compute::<f64>(&data, max_iters, limit, threads),
+        Precision::F32 => compute::<f32>(&data, &options),
+        Precision::F64 => compute::<f64>(&data, &options),
     })?;
     let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
     let p = run.plan;
@@ -143,5 +155,7 @@ pub fn plan(
         p0: arrays::grid_map(py, run.p0, nx, ny)?.unbind(),
         forecast: arrays::grid_map(py, run.forecast, nx, ny)?.unbind(),
         sensitivity: sensitivity.map(|s| arrays::grid_map(py, s, nx, ny).map(Bound::unbind)).transpose()?,
+        lanes: p.lanes,
+        pairs: p.pairs,
     })
 }

@@ -35,6 +35,29 @@ def test_plans_are_the_same_bits_for_any_thread_count():
     assert a.cost == b.cost and np.array_equal(a.controls, b.controls)
 
 
+def test_lanes_and_pairs_reproduce_dao_host_plan(dao_host, tmp_path):
+    """A vehicle's lane count and pairs (the firmware's B = 2, M = 4) give dao-host plan's bits
+    with the same options, and other bits than the defaults."""
+    import json
+    import subprocess
+
+    s = dao.preset_paper(grid=21, steps=30)
+    path = tmp_path / "s.json"
+    path.write_text(s.to_json())
+    out = tmp_path / "plan.json"
+    cmd = [str(dao_host), "plan", str(path), "--max-iters", "12", "--lanes", "2", "--pairs", "4", "-o", str(out)]
+    subprocess.run(cmd, check=True, capture_output=True)
+    host = json.loads(out.read_text())
+    p = dao.plan(dao.load(str(path)), max_iters=12, lanes=2, pairs=4)
+    assert (p.lanes, p.pairs) == (2, 4) == (host["lanes"], host["pairs"])
+    assert p.cost == host["cost"] and np.array_equal(p.controls, np.array(host["controls"]))
+    default = dao.plan(dao.load(str(path)), max_iters=12)
+    assert (default.lanes, default.pairs) == (8, 20)
+    assert not np.array_equal(default.controls, p.controls)
+    with pytest.raises(dao.DaoError, match="--lanes 3"):
+        dao.plan(s, lanes=3)
+
+
 def test_an_ensemble_plan_has_the_sensitivity():
     s = dao.preset_targeting(grid=13, steps=8, members=6)
     p = dao.plan(s, precision="f64", max_iters=5)

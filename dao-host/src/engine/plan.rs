@@ -101,19 +101,6 @@ pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) +
     }
 }
 
-/// Plans the validated postcard scenario `bytes` in precision `T` with the host's default lanes
-/// and pairs. `source` names the scenario in errors; `progress` shows a progress bar on stderr.
-pub fn plan<T: Real>(
-    bytes: &[u8],
-    source: &str,
-    max_iters: Option<u32>,
-    time_limit: Option<Duration>,
-    threads: usize,
-    progress: bool,
-) -> Result<Run> {
-    plan_with::<T>(bytes, source, &PlanOptions { max_iters, time_limit, threads, progress, ..PlanOptions::default() })
-}
-
 /// Plans the validated postcard scenario `bytes` in precision `T` as `options` say. `source`
 /// names the scenario in errors.
 ///
