@@ -1,4 +1,4 @@
-"""The paper example of dao-math.md (sections 3, 4, 6 and 8) in numpy: J and its adjoint gradient.
+"""The paper example of docs/math.md (sections 1, 2, 9 and 13) in numpy: J and its adjoint gradient.
 
 Written independently of dao from the project's mathematics document. Everything is float64.
 

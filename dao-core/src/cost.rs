@@ -3,7 +3,7 @@
 //!
 //! A vehicle's cost is the sum over steps `k = 0..K-1` of `1/2 u_k^T Qu u_k` plus its running
 //! penalties at `q_k`, plus its terminal penalties at `q_K`. Their state gradients enter the
-//! vehicle adjoint (dao-math.md section 4): `lambda_K = d_K + dh/dq` and
+//! vehicle adjoint (docs/math.md section 9): `lambda_K = d_K + dh/dq` and
 //! `lambda_k = d_k + dg/dq + F_k^T lambda_{k+1}`. The penalties here depend on the state only; the control part of `g` is the
 //! effort term with its full weight matrix `Qu` ([`crate::vehicle::Vehicle::control_weight`]).
 

@@ -1,6 +1,6 @@
 //! The estimated field's diagonal model: per-cell dynamics, process noise, prior and target.
 //!
-//! The core works with a field whose covariance stays diagonal (dao-math.md section 1). Each
+//! The core works with a field whose covariance stays diagonal (docs/math.md section 1). Each
 //! cell `j` then carries four numbers:
 //!
 //! | quantity | meaning | unit | rule |

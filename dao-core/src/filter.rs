@@ -1,5 +1,5 @@
 //! The field filter of a mission: the per-cell estimate and variance that a vehicle or a ground
-//! station keeps between plans (mission-math.md sections 1 and 3).
+//! station keeps between plans (docs/math.md section 12).
 //!
 //! The model is the planner's own: cells are independent (the diagonal model), each sensor
 //! measures every cell with its own noise variance `r(x, z_j)` (`H = I`), so each cell carries
@@ -25,7 +25,7 @@
 //! cameras' information as one fraction and, for a field without process noise, runs the
 //! information form (docs/math.md sections 4 and 5), so after executing a plan without
 //! disturbance the filter's variances are the sweep's `p+_{K,j}` to a few units in the last
-//! place: the identity of mission-math.md section 3, to rounding (tested in
+//! place: the identity of docs/math.md section 12, to rounding (tested in
 //! `tests/tests/mission_filter.rs`).
 //!
 //! For a linear field the variances do not depend on the measured values, so
@@ -95,7 +95,7 @@ impl<T: Copy> Observation<T> for Measurement<'_, T> {
     }
 }
 
-/// Summary numbers of the filter against a known truth (mission-math.md section 5).
+/// Summary numbers of the filter against a known truth (docs/math.md section 12).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics<T> {
     /// `sum_j t_j p_j` (field units² times the weights' unit): what DAO minimises.

@@ -6,7 +6,7 @@
 //! dao-core computes how much forecast uncertainty a planned set of controls leaves,
 //! `J = trace(T P_F) + control effort`, and its gradient with respect to every control by an
 //! adjoint pass, then improves the controls iteratively. The mathematics and its conventions are
-//! those of the project's `dao-math.md`.
+//! those of the project's `docs/math.md`, which the module docs cite by section.
 //!
 //! The modules, in the order the data flows through them:
 //!

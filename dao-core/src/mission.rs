@@ -1,10 +1,10 @@
 //! The receding-horizon step of a mission: replan from the filter's state, the vehicles' actual
-//! states and the previous plan, within the caller's budget (mission-math.md sections 1 and 4).
+//! states and the previous plan, within the caller's budget (docs/math.md section 12).
 //!
 //! A mission runs `T` steps ([`MissionSettings::steps`]) with the scenario's planning problem
 //! (the *base* problem: grid, field model, horizon `K`, forecast `F`, fleet, fixed sensors,
 //! growth). Mission step `s` is the time at which the vehicles are in state `q_s`; control
-//! `u_s` moves them to `q_{s+1}`, where they measure (dao-math.md section 2, shifted by `s`).
+//! `u_s` moves them to `q_{s+1}`, where they measure (docs/math.md section 1, shifted by `s`).
 //! The loop a caller runs, every `m` steps ([`MissionSettings::replan_every`]):
 //!
 //! 1. [`Mission::problem`]: the next problem. Its prior `p0` is the filter's variance (lent

@@ -1,5 +1,5 @@
-//! The paper's example (its section V) as a ready-made problem, with the values dao-math.md
-//! section 8 fixes where the paper leaves them open.
+//! The paper's example (its section V) as a ready-made problem, with the values docs/math.md
+//! section 13 fixes where the paper leaves them open.
 //!
 //! `G x G` points over `[0, 100]^2`, `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = S` steps of
 //! `dt = 1`, two point-mass vehicles with drag starting at rest at `(0, 0)`, cameras with the

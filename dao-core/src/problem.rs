@@ -3,7 +3,7 @@
 //! [`Problem::new`] checks everything once (finite numbers, signs, sizes against the compiled
 //! capacities, `F >= K`), so the sweep and the adjoint can run without further checks. The
 //! horizon is `steps = K` controls per vehicle (measurements at steps `1..=K`) and a forecast
-//! time `forecast = F >= K` at which the cost `trace(T P_F)` is taken (dao-math.md section 2).
+//! time `forecast = F >= K` at which the cost `trace(T P_F)` is taken (docs/math.md section 1).
 
 use heapless::Vec;
 

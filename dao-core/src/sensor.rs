@@ -199,7 +199,7 @@ impl<T: Real> Sensor<T> {
 pub const MAX_SCHEDULE_STEPS: usize = 64;
 
 /// When a sensor measures. Vehicles and the field propagate every step; a sensor adds its
-/// information only at the steps of its schedule (steps `1..=K`; dao-math.md section 7).
+/// information only at the steps of its schedule (steps `1..=K`; docs/math.md section 8).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Schedule {
     /// At every step `k` with `k % period == offset % period` (`period >= 1`); `period = 1`

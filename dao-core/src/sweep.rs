@@ -1,7 +1,7 @@
 //! The cell-major forward and adjoint passes over a band of cells: the only hot loop.
 //!
 //! Given the vehicles' positions at steps `1..=K`, every cell's variance recursion is independent
-//! (dao-math.md section 3). [`Sweep::band`] takes the cells of one band `B` at a time (one cell
+//! (docs/math.md sections 1 to 3). [`Sweep::band`] takes the cells of one band `B` at a time (one cell
 //! per SIMD lane), runs their forward recursion over the K steps into a K-long scratch, carries
 //! the variance on to the forecast time `F`, then runs the field adjoint backwards over the same
 //! scratch, adding each cell's contribution to the position sensitivities
@@ -494,7 +494,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     }
 
     /// Forward recursion of one block: the variance `p` (or, with `INFO`, the information
-    /// `y = 1 / p`, dao-math.md section 4 in information form) over the window, then on to `F`.
+    /// `y = 1 / p`, docs/math.md section 4, the information form) over the window, then on to `F`.
     #[inline(always)]
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn forward<const GRAD: bool, const INFO: bool, const N: usize>(
@@ -929,7 +929,7 @@ fn write_lanes<T: Real, const B: usize>(map: &mut [T], offset: usize, values: &[
 
 /// `(q^n, 1 + q + ... + q^(n-1))` for `q = a^2 >= 0` and `n >= 1`: the factor that carries a
 /// linear field's variance `n` steps on without measurements and the sum that its process noise
-/// accumulates over them, `p_F = q^n p_K + w sum` (dao-math.md section 3), in constant time
+/// accumulates over them, `p_F = q^n p_K + w sum` (docs/math.md section 6), in constant time
 /// whatever `n`. With `L = ln q = ln_1p(q - 1)` (`q - 1` is exact for `q` in `[0.5, 2]`, where
 /// the fields of interest are), `q^n = exp(n L)` and the sum is `exp_m1(n L) / (q - 1)`,
 /// both accurate when `q` is close to 1, where the textbook `(q^n - 1) / (q - 1)` cancels; `q = 1`

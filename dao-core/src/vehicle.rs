@@ -5,7 +5,7 @@
 //! `control_dim` of them and keeps the rest at zero, so a fleet can mix models of different sizes
 //! in one fixed-size container. The dynamics are an enum so the fleet can mix kinds.
 //!
-//! Time convention (dao-math.md section 2): control `u_k` acts over step `k` and gives
+//! Time convention (docs/math.md section 1): control `u_k` acts over step `k` and gives
 //! `q_{k+1} = f(q_k, u_k)`, for `k = 0..K-1`; the vehicle measures at `q_1..q_K`.
 
 use nalgebra::{SMatrix, SVector};
@@ -82,7 +82,7 @@ impl<T: Real> Linear<T> {
     }
 
     /// The paper's point mass with linear drag, `xdot' = -xdot + ux` (and the same in y),
-    /// discretised by an exact zero-order hold over `dt` time units (dao-math.md section 6).
+    /// discretised by an exact zero-order hold over `dt` time units (docs/math.md section 9).
     /// State `(x, xdot, y, ydot)`, control `(ux, uy)`.
     pub fn point_mass_with_drag(dt: T) -> Result<Self> {
         positive(Location::field("dynamics.dt"), dt)?;

@@ -22,7 +22,7 @@
 //! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
 //! 2. sweep: the grid in bands of [`BAND_CELLS`] cells ([`Sweep::band`]), each band's partial
 //!    added in band order, giving the trace term and the position sensitivities;
-//! 3. vehicle adjoint (dao-math.md section 4): `lambda_K = d_K`,
+//! 3. vehicle adjoint (docs/math.md section 9): `lambda_K = d_K`,
 //!    `lambda_k = d_k + F_k^T lambda_{k+1}`, `dJ/du_k = G_k^T lambda_{k+1} + Qu u_k`.
 //!
 //! A host that runs bands on several threads calls [`Workspace::rollout`], runs

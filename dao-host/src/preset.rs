@@ -1,6 +1,6 @@
 //! Ready-made scenarios, built on the host as [`HostScenario`]s.
 //!
-//! [`paper`] is the paper's example with the values `dao-math.md` section 8 fixes, written as a
+//! [`paper`] is the paper's example with the values `docs/math.md` section 13 fixes, written as a
 //! scenario file so that it can be edited, encoded and radioed like any other. It takes every
 //! number from [`dao_core::preset`] (the bumps, the camera's `eps`, the arc controls), so the
 //! scenario loads to the same problem and controls as `dao_core::preset::paper` and
@@ -58,7 +58,7 @@ impl Default for PaperOptions {
     }
 }
 
-/// The paper's scenario (dao-math.md section 8): `G x G` points over `[0, 100]^2`,
+/// The paper's scenario (docs/math.md section 13): `G x G` points over `[0, 100]^2`,
 /// `a = sqrt(1.01)`, `w = 0`, `t = 1`, `K = F = S`, two point masses with `dt = 1` at rest at
 /// `(0, 0)`, cameras with `beta` and `eps = 0.001`, `Qu = I`, no limits, the arc controls
 /// written out, and the default optimiser settings.

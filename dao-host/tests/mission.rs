@@ -111,7 +111,7 @@ fn every_output_is_written_with_one_row_per_seed_and_step() {
     assert!(report.contains("lanes are"), "report.md lacks the lawnmower's rule");
 }
 
-/// (b) mission-math.md section 3 through the host: no current, a linear field, the first plan
+/// (b) docs/math.md section 12 through the host: no current, a linear field, the first plan
 /// flown for its whole window (M = K = 10, F = K): the filter's weighted variance at step 10 is
 /// the trace term the first plan predicted, to rounding (f64), and so is the effort. With a
 /// current the executed path leaves the plan and the two part, which shows the comparison can

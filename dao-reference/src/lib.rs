@@ -11,7 +11,7 @@
 //!
 //! # Conventions
 //!
-//! Time indexing follows `dao-math.md` section 2: `q_0` and `P0 = P+_0` are known at k = 0,
+//! Time indexing follows `docs/math.md` section 1: `q_0` and `P0 = P+_0` are known at k = 0,
 //! controls `u_0..u_{K-1}` produce `q_1..q_K`, and measurements happen at k = 1..K at the
 //! positions `q_k`. Only the symmetric parts of `W`, `P0` and `T` are used (a non-symmetric
 //! `T` enters `trace(T P)` only through its symmetric part anyway); likewise for `Qu`.

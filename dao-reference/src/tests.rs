@@ -234,7 +234,7 @@ fn closed_form_without_process_noise() {
     assert!((e.effort - effort).abs() < 1e-12 * effort);
 }
 
-/// The per-cell recursion of dao-math sections 3-4 with a time-varying `a_{k,j}`, written
+/// The per-cell recursion of docs/math.md sections 1 and 2 with a time-varying `a_{k,j}`, written
 /// independently with scalars (and, for a growing field, the scalar logistic forecast
 /// `a_{k,j} = a_j + gamma - 2 gamma fhat_{k-1,j} / kappa`), agrees with the dense matrices on a
 /// diagonal problem: posterior and forecast variances, field adjoint, `dJ/dr` and `dJ/dP0`.

@@ -33,7 +33,7 @@ impl Dynamics {
     }
 
     /// The paper's point mass with linear drag, state `(x, xdot, y, ydot)`, control
-    /// `(ux, uy)`, discretised by exact zero-order hold with step `dt` (dao-math section 6).
+    /// `(ux, uy)`, discretised by exact zero-order hold with step `dt` (docs/math.md section 9).
     pub fn point_mass_drag(dt: f64) -> Result<Self> {
         if !(dt.is_finite() && dt > 0.0) {
             return param_err("point mass needs dt > 0");

@@ -9,8 +9,8 @@ use dao_tests::{Case, NV, cost_and_gradient};
 
 /// With `w = 0` the information form telescopes:
 /// `1/p+_K = a^-2K / p0 + sum_{k=1..K} a^-2(K-k) rho_k`, and `pF = a^2(F-K) p+_K`.
-/// The positions are propagated here by hand from the zero-order-hold formulas of dao-math.md
-/// section 6, independently of the core's rollout.
+/// The positions are propagated here by hand from the zero-order-hold formulas of docs/math.md
+/// section 9, independently of the core's rollout.
 #[test]
 fn information_form_closed_form_with_no_process_noise() {
     let mut case = Case::random(11, 6, 5, 2, 9, 14);

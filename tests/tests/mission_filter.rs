@@ -1,5 +1,5 @@
 //! The mission's field filter (`dao_core::filter`) on whole scenarios: the identity of
-//! mission-math.md section 3 against the planner's own sweep, a dense float64 Kalman update
+//! docs/math.md section 12 against the planner's own sweep, a dense float64 Kalman update
 //! written here independently, consistency over seeded runs, and bad input.
 
 // Cell loops index several per-cell arrays (filter, map, truth, dense matrices) by one cell
@@ -172,7 +172,7 @@ fn identity<T: Real>() -> f64 {
     worst
 }
 
-/// mission-math.md section 3: no disturbance, a linear field (with process noise), one plan
+/// docs/math.md section 12: no disturbance, a linear field (with process noise), one plan
 /// flown whole, with a probe on every other step and a fixed camera on every third. The
 /// filter's variances are the sweep's `p+_K` within [`CELL_ULPS`] units in the last place, for 1
 /// and 4 sweep lanes (the same recursion; the sweep sums the cameras' information as one

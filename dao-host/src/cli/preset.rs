@@ -15,7 +15,7 @@ use crate::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingO
 /// The ready-made scenarios.
 #[derive(Debug, Subcommand)]
 pub enum Preset {
-    /// The paper's example with the values of dao-math.md section 8: G x G points over
+    /// The paper's example with the values of docs/math.md section 13: G x G points over
     /// [0,100]^2, two point-mass vehicles from (0, 0), cameras, the arc initial controls.
     Paper(PaperArgs),
     /// A mixed fleet over [0,100]^2: two camera drones returning to base, a probe boat

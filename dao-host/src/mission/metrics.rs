@@ -1,4 +1,4 @@
-//! What a mission measures, per step and over seeds (mission-math.md section 5).
+//! What a mission measures, per step and over seeds (docs/math.md section 12).
 //!
 //! Per step ([`Row`]): the filter's weighted variance `sum_j t_j p_j` (what DAO minimises), the
 //! weighted RMSE of the estimate against the truth, the consistency numbers (mean normalised

@@ -1,6 +1,6 @@
 //! The adaptive loop on the host: a simulated mission in which the vehicles fly, measure a
 //! simulated truth, update the field filter and (for DAO) replan, compared with two baselines
-//! on the same worlds (mission-math.md; `dao-host mission`).
+//! on the same worlds (docs/math.md section 12; `dao-host mission`).
 //!
 //! The rooms:
 //!

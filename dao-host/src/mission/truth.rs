@@ -1,5 +1,5 @@
 //! The simulated world of a mission: the true field, the current that pushes the vehicles, and
-//! the noisy measurements (mission-math.md section 2). Only the host knows any of this; the
+//! the noisy measurements (docs/math.md section 12). Only the host knows any of this; the
 //! filter and the planners see the measurements alone.
 //!
 //! - The field: `f_0 ~ N(fhat_0, p0)` per cell (`fhat_0` is the growth estimate of a growing

@@ -2,7 +2,7 @@
 //! claims, drawn and written up.
 //!
 //! Six plans, one per prior `p0` (uniform, bumps, sum) and camera `beta` (0.1, 1), on the
-//! paper preset of dao-math.md section 8 ([`dao_core::preset::paper`], from the arc controls).
+//! paper preset of docs/math.md section 13 ([`dao_core::preset::paper`], from the arc controls).
 //! Each plan runs L-BFGS ([`Optimizer`] with [`PAIRS`] pairs and the core's default
 //! [`Settings`]) in `f64`, on the host's threaded, AVX2-dispatched evaluation
 //! ([`Parallel`]), which gives the same bits as the on-board planner

@@ -35,7 +35,7 @@ fn header(s: &mut String, summary: &Summary, planning: &Planning) {
     let _ = writeln!(s, "# The paper's example (section V), planned by dao\n");
     let _ = writeln!(
         s,
-        "Written by `dao-host paper{}`. The paper preset of dao-math.md section 8: a {g} x {g} grid over \
+        "Written by `dao-host paper{}`. The paper preset of docs/math.md section 13: a {g} x {g} grid over \
          [0, 100]² (spacing {h}), K = F = {k} steps of dt = 1, `a = sqrt(1.01)`, `w = 0`, `t = 1`, two \
          point-mass vehicles with drag starting at rest at (0, 0), cameras with eps = 0.001, `Qu = I`, \
          and the arc initial controls (the two initial paths are mirror images about the diagonal).\n",
