@@ -153,13 +153,14 @@ fn capacities_are_reported() {
     let dir = setup();
     let d = dir.path();
     edited(d, "grid.json", |v| {
-        v["grid"]["nx"] = 2000.into();
-        v["grid"]["ny"] = 2000.into();
+        v["grid"]["nx"] = 40_000.into();
+        v["grid"]["ny"] = 40_000.into();
     });
+    // The cell count is a run-time size with one ceiling, 2^30 (dao_core::grid::MAX_CELLS).
     fails(
         d,
         &["encode", "grid.json", "-o", "out.dao"],
-        &["grid.json: grid cells: 4000000 exceeds the compiled capacity of 1048576"],
+        &["grid.json: grid cells: 1600000000 exceeds the compiled capacity of 1073741824"],
         Some("out.dao"),
     );
     fails(
