@@ -9,8 +9,8 @@ use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 
 use dao_core::Real;
-use dao_host::engine::ensemble;
 use dao_host::engine::capacity::{LANES, PLAN_PAIRS};
+use dao_host::engine::ensemble;
 use dao_host::engine::plan::{self as host_plan, PlanOptions, Run};
 use dao_host::engine::session::Precision;
 use dao_host::error::Result;

@@ -112,12 +112,12 @@ fn validation_errors_name_the_member() {
         let bytes = scenario::to_postcard(&s).unwrap();
         assert_eq!(scenario::validate(&bytes).unwrap_err().to_string(), "field.p0: must be >= 0, got -1");
         let mut s = small(5, 4);
-        s.grid.nx = 2000;
-        s.grid.ny = 2000;
+        s.grid.nx = 40_000;
+        s.grid.ny = 40_000;
         let bytes = scenario::to_postcard(&s).unwrap();
         assert_eq!(
             scenario::validate(&bytes).unwrap_err().to_string(),
-            "grid cells: 4000000 exceeds the compiled capacity of 1048576"
+            "grid cells: 1600000000 exceeds the compiled capacity of 1073741824"
         );
         let mut s = small(5, 4);
         s.vehicles[0].controls.0.pop();
