@@ -3,7 +3,7 @@
 //! actuator limits and warm starts.
 
 use dao_core::controls::{Controls, Tail};
-use dao_core::optimize::{Budget, Method, Progress, Settings, Silent, Status, Unlimited};
+use dao_core::optimize::{Budget, Method, Progress, Settings, Silent, Status, Unlimited, observe};
 use dao_core::plan::{Evaluator, Planner, Search, WorkspaceEvaluator};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
@@ -281,4 +281,27 @@ fn run_time_pairs_reproduce_a_smaller_capacity_bit_for_bit() {
     three.pairs = Some(9);
     let e = large.plan_with::<64, _, _>(&problem, &u, &[], &three, &mut Unlimited, &mut Silent).unwrap_err();
     assert_eq!(e, Error::Capacity { what: "L-BFGS pairs", got: 9, max: 8 });
+}
+
+/// A closure observer written in place, its argument's type left to inference, works through
+/// `observe` (without it the call does not compile: the observer bound needs a higher-ranked
+/// signature that an unannotated closure does not get). It sees every iteration, the start
+/// included, in order.
+#[test]
+fn a_closure_observer_in_place_through_observe() {
+    let (problem, u) = setup();
+    let mut planner = Box::new(SmallPlanner::new());
+    let mut seen = Vec::new();
+    let out = planner
+        .plan_with::<64, _, _>(
+            &problem,
+            &u,
+            &[],
+            &settings(5),
+            &mut Unlimited,
+            &mut observe(|p| seen.push(p.iteration)),
+        )
+        .unwrap();
+    assert_eq!(out.report.iterations, 5);
+    assert_eq!(seen, (0..=5).collect::<Vec<_>>());
 }
