@@ -14,7 +14,9 @@
 //!
 //! Cells are taken in fixed bands of [`BAND_CELLS`]; each band's partial `C` and partial
 //! sensitivities are kept apart and added in band order, so the bits do not depend on how many
-//! threads ran the bands. The model behind `E_k` must have no process noise (`W = 0`); the
+//! threads ran the bands; with a [`Split`] ([`Ensemble::run_split`], [`Shared`]) this process sweeps
+//! only its own bands and the split folds them in order across processes, with the same bits
+//! for any process count. The model behind `E_k` must have no process noise (`W = 0`); the
 //! problem's diagonal field contributes only its target weights `t`.
 
 use std::ops::Range;
@@ -31,6 +33,7 @@ use crate::cholesky;
 use crate::error::{Error, Result};
 use crate::factor::Source;
 use crate::kernel;
+use crate::split::Split;
 
 /// Cells per band (the unit of work of a thread and of the fixed-order reduction).
 pub const BAND_CELLS: usize = 256;
@@ -185,6 +188,19 @@ where
         self.threads = threads.max(1);
     }
 
+    /// `out` as the [`Evaluator`] trait returns it: dao-core's errors pass through; an error
+    /// of the ensemble's own becomes [`dao_core::Error::NonFiniteResult`] at stage
+    /// `"ensemble evaluation"` and is kept for [`Self::take_failure`].
+    fn keep_failure(&mut self, out: Result<Cost<T>>) -> dao_core::Result<Cost<T>> {
+        out.map_err(|e| match e {
+            Error::Core(core) => core,
+            other => {
+                self.failure = Some(other);
+                dao_core::Error::NonFiniteResult { stage: "ensemble evaluation" }
+            }
+        })
+    }
+
     /// The ensemble error that stopped the last evaluation run through the [`Evaluator`] trait
     /// (which can only return dao-core's errors), if any; taking it clears it.
     pub fn take_failure(&mut self) -> Option<Error> {
@@ -225,6 +241,30 @@ where
         grad: Option<&mut Controls<T, NV, NK>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
+        self.run_split(controls, grad, maps, None)
+    }
+
+    /// [`Self::run`] sweeping only the bands of `split` and folding them across processes
+    /// through it (see [`crate::split`]); the same bits as [`Self::run`] for any split. Maps
+    /// need every band, so they are refused with a split.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::run`]; [`Error::Parameter`] for maps with a split; [`Error::Elsewhere`] when
+    /// another process failed.
+    pub fn run_split(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+        maps: Maps<'_, T>,
+        mut split: Option<&mut (dyn Split<T> + '_)>,
+    ) -> Result<Cost<T>> {
+        if split.is_some() && (maps.forecast.is_some() || maps.sensitivity.is_some()) {
+            return Err(Error::Parameter {
+                what: "per-cell maps with a split (each process has its own cells)",
+                value: 0.0,
+            });
+        }
         let cells = self.problem.grid().cells();
         for map in [maps.forecast.as_deref(), maps.sensitivity.as_deref()].into_iter().flatten() {
             if map.len() != cells {
@@ -234,7 +274,7 @@ where
         self.workspace.rollout(self.problem, controls)?;
         let m = self.source.shape().members;
         let mp = kernel::padded(m);
-        let c = self.information(m, mp)?;
+        let c = self.information(m, mp, split.as_deref_mut())?;
         let cinv = cholesky::inverse(&c, m)?;
         let trace = cholesky::trace_of_product(&cinv, &self.q, m);
         let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
@@ -243,7 +283,7 @@ where
         if grad.is_some() || maps.sensitivity.is_some() {
             let s = cholesky::product(&cholesky::product(&cinv, &self.q, m), &cinv, m);
             let ut = upper_by_columns::<T>(&s, m, mp);
-            self.sensitivities(&ut, m, mp, grad.is_some(), maps.sensitivity)?;
+            self.sensitivities(&ut, m, mp, grad.is_some(), maps.sensitivity, split)?;
         }
         if let Some(out) = maps.forecast {
             let ut = upper_by_columns::<T>(&cinv, m, mp);
@@ -254,9 +294,10 @@ where
 
     /// Pass 1: `C = I + sum_b C_b` (`m x m`, row-major, upper triangle filled), the band
     /// partials added in band order.
-    fn information(&self, m: usize, mp: usize) -> Result<Vec<f64>> {
+    fn information(&self, m: usize, mp: usize, split: Option<&mut (dyn Split<T> + '_)>) -> Result<Vec<f64>> {
         let steps = self.problem.steps();
-        let partials = self.bands(m, mp, |range, scratch| {
+        let own = self.own_bands(split.as_deref());
+        let partials = self.bands(own, m, mp, |range, scratch| {
             let mut cb = vec![T::ZERO; mp * mp];
             scratch.locate(self.problem.grid(), range.clone());
             let n = range.len();
@@ -274,13 +315,13 @@ where
                 kernel::accumulate(rows, &we[..n * mp], mp, &mut cb);
             }
             Ok(cb)
-        })?;
+        });
         let mut sum = vec![T::ZERO; mp * mp];
-        for cb in &partials {
+        fold(split, &mut sum, partials, |sum, cb| {
             for (s, x) in sum.iter_mut().zip(cb) {
                 *s += *x;
             }
-        }
+        })?;
         let mut c = vec![0.0; m * m];
         for r in 0..m {
             for col in r..m {
@@ -294,11 +335,20 @@ where
 
     /// Pass 2: every vehicle's `d_k` from the band's cells, added in band order into
     /// `self.total`; `s_{1,j}` into `first` if given.
-    fn sensitivities(&mut self, ut: &[T], m: usize, mp: usize, gradient: bool, first: Option<&mut [T]>) -> Result<()> {
+    fn sensitivities(
+        &mut self,
+        ut: &[T],
+        m: usize,
+        mp: usize,
+        gradient: bool,
+        first: Option<&mut [T]>,
+        split: Option<&mut (dyn Split<T> + '_)>,
+    ) -> Result<()> {
         let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
         let want_first = first.is_some();
         let this = &*self;
-        let partials = this.bands(m, mp, |range, scratch| {
+        let own = this.own_bands(split.as_deref());
+        let partials = this.bands(own, m, mp, |range, scratch| {
             let n = range.len();
             let mut out = BandD { d: vec![[T::ZERO; 2]; vehicles * steps], first: Vec::new() };
             scratch.locate(this.problem.grid(), range.clone());
@@ -319,26 +369,37 @@ where
                 }
             }
             Ok(out)
-        })?;
-        let mut first = first;
-        for (b, band) in partials.iter().enumerate() {
-            for (i, row) in self.total.d.iter_mut().enumerate().take(vehicles) {
-                for (x, y) in row.iter_mut().zip(&band.d[i * steps..(i + 1) * steps]) {
-                    x[0] += y[0];
-                    x[1] += y[1];
-                }
+        });
+        if let (Some(map), Ok(partials)) = (first, partials.as_ref()) {
+            for (b, band) in partials.iter().enumerate() {
+                map[self.problem.grid().band(b, BAND_CELLS)].copy_from_slice(&band.first);
             }
-            if let Some(map) = first.as_deref_mut() {
-                let range = self.problem.grid().band(b, BAND_CELLS);
-                map[range].copy_from_slice(&band.first);
+        }
+        // `d[(i * K + k - 1) * 2 + c]`, from zero: the additions into the cleared total.
+        let mut d = vec![T::ZERO; 2 * vehicles * steps];
+        fold(split, &mut d, partials, |d, band| {
+            for (x, y) in d.chunks_exact_mut(2).zip(&band.d) {
+                x[0] += y[0];
+                x[1] += y[1];
+            }
+        })?;
+        for (i, row) in self.total.d.iter_mut().enumerate().take(vehicles) {
+            for (x, y) in row.iter_mut().zip(d[2 * i * steps..].chunks_exact(2)).take(steps) {
+                *x = [y[0], y[1]];
             }
         }
         Ok(())
     }
 
+    /// The bands this process sweeps: those of `split`, or all of them.
+    fn own_bands(&self, split: Option<&dyn Split<T>>) -> Range<usize> {
+        let count = self.problem.grid().band_count(BAND_CELLS);
+        split.map_or(0..count, |s| s.bands(count))
+    }
+
     /// `pF_j = e_{F,j} . (U e_{F,j})` with `U` from `C^-1`, into `out`.
     fn forecast_map(&self, ut: &[T], m: usize, mp: usize, out: &mut [T]) -> Result<()> {
-        let maps = self.bands(m, mp, |range, scratch| {
+        let maps = self.bands(self.own_bands(None), m, mp, |range, scratch| {
             let n = range.len();
             self.source.forecast(range.clone(), &mut scratch.read[..n * m])?;
             pad(&scratch.read[..n * m], m, mp, &mut scratch.e[..n * mp]);
@@ -430,20 +491,24 @@ where
         Ok(&e[..n * mp])
     }
 
-    /// Runs `work` on every band (on `self.threads` threads, band `b` on thread `b % threads`)
-    /// and returns the results in band order.
+    /// Runs `work` on the bands `own` (on `self.threads` threads, the `i`-th band of `own` on
+    /// thread `i % threads`) and returns the results in band order.
     fn bands<R: Send>(
         &self,
+        own: Range<usize>,
         m: usize,
         mp: usize,
         work: impl Fn(Range<usize>, &mut Scratch<T>) -> Result<R> + Sync,
     ) -> Result<Vec<R>> {
         let grid = self.problem.grid();
-        let count = grid.band_count(BAND_CELLS);
+        let count = own.len();
         let threads = self.threads.min(count).max(1);
         let run = |t: usize| -> Result<Vec<(usize, R)>> {
             let mut scratch = Scratch::new(m, mp);
-            (t..count).step_by(threads).map(|b| Ok((b, work(grid.band(b, BAND_CELLS), &mut scratch)?))).collect()
+            (t..count)
+                .step_by(threads)
+                .map(|i| Ok((i, work(grid.band(own.start + i, BAND_CELLS), &mut scratch)?)))
+                .collect()
         };
         let mut done: Vec<Option<R>> = (0..count).map(|_| None).collect();
         let results: Vec<Result<Vec<(usize, R)>>> = if threads == 1 {
@@ -467,6 +532,39 @@ where
         }
         done.into_iter().map(|x| x.ok_or(Error::Parameter { what: "a band was not evaluated", value: 0.0 })).collect()
     }
+}
+
+/// Adds the band `partials` (or this process's error) into `state` with `add`, in band order:
+/// here, or through `split` across processes.
+fn fold<T: Real, R>(
+    split: Option<&mut (dyn Split<T> + '_)>,
+    state: &mut [T],
+    partials: Result<Vec<R>>,
+    add: impl Fn(&mut [T], &R),
+) -> Result<()> {
+    let Some(split) = split else {
+        for p in &partials? {
+            add(state, p);
+        }
+        return Ok(());
+    };
+    let (partials, failure) = match partials {
+        Ok(p) => (p, None),
+        Err(e) => (Vec::new(), Some(e)),
+    };
+    let folded = split.fold(
+        state,
+        &mut |s| {
+            for p in &partials {
+                add(s, p);
+            }
+        },
+        failure.as_ref(),
+    );
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    folded.map_err(|message| Error::Elsewhere { message })
 }
 
 /// Copies `n` rows of `m` into rows of `mp` (zero-padded).
@@ -528,6 +626,33 @@ impl<T: Real> Radial<T> for AnyKind<'_, T> {
     }
 }
 
+/// An [`Ensemble`] with a [`Split`], as the planner's [`Evaluator`]: every evaluation sweeps
+/// this process's bands and folds them across the processes (see [`Ensemble::run_split`]).
+pub struct Shared<'e, 'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, const NV: usize, const NK: usize, const B: usize>
+{
+    /// The evaluator.
+    pub ensemble: &'e mut Ensemble<'w, 'p, 'a, 's, T, S, NV, NK, B>,
+    /// How the bands are shared.
+    pub split: &'e mut dyn Split<T>,
+}
+
+impl<T, S, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
+    for Shared<'_, '_, '_, '_, '_, T, S, NV, NK, B>
+where
+    T: Real + Send + Sync,
+    S: Source<T> + ?Sized,
+{
+    /// As the [`Ensemble`]'s own [`Evaluator::evaluate`], over the split.
+    fn evaluate(
+        &mut self,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+    ) -> dao_core::Result<Cost<T>> {
+        let out = self.ensemble.run_split(controls, grad, Maps::default(), Some(&mut *self.split));
+        self.ensemble.keep_failure(out)
+    }
+}
+
 impl<T, S, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
     for Ensemble<'_, '_, '_, '_, T, S, NV, NK, B>
 where
@@ -543,12 +668,7 @@ where
         controls: &Controls<T, NV, NK>,
         grad: Option<&mut Controls<T, NV, NK>>,
     ) -> dao_core::Result<Cost<T>> {
-        self.run(controls, grad, Maps::default()).map_err(|e| match e {
-            Error::Core(core) => core,
-            other => {
-                self.failure = Some(other);
-                dao_core::Error::NonFiniteResult { stage: "ensemble evaluation" }
-            }
-        })
+        let out = self.run(controls, grad, Maps::default());
+        self.keep_failure(out)
     }
 }

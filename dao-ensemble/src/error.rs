@@ -57,6 +57,11 @@ pub enum Error {
         /// What failed.
         message: String,
     },
+    /// Another process that shares the evaluation (see [`crate::split`]) failed.
+    Elsewhere {
+        /// What the fold reported.
+        message: String,
+    },
 }
 
 impl From<dao_core::Error> for Error {
@@ -82,6 +87,7 @@ impl fmt::Display for Error {
             }
             Error::Parameter { what, value } => write!(f, "{what} must be finite and positive, got {value}"),
             Error::File { path, message } => write!(f, "{path}: {message}"),
+            Error::Elsewhere { message } => f.write_str(message),
         }
     }
 }

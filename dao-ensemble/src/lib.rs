@@ -20,11 +20,13 @@ pub mod kernel;
 #[cfg(feature = "netcdf")]
 pub mod netcdf;
 pub mod prior;
+pub mod split;
 
 pub use advection::{Current, Model, free_forecast};
-pub use engine::{BAND_CELLS, Ensemble, Maps};
+pub use engine::{BAND_CELLS, Ensemble, Maps, Shared};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
 #[cfg(feature = "netcdf")]
 pub use netcdf::{Axes, NetcdfSource, write_ensemble};
 pub use prior::{ensemble_variance, gaussian_prior};
+pub use split::Split;

@@ -45,10 +45,20 @@ pub struct EvalArgs {
     /// numbers).
     #[arg(long, default_value_t = crate::engine::capacity::LANES)]
     pub lanes: usize,
+    /// Share the bands of cells between the ranks of an MPI job (`mpirun -n R dao-host eval
+    /// ... --mpi`); rank 0 reads the scenario and prints; the result is the same bits for any
+    /// rank count (diagonal scenarios).
+    #[cfg(feature = "mpi")]
+    #[arg(long)]
+    pub mpi: bool,
 }
 
 /// Runs `dao-host eval`: J and the gradient at the initial or the given controls.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    #[cfg(feature = "mpi")]
+    if args.mpi {
+        return crate::cli::ranks::eval(args);
+    }
     let mut stages = Stages::start();
     let file = ensemble::read(&args.scenario)?;
     stages.done("read");
@@ -96,7 +106,7 @@ fn evaluate<T: Real>(bytes: &[u8], args: &EvalArgs, stages: &mut Stages) -> Resu
 }
 
 /// The wall time of each finished stage of `eval` (`--timings`).
-struct Stages {
+pub(crate) struct Stages {
     /// When the current stage began.
     began: Instant,
     /// Each finished stage's name and duration, in order.
@@ -105,19 +115,19 @@ struct Stages {
 
 impl Stages {
     /// Starts timing the first stage now.
-    fn start() -> Self {
+    pub(crate) fn start() -> Self {
         Self { began: Instant::now(), done: Vec::new() }
     }
 
     /// Ends the current stage, naming it `name`, and starts the next.
-    fn done(&mut self, name: &'static str) {
+    pub(crate) fn done(&mut self, name: &'static str) {
         let now = Instant::now();
         self.done.push((name, now - self.began));
         self.began = now;
     }
 
     /// One line, `timings (ms): read 0.012, load 0.210, ..., total 12.345`.
-    fn report(&self) -> String {
+    pub(crate) fn report(&self) -> String {
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         let mut out = String::from("timings (ms):");
         for (name, d) in &self.done {
@@ -146,7 +156,7 @@ pub fn controls_at<T: Real>(
 }
 
 /// The human summary of `eval`.
-fn summary(e: &Evaluation, scenario: &Path) -> String {
+pub(crate) fn summary(e: &Evaluation, scenario: &Path) -> String {
     let mut out = String::new();
     let steps = e.gradient.first().map_or(0, Vec::len);
     let (vehicles, precision, lanes) = (e.gradient.len(), e.precision, e.lanes);

@@ -47,6 +47,8 @@ pub mod mission;
 pub mod paper;
 pub mod plan;
 pub mod preset;
+#[cfg(feature = "mpi")]
+pub mod ranks;
 
 use bench::BenchArgs;
 use decode::DecodeArgs;

@@ -64,6 +64,12 @@ pub struct PlanArgs {
     /// L-BFGS pairs kept, 1 to 20 (see --lanes).
     #[arg(long, default_value_t = PLAN_PAIRS)]
     pub pairs: usize,
+    /// Share the bands of cells between the ranks of an MPI job (`mpirun -n R dao-host plan
+    /// ... --mpi`); rank 0 reads the scenario and writes the outputs; the plan is the same bits
+    /// for any rank count.
+    #[cfg(feature = "mpi")]
+    #[arg(long)]
+    pub mpi: bool,
 }
 
 /// Draws the plan `run` of `scenario` (named `source` in the title) into `OUT.png` and
@@ -220,6 +226,10 @@ pub fn summary(run: &Run, source: &str) -> String {
 /// Runs `dao-host plan`: over the ensemble when the scenario has one, otherwise the diagonal
 /// field as a vehicle plans it.
 pub fn run(args: &PlanArgs) -> Result<()> {
+    #[cfg(feature = "mpi")]
+    if args.mpi {
+        return crate::cli::ranks::plan(args);
+    }
     let file = ensemble::read(&args.scenario)?;
     let source = args.scenario.display().to_string();
     let limit = args.time_limit.map(Duration::from_secs_f64);
@@ -253,14 +263,28 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         (None, Precision::F32) => plan_with::<f32>(bytes, &source, &options)?,
         (None, Precision::F64) => plan_with::<f64>(bytes, &source, &options)?,
     };
+    write(args, &file, &run, ensemble_run.as_ref(), "")
+}
+
+/// Writes the plan `run` of the scenario `file` (and its picture, over the ensemble when
+/// `ensemble_run` is given) as `args` ask, and the summary, with `note` lines added to it.
+pub(crate) fn write(
+    args: &PlanArgs,
+    file: &ensemble::HostFile,
+    run: &Run,
+    ensemble_run: Option<&EnsembleRun>,
+    note: &str,
+) -> Result<()> {
+    let source = args.scenario.display().to_string();
     let text = json_text::to_text(&run.plan)?;
     let out = Destination::of(args.output.as_deref());
     out.write(text.as_bytes())?;
-    let mut summary = summary(&run, &source);
+    let mut summary = summary(run, &source);
+    summary.push_str(note);
     if let Some(path) = &args.picture {
-        let files = match (&ensemble_run, &file.ensemble) {
+        let files = match (ensemble_run, &file.ensemble) {
             (Some(e), Some(spec)) => ensemble_picture(path, &file.scenario, spec, e, &source)?,
-            _ => picture(path, &file.scenario, &run, &source)?,
+            _ => picture(path, &file.scenario, run, &source)?,
         };
         let shown: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
         summary.push_str(&format!("picture: {}\n", shown.join(", ")));

@@ -12,10 +12,13 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use dao_core::Real;
+use dao_core::plan::Evaluator;
 use dao_core::plan::Search;
 use dao_core::scenario::GridSpec;
 use dao_core::sweep::Partial;
-use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, Source, ensemble_variance, free_forecast, gaussian_prior};
+use dao_ensemble::{
+    Current, Ensemble, Factor, Maps, Model, Shared, Source, ensemble_variance, free_forecast, gaussian_prior,
+};
 
 use crate::engine::capacity::{
     HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES,
@@ -229,6 +232,27 @@ pub fn plan<T: Real + Send + Sync>(
     threads: usize,
     progress: bool,
 ) -> Result<EnsembleRun> {
+    plan_split::<T>(bytes, grid, spec, source, limits, threads, progress, None)
+}
+
+/// [`plan`] with the search's evaluations shared with other processes through `split` (see
+/// [`dao_ensemble::split`]); the maps of the [`EnsembleRun`] are then evaluated on this
+/// process alone, after the search.
+///
+/// # Errors
+///
+/// As [`plan`]; another process's failure, as an input error about `source`.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_split<T: Real + Send + Sync>(
+    bytes: &[u8],
+    grid: &GridSpec,
+    spec: &EnsembleSpec,
+    source: &str,
+    limits: (Option<u32>, Option<Duration>),
+    threads: usize,
+    progress: bool,
+    mut split: Option<Box<dyn dao_ensemble::Split<T>>>,
+) -> Result<EnsembleRun> {
     let (max_iters, time_limit) = limits;
     let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
     let problem = &loaded.problem;
@@ -244,14 +268,16 @@ pub fn plan<T: Real + Send + Sync>(
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search: Box<HostSearch<T>> = Box::new(Search::new());
-    let outcome = search.run::<_, PLAN_HISTORY, _, _>(
-        &mut ensemble,
-        &initial,
-        &loaded.limits,
-        &settings,
-        &mut budget,
-        &mut observer,
-    );
+    let mut shared;
+    let evaluator: &mut dyn Evaluator<T, VEHICLES, STEPS> = match split.as_deref_mut() {
+        Some(split) => {
+            shared = Shared { ensemble: &mut ensemble, split };
+            &mut shared
+        }
+        None => &mut ensemble,
+    };
+    let outcome =
+        search.run::<_, PLAN_HISTORY, _, _>(evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer);
     bar.finish_and_clear();
     let outcome = match outcome {
         Ok(o) => o,

@@ -8,6 +8,9 @@ pub mod capacity;
 pub mod ensemble;
 pub mod parallel;
 pub mod plan;
+#[cfg(feature = "mpi")]
+pub mod ranks;
 pub mod session;
+pub mod split;
 pub mod stack;
 pub mod zeroed;

@@ -10,6 +10,12 @@
 //! AVX2 when the processor reports it at run time: with the same lane count `B` every lane
 //! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
 //! an add on its own), so AVX2 changes the speed, not the bits.
+//!
+//! With a [`Split`] set ([`Parallel::set_split`]), this process sweeps only its own contiguous
+//! range of bands ([`Parallel::evaluate_split`]), keeping each band's partial packed
+//! ([`Layout`]), and the split's ordered fold adds them to the running sum of the earlier
+//! processes' bands: the same additions in the same order, so the same bits for any number of
+//! processes.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -21,6 +27,7 @@ use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Error, Real, Result};
 
+use crate::engine::split::Split;
 use crate::engine::zeroed::boxed;
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
@@ -31,6 +38,9 @@ pub struct Parallel<T: Real, const NV: usize, const NK: usize, const B: usize> {
     partials: Vec<Box<Partial<T, NV, NK>>>,
     total: Box<Partial<T, NV, NK>>,
     avx2: bool,
+    split: Option<Box<dyn Split<T>>>,
+    /// This process's band partials, packed ([`Layout`]), with a split.
+    packed: Vec<T>,
 }
 
 impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, NK, B> {
@@ -43,6 +53,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             partials: Vec::new(),
             total: boxed(),
             avx2: detect_avx2(),
+            split: None,
+            packed: Vec::new(),
         }
     }
 
@@ -69,6 +81,16 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// Forces the portable (baseline) build of the band sweep, for comparisons.
     pub fn set_avx2(&mut self, on: bool) {
         self.avx2 = on && detect_avx2();
+    }
+
+    /// Shares the bands with other processes through `split` from now on (`None`: this
+    /// process sweeps every band). Per-cell maps and budgets are then not available: each
+    /// process has only its own bands' cells, and the processes must agree on every stop.
+    pub fn set_split(&mut self, split: Option<Box<dyn Split<T>>>) {
+        self.split = split;
+        if self.split.is_none() {
+            self.packed = Vec::new();
+        }
     }
 
     /// The workspace of the last evaluation (its rollout: positions and states).
@@ -102,6 +124,15 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         maps.check(problem.grid().cells())?;
+        if self.split.is_some() {
+            if maps.forecast.is_some() || maps.sensitivity.is_some() {
+                return Err(Error::Invalid {
+                    at: dao_core::error::Location::field("maps"),
+                    rule: "per-cell maps need every band on this process (no split)",
+                });
+            }
+            return self.evaluate_split(problem, controls, grad);
+        }
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
         let threads = self.sweeps.len().min(bands).max(1);
@@ -215,6 +246,77 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         self.workspace.finish(problem, controls, &self.total, grad)
     }
 
+    /// The evaluation of this process's bands with the split set: the bands are swept on the
+    /// threads (the `i`-th of this process's bands on thread `i % threads`), each band's
+    /// partial packed into [`Self::packed`] ([`Layout`]: the trace and, with the gradient, the
+    /// sensitivities, so memory and messages follow the problem, not the capacities), then the
+    /// split's fold adds them in band order after the earlier processes' bands. Adding packed
+    /// values is [`Partial::add`] component by component, so the bits are those of one process.
+    fn evaluate_split(
+        &mut self,
+        problem: &Problem<'_, T, NV>,
+        controls: &Controls<T, NV, NK>,
+        grad: Option<&mut Controls<T, NV, NK>>,
+    ) -> Result<Cost<T>> {
+        self.workspace.rollout(problem, controls)?;
+        let bands = problem.grid().band_count(BAND_CELLS);
+        let Some(split) = self.split.as_mut() else {
+            return Err(Error::Invalid { at: dao_core::error::Location::field("split"), rule: "a split is set" });
+        };
+        let own = split.bands(bands);
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        let gradient = grad.is_some();
+        let layout = Layout { vehicles, steps, gradient };
+        let values = layout.values();
+        self.packed.clear();
+        self.packed.resize(own.len() * values, T::ZERO);
+        let threads = self.sweeps.len().min(own.len()).max(1);
+        while self.partials.len() < threads {
+            self.partials.push(boxed());
+        }
+        let mut jobs: Vec<Vec<(usize, &mut [T])>> = (0..threads).map(|_| Vec::new()).collect();
+        for (i, out) in self.packed.chunks_exact_mut(values).enumerate() {
+            jobs[i % threads].push((own.start + i, out));
+        }
+        let (positions, avx2) = (self.workspace.positions(), self.avx2);
+        let workers = self.sweeps.iter_mut().zip(self.partials.iter_mut()).zip(jobs);
+        let results: Vec<Result<()>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = workers
+                .map(|((sweep, partial), jobs)| {
+                    scope.spawn(move || {
+                        for (b, out) in jobs {
+                            let range = problem.grid().band(b, BAND_CELLS);
+                            band(avx2, sweep, problem, positions, range, gradient, &mut Maps::default(), partial)?;
+                            layout.pack(partial, out);
+                        }
+                        Ok(())
+                    })
+                })
+                .collect();
+            // A worker that panicked is a bug: carry its panic on to this thread (see
+            // `Self::evaluate_within`).
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload))).collect()
+        });
+        let failure = results.into_iter().collect::<Result<Vec<()>>>().err();
+        let packed = &self.packed;
+        let mut local = |state: &mut [T]| {
+            for partial in packed.chunks_exact(values) {
+                for (s, x) in state.iter_mut().zip(partial) {
+                    *s += *x;
+                }
+            }
+        };
+        let mut state = vec![T::ZERO; values];
+        let folded = split.fold(&mut state, &mut local, failure.as_ref());
+        if let Some(own_error) = failure {
+            return Err(own_error);
+        }
+        folded.map_err(|_| Error::NonFiniteResult { stage: "another MPI rank's evaluation" })?;
+        self.total.clear(vehicles, steps);
+        layout.unpack(&state, &mut self.total);
+        self.workspace.finish(problem, controls, &self.total, grad)
+    }
+
     /// Adds the band partials in band order and completes the evaluation.
     fn finish(
         &mut self,
@@ -229,6 +331,49 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             self.total.add(partial, vehicles, steps);
         }
         self.workspace.finish(problem, controls, &self.total, grad)
+    }
+}
+
+/// How a [`Partial`] of `vehicles x steps` is laid out as the values a split's fold carries:
+/// the trace, then (with the gradient) `d[i][k][c]` vehicle by vehicle, step by step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Vehicles of the problem.
+    pub vehicles: usize,
+    /// Steps `K` of the problem.
+    pub steps: usize,
+    /// Whether the sensitivities are carried (evaluations with the gradient).
+    pub gradient: bool,
+}
+
+impl Layout {
+    /// Values per message: `1 + 2 x vehicles x steps` with the gradient, else 1.
+    pub fn values(&self) -> usize {
+        1 + if self.gradient { 2 * self.vehicles * self.steps } else { 0 }
+    }
+
+    /// Copies `state` (laid out as [`Self::values`] says) into `total`.
+    fn unpack<T: Real, const NV: usize, const NK: usize>(&self, state: &[T], total: &mut Partial<T, NV, NK>) {
+        let Some((trace, d)) = state.split_first() else { return };
+        total.trace = *trace;
+        if self.gradient {
+            let rows = total.d.iter_mut().take(self.vehicles).flat_map(|row| row.iter_mut().take(self.steps));
+            for (x, y) in rows.zip(d.chunks_exact(2)) {
+                *x = [y[0], y[1]];
+            }
+        }
+    }
+
+    /// Copies `total` into `state` (laid out as [`Self::values`] says).
+    fn pack<T: Real, const NV: usize, const NK: usize>(&self, total: &Partial<T, NV, NK>, state: &mut [T]) {
+        let Some((trace, d)) = state.split_first_mut() else { return };
+        *trace = total.trace;
+        if self.gradient {
+            let rows = total.d.iter().take(self.vehicles).flat_map(|row| row.iter().take(self.steps));
+            for (x, y) in rows.zip(d.chunks_exact_mut(2)) {
+                y.copy_from_slice(x);
+            }
+        }
     }
 }
 

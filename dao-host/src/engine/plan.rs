@@ -20,6 +20,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::engine::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::engine::parallel::{Parallel, ParallelEvaluator};
 use crate::engine::session::{Precision, waypoints};
+use crate::engine::split::Split;
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
 use crate::format::plan_file::PlanFile;
@@ -109,16 +110,32 @@ pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) +
 /// An input error for lanes outside [`LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
 /// those of loading and planning.
 pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
+    plan_split::<T>(bytes, source, options, None)
+}
+
+/// [`plan_with`] with the search's evaluations shared with other processes through `split`
+/// (see [`crate::engine::split`]); the maps of the [`Run`] are then evaluated on this process
+/// alone, after the search.
+///
+/// # Errors
+///
+/// As [`plan_with`].
+pub fn plan_split<T: Real>(
+    bytes: &[u8],
+    source: &str,
+    options: &PlanOptions,
+    split: Option<Box<dyn Split<T>>>,
+) -> Result<Run> {
     check_lanes(options.lanes, source)?;
     if !(1..=PLAN_PAIRS).contains(&options.pairs) {
         let why = format!("--pairs {} is outside 1..={PLAN_PAIRS}, the host planner's room", options.pairs);
         return Err(crate::error::Error::input(source, why));
     }
     match options.lanes {
-        1 => plan_in::<T, 1>(bytes, source, options),
-        2 => plan_in::<T, 2>(bytes, source, options),
-        4 => plan_in::<T, 4>(bytes, source, options),
-        _ => plan_in::<T, 8>(bytes, source, options),
+        1 => plan_in::<T, 1>(bytes, source, options, split),
+        2 => plan_in::<T, 2>(bytes, source, options, split),
+        4 => plan_in::<T, 4>(bytes, source, options, split),
+        _ => plan_in::<T, 8>(bytes, source, options, split),
     }
 }
 
@@ -132,7 +149,12 @@ pub fn check_lanes(lanes: usize, source: &str) -> Result<()> {
 }
 
 /// [`plan_with`] with `B` lanes.
-fn plan_in<T: Real, const B: usize>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
+fn plan_in<T: Real, const B: usize>(
+    bytes: &[u8],
+    source: &str,
+    options: &PlanOptions,
+    split: Option<Box<dyn Split<T>>>,
+) -> Result<Run> {
     let &PlanOptions { max_iters, time_limit, threads, progress, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
     let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
@@ -145,12 +167,14 @@ fn plan_in<T: Real, const B: usize>(bytes: &[u8], source: &str, options: &PlanOp
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search = Box::new(HostSearch::<T>::new());
     let mut engine = Parallel::<T, VEHICLES, STEPS, B>::new(threads);
+    engine.set_split(split);
     let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
     let outcome = search
         .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
         .in_file(source);
     bar.finish_and_clear();
     let outcome = outcome?;
+    engine.set_split(None);
     let report = &outcome.report;
     let plan = PlanFile {
         controls: shape.table(search.best()),

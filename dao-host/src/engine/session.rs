@@ -127,6 +127,12 @@ impl<'a, T: Real> Session<'a, T> {
         self.engine.lanes()
     }
 
+    /// Shares the bands with other processes through `split` from now on (see
+    /// [`crate::engine::split`]; `None`: this process sweeps every band).
+    pub fn set_split(&mut self, split: Option<Box<dyn crate::engine::split::Split<T>>>) {
+        with_engine!(&mut self.engine, e => e.set_split(split));
+    }
+
     /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
     pub fn loaded(&self) -> &HostLoaded<'a, T> {
         &self.loaded
