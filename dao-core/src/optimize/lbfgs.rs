@@ -80,9 +80,11 @@ impl<V: Vector, const M: usize> Memory<V, M> {
 
     /// Storage index of the `j`-th oldest pair (`j < len`): `(start + j) mod m`, so always below
     /// `m <= M`, the length of every array it indexes (0 when `m = 0`, when no pair is ever
-    /// stored).
+    /// stored). The final `min` changes nothing (the remainder is already below `m <= M`) but
+    /// lets the compiler see the bound, which `m`, a run-time value, does not show: without it
+    /// the indexing keeps a bounds check, a panic path the firmware's panic-never link refuses.
     fn slot(&self, j: usize) -> usize {
-        self.start.saturating_add(j).checked_rem(self.limit).unwrap_or(0)
+        self.start.saturating_add(j).checked_rem(self.limit).unwrap_or(0).min(M.saturating_sub(1))
     }
 
     /// Stores the pair `s = x_new - x`, `y = g_new - g` if its curvature is positive; returns
