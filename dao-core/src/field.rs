@@ -12,7 +12,11 @@
 //!
 //! Each is a [`CellValue`]: a uniform value, a base plus a sum of Gaussian bumps evaluated per
 //! cell on the fly (so a vehicle needs no grid-sized array for the paper's priors), or an explicit
-//! per-cell array lent by the caller (length `nx * ny`, numbered as in [`crate::grid`]).
+//! per-cell array lent by the caller (length `nx * ny`, numbered as in [`crate::grid`]). A
+//! process that sweeps only some of the cells (one rank of an MPI job) can hold only theirs
+//! ([`CellValue::Held`]).
+
+use core::ops::Range;
 
 use heapless::Vec;
 
@@ -50,6 +54,16 @@ pub enum CellValue<'a, T> {
     /// One value per cell as little-endian `f64` bytes (8 per cell), borrowed straight from a
     /// received scenario (see [`crate::scenario`]), so decoding copies nothing.
     Encoded(&'a [u8]),
+    /// The values of the cells `first .. first + n` only, `n = bytes.len() / 8`, as
+    /// little-endian `f64` bytes: what a process that sweeps only those cells needs (one rank
+    /// of an MPI job). A cell outside them has no value: [`CellValue::at`] is an error there,
+    /// and sweeping a band outside [`crate::problem::Problem::held`] is one too.
+    Held {
+        /// The first cell held (numbered as in [`crate::grid`]).
+        first: usize,
+        /// The held cells' values, 8 bytes each.
+        bytes: &'a [u8],
+    },
 }
 
 /// Which sign rule a quantity obeys.
@@ -67,7 +81,8 @@ impl<T: Real> CellValue<'_, T> {
     /// # Errors
     ///
     /// [`Error::OutOfRange`] (what: `"cell"`) when `j` is past the end of an explicit or encoded
-    /// per-cell array. Uniform and bump values exist at every cell.
+    /// per-cell array, [`Error::Invalid`] at `cell[j]` when a [`CellValue::Held`] does not hold
+    /// cell `j`. Uniform and bump values exist at every cell.
     #[inline]
     pub fn at(&self, j: usize, z: [T; 2]) -> Result<T> {
         match self {
@@ -78,14 +93,19 @@ impl<T: Real> CellValue<'_, T> {
                 Some(v) => Ok(T::of_f64(v)),
                 None => Err(Error::OutOfRange { what: "cell", index: j, len: bytes.len() / 8 }),
             },
+            CellValue::Held { first, bytes } => match j.checked_sub(*first).and_then(|i| encoded_checked(bytes, i)) {
+                Some(v) => Ok(T::of_f64(v)),
+                None => Err(Error::Invalid { at: Location::field("cell").at(j), rule: "not among the cells held" }),
+            },
             _ => Ok(self.value(j, z)),
         }
     }
 
     /// Value at cell `j` of a validated problem, which sits at `z`: the sweep's fast path.
     /// Validation ([`crate::problem::Problem::new`]) makes every per-cell array exactly as long
-    /// as the grid and the sweep reads only the grid's cells, so the fallback to zero for an
-    /// index past an array's end is never taken.
+    /// as the grid (a held array no longer than the grid past its first cell) and the sweep
+    /// reads only the grid's cells (the held cells), so the fallback to zero for an index
+    /// outside an array is never taken.
     #[inline]
     pub(crate) fn value(&self, j: usize, z: [T; 2]) -> T {
         match self {
@@ -102,6 +122,16 @@ impl<T: Real> CellValue<'_, T> {
             }
             CellValue::Explicit(values) => values.get(j).copied().unwrap_or(T::ZERO),
             CellValue::Encoded(bytes) => T::of_f64(encoded(bytes, j)),
+            CellValue::Held { first, bytes } => T::of_f64(j.checked_sub(*first).map_or(0.0, |i| encoded(bytes, i))),
+        }
+    }
+
+    /// The cells this value holds, of a grid of `cells` cells: every cell, or those of a
+    /// [`CellValue::Held`].
+    pub fn held(&self, cells: usize) -> Range<usize> {
+        match self {
+            CellValue::Held { first, bytes } => *first..first.saturating_add(bytes.len() / 8),
+            _ => 0..cells,
         }
     }
 
@@ -138,6 +168,13 @@ impl<T: Real> CellValue<'_, T> {
                 // The check is made in f64; the value used is then rounded to T, which keeps
                 // the sign and, for finite f64 beyond T's range, overflows: caught below.
                 (0..len).try_for_each(|j| check(at.at(j), T::of_f64(encoded(bytes, j))))
+            }
+            CellValue::Held { first, bytes } => {
+                let len = bytes.len() / 8;
+                if !bytes.len().is_multiple_of(8) || first.checked_add(len).is_none_or(|end| end > cells) {
+                    return Err(Error::Invalid { at, rule: "the held cells must be whole f64 values inside the grid" });
+                }
+                (0..len).try_for_each(|i| check(at.at(first.saturating_add(i)), T::of_f64(encoded(bytes, i))))
             }
         }
     }
@@ -206,6 +243,18 @@ impl<T: Real> Field<'_, T> {
         self.p0.validate("field.p0", Sign::NonNegative, cells)?;
         self.t.validate("field.t", Sign::NonNegative, cells)
     }
+
+    /// The cells whose values all four quantities hold, of a grid of `cells` cells (every
+    /// cell unless one is a [`CellValue::Held`]; empty when two held ranges do not meet).
+    pub fn held(&self, cells: usize) -> Range<usize> {
+        [&self.a, &self.w, &self.p0, &self.t].iter().fold(0..cells, |r, v| meet(r, v.held(cells)))
+    }
+}
+
+/// The cells in both `a` and `b` (an empty range when they do not meet).
+pub(crate) fn meet(a: Range<usize>, b: Range<usize>) -> Range<usize> {
+    let start = a.start.max(b.start);
+    start..a.end.min(b.end).max(start)
 }
 
 #[cfg(test)]

@@ -162,6 +162,7 @@ impl<'s, T: Real> Filter<'s, T> {
                 return Err(Error::SizeMismatch { at: Location::field(name), expected: cells, got: len });
             }
         }
+        holds_every_cell(model)?;
         for (j, (e, p)) in estimate.iter_mut().zip(variance.iter_mut()).enumerate() {
             let z = model.grid().position(j);
             *p = model.field().p0.value(j, z);
@@ -303,14 +304,18 @@ impl<'s, T: Real> Filter<'s, T> {
         })
     }
 
-    /// Checks that `model`'s grid has as many cells as the filter.
+    /// Checks that `model`'s grid has as many cells as the filter, and that the model holds
+    /// every cell's data.
     fn check_model<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<()> {
         let cells = model.grid().cells();
-        if cells == self.cells() {
-            Ok(())
-        } else {
-            Err(Error::SizeMismatch { at: Location::field("filter.variance"), expected: cells, got: self.cells() })
+        if cells != self.cells() {
+            return Err(Error::SizeMismatch {
+                at: Location::field("filter.variance"),
+                expected: cells,
+                got: self.cells(),
+            });
         }
+        holds_every_cell(model)
     }
 
     /// The checked update shared by [`Self::assimilate`] and [`Self::assimilate_variance`].
@@ -414,6 +419,19 @@ impl<'s, T: Real> Filter<'s, T> {
             *e = estimate;
             *p = variance;
         }
+    }
+}
+
+/// The filter runs over every cell: a model that holds only some cells' data
+/// ([`crate::field::CellValue::Held`]) is refused.
+fn holds_every_cell<T: Real, const NV: usize>(model: &Problem<'_, T, NV>) -> Result<()> {
+    if model.held() == (0..model.grid().cells()) {
+        Ok(())
+    } else {
+        Err(Error::Invalid {
+            at: Location::field("filter.model"),
+            rule: "must hold every cell's data (no CellValue::Held)",
+        })
     }
 }
 

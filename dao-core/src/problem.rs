@@ -5,6 +5,8 @@
 //! horizon is `steps = K` controls per vehicle (measurements at steps `1..=K`) and a forecast
 //! time `forecast = F >= K` at which the cost `trace(T P_F)` is taken (docs/math.md section 1).
 
+use core::ops::Range;
+
 use heapless::Vec;
 
 use crate::Real;
@@ -160,6 +162,32 @@ impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
     pub fn with_growth(mut self, growth: Growth<'a, T>) -> Result<Self> {
         self.set_growth(growth)?;
         Ok(self)
+    }
+
+    /// The same problem with the per-cell quantities of `field`, checked as [`Self::new`]
+    /// checks them. A process that sweeps only some bands of cells (one rank of an MPI job)
+    /// swaps in a field whose explicit arrays are [`CellValue::Held`] slices of the original
+    /// ones: the cells it sweeps read the same values, so its partials are the same bits.
+    ///
+    /// # Errors
+    ///
+    /// The field's own errors (as [`Self::new`]); `self` is dropped then.
+    pub fn with_field(mut self, field: Field<'a, T>) -> Result<Self> {
+        field.validate(self.grid.cells())?;
+        self.field = field;
+        Ok(self)
+    }
+
+    /// The cells whose per-cell data this problem holds: every cell of the grid unless a
+    /// quantity (or a growth estimate) is a [`CellValue::Held`] slice. The sweep refuses a
+    /// band outside them.
+    pub fn held(&self) -> Range<usize> {
+        let cells = self.grid.cells();
+        let field = self.field.held(cells);
+        match &self.growth {
+            Some(g) => crate::field::meet(field, g.estimate.held(cells)),
+            None => field,
+        }
     }
 
     /// The routine sensors.

@@ -161,6 +161,13 @@ fn check_band<T: Real, const NV: usize>(
     if cells.end > grid {
         return Err(Error::OutOfRange { what: "sweep.cells", index: cells.end.saturating_sub(1), len: grid });
     }
+    let held = problem.held();
+    if !cells.is_empty() && (cells.start < held.start || cells.end > held.end) {
+        return Err(Error::Invalid {
+            at: crate::error::Location::field("sweep.cells"),
+            rule: "the band must lie inside the cells the problem holds (Problem::held)",
+        });
+    }
     let maps = [("maps.forecast", maps.forecast.as_deref()), ("maps.sensitivity", maps.sensitivity.as_deref())];
     for (name, m) in maps {
         if let Some(m) = m

@@ -17,6 +17,9 @@
 //! [`mission`] is the paper's field and fleet sized for `dao-host mission`: a grid and horizon
 //! small enough that several horizons, ten seeds and three strategies fly in minutes, and a
 //! variant whose field grows logistically.
+//!
+//! [`explicit`] writes any scenario's field cell by cell, for the paths that treat explicit
+//! per-cell arrays differently (an MPI rank holds only its own cells' values of them).
 
 use dao_core::controls::Controls;
 use dao_core::field::MAX_BUMPS;
@@ -34,6 +37,31 @@ use crate::engine::capacity::STEPS;
 use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
+
+/// `scenario` with each of the field's four quantities (`a`, `w`, `p0`, `t`) as an explicit
+/// per-cell array: the values dao-core's `f64` field gives at each cell, so that the scenario
+/// loads to the same `f64` problem. A growth estimate is kept as it is.
+///
+/// # Errors
+///
+/// The scenario's own errors, as a vehicle's load reports them.
+pub fn explicit(scenario: &HostScenario) -> Result<HostScenario, Error> {
+    let bytes = crate::format::scenario::to_postcard(scenario)
+        .map_err(|_| Error::Invalid { at: Location::field("scenario"), rule: "must encode" })?;
+    let mut controls = Box::new(crate::engine::capacity::HostControls::<f64>::empty());
+    let loaded = dao_core::scenario::load::<f64, { crate::engine::capacity::VEHICLES }, STEPS>(&bytes, &mut controls)?;
+    let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
+    let cells = |v: &dao_core::field::CellValue<'_, f64>| -> Result<CellSpec<FloatVec>, Error> {
+        let values = (0..grid.cells()).map(|j| v.at(j, grid.position(j))).collect::<Result<Vec<f64>, Error>>()?;
+        Ok(CellSpec::Explicit(FloatVec(values)))
+    };
+    let mut out = scenario.clone();
+    out.field.a = cells(&field.a)?;
+    out.field.w = cells(&field.w)?;
+    out.field.p0 = cells(&field.p0)?;
+    out.field.t = cells(&field.t)?;
+    Ok(out)
+}
 
 /// Side of the paper's square domain `[0, 100]^2` (length units).
 pub const PAPER_SIDE: f64 = 100.0;
@@ -461,6 +489,24 @@ mod tests {
         }
         assert_eq!(s.grid.spacing, [25.0, 25.0]);
         assert!(paper(&PaperOptions { grid: 1, ..Default::default() }).is_err());
+    }
+
+    /// The explicit form is the same `f64` problem: the same `J` and gradient bits.
+    #[test]
+    fn the_explicit_form_evaluates_to_the_same_bits() {
+        let bumps = paper(&PaperOptions { grid: 21, steps: 12, ..Default::default() }).unwrap();
+        let cells = explicit(&bumps).unwrap();
+        assert!(matches!(&cells.field.p0, CellSpec::Explicit(v) if v.0.len() == 21 * 21));
+        let evaluate = |s: &HostScenario| {
+            let bytes = crate::format::scenario::to_postcard(s).unwrap();
+            let mut session = crate::engine::session::Session::<f64>::load(&bytes).unwrap();
+            let u = session.initial_copy().unwrap();
+            session.evaluation(&u).unwrap()
+        };
+        let (a, b) = (evaluate(&bumps), evaluate(&cells));
+        assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+        assert!(a.cost > 0.0);
+        assert_eq!(a.gradient, b.gradient);
     }
 
     #[test]

@@ -98,6 +98,10 @@ pub struct PaperArgs {
     /// Steps S: planned steps K and forecast time F (>= 1).
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
     pub steps: u32,
+    /// Write a, w, p0 and t as explicit per-cell arrays (the values the preset gives each
+    /// cell in f64: the same problem, 32 bytes per cell more).
+    #[arg(long)]
+    pub explicit: bool,
     /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -139,6 +143,7 @@ fn paper(args: &PaperArgs) -> Result<()> {
     let options = PaperOptions { prior: args.p0.into(), beta: args.beta, grid: args.grid, steps: args.steps };
     let source = "preset paper";
     let s = preset::paper(&options).in_file(source)?;
+    let s = if args.explicit { preset::explicit(&s).in_file(source)? } else { s };
     write_preset(&s, source, args.output.as_deref())
 }
 

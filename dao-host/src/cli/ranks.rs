@@ -1,10 +1,12 @@
 //! `plan --mpi` and `eval --mpi` (feature `mpi`): the commands run by every rank of an MPI job
 //! ([`crate::engine::ranks`]).
 //!
-//! Rank 0 reads the scenario and shares its validated bytes (and ensemble member) with every
-//! rank; every rank loads it, runs the same planner iterations and evaluations, sweeping its own
-//! bands of cells; rank 0 alone writes the plan, the picture and the summary, with a line on
-//! the traffic (`mpi: R ranks, ... bytes per message ...`).
+//! Rank 0 reads the scenario and deals every other rank what it needs: for a diagonal scenario
+//! a lean scenario with the per-cell arrays of the rank's own bands only
+//! ([`crate::engine::held`]), for an ensemble one the whole scenario and its member. Every rank
+//! loads it, runs the same planner iterations and evaluations, sweeping its own bands of cells;
+//! rank 0 alone writes the plan, the picture and the summary, with a line on the traffic
+//! (`mpi: R ranks, ... bytes per message ...`).
 
 use std::io::Write as _;
 use std::path::Path;
@@ -16,6 +18,7 @@ use mpi::traits::Equivalence;
 use crate::cli::eval::{EvalArgs, Stages};
 use crate::cli::plan::PlanArgs;
 use crate::engine::ensemble::{EnsembleRun, plan_split as ensemble_plan};
+use crate::engine::held::Held;
 use crate::engine::plan::{PlanOptions, Run, plan_split};
 use crate::engine::ranks::{Ranks, Stage};
 use crate::engine::session::{Evaluation, Precision, Session};
@@ -23,6 +26,7 @@ use crate::error::{Error, InFile, Result};
 use crate::format::ensemble::{self, EnsembleSpec, HostFile};
 use crate::format::{io, json_text, scenario};
 use dao_core::scenario::GridSpec;
+use dao_core::sweep::BAND_CELLS;
 
 /// `dao-host plan ... --mpi` on one rank.
 ///
@@ -69,8 +73,12 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
             };
             (e.run.clone(), Some(e))
         }
-        (None, Precision::F32) => (plan_split::<f32>(bytes, &source, &options, Some(ranks.split()))?, None),
-        (None, Precision::F64) => (plan_split::<f64>(bytes, &source, &options, Some(ranks.split()))?, None),
+        (None, Precision::F32) => {
+            (plan_split::<f32>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
+        }
+        (None, Precision::F64) => {
+            (plan_split::<f64>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
+        }
     };
     let Some(host_file) = file.file.as_ref() else { return Ok(()) };
     let note = format!("{}\n", ranks.traffic().line(run.plan.evaluations as u64));
@@ -96,9 +104,10 @@ fn eval_on(ranks: &Rc<Ranks>, args: &EvalArgs) -> Result<()> {
     if file.ensemble.is_some() {
         return Err(Error::usage("--mpi does not evaluate ensemble scenarios yet (evaluate them without --mpi)"));
     }
+    let held = file.held.as_ref();
     let e = match args.precision {
-        Precision::F32 => evaluate::<f32>(ranks, &file.bytes, args, &mut stages)?,
-        Precision::F64 => evaluate::<f64>(ranks, &file.bytes, args, &mut stages)?,
+        Precision::F32 => evaluate::<f32>(ranks, &file.bytes, held, args, &mut stages)?,
+        Precision::F64 => evaluate::<f64>(ranks, &file.bytes, held, args, &mut stages)?,
     };
     if !ranks.is_root() {
         return Ok(());
@@ -113,15 +122,23 @@ fn eval_on(ranks: &Rc<Ranks>, args: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// Loads `bytes` in precision `T` on this rank and evaluates at the initial controls or those
-/// of `args.controls` (read by every rank), sweeping this rank's bands.
-fn evaluate<T: Real + Equivalence + 'static>(
+/// Loads `bytes` in precision `T` on this rank (with the `held` cells' values of a lean
+/// scenario) and evaluates at the initial controls or those of `args.controls` (read by every
+/// rank), sweeping this rank's bands.
+fn evaluate<'a, T: Real + Equivalence + 'static>(
     ranks: &Rc<Ranks>,
-    bytes: &[u8],
+    bytes: &'a [u8],
+    held: Option<&'a Held>,
     args: &EvalArgs,
     stages: &mut Stages,
 ) -> Result<Evaluation> {
-    let loaded = Session::<T>::load(bytes).in_file(args.scenario.display());
+    let loaded = Session::<T>::load(bytes).and_then(|mut session| {
+        if let Some(held) = held {
+            session.hold(held)?;
+        }
+        Ok(session)
+    });
+    let loaded = loaded.in_file(args.scenario.display());
     let mut session = ranks.agree(loaded, "while loading the scenario")?;
     session.set_threads(usize::from(args.threads));
     session.set_lanes(args.lanes, &args.scenario.display().to_string())?;
@@ -137,8 +154,11 @@ fn evaluate<T: Real + Equivalence + 'static>(
 
 /// The scenario as every rank has it.
 struct Shared {
-    /// The validated postcard bytes.
+    /// The validated postcard bytes (a lean scenario's, with [`Self::held`]).
     bytes: Vec<u8>,
+    /// On a rank other than 0, for a diagonal scenario: the per-cell values of this rank's own
+    /// bands, which the lean scenario lacks.
+    held: Option<Held>,
     /// The ensemble member, if any.
     ensemble: Option<EnsembleSpec>,
     /// The grid, with an ensemble (the factor is made on it).
@@ -147,33 +167,31 @@ struct Shared {
     file: Option<HostFile>,
 }
 
-/// The scenario as rank 0 read it, on every rank: rank 0 shares its validated postcard bytes
-/// and ensemble member; the other ranks decode the scenario only for an ensemble's grid (the
-/// bytes are what dao-core loads). An injected load failure
-/// ([`crate::engine::ranks::FAIL_VARIABLE`]) strikes here, in the agreement step after the
-/// sharing.
+/// The scenario as rank 0 read it, on every rank: rank 0 deals each other rank a payload of
+/// [`payload`], which that rank decodes (an ensemble's grid too; the bytes are what dao-core
+/// loads). An injected load failure ([`crate::engine::ranks::FAIL_VARIABLE`]) strikes here, in
+/// the agreement step after the dealing.
 fn shared_file(ranks: &Ranks, path: &Path) -> Result<Shared> {
-    let (file, mine) = if ranks.is_root() {
-        match ensemble::read(path) {
-            Ok(file) => {
-                let payload = encode(&file);
-                (Some(file), payload)
-            }
-            Err(e) => (None, Err(e)),
+    let read = if ranks.is_root() { Some(ensemble::read(path)) } else { None };
+    let (file, payload) = match read {
+        Some(Ok(file)) => {
+            let mut make = |rank: usize| if rank == 0 { Vec::new() } else { payload(&file, ranks, rank) };
+            let dealt = ranks.deal(Ok(&mut make));
+            (Some(file), dealt)
         }
-    } else {
-        (None, Ok(Vec::new()))
+        Some(Err(e)) => (None, ranks.deal(Err(e))),
+        // What the other ranks pass is not used: they receive.
+        None => (None, ranks.deal(Err(Error::internal("not rank 0")))),
     };
-    let payload = ranks.share(mine)?;
-    let shared = match file {
-        Some(mut file) => {
-            drop(payload);
+    let shared = match (payload, file) {
+        (Err(e), _) => Err(e),
+        (Ok(_), Some(mut file)) => {
             let grid = file.ensemble.as_ref().map(|_| file.scenario.grid);
             // Rank 0's outputs need the scenario, not its bytes: move them, do not copy them.
             let bytes = std::mem::take(&mut file.bytes);
-            Ok(Shared { bytes, ensemble: file.ensemble.clone(), grid, file: Some(file) })
+            Ok(Shared { bytes, held: None, ensemble: file.ensemble.clone(), grid, file: Some(file) })
         }
-        None => decode(payload, path),
+        (Ok(payload), _) => decode(payload, path),
     };
     let shared = if ranks.injected(Stage::Load) {
         Err(Error::input(format_args!("MPI rank {}", ranks.rank()), "injected failure while loading"))
@@ -183,36 +201,59 @@ fn shared_file(ranks: &Ranks, path: &Path) -> Result<Shared> {
     ranks.agree(shared, "while loading the scenario")
 }
 
-/// The payload rank 0 shares: the postcard bytes' length (8 bytes, little-endian), the bytes,
-/// then the ensemble member as JSON (empty without one).
-fn encode(file: &HostFile) -> Result<Vec<u8>> {
-    let mut out = (file.bytes.len() as u64).to_le_bytes().to_vec();
-    out.extend_from_slice(&file.bytes);
-    if let Some(spec) = &file.ensemble {
-        out.extend_from_slice(json_text::to_text(spec)?.as_bytes());
-    }
-    Ok(out)
+/// The payload rank 0 deals rank `rank`: a kind byte, the postcard bytes' length (8 bytes,
+/// little-endian) and the bytes, then for an ensemble scenario (kind 1) its member as JSON,
+/// for a diagonal one (kind 0) the [`Held`] values of the rank's own bands in their wire form
+/// (the bytes being the lean scenario's, see [`crate::engine::held`]). Empty if encoding
+/// fails, which the rank reports as malformed.
+fn payload(file: &HostFile, ranks: &Ranks, rank: usize) -> Vec<u8> {
+    let (bytes, tail) = match &file.ensemble {
+        Some(spec) => match json_text::to_text(spec) {
+            Ok(text) => (file.bytes.clone(), text.into_bytes()),
+            Err(_) => return Vec::new(),
+        },
+        None => {
+            let grid = file.scenario.grid;
+            let cells = (grid.nx as usize).saturating_mul(grid.ny as usize);
+            let bands = ranks.bands_of(rank, cells.div_ceil(BAND_CELLS));
+            let own = (bands.start * BAND_CELLS).min(cells)..(bands.end * BAND_CELLS).min(cells);
+            let (lean, held) = Held::split(&file.scenario, own);
+            match scenario::to_postcard(&lean) {
+                Ok(bytes) => (bytes, held.into_wire()),
+                Err(_) => return Vec::new(),
+            }
+        }
+    };
+    let mut out = vec![u8::from(file.ensemble.is_some())];
+    out.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+    out.extend_from_slice(&bytes);
+    out.extend_from_slice(&tail);
+    out
 }
 
-/// The [`Shared`] scenario of a payload of [`encode`] (`path` names it in errors), reusing the
-/// payload's storage for the bytes.
+/// The [`Shared`] scenario of a payload of [`payload`] (`path` names it in errors). The held
+/// values stay where they arrived: the payload's storage becomes the [`Held`]'s.
 fn decode(mut payload: Vec<u8>, path: &Path) -> Result<Shared> {
     let label = path.display();
-    let bad = || Error::internal(format_args!("{label}: the scenario shared by rank 0 is malformed"));
-    let length = payload.first_chunk::<8>().map(|b| u64::from_le_bytes(*b)).ok_or_else(bad)?;
-    let end =
-        usize::try_from(length).ok().and_then(|n| n.checked_add(8)).filter(|&e| e <= payload.len()).ok_or_else(bad)?;
-    let member = payload.split_off(end);
-    payload.drain(..8);
-    let bytes = payload;
-    let (ensemble, grid) = if member.is_empty() {
-        (None, None)
-    } else {
-        let text = std::str::from_utf8(&member).map_err(|_| bad())?;
-        let spec = serde_json::from_str::<EnsembleSpec>(text).map_err(|_| bad())?;
-        (Some(spec), Some(scenario::from_postcard(&bytes).in_file(&label)?.grid))
-    };
-    Ok(Shared { bytes, ensemble, grid, file: None })
+    let bad = || Error::internal(format_args!("{label}: the scenario dealt by rank 0 is malformed"));
+    let (&kind, rest) = payload.split_first().ok_or_else(bad)?;
+    let (length, rest) = rest.split_first_chunk::<8>().ok_or_else(bad)?;
+    let length = usize::try_from(u64::from_le_bytes(*length)).ok().filter(|&n| n <= rest.len()).ok_or_else(bad)?;
+    let bytes = rest[..length].to_vec();
+    payload.drain(..9 + length);
+    match kind {
+        0 => {
+            let held = Held::from_wire(payload).ok_or_else(bad)?;
+            Ok(Shared { bytes, held: Some(held), ensemble: None, grid: None, file: None })
+        }
+        1 => {
+            let text = std::str::from_utf8(&payload).map_err(|_| bad())?;
+            let spec = serde_json::from_str::<EnsembleSpec>(text).map_err(|_| bad())?;
+            let grid = Some(scenario::from_postcard(&bytes).in_file(&label)?.grid);
+            Ok(Shared { bytes, held: None, ensemble: Some(spec), grid, file: None })
+        }
+        _ => Err(bad()),
+    }
 }
 
 /// Ends the run of this rank with `outcome`. An error that stopped an evaluation because of

@@ -18,6 +18,7 @@ use dao_core::sweep::Maps;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::engine::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::engine::held::Held;
 use crate::engine::parallel::{Parallel, ParallelEvaluator};
 use crate::engine::session::{Precision, waypoints};
 use crate::engine::split::Split;
@@ -110,21 +111,24 @@ pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) +
 /// An input error for lanes outside [`LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
 /// those of loading and planning.
 pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
-    plan_split::<T>(bytes, source, options, None)
+    plan_split::<T>(bytes, source, options, None, None)
 }
 
 /// [`plan_with`] with the search's evaluations shared with other processes through `split`
 /// (see [`crate::engine::split`]); the maps of the [`Run`] are then evaluated on this process
-/// alone, after the search.
+/// alone, after the search. With `held`, `bytes` is a lean scenario and this process holds
+/// only the cells of its own bands ([`crate::engine::held`]): its [`Run`] then has no maps
+/// (empty `p0`, `forecast` and initial waypoints), since it cannot evaluate the other cells.
 ///
 /// # Errors
 ///
 /// As [`plan_with`].
-pub fn plan_split<T: Real>(
-    bytes: &[u8],
+pub fn plan_split<'a, T: Real>(
+    bytes: &'a [u8],
     source: &str,
     options: &PlanOptions,
     split: Option<Box<dyn Split<T>>>,
+    held: Option<&'a Held>,
 ) -> Result<Run> {
     check_lanes(options.lanes, source)?;
     if !(1..=PLAN_PAIRS).contains(&options.pairs) {
@@ -132,10 +136,10 @@ pub fn plan_split<T: Real>(
         return Err(crate::error::Error::input(source, why));
     }
     match options.lanes {
-        1 => plan_in::<T, 1>(bytes, source, options, split),
-        2 => plan_in::<T, 2>(bytes, source, options, split),
-        4 => plan_in::<T, 4>(bytes, source, options, split),
-        _ => plan_in::<T, 8>(bytes, source, options, split),
+        1 => plan_in::<T, 1>(bytes, source, options, split, held),
+        2 => plan_in::<T, 2>(bytes, source, options, split, held),
+        4 => plan_in::<T, 4>(bytes, source, options, split, held),
+        _ => plan_in::<T, 8>(bytes, source, options, split, held),
     }
 }
 
@@ -149,15 +153,20 @@ pub fn check_lanes(lanes: usize, source: &str) -> Result<()> {
 }
 
 /// [`plan_with`] with `B` lanes.
-fn plan_in<T: Real, const B: usize>(
-    bytes: &[u8],
+fn plan_in<'a, T: Real, const B: usize>(
+    bytes: &'a [u8],
     source: &str,
     options: &PlanOptions,
     split: Option<Box<dyn Split<T>>>,
+    held: Option<&'a Held>,
 ) -> Result<Run> {
     let &PlanOptions { max_iters, time_limit, threads, progress, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
+    let mut loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
+    if let Some(held) = held {
+        let field = held.field(loaded.problem.field());
+        loaded.problem = loaded.problem.clone().with_field(field).in_file(source)?;
+    }
     let settings = settings::<T>(&loaded.optimizer, max_iters, pairs);
     let shape = ControlShape::of(&loaded.problem);
     let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
@@ -191,6 +200,10 @@ fn plan_in<T: Real, const B: usize>(
     };
     let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
     let problem = &loaded.problem;
+    if held.is_some() {
+        let (initial_cost, initial_waypoints) = (outcome.initial.total.as_f64(), Vec::new());
+        return Ok(Run { plan, initial_cost, precision, initial_waypoints, p0: Vec::new(), forecast: Vec::new() });
+    }
     let (grid, field) = (problem.grid(), problem.field());
     let p0 = (0..grid.cells())
         .map(|j| field.p0.at(j, grid.position(j)).map(|p| p.as_f64()))

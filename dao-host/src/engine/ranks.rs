@@ -110,31 +110,34 @@ impl Ranks {
         self.inject == Some((self.rank, stage))
     }
 
-    /// Shares `bytes` of rank 0 with every rank: rank 0 passes `Ok(bytes)` (or the error that
-    /// kept it from reading them), the others anything; every rank returns rank 0's bytes.
+    /// Deals each rank its own bytes from rank 0: rank 0 passes `Ok(make)` (or the error that
+    /// kept it from making them), where `make(r)` gives rank `r`'s bytes, and the others pass
+    /// anything; rank 0 keeps `make(0)`, rank `r` receives `make(r)`. Rank 0 makes and sends
+    /// one rank's bytes at a time, so it never holds two ranks' bytes at once.
     ///
     /// # Errors
     ///
     /// Rank 0's own error on rank 0; on the others, an error saying that rank 0 failed.
-    pub fn share(&self, mine: Result<Vec<u8>>) -> Result<Vec<u8>> {
+    pub fn deal(&self, mine: Result<&mut dyn FnMut(usize) -> Vec<u8>>) -> Result<Vec<u8>> {
         let root = self.world.process_at_rank(0);
-        let mut length: u64 = match (&mine, self.is_root()) {
-            (Ok(bytes), true) => bytes.len() as u64,
-            _ => u64::MAX,
-        };
-        root.broadcast_into(&mut length);
-        if length == u64::MAX {
+        let mut ok = u64::from(mine.is_ok() && self.is_root());
+        root.broadcast_into(&mut ok);
+        if ok == 0 {
             return match (mine, self.is_root()) {
                 (Err(e), true) => Err(e),
                 _ => Err(self.elsewhere(0, "while reading the scenario")),
             };
         }
-        let mut bytes = match mine {
-            Ok(bytes) if self.is_root() => bytes,
-            _ => vec![0u8; usize::try_from(length).map_err(|_| Error::internal("a shared length overflows"))?],
-        };
-        root.broadcast_into(&mut bytes[..]);
-        Ok(bytes)
+        match mine {
+            Ok(make) if self.is_root() => {
+                for r in 1..self.size {
+                    let bytes = make(r);
+                    self.world.process_at_rank(rank_of(r)).send(&bytes[..]);
+                }
+                Ok(make(0))
+            }
+            _ => Ok(root.receive_vec::<u8>().0),
+        }
     }
 
     /// An agreement step: every rank passes its own outcome of the same stage (`what`, for the

@@ -133,6 +133,19 @@ impl<'a, T: Real> Session<'a, T> {
         with_engine!(&mut self.engine, e => e.set_split(split));
     }
 
+    /// Swaps the held cells' values of `held` in for the lean scenario's uniform stand-ins
+    /// ([`crate::engine::held`]): from now on this session evaluates only bands inside the
+    /// held cells (with a split, [`Self::set_split`]). On error the session is unchanged.
+    ///
+    /// # Errors
+    ///
+    /// The field's errors, as [`dao_core::problem::Problem::with_field`] checks it.
+    pub fn hold(&mut self, held: &'a crate::engine::held::Held) -> dao_core::Result<()> {
+        let field = held.field(self.loaded.problem.field());
+        self.loaded.problem = self.loaded.problem.clone().with_field(field)?;
+        Ok(())
+    }
+
     /// What [`dao_core::scenario::load`] returned: problem, limits, optimiser settings.
     pub fn loaded(&self) -> &HostLoaded<'a, T> {
         &self.loaded
