@@ -347,7 +347,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// # Errors
     ///
     /// [`Error::Capacity`] when the problem has more steps than `NK`; [`Error::Invalid`] at
-    /// `sweep.cells` for a range whose start lies past its end; [`Error::OutOfRange`]
+    /// `sweep.cells` for a range whose start lies past its end or that leaves the cells the
+    /// problem holds ([`Problem::held`]); [`Error::OutOfRange`]
     /// (what: `"sweep.cells"`) for a range that reaches past the grid; [`Error::SizeMismatch`]
     /// at `maps.forecast` or `maps.sensitivity` for a map shorter than the range (nothing is
     /// swept then); [`Error::NonFiniteResult`] for a non-finite trace term.
