@@ -149,6 +149,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// # Errors
     ///
+    /// [`Error::Invalid`] at `filter.model` if the model holds only some cells' data
+    /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.estimate` or `filter.variance` if a slice does not
     /// have one entry per cell of the model's grid (then nothing is written).
     pub fn prior<const NV: usize>(
@@ -192,6 +194,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// # Errors
     ///
+    /// [`Error::Invalid`] at `filter.model` if the model holds only some cells' data
+    /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells; [`Error::NonFiniteResult`] (stage `"filter prediction"`) if a result overflows.
     /// The state is unchanged on error.
@@ -215,6 +219,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// # Errors
     ///
+    /// [`Error::Invalid`] at `filter.model` if the model holds only some cells' data
+    /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells; [`Error::Measurement`] naming the first bad measurement (a non-finite value as
     /// `measurements[i][j]`, a values length other than the number of cells, an unknown fixed
@@ -250,6 +256,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// # Errors
     ///
+    /// [`Error::Invalid`] at `filter.model` if the model holds only some cells' data
+    /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells.
     pub fn weighted_variance<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<T> {
@@ -267,6 +275,8 @@ impl<'s, T: Real> Filter<'s, T> {
     ///
     /// # Errors
     ///
+    /// [`Error::Invalid`] at `filter.model` if the model holds only some cells' data
+    /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` (model) or `metrics.truth` (truth) on a
     /// length other than the number of cells; [`Error::NonFinite`] at `metrics.truth[j]`.
     pub fn metrics<const NV: usize>(&self, model: &Problem<'_, T, NV>, truth: &[T]) -> Result<Metrics<T>> {

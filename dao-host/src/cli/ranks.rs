@@ -74,9 +74,13 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
             (e.run.clone(), Some(e))
         }
         (None, Precision::F32) => {
+            // Ranks load different bytes (rank 0 the whole scenario, the others a lean one and
+            // their own cells), so one may fail where another does not: agree first.
+            drop(load::<f32>(ranks, bytes, file.held.as_ref(), &source)?);
             (plan_split::<f32>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
         }
         (None, Precision::F64) => {
+            drop(load::<f64>(ranks, bytes, file.held.as_ref(), &source)?);
             (plan_split::<f64>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
         }
     };
@@ -122,9 +126,24 @@ fn eval_on(ranks: &Rc<Ranks>, args: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// Loads `bytes` in precision `T` on this rank (with the `held` cells' values of a lean
-/// scenario) and evaluates at the initial controls or those of `args.controls` (read by every
-/// rank), sweeping this rank's bands.
+/// Loads `bytes` in precision `T` on this rank, with the `held` cells' values of a lean
+/// scenario, in an agreement step (`source` names the scenario in errors).
+///
+/// # Errors
+///
+/// This rank's load error, or on the others one naming the first rank that failed.
+fn load<'a, T: Real>(ranks: &Ranks, bytes: &'a [u8], held: Option<&'a Held>, source: &str) -> Result<Session<'a, T>> {
+    let loaded = Session::<T>::load(bytes).and_then(|mut session| {
+        if let Some(held) = held {
+            session.hold(held)?;
+        }
+        Ok(session)
+    });
+    ranks.agree(loaded.in_file(source), "while loading the scenario")
+}
+
+/// Loads `bytes` in precision `T` on this rank ([`load`]) and evaluates at the initial
+/// controls or those of `args.controls` (read by every rank), sweeping this rank's bands.
 fn evaluate<'a, T: Real + Equivalence + 'static>(
     ranks: &Rc<Ranks>,
     bytes: &'a [u8],
@@ -132,14 +151,7 @@ fn evaluate<'a, T: Real + Equivalence + 'static>(
     args: &EvalArgs,
     stages: &mut Stages,
 ) -> Result<Evaluation> {
-    let loaded = Session::<T>::load(bytes).and_then(|mut session| {
-        if let Some(held) = held {
-            session.hold(held)?;
-        }
-        Ok(session)
-    });
-    let loaded = loaded.in_file(args.scenario.display());
-    let mut session = ranks.agree(loaded, "while loading the scenario")?;
+    let mut session = load::<T>(ranks, bytes, held, &args.scenario.display().to_string())?;
     session.set_threads(usize::from(args.threads));
     session.set_lanes(args.lanes, &args.scenario.display().to_string())?;
     session.set_split(Some(ranks.split()));

@@ -1,4 +1,4 @@
-//! MPI ranks (feature `mpi`): the scenario shared from rank 0, agreement steps, and the ordered
+//! MPI ranks (feature `mpi`): the scenario dealt from rank 0, agreement steps, and the ordered
 //! fold of band partials across ranks as a [`Split`].
 //!
 //! Every rank runs the same planner iterations on the same scenario, so every rank asks for the
