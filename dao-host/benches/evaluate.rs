@@ -10,7 +10,7 @@ use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_host::engine::parallel::Parallel;
+use dao_engine::parallel::Parallel;
 
 fn bench_precision<T: Real>(c: &mut Criterion) {
     let problem: Problem<'static, T, 2> = paper(Prior::Bumps, T::of_f64(0.1), 101, 300).expect("paper preset");

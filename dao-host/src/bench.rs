@@ -49,9 +49,9 @@ use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use crate::engine::capacity::{LANES, PLAN_PAIRS};
-use crate::engine::parallel::Parallel;
-use crate::error::{Error, Result};
+use dao_engine::capacity::{LANES, PLAN_PAIRS};
+use dao_engine::error::{Error, Result};
+use dao_engine::parallel::Parallel;
 
 /// Vehicles of the paper example.
 const NV: usize = 2;
@@ -232,7 +232,7 @@ pub struct PlanBench {
 impl BenchSummary {
     /// The summary as JSON text.
     pub fn to_json(&self) -> Result<String> {
-        crate::format::json_text::to_text(self)
+        dao_engine::format::json_text::to_text(self)
     }
 }
 
@@ -294,7 +294,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
 /// (exit 1) if the peer disagrees with dao.
 pub fn command(options: &BenchOptions) -> Result<()> {
     let summary = run(options)?;
-    crate::format::io::write_stdout(summary.to_json()?.as_bytes())?;
+    dao_engine::format::io::write_stdout(summary.to_json()?.as_bytes())?;
     eprint!("{}", table::render(&summary));
     let disagreeing: Vec<String> = summary
         .peer

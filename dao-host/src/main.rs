@@ -1,7 +1,7 @@
 //! `dao-host`: the command line around dao-core (see `dao_host::cli` for the commands and
-//! `dao_host::error` for the exit codes).
+//! `dao_engine::error` for the exit codes).
 //!
-//! The command runs on a thread with a large stack ([`dao_host::engine::stack`]). Every failure is one
+//! The command runs on a thread with a large stack ([`dao_engine::stack`]). Every failure is one
 //! line on stderr, `dao-host: <file>: <what is wrong>`, and an exit code: 0 success, 1 a check
 //! failed, 2 bad input or usage (clap's own usage errors included).
 
@@ -9,9 +9,9 @@ use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
+use dao_engine::error::{EXIT_INTERNAL, Error};
+use dao_engine::stack::{self, Failure};
 use dao_host::cli::Cli;
-use dao_host::engine::stack::{self, Failure};
-use dao_host::error::{EXIT_INTERNAL, Error};
 
 fn main() -> ExitCode {
     // A panic would be a bug; keep even that to one line, without a backtrace.

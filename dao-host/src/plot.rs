@@ -1,5 +1,5 @@
 //! Pictures: PNG and SVG figures drawn with plotters, for the `paper` and `plan` commands; the
-//! `mission` command's figures ([`crate::mission::figures`]) share its fonts, colour maps, heat
+//! `mission` command's figures ([`crate::plot::mission`]) share its fonts, colour maps, heat
 //! maps and colour bars.
 //!
 //! Two figures, each written as `STEM.png` and `STEM.svg` from the same drawing code:
@@ -21,6 +21,7 @@
 //! drawn one rectangle per run of equal-coloured cells in a row, which keeps the SVGs small.
 
 pub mod ensemble;
+pub mod mission;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -29,7 +30,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use crate::error::{Error, Result};
+use dao_engine::error::{Error, Result};
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/LICENSE-DejaVuSans.txt`).
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -124,7 +125,7 @@ pub(crate) fn render(stem: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>> 
         let root = SVGBackend::with_string(&mut text, figure.size()).into_drawing_area();
         figure.draw(&root).and_then(|()| root.present()).map_err(|e| Error::input(svg.display(), e))?;
     }
-    crate::format::io::write_atomic(&svg, text.as_bytes())?;
+    dao_engine::format::io::write_atomic(&svg, text.as_bytes())?;
     Ok(vec![png, svg])
 }
 

@@ -8,9 +8,9 @@ mod common;
 use std::fs;
 use std::path::Path;
 
-use dao_host::engine::capacity::HostControls;
-use dao_host::engine::session::Session;
-use dao_host::engine::stack::on_large_stack;
+use dao_engine::capacity::HostControls;
+use dao_engine::session::Session;
+use dao_engine::stack::on_large_stack;
 
 use common::{dao_host, ok};
 
@@ -138,8 +138,8 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     let bytes = fs::read(d.join("s.json")).unwrap();
     let table: Vec<Vec<Vec<f64>>> = serde_json::from_value(plan["controls"].clone()).unwrap();
     let expected = on_large_stack(move || {
-        let bytes = dao_host::format::scenario::to_postcard(
-            &dao_host::format::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
+        let bytes = dao_engine::format::scenario::to_postcard(
+            &dao_engine::format::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
         )
         .unwrap();
         let mut ev = Session::<f64>::load(&bytes).unwrap();

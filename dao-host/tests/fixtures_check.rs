@@ -101,9 +101,9 @@ fn postcard_bytes_that_differ_from_the_json_encoding_fail_the_check() {
     // The same scenario except for a setting that no evaluation reads: the golden values still
     // match, so only the byte comparison can fail, as it would after a wire-format change.
     let json = fs::read_to_string(tmp.path().join("mixed.json")).unwrap();
-    let mut s = dao_host::format::scenario::from_json(&json).unwrap();
+    let mut s = dao_engine::format::scenario::from_json(&json).unwrap();
     s.optimizer.max_iterations += 1;
-    fs::write(tmp.path().join("mixed.dao"), dao_host::format::scenario::to_postcard(&s).unwrap()).unwrap();
+    fs::write(tmp.path().join("mixed.dao"), dao_engine::format::scenario::to_postcard(&s).unwrap()).unwrap();
     let out = check(tmp.path());
     assert_eq!(out.status.code(), Some(1));
     let stdout = String::from_utf8_lossy(&out.stdout);

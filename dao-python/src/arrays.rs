@@ -1,6 +1,6 @@
-//! Between dao-host's nested lists and numpy arrays.
+//! Between dao-engine's nested lists and numpy arrays.
 //!
-//! - Controls and gradients: dao-host's `ControlTable` (`[vehicle][step][component]`) and a
+//! - Controls and gradients: dao-engine's `ControlTable` (`[vehicle][step][component]`) and a
 //!   float64 array of shape `(vehicles, steps, components)`, where `components` is the largest
 //!   `control_dim` of the fleet (2 for every dynamics but a 1-input linear model). A vehicle
 //!   with fewer components has its last columns padded with zeros; on input those entries must
@@ -14,7 +14,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethod
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use dao_host::format::controls_file::{ControlShape, ControlTable};
+use dao_engine::format::controls_file::{ControlShape, ControlTable};
 
 use crate::error::input;
 

@@ -1,14 +1,14 @@
 //! Running dao's work with the GIL released, on a thread with a large stack.
 //!
-//! dao-host's core structs are megabytes in size (see `dao_host::engine::capacity`), and
-//! dao-host runs every command through `dao_host::engine::stack::on_large_stack`, so the
+//! The engine's core structs are megabytes in size (see `dao_engine::capacity`), and
+//! dao-host runs every command through `dao_engine::stack::on_large_stack`, so the
 //! extension does the same: [`detached`] releases the GIL ([`Python::detach`]), so that other
 //! Python threads run while dao computes, and runs the work on such a thread.
 
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::{PyResult, Python};
 
-use dao_host::engine::stack::{Failure, on_large_stack};
+use dao_engine::stack::{Failure, on_large_stack};
 
 /// Runs `work` with the GIL released on a large-stack thread; its error becomes a Python
 /// exception through `error` (normally [`crate::error::host`]).

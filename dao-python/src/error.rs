@@ -1,8 +1,8 @@
-//! The exception dao raises, [`DaoError`], and the conversions of dao-host's and dao-core's
+//! The exception dao raises, [`DaoError`], and the conversions of dao-engine's and dao-core's
 //! errors into it.
 //!
-//! The message is dao-host's one-line message: where the problem is (the file, `json text`,
-//! `dict`, a preset, or the argument), then the field path dao-host's validation names, then
+//! The message is dao-engine's one-line message: where the problem is (the file, `json text`,
+//! `dict`, a preset, or the argument), then the field path dao-engine's validation names, then
 //! what is wrong, for example
 //! `dict: vehicles[0].sensor.camera.beta: must be > 0, got -0.1`.
 
@@ -19,10 +19,10 @@ create_exception!(
      `dict: vehicles[0].sensor.camera.beta: must be > 0, got -0.1`."
 );
 
-/// A dao-host error as a [`DaoError`] (an internal one, a bug, as a `RuntimeError`).
-pub fn host(e: dao_host::error::Error) -> PyErr {
+/// A dao-engine error as a [`DaoError`] (an internal one, a bug, as a `RuntimeError`).
+pub fn host(e: dao_engine::error::Error) -> PyErr {
     match e {
-        dao_host::error::Error::Internal { .. } => PyRuntimeError::new_err(e.to_string()),
+        dao_engine::error::Error::Internal { .. } => PyRuntimeError::new_err(e.to_string()),
         other => DaoError::new_err(other.to_string()),
     }
 }
@@ -32,11 +32,11 @@ pub fn input(source: impl std::fmt::Display, message: impl std::fmt::Display) ->
     DaoError::new_err(format!("{source}: {message}"))
 }
 
-/// A dao-host error whose source is a command-line flag (`--steps`) renamed as the Python
+/// A dao-engine error whose source is a command-line flag (`--steps`) renamed as the Python
 /// keyword argument it came from (`steps`); other errors as [`host`].
-pub fn from_flag(e: dao_host::error::Error) -> PyErr {
+pub fn from_flag(e: dao_engine::error::Error) -> PyErr {
     match e {
-        dao_host::error::Error::Input { source: Some(flag), message } if flag.starts_with("--") => {
+        dao_engine::error::Error::Input { source: Some(flag), message } if flag.starts_with("--") => {
             input(flag.trim_start_matches('-').replace('-', "_"), message)
         }
         other => host(other),

@@ -1,7 +1,7 @@
 //! `dao.evaluate`: `J`, its two terms and its gradient `dJ/du` at the scenario's initial
 //! controls or at given ones, as `dao-host eval --json` computes them (the same library
-//! calls: `dao_host::engine::session::Session::evaluation`, or
-//! `dao_host::engine::ensemble::evaluate` for a scenario with an ensemble).
+//! calls: `dao_engine::session::Session::evaluation`, or
+//! `dao_engine::ensemble::evaluate` for a scenario with an ensemble).
 
 use std::io::Write as _;
 
@@ -9,10 +9,10 @@ use numpy::PyArray3;
 use pyo3::prelude::*;
 
 use dao_core::Real;
-use dao_host::engine::ensemble;
-use dao_host::engine::session::{Evaluation as HostEvaluation, Precision, Session};
-use dao_host::error::{Error, InFile, Result};
-use dao_host::format::controls_file::{ControlTable, ControlsFile};
+use dao_engine::ensemble;
+use dao_engine::session::{Evaluation as HostEvaluation, Precision, Session};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::controls_file::{ControlTable, ControlsFile};
 
 use crate::arrays;
 use crate::compute::detached;

@@ -1,7 +1,7 @@
 //! The Python module `dao`: dao's scenarios, presets, `J` and its gradient, plans and the
 //! simulated mission, as numpy arrays and plain values.
 //!
-//! It wraps dao-host's library (the functions the `dao-host` commands call), so a result
+//! It wraps dao-engine (the library the `dao-host` commands are thin clients of), so a result
 //! from Python is the result of the same command: the same loading and validation
 //! ([`scenario`], [`presets`]), evaluation ([`evaluate`], [`rollout`]), planner ([`plan`]) and
 //! mission ([`mission`]). Arrays cross as float64 numpy arrays of documented shapes

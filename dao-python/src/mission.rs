@@ -1,23 +1,23 @@
 //! `dao.mission`: the adaptive loop simulated, as `dao-host mission` flies it
-//! (`dao_host::mission`): a seeded truth is measured with noise, a per-cell Kalman filter
+//! (`dao_engine::mission`): a seeded truth is measured with noise, a per-cell Kalman filter
 //! assimilates, DAO replans every `M` steps from the filter and the actual states, beside the
-//! open-loop plan and a lawnmower on the same worlds. The flags are checked by the command
-//! line's own `dao_host::cli::mission::options`; the metrics are those of its CSVs and
+//! open-loop plan and a lawnmower on the same worlds. The arguments are checked by the engine's
+//! `Request::options`, as the command line's flags are; the metrics are those of its CSVs and
 //! `summary.json` (no files or figures are written).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use numpy::ndarray::{Array3, Array4};
 use numpy::{IntoPyArray, PyArray3, PyArray4};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use dao_host::cli::mission::{MissionArgs, VerificationArg, options};
-use dao_host::error::{Error, Result};
-use dao_host::mission::run::Record;
-use dao_host::mission::strategy::Strategy;
-use dao_host::mission::{Results, Setup, output, simulate};
+use dao_core::mission::Verification;
+use dao_engine::error::{Error, Result};
+use dao_engine::mission::run::Record;
+use dao_engine::mission::strategy::Strategy;
+use dao_engine::mission::{Request, Results, Setup, output, simulate};
+use dao_engine::watch::Unwatched;
 
 use crate::compute::detached;
 use crate::error::{from_flag, input};
@@ -90,7 +90,7 @@ fn strategy(name: &str) -> PyResult<Strategy> {
 }
 
 /// Flies the mission `args` over `data`, the summary as JSON text. Needs a large stack.
-fn compute(data: &Data, args: &MissionArgs) -> Result<(Results, String, dao_host::mission::Options)> {
+fn compute(data: &Data, request: &Request) -> Result<(Results, String, dao_engine::mission::Options)> {
     let source = data.source.as_str();
     if data.ensemble.is_some() {
         return Err(Error::input(
@@ -99,9 +99,9 @@ fn compute(data: &Data, args: &MissionArgs) -> Result<(Results, String, dao_host
         ));
     }
     let s = &data.scenario;
-    let options = options(args, s.horizon.steps as usize, s.vehicles.len())?;
+    let options = request.options(s.horizon.steps as usize, s.vehicles.len())?;
     let setup = Setup::new(source, s.clone(), data.bytes.clone(), options)?;
-    let results = simulate(&setup, false)?;
+    let results = simulate(&setup, &Unwatched)?;
     let summary = output::summary(&setup.options, source, "dao.mission", &results.records, results.seconds);
     let text = serde_json::to_string(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
     Ok((results, text, setup.options))
@@ -198,41 +198,30 @@ pub fn mission(
     let data = scenario.get().data.clone();
     let precision = shared::precision(precision)?;
     let verification = match verification {
-        "rolling" => VerificationArg::Rolling,
-        "fixed" => VerificationArg::Fixed,
+        "rolling" => Verification::Rolling,
+        "fixed" => Verification::Fixed,
         other => return Err(input("verification", format_args!("expected \"rolling\" or \"fixed\", got {other:?}"))),
     };
-    if let Some(b) = budget
-        && !(b.is_finite() && b > 0.0)
-    {
-        return Err(input("budget", format_args!("must be a finite number of seconds > 0, got {b}")));
-    }
     let strategies = match strategies {
         None => vec![Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower],
         Some(names) => names.iter().map(|n| strategy(n)).collect::<PyResult<_>>()?,
     };
-    if strategies.is_empty() {
-        return Err(input("strategies", "must name at least one strategy"));
-    }
-    let args = MissionArgs {
-        scenario: PathBuf::from(&data.source),
+    let request = Request {
         steps,
         replan_every,
         budget,
         evals,
-        current: Some(format!("{},{}", current.0, current.1)),
+        current: [current.0, current.1],
         current_walk,
         seeds,
         seed,
-        lose_vehicle: lose_vehicle.map(|(i, at)| format!("{i}@{at}")),
+        lose: lose_vehicle,
         strategies,
         verification,
         precision,
         threads,
-        out: PathBuf::new(),
-        no_figures: true,
     };
-    let (results, summary, options) = detached(py, from_flag, || compute(&data, &args))?;
+    let (results, summary, options) = detached(py, from_flag, || compute(&data, &request))?;
     let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
     let mut by_name = BTreeMap::new();
     let mut names = Vec::new();

@@ -2,11 +2,11 @@
 
 use pyo3::PyResult;
 
-use dao_host::engine::session::Precision;
+use dao_engine::session::Precision;
 
 use crate::error::input;
 
-/// `"f32"` or `"f64"` as dao-host's [`Precision`]; anything else is a `DaoError` naming
+/// `"f32"` or `"f64"` as dao-engine's [`Precision`]; anything else is a `DaoError` naming
 /// `precision`.
 pub fn precision(name: &str) -> PyResult<Precision> {
     match name {

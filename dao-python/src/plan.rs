@@ -1,5 +1,5 @@
 //! `dao.plan`: the on-board planner run over the host's threaded evaluation, as `dao-host
-//! plan` runs it (`dao_host::engine::plan::plan_with`, or `dao_host::engine::ensemble::plan` for a
+//! plan` runs it (`dao_engine::plan::plan_with`, or `dao_engine::ensemble::plan` for a
 //! scenario with an ensemble): L-BFGS from the scenario's initial controls, within its
 //! actuator limits, with its optimiser settings.
 
@@ -9,11 +9,12 @@ use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 
 use dao_core::Real;
-use dao_host::engine::capacity::{LANES, PLAN_PAIRS};
-use dao_host::engine::ensemble;
-use dao_host::engine::plan::{self as host_plan, PlanOptions, Run};
-use dao_host::engine::session::Precision;
-use dao_host::error::Result;
+use dao_engine::capacity::{LANES, PLAN_PAIRS};
+use dao_engine::ensemble;
+use dao_engine::plan::{self as host_plan, PlanOptions, Run};
+use dao_engine::session::Precision;
+use dao_engine::error::Result;
+use dao_engine::watch::Unwatched;
 
 use crate::arrays;
 use crate::compute::detached;
@@ -77,7 +78,7 @@ impl Plan {
     }
 }
 
-/// What a plan computed: dao-host's run and, for an ensemble, the sensitivity map.
+/// What a plan computed: the engine's run and, for an ensemble, the sensitivity map.
 type Computed = (Run, Option<Vec<f64>>);
 
 /// Plans `data` in precision `T`. Needs a large stack.
@@ -87,14 +88,14 @@ fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<
     match &data.ensemble {
         Some(_) if (options.lanes, options.pairs) != (LANES, PLAN_PAIRS) => {
             let why = format!("an ensemble scenario is planned with {LANES} lanes and {PLAN_PAIRS} pairs only");
-            Err(dao_host::error::Error::input(source, why))
+            Err(dao_engine::error::Error::input(source, why))
         }
         Some(spec) => {
             let limits = (max_iters, time_limit);
-            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, limits, threads, false)?;
+            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, limits, threads, &Unwatched)?;
             Ok((e.run, Some(e.sensitivity)))
         }
-        None => Ok((host_plan::plan_with::<T>(bytes, source, options)?, None)),
+        None => Ok((host_plan::plan_with::<T>(bytes, source, options, &Unwatched)?, None)),
     }
 }
 
@@ -132,7 +133,7 @@ pub fn plan(
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
         Some(s) => return Err(input("time_limit", format_args!("must be a finite number of seconds > 0, got {s}"))),
     };
-    let options = PlanOptions { max_iters, time_limit: limit, threads, progress: false, lanes, pairs };
+    let options = PlanOptions { max_iters, time_limit: limit, threads, lanes, pairs };
     let (run, sensitivity) = detached(py, host, || match precision {
         Precision::F32 => compute::<f32>(&data, &options),
         Precision::F64 => compute::<f64>(&data, &options),

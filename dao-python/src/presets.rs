@@ -1,12 +1,12 @@
 //! The ready-made scenarios of `dao-host preset`: `dao.preset_paper`, `dao.preset_fleet`,
-//! `dao.preset_mission` and `dao.preset_targeting` (each built by `dao_host::preset` and
+//! `dao.preset_mission` and `dao.preset_targeting` (each built by `dao_engine::preset` and
 //! validated like any scenario).
 
 use pyo3::prelude::*;
 
 use dao_core::preset::Prior;
-use dao_host::error::{InFile, Result};
-use dao_host::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
+use dao_engine::error::{InFile, Result};
+use dao_engine::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
 
 use crate::compute::detached;
 use crate::error::{host, input};
@@ -44,7 +44,7 @@ pub fn preset_paper(py: Python<'_>, prior: &str, beta: f64, grid: u32, steps: u3
 
 /// A mixed fleet over `grid x grid` points of `[0, 100]^2`, `K = F = steps`: two camera
 /// drones that return to base, a probe boat (unicycle) measuring every third step, four buoys
-/// measuring every fifth step, process noise and penalties (`dao_host::preset::fleet`).
+/// measuring every fifth step, process noise and penalties (`dao_engine::preset::fleet`).
 #[pyfunction]
 #[pyo3(signature = (grid=61, steps=150))]
 pub fn preset_fleet(py: Python<'_>, grid: u32, steps: u32) -> PyResult<Scenario> {

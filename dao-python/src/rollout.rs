@@ -1,13 +1,13 @@
 //! `dao.waypoints`: where the vehicles go under a set of controls (the rollout of the
-//! vehicles' dynamics, `dao_host::engine::session::Session::waypoints`).
+//! vehicles' dynamics, `dao_engine::session::Session::waypoints`).
 
 use numpy::PyArray3;
 use pyo3::prelude::*;
 
 use dao_core::Real;
-use dao_host::engine::session::{Precision, Session};
-use dao_host::error::{InFile, Result};
-use dao_host::format::controls_file::ControlTable;
+use dao_engine::session::{Precision, Session};
+use dao_engine::error::{InFile, Result};
+use dao_engine::format::controls_file::ControlTable;
 
 use crate::arrays;
 use crate::compute::detached;

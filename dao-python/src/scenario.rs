@@ -3,7 +3,7 @@
 //!
 //! Every way in ends where dao-host's commands end: the scenario is encoded to the postcard
 //! bytes a vehicle receives and decoded and validated by dao-core's own loader
-//! (`dao_host::format::scenario::encode_checked`), so Python accepts a scenario exactly when
+//! (`dao_engine::format::scenario::encode_checked`), so Python accepts a scenario exactly when
 //! `dao-host` and a vehicle would. A JSON scenario may carry dao-host's host-only `ensemble`
 //! member (a field that moves); `dao.evaluate` and `dao.plan` then use the ensemble engine, as
 //! `dao-host eval` and `dao-host plan` do.
@@ -16,11 +16,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyFloat, PyList, PyString, PyTuple};
 
-use dao_host::engine::session::Session;
-use dao_host::error::{Error, InFile, Result};
-use dao_host::format::controls_file::{ControlShape, ControlTable};
-use dao_host::format::ensemble::{self, EnsembleSpec};
-use dao_host::format::scenario::{self, HostScenario};
+use dao_engine::session::Session;
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::controls_file::{ControlShape, ControlTable};
+use dao_engine::format::ensemble::{self, EnsembleSpec};
+use dao_engine::format::scenario::{self, HostScenario};
 
 use crate::compute::detached;
 use crate::error::{host, input};

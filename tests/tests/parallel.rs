@@ -6,7 +6,7 @@ use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_host::engine::parallel::Parallel;
+use dao_engine::parallel::Parallel;
 
 fn bits(c: &Controls<f32, 2, 120>) -> Vec<u32> {
     (0..2).flat_map(|v| c.vehicle(v).to_vec()).flatten().map(f32::to_bits).collect()

@@ -9,11 +9,11 @@ use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Workspace;
-use dao_host::engine::capacity::{HostControls, LANES};
-use dao_host::engine::session::Session;
-use dao_host::engine::stack::on_large_stack;
-use dao_host::format::scenario;
-use dao_host::preset::{self, PaperOptions};
+use dao_engine::capacity::{HostControls, LANES};
+use dao_engine::format::scenario;
+use dao_engine::preset::{self, PaperOptions};
+use dao_engine::session::Session;
+use dao_engine::stack::on_large_stack;
 
 /// `(J, trace, effort, gradient[vehicle][step])` of the core preset.
 fn core_paper<T: Real, const NK: usize>(prior: Prior, beta: f64, g: usize) -> (T, T, T, Vec<Vec<[T; 2]>>) {

@@ -9,8 +9,8 @@ use dao_core::scenario::{
     HorizonSpec, MethodSpec, OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec,
     VehicleSpec,
 };
-use dao_host::format::float_vec::FloatVec;
-use dao_host::format::scenario::{self, HostScenario};
+use dao_engine::format::float_vec::FloatVec;
+use dao_engine::format::scenario::{self, HostScenario};
 use proptest::prelude::*;
 
 /// Any finite `f64`: mostly moderate values, sometimes extreme ones (subnormal, huge).

@@ -3,10 +3,10 @@
 //! unknown members, positions in errors).
 
 use dao_core::scenario::{self as wire, CellSpec, FORMAT_VERSION};
-use dao_host::engine::stack::on_large_stack;
-use dao_host::format::float_vec::FloatVec;
-use dao_host::format::scenario::{self, HostScenario};
-use dao_host::preset::{self, PaperOptions};
+use dao_engine::format::float_vec::FloatVec;
+use dao_engine::format::scenario::{self, HostScenario};
+use dao_engine::preset::{self, PaperOptions};
+use dao_engine::stack::on_large_stack;
 
 fn small(grid: u32, steps: u32) -> HostScenario {
     preset::paper(&PaperOptions { grid, steps, ..Default::default() }).unwrap()

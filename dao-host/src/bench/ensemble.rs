@@ -24,7 +24,7 @@ use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, free_forecast, gaussi
 use serde::Serialize;
 
 use crate::bench::{GRID, STEPS, Target, median, median_of};
-use crate::error::{Error, Result};
+use dao_engine::error::{Error, Result};
 
 /// Vehicles of the paper example.
 const NV: usize = 2;

@@ -18,9 +18,9 @@ use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
 use super::{BenchControls, BenchProblem, GRID, NV, PlanBench, STEPS, plan};
-use crate::engine::capacity::LANES;
-use crate::engine::parallel::Parallel;
-use crate::error::{Error, Result};
+use dao_engine::capacity::LANES;
+use dao_engine::error::{Error, Result};
+use dao_engine::parallel::Parallel;
 
 /// The peer's directory in a checkout of the repository.
 pub const DEFAULT_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/peer");

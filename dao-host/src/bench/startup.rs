@@ -21,11 +21,11 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::median_of;
-use crate::engine::capacity::HostControls;
-use crate::engine::session::Session;
-use crate::error::{Error, Result};
-use crate::format::scenario;
-use crate::preset::{self, PaperOptions};
+use dao_engine::capacity::HostControls;
+use dao_engine::error::{Error, Result};
+use dao_engine::format::scenario;
+use dao_engine::preset::{self, PaperOptions};
+use dao_engine::session::Session;
 
 /// The start-up measurement.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -7,8 +7,8 @@ use dao_core::scenario::{CellSpec, DynamicsSpec, RunningSpec, ScheduleSpec, Sens
 use dao_reference as reference;
 use nalgebra::{DMatrix, DVector};
 
-use crate::format::float_vec::FloatVec;
-use crate::format::scenario::HostScenario;
+use dao_engine::format::float_vec::FloatVec;
+use dao_engine::format::scenario::HostScenario;
 
 /// Per-cell values of a quantity, computed here in f64 from the scenario's description.
 fn cell_values(spec: &CellSpec<FloatVec>, positions: &[[f64; 2]]) -> Vec<f64> {

@@ -21,14 +21,14 @@ use nalgebra::DMatrix;
 
 use crate::checks::adapter::reference_problem;
 use crate::checks::fixtures::{Golden, MAP_CELLS, Provenance, Row, Tolerance, worst};
-use crate::engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
-use crate::engine::ensemble::{HostPartial, Members};
-use crate::engine::zeroed::boxed;
-use crate::error::{Error, Result};
-use crate::format::ensemble::{self, EnsembleSpec, HostFile};
-use crate::format::io;
-use crate::format::scenario::HostScenario;
-use crate::preset::{TargetingOptions, targeting};
+use dao_engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
+use dao_engine::ensemble::{HostPartial, Members};
+use dao_engine::error::{Error, Result};
+use dao_engine::format::ensemble::{self, EnsembleSpec, HostFile};
+use dao_engine::format::io;
+use dao_engine::format::scenario::HostScenario;
+use dao_engine::preset::{TargetingOptions, targeting};
+use dao_engine::zeroed::boxed;
 
 /// The subdirectory of a fixtures directory that holds the ensemble fixtures.
 pub const SUBDIR: &str = "ensemble";

@@ -23,14 +23,14 @@ use dao_core::sensor::MAX_SCHEDULE_STEPS;
 use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
-use crate::engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
-use crate::error::{Error, Result};
-use crate::format::float_vec::FloatVec;
-use crate::format::io;
+use dao_engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
+use dao_engine::error::{Error, Result};
+use dao_engine::format::float_vec::FloatVec;
+use dao_engine::format::io;
 use dao_reference as reference;
 
 use crate::checks::adapter::reference_problem;
-use crate::format::scenario::{self, HostScenario};
+use dao_engine::format::scenario::{self, HostScenario};
 
 /// Grids up to this many cells keep their forecast and sensitivity maps in the golden file.
 pub const MAP_CELLS: usize = 400;
@@ -279,9 +279,9 @@ pub fn table(rows: &[Row]) -> String {
 /// The standard fixture set, each exercising something different (reduced paper presets on an
 /// 11 x 11 grid with 12 steps unless said otherwise). `dao-host fixtures init DIR` writes them.
 pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
-    use crate::preset::{PaperOptions, paper};
     use dao_core::preset::Prior;
     use dao_core::scenario::{BumpSpec, GrowthSpec};
+    use dao_engine::preset::{PaperOptions, paper};
     let base = |prior, beta| {
         paper(&PaperOptions { prior, beta, grid: 11, steps: STANDARD_STEPS as u32 })
             .map_err(|e| Error::internal(format!("preset: {e}")))
@@ -525,7 +525,7 @@ mod tests {
     /// [`check`] on `J`, its parts, the maps and the gradient (and f32 to its own).
     #[test]
     fn reference_and_core_agree_on_the_standard_set() {
-        crate::engine::stack::on_large_stack(|| {
+        dao_engine::stack::on_large_stack(|| {
             let mut failures = Vec::new();
             for (name, s) in standard().unwrap() {
                 let bytes = scenario::encode_checked(&s, name).unwrap();

@@ -37,9 +37,9 @@
 
 use dao_core::Real;
 
-use crate::engine::capacity::HostControls;
-use crate::engine::session::{Precision, Session};
-use crate::format::controls_file::ControlShape;
+use dao_engine::capacity::HostControls;
+use dao_engine::format::controls_file::ControlShape;
+use dao_engine::session::{Precision, Session};
 
 /// Components smaller than this fraction of the largest are compared against that scale.
 pub const FLOOR: f64 = 1e-3;

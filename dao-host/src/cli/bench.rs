@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::bench::{self, BenchOptions, peer};
-use crate::error::{Error, Result};
+use dao_engine::error::{Error, Result};
 
 /// Arguments of `bench`.
 #[derive(Debug, Args)]

@@ -3,8 +3,8 @@
 
 use crate::checks::{ensemble, fixtures};
 use crate::cli::fixtures::DirArgs;
-use crate::error::{Error, Result};
-use crate::format::io;
+use dao_engine::error::{Error, Result};
+use dao_engine::format::io;
 
 /// Runs `dao-host check`.
 pub fn run(args: &DirArgs) -> Result<()> {

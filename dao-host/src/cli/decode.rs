@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::error::{InFile, Result};
-use crate::format::io::{Destination, Format};
-use crate::format::scenario;
+use dao_engine::error::{InFile, Result};
+use dao_engine::format::io::{Destination, Format};
+use dao_engine::format::scenario;
 
 /// Arguments of `decode`.
 #[derive(Debug, Args)]

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::error::Result;
-use crate::format::io::{self, Format};
-use crate::format::scenario;
+use dao_engine::error::Result;
+use dao_engine::format::io::{self, Format};
+use dao_engine::format::scenario;
 
 /// Arguments of `encode`.
 #[derive(Debug, Args)]

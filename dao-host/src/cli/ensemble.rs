@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use crate::engine::session::Precision;
-use crate::error::{Error, Result};
-use crate::format::ensemble;
+use dao_engine::error::{Error, Result};
+use dao_engine::format::ensemble;
+use dao_engine::session::Precision;
 
 /// The `ensemble` commands.
 #[derive(Debug, Subcommand)]
@@ -70,12 +70,12 @@ fn write(args: &WriteArgs) -> Result<()> {
 #[cfg(feature = "netcdf")]
 fn write_as<T: dao_core::Real>(
     args: &WriteArgs,
-    s: &crate::format::scenario::HostScenario,
+    s: &dao_engine::format::scenario::HostScenario,
     spec: &ensemble::EnsembleSpec,
     source: &str,
 ) -> Result<()> {
     let (steps, forecast) = (s.horizon.steps as usize, s.horizon.forecast as usize);
-    let (z0, factor) = crate::engine::ensemble::builtin_members::<T>(spec, &s.grid, steps, forecast, source)?;
+    let (z0, factor) = dao_engine::ensemble::builtin_members::<T>(spec, &s.grid, steps, forecast, source)?;
     let axes = dao_ensemble::Axes {
         nx: s.grid.nx as usize,
         ny: s.grid.ny as usize,
@@ -90,5 +90,5 @@ fn write_as<T: dao_core::Real>(
     }
     dao_ensemble::write_ensemble(&args.output, &axes, &z0, &factor, &args.variable)
         .map_err(|e| Error::input(args.output.display(), e))?;
-    crate::format::io::write_stdout(format!("{}: wrote {}\n", source, args.output.display()).as_bytes())
+    dao_engine::format::io::write_stdout(format!("{}: wrote {}\n", source, args.output.display()).as_bytes())
 }

@@ -1,6 +1,6 @@
 //! `dao-host eval`: `J`, its parts and the gradient at the scenario's initial controls or at
 //! those of a controls file, as a summary or as JSON; over the ensemble
-//! ([`crate::engine::ensemble::evaluate`]) when the scenario has an `ensemble` member.
+//! ([`dao_engine::ensemble::evaluate`]) when the scenario has an `ensemble` member.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -10,11 +10,10 @@ use std::time::{Duration, Instant};
 use clap::Args;
 use dao_core::Real;
 
-use crate::engine;
-use crate::engine::capacity::HostControls;
-use crate::engine::session::{Evaluation, Precision, Session};
-use crate::error::{InFile, Result};
-use crate::format::{controls_file, ensemble, io, json_text};
+use dao_engine::capacity::HostControls;
+use dao_engine::error::{InFile, Result};
+use dao_engine::format::{controls_file, ensemble, io, json_text};
+use dao_engine::session::{Evaluation, Precision, Session};
 
 /// Arguments of `eval`.
 #[derive(Debug, Args)]
@@ -43,7 +42,7 @@ pub struct EvalArgs {
     pub timings: bool,
     /// Sweep lanes B: 1, 2, 4 or 8 (the bits of J depend on it; a vehicle's B reproduces its
     /// numbers).
-    #[arg(long, default_value_t = crate::engine::capacity::LANES)]
+    #[arg(long, default_value_t = dao_engine::capacity::LANES)]
     pub lanes: usize,
     /// Share the bands of cells between the ranks of an MPI job (`mpirun -n R dao-host eval
     /// ... --mpi`); rank 0 reads the scenario and prints; the result is the same bits for any
@@ -64,16 +63,16 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     stages.done("read");
     let bytes = &file.bytes;
     let e = match (&file.ensemble, args.precision) {
-        (Some(_), _) if args.lanes != crate::engine::capacity::LANES => {
-            let why = format!("an ensemble scenario is evaluated with {} lanes only", crate::engine::capacity::LANES);
-            return Err(crate::error::Error::input(args.scenario.display().to_string(), why));
+        (Some(_), _) if args.lanes != dao_engine::capacity::LANES => {
+            let why = format!("an ensemble scenario is evaluated with {} lanes only", dao_engine::capacity::LANES);
+            return Err(dao_engine::error::Error::input(args.scenario.display().to_string(), why));
         }
         (Some(spec), precision) => {
             let (source, grid) = (args.scenario.display().to_string(), &file.scenario.grid);
             let (controls, threads) = (args.controls.as_deref(), usize::from(args.threads));
             let e = match precision {
-                Precision::F32 => engine::ensemble::evaluate::<f32>(bytes, grid, spec, &source, controls, threads)?,
-                Precision::F64 => engine::ensemble::evaluate::<f64>(bytes, grid, spec, &source, controls, threads)?,
+                Precision::F32 => dao_engine::ensemble::evaluate::<f32>(bytes, grid, spec, &source, controls, threads)?,
+                Precision::F64 => dao_engine::ensemble::evaluate::<f64>(bytes, grid, spec, &source, controls, threads)?,
             };
             stages.done("ensemble and evaluate");
             e

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use crate::checks::{ensemble, fixtures};
-use crate::error::Result;
-use crate::format::io;
+use dao_engine::error::Result;
+use dao_engine::format::io;
 
 /// The fixture commands.
 #[derive(Debug, Subcommand)]

@@ -7,9 +7,9 @@ use clap::Args;
 use dao_core::Real;
 
 use crate::checks::gradcheck::{self, Rule};
-use crate::engine::session::{Precision, Session};
-use crate::error::{Error, InFile, Result};
-use crate::format::{io, scenario};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::{io, scenario};
+use dao_engine::session::{Precision, Session};
 
 /// Arguments of `gradcheck`.
 #[derive(Debug, Args)]

@@ -1,5 +1,5 @@
 //! `dao-host mission`: a simulated mission (truth, measurements, filter, replanning) of every
-//! strategy on the same seeded worlds ([`crate::mission`]), with its CSVs, summary, report and
+//! strategy on the same seeded worlds ([`dao_engine::mission`]), with its CSVs, summary, report and
 //! figures.
 //!
 //! The flags are checked before anything runs; a bad one is one error line naming it (exit
@@ -11,16 +11,17 @@ use clap::{Args, ValueEnum};
 use dao_core::mission::Verification;
 
 use crate::cli::positive_number;
-use crate::engine::capacity::{HostControls, STEPS, VEHICLES};
-use crate::engine::session::Precision;
-use crate::error::{Error, InFile, Result};
-use crate::format::io::{self, write_atomic};
-use crate::format::scenario;
-use crate::mission::figures::{self, Square};
-use crate::mission::lawnmower::Lawnmower;
-use crate::mission::output::{self, Notes};
-use crate::mission::strategy::{Budget, Strategy};
-use crate::mission::{Options, Setup, simulate};
+use crate::plot::mission::{self as figures, Square};
+use crate::progress::Bar;
+use dao_engine::capacity::{HostControls, STEPS, VEHICLES};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::io::{self, write_atomic};
+use dao_engine::format::scenario;
+use dao_engine::mission::lawnmower::Lawnmower;
+use dao_engine::mission::output::{self, Notes};
+use dao_engine::mission::strategy::Strategy;
+use dao_engine::mission::{Request, Setup, simulate};
+use dao_engine::session::Precision;
 
 /// Arguments of `mission`.
 #[derive(Debug, Args)]
@@ -99,71 +100,34 @@ pub fn parse_current(s: &str) -> Result<[f64; 2]> {
     if x.is_finite() && y.is_finite() { Ok([x, y]) } else { Err(bad()) }
 }
 
-/// Parses `I@STEP` for a fleet of `vehicles` and a mission of `steps` steps.
-pub fn parse_loss(s: &str, vehicles: usize, steps: usize) -> Result<(usize, usize)> {
-    let flag = "--lose-vehicle";
-    let bad = || Error::input(flag, format_args!("expected I@STEP (vehicle number from 0, mission step), got `{s}`"));
+/// Parses `I@STEP` (a vehicle number from 0 and a mission step; [`Request::options`] checks
+/// them against the scenario).
+pub fn parse_loss(s: &str) -> Result<(usize, usize)> {
+    let bad = || {
+        let why = format_args!("expected I@STEP (vehicle number from 0, mission step), got `{s}`");
+        Error::input("--lose-vehicle", why)
+    };
     let (i, at) = s.split_once('@').ok_or_else(bad)?;
-    let (i, at): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, at.trim().parse().map_err(|_| bad())?);
-    if i >= vehicles {
-        return Err(Error::input(
-            flag,
-            format_args!("vehicle {i} does not exist (the scenario has {vehicles}, numbered from 0)"),
-        ));
-    }
-    if at >= steps {
-        return Err(Error::input(flag, format_args!("step {at} is not before the mission's end T = {steps}")));
-    }
-    Ok((i, at))
+    Ok((i.trim().parse().map_err(|_| bad())?, at.trim().parse().map_err(|_| bad())?))
 }
 
-/// The checked options of `args` for a scenario of horizon `k` and `vehicles` vehicles.
-pub fn options(args: &MissionArgs, k: usize, vehicles: usize) -> Result<Options> {
-    let steps = args.steps.unwrap_or(4 * k);
-    if steps == 0 || steps > STEPS {
-        return Err(Error::input("--steps", format_args!("must be in 1..={STEPS}, got {steps}")));
-    }
-    let replan_every = args.replan_every.unwrap_or((k / 5).max(1));
-    if replan_every == 0 {
-        return Err(Error::input("--replan-every", "must be >= 1, got 0"));
-    }
-    if args.evals == 0 {
-        return Err(Error::input("--evals", "must be >= 1, got 0"));
-    }
-    if args.seeds == 0 {
-        return Err(Error::input("--seeds", "must be >= 1, got 0"));
-    }
-    if args.threads == 0 {
-        return Err(Error::input("--threads", "must be >= 1, got 0"));
-    }
-    if !(args.current_walk.is_finite() && args.current_walk >= 0.0) {
-        return Err(Error::input(
-            "--current-walk",
-            format_args!("must be a finite number >= 0, got {}", args.current_walk),
-        ));
-    }
-    let mut strategies = Vec::new();
-    for s in &args.strategies {
-        if !strategies.contains(s) {
-            strategies.push(*s);
-        }
-    }
-    let current = args.current.as_deref().map(parse_current).transpose()?.unwrap_or([0.0; 2]);
-    let lose = args.lose_vehicle.as_deref().map(|s| parse_loss(s, vehicles, steps)).transpose()?;
-    Ok(Options {
-        steps,
-        replan_every,
+/// The mission `args` ask for (their strings parsed, nothing checked against a scenario yet).
+pub fn request(args: &MissionArgs) -> Result<Request> {
+    Ok(Request {
+        steps: args.steps,
+        replan_every: args.replan_every,
+        budget: args.budget,
+        evals: args.evals,
+        current: args.current.as_deref().map(parse_current).transpose()?.unwrap_or([0.0; 2]),
+        current_walk: args.current_walk,
+        seeds: args.seeds,
+        seed: args.seed,
+        lose: args.lose_vehicle.as_deref().map(parse_loss).transpose()?,
+        strategies: args.strategies.clone(),
         verification: match args.verification {
             VerificationArg::Rolling => Verification::Rolling,
             VerificationArg::Fixed => Verification::Fixed,
         },
-        budget: args.budget.map_or(Budget::Evaluations(args.evals), Budget::Seconds),
-        current,
-        current_walk: args.current_walk,
-        seeds: args.seeds,
-        first_seed: args.seed,
-        lose,
-        strategies,
         precision: args.precision,
         threads: args.threads,
     })
@@ -174,7 +138,7 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let bytes = scenario::read_bytes(&args.scenario)?;
     let source = args.scenario.display().to_string();
     let s = scenario::from_postcard(&bytes).in_file(&source)?;
-    let options = options(args, s.horizon.steps as usize, s.vehicles.len())?;
+    let options = request(args)?.options(s.horizon.steps as usize, s.vehicles.len())?;
     let setup = Setup::new(&source, s, bytes, options)?;
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
@@ -187,7 +151,7 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         None
     };
 
-    let results = simulate(&setup, true)?;
+    let results = simulate(&setup, &Bar::new(true, "steps"))?;
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| Error::input(args.out.display(), format_args!("cannot create the directory: {e}")))?;
@@ -237,7 +201,8 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         notes.figures.push("metrics.png".into());
         if g.nx == g.ny && g.spacing[0] == g.spacing[1] && g.origin == [0.0, 0.0] {
             let square = Square { grid: g.nx as usize, side: g.spacing[0] * f64::from(g.nx.max(2) - 1) };
-            let first: Vec<&crate::mission::run::Record> = results.records.iter().filter_map(|r| r.first()).collect();
+            let first: Vec<&dao_engine::mission::run::Record> =
+                results.records.iter().filter_map(|r| r.first()).collect();
             let lanes = lawnmower.as_ref().map(|l| l.lanes.as_slice());
             let t = format!("{title} · executed paths over the final error, seed {}", o.first_seed);
             written.extend(figures::paths_figure(&args.out.join("paths"), &t, square, &names, &first, lanes)?);
@@ -283,12 +248,10 @@ mod tests {
             let e = parse_current(bad).unwrap_err().to_string();
             assert!(e.starts_with("--current: expected CX,CY"), "{bad}: {e}");
         }
-        assert_eq!(parse_loss("1@100", 2, 200).unwrap(), (1, 100));
-        assert_eq!(parse_loss("0@0", 2, 200).unwrap(), (0, 0));
-        assert!(parse_loss("2@5", 2, 200).unwrap_err().to_string().contains("vehicle 2 does not exist"));
-        assert!(parse_loss("1@200", 2, 200).unwrap_err().to_string().contains("step 200 is not before"));
+        assert_eq!(parse_loss("1@100").unwrap(), (1, 100));
+        assert_eq!(parse_loss(" 0 @ 0").unwrap(), (0, 0));
         for bad in ["1", "@5", "1@", "x@1", "1@-3"] {
-            assert!(parse_loss(bad, 2, 200).unwrap_err().to_string().contains("expected I@STEP"), "{bad}");
+            assert!(parse_loss(bad).unwrap_err().to_string().contains("expected I@STEP"), "{bad}");
         }
     }
 }

@@ -23,17 +23,17 @@
 //! ```
 //!
 //! `plan` and `eval` plan and evaluate over an ensemble when a JSON scenario has the host-only
-//! `ensemble` member ([`crate::format::ensemble`]).
+//! `ensemble` member ([`dao_engine::format::ensemble`]).
 //!
 //! A SCENARIO is read as postcard when its name ends in `.dao` and as JSON otherwise. Each command
 //! has its own file here: its arguments and what it does. Every command reads its inputs,
 //! validates them through the device's decoder, computes, and only then writes its output
 //! (atomically), so bad input never creates an output file. Exit codes and the error line are in
-//! [`crate::error`].
+//! [`dao_engine::error`].
 
 use clap::{Parser, Subcommand};
 
-use crate::error::Result;
+use dao_engine::error::Result;
 
 pub mod bench;
 pub mod check;
@@ -112,7 +112,7 @@ pub enum Command {
     Mission(MissionArgs),
 }
 
-/// Runs the command of `cli`. `Ok` means exit code 0; see [`crate::error::Error::exit_code`]
+/// Runs the command of `cli`. `Ok` means exit code 0; see [`dao_engine::error::Error::exit_code`]
 /// otherwise.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {

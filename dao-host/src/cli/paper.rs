@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::error::Result;
 use crate::paper::{self, Options};
+use dao_engine::error::Result;
 
 /// Arguments of `paper`.
 #[derive(Debug, Args)]

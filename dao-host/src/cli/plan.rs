@@ -1,12 +1,12 @@
-//! `dao-host plan`: the on-board planner run on the host ([`crate::engine::plan`]); writes the
-//! plan file ([`crate::format::plan_file`]) and a summary.
+//! `dao-host plan`: the on-board planner run on the host ([`dao_engine::plan`]); writes the
+//! plan file ([`dao_engine::format::plan_file`]) and a summary.
 //!
 //! With `--picture OUT.png`, [`picture`] also draws the plan as the `paper` command draws a
 //! case ([`crate::plot::case_figure`]): the initial and optimised waypoints over `p0`, fixed
 //! sensors as triangles, and the forecast variance of the plan; into `OUT.png` and `OUT.svg`.
 //!
-//! A JSON scenario with an `ensemble` member ([`crate::format::ensemble`]) is planned over the
-//! ensemble ([`crate::engine::ensemble`]); its picture ([`ensemble_picture`]) shows the
+//! A JSON scenario with an `ensemble` member ([`dao_engine::format::ensemble`]) is planned over the
+//! ensemble ([`dao_engine::ensemble`]); its picture ([`ensemble_picture`]) shows the
 //! ensemble spread, the sensitivity at the initial controls and the forecast variance of the
 //! plan, with the target region.
 
@@ -17,17 +17,17 @@ use clap::Args;
 use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
 
 use crate::cli::positive_number;
-use crate::engine;
-use crate::engine::capacity::{LANES, PLAN_PAIRS, STEPS, VEHICLES};
-use crate::engine::ensemble::EnsembleRun;
-use crate::engine::plan::{PlanOptions, Run, plan_with};
-use crate::engine::session::Precision;
-use crate::error::{Error, InFile, Result};
-use crate::format::ensemble::{self, EnsembleSpec};
-use crate::format::io::{self, Destination};
-use crate::format::json_text;
-use crate::format::scenario::{self, HostScenario};
 use crate::plot;
+use crate::progress::Bar;
+use dao_engine::capacity::{LANES, PLAN_PAIRS, STEPS, VEHICLES};
+use dao_engine::ensemble::EnsembleRun;
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::ensemble::{self, EnsembleSpec};
+use dao_engine::format::io::{self, Destination};
+use dao_engine::format::json_text;
+use dao_engine::format::scenario::{self, HostScenario};
+use dao_engine::plan::{PlanOptions, Run, plan_with};
+use dao_engine::session::Precision;
 
 /// Arguments of `plan`.
 #[derive(Debug, Args)]
@@ -179,7 +179,7 @@ pub fn ensemble_picture(
 /// The target weights `t` per cell of `scenario`, as the loaded problem has them.
 fn target_weights(scenario: &HostScenario, source: &str) -> Result<Vec<f64>> {
     let bytes = scenario::to_postcard(scenario)?;
-    let mut initial = crate::engine::zeroed::boxed::<crate::engine::capacity::HostControls<f64>>();
+    let mut initial = dao_engine::zeroed::boxed::<dao_engine::capacity::HostControls<f64>>();
     let loaded = dao_core::scenario::load::<f64, VEHICLES, STEPS>(&bytes, &mut initial).in_file(source)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     (0..grid.cells()).map(|j| field.t.at(j, grid.position(j))).collect::<dao_core::Result<Vec<f64>>>().in_file(source)
@@ -236,14 +236,9 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let threads = usize::from(args.threads);
     let bytes = &file.bytes;
     let mut ensemble_run = None;
-    let options = PlanOptions {
-        max_iters: args.max_iters,
-        time_limit: limit,
-        threads,
-        progress: true,
-        lanes: args.lanes,
-        pairs: args.pairs,
-    };
+    let bar = Bar::new(true, "iteration");
+    let options =
+        PlanOptions { max_iters: args.max_iters, time_limit: limit, threads, lanes: args.lanes, pairs: args.pairs };
     let run = match (&file.ensemble, args.precision) {
         (Some(_), _) if (args.lanes, args.pairs) != (LANES, PLAN_PAIRS) => {
             let why = format!("an ensemble scenario is planned with {LANES} lanes and {PLAN_PAIRS} pairs only");
@@ -253,15 +248,15 @@ pub fn run(args: &PlanArgs) -> Result<()> {
             let grid = &file.scenario.grid;
             let limits = (args.max_iters, limit);
             let e = match precision {
-                Precision::F32 => engine::ensemble::plan::<f32>(bytes, grid, spec, &source, limits, threads, true)?,
-                Precision::F64 => engine::ensemble::plan::<f64>(bytes, grid, spec, &source, limits, threads, true)?,
+                Precision::F32 => dao_engine::ensemble::plan::<f32>(bytes, grid, spec, &source, limits, threads, &bar)?,
+                Precision::F64 => dao_engine::ensemble::plan::<f64>(bytes, grid, spec, &source, limits, threads, &bar)?,
             };
             let run = e.run.clone();
             ensemble_run = Some(e);
             run
         }
-        (None, Precision::F32) => plan_with::<f32>(bytes, &source, &options)?,
-        (None, Precision::F64) => plan_with::<f64>(bytes, &source, &options)?,
+        (None, Precision::F32) => plan_with::<f32>(bytes, &source, &options, &bar)?,
+        (None, Precision::F64) => plan_with::<f64>(bytes, &source, &options, &bar)?,
     };
     write(args, &file, &run, ensemble_run.as_ref(), "")
 }

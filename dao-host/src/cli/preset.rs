@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand, ValueEnum};
 
 use crate::cli::positive_number;
-use crate::error::{Error, InFile, Result};
-use crate::format::ensemble;
-use crate::format::io::{Destination, Format};
-use crate::format::scenario::{self, HostScenario};
-use crate::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::ensemble;
+use dao_engine::format::io::{Destination, Format};
+use dao_engine::format::scenario::{self, HostScenario};
+use dao_engine::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
 
 /// The ready-made scenarios.
 #[derive(Debug, Subcommand)]

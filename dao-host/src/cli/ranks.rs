@@ -1,9 +1,9 @@
 //! `plan --mpi` and `eval --mpi` (feature `mpi`): the commands run by every rank of an MPI job
-//! ([`crate::engine::ranks`]).
+//! ([`dao_engine::ranks`]).
 //!
 //! Rank 0 reads the scenario and deals every other rank what it needs: for a diagonal scenario
 //! a lean scenario with the per-cell arrays of the rank's own bands only
-//! ([`crate::engine::held`]), for an ensemble one the whole scenario and its member. Every rank
+//! ([`dao_engine::held`]), for an ensemble one the whole scenario and its member. Every rank
 //! loads it, runs the same planner iterations and evaluations, sweeping its own bands of cells;
 //! rank 0 alone writes the plan, the picture and the summary, with a line on the traffic
 //! (`mpi: R ranks, ... bytes per message ...`).
@@ -17,16 +17,16 @@ use mpi::traits::Equivalence;
 
 use crate::cli::eval::{EvalArgs, Stages};
 use crate::cli::plan::PlanArgs;
-use crate::engine::ensemble::{EnsembleRun, plan_split as ensemble_plan};
-use crate::engine::held::Held;
-use crate::engine::plan::{PlanOptions, Run, plan_split};
-use crate::engine::ranks::{Ranks, Stage};
-use crate::engine::session::{Evaluation, Precision, Session};
-use crate::error::{Error, InFile, Result};
-use crate::format::ensemble::{self, EnsembleSpec, HostFile};
-use crate::format::{io, json_text, scenario};
 use dao_core::scenario::GridSpec;
 use dao_core::sweep::BAND_CELLS;
+use dao_engine::ensemble::{EnsembleRun, plan_split as ensemble_plan};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::ensemble::{self, EnsembleSpec, HostFile};
+use dao_engine::format::{io, json_text, scenario};
+use dao_engine::held::Held;
+use dao_engine::plan::{PlanOptions, Run, plan_split};
+use dao_engine::ranks::{Ranks, Stage};
+use dao_engine::session::{Evaluation, Precision, Session};
 
 /// `dao-host plan ... --mpi` on one rank.
 ///
@@ -181,7 +181,7 @@ struct Shared {
 
 /// The scenario as rank 0 read it, on every rank: rank 0 deals each other rank a payload of
 /// [`payload`], which that rank decodes (an ensemble's grid too; the bytes are what dao-core
-/// loads). An injected load failure ([`crate::engine::ranks::FAIL_VARIABLE`]) strikes here, in
+/// loads). An injected load failure ([`dao_engine::ranks::FAIL_VARIABLE`]) strikes here, in
 /// the agreement step after the dealing.
 fn shared_file(ranks: &Ranks, path: &Path) -> Result<Shared> {
     let read = if ranks.is_root() { Some(ensemble::read(path)) } else { None };
@@ -216,7 +216,7 @@ fn shared_file(ranks: &Ranks, path: &Path) -> Result<Shared> {
 /// The payload rank 0 deals rank `rank`: a kind byte, the postcard bytes' length (8 bytes,
 /// little-endian) and the bytes, then for an ensemble scenario (kind 1) its member as JSON,
 /// for a diagonal one (kind 0) the [`Held`] values of the rank's own bands in their wire form
-/// (the bytes being the lean scenario's, see [`crate::engine::held`]). Empty if encoding
+/// (the bytes being the lean scenario's, see [`dao_engine::held`]). Empty if encoding
 /// fails, which the rank reports as malformed.
 fn payload(file: &HostFile, ranks: &Ranks, rank: usize) -> Vec<u8> {
     let (bytes, tail) = match &file.ensemble {

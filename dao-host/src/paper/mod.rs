@@ -49,13 +49,13 @@ use dao_core::workspace::Cost;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::engine::capacity::LANES;
-use crate::engine::parallel::Parallel;
-use crate::error::{Error, InFile, Result};
-use crate::format::io;
 use crate::plot;
-use crate::preset::PAPER_SIDE;
 use dao_core::grid::MAX_CELLS;
+use dao_engine::capacity::LANES;
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::format::io;
+use dao_engine::parallel::Parallel;
+use dao_engine::preset::PAPER_SIDE;
 
 /// Most steps `S` the `paper` command plans (its storage is sized for this).
 pub const MAX_STEPS: usize = 512;
@@ -728,7 +728,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         mirror_mismatch: run.mirror.iter().map(|m| m.is_finite().then_some(*m)).collect(),
     };
     let path = out.join(format!("{name}.json"));
-    io::write_atomic(&path, crate::format::json_text::to_text(&plan)?.as_bytes())?;
+    io::write_atomic(&path, dao_engine::format::json_text::to_text(&plan)?.as_bytes())?;
     files.push(path);
     Ok(files)
 }
@@ -774,7 +774,7 @@ mod tests {
             planning: Planning { threads: 1, max_iterations: 20 },
             progress: false,
         };
-        let summary = crate::engine::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
+        let summary = dao_engine::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
         assert_eq!(summary.runs.len(), 6);
         // Per case: two pictures in two formats and the plan; then the report and the summary.
         assert_eq!(summary.files.len(), 6 * 5 + 2);

@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use super::measure::{self, Measurements};
 use super::{CaseRun, Config, Planning, Summary};
-use crate::error::Result;
+use dao_engine::error::Result;
 
 /// The text of `report.md`.
 pub fn markdown(summary: &Summary, planning: &Planning) -> String {
@@ -520,7 +520,7 @@ pub fn summary_json(summary: &Summary) -> Result<String> {
             measurements: m,
         })
         .collect();
-    crate::format::json_text::to_text(&SummaryJson {
+    dao_engine::format::json_text::to_text(&SummaryJson {
         config: summary.config,
         avx2: summary.avx2,
         precision: "f64",

@@ -14,11 +14,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::error::Result;
 use crate::plot::{
     ColorMap, DrawResult, Drawn, FAMILY, Figure, GREYS, MapChart, VEHICLE, VEHICLE_INITIAL, VIRIDIS, color_bar, heat,
     render,
 };
+use dao_engine::error::Result;
 
 /// Anchors of the sensitivity map: white through yellow and orange to dark red.
 const HEAT: [(u8, u8, u8); 5] = [(255, 255, 255), (254, 224, 139), (253, 141, 60), (215, 48, 31), (127, 0, 0)];

@@ -1,9 +1,9 @@
 //! The host's large core storage, allocated as untouched zero pages so that what it costs
 //! follows the scenario rather than the compiled capacities.
 //!
-//! The core's structs are sized by the capacities of [`crate::engine::capacity`] (a
-//! [`HostWorkspace<f64>`](crate::engine::capacity::HostWorkspace) is about 18 MB, a
-//! [`HostControls<f64>`](crate::engine::capacity::HostControls) 1 MB), but an evaluation only
+//! The core's structs are sized by the capacities of [`crate::capacity`] (a
+//! [`HostWorkspace<f64>`](crate::capacity::HostWorkspace) is about 18 MB, a
+//! [`HostControls<f64>`](crate::capacity::HostControls) 1 MB), but an evaluation only
 //! reads and writes the rows of the scenario's vehicles and steps (the core's `clear` and
 //! `reset` methods clear in time proportional to the problem). `Box::new(Workspace::new())`
 //! may write every byte of the capacity (whether it does is up to the optimiser), and builds

@@ -1,12 +1,12 @@
 //! The seam through which an evaluation's bands of cells are shared between processes.
 //!
 //! An evaluation's result is a left fold of band partials in band order (see
-//! [`crate::engine::parallel`]). A [`Split`] names the contiguous range of bands this process
+//! [`crate::parallel`]). A [`Split`] names the contiguous range of bands this process
 //! sweeps and runs the fold across processes: the running sum of the bands before this
 //! process's range arrives, this process adds its own bands' partials to it in order, and the
 //! fold of all bands is handed back, the same on every process. Since the additions are those
 //! of one process, in the same order, the result is the same bits for any number of processes.
-//! [`crate::engine::ranks`] (feature `mpi`) implements it over MPI ranks.
+//! [`crate::ranks`] (feature `mpi`) implements it over MPI ranks.
 
 use std::ops::Range;
 

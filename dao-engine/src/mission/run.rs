@@ -19,7 +19,7 @@ use dao_core::scenario::load;
 use dao_core::vehicle::State;
 use heapless::Vec as HVec;
 
-use crate::engine::capacity::{HostControls, STEPS, VEHICLES};
+use crate::capacity::{HostControls, STEPS, VEHICLES};
 use crate::error::{InFile, Result};
 use crate::mission::Setup;
 use crate::mission::lawnmower::Lawnmower;

@@ -6,7 +6,7 @@
 //! postcard form is exactly what a vehicle receives. Every scenario the host reads, whatever
 //! its file format, is turned into postcard bytes and checked with
 //! [`dao_core::scenario::load`], so the host accepts a scenario exactly when a vehicle would
-//! (up to the host's larger capacities, [`crate::engine::capacity`]).
+//! (up to the host's larger capacities, [`crate::capacity`]).
 //!
 //! Reading JSON is strict: the `version` is checked before anything else (so a newer file is
 //! reported as such instead of as a confusing parse error), a member the format does not know is
@@ -22,7 +22,7 @@ use std::path::Path;
 
 use dao_core::scenario::{FORMAT_VERSION, Scenario};
 
-use crate::engine::capacity::{HostControls, STEPS, VEHICLES};
+use crate::capacity::{HostControls, STEPS, VEHICLES};
 use crate::error::{Error, InFile, Result};
 use crate::format::float_vec::FloatVec;
 use crate::format::io::{self, Format};

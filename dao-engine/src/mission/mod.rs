@@ -11,13 +11,12 @@
 //! - [`lawnmower`]: the lawnmower's lanes and controllers;
 //! - [`run`]: one strategy flown through one seed's world;
 //! - [`metrics`]: the per-step numbers and their spread over seeds;
-//! - [`output`]: the CSV files, the JSON summary and `report.md`;
-//! - [`figures`]: the metrics plot, the paths over the final error map, the animated GIF.
+//! - [`output`]: the CSV files, the JSON summary and `report.md` (the figures are dao-host's
+//!   `plot::mission`).
 //!
 //! [`simulate`] runs every strategy on every seed, on `--threads` threads (each run is
 //! independent and deterministic, so the results do not depend on the thread count).
 
-pub mod figures;
 pub mod lawnmower;
 pub mod metrics;
 pub mod output;
@@ -29,12 +28,13 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dao_core::mission::Verification;
-use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::engine::session::Precision;
-use crate::engine::stack::STACK_BYTES;
+use crate::capacity::STEPS;
 use crate::error::{Error, Result};
 use crate::format::scenario::HostScenario;
+use crate::session::Precision;
+use crate::stack::STACK_BYTES;
+use crate::watch::Watch;
 use run::Record;
 use strategy::{Budget, Strategy};
 
@@ -69,6 +69,108 @@ pub struct Options {
     pub precision: Precision,
     /// Runs in parallel.
     pub threads: usize,
+}
+
+/// A mission as a user asks for it (`dao-host mission`'s flags, `dao.mission`'s arguments),
+/// before it is checked against a scenario by [`Request::options`]. Errors name the flag
+/// (`--steps`, `--lose-vehicle`, ...), which dao-python renames to its argument.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// Mission length `T` in steps (`4 K` when `None`).
+    pub steps: Option<usize>,
+    /// Replan interval `M` in steps (`max(1, K / 5)` when `None`).
+    pub replan_every: Option<usize>,
+    /// Wall-clock budget of each replan in seconds, instead of `evals` (not reproducible).
+    pub budget: Option<f64>,
+    /// Evaluations of `J` per replan (deterministic).
+    pub evals: usize,
+    /// The current at step 0, length units per step.
+    pub current: [f64; 2],
+    /// Standard deviation of the current's random walk per axis and step.
+    pub current_walk: f64,
+    /// Number of seeds (worlds).
+    pub seeds: u64,
+    /// The first seed.
+    pub seed: u64,
+    /// `(vehicle, step)`: the vehicle (from 0) lost at that mission step.
+    pub lose: Option<(usize, usize)>,
+    /// The strategies to fly (repeats are flown once).
+    pub strategies: Vec<Strategy>,
+    /// When each replanned forecast is verified.
+    pub verification: Verification,
+    /// The arithmetic of the filter and the planner.
+    pub precision: Precision,
+    /// Runs flown in parallel (`>= 1`).
+    pub threads: usize,
+}
+
+impl Request {
+    /// The checked options of this request for a scenario of horizon `k` and `vehicles`
+    /// vehicles.
+    ///
+    /// # Errors
+    ///
+    /// An input error naming the flag of the first value out of range.
+    pub fn options(&self, k: usize, vehicles: usize) -> Result<Options> {
+        let steps = self.steps.unwrap_or(4 * k);
+        if steps == 0 || steps > STEPS {
+            return Err(Error::input("--steps", format_args!("must be in 1..={STEPS}, got {steps}")));
+        }
+        let replan_every = self.replan_every.unwrap_or((k / 5).max(1));
+        let counts = [("--replan-every", replan_every as u64), ("--evals", self.evals as u64)];
+        let counts = counts.into_iter().chain([("--seeds", self.seeds), ("--threads", self.threads as u64)]);
+        for (flag, n) in counts {
+            if n == 0 {
+                return Err(Error::input(flag, "must be >= 1, got 0"));
+            }
+        }
+        if let Some(b) = self.budget
+            && !(b.is_finite() && b > 0.0)
+        {
+            return Err(Error::input("--budget", format_args!("must be a finite number of seconds > 0, got {b}")));
+        }
+        if !(self.current_walk.is_finite() && self.current_walk >= 0.0) {
+            let why = format_args!("must be a finite number >= 0, got {}", self.current_walk);
+            return Err(Error::input("--current-walk", why));
+        }
+        if !self.current.iter().all(|c| c.is_finite()) {
+            let why = format_args!("expected two finite numbers, got {:?}", self.current);
+            return Err(Error::input("--current", why));
+        }
+        if let Some((i, at)) = self.lose {
+            let flag = "--lose-vehicle";
+            if i >= vehicles {
+                let why = format_args!("vehicle {i} does not exist (the scenario has {vehicles}, numbered from 0)");
+                return Err(Error::input(flag, why));
+            }
+            if at >= steps {
+                return Err(Error::input(flag, format_args!("step {at} is not before the mission's end T = {steps}")));
+            }
+        }
+        if self.strategies.is_empty() {
+            return Err(Error::input("--strategies", "must name at least one strategy"));
+        }
+        let mut strategies = Vec::new();
+        for s in &self.strategies {
+            if !strategies.contains(s) {
+                strategies.push(*s);
+            }
+        }
+        Ok(Options {
+            steps,
+            replan_every,
+            verification: self.verification,
+            budget: self.budget.map_or(Budget::Evaluations(self.evals), Budget::Seconds),
+            current: self.current,
+            current_walk: self.current_walk,
+            seeds: self.seeds,
+            first_seed: self.seed,
+            lose: self.lose,
+            strategies,
+            precision: self.precision,
+            threads: self.threads,
+        })
+    }
 }
 
 /// Everything a run needs: the scenario, its bytes, and the whole-mission scenario of the
@@ -151,21 +253,17 @@ pub struct Results {
 }
 
 /// Runs every strategy on every seed (the first seed's run of the first strategy keeps
-/// [`GIF_FRAMES`] variance maps for the GIF), with a progress bar on stderr if `progress`.
+/// [`GIF_FRAMES`] variance maps for the GIF), telling `watch` of every step flown.
 ///
 /// # Errors
 ///
 /// The first error of any run.
-pub fn simulate(setup: &Setup, progress: bool) -> Result<Results> {
+pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
     let o = &setup.options;
     let jobs: Vec<(usize, u64)> =
         (0..o.strategies.len()).flat_map(|s| (0..o.seeds).map(move |k| (s, o.first_seed + k))).collect();
     let total = (jobs.len() * o.steps) as u64;
-    let bar = if progress { ProgressBar::new(total) } else { ProgressBar::hidden() };
-    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(format!("{} runs on {} threads", jobs.len(), o.threads.max(1)));
+    watch.begin(total, &format!("{} runs on {} threads", jobs.len(), o.threads.max(1)));
     let start = std::time::Instant::now();
     let next = AtomicUsize::new(0);
     let done: Mutex<Vec<Option<Result<Record>>>> = Mutex::new(jobs.iter().map(|_| None).collect());
@@ -174,7 +272,7 @@ pub fn simulate(setup: &Setup, progress: bool) -> Result<Results> {
             let j = next.fetch_add(1, Ordering::Relaxed);
             let Some(&(s, seed)) = jobs.get(j) else { break };
             let frames = if s == 0 && seed == o.first_seed { GIF_FRAMES } else { 0 };
-            let tick = || bar.inc(1);
+            let tick = || watch.tick();
             let strategy = o.strategies[s];
             let out = match o.precision {
                 Precision::F32 => run::fly::<f32>(setup, strategy, seed, frames, &tick),
@@ -206,7 +304,7 @@ pub fn simulate(setup: &Setup, progress: bool) -> Result<Results> {
         }
         Ok(())
     })?;
-    bar.finish_and_clear();
+    watch.end();
     let done = done.into_inner().map_err(|_| Error::internal("a mission worker failed"))?;
     if let Some(e) = done.iter().find_map(|d| match d {
         Some(Err(e)) => Some(e.clone()),
@@ -222,4 +320,53 @@ pub fn simulate(setup: &Setup, progress: bool) -> Result<Results> {
         }
     }
     Ok(Results { records, seconds: start.elapsed().as_secs_f64() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> Request {
+        Request {
+            steps: Some(200),
+            replan_every: None,
+            budget: None,
+            evals: 40,
+            current: [0.15, 0.1],
+            current_walk: 0.0,
+            seeds: 2,
+            seed: 0,
+            lose: Some((1, 100)),
+            strategies: vec![Strategy::Dao, Strategy::Dao, Strategy::Lawnmower],
+            verification: Verification::Rolling,
+            precision: Precision::F64,
+            threads: 1,
+        }
+    }
+
+    /// Defaults come from the horizon, repeats of a strategy are flown once, and every value
+    /// out of range is an error naming its flag.
+    #[test]
+    fn requests_are_checked_against_the_scenario() {
+        let o = request().options(50, 2).unwrap();
+        assert_eq!((o.steps, o.replan_every, o.lose), (200, 10, Some((1, 100))));
+        assert_eq!(o.strategies, [Strategy::Dao, Strategy::Lawnmower]);
+        let bad = |change: fn(&mut Request), flag: &str, why: &str| {
+            let mut r = request();
+            change(&mut r);
+            let e = r.options(50, 2).unwrap_err().to_string();
+            assert!(e.starts_with(flag) && e.contains(why), "{flag}: {e}");
+        };
+        bad(|r| r.lose = Some((2, 5)), "--lose-vehicle", "vehicle 2 does not exist");
+        bad(|r| r.lose = Some((1, 200)), "--lose-vehicle", "step 200 is not before");
+        bad(|r| r.steps = Some(0), "--steps", "must be in 1..=");
+        bad(|r| r.replan_every = Some(0), "--replan-every", ">= 1");
+        bad(|r| r.evals = 0, "--evals", ">= 1");
+        bad(|r| r.seeds = 0, "--seeds", ">= 1");
+        bad(|r| r.threads = 0, "--threads", ">= 1");
+        bad(|r| r.budget = Some(f64::NAN), "--budget", "finite");
+        bad(|r| r.current_walk = -1.0, "--current-walk", ">= 0");
+        bad(|r| r.current = [f64::INFINITY, 0.0], "--current", "finite");
+        bad(|r| r.strategies.clear(), "--strategies", "at least one");
+    }
 }

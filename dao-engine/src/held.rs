@@ -1,5 +1,5 @@
 //! The per-cell data of some cells only, for a process that sweeps only their bands (one MPI
-//! rank, [`crate::cli::ranks`]), so that its memory falls with the number of processes.
+//! rank, dao-host's `cli::ranks`), so that its memory falls with the number of processes.
 //!
 //! [`Held::split`] turns a scenario into a lean one, whose explicit per-cell arrays (`a`, `w`,
 //! `p0`, `t`) are replaced by a uniform value, and a [`Held`]: those arrays' values for the
@@ -128,9 +128,9 @@ fn take_u64(bytes: &[u8]) -> Option<(u64, &[u8])> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::session::Session;
     use crate::format::scenario;
     use crate::preset::{self, PaperOptions};
+    use crate::session::Session;
     use dao_core::sweep::BAND_CELLS;
 
     /// The paper preset with an explicit `a` and `t` beside its bumps prior.

@@ -20,16 +20,17 @@ use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, ensemble_variance, free_forecast, gaussian_prior,
 };
 
-use crate::engine::capacity::{
+use crate::capacity::{
     HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES,
 };
-use crate::engine::plan::{HostSearch, Run, progress_bar, settings};
-use crate::engine::session::{Evaluation, Precision, waypoints};
-use crate::engine::zeroed::boxed;
 use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
 use crate::format::ensemble::{EnsembleSpec, FileSpec};
 use crate::format::plan_file::PlanFile;
+use crate::plan::{HostSearch, Run, observer, settings};
+use crate::session::{Evaluation, Precision, waypoints};
+use crate::watch::Watch;
+use crate::zeroed::boxed;
 
 /// The band sensitivities the ensemble engine sums, at the host's capacities.
 pub type HostPartial<T> = Partial<T, VEHICLES, STEPS>;
@@ -171,7 +172,7 @@ fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
 
 /// The ensemble evaluator at the host capacities.
 pub type HostEnsemble<'w, 'p, 'a, 's, T> =
-    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, STEPS, { crate::engine::capacity::LANES }>;
+    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, STEPS, { crate::capacity::LANES }>;
 
 /// `J`, its parts and the gradient over the ensemble of `spec` at the scenario's initial
 /// controls, or at those of the controls file `controls`; `source` names the scenario.
@@ -207,7 +208,7 @@ pub fn evaluate<T: Real + Send + Sync>(
     let cost = ensemble.run(&u, Some(&mut grad), Maps::default()).in_file(&label)?;
     Ok(Evaluation {
         precision: T::NAME,
-        lanes: crate::engine::capacity::LANES,
+        lanes: crate::capacity::LANES,
         cost: cost.total.as_f64(),
         trace_term: cost.trace.as_f64(),
         effort_term: cost.effort.as_f64(),
@@ -217,7 +218,7 @@ pub fn evaluate<T: Real + Send + Sync>(
 
 /// Plans the scenario `bytes` (grid `grid`) over the ensemble of `spec` in precision `T`, with
 /// the scenario's optimiser settings (`max_iters` and `time_limit` as for the diagonal plan);
-/// `progress` shows a progress bar on stderr.
+/// progress goes to `watch`.
 ///
 /// # Errors
 ///
@@ -230,9 +231,9 @@ pub fn plan<T: Real + Send + Sync>(
     source: &str,
     limits: (Option<u32>, Option<Duration>),
     threads: usize,
-    progress: bool,
+    watch: &dyn Watch,
 ) -> Result<EnsembleRun> {
-    plan_split::<T>(bytes, grid, spec, source, limits, threads, progress, None)
+    plan_split::<T>(bytes, grid, spec, source, limits, threads, watch, None)
 }
 
 /// [`plan`] with the search's evaluations shared with other processes through `split` (see
@@ -250,7 +251,7 @@ pub fn plan_split<T: Real + Send + Sync>(
     source: &str,
     limits: (Option<u32>, Option<Duration>),
     threads: usize,
-    progress: bool,
+    watch: &dyn Watch,
     mut split: Option<Box<dyn dao_ensemble::Split<T>>>,
 ) -> Result<EnsembleRun> {
     let (max_iters, time_limit) = limits;
@@ -263,8 +264,8 @@ pub fn plan_split<T: Real + Send + Sync>(
     let mut workspace = boxed::<HostWorkspace<T>>();
     let mut total = boxed::<HostPartial<T>>();
     let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
-    let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
-    let mut observer = crate::engine::plan::observer::<T>(&bar);
+    watch.begin(settings.stopping.max_iterations as u64, "");
+    let mut observer = observer::<T>(watch);
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search: Box<HostSearch<T>> = Box::new(Search::new());
@@ -278,7 +279,7 @@ pub fn plan_split<T: Real + Send + Sync>(
     };
     let outcome =
         search.run::<_, PLAN_HISTORY, _, _>(evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer);
-    bar.finish_and_clear();
+    watch.end();
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
@@ -303,7 +304,7 @@ pub fn plan_split<T: Real + Send + Sync>(
         iterations: report.iterations,
         evaluations: report.evaluations,
         history: report.history.iter().map(|v| v.as_f64()).collect(),
-        lanes: crate::engine::capacity::LANES,
+        lanes: crate::capacity::LANES,
         pairs: PLAN_PAIRS,
     };
     let mut sensitivity = vec![T::ZERO; cells];
@@ -350,10 +351,11 @@ pub fn builtin_members<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::stack::on_large_stack;
     use crate::format::ensemble::{BuiltinSpec, FileSpec};
     use crate::format::scenario::to_postcard;
     use crate::preset::{TargetingOptions, targeting};
+    use crate::stack::on_large_stack;
+    use crate::watch::Unwatched;
 
     /// The targeting preset, smaller: its bytes, grid and ensemble.
     fn small() -> (Vec<u8>, GridSpec, EnsembleSpec) {
@@ -387,7 +389,7 @@ mod tests {
     fn a_short_plan_lowers_j_and_fills_the_maps() {
         on_large_stack(|| {
             let (bytes, grid, spec) = small();
-            let e = plan::<f64>(&bytes, &grid, &spec, "t", (Some(5), None), 2, false).unwrap();
+            let e = plan::<f64>(&bytes, &grid, &spec, "t", (Some(5), None), 2, &Unwatched).unwrap();
             let cells = 21 * 21;
             assert!(e.run.plan.cost <= e.run.initial_cost);
             assert_eq!((e.run.p0.len(), e.sensitivity.len(), e.run.forecast.len()), (cells, cells, cells));

@@ -7,7 +7,7 @@
 //!   final error map `|fhat - f|` (one colour scale for all panels) with the executed paths;
 //! - `run.gif` ([`gif`]): the first strategy's first seed unfolding: the filter's standard
 //!   deviation map `sqrt(p)` (one colour scale for the whole film) with the paths flown so far, about
-//!   [`crate::mission::GIF_FRAMES`] frames.
+//!   [`dao_engine::mission::GIF_FRAMES`] frames.
 //!
 //! The maps need a square grid with origin `(0, 0)` (as the paper's and the mission preset's);
 //! for other grids only the metrics figure is drawn.
@@ -17,11 +17,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::error::{Error, Result};
-use crate::mission::run::Record;
 use crate::plot::{
     ColorMap, Drawn, FAMILY, Figure, GREYS, MapChart, VEHICLE, VIRIDIS, color_bar, fonts, heat, render, tick,
 };
+use dao_engine::error::{Error, Result};
+use dao_engine::mission::run::Record;
 
 /// Size of the GIF's frames (pixels).
 const GIF_SIZE: (u32, u32) = (460, 350);
@@ -58,7 +58,7 @@ pub fn metrics_figure(
 }
 
 /// Mean, minimum and maximum over seeds of `f` at every step.
-fn band(runs: &[Record], f: &dyn Fn(&crate::mission::metrics::Row) -> f64) -> Vec<(f64, f64, f64, f64)> {
+fn band(runs: &[Record], f: &dyn Fn(&dao_engine::mission::metrics::Row) -> f64) -> Vec<(f64, f64, f64, f64)> {
     let steps = runs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
     (0..steps)
         .map(|s| {
@@ -91,7 +91,7 @@ impl Figure for Metrics<'_> {
         }
         header.draw(&Text::new("lines: mean over the seeds; bands: min to max", (x + 20, 47), font))?;
         let panels = body.split_evenly((2, 2));
-        type Pick = fn(&crate::mission::metrics::Row) -> f64;
+        type Pick = fn(&dao_engine::mission::metrics::Row) -> f64;
         let what: [(&str, Pick, Option<f64>); 4] = [
             ("weighted variance Σ t p", |r| r.weighted_variance, None),
             ("weighted RMSE against the truth", |r| r.weighted_rmse, None),

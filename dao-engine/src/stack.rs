@@ -1,6 +1,6 @@
 //! Running work on a thread with a large stack.
 //!
-//! The host's core structs (see [`crate::engine::capacity`]) are megabytes in size, and in unoptimised
+//! The host's core structs (see [`crate::capacity`]) are megabytes in size, and in unoptimised
 //! builds `Box::new(value)` builds the value on the stack before moving it to the heap. The
 //! default main-thread (8 MiB) and test-thread (2 MiB) stacks are too small for that, so the
 //! command line and the tests run such work through [`on_large_stack`].

@@ -26,12 +26,13 @@ use dao_core::optimize::{Settings, Silent};
 use dao_core::plan::{Outcome, Planner};
 use dao_core::vehicle::{CONTROL_CAP, Control, State};
 
-use crate::engine::capacity::{HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::capacity::{HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::error::{InFile, Result};
 use crate::mission::lawnmower::Lawnmower;
 
 /// A mission strategy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Strategy {
     /// DAO replanning every M steps.
     Dao,
@@ -133,7 +134,7 @@ impl<'a, T: Real> Pilot<'a, T> {
     ) -> Result<Self> {
         let mut mission = Box::new(HostMission::<T>::new());
         mission.start(&loaded.problem, settings, initial).in_file(source)?;
-        let mut plan_settings = crate::engine::plan::settings::<T>(&loaded.optimizer, None, PLAN_PAIRS);
+        let mut plan_settings = crate::plan::settings::<T>(&loaded.optimizer, None, PLAN_PAIRS);
         if let Budget::Evaluations(n) = budget {
             plan_settings.stopping.max_evaluations = n.max(1);
         }

@@ -1,12 +1,11 @@
 //! Planning a scenario on the host: the on-board planner's search over the host's threaded
-//! evaluation, with a progress bar, producing a [`PlanFile`] and the maps a picture needs.
+//! evaluation, producing a [`PlanFile`] and the maps a picture needs.
 //!
 //! The scenario is loaded exactly as a vehicle loads it, then [`dao_core::plan::Search`] (the
 //! paper's algorithm: L-BFGS by default, inside the actuator limits) improves the initial
 //! controls with the scenario's optimiser settings, optionally capped by an iteration count and
-//! stopped by a wall-clock limit (the core's budget hook). The indicatif progress bar on stderr
-//! shows the iteration, `J` and the projected-gradient norm (hidden when stderr is not a
-//! terminal).
+//! stopped by a wall-clock limit (the core's budget hook). Each iteration's `J`,
+//! projected-gradient norm and evaluation count go to the caller's [`Watch`].
 
 use std::time::{Duration, Instant};
 
@@ -15,16 +14,16 @@ use dao_core::optimize::{Progress, Settings};
 use dao_core::plan::Search;
 use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
-use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::engine::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
-use crate::engine::held::Held;
-use crate::engine::parallel::{Parallel, ParallelEvaluator};
-use crate::engine::session::{Precision, waypoints};
-use crate::engine::split::Split;
+use crate::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
 use crate::format::plan_file::PlanFile;
+use crate::held::Held;
+use crate::parallel::{Parallel, ParallelEvaluator};
+use crate::session::{Precision, waypoints};
+use crate::split::Split;
+use crate::watch::Watch;
 
 /// The planner's search with the host capacities.
 pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
@@ -55,8 +54,6 @@ pub struct PlanOptions {
     pub time_limit: Option<Duration>,
     /// Threads sweeping bands of cells (the bits do not depend on it).
     pub threads: usize,
-    /// Show a progress bar on stderr.
-    pub progress: bool,
     /// Sweep lanes `B`, one of [`LANE_CHOICES`] (the bits depend on it).
     pub lanes: usize,
     /// L-BFGS pairs kept, 1 to [`PLAN_PAIRS`] (the bits depend on it).
@@ -65,7 +62,7 @@ pub struct PlanOptions {
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        Self { max_iters: None, time_limit: None, threads: 1, progress: false, lanes: LANES, pairs: PLAN_PAIRS }
+        Self { max_iters: None, time_limit: None, threads: 1, lanes: LANES, pairs: PLAN_PAIRS }
     }
 }
 
@@ -80,26 +77,13 @@ pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>, pairs: us
     s
 }
 
-/// The planner's progress bar on stderr (hidden unless `shown`) for at most `iterations`.
-pub(crate) fn progress_bar(shown: bool, iterations: u64) -> ProgressBar {
-    let bar = if shown { ProgressBar::new(iterations) } else { ProgressBar::hidden() };
-    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] iteration {pos}/{len}  {msg}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
-}
-
-/// The planner's observer: moves `bar` and shows `J`, the projected-gradient norm and the
-/// evaluations.
-pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) + '_ {
+/// The planner's observer: tells `watch` the iteration, `J`, the projected-gradient norm and
+/// the evaluations.
+pub(crate) fn observer<T: Real>(watch: &dyn Watch) -> impl FnMut(&Progress<T>) + '_ {
     move |p: &Progress<T>| {
-        bar.set_position(p.iteration as u64);
-        bar.set_message(format!(
-            "J {:.8e}  |pg| {:.3e}  evaluations {}",
-            p.value.as_f64(),
-            p.pg_norm.as_f64(),
-            p.evaluations
-        ));
+        let note =
+            format!("J {:.8e}  |pg| {:.3e}  evaluations {}", p.value.as_f64(), p.pg_norm.as_f64(), p.evaluations);
+        watch.reach(p.iteration as u64, &note);
     }
 }
 
@@ -110,14 +94,14 @@ pub(crate) fn observer<T: Real>(bar: &ProgressBar) -> impl FnMut(&Progress<T>) +
 ///
 /// An input error for lanes outside [`LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
 /// those of loading and planning.
-pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions) -> Result<Run> {
-    plan_split::<T>(bytes, source, options, None, None)
+pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, watch: &dyn Watch) -> Result<Run> {
+    plan_split::<T>(bytes, source, options, watch, None, None)
 }
 
 /// [`plan_with`] with the search's evaluations shared with other processes through `split`
-/// (see [`crate::engine::split`]); the maps of the [`Run`] are then evaluated on this process
+/// (see [`crate::split`]); the maps of the [`Run`] are then evaluated on this process
 /// alone, after the search. With `held`, `bytes` is a lean scenario and this process holds
-/// only the cells of its own bands ([`crate::engine::held`]): its [`Run`] then has no maps
+/// only the cells of its own bands ([`crate::held`]): its [`Run`] then has no maps
 /// (empty `p0`, `forecast` and initial waypoints), since it cannot evaluate the other cells.
 ///
 /// # Errors
@@ -127,6 +111,7 @@ pub fn plan_split<'a, T: Real>(
     bytes: &'a [u8],
     source: &str,
     options: &PlanOptions,
+    watch: &dyn Watch,
     split: Option<Box<dyn Split<T>>>,
     held: Option<&'a Held>,
 ) -> Result<Run> {
@@ -136,10 +121,10 @@ pub fn plan_split<'a, T: Real>(
         return Err(crate::error::Error::input(source, why));
     }
     match options.lanes {
-        1 => plan_in::<T, 1>(bytes, source, options, split, held),
-        2 => plan_in::<T, 2>(bytes, source, options, split, held),
-        4 => plan_in::<T, 4>(bytes, source, options, split, held),
-        _ => plan_in::<T, 8>(bytes, source, options, split, held),
+        1 => plan_in::<T, 1>(bytes, source, options, watch, split, held),
+        2 => plan_in::<T, 2>(bytes, source, options, watch, split, held),
+        4 => plan_in::<T, 4>(bytes, source, options, watch, split, held),
+        _ => plan_in::<T, 8>(bytes, source, options, watch, split, held),
     }
 }
 
@@ -157,10 +142,11 @@ fn plan_in<'a, T: Real, const B: usize>(
     bytes: &'a [u8],
     source: &str,
     options: &PlanOptions,
+    watch: &dyn Watch,
     split: Option<Box<dyn Split<T>>>,
     held: Option<&'a Held>,
 ) -> Result<Run> {
-    let &PlanOptions { max_iters, time_limit, threads, progress, lanes: _, pairs } = options;
+    let &PlanOptions { max_iters, time_limit, threads, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
     let mut loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
     if let Some(held) = held {
@@ -169,8 +155,8 @@ fn plan_in<'a, T: Real, const B: usize>(
     }
     let settings = settings::<T>(&loaded.optimizer, max_iters, pairs);
     let shape = ControlShape::of(&loaded.problem);
-    let bar = progress_bar(progress, settings.stopping.max_iterations as u64);
-    let mut observer = observer::<T>(&bar);
+    watch.begin(settings.stopping.max_iterations as u64, "");
+    let mut observer = observer::<T>(watch);
     dao_core::plan::check_limits(&loaded.problem, &loaded.limits).in_file(source)?;
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
@@ -181,7 +167,7 @@ fn plan_in<'a, T: Real, const B: usize>(
     let outcome = search
         .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
         .in_file(source);
-    bar.finish_and_clear();
+    watch.end();
     let outcome = outcome?;
     engine.set_split(None);
     let report = &outcome.report;

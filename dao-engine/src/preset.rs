@@ -33,7 +33,7 @@ use dao_core::scenario::{
 use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
-use crate::engine::capacity::STEPS;
+use crate::capacity::STEPS;
 use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
@@ -48,8 +48,8 @@ use crate::format::scenario::HostScenario;
 pub fn explicit(scenario: &HostScenario) -> Result<HostScenario, Error> {
     let bytes = crate::format::scenario::to_postcard(scenario)
         .map_err(|_| Error::Invalid { at: Location::field("scenario"), rule: "must encode" })?;
-    let mut controls = Box::new(crate::engine::capacity::HostControls::<f64>::empty());
-    let loaded = dao_core::scenario::load::<f64, { crate::engine::capacity::VEHICLES }, STEPS>(&bytes, &mut controls)?;
+    let mut controls = Box::new(crate::capacity::HostControls::<f64>::empty());
+    let loaded = dao_core::scenario::load::<f64, { crate::capacity::VEHICLES }, STEPS>(&bytes, &mut controls)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     let cells = |v: &dao_core::field::CellValue<'_, f64>| -> Result<CellSpec<FloatVec>, Error> {
         let values = (0..grid.cells()).map(|j| v.at(j, grid.position(j))).collect::<Result<Vec<f64>, Error>>()?;
@@ -477,10 +477,9 @@ mod tests {
 
     #[test]
     fn arc_controls_have_the_documented_magnitude_and_mirror() {
-        let s =
-            crate::engine::stack::on_large_stack(|| paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }))
-                .unwrap()
-                .unwrap();
+        let s = crate::stack::on_large_stack(|| paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }))
+            .unwrap()
+            .unwrap();
         let (u1, u2) = (&s.vehicles[0].controls.0, &s.vehicles[1].controls.0);
         assert_eq!(u1.len(), 8);
         for k in 0..4 {
@@ -499,7 +498,7 @@ mod tests {
         assert!(matches!(&cells.field.p0, CellSpec::Explicit(v) if v.0.len() == 21 * 21));
         let evaluate = |s: &HostScenario| {
             let bytes = crate::format::scenario::to_postcard(s).unwrap();
-            let mut session = crate::engine::session::Session::<f64>::load(&bytes).unwrap();
+            let mut session = crate::session::Session::<f64>::load(&bytes).unwrap();
             let u = session.initial_copy().unwrap();
             session.evaluation(&u).unwrap()
         };
@@ -511,7 +510,7 @@ mod tests {
 
     #[test]
     fn the_targeting_preset_round_trips_through_its_json() {
-        let (s, e) = crate::engine::stack::on_large_stack(|| targeting(&TargetingOptions::default())).unwrap().unwrap();
+        let (s, e) = crate::stack::on_large_stack(|| targeting(&TargetingOptions::default())).unwrap().unwrap();
         assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 160));
         let text = crate::format::ensemble::to_json(&s, &e).unwrap();
         let (back, ensemble) = crate::format::ensemble::from_json(&text).unwrap();

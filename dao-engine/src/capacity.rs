@@ -7,9 +7,9 @@
 //!
 //! The big structs are large (a [`HostWorkspace<f64>`] is about 18 MB, a
 //! [`HostControls<f64>`] 1 MB), so the host keeps them in `Box`es. The evaluation engine and
-//! the sessions allocate theirs as untouched zero pages ([`crate::engine::zeroed`]), so that a
+//! the sessions allocate theirs as untouched zero pages ([`crate::zeroed`]), so that a
 //! process pays for the rows its scenario uses, not for these capacities; the rest of the host
-//! runs its commands on a thread with a large stack (see [`crate::engine::stack`]), because
+//! runs its commands on a thread with a large stack (see [`crate::stack`]), because
 //! building them with `Box::new` may pass through the stack in unoptimised builds.
 
 use dao_core::controls::Controls;
@@ -44,7 +44,7 @@ pub type HostControls<T> = Controls<T, VEHICLES, STEPS>;
 pub type HostWorkspace<T> = Workspace<T, VEHICLES, STEPS, LANES>;
 
 /// The threaded evaluation with the host capacities.
-pub type HostEngine<T> = crate::engine::parallel::Parallel<T, VEHICLES, STEPS, LANES>;
+pub type HostEngine<T> = crate::parallel::Parallel<T, VEHICLES, STEPS, LANES>;
 
 /// A validated problem with the host capacities, borrowing the scenario bytes.
 pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES>;

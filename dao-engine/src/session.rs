@@ -10,13 +10,14 @@ use dao_core::sweep::Maps;
 use dao_core::workspace::{Cost, Workspace};
 use serde::Serialize;
 
-use crate::engine::capacity::{HostControls, HostLoaded, HostProblem, LANES, STEPS, VEHICLES};
-use crate::engine::parallel::Parallel;
-use crate::engine::zeroed::boxed;
+use crate::capacity::{HostControls, HostLoaded, HostProblem, LANES, STEPS, VEHICLES};
 use crate::format::controls_file::{ControlShape, ControlTable};
+use crate::parallel::Parallel;
+use crate::zeroed::boxed;
 
 /// The arithmetic an evaluation runs in (also the `--precision` argument).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Precision {
     /// Single precision, as on the vehicles' microcontrollers.
     F32,
@@ -35,7 +36,7 @@ impl Precision {
 }
 
 /// The threaded evaluation with each lane count the host is built for
-/// ([`crate::engine::capacity::LANE_CHOICES`]).
+/// ([`crate::capacity::LANE_CHOICES`]).
 enum Engine<T: Real> {
     /// `B = 1`.
     One(Parallel<T, VEHICLES, STEPS, 1>),
@@ -91,7 +92,7 @@ pub struct Session<'a, T: Real> {
 }
 
 impl<'a, T: Real> Session<'a, T> {
-    /// Decodes, validates and loads the postcard `bytes` (see [`crate::engine::stack`] about the stack
+    /// Decodes, validates and loads the postcard `bytes` (see [`crate::stack`] about the stack
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
         let mut initial = boxed::<HostControls<T>>();
@@ -107,14 +108,14 @@ impl<'a, T: Real> Session<'a, T> {
     }
 
     /// Sweeps `lanes` cells per block from now on, one of
-    /// [`LANE_CHOICES`](crate::engine::capacity::LANE_CHOICES) (the results' bits depend on it:
+    /// [`LANE_CHOICES`](crate::capacity::LANE_CHOICES) (the results' bits depend on it:
     /// a vehicle's lane count reproduces its numbers). The thread count is kept.
     ///
     /// # Errors
     ///
     /// An input error naming `source` for any other count.
     pub fn set_lanes(&mut self, lanes: usize, source: &str) -> crate::error::Result<()> {
-        crate::engine::plan::check_lanes(lanes, source)?;
+        crate::plan::check_lanes(lanes, source)?;
         if lanes != self.engine.lanes() {
             let threads = with_engine!(&self.engine, e => e.threads());
             self.engine = Engine::new(lanes, threads);
@@ -128,19 +129,19 @@ impl<'a, T: Real> Session<'a, T> {
     }
 
     /// Shares the bands with other processes through `split` from now on (see
-    /// [`crate::engine::split`]; `None`: this process sweeps every band).
-    pub fn set_split(&mut self, split: Option<Box<dyn crate::engine::split::Split<T>>>) {
+    /// [`crate::split`]; `None`: this process sweeps every band).
+    pub fn set_split(&mut self, split: Option<Box<dyn crate::split::Split<T>>>) {
         with_engine!(&mut self.engine, e => e.set_split(split));
     }
 
     /// Swaps the held cells' values of `held` in for the lean scenario's uniform stand-ins
-    /// ([`crate::engine::held`]): from now on this session evaluates only bands inside the
+    /// ([`crate::held`]): from now on this session evaluates only bands inside the
     /// held cells (with a split, [`Self::set_split`]). On error the session is unchanged.
     ///
     /// # Errors
     ///
     /// The field's errors, as [`dao_core::problem::Problem::with_field`] checks it.
-    pub fn hold(&mut self, held: &'a crate::engine::held::Held) -> dao_core::Result<()> {
+    pub fn hold(&mut self, held: &'a crate::held::Held) -> dao_core::Result<()> {
         let field = held.field(self.loaded.problem.field());
         self.loaded.problem = self.loaded.problem.clone().with_field(field)?;
         Ok(())

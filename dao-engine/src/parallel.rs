@@ -27,8 +27,8 @@ use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Error, Real, Result};
 
-use crate::engine::split::Split;
-use crate::engine::zeroed::boxed;
+use crate::split::Split;
+use crate::zeroed::boxed;
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band (one in all on one thread).

@@ -6,7 +6,7 @@
 //! contiguous bands `r n / R .. (r + 1) n / R` of the `n` bands. The fold is a chain: rank 0
 //! starts from zero and adds its bands' partials in band order, sends the running sum to
 //! rank 1, which adds its own and sends it on, and the last rank broadcasts the total. Those are
-//! the additions of one process in the same order ([`crate::engine::parallel`], and the
+//! the additions of one process in the same order ([`crate::parallel`], and the
 //! core's sequential evaluation on a vehicle), so the result is the same bits for any rank
 //! count. A message is one status value (0, or `1 +` the first failing rank) then the running
 //! sum: for the diagonal engine `1 + 1 + 2 x vehicles x steps` values with the gradient, 2
@@ -26,8 +26,8 @@ use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Equivalence, Root, Source};
 
-use crate::engine::split::{Failed, Split};
 use crate::error::{Error, Result};
+use crate::split::{Failed, Split};
 
 /// The environment variable that injects a failure, for tests of the failure paths:
 /// `RANK` or `RANK:load` fails rank `RANK` while loading, `RANK:eval` at its first evaluation.
@@ -187,7 +187,7 @@ impl Ranks {
         Traffic { ranks: self.size, folds: self.folds.get(), bytes: self.bytes.get(), largest: self.largest.get() }
     }
 
-    /// The split of this rank's bands in precision `T`, as [`crate::engine::parallel`] takes it.
+    /// The split of this rank's bands in precision `T`, as [`crate::parallel`] takes it.
     pub fn split<T: Real + Equivalence + 'static>(self: &Rc<Self>) -> Box<dyn Split<T>> {
         Box::new(RankSplit { ranks: Rc::clone(self), injected: self.injected(Stage::Eval) })
     }

@@ -34,7 +34,7 @@ use dao_core::scenario::DynamicsSpec;
 use dao_core::sensor::Sensor;
 use dao_core::vehicle::{CONTROL_CAP, Control, State};
 
-use crate::engine::capacity::HostProblem;
+use crate::capacity::HostProblem;
 use crate::error::{Error, Result};
 use crate::format::scenario::HostScenario;
 

@@ -231,7 +231,7 @@ mod tests {
     use super::*;
 
     fn paper_text(ensemble: &str, w: f64) -> String {
-        let mut s = crate::engine::stack::on_large_stack(|| {
+        let mut s = crate::stack::on_large_stack(|| {
             crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
         })
         .unwrap()
@@ -317,7 +317,7 @@ mod tests {
             diffusion: 0.0,
             inflation: 1.01,
         });
-        let s = crate::engine::stack::on_large_stack(|| {
+        let s = crate::stack::on_large_stack(|| {
             crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
         })
         .unwrap()

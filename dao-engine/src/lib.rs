@@ -1,0 +1,43 @@
+//! # dao-engine
+//!
+//! dao on a host (std): the one road a scenario takes from a file, a Python dict or bytes to
+//! `J`, a plan or a mission, shared by every surface (`dao-host`'s commands, `dao-python`, the
+//! MPI ranks). It draws nothing and parses no command line: progress goes to a [`watch::Watch`]
+//! the client lends, and the option enums derive `clap::ValueEnum` only with the feature `clap`.
+//!
+//! The rooms, in the order a scenario passes through them:
+//!
+//! - [`format`]: the files: scenarios (JSON and postcard, and the host-only `ensemble` member),
+//!   controls, plans, JSON layout, atomic writes.
+//! - [`preset`]: ready-made scenarios (the paper's example, a mixed fleet, a mission, a
+//!   targeting problem over a field that moves).
+//! - [`capacity`]: the capacities the host instantiates dao-core with.
+//! - [`session`]: a loaded scenario and its evaluation (`J`, its parts, its gradient).
+//! - [`parallel`]: threaded, AVX2-dispatched evaluation of bands of cells.
+//! - [`split`], [`held`] and `ranks` (feature `mpi`): evaluations shared between processes,
+//!   each holding only its own cells.
+//! - [`plan`]: the planner's search over the threaded evaluation.
+//! - [`ensemble`]: evaluation and planning over an ensemble factor (fields that move).
+//! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
+//!   its baselines, their metrics and files.
+//! - [`watch`]: what a long run tells whoever watches it.
+//! - [`stack`] and [`zeroed`]: the large-stack thread and the zeroed allocation that the host
+//!   capacities need.
+//! - [`error`]: the error of every room, its one-line message and its exit code.
+
+pub mod capacity;
+pub mod ensemble;
+pub mod error;
+pub mod format;
+pub mod held;
+pub mod mission;
+pub mod parallel;
+pub mod plan;
+pub mod preset;
+#[cfg(feature = "mpi")]
+pub mod ranks;
+pub mod session;
+pub mod split;
+pub mod stack;
+pub mod watch;
+pub mod zeroed;
