@@ -10,9 +10,9 @@
 //! `usize` lengths (pinned by a test).
 
 use crate::Real;
+use crate::dynamics::{CONTROL_CAP, Control};
 use crate::error::{Error, Result, fits, in_range};
 use crate::optimize::Vector;
-use crate::vehicle::{CONTROL_CAP, Control};
 
 /// How [`Controls::shift`] fills the steps it frees at the end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

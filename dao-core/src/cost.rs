@@ -10,8 +10,8 @@
 use heapless::Vec;
 
 use crate::Real;
+use crate::dynamics::{Dynamics, STATE_CAP, State};
 use crate::error::{Error, Location, Result, finite, non_negative};
-use crate::vehicle::{Dynamics, STATE_CAP, State};
 
 /// Most running penalties per vehicle.
 pub const MAX_RUNNING: usize = 4;
@@ -159,7 +159,7 @@ impl<T: Real> Penalties<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::Linear;
+    use crate::dynamics::Linear;
 
     fn check_gradient(p: &Penalties<f64>, d: &Dynamics<f64>, q: State<f64>, terminal: bool) {
         let f = |q: &State<f64>| if terminal { p.terminal(d, q) } else { p.running(d, q) };

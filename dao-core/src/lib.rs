@@ -14,8 +14,9 @@
 //! - [`grid`]: where each cell sits; its cell capacity is a const generic.
 //! - [`field`]: the per-cell diagonal model `a, w, p0, t` (uniform, bumps or lent arrays).
 //! - [`sensor`]: sensor noise models (camera, probe), measurement schedules, fixed sensors.
-//! - [`vehicle`]: dynamics (linear, unicycle), start, schedule and costs of each vehicle.
+//! - [`dynamics`]: how a vehicle moves (linear, unicycle): steps, Jacobians, positions.
 //! - [`cost`]: running and terminal penalties on the vehicles' states.
+//! - [`vehicle`]: one vehicle: dynamics, sensor, start, schedule and costs.
 //! - [`problem`]: a validated problem: grid, field, horizon and fleet.
 //! - [`controls`]: fixed-capacity storage for controls and their gradients.
 //! - [`start`]: the default start of a vehicle given no controls, which keeps identical
@@ -44,6 +45,7 @@
 
 pub mod controls;
 pub mod cost;
+pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod filter;

@@ -47,6 +47,7 @@ use heapless::Vec;
 
 use crate::Real;
 use crate::controls::{Controls, Tail};
+use crate::dynamics::{CONTROL_CAP, Control, State};
 use crate::error::{Error, Location, Result};
 use crate::field::{CellValue, Growth};
 use crate::filter::{Filter, Source};
@@ -54,7 +55,6 @@ use crate::optimize::{Budget, Observer, Settings, Vector};
 use crate::plan::{Outcome, Planner};
 use crate::problem::{MAX_FIXED, Problem};
 use crate::sensor::{FixedSensor, Schedule};
-use crate::vehicle::{CONTROL_CAP, Control, State};
 
 /// When the forecast of each replanned problem is verified.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

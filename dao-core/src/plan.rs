@@ -24,12 +24,12 @@
 
 use crate::Real;
 use crate::controls::Controls;
+use crate::dynamics::CONTROL_CAP;
 use crate::error::{Error, Location, Result, non_negative, positive};
 use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Silent, Vector};
 use crate::problem::Problem;
 use crate::scenario::Loaded;
 use crate::sweep::Maps;
-use crate::vehicle::CONTROL_CAP;
 use crate::workspace::{Cost, Workspace};
 
 /// Evaluates `J` of one fixed problem at given controls, with the gradient on request. The

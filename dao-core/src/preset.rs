@@ -11,12 +11,13 @@ use heapless::Vec;
 
 use crate::Real;
 use crate::controls::Controls;
+use crate::dynamics::{Control, Dynamics, Linear, State};
 use crate::error::{Error, Result};
 use crate::field::{Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
 use crate::problem::Problem;
 use crate::sensor::Sensor;
-use crate::vehicle::{Control, Dynamics, Linear, State, Vehicle};
+use crate::vehicle::Vehicle;
 
 /// The three priors of the paper's example.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

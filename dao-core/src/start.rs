@@ -21,7 +21,8 @@
 //! them below it (uniform 0.1: 1849.1 against 1865.2).
 
 use crate::Real;
-use crate::vehicle::{CONTROL_CAP, Vehicle};
+use crate::dynamics::CONTROL_CAP;
+use crate::vehicle::Vehicle;
 
 /// The nudge of the first copy, in the unit of the model's inputs (for the paper's point mass,
 /// an acceleration; its arc start pushes with 0.35).
@@ -74,8 +75,8 @@ pub fn blank<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::{Dynamics, Linear, State};
     use crate::sensor::Sensor;
-    use crate::vehicle::{Dynamics, Linear, State};
 
     fn camera(beta: f64, at: f64) -> Vehicle<f64> {
         let dynamics = Dynamics::Linear(Linear::point_mass_with_drag(1.0).unwrap());

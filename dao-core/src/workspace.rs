@@ -31,11 +31,11 @@
 
 use crate::Real;
 use crate::controls::Controls;
+use crate::dynamics::{Control, STATE_CAP, State};
 use crate::error::{Error, Location, Result, fits};
 use crate::optimize::{Budget, Unlimited};
 use crate::problem::Problem;
 use crate::sweep::{BAND_CELLS, Maps, Partial, Positions, Sweep};
-use crate::vehicle::{Control, STATE_CAP, State};
 
 /// `J` and its parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -238,7 +238,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
             let (terminal, mut dgdq) = vehicle.penalties.terminal(dynamics, &state(steps));
             effort += terminal;
             let mut lambda = State::zeros();
-            let mut f_next = crate::vehicle::StateJacobian::zeros();
+            let mut f_next = crate::dynamics::StateJacobian::zeros();
             for (k, (dk, u)) in d.iter().zip(controls.vehicle(i)).enumerate().take(steps).rev() {
                 // lambda becomes lambda_{k+1} = d_{k+1} + dg/dq(q_{k+1}) + F_{k+1}^T lambda_{k+2}.
                 lambda = dynamics.position_to_state(*dk) + dgdq + f_next.transpose() * lambda;

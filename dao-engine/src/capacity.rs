@@ -51,3 +51,16 @@ pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES>;
 
 /// A loaded scenario with the host capacities, borrowing the scenario bytes.
 pub type HostLoaded<'a, T> = Loaded<'a, T, VEHICLES>;
+
+/// Fails unless `lanes` is one of [`LANE_CHOICES`].
+///
+/// # Errors
+///
+/// An input error about `source` naming `--lanes`.
+pub fn check_lanes(lanes: usize, source: &str) -> crate::error::Result<()> {
+    if LANE_CHOICES.contains(&lanes) {
+        return Ok(());
+    }
+    let why = format!("--lanes {lanes} is not one of {LANE_CHOICES:?}, the lane counts the host is built for");
+    Err(crate::error::Error::input(source, why))
+}

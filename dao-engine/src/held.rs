@@ -77,11 +77,6 @@ impl Held {
         (lean, Self { first: cells.start, wire, parts })
     }
 
-    /// Whether any quantity is held (`false`: the lean scenario is the scenario itself).
-    pub fn holds_any(&self) -> bool {
-        self.parts.iter().any(Option::is_some)
-    }
-
     /// `base` (the lean scenario's field, loaded) with the held quantities in place of its
     /// uniform stand-ins.
     pub fn field<'a, T: Real>(&'a self, base: &Field<'a, T>) -> Field<'a, T> {
@@ -150,7 +145,7 @@ mod tests {
         let problem = &whole.loaded().problem;
         let band = problem.grid().band(1, BAND_CELLS);
         let (lean, held) = Held::split(&full, band.clone());
-        assert!(held.holds_any());
+        assert!(held.parts.iter().any(Option::is_some), "the band holds explicit per-cell arrays");
         let held = Held::from_wire(held.into_wire()).unwrap();
         let lean_bytes = scenario::to_postcard(&lean).unwrap();
         assert!(lean_bytes.len() < bytes.len() / 2, "{} of {}", lean_bytes.len(), bytes.len());

@@ -15,7 +15,7 @@ use dao_core::plan::Search;
 use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
 
-use crate::capacity::{HostControls, LANE_CHOICES, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use crate::capacity::{HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES, check_lanes};
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
 use crate::format::plan_file::PlanFile;
@@ -54,7 +54,7 @@ pub struct PlanOptions {
     pub time_limit: Option<Duration>,
     /// Threads sweeping bands of cells (the bits do not depend on it).
     pub threads: usize,
-    /// Sweep lanes `B`, one of [`LANE_CHOICES`] (the bits depend on it).
+    /// Sweep lanes `B`, one of [`crate::capacity::LANE_CHOICES`] (the bits depend on it).
     pub lanes: usize,
     /// L-BFGS pairs kept, 1 to [`PLAN_PAIRS`] (the bits depend on it).
     pub pairs: usize,
@@ -92,7 +92,7 @@ pub(crate) fn observer<T: Real>(watch: &dyn Watch) -> impl FnMut(&Progress<T>) +
 ///
 /// # Errors
 ///
-/// An input error for lanes outside [`LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
+/// An input error for lanes outside [`crate::capacity::LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
 /// those of loading and planning.
 pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, watch: &dyn Watch) -> Result<Run> {
     plan_split::<T>(bytes, source, options, watch, None, None)
@@ -126,15 +126,6 @@ pub fn plan_split<'a, T: Real>(
         4 => plan_in::<T, 4>(bytes, source, options, watch, split, held),
         _ => plan_in::<T, 8>(bytes, source, options, watch, split, held),
     }
-}
-
-/// Fails unless `lanes` is one of [`LANE_CHOICES`].
-pub fn check_lanes(lanes: usize, source: &str) -> Result<()> {
-    if LANE_CHOICES.contains(&lanes) {
-        return Ok(());
-    }
-    let why = format!("--lanes {lanes} is not one of {LANE_CHOICES:?}, the lane counts the host is built for");
-    Err(crate::error::Error::input(source, why))
 }
 
 /// [`plan_with`] with `B` lanes.

@@ -22,6 +22,7 @@
 //! per-cell arrays differently (an MPI rank holds only its own cells' values of them).
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::{CONTROL_CAP, STATE_CAP};
 use dao_core::field::MAX_BUMPS;
 use dao_core::grid::Grid;
 use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
@@ -30,7 +31,6 @@ use dao_core::scenario::{
     BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, GrowthSpec, HorizonSpec,
     OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
 };
-use dao_core::vehicle::{CONTROL_CAP, STATE_CAP};
 use dao_core::{Error, Location};
 
 use crate::capacity::STEPS;

@@ -115,7 +115,7 @@ impl<'a, T: Real> Session<'a, T> {
     ///
     /// An input error naming `source` for any other count.
     pub fn set_lanes(&mut self, lanes: usize, source: &str) -> crate::error::Result<()> {
-        crate::plan::check_lanes(lanes, source)?;
+        crate::capacity::check_lanes(lanes, source)?;
         if lanes != self.engine.lanes() {
             let threads = with_engine!(&self.engine, e => e.threads());
             self.engine = Engine::new(lanes, threads);

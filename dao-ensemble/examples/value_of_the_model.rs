@@ -25,6 +25,7 @@
 //! takes minutes.
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::{Dynamics, Linear, State};
 use dao_core::field::{CellValue, Field};
 use dao_core::grid::Grid;
 use dao_core::optimize::{Settings, Silent};
@@ -32,7 +33,7 @@ use dao_core::plan::{Search, WorkspaceEvaluator};
 use dao_core::problem::Problem;
 use dao_core::sensor::Sensor;
 use dao_core::sweep::Partial;
-use dao_core::vehicle::{Dynamics, Linear, State, Vehicle};
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::Workspace;
 use dao_ensemble::{Ensemble, Factor, gaussian_prior};
 use nalgebra::{DMatrix, DVector};

@@ -206,7 +206,7 @@ fn the_gradient_is_the_workspace_s_bit_for_bit() {
     let loaded = dao_core::scenario::load::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>(PAPER, &mut initial).unwrap();
     let mut controls = Box::new(Controls::zeros(v, k).unwrap());
     for (i, e) in (0..v).flat_map(|i| (0..k).map(move |s| (i, s))).enumerate() {
-        let c = dao_core::vehicle::Control::new(u[2 * i], u[2 * i + 1]);
+        let c = dao_core::dynamics::Control::new(u[2 * i], u[2 * i + 1]);
         controls.set(e.0, e.1, c).unwrap();
     }
     let mut ws = Box::new(FfiWorkspace::new());

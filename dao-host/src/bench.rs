@@ -39,12 +39,12 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::Control;
 use dao_core::optimize::{Objective, Optimizer, Settings, Silent};
 use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sensor::FixedSensor;
 use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
-use dao_core::vehicle::Control;
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
@@ -135,7 +135,7 @@ pub struct BenchSummary {
     pub targets: Vec<Target>,
 }
 
-/// One target of issue 13 against its measurement.
+/// One of the bench's targets (its speed and memory goals) against its measurement.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Target {
     /// What is measured.

@@ -177,11 +177,6 @@ impl Problem {
         Ok(Transitions { a: &self.field.a, growth })
     }
 
-    /// All-zero controls of the right shape.
-    pub fn zero_controls(&self) -> Controls {
-        self.vehicles.iter().map(|v| vec![vec![0.0; v.dynamics.control_dim()]; self.horizon]).collect()
-    }
-
     /// `J` only (forward pass, no tape).
     pub fn cost(&self, controls: &[Vec<Vec<f64>>]) -> Result<f64> {
         self.validate()?;

@@ -3,11 +3,12 @@
 //! in either precision from the same `f64` description.
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::{Control, Dynamics, Linear, State};
 use dao_core::field::{CellValue, Field};
 use dao_core::grid::Grid;
 use dao_core::problem::Problem;
 use dao_core::sensor::Sensor;
-use dao_core::vehicle::{Control, Dynamics, Linear, State, Vehicle};
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Real, Result};
 

@@ -5,12 +5,13 @@
 
 use dao_core::controls::Controls;
 use dao_core::cost::{Running, Terminal};
+use dao_core::dynamics::{Control, Dynamics, Linear, State, Unicycle};
 use dao_core::field::{Bump, CellValue, Field, Growth};
 use dao_core::grid::Grid;
 use dao_core::problem::Problem;
 use dao_core::sensor::{FixedSensor, Schedule, Sensor};
 use dao_core::sweep::Maps;
-use dao_core::vehicle::{Control, Dynamics, Linear, State, Unicycle, Vehicle};
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::Workspace;
 use dao_tests::Rng;
 

@@ -8,6 +8,7 @@
 
 use dao_core::Real;
 use dao_core::controls::Controls;
+use dao_core::dynamics::{Control, Dynamics, Linear, State};
 use dao_core::error::{Error, MeasurementFault};
 use dao_core::field::{Bump, CellValue, Field};
 use dao_core::filter::{Filter, Measurement, Source};
@@ -17,7 +18,7 @@ use dao_core::plan::{Outcome, Planner};
 use dao_core::problem::Problem;
 use dao_core::sensor::{FixedSensor, Schedule, Sensor};
 use dao_core::sweep::{BAND_CELLS, Maps};
-use dao_core::vehicle::{Control, Dynamics, Linear, State, Vehicle};
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::Workspace;
 use heapless::Vec as HVec;
 use nalgebra::{DMatrix, DVector};

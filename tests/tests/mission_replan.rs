@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::{CONTROL_CAP, Control, Dynamics, Linear, State};
 use dao_core::error::Error;
 use dao_core::field::{CellValue, Field, Growth};
 use dao_core::filter::Filter;
@@ -17,7 +18,7 @@ use dao_core::plan::{Outcome, Planner};
 use dao_core::problem::Problem;
 use dao_core::sensor::{FixedSensor, Schedule, Sensor};
 use dao_core::sweep::Maps;
-use dao_core::vehicle::{CONTROL_CAP, Control, Dynamics, Linear, State, Vehicle};
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::Workspace;
 use heapless::Vec as HVec;
 

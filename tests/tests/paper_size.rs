@@ -57,10 +57,10 @@ fn shape_and_capacity_errors_are_reported() {
     let mut short = vec![0.0; 10];
     let maps = Maps { forecast: Some(&mut short), sensitivity: None };
     assert!(matches!(ws.evaluate(&p, &u, maps), Err(Error::SizeMismatch { expected: 441, got: 10, .. })));
-    u.set(1, 3, dao_core::vehicle::Control::new(f64::NAN, 0.0)).unwrap();
+    u.set(1, 3, dao_core::dynamics::Control::new(f64::NAN, 0.0)).unwrap();
     let e = ws.evaluate(&p, &u, Maps::default()).unwrap_err();
     assert_eq!(e.to_string(), "vehicles[1].controls[6]: must be finite, got NaN");
-    u.set(1, 3, dao_core::vehicle::Control::new(1e300, 0.0)).unwrap();
+    u.set(1, 3, dao_core::dynamics::Control::new(1e300, 0.0)).unwrap();
     assert_eq!(ws.evaluate(&p, &u, Maps::default()), Err(Error::NonFiniteResult { stage: "cost" }));
     assert!(matches!(p.grid().within(400), Err(Error::Capacity { what: "grid cells", got: 441, max: 400 })));
     assert!(matches!(paper::<f64, 1>(Prior::Uniform, 0.1, 21, 40), Err(Error::Capacity { what: "vehicles", .. })));

@@ -1,4 +1,4 @@
-//! Validation of a decoded scenario and assembly of what a planner needs: the [`Problem`], the
+//! Validation of a decoded scenario and assembly of what a planner needs: the [`Problem`](crate::problem::Problem), the
 //! initial [`Controls`], the actuator limits and the optimiser settings.
 
 use heapless::Vec;
@@ -10,15 +10,15 @@ use super::{
 use crate::Real;
 use crate::controls::Controls;
 use crate::cost::{MAX_RUNNING, MAX_TERMINAL, Penalties, Running, Terminal};
+use crate::dynamics::{CONTROL_CAP, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle};
 use crate::error::{Error, Location, Result, finite, finite_in, fits, positive_in};
 use crate::field::Growth;
 use crate::field::{Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
 use crate::optimize::{Method, Settings};
 use crate::problem::MAX_FIXED;
-use crate::problem::Problem;
 use crate::sensor::{FixedSensor, Schedule, Sensor};
-use crate::vehicle::{CONTROL_CAP, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle, Vehicle};
+use crate::vehicle::Vehicle;
 
 impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
@@ -50,23 +50,6 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
             b.fixed(spec)?;
         }
         b.finish(growth, &self.optimizer)
-    }
-
-    /// Validates and builds the problem alone.
-    pub fn problem<T: Real, const NV: usize>(&self) -> Result<Problem<'a, T, NV>> {
-        let mut out = Loaded::empty();
-        let f = &self.field;
-        let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
-        let mut b = Builder::start(&mut out, &self.grid, [&f.a, &f.w, &f.p0, &f.t], self.horizon, self.vehicles.len())?;
-        for spec in &self.vehicles {
-            b.fleet_push(spec)?;
-        }
-        b.fixed_count(self.fixed_sensors.len())?;
-        for spec in &self.fixed_sensors {
-            b.fixed(spec)?;
-        }
-        b.finish(growth, &self.optimizer)?;
-        Ok(out.problem)
     }
 }
 
@@ -220,7 +203,7 @@ impl<'a> GrowthSpec<Floats<'a>> {
 }
 
 impl<'a> CellSpec<Floats<'a>> {
-    /// The core's per-cell value (checked later by [`Problem::new`]), with the bumps' numbers
+    /// The core's per-cell value (checked later by [`Problem::new`](crate::problem::Problem::new)), with the bumps' numbers
     /// checked in `f64` first so that the error shows the value as sent.
     fn cells<T: Real>(&self, name: &'static str) -> Result<CellValue<'a, T>> {
         let at = Location::field(name);

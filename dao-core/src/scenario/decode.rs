@@ -11,9 +11,9 @@ use super::{
 
 use crate::Real;
 use crate::controls::Controls;
+use crate::dynamics::CONTROL_CAP;
 use crate::error::{Error, Result};
 use crate::problem::{MAX_FIXED, Problem};
-use crate::vehicle::CONTROL_CAP;
 
 /// A decoded and validated scenario, ready to plan.
 #[derive(Debug, Clone)]

@@ -4,8 +4,8 @@ use heapless::Vec;
 
 use super::*;
 use crate::controls::Controls;
+use crate::dynamics::Control;
 use crate::error::{Error, Location};
-use crate::vehicle::Control;
 
 fn floats_bytes<const N: usize, const M: usize>(values: [f64; N]) -> [u8; M] {
     let mut out = [0u8; M];

@@ -9,10 +9,10 @@ use heapless::Vec;
 use serde::{Deserialize, Serialize};
 
 use crate::cost::{MAX_RUNNING, MAX_TERMINAL};
+use crate::dynamics::{CONTROL_CAP, STATE_CAP};
 use crate::field::MAX_BUMPS;
 use crate::problem::MAX_FIXED;
 use crate::sensor::MAX_SCHEDULE_STEPS;
-use crate::vehicle::{CONTROL_CAP, STATE_CAP};
 
 /// The wire format version this build writes and reads.
 pub const FORMAT_VERSION: u16 = 1;

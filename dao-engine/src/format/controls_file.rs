@@ -14,8 +14,8 @@ use std::path::Path;
 
 use dao_core::Real;
 use dao_core::controls::Controls;
+use dao_core::dynamics::Control;
 use dao_core::problem::Problem;
-use dao_core::vehicle::Control;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InFile, Result};

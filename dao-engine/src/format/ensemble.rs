@@ -25,9 +25,6 @@ use crate::error::{InFile, Result};
 use crate::format::io::{self, Format};
 use crate::format::scenario::{self, HostScenario};
 
-/// The name of the top-level member.
-pub const MEMBER: &str = "ensemble";
-
 /// The variable name a file ensemble is read from when none is given.
 pub const DEFAULT_VARIABLE: &str = "field";
 
@@ -152,7 +149,7 @@ pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<Ensemb
     if let Some(e) = &probe.ensemble {
         e.check()?;
     }
-    let s = scenario::from_json_with(text, &[MEMBER])?;
+    let s = scenario::from_json_with(text, &[scenario::ENSEMBLE_MEMBER])?;
     if probe.ensemble.is_some() {
         check_field(&s)?;
     }
@@ -223,7 +220,7 @@ pub fn to_json(s: &HostScenario, ensemble: &EnsembleSpec) -> Result<String> {
         .strip_suffix('}')
         .ok_or_else(|| crate::error::Error::internal("the scenario's JSON text does not end in a closing brace"))?;
     let indented = member.trim_end().replace('\n', "\n  ");
-    Ok(format!("{},\n  \"{MEMBER}\": {indented}\n}}\n", body.trim_end()))
+    Ok(format!("{},\n  \"{}\": {indented}\n}}\n", body.trim_end(), scenario::ENSEMBLE_MEMBER))
 }
 
 #[cfg(test)]

@@ -28,6 +28,10 @@ use crate::format::float_vec::FloatVec;
 use crate::format::io::{self, Format};
 use crate::format::json_text;
 
+/// The name of the host-only top-level member of a JSON scenario that holds an ensemble
+/// ([`crate::format::ensemble`] reads it; this module refuses it).
+pub const ENSEMBLE_MEMBER: &str = "ensemble";
+
 /// A scenario as the host holds it: owned arrays.
 pub type HostScenario = Scenario<FloatVec>;
 
@@ -58,7 +62,7 @@ pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::
         .map_err(|e| json_error(text, e))?;
     de.end().map_err(|e| with_hint(text, e.to_string(), &e))?;
     if let Some(path) = unknown {
-        if path == crate::format::ensemble::MEMBER {
+        if path == ENSEMBLE_MEMBER {
             return Err(format!(
                 "{path}: the ensemble section is host only: `dao-host plan`, `dao-host eval` and `dao-host ensemble write` read it; postcard scenarios and the other commands do not carry it (remove it to use the diagonal field)"
             ));

@@ -30,9 +30,9 @@
 //! vehicle's lanes are left unflown. Its effort is the same `1/2 u^T Qu u` per executed control
 //! as DAO's.
 
+use dao_core::dynamics::{CONTROL_CAP, Control, State};
 use dao_core::scenario::DynamicsSpec;
 use dao_core::sensor::Sensor;
-use dao_core::vehicle::{CONTROL_CAP, Control, State};
 
 use crate::capacity::HostProblem;
 use crate::error::{Error, Result};

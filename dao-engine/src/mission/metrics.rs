@@ -7,8 +7,8 @@
 //! step. Over seeds ([`Spread`]): mean, standard deviation, minimum and maximum.
 
 use dao_core::Real;
+use dao_core::dynamics::{Control, ControlWeight};
 use dao_core::filter::Metrics;
-use dao_core::vehicle::{Control, ControlWeight};
 use serde::Serialize;
 
 /// The numbers of one mission step (after the measurements of that step; step 0 is the prior).

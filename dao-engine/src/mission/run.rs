@@ -12,11 +12,11 @@
 //! metrics' sums are computed in `f64` and rounded to `T` where the filter takes them.
 
 use dao_core::Real;
+use dao_core::dynamics::State;
 use dao_core::filter::{Filter, Measurement, Source};
 use dao_core::mission::{Mission, MissionSettings};
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::load;
-use dao_core::vehicle::State;
 use heapless::Vec as HVec;
 
 use crate::capacity::{HostControls, STEPS, VEHICLES};

@@ -20,11 +20,11 @@
 use std::time::Instant;
 
 use dao_core::Real;
+use dao_core::dynamics::{CONTROL_CAP, Control, State};
 use dao_core::filter::Filter;
 use dao_core::mission::{Mission, MissionSettings};
 use dao_core::optimize::{Settings, Silent};
 use dao_core::plan::{Outcome, Planner};
-use dao_core::vehicle::{CONTROL_CAP, Control, State};
 
 use crate::capacity::{HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
 use crate::error::{InFile, Result};

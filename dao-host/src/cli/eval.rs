@@ -54,10 +54,6 @@ pub struct EvalArgs {
 
 /// Runs `dao-host eval`: J and the gradient at the initial or the given controls.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    #[cfg(feature = "mpi")]
-    if args.mpi {
-        return crate::cli::ranks::eval(args);
-    }
     let mut stages = Stages::start();
     let file = ensemble::read(&args.scenario)?;
     stages.done("read");

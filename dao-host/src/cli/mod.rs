@@ -1,26 +1,9 @@
 //! The command line of `dao-host`: its commands, arguments and defaults (clap, derive).
 //!
-//! ```text
-//! dao-host preset paper [--p0 uniform|bumps|sum] [--beta B] [--grid G] [--steps S] [-o FILE]
-//! dao-host preset fleet [--grid G] [--steps S] [-o FILE]
-//! dao-host encode IN.json -o OUT.dao
-//! dao-host decode IN.dao [-o OUT.json]
-//! dao-host eval SCENARIO [--controls CONTROLS.json] [--precision f64|f32] [--json] [--threads N]
-//!               [--timings]
-//! dao-host gradcheck SCENARIO [--precision f64|f32] [--samples N]
-//! dao-host plan SCENARIO [--precision f32|f64] [--max-iters N] [--time-limit SECS] [-o PLAN.json]
-//!               [--picture OUT.png]
-//! dao-host fixtures init|bless [DIR]
-//! dao-host check [DIR]
-//! dao-host paper [--out DIR] [--quick] [--threads N] [--max-iters N]
-//! dao-host bench [--runs N] [--threads 1,2] [--plan-runs N] [--no-startup] [--peer [--peer-dir DIR]]
-//! dao-host preset mission [--growing] [-o FILE]
-//! dao-host preset targeting [--grid N] [--steps K] [--members M] [-o FILE]
-//! dao-host ensemble write SCENARIO -o OUT.nc [--precision f32|f64] [--variable NAME]   (feature netcdf)
-//! dao-host mission SCENARIO [--steps T] [--replan-every M] [--budget SECS|--evals N] [--current CX,CY]
-//!               [--seeds N] [--lose-vehicle I@STEP] [--strategies dao,open-loop,lawnmower]
-//!               [--verification rolling|fixed] [--precision f32|f64] [--threads N] [--out DIR]
-//! ```
+//! The commands are `preset`, `encode`, `decode`, `eval`, `gradcheck`, `plan`, `fixtures`,
+//! `check`, `paper`, `bench`, `ensemble` and `mission`. Their flags and defaults are written once,
+//! on the argument structs of each command's file, and `dao-host --help` and
+//! `dao-host COMMAND --help` print them from there.
 //!
 //! `plan` and `eval` plan and evaluate over an ensemble when a JSON scenario has the host-only
 //! `ensemble` member ([`dao_engine::format::ensemble`]).
@@ -119,8 +102,12 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Preset(preset) => preset::run(preset),
         Command::Encode(args) => encode::run(args),
         Command::Decode(args) => decode::run(args),
+        #[cfg(feature = "mpi")]
+        Command::Eval(args) if args.mpi => ranks::eval(args),
         Command::Eval(args) => eval::run(args),
         Command::Gradcheck(args) => gradcheck::run(args),
+        #[cfg(feature = "mpi")]
+        Command::Plan(args) if args.mpi => ranks::plan(args),
         Command::Plan(args) => plan::run(args),
         Command::Fixtures(fixtures) => fixtures::run(fixtures),
         Command::Check(args) => check::run(args),

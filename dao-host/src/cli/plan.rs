@@ -226,10 +226,6 @@ pub fn summary(run: &Run, source: &str) -> String {
 /// Runs `dao-host plan`: over the ensemble when the scenario has one, otherwise the diagonal
 /// field as a vehicle plans it.
 pub fn run(args: &PlanArgs) -> Result<()> {
-    #[cfg(feature = "mpi")]
-    if args.mpi {
-        return crate::cli::ranks::plan(args);
-    }
     let file = ensemble::read(&args.scenario)?;
     let source = args.scenario.display().to_string();
     let limit = args.time_limit.map(Duration::from_secs_f64);

@@ -5,10 +5,12 @@
 //! paper preset of docs/math.md section 13 ([`dao_core::preset::paper`], from the arc controls).
 //! Each plan runs L-BFGS ([`Optimizer`] with [`PAIRS`] pairs and the core's default
 //! [`Settings`]) in `f64`, on the host's threaded, AVX2-dispatched evaluation
-//! ([`Parallel`]), which gives the same bits as the on-board planner
-//! ([`dao_core::plan::Planner`]) with the same lanes, only faster. An indicatif progress bar on
-//! stderr shows the case, the iteration and `J` (hidden when stderr is not a terminal; one line
-//! per finished case is printed instead).
+//! ([`Parallel`]), without actuator bounds. Its evaluations have the bits of the on-board
+//! evaluation with the same lanes; its search is the paper's own (20 pairs, no bounds, the
+//! core's default stopping rules), not the planner a vehicle runs ([`dao_core::plan::Planner`]
+//! keeps `plan::DEFAULT_PAIRS` = 8 pairs unless told otherwise, and honours the scenario's
+//! limits). An indicatif progress bar on stderr shows the case, the iteration and `J` (hidden
+//! when stderr is not a terminal; one line per finished case is printed instead).
 //!
 //! [`run`] writes into the output directory, for every case `NAME` (for example
 //! `bumps-beta0.1`):
@@ -40,11 +42,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::Control;
 use dao_core::optimize::{Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
 use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
 use dao_core::sweep::{Maps, Positions};
-use dao_core::vehicle::Control;
 use dao_core::workspace::Cost;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;

@@ -34,7 +34,7 @@ use dao_core::plan::{Outcome, Planner};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::{MAX_FIXED, Problem};
 use dao_core::scenario::OptimizerSpec;
-use dao_core::vehicle::State;
+use dao_core::dynamics::State;
 use dao_core::{Error, Location, Real, Result};
 
 use crate::{B, Bits, M, NC, NV, checksum_bits};
