@@ -17,7 +17,7 @@ use dao_core::plan::Search;
 use dao_core::scenario::GridSpec;
 use dao_core::sweep::Partial;
 use dao_ensemble::{
-    Current, Ensemble, Factor, Maps, Model, Shared, Source, ensemble_variance, free_forecast, gaussian_prior,
+    Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
 };
 
 use crate::capacity::{
@@ -252,7 +252,7 @@ pub fn plan_split<T: Real + Send + Sync>(
     limits: (Option<u32>, Option<Duration>),
     threads: usize,
     watch: &dyn Watch,
-    mut split: Option<Box<dyn dao_ensemble::Split<T>>>,
+    mut split: Option<Box<dyn Split<T>>>,
 ) -> Result<EnsembleRun> {
     let (max_iters, time_limit) = limits;
     let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;

@@ -14,8 +14,8 @@
 //! - [`capacity`]: the capacities the host instantiates dao-core with.
 //! - [`session`]: a loaded scenario and its evaluation (`J`, its parts, its gradient).
 //! - [`parallel`]: threaded, AVX2-dispatched evaluation of bands of cells.
-//! - [`split`], [`held`] and `ranks` (feature `mpi`): evaluations shared between processes,
-//!   each holding only its own cells.
+//! - [`held`] and `ranks` (feature `mpi`): evaluations shared between processes (through
+//!   `dao_ensemble::split::Split`), each holding only its own cells.
 //! - [`plan`]: the planner's search over the threaded evaluation.
 //! - [`ensemble`]: evaluation and planning over an ensemble factor (fields that move).
 //! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
@@ -37,7 +37,6 @@ pub mod preset;
 #[cfg(feature = "mpi")]
 pub mod ranks;
 pub mod session;
-pub mod split;
 pub mod stack;
 pub mod watch;
 pub mod zeroed;

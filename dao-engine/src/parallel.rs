@@ -27,8 +27,8 @@ use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
 use dao_core::workspace::{Cost, Workspace};
 use dao_core::{Error, Real, Result};
 
-use crate::split::Split;
 use crate::zeroed::boxed;
+use dao_ensemble::split::Split;
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band (one in all on one thread).
@@ -307,7 +307,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             }
         };
         let mut state = vec![T::ZERO; values];
-        let folded = split.fold(&mut state, &mut local, failure.as_ref());
+        let folded = split.fold(&mut state, &mut local, failure.as_ref().map(|e| e as &dyn std::fmt::Display));
         if let Some(own_error) = failure {
             return Err(own_error);
         }

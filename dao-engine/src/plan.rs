@@ -22,8 +22,8 @@ use crate::format::plan_file::PlanFile;
 use crate::held::Held;
 use crate::parallel::{Parallel, ParallelEvaluator};
 use crate::session::{Precision, waypoints};
-use crate::split::Split;
 use crate::watch::Watch;
+use dao_ensemble::split::Split;
 
 /// The planner's search with the host capacities.
 pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
@@ -99,7 +99,7 @@ pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, wat
 }
 
 /// [`plan_with`] with the search's evaluations shared with other processes through `split`
-/// (see [`crate::split`]); the maps of the [`Run`] are then evaluated on this process
+/// (see [`dao_ensemble::split`]); the maps of the [`Run`] are then evaluated on this process
 /// alone, after the search. With `held`, `bytes` is a lean scenario and this process holds
 /// only the cells of its own bands ([`crate::held`]): its [`Run`] then has no maps
 /// (empty `p0`, `forecast` and initial waypoints), since it cannot evaluate the other cells.

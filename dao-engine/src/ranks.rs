@@ -27,7 +27,7 @@ use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Equivalence, Root, Source};
 
 use crate::error::{Error, Result};
-use crate::split::{Failed, Split};
+use dao_ensemble::split::{Failed, Split};
 
 /// The environment variable that injects a failure, for tests of the failure paths:
 /// `RANK` or `RANK:load` fails rank `RANK` while loading, `RANK:eval` at its first evaluation.
@@ -187,14 +187,9 @@ impl Ranks {
         Traffic { ranks: self.size, folds: self.folds.get(), bytes: self.bytes.get(), largest: self.largest.get() }
     }
 
-    /// The split of this rank's bands in precision `T`, as [`crate::parallel`] takes it.
+    /// The split of this rank's bands in precision `T`, as [`crate::parallel`] and the
+    /// ensemble engine take it.
     pub fn split<T: Real + Equivalence + 'static>(self: &Rc<Self>) -> Box<dyn Split<T>> {
-        Box::new(RankSplit { ranks: Rc::clone(self), injected: self.injected(Stage::Eval) })
-    }
-
-    /// The split of this rank's bands in precision `T`, as the ensemble engine takes it
-    /// ([`dao_ensemble::split`]).
-    pub fn ensemble_split<T: Real + Equivalence + 'static>(self: &Rc<Self>) -> Box<dyn dao_ensemble::Split<T>> {
         Box::new(RankSplit { ranks: Rc::clone(self), injected: self.injected(Stage::Eval) })
     }
 }
@@ -256,34 +251,8 @@ impl<T: Real + Equivalence> Split<T> for RankSplit {
         self.ranks.bands_of(self.ranks.rank, count)
     }
 
+    /// The chain-and-broadcast fold; `failure` is this rank's own error.
     fn fold(
-        &mut self,
-        state: &mut [T],
-        local: &mut dyn FnMut(&mut [T]),
-        failure: Option<&dao_core::Error>,
-    ) -> std::result::Result<(), Failed> {
-        self.chain(state, local, failure.map(|e| e as &dyn std::fmt::Display))
-    }
-}
-
-impl<T: Real + Equivalence> dao_ensemble::Split<T> for RankSplit {
-    fn bands(&self, count: usize) -> Range<usize> {
-        self.ranks.bands_of(self.ranks.rank, count)
-    }
-
-    fn fold(
-        &mut self,
-        state: &mut [T],
-        local: &mut dyn FnMut(&mut [T]),
-        failure: Option<&dao_ensemble::Error>,
-    ) -> std::result::Result<(), String> {
-        self.chain(state, local, failure.map(|e| e as &dyn std::fmt::Display)).map_err(|f| f.message)
-    }
-}
-
-impl RankSplit {
-    /// The chain-and-broadcast fold of [`Split::fold`]; `failure` is this rank's own error.
-    fn chain<T: Real + Equivalence>(
         &mut self,
         state: &mut [T],
         local: &mut dyn FnMut(&mut [T]),

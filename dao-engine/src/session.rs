@@ -129,8 +129,8 @@ impl<'a, T: Real> Session<'a, T> {
     }
 
     /// Shares the bands with other processes through `split` from now on (see
-    /// [`crate::split`]; `None`: this process sweeps every band).
-    pub fn set_split(&mut self, split: Option<Box<dyn crate::split::Split<T>>>) {
+    /// [`dao_ensemble::split`]; `None`: this process sweeps every band).
+    pub fn set_split(&mut self, split: Option<Box<dyn dao_ensemble::split::Split<T>>>) {
         with_engine!(&mut self.engine, e => e.set_split(split));
     }
 

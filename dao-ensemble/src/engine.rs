@@ -559,12 +559,12 @@ fn fold<T: Real, R>(
                 add(s, p);
             }
         },
-        failure.as_ref(),
+        failure.as_ref().map(|e| e as &dyn core::fmt::Display),
     );
     if let Some(e) = failure {
         return Err(e);
     }
-    folded.map_err(|message| Error::Elsewhere { message })
+    folded.map_err(|f| Error::Elsewhere { message: f.message })
 }
 
 /// Copies `n` rows of `m` into rows of `mp` (zero-padded).

@@ -17,6 +17,7 @@ use mpi::traits::Equivalence;
 
 use crate::cli::eval::{EvalArgs, Stages};
 use crate::cli::plan::PlanArgs;
+use crate::progress::Bar;
 use dao_core::scenario::GridSpec;
 use dao_core::sweep::BAND_CELLS;
 use dao_engine::ensemble::{EnsembleRun, plan_split as ensemble_plan};
@@ -48,12 +49,11 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
     let file = shared_file(ranks, &args.scenario)?;
     let source = args.scenario.display().to_string();
     let (limits, threads) = ((args.max_iters, None), usize::from(args.threads));
-    let progress = ranks.is_root();
+    let bar = Bar::new(ranks.is_root(), "iteration");
     let options = PlanOptions {
         max_iters: args.max_iters,
         time_limit: None,
         threads,
-        progress,
         lanes: args.lanes,
         pairs: args.pairs,
     };
@@ -63,12 +63,12 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
             let grid = file.grid.as_ref().ok_or_else(|| Error::internal("an ensemble without its grid"))?;
             let e = match precision {
                 Precision::F32 => {
-                    let split = Some(ranks.ensemble_split::<f32>());
-                    ensemble_plan::<f32>(bytes, grid, spec, &source, limits, threads, progress, split)?
+                    let split = Some(ranks.split::<f32>());
+                    ensemble_plan::<f32>(bytes, grid, spec, &source, limits, threads, &bar, split)?
                 }
                 Precision::F64 => {
-                    let split = Some(ranks.ensemble_split::<f64>());
-                    ensemble_plan::<f64>(bytes, grid, spec, &source, limits, threads, progress, split)?
+                    let split = Some(ranks.split::<f64>());
+                    ensemble_plan::<f64>(bytes, grid, spec, &source, limits, threads, &bar, split)?
                 }
             };
             (e.run.clone(), Some(e))
@@ -77,11 +77,11 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
             // Ranks load different bytes (rank 0 the whole scenario, the others a lean one and
             // their own cells), so one may fail where another does not: agree first.
             drop(load::<f32>(ranks, bytes, file.held.as_ref(), &source)?);
-            (plan_split::<f32>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
+            (plan_split::<f32>(bytes, &source, &options, &bar, Some(ranks.split()), file.held.as_ref())?, None)
         }
         (None, Precision::F64) => {
             drop(load::<f64>(ranks, bytes, file.held.as_ref(), &source)?);
-            (plan_split::<f64>(bytes, &source, &options, Some(ranks.split()), file.held.as_ref())?, None)
+            (plan_split::<f64>(bytes, &source, &options, &bar, Some(ranks.split()), file.held.as_ref())?, None)
         }
     };
     let Some(host_file) = file.file.as_ref() else { return Ok(()) };
