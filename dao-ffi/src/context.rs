@@ -16,10 +16,10 @@
 use core::mem::MaybeUninit;
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::CONTROL_CAP;
 use dao_core::optimize::{Budget, Silent, Vector};
 use dao_core::plan::{Outcome, WorkspaceEvaluator};
 use dao_core::sweep::Maps;
-use dao_core::dynamics::CONTROL_CAP;
 use dao_core::{Error, Real};
 
 use crate::capacity::{

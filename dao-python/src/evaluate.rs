@@ -10,9 +10,9 @@ use pyo3::prelude::*;
 
 use dao_core::Real;
 use dao_engine::ensemble;
-use dao_engine::session::{Evaluation as HostEvaluation, Precision, Session};
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::controls_file::{ControlTable, ControlsFile};
+use dao_engine::session::{Evaluation as HostEvaluation, Precision, Session};
 
 use crate::arrays;
 use crate::compute::detached;

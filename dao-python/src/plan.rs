@@ -11,9 +11,9 @@ use pyo3::prelude::*;
 use dao_core::Real;
 use dao_engine::capacity::{LANES, PLAN_PAIRS};
 use dao_engine::ensemble;
+use dao_engine::error::Result;
 use dao_engine::plan::{self as host_plan, PlanOptions, Run};
 use dao_engine::session::Precision;
-use dao_engine::error::Result;
 use dao_engine::watch::Unwatched;
 
 use crate::arrays;

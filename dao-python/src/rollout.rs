@@ -5,9 +5,9 @@ use numpy::PyArray3;
 use pyo3::prelude::*;
 
 use dao_core::Real;
-use dao_engine::session::{Precision, Session};
 use dao_engine::error::{InFile, Result};
 use dao_engine::format::controls_file::ControlTable;
+use dao_engine::session::{Precision, Session};
 
 use crate::arrays;
 use crate::compute::detached;

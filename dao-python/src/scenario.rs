@@ -16,11 +16,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyFloat, PyList, PyString, PyTuple};
 
-use dao_engine::session::Session;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::controls_file::{ControlShape, ControlTable};
 use dao_engine::format::ensemble::{self, EnsembleSpec};
 use dao_engine::format::scenario::{self, HostScenario};
+use dao_engine::session::Session;
 
 use crate::compute::detached;
 use crate::error::{host, input};

@@ -50,13 +50,8 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
     let source = args.scenario.display().to_string();
     let (limits, threads) = ((args.max_iters, None), usize::from(args.threads));
     let bar = Bar::new(ranks.is_root(), "iteration");
-    let options = PlanOptions {
-        max_iters: args.max_iters,
-        time_limit: None,
-        threads,
-        lanes: args.lanes,
-        pairs: args.pairs,
-    };
+    let options =
+        PlanOptions { max_iters: args.max_iters, time_limit: None, threads, lanes: args.lanes, pairs: args.pairs };
     let bytes = &file.bytes;
     let (run, ensemble_run): (Run, Option<EnsembleRun>) = match (&file.ensemble, args.precision) {
         (Some(spec), precision) => {

@@ -27,6 +27,7 @@
 use core::fmt;
 
 use dao_core::controls::Controls;
+use dao_core::dynamics::State;
 use dao_core::filter::{Filter, Measurement, Source};
 use dao_core::mission::{Mission, MissionSettings, Verification};
 use dao_core::optimize::{Budget, Progress};
@@ -34,7 +35,6 @@ use dao_core::plan::{Outcome, Planner};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::{MAX_FIXED, Problem};
 use dao_core::scenario::OptimizerSpec;
-use dao_core::dynamics::State;
 use dao_core::{Error, Location, Real, Result};
 
 use crate::{B, Bits, M, NC, NV, checksum_bits};
@@ -255,8 +255,7 @@ fn replan<T: Real, Bu: Budget + ?Sized>(
     let problem = mission.problem(base, filter, states)?;
     let limits = [None; NV];
     let mut quiet = |_: &Progress<T>| {};
-    let outcome =
-        mission.replan::<B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
+    let outcome = mission.replan::<B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
     Ok((problem.steps(), outcome))
 }
 
