@@ -19,6 +19,8 @@ pub trait Real: RealField + Copy + Default + Debug + Display + PartialOrd + 'sta
     const ONE: Self;
     /// The type's name, `"f32"` or `"f64"`, for reports.
     const NAME: &'static str;
+    /// Bits of the representation: 32 for `f32`, 64 for `f64`.
+    const BITS: u32;
     /// The largest binary exponent of a finite value (127 for `f32`, 1023 for `f64`): the sweep
     /// sizes its products of noise variances by it.
     const MAX_EXPONENT: i32;
@@ -44,6 +46,7 @@ impl Real for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f32";
+    const BITS: u32 = 32;
     const MAX_EXPONENT: i32 = f32::MAX_EXP - 1;
 
     fn of_f64(x: f64) -> Self {
@@ -73,6 +76,7 @@ impl Real for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f64";
+    const BITS: u32 = 64;
     const MAX_EXPONENT: i32 = f64::MAX_EXP - 1;
 
     fn of_f64(x: f64) -> Self {

@@ -43,9 +43,6 @@ pub type HostControls<T> = Controls<T, VEHICLES, STEPS>;
 /// The evaluation storage with the host capacities.
 pub type HostWorkspace<T> = Workspace<T, VEHICLES, STEPS, LANES>;
 
-/// The threaded evaluation with the host capacities.
-pub type HostEngine<T> = crate::parallel::Parallel<T, VEHICLES, STEPS, LANES>;
-
 /// A validated problem with the host capacities, borrowing the scenario bytes.
 pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES>;
 

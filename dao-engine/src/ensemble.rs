@@ -27,7 +27,7 @@ use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
 use crate::format::ensemble::{EnsembleSpec, FileSpec};
 use crate::format::plan_file::PlanFile;
-use crate::plan::{HostSearch, Run, observer, settings};
+use crate::plan::{HostSearch, Planned, observer, settings};
 use crate::session::{Evaluation, Precision, waypoints};
 use crate::watch::Watch;
 use crate::zeroed::boxed;
@@ -131,7 +131,7 @@ impl<T: Real> Members<T> {
 pub struct EnsembleRun {
     /// The plan, `J` at the initial controls, both waypoint sets and the forecast variance of
     /// the plan (`run.p0` holds the ensemble spread, see [`Members::spread`]).
-    pub run: Run,
+    pub run: Planned,
     /// What `run.p0` is the spread of (`"prior"` or `"step 1"`).
     pub spread_of: &'static str,
     /// `s_{1,j} = -dJ/drho_{1,j}` at the initial controls, per cell (field unit² per unit of
@@ -296,7 +296,7 @@ pub fn plan_split<T: Real + Send + Sync>(
     ensemble.run(best, None, Maps { forecast: Some(&mut forecast), sensitivity: None }).in_file(source)?;
     let plan = PlanFile {
         controls: shape.table(best),
-        waypoints: waypoints(problem, ensemble.workspace()),
+        waypoints: waypoints(problem, ensemble.workspace().positions()),
         cost: outcome.cost.total.as_f64(),
         trace_term: outcome.cost.trace.as_f64(),
         effort_term: outcome.cost.effort.as_f64(),
@@ -309,9 +309,9 @@ pub fn plan_split<T: Real + Send + Sync>(
     };
     let mut sensitivity = vec![T::ZERO; cells];
     ensemble.run(&initial, None, Maps { forecast: None, sensitivity: Some(&mut sensitivity) }).in_file(source)?;
-    let initial_waypoints = waypoints(problem, ensemble.workspace());
-    let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
-    let run = Run {
+    let initial_waypoints = waypoints(problem, ensemble.workspace().positions());
+    let precision = Precision::of::<T>();
+    let run = Planned {
         plan,
         initial_cost: outcome.initial.total.as_f64(),
         precision,

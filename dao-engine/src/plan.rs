@@ -30,7 +30,7 @@ pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
 
 /// What a run produced: the plan file and `J` at the initial controls.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Run {
+pub struct Planned {
     /// The plan.
     pub plan: PlanFile,
     /// `J` at the scenario's initial controls.
@@ -94,14 +94,14 @@ pub(crate) fn observer<T: Real>(watch: &dyn Watch) -> impl FnMut(&Progress<T>) +
 ///
 /// An input error for lanes outside [`crate::capacity::LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
 /// those of loading and planning.
-pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, watch: &dyn Watch) -> Result<Run> {
+pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, watch: &dyn Watch) -> Result<Planned> {
     plan_split::<T>(bytes, source, options, watch, None, None)
 }
 
 /// [`plan_with`] with the search's evaluations shared with other processes through `split`
-/// (see [`dao_ensemble::split`]); the maps of the [`Run`] are then evaluated on this process
+/// (see [`dao_ensemble::split`]); the maps of the [`Planned`] are then evaluated on this process
 /// alone, after the search. With `held`, `bytes` is a lean scenario and this process holds
-/// only the cells of its own bands ([`crate::held`]): its [`Run`] then has no maps
+/// only the cells of its own bands ([`crate::held`]): its [`Planned`] then has no maps
 /// (empty `p0`, `forecast` and initial waypoints), since it cannot evaluate the other cells.
 ///
 /// # Errors
@@ -114,7 +114,7 @@ pub fn plan_split<'a, T: Real>(
     watch: &dyn Watch,
     split: Option<Box<dyn Split<T>>>,
     held: Option<&'a Held>,
-) -> Result<Run> {
+) -> Result<Planned> {
     check_lanes(options.lanes, source)?;
     if !(1..=PLAN_PAIRS).contains(&options.pairs) {
         let why = format!("--pairs {} is outside 1..={PLAN_PAIRS}, the host planner's room", options.pairs);
@@ -136,7 +136,7 @@ fn plan_in<'a, T: Real, const B: usize>(
     watch: &dyn Watch,
     split: Option<Box<dyn Split<T>>>,
     held: Option<&'a Held>,
-) -> Result<Run> {
+) -> Result<Planned> {
     let &PlanOptions { max_iters, time_limit, threads, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
     let mut loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
@@ -164,7 +164,7 @@ fn plan_in<'a, T: Real, const B: usize>(
     let report = &outcome.report;
     let plan = PlanFile {
         controls: shape.table(search.best()),
-        waypoints: waypoints(&loaded.problem, engine.workspace()),
+        waypoints: waypoints(&loaded.problem, engine.workspace().positions()),
         cost: outcome.cost.total.as_f64(),
         trace_term: outcome.cost.trace.as_f64(),
         effort_term: outcome.cost.effort.as_f64(),
@@ -175,11 +175,11 @@ fn plan_in<'a, T: Real, const B: usize>(
         lanes: B,
         pairs,
     };
-    let precision = if T::NAME == "f32" { Precision::F32 } else { Precision::F64 };
+    let precision = Precision::of::<T>();
     let problem = &loaded.problem;
     if held.is_some() {
         let (initial_cost, initial_waypoints) = (outcome.initial.total.as_f64(), Vec::new());
-        return Ok(Run { plan, initial_cost, precision, initial_waypoints, p0: Vec::new(), forecast: Vec::new() });
+        return Ok(Planned { plan, initial_cost, precision, initial_waypoints, p0: Vec::new(), forecast: Vec::new() });
     }
     let (grid, field) = (problem.grid(), problem.field());
     let p0 = (0..grid.cells())
@@ -191,7 +191,7 @@ fn plan_in<'a, T: Real, const B: usize>(
         .evaluate(problem, search.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })
         .in_file(source)?;
     engine.evaluate(problem, &initial, None, Maps::default()).in_file(source)?;
-    let initial_waypoints = waypoints(problem, engine.workspace());
+    let initial_waypoints = waypoints(problem, engine.workspace().positions());
     let forecast = forecast.iter().map(|v| v.as_f64()).collect();
-    Ok(Run { plan, initial_cost: outcome.initial.total.as_f64(), precision, initial_waypoints, p0, forecast })
+    Ok(Planned { plan, initial_cost: outcome.initial.total.as_f64(), precision, initial_waypoints, p0, forecast })
 }

@@ -6,8 +6,9 @@
 //! that `dao-host eval --json` prints.
 
 use dao_core::Real;
-use dao_core::sweep::Maps;
-use dao_core::workspace::{Cost, Workspace};
+use dao_core::problem::Problem;
+use dao_core::sweep::{Maps, Positions};
+use dao_core::workspace::Cost;
 use serde::Serialize;
 
 use crate::capacity::{HostControls, HostLoaded, HostProblem, LANES, STEPS, VEHICLES};
@@ -26,6 +27,11 @@ pub enum Precision {
 }
 
 impl Precision {
+    /// The precision of the scalar `T`.
+    pub fn of<T: Real>() -> Self {
+        if T::BITS == 32 { Precision::F32 } else { Precision::F64 }
+    }
+
     /// `"f32"` or `"f64"`.
     pub fn name(self) -> &'static str {
         match self {
@@ -37,7 +43,7 @@ impl Precision {
 
 /// The threaded evaluation with each lane count the host is built for
 /// ([`crate::capacity::LANE_CHOICES`]).
-enum Engine<T: Real> {
+enum Lanes<T: Real> {
     /// `B = 1`.
     One(Parallel<T, VEHICLES, STEPS, 1>),
     /// `B = 2`.
@@ -52,33 +58,33 @@ enum Engine<T: Real> {
 macro_rules! with_engine {
     ($engine:expr, $e:ident => $body:expr) => {
         match $engine {
-            Engine::One($e) => $body,
-            Engine::Two($e) => $body,
-            Engine::Four($e) => $body,
-            Engine::Eight($e) => $body,
+            Lanes::One($e) => $body,
+            Lanes::Two($e) => $body,
+            Lanes::Four($e) => $body,
+            Lanes::Eight($e) => $body,
         }
     };
 }
 
-impl<T: Real> Engine<T> {
+impl<T: Real> Lanes<T> {
     /// An engine with `lanes` lanes (one of the choices; anything else is taken as 8) on
     /// `threads` threads.
     fn new(lanes: usize, threads: usize) -> Self {
         match lanes {
-            1 => Engine::One(Parallel::new(threads)),
-            2 => Engine::Two(Parallel::new(threads)),
-            4 => Engine::Four(Parallel::new(threads)),
-            _ => Engine::Eight(Parallel::new(threads)),
+            1 => Lanes::One(Parallel::new(threads)),
+            2 => Lanes::Two(Parallel::new(threads)),
+            4 => Lanes::Four(Parallel::new(threads)),
+            _ => Lanes::Eight(Parallel::new(threads)),
         }
     }
 
     /// The lane count `B`.
     fn lanes(&self) -> usize {
         match self {
-            Engine::One(_) => 1,
-            Engine::Two(_) => 2,
-            Engine::Four(_) => 4,
-            Engine::Eight(_) => 8,
+            Lanes::One(_) => 1,
+            Lanes::Two(_) => 2,
+            Lanes::Four(_) => 4,
+            Lanes::Eight(_) => 8,
         }
     }
 }
@@ -87,7 +93,7 @@ impl<T: Real> Engine<T> {
 pub struct Session<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     initial: Box<HostControls<T>>,
-    engine: Engine<T>,
+    engine: Lanes<T>,
     shape: ControlShape,
 }
 
@@ -98,7 +104,7 @@ impl<'a, T: Real> Session<'a, T> {
         let mut initial = boxed::<HostControls<T>>();
         let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
-        Ok(Self { loaded, initial, engine: Engine::new(LANES, 1), shape })
+        Ok(Self { loaded, initial, engine: Lanes::new(LANES, 1), shape })
     }
 
     /// Evaluates on `threads` threads from now on (bands of cells in parallel, summed in a fixed
@@ -118,7 +124,7 @@ impl<'a, T: Real> Session<'a, T> {
         crate::capacity::check_lanes(lanes, source)?;
         if lanes != self.engine.lanes() {
             let threads = with_engine!(&self.engine, e => e.threads());
-            self.engine = Engine::new(lanes, threads);
+            self.engine = Lanes::new(lanes, threads);
         }
         Ok(())
     }
@@ -205,7 +211,7 @@ impl<'a, T: Real> Session<'a, T> {
         let problem = &self.loaded.problem;
         with_engine!(&mut self.engine, e => {
             e.evaluate(problem, controls, None, Maps::default())?;
-            Ok(waypoints(problem, e.workspace()))
+            Ok(waypoints(problem, e.workspace().positions()))
         })
     }
 
@@ -224,13 +230,12 @@ impl<'a, T: Real> Session<'a, T> {
     }
 }
 
-/// Every vehicle's position `(x, y)` at steps `0..=K` after the last rollout of `workspace`
-/// (step 0 from the initial states): `waypoints[i][k]`.
-pub fn waypoints<T: Real, const B: usize>(
-    problem: &HostProblem<'_, T>,
-    workspace: &Workspace<T, VEHICLES, STEPS, B>,
+/// Every vehicle's position `(x, y)` at steps `0..=K` from the `positions` of a rollout
+/// ([`dao_core::workspace::Workspace::positions`]; step 0 from the initial states): `waypoints[i][k]`, in `f64`.
+pub fn waypoints<T: Real, const NV: usize, const NK: usize>(
+    problem: &Problem<'_, T, NV>,
+    positions: &Positions<T, NV, NK>,
 ) -> Vec<Vec<[f64; 2]>> {
-    let positions = workspace.positions();
     problem
         .fleet()
         .iter()

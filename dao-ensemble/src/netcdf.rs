@@ -120,7 +120,7 @@ pub fn write_ensemble<T: Real>(
         coordinate.put_values(&values, ..).map_err(fail)?;
     }
 
-    let single = T::NAME == "f32";
+    let single = T::BITS == 32;
     let mut field = if single {
         file.add_variable::<f32>(variable, &DIMENSIONS).map_err(fail)?
     } else {

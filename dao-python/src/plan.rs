@@ -12,7 +12,7 @@ use dao_core::Real;
 use dao_engine::capacity::{LANES, PLAN_PAIRS};
 use dao_engine::ensemble;
 use dao_engine::error::Result;
-use dao_engine::plan::{self as host_plan, PlanOptions, Run};
+use dao_engine::plan::{self as host_plan, PlanOptions, Planned};
 use dao_engine::session::Precision;
 use dao_engine::watch::Unwatched;
 
@@ -79,7 +79,7 @@ impl Plan {
 }
 
 /// What a plan computed: the engine's run and, for an ensemble, the sensitivity map.
-type Computed = (Run, Option<Vec<f64>>);
+type Computed = (Planned, Option<Vec<f64>>);
 
 /// Plans `data` in precision `T`. Needs a large stack.
 fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<Computed> {

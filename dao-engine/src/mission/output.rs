@@ -112,7 +112,7 @@ pub struct StrategySummary {
 
 /// The JSON summary.
 #[derive(Debug, Clone, Serialize)]
-pub struct Summary {
+pub struct MissionSummary {
     /// The scenario file.
     pub scenario: String,
     /// The command line that made it.
@@ -150,10 +150,10 @@ pub fn budget_words(b: Budget) -> String {
 }
 
 /// The summary of `records` (`records[strategy][seed]`).
-pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<Record>], wall: f64) -> Summary {
+pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<Record>], wall: f64) -> MissionSummary {
     let strategies =
         options.strategies.iter().zip(records).map(|(s, runs)| strategy_summary(*s, runs, options.steps)).collect();
-    Summary {
+    MissionSummary {
         scenario: scenario.to_string(),
         command: command.to_string(),
         steps: options.steps,
@@ -240,7 +240,7 @@ pub struct Notes {
 }
 
 /// `report.md`.
-pub fn report(summary: &Summary, notes: &Notes) -> String {
+pub fn report(summary: &MissionSummary, notes: &Notes) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "# Mission report: {}\n", summary.scenario);
     let _ = writeln!(o, "Made by:\n\n    {}\n", summary.command);

@@ -26,7 +26,7 @@ use dao_engine::format::ensemble::{self, EnsembleSpec};
 use dao_engine::format::io::{self, Destination};
 use dao_engine::format::json_text;
 use dao_engine::format::scenario::{self, HostScenario};
-use dao_engine::plan::{PlanOptions, Run, plan_with};
+use dao_engine::plan::{PlanOptions, Planned, plan_with};
 use dao_engine::session::Precision;
 
 /// Arguments of `plan`.
@@ -75,7 +75,7 @@ pub struct PlanArgs {
 /// Draws the plan `run` of `scenario` (named `source` in the title) into `OUT.png` and
 /// `OUT.svg`, where `OUT` is `path` without a `.png` or `.svg` extension; returns the paths.
 /// Fails unless the grid is square with origin `(0, 0)`.
-pub fn picture(path: &Path, scenario: &HostScenario, run: &Run, source: &str) -> Result<Vec<PathBuf>> {
+pub fn picture(path: &Path, scenario: &HostScenario, run: &Planned, source: &str) -> Result<Vec<PathBuf>> {
     let side = drawable_side(scenario, source)?;
     let g = &scenario.grid;
     let stem = stem_of(path);
@@ -205,7 +205,7 @@ fn vehicle_name<A>(i: usize, v: &dao_core::scenario::VehicleSpec<A>) -> String {
 }
 
 /// The short summary `plan` prints.
-pub fn summary(run: &Run, source: &str) -> String {
+pub fn summary(run: &Planned, source: &str) -> String {
     let p = &run.plan;
     let change = if run.initial_cost != 0.0 { 100.0 * (p.cost - run.initial_cost) / run.initial_cost } else { 0.0 };
     format!(
@@ -262,7 +262,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
 pub(crate) fn write(
     args: &PlanArgs,
     file: &ensemble::HostFile,
-    run: &Run,
+    run: &Planned,
     ensemble_run: Option<&EnsembleRun>,
     note: &str,
 ) -> Result<()> {

@@ -25,7 +25,7 @@ use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::ensemble::{self, EnsembleSpec, HostFile};
 use dao_engine::format::{io, json_text, scenario};
 use dao_engine::held::Held;
-use dao_engine::plan::{PlanOptions, Run, plan_split};
+use dao_engine::plan::{PlanOptions, Planned, plan_split};
 use dao_engine::ranks::{Ranks, Stage};
 use dao_engine::session::{Evaluation, Precision, Session};
 
@@ -53,7 +53,7 @@ fn plan_on(ranks: &Rc<Ranks>, args: &PlanArgs) -> Result<()> {
     let options =
         PlanOptions { max_iters: args.max_iters, time_limit: None, threads, lanes: args.lanes, pairs: args.pairs };
     let bytes = &file.bytes;
-    let (run, ensemble_run): (Run, Option<EnsembleRun>) = match (&file.ensemble, args.precision) {
+    let (run, ensemble_run): (Planned, Option<EnsembleRun>) = match (&file.ensemble, args.precision) {
         (Some(spec), precision) => {
             let grid = file.grid.as_ref().ok_or_else(|| Error::internal("an ensemble without its grid"))?;
             let e = match precision {

@@ -58,6 +58,7 @@ use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io;
 use dao_engine::parallel::Parallel;
 use dao_engine::preset::PAPER_SIDE;
+use dao_engine::session::waypoints;
 
 /// Most steps `S` the `paper` command plans (its storage is sized for this).
 pub const MAX_STEPS: usize = 512;
@@ -69,16 +70,16 @@ pub const PAIRS: usize = 20;
 pub const RING_EVERY: usize = 20;
 
 /// Vehicles in the paper's example.
-pub const VEHICLES: usize = 2;
+pub const PAPER_VEHICLES: usize = 2;
 
 /// Controls of the paper's two vehicles.
-pub type PaperControls = Controls<f64, VEHICLES, MAX_STEPS>;
+pub type PaperControls = Controls<f64, PAPER_VEHICLES, MAX_STEPS>;
 
 /// The paper's problem with the `paper` command's capacities.
-pub type PaperProblem = Problem<'static, f64, VEHICLES>;
+pub type PaperProblem = Problem<'static, f64, PAPER_VEHICLES>;
 
 /// The threaded evaluation with the `paper` command's capacities.
-pub type PaperEvaluation = Parallel<f64, VEHICLES, MAX_STEPS, LANES>;
+pub type PaperEvaluation = Parallel<f64, PAPER_VEHICLES, MAX_STEPS, LANES>;
 
 /// Grid and horizon of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -310,7 +311,7 @@ pub const ESCAPE_NUDGE: f64 = 1e-3;
 
 /// What `dao-host paper` produced.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Summary {
+pub struct PaperSummary {
     /// The output directory.
     pub out: PathBuf,
     /// Grid and horizon.
@@ -325,7 +326,7 @@ pub struct Summary {
     pub files: Vec<PathBuf>,
 }
 
-impl Summary {
+impl PaperSummary {
     /// The lines `dao-host paper` prints when done: one per case and where the files are.
     pub fn describe(&self) -> String {
         let mut s = String::new();
@@ -360,7 +361,7 @@ fn case_line(run: &CaseRun) -> String {
 
 /// Runs `dao-host paper`: plans the six cases, writes the pictures, `report.md` and
 /// `summary.json` into `options.out`, and returns what it did.
-pub fn run(options: &Options) -> Result<Summary> {
+pub fn run(options: &Options) -> Result<PaperSummary> {
     options.config.check()?;
     let out = &options.out;
     std::fs::create_dir_all(out).in_file(out.display())?;
@@ -384,7 +385,7 @@ pub fn run(options: &Options) -> Result<Summary> {
         files.extend(write_case(out, run, m)?);
     }
     let avx2 = PaperEvaluation::new(1).uses_avx2();
-    let mut summary = Summary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
+    let mut summary = PaperSummary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
     let report_path = out.join("report.md");
     io::write_atomic(&report_path, report::markdown(&summary, &options.planning).as_bytes())?;
     summary.files.push(report_path);
@@ -394,7 +395,7 @@ pub fn run(options: &Options) -> Result<Summary> {
     Ok(summary)
 }
 
-/// Runs `dao-host paper` and prints [`Summary::describe`] on stdout.
+/// Runs `dao-host paper` and prints [`PaperSummary::describe`] on stdout.
 pub fn command(options: &Options) -> Result<()> {
     let summary = run(options)?;
     io::write_stdout(summary.describe().as_bytes())
@@ -445,7 +446,7 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Pro
     let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
     let cost = evaluation.evaluate(&problem, best, None, maps).map_err(core)?;
     let waypoints = waypoints(&problem, evaluation.workspace().positions());
-    let controls = (0..VEHICLES).map(|v| best.vehicle(v).to_vec()).collect();
+    let controls = (0..PAPER_VEHICLES).map(|v| best.vehicle(v).to_vec()).collect();
     let symmetric = if case.prior == Prior::Uniform {
         bar.set_prefix(format!("{} (symmetric reference)", bar.prefix()));
         let mut start = Box::new(best.clone());
@@ -559,24 +560,10 @@ fn optimise(
     Ok(Optimised { report, values, mirror, seconds })
 }
 
-/// Every vehicle's waypoints `(x, y)` at steps `0..=K` from the positions of a rollout (step 0
-/// from the initial state).
-fn waypoints(problem: &PaperProblem, positions: &Positions<f64, VEHICLES, MAX_STEPS>) -> Vec<Vec<[f64; 2]>> {
-    problem
-        .fleet()
-        .iter()
-        .zip(positions.iter())
-        .map(|(v, later)| {
-            let start = v.dynamics.position(&v.initial);
-            std::iter::once(start).chain(later.iter().take(problem.steps()).copied()).collect()
-        })
-        .collect()
-}
-
 /// The largest distance, over steps `1..=K`, between vehicle 1's position and vehicle 2's
 /// mirrored about the diagonal (`(x, y) -> (y, x)`), in length units. Zero for paths that are
 /// exact mirror images, as the arc controls give.
-pub fn mirror_mismatch(positions: &Positions<f64, VEHICLES, MAX_STEPS>, steps: usize) -> f64 {
+pub fn mirror_mismatch(positions: &Positions<f64, PAPER_VEHICLES, MAX_STEPS>, steps: usize) -> f64 {
     positions[0]
         .iter()
         .zip(positions[1].iter())
@@ -656,7 +643,7 @@ pub fn symmetrise(v: &mut PaperControls) {
 
 /// The plan file `NAME.json` of a case.
 #[derive(Debug, Serialize)]
-struct PlanFile<'a> {
+struct CaseFile<'a> {
     case: String,
     config: Config,
     cost: f64,
@@ -713,7 +700,7 @@ fn write_case(out: &Path, run: &CaseRun, m: &measure::Measurements) -> Result<Ve
         mirror_tolerance: measure::SYMMETRY_TOLERANCE,
     };
     files.extend(plot::convergence_figure(&out.join(format!("{name}-convergence")), &convergence)?);
-    let plan = PlanFile {
+    let plan = CaseFile {
         case: run.case.label(),
         config: run.config,
         cost: run.cost.total,

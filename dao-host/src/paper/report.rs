@@ -11,11 +11,11 @@ use dao_core::preset::Prior;
 use serde::Serialize;
 
 use super::measure::{self, Measurements};
-use super::{CaseRun, Config, Planning, Summary};
+use super::{CaseRun, Config, PaperSummary, Planning};
 use dao_engine::error::Result;
 
 /// The text of `report.md`.
-pub fn markdown(summary: &Summary, planning: &Planning) -> String {
+pub fn markdown(summary: &PaperSummary, planning: &Planning) -> String {
     let mut s = String::new();
     header(&mut s, summary, planning);
     plans_table(&mut s, summary);
@@ -29,7 +29,7 @@ pub fn markdown(summary: &Summary, planning: &Planning) -> String {
 }
 
 /// The title and the configuration.
-fn header(s: &mut String, summary: &Summary, planning: &Planning) {
+fn header(s: &mut String, summary: &PaperSummary, planning: &Planning) {
     let c = summary.config;
     let threads = summary.runs.first().map_or(0, |r| r.threads);
     let _ = writeln!(s, "# The paper's example (section V), planned by dao\n");
@@ -59,7 +59,7 @@ fn header(s: &mut String, summary: &Summary, planning: &Planning) {
 }
 
 /// The table of plans.
-fn plans_table(s: &mut String, summary: &Summary) {
+fn plans_table(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "## Plans\n");
     let _ = writeln!(
         s,
@@ -93,7 +93,7 @@ fn change(r: &CaseRun) -> f64 {
 }
 
 /// The pictures, embedded.
-fn pictures(s: &mut String, summary: &Summary) {
+fn pictures(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "## Pictures\n");
     let _ = writeln!(
         s,
@@ -111,14 +111,14 @@ fn pictures(s: &mut String, summary: &Summary) {
 }
 
 /// The runs and measurements of the cases with `prior`, in order of `beta`.
-fn cases(summary: &Summary, prior: Prior) -> Vec<(&CaseRun, &Measurements)> {
+fn cases(summary: &PaperSummary, prior: Prior) -> Vec<(&CaseRun, &Measurements)> {
     let mut v: Vec<_> = summary.runs.iter().zip(&summary.measurements).filter(|(r, _)| r.case.prior == prior).collect();
     v.sort_by(|a, b| a.0.case.beta.total_cmp(&b.0.case.beta));
     v
 }
 
 /// Claim 1: coverage and symmetry for the uniform prior.
-fn claim_coverage(s: &mut String, summary: &Summary) {
+fn claim_coverage(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "### 1. Uniform p0: the paths spread out to cover the domain, symmetric about the diagonal\n");
     let _ = writeln!(
         s,
@@ -277,7 +277,7 @@ fn symmetry_note(r: &CaseRun, m: &Measurements) -> String {
 }
 
 /// Claim 2: speed inside the bumps against speed in transit.
-fn claim_speed(s: &mut String, summary: &Summary) {
+fn claim_speed(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "### 2. Bumps p0: the vehicles head for the bumps and move slower inside them\n");
     let _ = writeln!(
         s,
@@ -329,7 +329,7 @@ fn claim_speed(s: &mut String, summary: &Summary) {
 }
 
 /// Claim 3: the two vehicles split the bumps on the sum prior.
-fn claim_split(s: &mut String, summary: &Summary) {
+fn claim_split(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "### 3. Sum p0: the two vehicles split the work\n");
     let _ = writeln!(
         s,
@@ -383,7 +383,7 @@ fn claim_split(s: &mut String, summary: &Summary) {
 }
 
 /// Claim 4: the narrow camera gives more aggressive manoeuvres and closer vehicles.
-fn claim_beta(s: &mut String, summary: &Summary) {
+fn claim_beta(s: &mut String, summary: &PaperSummary) {
     let _ = writeln!(s, "### 4. β = 1 against β = 0.1 on the bumps: more aggressive, closer together\n");
     let _ = writeln!(
         s,
@@ -500,7 +500,7 @@ struct SummaryJson<'a> {
 
 /// The text of `summary.json`: per case, `J` before and after, the run's counts and every
 /// measurement.
-pub fn summary_json(summary: &Summary) -> Result<String> {
+pub fn summary_json(summary: &PaperSummary) -> Result<String> {
     let cost = |c: &dao_core::workspace::Cost<f64>| CostJson { total: c.total, trace: c.trace, effort: c.effort };
     let cases = summary
         .runs
