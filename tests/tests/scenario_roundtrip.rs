@@ -73,27 +73,27 @@ fn the_json_reader_is_strict_and_precise() {
     let text = scenario::to_json(&small(5, 4)).unwrap();
     let v2 = text.replacen("\"version\": 1", "\"version\": 2", 1);
     assert_eq!(
-        scenario::from_json(&v2).unwrap_err(),
+        scenario::from_json(&v2).unwrap_err().to_string(),
         "version: scenario format version 2 is not supported (this build reads version 1)"
     );
     let typo = text.replacen("\"beta\"", "\"betta\"", 1);
-    let e = scenario::from_json(&typo).unwrap_err();
+    let e = scenario::from_json(&typo).unwrap_err().to_string();
     assert!(e.contains("vehicles[0].sensor") && e.contains("missing field `beta`"), "{e}");
     let extra = text.replacen("\"nx\": 5", "\"nx\": 5, \"nz\": 3", 1);
     assert_eq!(
-        scenario::from_json(&extra).unwrap_err(),
+        scenario::from_json(&extra).unwrap_err().to_string(),
         "grid.nz: unknown member (not part of scenario format version 1)"
     );
     let nan = text.replacen("\"dt\": 1.0", "\"dt\": NaN", 1);
-    let e = scenario::from_json(&nan).unwrap_err();
+    let e = scenario::from_json(&nan).unwrap_err().to_string();
     assert!(e.contains("line ") && e.contains("column ") && e.contains("NaN"), "{e}");
     let huge = text.replacen("\"dt\": 1.0", "\"dt\": 1e999", 1);
-    let e = scenario::from_json(&huge).unwrap_err();
+    let e = scenario::from_json(&huge).unwrap_err().to_string();
     assert!(e.starts_with("vehicles[0].dynamics.point_mass.dt: number out of range at line"), "{e}");
-    let e = scenario::from_json("{\"version\": 1} trailing").unwrap_err();
+    let e = scenario::from_json("{\"version\": 1} trailing").unwrap_err().to_string();
     assert!(e.contains("line 1"), "{e}");
     let negative = text.replacen("\"nx\": 5", "\"nx\": -5", 1);
-    let e = scenario::from_json(&negative).unwrap_err();
+    let e = scenario::from_json(&negative).unwrap_err().to_string();
     assert!(e.starts_with("grid.nx: invalid value: integer `-5`, expected u32 at line"), "{e}");
 }
 

@@ -19,6 +19,7 @@ use dao_core::problem::Problem;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InFile, Result};
+use crate::format::invalid::Invalid;
 use crate::format::io;
 
 /// Controls (or a gradient) as nested lists: `[vehicle][step][component]`.
@@ -59,21 +60,26 @@ impl ControlShape {
 
     /// Checks that `table` has this shape; the message names the first entry that does not fit,
     /// for example `controls[1]: expected 300 steps, got 299`.
-    pub fn check(&self, table: &ControlTable) -> std::result::Result<(), String> {
+    pub fn check(&self, table: &ControlTable) -> std::result::Result<(), Invalid> {
         if table.len() != self.dims.len() {
-            return Err(format!(
-                "controls: expected {} vehicles (one list per vehicle of the scenario), got {}",
+            let rule = format!(
+                "expected {} vehicles (one list per vehicle of the scenario), got {}",
                 self.dims.len(),
                 table.len()
-            ));
+            );
+            return Err(Invalid::rule("controls", rule));
         }
         for (i, (steps, dim)) in table.iter().zip(&self.dims).enumerate() {
             if steps.len() != self.steps {
-                return Err(format!("controls[{i}]: expected {} steps, got {}", self.steps, steps.len()));
+                return Err(Invalid::rule(
+                    format!("controls[{i}]"),
+                    format!("expected {} steps, got {}", self.steps, steps.len()),
+                ));
             }
             for (k, u) in steps.iter().enumerate() {
                 if u.len() != *dim {
-                    return Err(format!("controls[{i}][{k}]: expected {dim} components, got {}", u.len()));
+                    let rule = format!("expected {dim} components, got {}", u.len());
+                    return Err(Invalid::rule(format!("controls[{i}][{k}]"), rule));
                 }
             }
         }
@@ -119,7 +125,7 @@ impl ControlShape {
 }
 
 /// Parses a controls file (errors name the member path and serde_json's line and column).
-pub fn from_json(text: &str) -> std::result::Result<ControlsFile, String> {
+pub fn from_json(text: &str) -> std::result::Result<ControlsFile, Invalid> {
     serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
         .map_err(|e| crate::format::scenario::json_error(text, e))
 }
@@ -144,12 +150,12 @@ mod tests {
         assert_eq!(shape.check(&good), Ok(()));
         let mut bad = good.clone();
         bad[1][1].push(7.0);
-        assert_eq!(shape.check(&bad).unwrap_err(), "controls[1][1]: expected 1 components, got 2");
-        assert!(shape.check(&good[..1].to_vec()).unwrap_err().starts_with("controls: expected 2 vehicles"));
+        assert_eq!(shape.check(&bad).unwrap_err().to_string(), "controls[1][1]: expected 1 components, got 2");
+        assert!(shape.check(&good[..1].to_vec()).unwrap_err().to_string().starts_with("controls: expected 2 vehicles"));
         let mut c = Controls::<f64, 2, 4>::empty();
         shape.fill(&good, &mut c).unwrap();
         assert_eq!(shape.table(&c), good);
-        let e = from_json("{\"controls\": [[[1.0, \"x\"]]]}").unwrap_err();
+        let e = from_json("{\"controls\": [[[1.0, \"x\"]]]}").unwrap_err().to_string();
         assert!(e.starts_with("controls[0][0][1]: invalid type") && e.contains("line 1 column"), "{e}");
     }
 }

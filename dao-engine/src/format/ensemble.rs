@@ -22,6 +22,7 @@ use dao_core::scenario::CellSpec;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InFile, Result};
+use crate::format::invalid::Invalid;
 use crate::format::io::{self, Format};
 use crate::format::scenario::{self, HostScenario};
 
@@ -84,15 +85,15 @@ fn default_variable() -> String {
 impl EnsembleSpec {
     /// Checks the rules of the member; the error names the member path, for example
     /// `ensemble.builtin.members: an ensemble needs at least 2 members, got 1`.
-    pub fn check(&self) -> std::result::Result<(), String> {
+    pub fn check(&self) -> std::result::Result<(), Invalid> {
         match self {
             EnsembleSpec::Builtin(b) => b.check(),
             EnsembleSpec::File(f) => {
                 if f.path.as_os_str().is_empty() {
-                    return Err("ensemble.file.path: must name a file".into());
+                    return Err(Invalid::rule("ensemble.file.path", "must name a file"));
                 }
                 if f.variable.is_empty() {
-                    return Err("ensemble.file.variable: must name a variable".into());
+                    return Err(Invalid::rule("ensemble.file.variable", "must name a variable"));
                 }
                 Ok(())
             }
@@ -110,8 +111,8 @@ impl EnsembleSpec {
 }
 
 impl BuiltinSpec {
-    fn check(&self) -> std::result::Result<(), String> {
-        let at = |name: &str, rule: String| Err(format!("ensemble.builtin.{name}: {rule}"));
+    fn check(&self) -> std::result::Result<(), Invalid> {
+        let at = |name: &str, rule: String| Err(Invalid::rule(format!("ensemble.builtin.{name}"), rule));
         if self.members < 2 {
             return at("members", format!("an ensemble needs at least 2 members, got {}", self.members));
         }
@@ -137,7 +138,7 @@ impl BuiltinSpec {
 /// Parses a JSON scenario that may carry an `ensemble` member: the ordinary scenario (strict,
 /// as [`scenario::from_json`]) and the validated ensemble, if present. Errors name the member
 /// path (and, for parse errors, the line and column).
-pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<EnsembleSpec>), String> {
+pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<EnsembleSpec>), Invalid> {
     #[derive(Deserialize)]
     struct Probe {
         #[serde(default)]
@@ -158,7 +159,7 @@ pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<Ensemb
 
 /// Checks that the scenario's field suits the ensemble form: no process noise (`field.w` zero
 /// everywhere) and no logistic growth.
-pub fn check_field(s: &HostScenario) -> std::result::Result<(), String> {
+pub fn check_field(s: &HostScenario) -> std::result::Result<(), Invalid> {
     let nonzero = match &s.field.w {
         CellSpec::Uniform(v) => (*v != 0.0).then_some(*v),
         CellSpec::Bumps { base, bumps } => {
@@ -167,12 +168,16 @@ pub fn check_field(s: &HostScenario) -> std::result::Result<(), String> {
         CellSpec::Explicit(values) => values.0.iter().copied().find(|v| *v != 0.0),
     };
     if let Some(w) = nonzero {
-        return Err(format!(
-            "field.w: the ensemble form needs no process noise (w = 0 everywhere; use ensemble inflation instead), got {w}"
-        ));
+        let rule = format!(
+            "the ensemble form needs no process noise (w = 0 everywhere; use ensemble inflation instead), got {w}"
+        );
+        return Err(Invalid::rule("field.w", rule));
     }
     if s.field.growth.is_some() {
-        return Err("field.growth: logistic growth is not supported with an ensemble (set it to null)".into());
+        return Err(Invalid::rule(
+            "field.growth",
+            "logistic growth is not supported with an ensemble (set it to null)",
+        ));
     }
     Ok(())
 }
@@ -261,31 +266,33 @@ mod tests {
     fn errors_name_the_member() {
         let text = paper_text(&builtin("").replace("\"members\": 8", "\"members\": 1"), 0.0);
         assert_eq!(
-            from_json(&text).unwrap_err(),
+            from_json(&text).unwrap_err().to_string(),
             "ensemble.builtin.members: an ensemble needs at least 2 members, got 1"
         );
         let text = paper_text(&builtin("").replace("\"variance\": 1.0", "\"variance\": -1.0"), 0.0);
-        assert!(from_json(&text).unwrap_err().starts_with("ensemble.builtin.variance: must be finite and > 0"));
-        let e = from_json(&paper_text(&builtin(", \"membres\": 3"), 0.0)).unwrap_err();
+        assert!(
+            from_json(&text).unwrap_err().to_string().starts_with("ensemble.builtin.variance: must be finite and > 0")
+        );
+        let e = from_json(&paper_text(&builtin(", \"membres\": 3"), 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble.builtin.membres: unknown field `membres`"), "{e}");
         assert!(e.contains("line"), "{e}");
-        let e = from_json(&paper_text(&builtin(", \"inflation\": 0.5"), 0.0)).unwrap_err();
+        let e = from_json(&paper_text(&builtin(", \"inflation\": 0.5"), 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble.builtin.inflation: must be finite and >= 1"), "{e}");
-        let e = from_json(&paper_text(r#"{"fil": {"path": "x.nc"}}"#, 0.0)).unwrap_err();
+        let e = from_json(&paper_text(r#"{"fil": {"path": "x.nc"}}"#, 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble: unknown variant `fil`"), "{e}");
-        let e = from_json(&paper_text(r#"{"file": {"path": "x.nc", "variable": ""}}"#, 0.0)).unwrap_err();
+        let e = from_json(&paper_text(r#"{"file": {"path": "x.nc", "variable": ""}}"#, 0.0)).unwrap_err().to_string();
         assert_eq!(e, "ensemble.file.variable: must name a variable");
     }
 
     #[test]
     fn process_noise_is_refused_naming_field_w() {
-        let e = from_json(&paper_text(&builtin(""), 0.01)).unwrap_err();
+        let e = from_json(&paper_text(&builtin(""), 0.01)).unwrap_err().to_string();
         assert!(e.starts_with("field.w: the ensemble form needs no process noise"), "{e}");
     }
 
     #[test]
     fn the_ordinary_parser_refuses_the_member_and_says_why() {
-        let e = scenario::from_json(&paper_text(&builtin(""), 0.0)).unwrap_err();
+        let e = scenario::from_json(&paper_text(&builtin(""), 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble: the ensemble section is host only"), "{e}");
         let (s, e) = from_json(&paper_text("null", 0.0)).unwrap();
         assert_eq!((s.grid.nx, e), (5, None));

@@ -25,6 +25,7 @@ use dao_core::scenario::{FORMAT_VERSION, Scenario};
 use crate::capacity::{HostControls, STEPS, VEHICLES};
 use crate::error::{Error, InFile, Result};
 use crate::format::float_vec::FloatVec;
+use crate::format::invalid::Invalid;
 use crate::format::io::{self, Format};
 use crate::format::json_text;
 
@@ -41,14 +42,14 @@ pub type HostScenario = Scenario<FloatVec>;
 ///
 /// A top-level `ensemble` member (host only, [`crate::format::ensemble`]) is refused here with
 /// a message saying which commands read it; [`crate::format::ensemble::from_json`] reads it.
-pub fn from_json(text: &str) -> std::result::Result<HostScenario, String> {
+pub fn from_json(text: &str) -> std::result::Result<HostScenario, Invalid> {
     from_json_with(text, &[])
 }
 
 /// [`from_json`], except that the top-level members named in `host_members` are skipped (their
 /// own parser reads them from the same text, so line and column numbers stay those of the
 /// file).
-pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::Result<HostScenario, String> {
+pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::Result<HostScenario, Invalid> {
     check_json_version(text)?;
     let mut unknown: Option<String> = None;
     let mut de = serde_json::Deserializer::from_str(text);
@@ -60,20 +61,18 @@ pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::
     };
     let scenario: HostScenario = serde_path_to_error::deserialize(serde_ignored::Deserializer::new(&mut de, &mut note))
         .map_err(|e| json_error(text, e))?;
-    de.end().map_err(|e| with_hint(text, e.to_string(), &e))?;
+    de.end().map_err(|e| Invalid::Syntax(with_hint(text, e.to_string(), &e)))?;
     if let Some(path) = unknown {
         if path == ENSEMBLE_MEMBER {
-            return Err(format!(
-                "{path}: the ensemble section is host only: `dao-host plan`, `dao-host eval` and `dao-host ensemble write` read it; postcard scenarios and the other commands do not carry it (remove it to use the diagonal field)"
-            ));
+            return Err(Invalid::HostOnly { member: path });
         }
-        return Err(format!("{path}: unknown member (not part of scenario format version {FORMAT_VERSION})"));
+        return Err(Invalid::Unknown { member: path });
     }
     Ok(scenario)
 }
 
 /// Checks the `version` member of a JSON scenario before the rest is parsed.
-pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), String> {
+pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), Invalid> {
     #[derive(serde::Deserialize)]
     struct Probe {
         version: Option<u64>,
@@ -81,20 +80,18 @@ pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), String> 
     let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
         .map_err(|e| json_error(text, e))?;
     match probe.version {
-        Some(v) if v != u64::from(FORMAT_VERSION) => Err(format!(
-            "version: scenario format version {v} is not supported (this build reads version {FORMAT_VERSION})"
-        )),
+        Some(found) if found != u64::from(FORMAT_VERSION) => Err(Invalid::Version { found }),
         _ => Ok(()),
     }
 }
 
 /// A JSON error as one line: the member path (when known), serde_json's message with its line
 /// and column, and a hint for the usual mistakes.
-pub fn json_error(text: &str, e: serde_path_to_error::Error<serde_json::Error>) -> String {
+pub fn json_error(text: &str, e: serde_path_to_error::Error<serde_json::Error>) -> Invalid {
     let path = e.path().to_string();
     let inner = e.into_inner();
     let message = if path == "." { inner.to_string() } else { format!("{path}: {inner}") };
-    with_hint(text, message, &inner)
+    Invalid::Syntax(with_hint(text, message, &inner))
 }
 
 /// `message` with a hint when the error is a non-finite number.
