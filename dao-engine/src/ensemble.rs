@@ -26,8 +26,7 @@ use crate::capacity::{
 use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
 use crate::format::ensemble::{EnsembleSpec, FileSpec};
-use crate::format::plan_file::PlanFile;
-use crate::plan::{HostSearch, Planned, observer, settings};
+use crate::plan::{HostSearch, Planned, observer, plan_file, settings};
 use crate::session::{Evaluation, Precision, waypoints};
 use crate::watch::Watch;
 use crate::zeroed::boxed;
@@ -289,24 +288,12 @@ pub fn plan_split<T: Real + Send + Sync>(
             });
         }
     };
-    let report = &outcome.report;
     let cells = problem.grid().cells();
     let mut forecast = vec![T::ZERO; cells];
     let best = search.best();
     ensemble.run(best, None, Maps { forecast: Some(&mut forecast), sensitivity: None }).in_file(source)?;
-    let plan = PlanFile {
-        controls: shape.table(best),
-        waypoints: waypoints(problem, ensemble.workspace().positions()),
-        cost: outcome.cost.total.as_f64(),
-        trace_term: outcome.cost.trace.as_f64(),
-        effort_term: outcome.cost.effort.as_f64(),
-        status: report.status.name().to_string(),
-        iterations: report.iterations,
-        evaluations: report.evaluations,
-        history: report.history.iter().map(|v| v.as_f64()).collect(),
-        lanes: crate::capacity::LANES,
-        pairs: PLAN_PAIRS,
-    };
+    let path = waypoints(problem, ensemble.workspace().positions());
+    let plan = plan_file(shape.table(best), path, &outcome, crate::capacity::LANES, PLAN_PAIRS);
     let mut sensitivity = vec![T::ZERO; cells];
     ensemble.run(&initial, None, Maps { forecast: None, sensitivity: Some(&mut sensitivity) }).in_file(source)?;
     let initial_waypoints = waypoints(problem, ensemble.workspace().positions());

@@ -87,6 +87,31 @@ pub(crate) fn observer<T: Real>(watch: &dyn Watch) -> impl FnMut(&Progress<T>) +
     }
 }
 
+/// The plan file of a search's `outcome`: its best controls as `controls`, their `waypoints`,
+/// `J` and its parts, the report, and the sweep lanes and L-BFGS pairs that set its bits.
+pub(crate) fn plan_file<T: Real, const H: usize>(
+    controls: crate::format::controls_file::ControlTable,
+    waypoints: Vec<Vec<[f64; 2]>>,
+    outcome: &dao_core::plan::Outcome<T, H>,
+    lanes: usize,
+    pairs: usize,
+) -> PlanFile {
+    let report = &outcome.report;
+    PlanFile {
+        controls,
+        waypoints,
+        cost: outcome.cost.total.as_f64(),
+        trace_term: outcome.cost.trace.as_f64(),
+        effort_term: outcome.cost.effort.as_f64(),
+        status: report.status.name().to_string(),
+        iterations: report.iterations,
+        evaluations: report.evaluations,
+        history: report.history.iter().map(|v| v.as_f64()).collect(),
+        lanes,
+        pairs,
+    }
+}
+
 /// Plans the validated postcard scenario `bytes` in precision `T` as `options` say. `source`
 /// names the scenario in errors.
 ///
@@ -161,20 +186,8 @@ fn plan_in<'a, T: Real, const B: usize>(
     watch.end();
     let outcome = outcome?;
     engine.set_split(None);
-    let report = &outcome.report;
-    let plan = PlanFile {
-        controls: shape.table(search.best()),
-        waypoints: waypoints(&loaded.problem, engine.workspace().positions()),
-        cost: outcome.cost.total.as_f64(),
-        trace_term: outcome.cost.trace.as_f64(),
-        effort_term: outcome.cost.effort.as_f64(),
-        status: report.status.name().to_string(),
-        iterations: report.iterations,
-        evaluations: report.evaluations,
-        history: report.history.iter().map(|v| v.as_f64()).collect(),
-        lanes: B,
-        pairs,
-    };
+    let table = shape.table(search.best());
+    let plan = plan_file(table, waypoints(&loaded.problem, engine.workspace().positions()), &outcome, B, pairs);
     let precision = Precision::of::<T>();
     let problem = &loaded.problem;
     if held.is_some() {
