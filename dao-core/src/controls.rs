@@ -2,8 +2,9 @@
 //!
 //! [`Controls`] holds a plan (the controls `u^i_k`, in the unit of the vehicle model's inputs,
 //! for example acceleration for the paper's point mass) and, with the same shape, the gradient
-//! `dJ/du^i_k`. The capacities `NV` (vehicles) and `NK` (steps) are const generics; the run-time
-//! numbers of vehicles and steps live beside the storage and never exceed them. Each entry has
+//! `dJ/du^i_k`. Its storage is that of a [`Layout`]: [`Controls<T, NV, NK>`] holds arrays for at
+//! most `NV` vehicles and `NK` steps (const generics), a host's layout is sized at run time; the
+//! run-time numbers of vehicles and steps live beside the storage and never exceed it. Each entry has
 //! [`CONTROL_CAP`] components; a vehicle whose model uses fewer keeps the rest at zero.
 //!
 //! Memory: `size_of::<Controls<T, NV, NK>>() = NV * NK * CONTROL_CAP * size_of::<T>()` plus two
@@ -11,8 +12,9 @@
 
 use crate::Real;
 use crate::dynamics::{CONTROL_CAP, Control};
-use crate::error::{Error, Result, fits, in_range};
+use crate::error::{Error, Result, in_range};
 use crate::optimize::Vector;
+use crate::storage::{Fixed, Layout, Table};
 
 /// How [`Controls::shift`] fills the steps it frees at the end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,18 +25,24 @@ pub enum Tail {
     RepeatLast,
 }
 
-/// One `CONTROL_CAP`-vector per vehicle (at most `NV`) and step (at most `NK`).
+/// One `CONTROL_CAP`-vector per vehicle and step, in the storage of layout `L`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Controls<T, const NV: usize, const NK: usize> {
+pub struct ControlsIn<T: Real, L: Layout> {
     vehicles: usize,
     steps: usize,
-    u: [[[T; CONTROL_CAP]; NK]; NV],
+    u: L::ByVehicle<[T; CONTROL_CAP]>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
+/// Controls in fixed storage for at most `NV` vehicles and `NK` steps.
+pub type Controls<T, const NV: usize, const NK: usize> = ControlsIn<T, Fixed<NV, NK>>;
+
+/// The names of the two sizes in capacity errors.
+const SIZES: (&str, &str) = ("vehicles", "steps");
+
+impl<T: Real, L: Layout> ControlsIn<T, L> {
     /// No vehicles, no steps. A `const fn`, so it can initialise a `static`.
     pub const fn empty() -> Self {
-        Self { vehicles: 0, steps: 0, u: [[[T::ZERO; CONTROL_CAP]; NK]; NV] }
+        Self { vehicles: 0, steps: 0, u: <L::ByVehicle<[T; CONTROL_CAP]> as Table<_>>::EMPTY }
     }
 
     /// All zeros for `vehicles` vehicles over `steps` steps.
@@ -44,16 +52,16 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         Ok(c)
     }
 
-    /// Reshapes to `vehicles x steps` and sets every entry to zero, without moving the storage.
+    /// Reshapes to `vehicles x steps` and sets every entry to zero, without moving fixed
+    /// storage (growing storage makes room first).
     pub fn reset(&mut self, vehicles: usize, steps: usize) -> Result<()> {
-        fits("vehicles", vehicles, NV)?;
-        fits("steps", steps, NK)?;
+        self.u.reserve(vehicles, steps, SIZES)?;
         self.vehicles = vehicles;
         self.steps = steps;
         // Only the new shape is ever read, so only it is cleared: the cost follows the
         // problem's size, not the capacity.
-        for row in self.u.iter_mut().take(vehicles) {
-            row.iter_mut().take(steps).for_each(|e| *e = [T::ZERO; CONTROL_CAP]);
+        for v in 0..vehicles {
+            self.u.row_mut(v).iter_mut().take(steps).for_each(|e| *e = [T::ZERO; CONTROL_CAP]);
         }
         Ok(())
     }
@@ -76,7 +84,10 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     /// the shape `vehicles x steps`.
     #[inline]
     pub fn get(&self, v: usize, k: usize) -> Result<Control<T>> {
-        self.entry(v, k).map(|e| Control::from(*e))
+        in_range("controls.vehicle", v, self.vehicles)?;
+        in_range("controls.step", k, self.steps)?;
+        let e = self.u.row(v).get(k).ok_or(Error::OutOfRange { what: "controls.step", index: k, len: self.steps })?;
+        Ok(Control::from(*e))
     }
 
     /// Sets the entry of vehicle `v` at step `k`.
@@ -89,38 +100,22 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
         let (vehicles, steps) = (self.vehicles, self.steps);
         in_range("controls.vehicle", v, vehicles)?;
         in_range("controls.step", k, steps)?;
-        let e = self.u.get_mut(v).and_then(|row| row.get_mut(k)).ok_or(Error::OutOfRange {
-            what: "controls.vehicle",
-            index: v,
-            len: NV,
-        })?;
+        let e = self.u.row_mut(v).get_mut(k).ok_or(Error::OutOfRange { what: "controls.step", index: k, len: steps })?;
         *e = value.into();
         Ok(())
-    }
-
-    /// The stored entry `(v, k)`, checked against the shape (and so against the capacity).
-    #[inline]
-    fn entry(&self, v: usize, k: usize) -> Result<&[T; CONTROL_CAP]> {
-        in_range("controls.vehicle", v, self.vehicles)?;
-        in_range("controls.step", k, self.steps)?;
-        self.u.get(v).and_then(|row| row.get(k)).ok_or(Error::OutOfRange {
-            what: "controls.vehicle",
-            index: v,
-            len: NV,
-        })
     }
 
     /// The used steps of vehicle `v`, `steps` entries of `CONTROL_CAP` components (empty for a
     /// vehicle outside the shape, which has no controls).
     pub fn vehicle(&self, v: usize) -> &[[T; CONTROL_CAP]] {
         let n = if v < self.vehicles { self.steps } else { 0 };
-        self.u.get(v).and_then(|row| row.get(..n)).unwrap_or(&[])
+        self.u.row(v).get(..n).unwrap_or(&[])
     }
 
     /// The used steps of vehicle `v`, mutably (empty outside the shape).
     pub fn vehicle_mut(&mut self, v: usize) -> &mut [[T; CONTROL_CAP]] {
         let n = if v < self.vehicles { self.steps } else { 0 };
-        self.u.get_mut(v).and_then(|row| row.get_mut(..n)).unwrap_or(&mut [])
+        self.u.row_mut(v).get_mut(..n).unwrap_or(&mut [])
     }
 
     /// Shifts the plan `m` steps earlier for receding-horizon use: drops the first `m` controls
@@ -156,9 +151,10 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     /// cut at its end, a longer one is filled as `tail` says (`RepeatLast` repeats each vehicle's
     /// last control, or zero when there was none).
     pub fn resize_steps(&mut self, steps: usize, tail: Tail) -> Result<()> {
-        fits("steps", steps, NK)?;
+        self.u.reserve(self.vehicles, steps, SIZES)?;
         let old = self.steps;
-        for row in self.u.iter_mut().take(self.vehicles) {
+        for v in 0..self.vehicles {
+            let row = self.u.row_mut(v);
             if steps > old {
                 let fill = match (tail, old.checked_sub(1).and_then(|last| row.get(last))) {
                     (Tail::RepeatLast, Some(last)) => *last,
@@ -179,15 +175,16 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     /// [`Error::OutOfRange`] at `controls.vehicle` when `v` is outside the shape; nothing
     /// changes then.
     pub fn remove_vehicle(&mut self, v: usize) -> Result<()> {
-        let n = self.vehicles.min(NV);
+        let n = self.vehicles;
         in_range("controls.vehicle", v, n)?;
         // Move the rows after `v` up one place, entry by entry (no row-sized temporary on the
         // stack, no slice method with a length assertion).
+        let stride = self.u.stride();
+        let entries = self.u.entries_mut();
         for r in v..n.saturating_sub(1) {
-            if let Some((head, tail)) = self.u.split_at_mut_checked(r.saturating_add(1))
-                && let (Some(row), Some(next)) = (head.last_mut(), tail.first())
-            {
-                for (e, x) in row.iter_mut().zip(next.iter()) {
+            if let Some((head, tail)) = entries.split_at_mut_checked(r.saturating_add(1).saturating_mul(stride)) {
+                let row = head.get_mut(r.saturating_mul(stride)..).unwrap_or(&mut []);
+                for (e, x) in row.iter_mut().zip(tail.iter()) {
                     *e = *x;
                 }
             }
@@ -211,7 +208,7 @@ impl<T: Real, const NV: usize, const NK: usize> Controls<T, NV, NK> {
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Vector for Controls<T, NV, NK> {
+impl<T: Real, L: Layout> Vector for ControlsIn<T, L> {
     type Scalar = T;
     const EMPTY: Self = Self::empty();
 
@@ -221,14 +218,24 @@ impl<T: Real, const NV: usize, const NK: usize> Vector for Controls<T, NV, NK> {
 
     fn chunks_mut(&mut self) -> impl Iterator<Item = &mut [T]> {
         let (n, s) = (self.vehicles, self.steps);
-        self.u.iter_mut().take(n).map(move |row| row.get_mut(..s).unwrap_or(&mut []).as_flattened_mut())
+        let stride = self.u.stride().max(1);
+        let rows = if self.u.stride() == 0 { 0 } else { n };
+        self.u
+            .entries_mut()
+            .chunks_mut(stride)
+            .take(rows)
+            .map(move |row| row.get_mut(..s).unwrap_or(&mut []).as_flattened_mut())
     }
 
     fn copy_from(&mut self, other: &Self) {
+        // Fixed storage always has room for a value of its own type; growing storage makes it.
+        if self.u.reserve(other.vehicles, other.steps, SIZES).is_err() {
+            return;
+        }
         self.vehicles = other.vehicles;
         self.steps = other.steps;
-        for (dst, src) in self.u.iter_mut().zip(other.u.iter()).take(other.vehicles) {
-            for (d, s) in dst.iter_mut().zip(src.iter()).take(other.steps) {
+        for v in 0..other.vehicles {
+            for (d, s) in self.u.row_mut(v).iter_mut().zip(other.vehicle(v)) {
                 *d = *s;
             }
         }

@@ -334,8 +334,9 @@ pub(crate) fn in_range(what: &'static str, index: usize, len: usize) -> Result<u
     if index < len { Ok(index) } else { Err(Error::OutOfRange { what, index, len }) }
 }
 
-/// Checks that a run-time size fits a capacity.
-pub(crate) fn fits(what: &'static str, got: usize, max: usize) -> Result<()> {
+/// Checks that a run-time size `got` fits a capacity `max`: [`Error::Capacity`] naming `what`
+/// otherwise.
+pub fn fits(what: &'static str, got: usize, max: usize) -> Result<()> {
     if got <= max { Ok(()) } else { Err(Error::Capacity { what, got, max }) }
 }
 

@@ -18,6 +18,8 @@
 //! - [`cost`]: running and terminal penalties on the vehicles' states.
 //! - [`vehicle`]: one vehicle: dynamics, sensor, start, schedule and costs.
 //! - [`problem`]: a validated problem: grid, field, horizon and fleet.
+//! - [`storage`]: who owns the storage that grows with vehicles and steps ([`storage::Fixed`]
+//!   arrays on a device, a host's run-time sizes), and its row layout.
 //! - [`controls`]: fixed-capacity storage for controls and their gradients.
 //! - [`start`]: the default start of a vehicle given no controls, which keeps identical
 //!   vehicles apart.
@@ -59,6 +61,7 @@ pub mod real;
 pub mod scenario;
 pub mod sensor;
 pub mod start;
+pub mod storage;
 pub mod sweep;
 pub mod vehicle;
 pub mod workspace;

@@ -46,15 +46,16 @@ use core::ops::Range;
 use heapless::Vec;
 
 use crate::Real;
-use crate::controls::{Controls, Tail};
+use crate::controls::{ControlsIn, Tail};
 use crate::dynamics::{CONTROL_CAP, Control, State};
 use crate::error::{Error, Location, Result};
 use crate::field::{CellValue, Growth};
 use crate::filter::{Filter, Source};
 use crate::optimize::{Budget, Observer, Settings, Vector};
-use crate::plan::{Outcome, Planner};
-use crate::problem::{MAX_FIXED, Problem};
+use crate::plan::{Outcome, PlannerIn};
+use crate::problem::{MAX_FIXED, ProblemIn};
 use crate::sensor::{FixedSensor, Schedule};
+use crate::storage::{Fixed, Fleet, Layout, List};
 
 /// When the forecast of each replanned problem is verified.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -121,23 +122,26 @@ impl MissionSettings {
 /// A mission in progress: its settings, where it is, the vehicles still flying and the present
 /// plan, for at most `NV` vehicles and plans of at most `NK` steps.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Mission<T: Real, const NV: usize, const NK: usize> {
+pub struct MissionIn<T: Real, L: Layout> {
     settings: MissionSettings,
     step: usize,
     plan_start: usize,
-    plan: Controls<T, NV, NK>,
-    vehicles: Vec<usize, NV>,
+    plan: ControlsIn<T, L>,
+    vehicles: L::Vehicles<usize>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
+/// A mission in fixed storage for at most `NV` vehicles and plans of at most `NK` steps.
+pub type Mission<T, const NV: usize, const NK: usize> = MissionIn<T, Fixed<NV, NK>>;
+
+impl<T: Real, L: Layout> MissionIn<T, L> {
     /// No mission (call [`Self::start`]). A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
         Self {
             settings: MissionSettings { steps: 0, replan_every: 1, verification: Verification::Rolling },
             step: 0,
             plan_start: 0,
-            plan: Controls::empty(),
-            vehicles: Vec::new(),
+            plan: ControlsIn::empty(),
+            vehicles: <L::Vehicles<usize> as List<_>>::EMPTY,
         }
     }
 
@@ -151,9 +155,9 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// number of vehicles than `base`. Nothing changes on error.
     pub fn start(
         &mut self,
-        base: &Problem<'_, T, NV>,
+        base: &ProblemIn<'_, T, Fleet<T, L>>,
         settings: MissionSettings,
-        initial: &Controls<T, NV, NK>,
+        initial: &ControlsIn<T, L>,
     ) -> Result<()> {
         settings.validate()?;
         settings.horizon(base.steps(), base.forecast(), 0)?;
@@ -165,9 +169,9 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
                 got: initial.vehicles(),
             });
         }
-        let mut vehicles = Vec::new();
+        let mut vehicles = <L::Vehicles<usize> as List<_>>::EMPTY;
         for v in 0..n {
-            vehicles.push(v).map_err(|_| Error::Capacity { what: "vehicles", got: n, max: NV })?;
+            vehicles.push(v, "vehicles")?;
         }
         self.settings = settings;
         self.step = 0;
@@ -195,12 +199,12 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// The scenario's indices of the vehicles still flying, in the order of the plan's and the
     /// next problem's rows (ascending).
     pub fn vehicles(&self) -> &[usize] {
-        &self.vehicles
+        self.vehicles.as_slice()
     }
 
     /// The present plan: one row per vehicle of [`Self::vehicles`]; its step `k` is mission step
     /// [`Self::plan_start`]` + k`.
-    pub fn plan(&self) -> &Controls<T, NV, NK> {
+    pub fn plan(&self) -> &ControlsIn<T, L> {
         &self.plan
     }
 
@@ -267,7 +271,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     }
 
     /// `(K', F')` of a plan made now (see [`MissionSettings::horizon`]).
-    pub fn horizon(&self, base: &Problem<'_, T, NV>) -> Result<(usize, usize)> {
+    pub fn horizon(&self, base: &ProblemIn<'_, T, Fleet<T, L>>) -> Result<(usize, usize)> {
         self.settings.horizon(base.steps(), base.forecast(), self.step)
     }
 
@@ -284,11 +288,11 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// `vehicles[i].initial[c]`, with the scenario's index `i`).
     pub fn problem<'p>(
         &self,
-        base: &Problem<'p, T, NV>,
+        base: &ProblemIn<'p, T, Fleet<T, L>>,
         filter: &'p Filter<'_, T>,
         states: &[State<T>],
-    ) -> Result<Problem<'p, T, NV>> {
-        if self.vehicles.is_empty() {
+    ) -> Result<ProblemIn<'p, T, Fleet<T, L>>> {
+        if self.vehicles.as_slice().is_empty() {
             return Err(Error::Invalid {
                 at: Location::field("mission.vehicles"),
                 rule: "no vehicle is left to plan for",
@@ -304,19 +308,19 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
             });
         }
         self.check_states(base, states)?;
-        let mut fleet = Vec::new();
-        for &v in &self.vehicles {
+        let mut fleet = <Fleet<T, L> as List<_>>::EMPTY;
+        for &v in self.vehicles.as_slice() {
             let (Some(vehicle), Some(state)) = (base.fleet().get(v), states.get(v)) else {
                 return Err(Error::Invalid { at: Location::vehicle(v, "mission"), rule: "not in the scenario" });
             };
             let mut vehicle = vehicle.clone();
             vehicle.initial = *state;
             vehicle.schedule = shifted(&vehicle.schedule, self.step);
-            fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles.len(), max: NV })?;
+            fleet.push(vehicle, "vehicles")?;
         }
         let mut field = base.field().clone();
         field.p0 = CellValue::Explicit(filter.variance());
-        let mut problem = Problem::new(*base.grid(), field, k, f, fleet).map_err(|e| self.in_scenario(e))?;
+        let mut problem = ProblemIn::new(*base.grid(), field, k, f, fleet).map_err(|e| self.in_scenario(e))?;
         if !base.fixed_sensors().is_empty() {
             let mut fixed: Vec<FixedSensor<T>, MAX_FIXED> = Vec::new();
             for sensor in base.fixed_sensors() {
@@ -347,8 +351,8 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// warm start, starting now, which can still be flown).
     pub fn replan<const B: usize, const M: usize, const H: usize, Bu, Ob>(
         &mut self,
-        planner: &mut Planner<T, NV, NK, B, M>,
-        problem: &Problem<'_, T, NV>,
+        planner: &mut PlannerIn<T, L, B, M>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
         budget: &mut Bu,
@@ -358,7 +362,7 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
         Bu: Budget + ?Sized,
         Ob: Observer<T> + ?Sized,
     {
-        let n = self.vehicles.len();
+        let n = self.vehicles.as_slice().len();
         if problem.fleet().len() != n {
             return Err(Error::SizeMismatch {
                 at: Location::field("mission.problem"),
@@ -366,17 +370,12 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
                 got: problem.fleet().len(),
             });
         }
-        crate::error::fits("steps", problem.steps(), NK)?;
-        let mut active: Vec<Option<[T; CONTROL_CAP]>, NV> = Vec::new();
-        for &v in &self.vehicles {
-            active.push(limits.get(v).copied().flatten()).map_err(|_| Error::Capacity {
-                what: "vehicles",
-                got: n,
-                max: NV,
-            })?;
+        let mut active = <L::Vehicles<Option<[T; CONTROL_CAP]>> as List<_>>::EMPTY;
+        for &v in self.vehicles.as_slice() {
+            active.push(limits.get(v).copied().flatten(), "vehicles")?;
         }
         self.warm_start(problem.steps())?;
-        let outcome = planner.plan_with(problem, &self.plan, &active, settings, budget, observer)?;
+        let outcome = planner.plan_with(problem, &self.plan, active.as_slice(), settings, budget, observer)?;
         self.plan.copy_from(planner.best());
         Ok(outcome)
     }
@@ -402,14 +401,14 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
     /// measure.
     pub fn sources<const N: usize>(
         &self,
-        base: &Problem<'_, T, NV>,
+        base: &ProblemIn<'_, T, Fleet<T, L>>,
         at: usize,
         states: &[State<T>],
     ) -> Result<Vec<Source<T>, N>> {
         self.check_states(base, states)?;
         let mut out = Vec::new();
         let full = Error::Capacity { what: "measurement sources", got: N + 1, max: N };
-        for &v in &self.vehicles {
+        for &v in self.vehicles.as_slice() {
             if let (Some(vehicle), Some(q)) = (base.fleet().get(v), states.get(v))
                 && vehicle.schedule.active(at)
             {
@@ -427,11 +426,11 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
 
     /// Row of the scenario's vehicle `vehicle` in the plan.
     fn row(&self, vehicle: usize) -> Option<usize> {
-        self.vehicles.iter().position(|v| *v == vehicle)
+        self.vehicles.as_slice().iter().position(|v| *v == vehicle)
     }
 
     /// Checks that there is one state per vehicle of `base`.
-    fn check_states(&self, base: &Problem<'_, T, NV>, states: &[State<T>]) -> Result<()> {
+    fn check_states(&self, base: &ProblemIn<'_, T, Fleet<T, L>>, states: &[State<T>]) -> Result<()> {
         let n = base.fleet().len();
         if states.len() == n {
             Ok(())
@@ -450,14 +449,14 @@ impl<T: Real, const NV: usize, const NK: usize> Mission<T, NV, NK> {
             | Error::Invalid { at, .. } => at.vehicle,
             _ => None,
         };
-        match row.and_then(|r| self.vehicles.get(r)) {
+        match row.and_then(|r| self.vehicles.as_slice().get(r)) {
             Some(v) => e.in_vehicle(*v),
             None => e,
         }
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Default for Mission<T, NV, NK> {
+impl<T: Real, L: Layout> Default for MissionIn<T, L> {
     fn default() -> Self {
         Self::new()
     }
@@ -487,6 +486,8 @@ pub fn shifted(schedule: &Schedule, s: usize) -> Schedule {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controls::Controls;
+    use crate::plan::Planner;
     use crate::optimize::{Silent, Unlimited};
     use crate::preset::{Prior, arc_controls, paper};
 

@@ -1,7 +1,7 @@
 //! The on-board planner: the paper's algorithm run to a plan.
 //!
 //! The paper's steps 1 to 5 (propagate the vehicles and the covariance, run the adjoint, form
-//! `dJ/du`, step with a line search, repeat) are [`Planner::plan`]: a [`Workspace`] evaluates
+//! `dJ/du`, step with a line search, repeat) are [`PlannerIn::plan`]: a [`WorkspaceIn`] evaluates
 //! `J` and its gradient ([`WorkspaceEvaluator`]), an [`Optimizer`] (L-BFGS by default) improves the
 //! controls inside the actuator limits, and the caller's [`Budget`] can stop it at a deadline of
 //! its own clock (polled between iterations, before every trial evaluation and between two bands
@@ -19,24 +19,26 @@
 //!
 //! (rounded up to alignment; pinned by a test). The optimiser's part grows with history length
 //! x vehicles x steps x control size. For the paper example in `f32` (`NV = 2`, `NK = 300`, so
-//! `C = 4,816` bytes) with `M = 8` and `B = 1`, on a 64-bit host: 34,808 + 106,176 + 9,632 =
-//! 150,616 bytes.
+//! `C = 4,816` bytes) with `M = 8` and `B = 1`, on a 64-bit host: 34,840 + 106,176 + 9,632 =
+//! 150,648 bytes.
 
 use crate::Real;
-use crate::controls::Controls;
+use crate::controls::ControlsIn;
 use crate::dynamics::CONTROL_CAP;
 use crate::error::{Error, Location, Result, non_negative, positive};
 use crate::optimize::{Budget, Objective, Observer, Optimizer, Report, Settings, Silent, Vector};
-use crate::problem::Problem;
-use crate::scenario::Loaded;
+use crate::problem::ProblemIn;
+use crate::scenario::LoadedIn;
+use crate::storage::{Fixed, Fleet, Layout, List};
 use crate::sweep::Maps;
-use crate::workspace::{Cost, Workspace};
+use crate::vehicle::Vehicle;
+use crate::workspace::{Cost, WorkspaceIn};
 
 /// Evaluates `J` of one fixed problem at given controls, with the gradient on request. The
-/// core's [`WorkspaceEvaluator`] runs in a [`Workspace`]; a host can run the same bands on threads.
-pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
+/// core's [`WorkspaceEvaluator`] runs in a [`WorkspaceIn`]; a host can run the same bands on threads.
+pub trait Evaluator<T: Real, L: Layout> {
     /// `J` and its parts at `controls`; `dJ/du` into `grad` when given.
-    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>>;
+    fn evaluate(&mut self, controls: &ControlsIn<T, L>, grad: Option<&mut ControlsIn<T, L>>) -> Result<Cost<T>>;
 
     /// [`Self::evaluate`], stopping part way with [`crate::Error::Interrupted`] when `budget`
     /// answers `true` at one of the evaluation's own polls (the core's evaluator polls between
@@ -45,8 +47,8 @@ pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
     /// ignores the budget.
     fn evaluate_within(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         let _ = budget;
@@ -54,18 +56,16 @@ pub trait Evaluator<T: Real, const NV: usize, const NK: usize> {
     }
 }
 
-/// The core's [`Evaluator`]: `J(u)` of one problem, evaluated sequentially in a [`Workspace`].
-pub struct WorkspaceEvaluator<'w, 'p, 'a, T: Real, const NV: usize, const NK: usize, const B: usize> {
+/// The core's [`Evaluator`]: `J(u)` of one problem, evaluated sequentially in a [`WorkspaceIn`].
+pub struct WorkspaceEvaluator<'w, 'p, 'a, T: Real, L: Layout, const B: usize> {
     /// The problem.
-    pub problem: &'p Problem<'a, T, NV>,
+    pub problem: &'p ProblemIn<'a, T, Fleet<T, L>>,
     /// Where evaluations run.
-    pub workspace: &'w mut Workspace<T, NV, NK, B>,
+    pub workspace: &'w mut WorkspaceIn<T, L, B>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for WorkspaceEvaluator<'_, '_, '_, T, NV, NK, B>
-{
-    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
+impl<T: Real, L: Layout, const B: usize> Evaluator<T, L> for WorkspaceEvaluator<'_, '_, '_, T, L, B> {
+    fn evaluate(&mut self, controls: &ControlsIn<T, L>, grad: Option<&mut ControlsIn<T, L>>) -> Result<Cost<T>> {
         match grad {
             Some(g) => self.workspace.gradient(self.problem, controls, g, Maps::default()),
             None => self.workspace.evaluate(self.problem, controls, Maps::default()),
@@ -74,8 +74,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV,
 
     fn evaluate_within(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         match grad {
@@ -88,24 +88,22 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV,
 /// Any [`Evaluator`] as the optimiser's [`Objective`].
 struct AsObjective<'e, E: ?Sized>(&'e mut E);
 
-impl<T: Real, const NV: usize, const NK: usize, E: Evaluator<T, NV, NK> + ?Sized> Objective<Controls<T, NV, NK>>
-    for AsObjective<'_, E>
-{
-    fn evaluate(&mut self, x: &Controls<T, NV, NK>, grad: &mut Controls<T, NV, NK>) -> Result<T> {
+impl<T: Real, L: Layout, E: Evaluator<T, L> + ?Sized> Objective<ControlsIn<T, L>> for AsObjective<'_, E> {
+    fn evaluate(&mut self, x: &ControlsIn<T, L>, grad: &mut ControlsIn<T, L>) -> Result<T> {
         Ok(self.0.evaluate(x, Some(grad))?.total)
     }
 
     fn evaluate_within(
         &mut self,
-        x: &Controls<T, NV, NK>,
-        grad: &mut Controls<T, NV, NK>,
+        x: &ControlsIn<T, L>,
+        grad: &mut ControlsIn<T, L>,
         budget: &mut dyn Budget,
     ) -> Result<T> {
         Ok(self.0.evaluate_within(x, Some(grad), budget)?.total)
     }
 }
 
-/// What a planning run produced (the plan itself is [`Search::best`]).
+/// What a planning run produced (the plan itself is [`SearchIn::best`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome<T, const H: usize> {
     /// The optimiser's report: status, iterations, evaluations, `J` history.
@@ -117,16 +115,20 @@ pub struct Outcome<T, const H: usize> {
 }
 
 /// The optimiser's side of a planner: its state and the bound vectors, for any [`Evaluator`].
-pub struct Search<T: Real, const NV: usize, const NK: usize, const M: usize> {
-    optimizer: Optimizer<Controls<T, NV, NK>, M>,
-    lower: Controls<T, NV, NK>,
-    upper: Controls<T, NV, NK>,
+pub struct SearchIn<T: Real, L: Layout, const M: usize> {
+    optimizer: Optimizer<ControlsIn<T, L>, M>,
+    lower: ControlsIn<T, L>,
+    upper: ControlsIn<T, L>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const M: usize> Search<T, NV, NK, M> {
+/// A search in fixed storage for at most `NV` vehicles and `NK` steps, with room for `M` L-BFGS
+/// pairs.
+pub type Search<T, const NV: usize, const NK: usize, const M: usize> = SearchIn<T, Fixed<NV, NK>, M>;
+
+impl<T: Real, L: Layout, const M: usize> SearchIn<T, L, M> {
     /// Empty storage. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
-        Self { optimizer: Optimizer::new(), lower: Controls::empty(), upper: Controls::empty() }
+        Self { optimizer: Optimizer::new(), lower: ControlsIn::empty(), upper: ControlsIn::empty() }
     }
 
     /// Improves `initial` by the evaluations of `evaluator` within the per-vehicle actuator
@@ -136,14 +138,14 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Search<T, NV, NK
     pub fn run<E, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
         evaluator: &mut E,
-        initial: &Controls<T, NV, NK>,
+        initial: &ControlsIn<T, L>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
         budget: &mut Bu,
         observer: &mut Ob,
     ) -> Result<Outcome<T, H>>
     where
-        E: Evaluator<T, NV, NK> + ?Sized,
+        E: Evaluator<T, L> + ?Sized,
     {
         let start = evaluator.evaluate(initial, None)?;
         let bounded = self.set_bounds(initial, limits);
@@ -155,7 +157,7 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Search<T, NV, NK
     }
 
     /// Fills the bound vectors from the limits; false when no vehicle is limited.
-    fn set_bounds(&mut self, shape: &Controls<T, NV, NK>, limits: &[Option<[T; CONTROL_CAP]>]) -> bool {
+    fn set_bounds(&mut self, shape: &ControlsIn<T, L>, limits: &[Option<[T; CONTROL_CAP]>]) -> bool {
         self.lower.copy_from(shape);
         self.upper.copy_from(shape);
         let mut any = false;
@@ -175,12 +177,12 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Search<T, NV, NK
     }
 
     /// The best plan of the last run.
-    pub fn best(&self) -> &Controls<T, NV, NK> {
+    pub fn best(&self) -> &ControlsIn<T, L> {
         self.optimizer.best()
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const M: usize> Default for Search<T, NV, NK, M> {
+impl<T: Real, L: Layout, const M: usize> Default for SearchIn<T, L, M> {
     fn default() -> Self {
         Self::new()
     }
@@ -195,8 +197,8 @@ impl<T: Real, const NV: usize, const NK: usize, const M: usize> Default for Sear
 /// [`Error::SizeMismatch`] at `control_limits` for more entries than vehicles;
 /// [`Error::NonFinite`], [`Error::NotPositive`] or [`Error::Negative`] at
 /// `vehicles[i].control_limits[c]`.
-pub fn check_limits<T: Real, const NV: usize>(
-    problem: &Problem<'_, T, NV>,
+pub fn check_limits<T: Real, F: List<Vehicle<T>>>(
+    problem: &ProblemIn<'_, T, F>,
     limits: &[Option<[T; CONTROL_CAP]>],
 ) -> Result<()> {
     let fleet = problem.fleet();
@@ -225,15 +227,15 @@ pub const DEFAULT_LANES: usize = 4;
 /// L-BFGS pairs of a [`Planner`] whose type does not name them.
 pub const DEFAULT_PAIRS: usize = 8;
 
-/// Values of `J` that [`Planner::plan`] records in its report's history (the start point and
+/// Values of `J` that [`PlannerIn::plan`] records in its report's history (the start point and
 /// the first iterations; later ones are counted in `history_dropped`).
 pub const SUMMARY_HISTORY: usize = 64;
 
-/// What [`Planner::plan`] returns: an [`Outcome`] with [`SUMMARY_HISTORY`] values of history.
+/// What [`PlannerIn::plan`] returns: an [`Outcome`] with [`SUMMARY_HISTORY`] values of history.
 pub type Summary<T> = Outcome<T, SUMMARY_HISTORY>;
 
 /// Planner storage for at most `NV` vehicles and `NK` steps, with `B` sweep lanes and room for
-/// `M` L-BFGS pairs: a [`Workspace`] and a [`Search`]. `B` and `M` default to
+/// `M` L-BFGS pairs: a [`WorkspaceIn`] and a [`SearchIn`]. `B` and `M` default to
 /// [`DEFAULT_LANES`] and [`DEFAULT_PAIRS`], so `Planner<f32, 2, 300>` is a complete type.
 ///
 /// **What changes the bits of a plan.** The precision `T`, the lane count `B` (it sets how the
@@ -267,21 +269,19 @@ pub type Summary<T> = Outcome<T, SUMMARY_HISTORY>;
 /// # Ok(())
 /// # }
 /// ```
-pub struct Planner<
-    T: Real,
-    const NV: usize,
-    const NK: usize,
-    const B: usize = DEFAULT_LANES,
-    const M: usize = DEFAULT_PAIRS,
-> {
-    workspace: Workspace<T, NV, NK, B>,
-    search: Search<T, NV, NK, M>,
+pub struct PlannerIn<T: Real, L: Layout, const B: usize = DEFAULT_LANES, const M: usize = DEFAULT_PAIRS> {
+    workspace: WorkspaceIn<T, L, B>,
+    search: SearchIn<T, L, M>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Planner<T, NV, NK, B, M> {
+/// A planner in fixed storage for at most `NV` vehicles and `NK` steps (see [`PlannerIn`]).
+pub type Planner<T, const NV: usize, const NK: usize, const B: usize = DEFAULT_LANES, const M: usize = DEFAULT_PAIRS> =
+    PlannerIn<T, Fixed<NV, NK>, B, M>;
+
+impl<T: Real, L: Layout, const B: usize, const M: usize> PlannerIn<T, L, B, M> {
     /// Empty storage. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
-        Self { workspace: Workspace::new(), search: Search::new() }
+        Self { workspace: WorkspaceIn::new(), search: SearchIn::new() }
     }
 
     /// Plans a loaded scenario from `initial` (the controls [`scenario::load`] wrote), with the
@@ -302,25 +302,25 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     /// [`scenario::load`]: crate::scenario::load
     pub fn plan<Bu: Budget + ?Sized>(
         &mut self,
-        loaded: &Loaded<'_, T, NV>,
-        initial: &Controls<T, NV, NK>,
+        loaded: &LoadedIn<'_, T, Fleet<T, L>>,
+        initial: &ControlsIn<T, L>,
         budget: &mut Bu,
     ) -> Result<Summary<T>> {
         let settings = loaded.optimizer.settings::<T>();
-        self.plan_with(&loaded.problem, initial, &loaded.limits, &settings, budget, &mut Silent)
+        self.plan_with(&loaded.problem, initial, loaded.limits.as_slice(), &settings, budget, &mut Silent)
     }
 
     /// Plans `problem` from `initial` within the actuator limits, with explicit settings and an
-    /// observer, keeping the first `H` values of `J` in the report (see [`Search::run`]).
+    /// observer, keeping the first `H` values of `J` in the report (see [`SearchIn::run`]).
     ///
     /// # Errors
     ///
-    /// The errors of [`check_limits`], then those of [`Search::run`] (among them
+    /// The errors of [`check_limits`], then those of [`SearchIn::run`] (among them
     /// [`Error::Capacity`] when `settings.pairs` exceeds `M`).
     pub fn plan_with<const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        initial: &Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        initial: &ControlsIn<T, L>,
         limits: &[Option<[T; CONTROL_CAP]>],
         settings: &Settings<T>,
         budget: &mut Bu,
@@ -332,18 +332,18 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
     }
 
     /// The best plan of the last run.
-    pub fn best(&self) -> &Controls<T, NV, NK> {
+    pub fn best(&self) -> &ControlsIn<T, L> {
         self.search.best()
     }
 
     /// The workspace, holding the rollout of the last evaluation (after [`Self::plan`], that of
     /// the best plan: its positions are the plan's waypoints).
-    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
+    pub fn workspace(&self) -> &WorkspaceIn<T, L, B> {
         &self.workspace
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> Default for Planner<T, NV, NK, B, M> {
+impl<T: Real, L: Layout, const B: usize, const M: usize> Default for PlannerIn<T, L, B, M> {
     fn default() -> Self {
         Self::new()
     }
@@ -352,6 +352,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize, const M: usize> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controls::Controls;
 
     /// Limits that would freeze a vehicle or that name a vehicle the problem lacks are errors.
     #[test]
@@ -386,7 +387,7 @@ mod tests {
         let optimizer = (6 + 2 * 8) * c + (2 * 8 + 33) * 4 + 3 * core::mem::size_of::<usize>();
         assert_eq!(core::mem::size_of::<Optimizer<Controls<f32, 2, 300>, 8>>(), optimizer.next_multiple_of(8));
         let planner = core::mem::size_of::<Planner<f32, 2, 300, 1, 8>>();
-        assert_eq!(planner, 34_808 + optimizer.next_multiple_of(8) + 2 * c);
-        assert_eq!(planner, 150_616);
+        assert_eq!(planner, 34_840 + optimizer.next_multiple_of(8) + 2 * c);
+        assert_eq!(planner, 150_648);
     }
 }

@@ -10,13 +10,14 @@
 use heapless::Vec;
 
 use crate::Real;
-use crate::controls::Controls;
+use crate::controls::ControlsIn;
 use crate::dynamics::{Control, Dynamics, Linear, State};
 use crate::error::{Error, Result};
 use crate::field::{Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
 use crate::problem::Problem;
 use crate::sensor::Sensor;
+use crate::storage::Layout;
 use crate::vehicle::Vehicle;
 
 /// The three priors of the paper's example.
@@ -80,10 +81,7 @@ pub fn paper<T: Real, const NV: usize>(
 
 /// The arc controls of the paper's example for two vehicles over `steps` steps, written into
 /// `out` (reshaped to 2 x `steps`).
-pub fn arc_controls<T: Real, const NV: usize, const NK: usize>(
-    steps: usize,
-    out: &mut Controls<T, NV, NK>,
-) -> Result<()> {
+pub fn arc_controls<T: Real, L: Layout>(steps: usize, out: &mut ControlsIn<T, L>) -> Result<()> {
     out.reset(2, steps)?;
     let push = T::of_f64(ARC_PUSH);
     let span = T::of_usize(steps.saturating_sub(1).max(1));

@@ -10,24 +10,28 @@ use core::ops::Range;
 use heapless::Vec;
 
 use crate::Real;
+use crate::storage::List;
 use crate::error::{Error, Location, Result};
 use crate::field::{CellValue, Field, Growth};
 use crate::grid::Grid;
 use crate::sensor::FixedSensor;
 use crate::vehicle::Vehicle;
 
-/// A checked problem with at most `NV` vehicles on a grid of at most [`crate::grid::MAX_CELLS`] cells; per-cell arrays
-/// (if any) are borrowed for `'a`.
+/// A checked problem whose fleet is kept in the list `F` (see [`crate::storage`]), on a grid of
+/// at most [`crate::grid::MAX_CELLS`] cells; per-cell arrays (if any) are borrowed for `'a`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Problem<'a, T: Real, const NV: usize> {
+pub struct ProblemIn<'a, T: Real, F: List<Vehicle<T>>> {
     grid: Grid<T>,
     field: Field<'a, T>,
     steps: usize,
     forecast: usize,
-    fleet: Vec<Vehicle<T>, NV>,
+    fleet: F,
     fixed: Vec<FixedSensor<T>, MAX_FIXED>,
     growth: Option<Growth<'a, T>>,
 }
+
+/// A problem with room for at most `NV` vehicles (a fixed fleet list).
+pub type Problem<'a, T, const NV: usize> = ProblemIn<'a, T, Vec<Vehicle<T>, NV>>;
 
 /// Most fixed (routine) sensors a problem holds.
 pub const MAX_FIXED: usize = 8;
@@ -37,7 +41,7 @@ pub const MAX_FIXED: usize = 8;
 /// for any lead, see [`crate::sweep`]).
 pub const MAX_GROWTH_LEAD: usize = 10_000;
 
-impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
+impl<'a, T: Real, F: List<Vehicle<T>>> ProblemIn<'a, T, F> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
     /// `forecast = F >= K` (both in steps).
     pub fn new(
@@ -45,12 +49,12 @@ impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
         field: Field<'a, T>,
         steps: usize,
         forecast: usize,
-        fleet: Vec<Vehicle<T>, NV>,
+        fleet: F,
     ) -> Result<Self> {
         let mut problem = Self::empty();
         problem.reset(grid, field, steps, forecast)?;
-        for vehicle in fleet {
-            problem.push_vehicle(vehicle)?;
+        for vehicle in fleet.as_slice() {
+            problem.push_vehicle(vehicle.clone())?;
         }
         Ok(problem)
     }
@@ -64,7 +68,7 @@ impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
             field: Self::no_field(),
             steps: 0,
             forecast: 0,
-            fleet: Vec::new(),
+            fleet: F::EMPTY,
             fixed: Vec::new(),
             growth: None,
         }
@@ -107,9 +111,9 @@ impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
 
     /// Checks the next vehicle (it is vehicle `fleet().len()`) and adds it to the fleet.
     pub(crate) fn push_vehicle(&mut self, vehicle: Vehicle<T>) -> Result<()> {
-        let i = self.fleet.len();
+        let i = self.fleet.as_slice().len();
         vehicle.validate(i)?;
-        self.fleet.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: i + 1, max: NV })
+        self.fleet.push(vehicle, "vehicles")
     }
 
     /// Checks the next routine sensor and adds it.
@@ -222,6 +226,6 @@ impl<'a, T: Real, const NV: usize> Problem<'a, T, NV> {
 
     /// The vehicles.
     pub fn fleet(&self) -> &[Vehicle<T>] {
-        &self.fleet
+        self.fleet.as_slice()
     }
 }

@@ -35,59 +35,81 @@
 // Indexing in this module (`clippy::indexing_slicing` is denied in dao-core): the hot functions
 // below carry `#[allow(clippy::indexing_slicing)]` because every index they use is bounded by a
 // const generic of the array it indexes: lane counters `l < B` (loops over `0..B`, or over
-// `0..lanes` with `lanes <= B`) into `[T; B]`, steps `k < steps.min(NK)` into `[_; NK]`,
-// vehicles `i < NV` (`.take(NV)`) into `[_; NV]`, and constant indices into `[T; 2]`. The
-// compiler proves those bounds and drops the checks, so no panic path remains; rewriting the
-// multi-array lane loops as iterator chains would obscure the shape the compiler vectorises.
+// `0..lanes` with `lanes <= B`) into `[T; B]`, and constant indices into `[T; 2]`. The compiler
+// proves those bounds and drops the checks, so no panic path remains. Steps and vehicles index
+// the layout's tables (see `crate::storage`) only through `get`, `row` and iterators, which
+// cannot panic; `SweepIn::band` reserves the tables for the problem's shape first.
 
 use core::ops::Range;
 
 use crate::Real;
 use crate::error::{Error, Result};
-use crate::problem::MAX_FIXED;
-use crate::problem::Problem;
+use crate::problem::{MAX_FIXED, ProblemIn};
 use crate::sensor::{Prepared, Schedule};
+use crate::storage::{Fixed, Fleet, Layout, List, Table};
 
 /// Cells per band. A multiple of every supported lane count `B` (1, 2, 4, 8, 16).
 pub const BAND_CELLS: usize = 512;
 
-/// Vehicle positions at steps `1..=K`: `positions[i][k - 1] = (x, y)` of vehicle `i` (length
-/// units). Filled by the rollout in [`crate::workspace`].
-pub type Positions<T, const NV: usize, const NK: usize> = [[[T; 2]; NK]; NV];
+/// Vehicle positions at steps `1..=K` in the storage of layout `L`: row `i`, entry `k - 1` is
+/// `(x, y)` of vehicle `i` at step `k` (length units). Filled by the rollout in
+/// [`crate::workspace`].
+pub type Positions<T, L> = <L as Layout>::ByVehicle<[T; 2]>;
 
-/// The result of one band: its part of the trace term and of the position sensitivities.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Partial<T, const NV: usize, const NK: usize> {
-    /// `sum_j t_j pF_j` over the band's cells.
-    pub trace: T,
-    /// `d[i][k - 1] = dJ/d(x, y)` of vehicle `i` at step `k` from the band's cells (zero when
-    /// only `J` was asked for).
-    pub d: Positions<T, NV, NK>,
+/// The position of vehicle `i` at step `k + 1` (zero outside the stored rows).
+#[inline(always)]
+pub fn position<T: Real>(positions: &impl Table<[T; 2]>, i: usize, k: usize) -> [T; 2] {
+    positions.row(i).get(k).copied().unwrap_or([T::ZERO; 2])
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
+/// The names of the sizes of a vehicles-by-steps table in capacity errors.
+const BY_VEHICLE: (&str, &str) = ("vehicles", "steps");
+
+/// The names of the sizes of a steps-by-vehicles table in capacity errors.
+const BY_STEP: (&str, &str) = ("steps", "vehicles");
+
+/// The result of one band: its part of the trace term and of the position sensitivities, in
+/// the storage of layout `L`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartialIn<T: Real, L: Layout> {
+    /// `sum_j t_j pF_j` over the band's cells.
+    pub trace: T,
+    /// Row `i`, entry `k - 1`: `dJ/d(x, y)` of vehicle `i` at step `k` from the band's cells
+    /// (zero when only `J` was asked for).
+    pub d: Positions<T, L>,
+}
+
+/// A band's partial in fixed storage for at most `NV` vehicles and `NK` steps.
+pub type Partial<T, const NV: usize, const NK: usize> = PartialIn<T, Fixed<NV, NK>>;
+
+impl<T: Real, L: Layout> PartialIn<T, L> {
     /// All zero. A `const fn`, so it can initialise a `static`.
     pub const fn new() -> Self {
-        Self { trace: T::ZERO, d: [[[T::ZERO; 2]; NK]; NV] }
+        Self { trace: T::ZERO, d: <Positions<T, L> as Table<_>>::EMPTY }
     }
 
-    /// Sets the trace and the first `vehicles x steps` sensitivities to zero (the rest is never
-    /// read), in time proportional to the problem rather than the capacity. Sizes past the
-    /// capacity `NV x NK` clear the whole storage (there is nothing past it to clear).
-    pub fn clear(&mut self, vehicles: usize, steps: usize) {
+    /// Makes room for `vehicles x steps` sensitivities and sets them and the trace to zero (the
+    /// rest is never read), in time proportional to the problem rather than the capacity.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Capacity`] naming `vehicles` or `steps` when fixed storage is too small.
+    pub fn clear(&mut self, vehicles: usize, steps: usize) -> Result<()> {
+        self.d.reserve(vehicles, steps, BY_VEHICLE)?;
         self.trace = T::ZERO;
-        for row in self.d.iter_mut().take(vehicles) {
-            row.iter_mut().take(steps).for_each(|e| *e = [T::ZERO; 2]);
+        for i in 0..vehicles {
+            self.d.row_mut(i).iter_mut().take(steps).for_each(|e| *e = [T::ZERO; 2]);
         }
+        Ok(())
     }
 
     /// Adds the trace and the first `vehicles x steps` sensitivities of `other` into `self`,
-    /// component by component (the fixed-order band reduction). Sizes past the capacity
-    /// `NV x NK` add the whole storage.
+    /// component by component (the fixed-order band reduction); sizes past the storage add what
+    /// is stored.
     pub fn add(&mut self, other: &Self, vehicles: usize, steps: usize) {
         self.trace += other.trace;
-        for (a, b) in self.d.iter_mut().zip(other.d.iter()).take(vehicles) {
-            for (x, y) in a.iter_mut().zip(b.iter()).take(steps) {
+        for i in 0..vehicles {
+            for (x, y) in self.d.row_mut(i).iter_mut().zip(other.d.row(i)).take(steps) {
                 x[0] += y[0];
                 x[1] += y[1];
             }
@@ -95,7 +117,7 @@ impl<T: Real, const NV: usize, const NK: usize> Partial<T, NV, NK> {
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize> Default for Partial<T, NV, NK> {
+impl<T: Real, L: Layout> Default for PartialIn<T, L> {
     fn default() -> Self {
         Self::new()
     }
@@ -127,30 +149,47 @@ impl<T> Maps<'_, T> {
     }
 }
 
-/// Scratch of the cell-major sweep for blocks of `B` cells, `NV` vehicles and `NK` steps.
+/// Scratch of the cell-major sweep for blocks of `B` cells, in the storage of layout `L`.
 ///
-/// Memory: `size_of = (3 + 3 NV) * NK * B * size_of::<T>()`: posterior variance, inverse
-/// innovation factor, transition (for a growing field) and per-vehicle information for every
-/// step and lane, plus per-lane accumulators of the position sensitivities (summing them across lanes once per band instead
-/// of once per step costs a third of the gradient's instructions). Pinned by a test. One per
-/// thread.
+/// Memory in fixed storage ([`Sweep`]): `size_of = S * ((3 + 3 NV) * NK * B + 3 NV) + 8`
+/// bytes with `S = size_of::<T>()` on a 64-bit target (rounded up to a multiple of 8):
+/// posterior variance, inverse innovation factor, transition (for a growing field) and
+/// per-vehicle information for every step and lane, plus per-lane accumulators of the position
+/// sensitivities (summing them across lanes once per band instead of once per step costs a third
+/// of the gradient's instructions); plus the fleet's prepared sensors (`NV` of them, a tag and
+/// two `T` each) and their count.
+/// Pinned by a test. One per thread.
 #[derive(Debug, Clone)]
-pub struct Sweep<T, const NV: usize, const NK: usize, const B: usize> {
-    post: [[T; B]; NK],
-    gain: [[T; B]; NK],
-    info: [[[T; B]; NV]; NK],
-    lanes: [[[[T; B]; 2]; NV]; NK],
-    trans: [[T; B]; NK],
+pub struct SweepIn<T: Real, L: Layout, const B: usize> {
+    scratch: Scratch<T, L, B>,
+    sensors: <L as Layout>::Vehicles<Prepared<T>>,
 }
 
-/// The checks of [`Sweep::band`] on its arguments, before anything is swept.
-fn check_band<T: Real, const NV: usize>(
-    problem: &Problem<'_, T, NV>,
+/// Sweep scratch in fixed storage for at most `NV` vehicles and `NK` steps.
+pub type Sweep<T, const NV: usize, const NK: usize, const B: usize> = SweepIn<T, Fixed<NV, NK>, B>;
+
+/// The per-step and per-step-and-vehicle scratch of a [`SweepIn`].
+#[derive(Debug, Clone)]
+struct Scratch<T: Real, L: Layout, const B: usize> {
+    post: L::Steps<[T; B]>,
+    gain: L::Steps<[T; B]>,
+    trans: L::Steps<[T; B]>,
+    info: L::ByStep<[T; B]>,
+    lanes: L::ByStep<[[T; B]; 2]>,
+}
+
+/// The entry `(r, c)` of a table, mutably (`None` outside it).
+#[inline(always)]
+fn cell_mut<E>(t: &mut impl Table<E>, r: usize, c: usize) -> Option<&mut E> {
+    t.row_mut(r).get_mut(c)
+}
+
+/// The checks of [`SweepIn::band`] on its arguments, before anything is swept.
+fn check_band<T: Real, F: List<crate::vehicle::Vehicle<T>>>(
+    problem: &ProblemIn<'_, T, F>,
     cells: &Range<usize>,
     maps: &Maps<'_, T>,
-    capacity: usize,
 ) -> Result<()> {
-    crate::error::fits("steps", problem.steps(), capacity)?;
     if cells.start > cells.end {
         return Err(Error::Invalid {
             at: crate::error::Location::field("sweep.cells"),
@@ -211,8 +250,8 @@ struct End<T, const B: usize> {
 }
 
 /// The sensors of a problem in their lane-loop form, prepared once per band.
-struct Sensors<T, const NV: usize> {
-    vehicles: [Prepared<T>; NV],
+struct Sensors<'s, T> {
+    vehicles: &'s [Prepared<T>],
     fixed: [Prepared<T>; MAX_FIXED],
     /// Most cameras whose noise variances one fraction multiplies together (see [`group_length`]).
     group: usize,
@@ -222,7 +261,7 @@ struct Sensors<T, const NV: usize> {
     uniform: usize,
 }
 
-impl<T: Real, const NV: usize> Sensors<T, NV> {
+impl<'s, T: Real> Sensors<'s, T> {
     /// The `(h, eps)` of the first `N` vehicles' cameras, for the loops that unroll a uniform
     /// fleet (`(1, 1)` for a vehicle without a camera, which a uniform fleet does not have).
     #[inline(always)]
@@ -233,12 +272,24 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
         })
     }
 
-    fn new<const NK: usize>(problem: &Problem<'_, T, NV>, positions: &Positions<T, NV, NK>) -> Self {
+    /// The vehicle sensor `i` (a silent probe past the fleet).
+    #[inline(always)]
+    fn vehicle(&self, i: usize) -> Prepared<T> {
+        self.vehicles.get(i).copied().unwrap_or(Prepared::Probe { q: T::ZERO, inv_r0: T::ZERO })
+    }
+
+    /// Prepares the sensors of `problem`, the vehicles' into `list`.
+    fn new<F: List<crate::vehicle::Vehicle<T>>, P: List<Prepared<T>>>(
+        problem: &ProblemIn<'_, T, F>,
+        positions: &impl Table<[T; 2]>,
+        list: &'s mut P,
+    ) -> Result<Self> {
         let none = Prepared::Probe { q: T::ZERO, inv_r0: T::ZERO };
-        let mut s = Self { vehicles: [none; NV], fixed: [none; MAX_FIXED], group: 1, uniform: 0 };
-        for (p, v) in s.vehicles.iter_mut().zip(problem.fleet()) {
-            *p = v.sensor.prepared();
+        list.clear();
+        for v in problem.fleet() {
+            list.push(v.sensor.prepared(), "vehicles")?;
         }
+        let mut s = Self { vehicles: list.as_slice(), fixed: [none; MAX_FIXED], group: 1, uniform: 0 };
         for (p, f) in s.fixed.iter_mut().zip(problem.fixed_sensors()) {
             *p = f.sensor.prepared();
         }
@@ -251,7 +302,7 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
         if cameras && problem.fixed_sensors().is_empty() && fleet.len() <= CHUNK.min(s.group) {
             s.uniform = fleet.len();
         }
-        s
+        Ok(s)
     }
 }
 
@@ -266,10 +317,10 @@ impl<T: Real, const NV: usize> Sensors<T, NV> {
 /// (at least 1, which is one division per camera, as for non-finite bounds). The paper example has
 /// `e` of about 14 in either precision, so its two cameras always share one division (a group of
 /// 8 in `f32`, 71 in `f64`).
-fn group_length<T: Real, const NV: usize, const NK: usize>(
-    problem: &Problem<'_, T, NV>,
-    positions: &Positions<T, NV, NK>,
-    sensors: &Sensors<T, NV>,
+fn group_length<T: Real, F: List<crate::vehicle::Vehicle<T>>>(
+    problem: &ProblemIn<'_, T, F>,
+    positions: &impl Table<[T; 2]>,
+    sensors: &Sensors<'_, T>,
 ) -> usize {
     let g = problem.grid();
     let (o, h) = (g.origin(), g.spacing());
@@ -293,10 +344,10 @@ fn group_length<T: Real, const NV: usize, const NK: usize>(
         }
         Prepared::Probe { .. } => 0.0,
     };
-    let steps = problem.steps().min(NK);
+    let steps = problem.steps();
     let mut e = 0.0f64;
-    for (row, p) in positions.iter().zip(sensors.vehicles.iter()).take(problem.fleet().len()) {
-        let d2 = row.iter().take(steps).fold(0.0f64, |m, &q| libm::fmax(m, reach(q)));
+    for (i, p) in sensors.vehicles.iter().enumerate().take(problem.fleet().len()) {
+        let d2 = positions.row(i).iter().take(steps).fold(0.0f64, |m, &q| libm::fmax(m, reach(q)));
         e = libm::fmax(e, magnitude(p, d2));
     }
     for (f, p) in problem.fixed_sensors().iter().zip(sensors.fixed.iter()) {
@@ -311,12 +362,15 @@ fn group_length<T: Real, const NV: usize, const NK: usize>(
     (n as usize).max(1)
 }
 
+/// The vehicle index of a routine sensor's [`Measuring`]: past every fleet.
+const ROUTINE: usize = usize::MAX;
+
 /// Most cameras that share one division (see [`cameras`]).
 const CHUNK: usize = 4;
 
 /// A camera that measures at the current step, in scalar form: where it is, its constants, and
-/// the vehicle that carries it (`NV` or more for a routine sensor, whose information the
-/// gradient does not need).
+/// the vehicle that carries it ([`ROUTINE`] for a routine sensor, whose information the gradient
+/// does not need).
 #[derive(Clone, Copy)]
 struct Measuring<T> {
     pos: [T; 2],
@@ -325,18 +379,22 @@ struct Measuring<T> {
     vehicle: usize,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK, B> {
+impl<T: Real, L: Layout, const B: usize> SweepIn<T, L, B> {
     const LANES_OK: () = assert!(B > 0 && BAND_CELLS.is_multiple_of(B), "B must divide BAND_CELLS");
 
-    /// Zeroed scratch. A `const fn`, so it can initialise a `static`.
+    /// Zeroed scratch (nothing reserved yet, for a growing layout). A `const fn`, so it can
+    /// initialise a `static`.
     pub const fn new() -> Self {
         let () = Self::LANES_OK;
         Self {
-            post: [[T::ZERO; B]; NK],
-            gain: [[T::ZERO; B]; NK],
-            info: [[[T::ZERO; B]; NV]; NK],
-            lanes: [[[[T::ZERO; B]; 2]; NV]; NK],
-            trans: [[T::ZERO; B]; NK],
+            scratch: Scratch {
+                post: <L::Steps<[T; B]> as Table<_>>::EMPTY,
+                gain: <L::Steps<[T; B]> as Table<_>>::EMPTY,
+                trans: <L::Steps<[T; B]> as Table<_>>::EMPTY,
+                info: <L::ByStep<[T; B]> as Table<_>>::EMPTY,
+                lanes: <L::ByStep<[[T; B]; 2]> as Table<_>>::EMPTY,
+            },
+            sensors: <L::Vehicles<Prepared<T>> as List<_>>::EMPTY,
         }
     }
 
@@ -346,9 +404,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     ///
     /// # Errors
     ///
-    /// [`Error::Capacity`] when the problem has more steps than `NK`; [`Error::Invalid`] at
+    /// [`Error::Capacity`] when the problem has more steps or vehicles than fixed storage holds
+    /// (growing storage makes room instead); [`Error::Invalid`] at
     /// `sweep.cells` for a range whose start lies past its end or that leaves the cells the
-    /// problem holds ([`Problem::held`]); [`Error::OutOfRange`]
+    /// problem holds ([`ProblemIn::held`]); [`Error::OutOfRange`]
     /// (what: `"sweep.cells"`) for a range that reaches past the grid; [`Error::SizeMismatch`]
     /// at `maps.forecast` or `maps.sensitivity` for a map shorter than the range (nothing is
     /// swept then); [`Error::NonFiniteResult`] for a non-finite trace term.
@@ -356,37 +415,37 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     /// Always inlined, so that a caller compiled for a wider instruction set (the host's AVX2
     /// path) gets the whole sweep in that instruction set.
     #[inline(always)]
-    #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
+    #[allow(clippy::indexing_slicing)] // lane bounds: see the module comment
     pub fn band(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         cells: Range<usize>,
         gradient: bool,
         maps: &mut Maps<'_, T>,
-        out: &mut Partial<T, NV, NK>,
+        out: &mut PartialIn<T, L>,
     ) -> Result<()> {
-        check_band(problem, &cells, maps, NK)?;
-        // `steps <= NK` was just checked; the `min` tells the compiler so, which keeps the f32
-        // AVX2 sweep about 5 % faster (measured).
-        let (vehicles, steps) = (problem.fleet().len(), problem.steps().min(NK));
-        out.clear(vehicles, steps);
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        self.scratch.reserve(steps, vehicles)?;
+        check_band(problem, &cells, maps)?;
+        out.clear(vehicles, steps)?;
         if gradient {
-            for per_vehicle in self.lanes.iter_mut().take(steps) {
-                per_vehicle.iter_mut().take(vehicles).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
+            for k in 0..steps {
+                self.scratch.lanes.row_mut(k).iter_mut().take(vehicles).for_each(|acc| *acc = [[T::ZERO; B]; 2]);
             }
         }
-        let sensors = Sensors::new(problem, positions);
+        let sensors = Sensors::new(problem, positions, &mut self.sensors)?;
+        let scratch = &mut self.scratch;
         let first = cells.start;
         let mut start = cells.start;
         while start < cells.end {
             let lanes = (cells.end - start).min(B);
-            let block = Self::block(problem, start, lanes);
+            let block = Scratch::<T, L, B>::block(problem, start, lanes);
             let end = match (gradient, block.information) {
-                (true, true) => self.forward_uniform::<true, true>(problem, positions, &block, &sensors),
-                (true, false) => self.forward_uniform::<true, false>(problem, positions, &block, &sensors),
-                (false, true) => self.forward_uniform::<false, true>(problem, positions, &block, &sensors),
-                (false, false) => self.forward_uniform::<false, false>(problem, positions, &block, &sensors),
+                (true, true) => scratch.forward_uniform::<true, true>(problem, positions, &block, &sensors),
+                (true, false) => scratch.forward_uniform::<true, false>(problem, positions, &block, &sensors),
+                (false, true) => scratch.forward_uniform::<false, true>(problem, positions, &block, &sensors),
+                (false, false) => scratch.forward_uniform::<false, false>(problem, positions, &block, &sensors),
             };
             let mut weighted = [T::ZERO; B];
             for l in 0..B {
@@ -399,9 +458,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             }
             if gradient {
                 let s0 = if block.information {
-                    self.backward_uniform::<true>(problem, positions, &block, &sensors, &end)
+                    scratch.backward_uniform::<true>(problem, positions, &block, &sensors, &end)
                 } else {
-                    self.backward_uniform::<false>(problem, positions, &block, &sensors, &end)
+                    scratch.backward_uniform::<false>(problem, positions, &block, &sensors, &end)
                 };
                 if let Some(m) = maps.sensitivity.as_deref_mut() {
                     write_lanes(m, offset, &s0, lanes);
@@ -410,9 +469,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             start += lanes;
         }
         if gradient {
-            for (k, per_vehicle) in self.lanes.iter().enumerate().take(steps) {
-                for (acc, d) in per_vehicle.iter().zip(out.d.iter_mut()).take(vehicles) {
-                    if let Some(dk) = d.get_mut(k) {
+            for k in 0..steps {
+                for (i, acc) in scratch.lanes.row(k).iter().enumerate().take(vehicles) {
+                    if let Some(dk) = cell_mut(&mut out.d, i, k) {
                         *dk = [lane_sum(acc[0]), lane_sum(acc[1])];
                     }
                 }
@@ -420,12 +479,23 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         }
         if out.trace.is_finite() { Ok(()) } else { Err(Error::NonFiniteResult { stage: "trace term" }) }
     }
+}
+
+impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
+    /// Makes room for `steps` steps of `vehicles` vehicles.
+    fn reserve(&mut self, steps: usize, vehicles: usize) -> Result<()> {
+        for t in [&mut self.post, &mut self.gain, &mut self.trans] {
+            t.reserve(steps, 1, BY_STEP)?;
+        }
+        self.info.reserve(steps, vehicles, BY_STEP)?;
+        self.lanes.reserve(steps, vehicles, BY_STEP)
+    }
 
     /// Per-lane constants of the cells `start..start + lanes`; unused lanes get all-zero
     /// constants (and ones for the information form's `1 / a^2` and `1 / p0`), which contribute
     /// exactly zero.
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-    fn block(problem: &Problem<'_, T, NV>, start: usize, lanes: usize) -> Block<T, B> {
+    fn block(problem: &ProblemIn<'_, T, Fleet<T, L>>, start: usize, lanes: usize) -> Block<T, B> {
         let (z, one) = ([T::ZERO; B], [T::ONE; B]);
         let mut b = Block {
             zx: z,
@@ -468,10 +538,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[inline(always)]
     fn forward_uniform<const GRAD: bool, const INFO: bool>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         b: &Block<T, B>,
-        sensors: &Sensors<T, NV>,
+        sensors: &Sensors<'_, T>,
     ) -> End<T, B> {
         match sensors.uniform {
             1 => self.forward::<GRAD, INFO, 1>(problem, positions, b, sensors),
@@ -486,10 +556,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[inline(always)]
     fn backward_uniform<const INFO: bool>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         b: &Block<T, B>,
-        sensors: &Sensors<T, NV>,
+        sensors: &Sensors<'_, T>,
         end: &End<T, B>,
     ) -> [T; B] {
         match sensors.uniform {
@@ -507,10 +577,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn forward<const GRAD: bool, const INFO: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         b: &Block<T, B>,
-        sensors: &Sensors<T, NV>,
+        sensors: &Sensors<'_, T>,
     ) -> End<T, B> {
         let growth = problem.growth().map(|g| (g.gamma, g.kappa));
         let mut estimate = b.estimate;
@@ -518,11 +588,11 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
         // The variance `p`, or with `INFO` the information `y`.
         let mut p = if INFO { b.y0 } else { b.p0 };
         let uniform = sensors.unrolled::<N>();
-        for k in 0..problem.steps().min(NK) {
+        for k in 0..problem.steps() {
             if let Some((gamma, kappa)) = growth {
                 linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
-                if GRAD {
-                    self.trans[k] = a2;
+                if GRAD && let Some(t) = cell_mut(&mut self.trans, k, 0) {
+                    *t = a2;
                 }
             }
             let rho = self.information::<GRAD, N>(problem, positions, b, sensors, &uniform, k);
@@ -531,7 +601,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     p[l] = b.shrink[l] * p[l] + rho[l];
                 }
             } else {
-                let (post, gain) = (&mut self.post[k], &mut self.gain[k]);
+                let (mut post, mut gain) = ([T::ZERO; B], [T::ZERO; B]);
                 for l in 0..B {
                     let prior = a2[l] * p[l] + b.w[l];
                     let c = T::ONE / (T::ONE + prior * rho[l]);
@@ -540,6 +610,12 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                         post[l] = p[l];
                         gain[l] = c;
                     }
+                }
+                if GRAD
+                    && let (Some(ps), Some(gs)) = (cell_mut(&mut self.post, k, 0), cell_mut(&mut self.gain, k, 0))
+                {
+                    *ps = post;
+                    *gs = gain;
                 }
             }
         }
@@ -584,24 +660,24 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[allow(clippy::too_many_arguments)]
     fn information<const GRAD: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         b: &Block<T, B>,
-        sensors: &Sensors<T, NV>,
+        sensors: &Sensors<'_, T>,
         uniform: &[(T, T); N],
         k: usize,
     ) -> [T; B] {
         let step = k + 1;
         let mut rho = [T::ZERO; B];
-        let info = &mut self.info[k];
+        let info = self.info.row_mut(k);
         if N > 0 {
             // The uniform fleet's cameras: `uniform[m]` is vehicle `m`'s `(h, eps)`.
             let group: [Measuring<T>; N] = core::array::from_fn(|m| {
-                let pos = positions.get(m).map_or([T::ZERO; 2], |row| row[k]);
+                let pos = position(positions, m, k);
                 let (h, eps) = uniform.get(m).copied().unwrap_or((T::ONE, T::ONE));
                 Measuring { pos, h, eps, vehicle: m }
             });
-            cameras::<GRAD, true, T, NV, B, N>(&group, b, &mut rho, info);
+            cameras::<GRAD, true, T, B, N>(&group, b, &mut rho, info);
             return rho;
         }
         let mut pending = Pending::new(sensors.group.clamp(1, CHUNK));
@@ -609,8 +685,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
             if f.schedule.active(step) {
                 match *prepared {
                     Prepared::Camera { h, eps } => {
-                        pending.push::<GRAD, NV, B>(
-                            Measuring { pos: f.position, h, eps, vehicle: NV },
+                        pending.push::<GRAD, B>(
+                            Measuring { pos: f.position, h, eps, vehicle: ROUTINE },
                             b,
                             &mut rho,
                             info,
@@ -620,18 +696,22 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 }
             }
         }
-        for (i, vehicle) in problem.fleet().iter().enumerate().take(NV) {
+        for (i, vehicle) in problem.fleet().iter().enumerate() {
             if vehicle.schedule.active(step) {
-                let pos = positions[i][k];
-                match sensors.vehicles[i] {
+                let pos = position(positions, i, k);
+                match sensors.vehicle(i) {
                     Prepared::Camera { h, eps } => {
-                        pending.push::<GRAD, NV, B>(Measuring { pos, h, eps, vehicle: i }, b, &mut rho, info);
+                        pending.push::<GRAD, B>(Measuring { pos, h, eps, vehicle: i }, b, &mut rho, info);
                     }
-                    Prepared::Probe { q, inv_r0 } => add_probe(q, inv_r0, pos, b, &mut rho, &mut info[i]),
+                    Prepared::Probe { q, inv_r0 } => {
+                        let mut spare = [T::ZERO; B];
+                        let slot = info.get_mut(i).unwrap_or(&mut spare);
+                        add_probe(q, inv_r0, pos, b, &mut rho, slot);
+                    }
                 }
             }
         }
-        pending.flush::<GRAD, NV, B>(b, &mut rho, info);
+        pending.flush::<GRAD, B>(b, &mut rho, info);
         rho
     }
 
@@ -646,10 +726,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     fn backward<const INFO: bool, const N: usize>(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        positions: &Positions<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        positions: &Positions<T, L>,
         b: &Block<T, B>,
-        sensors: &Sensors<T, NV>,
+        sensors: &Sensors<'_, T>,
         end: &End<T, B>,
     ) -> [T; B] {
         let fleet = problem.fleet();
@@ -662,25 +742,27 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                 s[l] = s[l] * end.last[l] * end.last[l];
             }
         }
-        for k in (0..problem.steps().min(NK)).rev() {
+        let zero = [T::ZERO; B];
+        for k in (0..problem.steps()).rev() {
             let step = k + 1;
             // g = -dJ/drho_k per lane.
             let mut g = s;
             if !INFO {
+                let post = self.post.row(k).first().unwrap_or(&zero);
                 for l in 0..B {
-                    let post = self.post[k][l];
-                    g[l] = s[l] * post * post;
+                    g[l] = s[l] * post[l] * post[l];
                 }
             }
-            for (i, &(h, eps)) in uniform.iter().enumerate().take(NV) {
-                let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
-                position_sensitivity(&Prepared::Camera { h, eps }, positions[i][k], b, &g, info, acc);
+            let (info, lanes) = (self.info.row(k), self.lanes.row_mut(k));
+            for (i, (&(h, eps), acc)) in uniform.iter().zip(lanes.iter_mut()).enumerate() {
+                let info = info.get(i).unwrap_or(&zero);
+                position_sensitivity(&Prepared::Camera { h, eps }, position(positions, i, k), b, &g, info, acc);
             }
-            for (i, vehicle) in fleet.iter().enumerate().take(if N > 0 { 0 } else { NV }) {
+            for (i, (vehicle, acc)) in fleet.iter().zip(lanes.iter_mut()).enumerate().take(if N > 0 { 0 } else { usize::MAX }) {
                 if vehicle.schedule.active(step) {
-                    let pos = positions[i][k];
-                    let (info, acc) = (&self.info[k][i], &mut self.lanes[k][i]);
-                    match sensors.vehicles[i] {
+                    let pos = position(positions, i, k);
+                    let info = info.get(i).unwrap_or(&zero);
+                    match sensors.vehicle(i) {
                         p @ Prepared::Camera { .. } => position_sensitivity(&p, pos, b, &g, info, acc),
                         p @ Prepared::Probe { .. } => position_sensitivity_outlined(&p, pos, b, &g, info, acc),
                     }
@@ -691,9 +773,10 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Sweep<T, NV, NK,
                     s[l] *= b.shrink[l];
                 }
             } else {
-                let a2 = if growing { &self.trans[k] } else { &b.a2 };
+                let a2 = if growing { self.trans.row(k).first().unwrap_or(&zero) } else { &b.a2 };
+                let gain = self.gain.row(k).first().unwrap_or(&zero);
                 for l in 0..B {
-                    let c = self.gain[k][l];
+                    let c = gain[l];
                     s[l] = s[l] * a2[l] * c * c;
                 }
             }
@@ -722,7 +805,7 @@ fn linearise<T: Real, const B: usize>(estimate: &mut [T; B], a2: &mut [T; B], a:
     }
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Sweep<T, NV, NK, B> {
+impl<T: Real, L: Layout, const B: usize> Default for SweepIn<T, L, B> {
     fn default() -> Self {
         Self::new()
     }
@@ -779,37 +862,37 @@ impl<T: Real> Pending<T> {
 
     /// Adds a camera, handing the group to [`cameras`] when it is full.
     #[inline(always)]
-    fn push<const GRAD: bool, const NV: usize, const B: usize>(
+    fn push<const GRAD: bool, const B: usize>(
         &mut self,
         m: Measuring<T>,
         b: &Block<T, B>,
         rho: &mut [T; B],
-        info: &mut [[T; B]; NV],
+        info: &mut [[T; B]],
     ) {
         if let Some(slot) = self.list.get_mut(self.len) {
             *slot = m;
             self.len += 1;
         }
         if self.len >= self.chunk {
-            self.flush::<GRAD, NV, B>(b, rho, info);
+            self.flush::<GRAD, B>(b, rho, info);
         }
     }
 
     /// Hands the waiting cameras to [`cameras`] (one division), if there are any.
     #[inline(always)]
-    fn flush<const GRAD: bool, const NV: usize, const B: usize>(
+    fn flush<const GRAD: bool, const B: usize>(
         &mut self,
         b: &Block<T, B>,
         rho: &mut [T; B],
-        info: &mut [[T; B]; NV],
+        info: &mut [[T; B]],
     ) {
         let [m0, m1, m2, m3] = self.list;
         match self.len {
             0 => {}
-            1 => cameras::<GRAD, false, T, NV, B, 1>(&[m0], b, rho, info),
-            2 => cameras::<GRAD, false, T, NV, B, 2>(&[m0, m1], b, rho, info),
-            3 => cameras::<GRAD, false, T, NV, B, 3>(&[m0, m1, m2], b, rho, info),
-            _ => cameras::<GRAD, false, T, NV, B, 4>(&[m0, m1, m2, m3], b, rho, info),
+            1 => cameras::<GRAD, false, T, B, 1>(&[m0], b, rho, info),
+            2 => cameras::<GRAD, false, T, B, 2>(&[m0, m1], b, rho, info),
+            3 => cameras::<GRAD, false, T, B, 3>(&[m0, m1, m2], b, rho, info),
+            _ => cameras::<GRAD, false, T, B, 4>(&[m0, m1, m2, m3], b, rho, info),
         }
         self.len = 0;
     }
@@ -824,11 +907,11 @@ impl<T: Real> Pending<T> {
 /// instead of adding to it.
 #[inline(always)]
 #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
-fn cameras<const GRAD: bool, const RESET: bool, T: Real, const NV: usize, const B: usize, const N: usize>(
+fn cameras<const GRAD: bool, const RESET: bool, T: Real, const B: usize, const N: usize>(
     group: &[Measuring<T>; N],
     b: &Block<T, B>,
     rho: &mut [T; B],
-    info: &mut [[T; B]; NV],
+    info: &mut [[T; B]],
 ) {
     // The first camera starts the fraction at `1 / r_0`, the others fold in.
     let mut r = [[T::ONE; B]; N];
@@ -956,6 +1039,7 @@ fn geometric<T: Real>(q: T, n: usize) -> (T, T) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::problem::Problem;
 
     /// The closed-form tail against stepping through it, `p <- q p + w` and `f <- q f` from
     /// `p = 0, f = 1`, in f64 (relative 1e-12) and f32 (relative 1e-5, the rounding of `n` f32
@@ -1029,9 +1113,9 @@ mod tests {
             let (mut rho, mut info) = ([0.0f64; 4], [[0.0f64; 4]; 5]);
             let mut pending = Pending::new(chunk);
             for c in cams {
-                pending.push::<true, 5, 4>(c, &b, &mut rho, &mut info);
+                pending.push::<true, 4>(c, &b, &mut rho, &mut info);
             }
-            pending.flush::<true, 5, 4>(&b, &mut rho, &mut info);
+            pending.flush::<true, 4>(&b, &mut rho, &mut info);
             for l in 0..4 {
                 assert!(
                     (rho[l] - want[l]).abs() <= 1e-14 * want[l],
@@ -1057,7 +1141,8 @@ mod tests {
         use crate::preset::{Prior, paper};
         fn group<T: Real>(problem: &Problem<'_, T, 2>, at: T) -> usize {
             let positions = [[[at; 2]; 4]; 2];
-            let sensors = Sensors::new(problem, &positions);
+            let mut list = heapless::Vec::<_, 2>::new();
+            let sensors = Sensors::new(problem, &positions, &mut list).unwrap();
             sensors.group
         }
         let p32 = paper::<f32, 2>(Prior::Uniform, 0.1, 11, 4).unwrap();
@@ -1141,7 +1226,12 @@ mod tests {
 
     #[test]
     fn scratch_size_follows_the_formula() {
-        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), (3 + 3 * 2) * 300 * 8 * 4);
-        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), (3 + 3 * 3) * 12 * 8);
+        // The scratch, then the prepared sensors (a tag and two `T` each) and their count.
+        let formula = |s: usize, nv: usize, nk: usize, b: usize| {
+            (s * ((3 + 3 * nv) * nk * b + 3 * nv) + core::mem::size_of::<usize>()).next_multiple_of(8)
+        };
+        assert_eq!(core::mem::size_of::<Sweep<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));
+        assert_eq!(core::mem::size_of::<Sweep<f64, 3, 12, 1>>(), formula(8, 3, 12, 1));
+        assert_eq!(core::mem::size_of::<Sweep<f32, 3, 12, 1>>(), formula(4, 3, 12, 1));
     }
 }

@@ -11,12 +11,16 @@
 //! ```text
 //! size_of::<Workspace<T, NV, NK, B>>() = S * (NV * NK * (STATE_CAP + 2)    // states, positions
 //!                                           + (3 + 3 * NV) * NK * B        // sweep scratch
+//!                                           + 3 * NV                       // prepared sensors
 //!                                           + 2 * (1 + 2 * NV * NK))       // band and total partials
+//!                                       + 8                                // sensor count
 //! ```
 //!
-//! (pinned by a test). For the paper example (`NV = 2`, `NK = 300`) with `B = 8` that is
-//! 110,408 bytes in `f32` and 220,816 bytes in `f64`; with `B = 4`, 67,208 bytes in `f32`, and with
-//! `B = 1` (a microcontroller without SIMD), 34,808 bytes in `f32`.
+//! on a 64-bit target, rounded up to a multiple of 8 (pinned by a test). For the paper example
+//! (`NV = 2`, `NK = 300`) with `B = 8` that is 110,440 bytes in `f32` and 220,872 bytes in `f64`;
+//! with `B = 4`, 67,240 bytes in `f32`, and with `B = 1` (a microcontroller without SIMD), 34,840
+//! bytes in `f32`. A growing layout holds the same rows for the scenario's own vehicles and
+//! steps, on the heap.
 //!
 //! An evaluation runs in three stages:
 //! 1. rollout: every vehicle's states `q_1..q_K` from `q_0` and the controls;
@@ -30,12 +34,13 @@
 //! [`Workspace::finish`]: the bits are the same as [`Workspace::gradient`]'s.
 
 use crate::Real;
-use crate::controls::Controls;
+use crate::controls::ControlsIn;
 use crate::dynamics::{Control, STATE_CAP, State};
-use crate::error::{Error, Location, Result, fits};
+use crate::error::{Error, Location, Result};
 use crate::optimize::{Budget, Unlimited};
-use crate::problem::Problem;
-use crate::sweep::{BAND_CELLS, Maps, Partial, Positions, Sweep};
+use crate::problem::ProblemIn;
+use crate::storage::{Fixed, Fleet, Layout, Table};
+use crate::sweep::{BAND_CELLS, Maps, PartialIn, Positions, SweepIn};
 
 /// `J` and its parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,23 +83,30 @@ pub struct Cost<T> {
 /// # }
 /// ```
 #[derive(Debug, Clone)]
-pub struct Workspace<T, const NV: usize, const NK: usize, const B: usize> {
-    states: [[[T; STATE_CAP]; NK]; NV],
-    positions: Positions<T, NV, NK>,
-    sweep: Sweep<T, NV, NK, B>,
-    band: Partial<T, NV, NK>,
-    total: Partial<T, NV, NK>,
+pub struct WorkspaceIn<T: Real, L: Layout, const B: usize> {
+    states: L::ByVehicle<[T; STATE_CAP]>,
+    positions: Positions<T, L>,
+    sweep: SweepIn<T, L, B>,
+    band: PartialIn<T, L>,
+    total: PartialIn<T, L>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV, NK, B> {
-    /// Zeroed storage. A `const fn`, so it can initialise a `static`.
+/// Evaluation storage in fixed arrays for at most `NV` vehicles and `NK` steps.
+pub type Workspace<T, const NV: usize, const NK: usize, const B: usize> = WorkspaceIn<T, Fixed<NV, NK>, B>;
+
+/// The names of the sizes of a vehicles-by-steps table in capacity errors.
+const SIZES: (&str, &str) = ("vehicles", "steps");
+
+impl<T: Real, L: Layout, const B: usize> WorkspaceIn<T, L, B> {
+    /// Zeroed storage (nothing reserved yet, for a growing layout). A `const fn`, so it can
+    /// initialise a `static`.
     pub const fn new() -> Self {
         Self {
-            states: [[[T::ZERO; STATE_CAP]; NK]; NV],
-            positions: [[[T::ZERO; 2]; NK]; NV],
-            sweep: Sweep::new(),
-            band: Partial::new(),
-            total: Partial::new(),
+            states: <L::ByVehicle<[T; STATE_CAP]> as Table<_>>::EMPTY,
+            positions: <Positions<T, L> as Table<_>>::EMPTY,
+            sweep: SweepIn::new(),
+            band: PartialIn::new(),
+            total: PartialIn::new(),
         }
     }
 
@@ -102,8 +114,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// `maps.forecast` if given (one entry per cell); `maps.sensitivity` is left untouched.
     pub fn evaluate(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         self.run(problem, controls, None, maps, &mut Unlimited)
@@ -113,9 +125,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// `controls`. Fills the per-cell maps that are given (one entry per cell).
     pub fn gradient(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: &mut Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: &mut ControlsIn<T, L>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         self.run(problem, controls, Some(grad), maps, &mut Unlimited)
@@ -127,8 +139,8 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// when the budget never fires the result is bit for bit that of [`Self::evaluate`].
     pub fn evaluate_within(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
         maps: Maps<'_, T>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
@@ -139,9 +151,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// (`grad` is left untouched when the evaluation is interrupted).
     pub fn gradient_within(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: &mut Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: &mut ControlsIn<T, L>,
         maps: Maps<'_, T>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
@@ -150,9 +162,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 
     fn run(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         mut maps: Maps<'_, T>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
@@ -160,7 +172,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
         self.rollout(problem, controls)?;
         let gradient = grad.is_some();
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
-        self.total.clear(vehicles, steps);
+        self.total.clear(vehicles, steps)?;
         let bands = problem.grid().band_count(BAND_CELLS);
         for b in 0..bands {
             if b > 0 && budget.exhausted() {
@@ -180,12 +192,14 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     /// Checks the shapes of `problem` and `controls` against each other and the capacities, then
     /// rolls every vehicle out: states `q_1..q_K` and positions, kept for the sweep and the
     /// adjoint.
-    pub fn rollout(&mut self, problem: &Problem<'_, T, NV>, controls: &Controls<T, NV, NK>) -> Result<()> {
+    pub fn rollout(&mut self, problem: &ProblemIn<'_, T, Fleet<T, L>>, controls: &ControlsIn<T, L>) -> Result<()> {
         check_shape(problem, controls)?;
-        for ((i, vehicle), (states, positions)) in
-            problem.fleet().iter().enumerate().zip(self.states.iter_mut().zip(self.positions.iter_mut()))
-        {
+        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+        self.states.reserve(vehicles, steps, SIZES)?;
+        self.positions.reserve(vehicles, steps, SIZES)?;
+        for (i, vehicle) in problem.fleet().iter().enumerate() {
             let mut q = vehicle.initial;
+            let (states, positions) = (self.states.row_mut(i), self.positions.row_mut(i));
             for (k, ((u, state), position)) in
                 controls.vehicle(i).iter().zip(states.iter_mut()).zip(positions.iter_mut()).enumerate()
             {
@@ -210,24 +224,30 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     ///
     /// # Errors
     ///
-    /// The shape errors of [`Self::rollout`] ([`Error::Capacity`] for a problem with more steps
-    /// than `NK`, [`Error::SizeMismatch`] for controls of another shape), checked here too;
+    /// The shape errors of [`Self::rollout`] ([`Error::SizeMismatch`] for controls of another
+    /// shape), checked here too; [`Error::Capacity`] when `total` or the rollout does not hold
+    /// the problem's shape;
     /// [`Error::NonFiniteResult`] for a non-finite gradient or cost.
     pub fn finish(
         &self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        total: &Partial<T, NV, NK>,
-        mut grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        total: &PartialIn<T, L>,
+        mut grad: Option<&mut ControlsIn<T, L>>,
     ) -> Result<Cost<T>> {
         check_shape(problem, controls)?;
         let steps = problem.steps();
         let fleet = problem.fleet();
+        for i in 0..fleet.len() {
+            let held = total.d.row(i).len().min(self.states.row(i).len());
+            crate::error::fits("steps", steps, held)?;
+        }
         if let Some(g) = grad.as_deref_mut() {
             g.reset(fleet.len(), steps)?;
         }
         let mut effort = T::ZERO;
-        for (((i, vehicle), d), states) in fleet.iter().enumerate().zip(total.d.iter()).zip(self.states.iter()) {
+        for (i, vehicle) in fleet.iter().enumerate() {
+            let (d, states) = (total.d.row(i), self.states.row(i));
             let dynamics = &vehicle.dynamics;
             let state = |k: usize| match k.checked_sub(1).and_then(|k1| states.get(k1)) {
                 None => vehicle.initial,
@@ -267,7 +287,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
 
     /// Positions of every vehicle at steps `1..=K` from the last rollout
     /// (`positions()[i][k - 1]`, length units).
-    pub fn positions(&self) -> &Positions<T, NV, NK> {
+    pub fn positions(&self) -> &Positions<T, L> {
         &self.positions
     }
 
@@ -275,24 +295,21 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Workspace<T, NV,
     ///
     /// # Errors
     ///
-    /// [`Error::OutOfRange`] at `workspace.vehicle` for `i >= NV`; [`Error::Capacity`] for
-    /// `steps > NK`.
+    /// [`Error::OutOfRange`] at `workspace.vehicle` for a vehicle past the stored rows;
+    /// [`Error::Capacity`] for more steps than a row stores.
     pub fn states(&self, i: usize, steps: usize) -> Result<&[[T; STATE_CAP]]> {
-        fits("steps", steps, NK)?;
-        let row = self.states.get(i).ok_or(Error::OutOfRange { what: "workspace.vehicle", index: i, len: NV })?;
-        row.get(..steps).ok_or(Error::Capacity { what: "steps", got: steps, max: NK })
+        let stride = self.states.stride();
+        crate::error::fits("steps", steps, stride)?;
+        let rows = self.states.entries().len().checked_div(stride).unwrap_or(0);
+        crate::error::in_range("workspace.vehicle", i, rows)?;
+        self.states.row(i).get(..steps).ok_or(Error::Capacity { what: "steps", got: steps, max: stride })
     }
 }
 
-/// Checks the shapes of `problem` and `controls` against each other and the capacities.
-fn check_shape<T: Real, const NV: usize, const NK: usize>(
-    problem: &Problem<'_, T, NV>,
-    controls: &Controls<T, NV, NK>,
-) -> Result<()> {
+/// Checks the shapes of `problem` and `controls` against each other.
+fn check_shape<T: Real, L: Layout>(problem: &ProblemIn<'_, T, Fleet<T, L>>, controls: &ControlsIn<T, L>) -> Result<()> {
     let steps = problem.steps();
-    fits("steps", steps, NK)?;
     let fleet = problem.fleet();
-    fits("vehicles", fleet.len(), NV)?;
     if controls.vehicles() != fleet.len() {
         return Err(Error::SizeMismatch {
             at: Location::field("controls"),
@@ -310,7 +327,7 @@ fn check_shape<T: Real, const NV: usize, const NK: usize>(
     Ok(())
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Workspace<T, NV, NK, B> {
+impl<T: Real, L: Layout, const B: usize> Default for WorkspaceIn<T, L, B> {
     fn default() -> Self {
         Self::new()
     }
@@ -319,10 +336,14 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Default for Work
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controls::Controls;
+    use crate::sweep::Partial;
 
     /// The memory formula of the module docs.
     fn formula(s: usize, nv: usize, nk: usize, b: usize) -> usize {
-        s * (nv * nk * (STATE_CAP + 2) + (3 + 3 * nv) * nk * b + 2 * (1 + 2 * nv * nk))
+        (s * (nv * nk * (STATE_CAP + 2) + (3 + 3 * nv) * nk * b + 3 * nv + 2 * (1 + 2 * nv * nk))
+            + core::mem::size_of::<usize>())
+        .next_multiple_of(8)
     }
 
     use crate::preset::{Prior, arc_controls, paper};
@@ -335,7 +356,8 @@ mod tests {
         let total = Partial::<f64, 2, 4>::new();
         let long = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 6).unwrap();
         let mut u = Controls::<f64, 2, 4>::zeros(2, 4).unwrap();
-        assert_eq!(ws.finish(&long, &u, &total, None), Err(Error::Capacity { what: "steps", got: 6, max: 4 }));
+        let e = ws.finish(&long, &u, &total, None);
+        assert_eq!(e, Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: 6, got: 4 }));
         let short = paper::<f64, 2>(Prior::Uniform, 0.1, 5, 3).unwrap();
         let e = ws.finish(&short, &u, &total, None);
         assert_eq!(e, Err(Error::SizeMismatch { at: Location::field("controls.steps"), expected: 3, got: 4 }));
@@ -362,10 +384,10 @@ mod tests {
     #[test]
     fn memory_follows_the_documented_formula() {
         assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), formula(4, 2, 300, 8));
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 110_408);
-        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 220_816);
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 4>>(), 67_208);
-        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 34_808);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 8>>(), 110_440);
+        assert_eq!(core::mem::size_of::<Workspace<f64, 2, 300, 8>>(), 220_872);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 4>>(), 67_240);
+        assert_eq!(core::mem::size_of::<Workspace<f32, 2, 300, 1>>(), 34_840);
         assert_eq!(core::mem::size_of::<Workspace<f64, 3, 17, 4>>(), formula(8, 3, 17, 4));
     }
 }

@@ -151,7 +151,7 @@ fn load<'b, T: Real>(
     source: &str,
 ) -> Result<LoadedEnsemble<'b, T>> {
     let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).in_file(source)?;
     let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
     let members = Members::build(spec, grid, steps, forecast, source)?;
     Ok((loaded, initial, members))

@@ -164,7 +164,7 @@ fn plan_in<'a, T: Real, const B: usize>(
 ) -> Result<Planned> {
     let &PlanOptions { max_iters, time_limit, threads, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
-    let mut loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).in_file(source)?;
+    let mut loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).in_file(source)?;
     if let Some(held) = held {
         let field = held.field(loaded.problem.field());
         loaded.problem = loaded.problem.clone().with_field(field).in_file(source)?;

@@ -102,7 +102,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
         let mut initial = boxed::<HostControls<T>>();
-        let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial)?;
+        let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
         Ok(Self { loaded, initial, engine: Lanes::new(LANES, 1), shape })
     }

@@ -197,7 +197,7 @@ fn decode_and_load(bytes: &[u8]) {
 fn agree<T: dao_core::Real>(bytes: &[u8], decoded: Option<&wire::Scenario<wire::Floats<'_>>>) {
     let mut streamed = Box::new(Controls::<T, 4, 512>::empty());
     let mut built = Box::new(Controls::<T, 4, 512>::empty());
-    let a = wire::load::<T, 4, 512>(bytes, &mut streamed);
+    let a = wire::load::<T, dao_core::storage::Fixed<4, 512>>(bytes, &mut streamed);
     let b = decoded.map(|s| s.build::<T, 4, 512>(&mut built));
     match (a, b) {
         (Ok(a), Some(Ok(b))) => {
@@ -223,7 +223,7 @@ proptest! {
         let bytes = scenario::to_postcard(&parsed).unwrap();
         // The device reads them (in f64, where every finite input is valid).
         let mut controls = Box::new(Controls::<f64, 4, 8>::empty());
-        let loaded = wire::load::<f64, 4, 8>(&bytes, &mut controls);
+        let loaded = wire::load::<f64, dao_core::storage::Fixed<4, 8>>(&bytes, &mut controls);
         prop_assert!(loaded.is_ok(), "{:?}", loaded.err());
         decode_and_load(&bytes);
         let back: HostScenario = postcard::from_bytes(&bytes).unwrap();

@@ -63,7 +63,7 @@ fn host_bytes_are_what_the_device_decodes() {
     // A device-side scenario encodes to the same bytes.
     assert_eq!(postcard::to_stdvec(&device).unwrap(), bytes);
     let mut controls = Box::new(dao_core::controls::Controls::<f32, 4, 64>::empty());
-    let loaded = wire::load::<f32, 4, 64>(&bytes, &mut controls).unwrap();
+    let loaded = wire::load::<f32, dao_core::storage::Fixed<4, 64>>(&bytes, &mut controls).unwrap();
     assert_eq!(loaded.problem.steps(), 4);
     assert_eq!(controls.get(1, 0).unwrap()[1], 0.35);
 }

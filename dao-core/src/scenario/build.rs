@@ -4,11 +4,11 @@
 use heapless::Vec;
 
 use super::{
-    CellSpec, DynamicsSpec, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, Loaded, MethodSpec,
+    CellSpec, DynamicsSpec, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, LoadedIn, MethodSpec,
     OptimizerSpec, RunningSpec, Scenario, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
 };
 use crate::Real;
-use crate::controls::Controls;
+use crate::controls::ControlsIn;
 use crate::cost::{MAX_RUNNING, MAX_TERMINAL, Penalties, Running, Terminal};
 use crate::dynamics::{CONTROL_CAP, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle};
 use crate::error::{Error, Location, Result, finite, finite_in, fits, positive_in};
@@ -18,25 +18,23 @@ use crate::grid::Grid;
 use crate::optimize::{Method, Settings};
 use crate::problem::MAX_FIXED;
 use crate::sensor::{FixedSensor, Schedule, Sensor};
+use crate::storage::{Fleet, Layout, List};
 use crate::vehicle::Vehicle;
 
 impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
     /// already decoded as a whole (a host's path; a device's [`load_into`](super::load_into)
     /// streams the bytes through the same checks, in the same order, into storage it is lent).
-    pub fn build<T: Real, const NV: usize, const NK: usize>(
-        &self,
-        controls: &mut Controls<T, NV, NK>,
-    ) -> Result<Loaded<'a, T, NV>> {
-        let mut out = Loaded::empty();
+    pub fn build<T: Real, L: Layout>(&self, controls: &mut ControlsIn<T, L>) -> Result<LoadedIn<'a, T, Fleet<T, L>>> {
+        let mut out = LoadedIn::empty();
         let built = self.build_into(controls, &mut out);
         built.map(|()| out)
     }
 
-    fn build_into<T: Real, const NV: usize, const NK: usize>(
+    fn build_into<T: Real, L: Layout>(
         &self,
-        controls: &mut Controls<T, NV, NK>,
-        out: &mut Loaded<'a, T, NV>,
+        controls: &mut ControlsIn<T, L>,
+        out: &mut LoadedIn<'a, T, Fleet<T, L>>,
     ) -> Result<()> {
         let f = &self.field;
         let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
@@ -58,16 +56,16 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
 /// the growth and the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the
 /// streaming [`load_into`](super::load_into) feeds it each piece as it is decoded, so both check
 /// the same rules in the same order and neither holds a second copy of the problem.
-pub(super) struct Builder<'o, 'a, T: Real, const NV: usize> {
-    out: &'o mut Loaded<'a, T, NV>,
+pub(super) struct Builder<'o, 'a, T: Real, V: List<Vehicle<T>>> {
+    out: &'o mut LoadedIn<'a, T, V>,
     vehicles: usize,
 }
 
-impl<'o, 'a, T: Real, const NV: usize> Builder<'o, 'a, T, NV> {
+impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
     /// Clears `out`, then checks the grid, the field's four quantities (`a, w, p0, t`), the
-    /// horizon's rules, and that `vehicles` fit `NV`.
+    /// horizon's rules, and that `vehicles` fit the fleet's storage.
     pub(super) fn start(
-        out: &'o mut Loaded<'a, T, NV>,
+        out: &'o mut LoadedIn<'a, T, V>,
         g: &GridSpec,
         field: [&CellSpec<Floats<'a>>; 4],
         horizon: HorizonSpec,
@@ -84,12 +82,13 @@ impl<'o, 'a, T: Real, const NV: usize> Builder<'o, 'a, T, NV> {
         let field =
             Field { a: a.cells("field.a")?, w: w.cells("field.w")?, p0: p0.cells("field.p0")?, t: t.cells("field.t")? };
         out.problem.reset(grid, field, horizon.steps as usize, horizon.forecast as usize)?;
-        fits("vehicles", vehicles, NV)?;
+        // The limits' list has the fleet's room.
+        out.limits.reserve(vehicles, "vehicles")?;
         Ok(Self { out, vehicles })
     }
 
     /// Shapes `controls` for the fleet and the horizon (all zero until the vehicles fill them).
-    pub(super) fn begin_controls<const NK: usize>(&self, controls: &mut Controls<T, NV, NK>) -> Result<()> {
+    pub(super) fn begin_controls<L: Layout>(&self, controls: &mut ControlsIn<T, L>) -> Result<()> {
         controls.reset(self.vehicles, self.out.problem.steps())
     }
 
@@ -104,10 +103,10 @@ impl<'o, 'a, T: Real, const NV: usize> Builder<'o, 'a, T, NV> {
 
     /// Validates the next vehicle, writes its initial controls into `controls` (for a blank
     /// vehicle, the default start of [`crate::start`]) and records its actuator limits.
-    pub(super) fn vehicle<const NK: usize>(
+    pub(super) fn vehicle<L: Layout>(
         &mut self,
         spec: &VehicleSpec<Floats<'a>>,
-        controls: &mut Controls<T, NV, NK>,
+        controls: &mut ControlsIn<T, L>,
     ) -> Result<()> {
         let i = self.out.problem.fleet().len();
         let steps = self.out.problem.steps();
@@ -148,9 +147,9 @@ impl<'o, 'a, T: Real, const NV: usize> Builder<'o, 'a, T, NV> {
                 Some(out)
             }
         };
-        self.out.limits.push(limit).map_err(|_| Error::Capacity { what: "vehicles", got: self.vehicles, max: NV })?;
+        self.out.limits.push(limit, "vehicles")?;
         if spec.controls.is_empty() {
-            let copies = crate::start::copies(self.out.problem.fleet(), &self.out.limits, i);
+            let copies = crate::start::copies(self.out.problem.fleet(), self.out.limits.as_slice(), i);
             crate::start::blank(controls.vehicle_mut(i), nu, copies, limit.as_ref());
         }
         Ok(())

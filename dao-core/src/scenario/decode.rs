@@ -10,27 +10,36 @@ use super::{
 };
 
 use crate::Real;
-use crate::controls::Controls;
+use crate::controls::ControlsIn;
 use crate::dynamics::CONTROL_CAP;
 use crate::error::{Error, Result};
-use crate::problem::{MAX_FIXED, Problem};
+use crate::problem::{MAX_FIXED, ProblemIn};
+use crate::storage::{Fleet, Layout, List};
+use crate::vehicle::Vehicle;
 
-/// A decoded and validated scenario, ready to plan.
+/// A decoded and validated scenario, ready to plan, whose fleet is kept in the list `F`.
 #[derive(Debug, Clone)]
-pub struct Loaded<'a, T: Real, const NV: usize> {
+pub struct LoadedIn<'a, T: Real, F: List<Vehicle<T>>> {
     /// The problem (its explicit arrays borrow the scenario bytes).
-    pub problem: Problem<'a, T, NV>,
+    pub problem: ProblemIn<'a, T, F>,
     /// Actuator limits per vehicle (`None`: unbounded), per control component.
-    pub limits: Vec<Option<[T; CONTROL_CAP]>, NV>,
+    pub limits: F::Like<Option<[T; CONTROL_CAP]>>,
     /// The optimiser settings, validated.
     pub optimizer: OptimizerSpec,
 }
 
-impl<T: Real, const NV: usize> Loaded<'_, T, NV> {
+/// A loaded scenario with room for at most `NV` vehicles.
+pub type Loaded<'a, T, const NV: usize> = LoadedIn<'a, T, Vec<Vehicle<T>, NV>>;
+
+impl<T: Real, F: List<Vehicle<T>>> LoadedIn<'_, T, F> {
     /// Nothing loaded yet: an empty problem, no limits, the default settings. A `const fn`, so a
     /// device can keep its loaded scenario in a `static` and [`load_into`] it in place.
     pub const fn empty() -> Self {
-        Self { problem: Problem::empty(), limits: Vec::new(), optimizer: OptimizerSpec::DEFAULT }
+        Self {
+            problem: ProblemIn::empty(),
+            limits: <F::Like<Option<[T; CONTROL_CAP]>> as List<_>>::EMPTY,
+            optimizer: OptimizerSpec::DEFAULT,
+        }
     }
 
     /// Back to [`Self::empty`], in place.
@@ -60,8 +69,8 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 /// [`load_into`] into a value it returns; a device that must keep its stack small keeps a
 /// [`Loaded`] in a `static` and calls [`load_into`] itself.
 ///
-/// The capacities come from `controls`: a scenario with more vehicles than `NV` or more steps
-/// than `NK` is an [`Error::Capacity`]. The grid's size is not a capacity (nothing is stored per
+/// The storage comes from `controls`' layout: in fixed storage, a scenario with more vehicles
+/// than `NV` or more steps than `NK` is an [`Error::Capacity`]; growing storage makes room. The grid's size is not a capacity (nothing is stored per
 /// cell); a device that wants a ceiling checks `problem.grid().within(max)`.
 ///
 /// ```
@@ -83,11 +92,11 @@ pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>>
 /// # Ok(())
 /// # }
 /// ```
-pub fn load<'a, T: Real, const NV: usize, const NK: usize>(
+pub fn load<'a, T: Real, L: Layout>(
     bytes: &'a [u8],
-    controls: &mut Controls<T, NV, NK>,
-) -> Result<Loaded<'a, T, NV>> {
-    let mut out = Loaded::empty();
+    controls: &mut ControlsIn<T, L>,
+) -> Result<LoadedIn<'a, T, Fleet<T, L>>> {
+    let mut out = LoadedIn::empty();
     load_into(bytes, controls, &mut out)?;
     Ok(out)
 }
@@ -102,10 +111,10 @@ pub fn load<'a, T: Real, const NV: usize, const NK: usize>(
 /// time. It accepts exactly the bytes [`decode`] does and builds the same result as
 /// [`Scenario::build`] on them (when bytes are both malformed and invalid, the two may name
 /// different first faults).
-pub fn load_into<'a, T: Real, const NV: usize, const NK: usize>(
+pub fn load_into<'a, T: Real, L: Layout>(
     bytes: &'a [u8],
-    controls: &mut Controls<T, NV, NK>,
-    out: &mut Loaded<'a, T, NV>,
+    controls: &mut ControlsIn<T, L>,
+    out: &mut LoadedIn<'a, T, Fleet<T, L>>,
 ) -> Result<()> {
     let loaded = stream(bytes, controls, out);
     if loaded.is_err() {
@@ -114,10 +123,10 @@ pub fn load_into<'a, T: Real, const NV: usize, const NK: usize>(
     loaded
 }
 
-fn stream<'a, T: Real, const NV: usize, const NK: usize>(
+fn stream<'a, T: Real, L: Layout>(
     bytes: &'a [u8],
-    controls: &mut Controls<T, NV, NK>,
-    out: &mut Loaded<'a, T, NV>,
+    controls: &mut ControlsIn<T, L>,
+    out: &mut LoadedIn<'a, T, Fleet<T, L>>,
 ) -> Result<()> {
     let mut r = Reader(bytes);
     let version: u16 = r.take()?;

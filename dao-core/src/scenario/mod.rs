@@ -29,6 +29,6 @@ mod floats;
 mod tests;
 mod wire;
 
-pub use decode::{Loaded, decode, load, load_into};
+pub use decode::{Loaded, LoadedIn, decode, load, load_into};
 pub use floats::Floats;
 pub use wire::*;

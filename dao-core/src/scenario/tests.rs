@@ -58,7 +58,7 @@ fn postcard_round_trip_borrows_the_arrays() {
     let back = decode(bytes).unwrap();
     assert_eq!(back, s);
     let mut controls = Controls::<f64, 2, 8>::empty();
-    let loaded = load::<f64, 2, 8>(bytes, &mut controls).unwrap();
+    let loaded = load::<f64, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap();
     assert_eq!(controls.get(0, 1), Ok(Control::new(-0.3, 0.4)));
     assert_eq!(loaded.limits[0], Some([1.0, 1.0]));
     assert_eq!(loaded.problem.field().p0.at(4, [0.0, 0.0]), Ok(5.0));
@@ -74,7 +74,7 @@ fn errors_name_the_field() {
     let mut s = sample(&p0, &u);
     s.vehicles[0].sensor = SensorSpec::Camera { beta: -0.1, eps: 0.001 };
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    let e = load::<f32, 2, 8>(bytes, &mut controls).unwrap_err();
+    let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap_err();
     assert_eq!(e, Error::NotPositive { at: Location::vehicle(0, "sensor.beta"), value: -0.1 });
 
     let mut s = sample(&p0, &u);
@@ -93,29 +93,29 @@ fn errors_name_the_field() {
     let mut s = sample(&p0, &u);
     s.horizon = HorizonSpec { steps: 3, forecast: 2 };
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    assert!(matches!(load::<f32, 2, 8>(bytes, &mut controls), Err(Error::Invalid { .. })));
+    assert!(matches!(load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls), Err(Error::Invalid { .. })));
 
     let mut s = sample(&p0, &u);
     s.field.p0 = CellSpec::Explicit(Floats::new(&p0[..40]).unwrap());
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    let e = load::<f32, 2, 8>(bytes, &mut controls).unwrap_err();
+    let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap_err();
     assert_eq!(e, Error::SizeMismatch { at: Location::field("field.p0"), expected: 6, got: 5 });
 
     let s = sample(&p0, &u);
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    let loaded = load::<f32, 2, 8>(bytes, &mut controls).unwrap();
+    let loaded = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap();
     assert_eq!(loaded.problem.grid().within(4), Err(Error::Capacity { what: "grid cells", got: 6, max: 4 }));
 
     let bad: [u8; 48] = floats_bytes([1.0, 2.0, f64::NAN, 4.0, 5.0, 6.0]);
     let s = sample(&bad, &u);
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    let e = load::<f32, 2, 8>(bytes, &mut controls).unwrap_err();
+    let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap_err();
     assert!(matches!(e, Error::NonFinite { at, .. } if at == Location::field("field.p0").at(2)));
 
     let big: [u8; 32] = floats_bytes([0.1, 2.0, -0.3, 0.4]);
     let s = sample(&p0, &big);
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    assert!(matches!(load::<f32, 2, 8>(bytes, &mut controls), Err(Error::Invalid { .. })));
+    assert!(matches!(load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls), Err(Error::Invalid { .. })));
 }
 
 #[test]
@@ -126,7 +126,7 @@ fn load_into_fills_lent_storage_and_empties_it_on_error() {
     let mut controls = Controls::<f64, 2, 8>::empty();
     let s = sample(&p0, &u);
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
-    let whole = s.build::<f64, 2, 8>(&mut controls).unwrap();
+    let whole = s.build::<f64, crate::storage::Fixed<2, 8>>(&mut controls).unwrap();
     let mut out = Loaded::<f64, 2>::empty();
     let mut streamed = Controls::<f64, 2, 8>::empty();
     load_into(bytes, &mut streamed, &mut out).unwrap();
@@ -156,9 +156,9 @@ fn limits_are_checked_in_the_precision_they_are_used_in() {
     s.vehicles[0].control_limits = Some(Vec::from_slice(&[1e-50, 1.0]).unwrap());
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
     let mut c64 = Controls::<f64, 2, 8>::empty();
-    assert!(load::<f64, 2, 8>(bytes, &mut c64).is_ok());
+    assert!(load::<f64, crate::storage::Fixed<2, 8>>(bytes, &mut c64).is_ok());
     let mut c32 = Controls::<f32, 2, 8>::empty();
-    let e = load::<f32, 2, 8>(bytes, &mut c32).unwrap_err();
+    let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut c32).unwrap_err();
     assert!(
         matches!(e, Error::Precision { at, precision: "f32", .. } if at == Location::vehicle(0, "control_limits").at(0)),
         "{e}"
@@ -176,7 +176,7 @@ fn blank_copies_of_a_vehicle_start_apart_the_same_way_when_streamed() {
     other.sensor = SensorSpec::Camera { beta: 1.0, eps: 0.001 };
     s.vehicles.push(other).unwrap();
     let mut controls = Controls::<f64, 3, 8>::empty();
-    s.build::<f64, 3, 8>(&mut controls).unwrap();
+    s.build::<f64, crate::storage::Fixed<3, 8>>(&mut controls).unwrap();
     let a = crate::start::NUDGE;
     assert_eq!(controls.vehicle(0), &[[0.0, 0.0]; 2], "the first of its kind starts from zero");
     assert_eq!(controls.vehicle(1), &[[a, a], [-a, -a]], "its copy is nudged away");
@@ -184,6 +184,6 @@ fn blank_copies_of_a_vehicle_start_apart_the_same_way_when_streamed() {
     let mut buf = [0u8; 1024];
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
     let mut streamed = Controls::<f64, 3, 8>::empty();
-    load::<f64, 3, 8>(bytes, &mut streamed).unwrap();
+    load::<f64, crate::storage::Fixed<3, 8>>(bytes, &mut streamed).unwrap();
     assert_eq!(streamed, controls);
 }

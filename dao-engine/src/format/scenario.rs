@@ -135,7 +135,7 @@ pub fn to_postcard(scenario: &HostScenario) -> Result<Vec<u8>> {
 /// `f64`, with the host's capacities).
 pub fn validate(bytes: &[u8]) -> dao_core::Result<()> {
     let mut controls = Box::new(HostControls::<f64>::empty());
-    dao_core::scenario::load::<f64, VEHICLES, STEPS>(bytes, &mut controls).map(|_| ())
+    dao_core::scenario::load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut controls).map(|_| ())
 }
 
 /// The owned scenario of validated postcard `bytes`.

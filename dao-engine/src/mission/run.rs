@@ -55,9 +55,9 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let o = &setup.options;
     let source = setup.source.as_str();
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = load::<T, VEHICLES, STEPS>(&setup.bytes, &mut initial).in_file(source)?;
+    let loaded = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut initial).in_file(source)?;
     let mut initial64 = Box::new(HostControls::<f64>::empty());
-    let model = load::<f64, VEHICLES, STEPS>(&setup.bytes, &mut initial64).in_file(source)?;
+    let model = load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut initial64).in_file(source)?;
     let base = &loaded.problem;
     let truth_model = &model.problem;
     let (grid, n, nv) = (*base.grid(), base.grid().cells(), base.fleet().len());
@@ -66,12 +66,12 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let mut pilot = match strategy {
         Strategy::Dao => {
             let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, VEHICLES, STEPS>(&setup.bytes, &mut init).in_file(source)?;
+            let own = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut init).in_file(source)?;
             Pilot::planned(own, &init, settings, o.budget, true, source)?
         }
         Strategy::OpenLoop => {
             let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, VEHICLES, STEPS>(&setup.open_bytes, &mut init).in_file(source)?;
+            let own = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.open_bytes, &mut init).in_file(source)?;
             let whole = MissionSettings { replan_every: o.steps, ..settings };
             let plans = o.steps.div_ceil(o.replan_every);
             Pilot::planned(own, &init, whole, o.budget.times(plans), false, source)?

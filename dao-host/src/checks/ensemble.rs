@@ -177,7 +177,7 @@ fn compare<T: Real + Send + Sync>(
     let core = |e: dao_core::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
     let ens = |e: dao_ensemble::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
     let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(&file.bytes, &mut initial).map_err(core)?;
+    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&file.bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let members = Members::<T>::build(spec, &file.scenario.grid, problem.steps(), problem.forecast(), name)?;
     let mut workspace = boxed::<HostWorkspace<T>>();

@@ -191,7 +191,7 @@ fn compare<T: Real>(bytes: &[u8], golden: &Golden) -> Result<(f64, f64)> {
     let tol = Tolerance::of(T::NAME);
     let core = |e: dao_core::Error| Error::check(format!("dao-core ({}): {e}", T::NAME));
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, VEHICLES, STEPS>(bytes, &mut initial).map_err(core)?;
+    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let cells = problem.grid().cells();
     let mut ws = Box::new(HostWorkspace::<T>::new());

@@ -180,7 +180,7 @@ pub fn ensemble_picture(
 fn target_weights(scenario: &HostScenario, source: &str) -> Result<Vec<f64>> {
     let bytes = scenario::to_postcard(scenario)?;
     let mut initial = dao_engine::zeroed::boxed::<dao_engine::capacity::HostControls<f64>>();
-    let loaded = dao_core::scenario::load::<f64, VEHICLES, STEPS>(&bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(&bytes, &mut initial).in_file(source)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     (0..grid.cells()).map(|j| field.t.at(j, grid.position(j))).collect::<dao_core::Result<Vec<f64>>>().in_file(source)
 }
