@@ -42,7 +42,9 @@
 
 use crate::Real;
 use crate::error::{Error, Location, MeasurementFault, Result, finite, non_negative};
-use crate::problem::Problem;
+use crate::problem::ProblemIn;
+use crate::storage::List;
+use crate::vehicle::Vehicle;
 use crate::sensor::{FixedSensor, Sensor};
 
 /// Where one measurement comes from.
@@ -153,8 +155,8 @@ impl<'s, T: Real> Filter<'s, T> {
     /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.estimate` or `filter.variance` if a slice does not
     /// have one entry per cell of the model's grid (then nothing is written).
-    pub fn prior<const NV: usize>(
-        model: &Problem<'_, T, NV>,
+    pub fn prior<V: List<Vehicle<T>>>(
+        model: &ProblemIn<'_, T, V>,
         estimate: &'s mut [T],
         variance: &'s mut [T],
     ) -> Result<Self> {
@@ -199,7 +201,7 @@ impl<'s, T: Real> Filter<'s, T> {
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells; [`Error::NonFiniteResult`] (stage `"filter prediction"`) if a result overflows.
     /// The state is unchanged on error.
-    pub fn predict<const NV: usize>(&mut self, model: &Problem<'_, T, NV>) -> Result<()> {
+    pub fn predict<V: List<Vehicle<T>>>(&mut self, model: &ProblemIn<'_, T, V>) -> Result<()> {
         self.check_model(model)?;
         for j in 0..self.cells() {
             let (e, p) = self.predicted(model, j);
@@ -227,9 +229,9 @@ impl<'s, T: Real> Filter<'s, T> {
     /// sensor, a non-finite position or an invalid carried sensor);
     /// [`Error::NonFiniteResult`] (stage `"filter update"`) if a result overflows. The state is
     /// unchanged on error.
-    pub fn assimilate<const NV: usize>(
+    pub fn assimilate<V: List<Vehicle<T>>>(
         &mut self,
-        model: &Problem<'_, T, NV>,
+        model: &ProblemIn<'_, T, V>,
         measurements: &[Measurement<'_, T>],
     ) -> Result<()> {
         self.update(model, measurements)
@@ -243,9 +245,9 @@ impl<'s, T: Real> Filter<'s, T> {
     /// # Errors
     ///
     /// As [`Filter::assimilate`], without the value checks. The state is unchanged on error.
-    pub fn assimilate_variance<const NV: usize>(
+    pub fn assimilate_variance<V: List<Vehicle<T>>>(
         &mut self,
-        model: &Problem<'_, T, NV>,
+        model: &ProblemIn<'_, T, V>,
         sources: &[Source<T>],
     ) -> Result<()> {
         self.update(model, sources)
@@ -260,7 +262,7 @@ impl<'s, T: Real> Filter<'s, T> {
     /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` if the model's grid has another number of
     /// cells.
-    pub fn weighted_variance<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<T> {
+    pub fn weighted_variance<V: List<Vehicle<T>>>(&self, model: &ProblemIn<'_, T, V>) -> Result<T> {
         self.check_model(model)?;
         let mut sum = T::ZERO;
         for (j, p) in self.variance.iter().enumerate() {
@@ -279,7 +281,7 @@ impl<'s, T: Real> Filter<'s, T> {
     /// ([`crate::field::CellValue::Held`]);
     /// [`Error::SizeMismatch`] at `filter.variance` (model) or `metrics.truth` (truth) on a
     /// length other than the number of cells; [`Error::NonFinite`] at `metrics.truth[j]`.
-    pub fn metrics<const NV: usize>(&self, model: &Problem<'_, T, NV>, truth: &[T]) -> Result<Metrics<T>> {
+    pub fn metrics<V: List<Vehicle<T>>>(&self, model: &ProblemIn<'_, T, V>, truth: &[T]) -> Result<Metrics<T>> {
         self.check_model(model)?;
         if truth.len() != self.cells() {
             let at = Location::field("metrics.truth");
@@ -316,7 +318,7 @@ impl<'s, T: Real> Filter<'s, T> {
 
     /// Checks that `model`'s grid has as many cells as the filter, and that the model holds
     /// every cell's data.
-    fn check_model<const NV: usize>(&self, model: &Problem<'_, T, NV>) -> Result<()> {
+    fn check_model<V: List<Vehicle<T>>>(&self, model: &ProblemIn<'_, T, V>) -> Result<()> {
         let cells = model.grid().cells();
         if cells != self.cells() {
             return Err(Error::SizeMismatch {
@@ -329,9 +331,9 @@ impl<'s, T: Real> Filter<'s, T> {
     }
 
     /// The checked update shared by [`Self::assimilate`] and [`Self::assimilate_variance`].
-    fn update<O: Observation<T>, const NV: usize>(
+    fn update<O: Observation<T>, V: List<Vehicle<T>>>(
         &mut self,
-        model: &Problem<'_, T, NV>,
+        model: &ProblemIn<'_, T, V>,
         observations: &[O],
     ) -> Result<()> {
         self.check_model(model)?;
@@ -366,7 +368,7 @@ impl<'s, T: Real> Filter<'s, T> {
 
     /// The predicted `(fhat-, p-)` of cell `j`.
     #[inline]
-    fn predicted<const NV: usize>(&self, model: &Problem<'_, T, NV>, j: usize) -> (T, T) {
+    fn predicted<V: List<Vehicle<T>>>(&self, model: &ProblemIn<'_, T, V>, j: usize) -> (T, T) {
         let (f, p) = self.at(j);
         let z = model.grid().position(j);
         let a = model.field().a.value(j, z);
@@ -388,9 +390,9 @@ impl<'s, T: Real> Filter<'s, T> {
 
     /// The assimilated `(fhat+, p+)` of cell `j`.
     #[inline]
-    fn updated<O: Observation<T>, const NV: usize>(
+    fn updated<O: Observation<T>, V: List<Vehicle<T>>>(
         &self,
-        model: &Problem<'_, T, NV>,
+        model: &ProblemIn<'_, T, V>,
         observations: &[O],
         j: usize,
     ) -> (T, T) {
@@ -434,7 +436,7 @@ impl<'s, T: Real> Filter<'s, T> {
 
 /// The filter runs over every cell: a model that holds only some cells' data
 /// ([`crate::field::CellValue::Held`]) is refused.
-fn holds_every_cell<T: Real, const NV: usize>(model: &Problem<'_, T, NV>) -> Result<()> {
+fn holds_every_cell<T: Real, V: List<Vehicle<T>>>(model: &ProblemIn<'_, T, V>) -> Result<()> {
     if model.held() == (0..model.grid().cells()) {
         Ok(())
     } else {

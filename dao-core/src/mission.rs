@@ -405,23 +405,39 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
         at: usize,
         states: &[State<T>],
     ) -> Result<Vec<Source<T>, N>> {
-        self.check_states(base, states)?;
         let mut out = Vec::new();
-        let full = Error::Capacity { what: "measurement sources", got: N + 1, max: N };
+        self.sources_into(base, at, states, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::sources`] into a list the caller lends (cleared first), of any storage.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::sources`], the capacity error being the list's.
+    pub fn sources_into<S: List<Source<T>>>(
+        &self,
+        base: &ProblemIn<'_, T, Fleet<T, L>>,
+        at: usize,
+        states: &[State<T>],
+        out: &mut S,
+    ) -> Result<()> {
+        self.check_states(base, states)?;
+        out.clear();
         for &v in self.vehicles.as_slice() {
             if let (Some(vehicle), Some(q)) = (base.fleet().get(v), states.get(v))
                 && vehicle.schedule.active(at)
             {
                 let source = Source::Carried { sensor: vehicle.sensor, position: vehicle.dynamics.position(q) };
-                out.push(source).map_err(|_| full)?;
+                out.push(source, "measurement sources")?;
             }
         }
         for (k, sensor) in base.fixed_sensors().iter().enumerate() {
             if sensor.schedule.active(at) {
-                out.push(Source::Fixed(k)).map_err(|_| full)?;
+                out.push(Source::Fixed(k), "measurement sources")?;
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// Row of the scenario's vehicle `vehicle` in the plan.

@@ -20,7 +20,7 @@ use core::fmt::Debug;
 use crate::error::{Result, fits};
 
 /// A value with a `const` zero, from which empty fixed storage is built.
-pub trait Zero: Copy + Debug {
+pub trait Zero: Copy + Debug + Send + Sync {
     /// All bits of every component zero.
     const ZERO: Self;
 }
@@ -35,7 +35,7 @@ impl<E: Zero, const N: usize> Zero for [E; N] {
 
 /// Rows of entries stored flat, row `r` at `r * stride()..(r + 1) * stride()`. What the rows
 /// and columns are (vehicles and steps, or steps and vehicles) the [`Layout`] item says.
-pub trait Table<E>: Clone + Debug + PartialEq {
+pub trait Table<E>: Clone + Debug + PartialEq + Send + Sync {
     /// Storage with nothing reserved for growing layouts, all zeros for fixed ones. Usable in
     /// `const` contexts.
     const EMPTY: Self;
@@ -100,9 +100,9 @@ impl<E: Zero + PartialEq, const C: usize, const R: usize> Table<E> for [[E; C]; 
 }
 
 /// A list of entries in order (the fleet's vehicles, their prepared sensors).
-pub trait List<E>: Clone + Debug + PartialEq {
+pub trait List<E>: Clone + Debug + PartialEq + Send + Sync {
     /// A list of other entries with the same room (a fixed list's capacity, a growing list).
-    type Like<F: Clone + Debug + PartialEq>: List<F>;
+    type Like<F: Clone + Debug + PartialEq + Send + Sync>: List<F>;
 
     /// The empty list. Usable in `const` contexts.
     const EMPTY: Self;
@@ -132,8 +132,8 @@ pub trait List<E>: Clone + Debug + PartialEq {
     fn clear(&mut self);
 }
 
-impl<E: Clone + Debug + PartialEq, const N: usize> List<E> for heapless::Vec<E, N> {
-    type Like<F: Clone + Debug + PartialEq> = heapless::Vec<F, N>;
+impl<E: Clone + Debug + PartialEq + Send + Sync, const N: usize> List<E> for heapless::Vec<E, N> {
+    type Like<F: Clone + Debug + PartialEq + Send + Sync> = heapless::Vec<F, N>;
     const EMPTY: Self = heapless::Vec::new();
 
     #[inline]
@@ -162,9 +162,9 @@ impl<E: Clone + Debug + PartialEq, const N: usize> List<E> for heapless::Vec<E, 
 }
 
 /// Where the per-vehicle and per-step storage of the core's types lives (see the module docs).
-pub trait Layout: Sized {
+pub trait Layout: Sized + Send + Sync + 'static {
     /// One entry per vehicle: the fleet and its prepared sensors.
-    type Vehicles<E: Clone + Debug + PartialEq>: List<E>;
+    type Vehicles<E: Clone + Debug + PartialEq + Send + Sync>: List<E>;
     /// One entry per vehicle (rows) and step (columns): plans, states, positions,
     /// sensitivities.
     type ByVehicle<E: Zero + PartialEq>: Table<E>;
@@ -179,7 +179,7 @@ pub trait Layout: Sized {
 pub struct Fixed<const NV: usize, const NK: usize>;
 
 impl<const NV: usize, const NK: usize> Layout for Fixed<NV, NK> {
-    type Vehicles<E: Clone + Debug + PartialEq> = heapless::Vec<E, NV>;
+    type Vehicles<E: Clone + Debug + PartialEq + Send + Sync> = heapless::Vec<E, NV>;
     type ByVehicle<E: Zero + PartialEq> = [[E; NK]; NV];
     type ByStep<E: Zero + PartialEq> = [[E; NV]; NK];
     type Steps<E: Zero + PartialEq> = [[E; 1]; NK];

@@ -1,27 +1,17 @@
-//! The compiled capacities of the host and the core types instantiated with them.
+//! The host's instantiation of the core: its storage layout, its lanes, pairs and history.
 //!
-//! dao-core sizes all its storage with const generics. The host instantiates it once, with
-//! capacities generous enough for any scenario a workstation can plan in reasonable time;
-//! a scenario beyond them is rejected with a capacity error (for example
-//! `steps: 5000 exceeds the compiled capacity of 4096`), never truncated.
-//!
-//! The big structs are large (a [`HostWorkspace<f64>`] is about 18 MB, a
-//! [`HostControls<f64>`] 1 MB), so the host keeps them in `Box`es. The evaluation engine and
-//! the sessions allocate theirs as untouched zero pages ([`crate::zeroed`]), so that a
-//! process pays for the rows its scenario uses, not for these capacities; the rest of the host
-//! runs its commands on a thread with a large stack (see [`crate::stack`]), because
-//! building them with `Box::new` may pass through the stack in unoptimised builds.
+//! dao-core's types are generic over a storage layout. The host uses [`Grown`], which holds
+//! the rows a scenario's vehicles and steps need, allocated at run time, so no vehicle or step
+//! count is compiled in; what is compiled in are the choices below, each of which sets bits or
+//! bounds a report, never the size of a scenario.
 
-use dao_core::controls::Controls;
-use dao_core::problem::Problem;
-use dao_core::scenario::{Loaded, WIRE_VEHICLES};
-use dao_core::workspace::Workspace;
+use dao_core::controls::ControlsIn;
+use dao_core::problem::ProblemIn;
+use dao_core::scenario::LoadedIn;
+use dao_core::storage::Fleet;
+use dao_core::workspace::WorkspaceIn;
 
-/// Most vehicles (the most the wire format carries).
-pub const VEHICLES: usize = WIRE_VEHICLES;
-
-/// Most planned steps `K`.
-pub const STEPS: usize = 4096;
+pub use crate::grown::Grown;
 
 /// Cells per block of the sweep unless `--lanes` says otherwise (SIMD lanes; 8 suits AVX hosts).
 pub const LANES: usize = 8;
@@ -37,17 +27,17 @@ pub const PLAN_PAIRS: usize = 20;
 /// Most values of `J` a plan's history records (the start and one per iteration).
 pub const PLAN_HISTORY: usize = 4096;
 
-/// Controls (or a gradient) with the host capacities.
-pub type HostControls<T> = Controls<T, VEHICLES, STEPS>;
+/// Controls (or a gradient) in the host's storage.
+pub type HostControls<T> = ControlsIn<T, Grown>;
 
-/// The evaluation storage with the host capacities.
-pub type HostWorkspace<T> = Workspace<T, VEHICLES, STEPS, LANES>;
+/// The evaluation storage of the host, with the default lanes.
+pub type HostWorkspace<T> = WorkspaceIn<T, Grown, LANES>;
 
-/// A validated problem with the host capacities, borrowing the scenario bytes.
-pub type HostProblem<'a, T> = Problem<'a, T, VEHICLES>;
+/// A validated problem in the host's storage, borrowing the scenario bytes.
+pub type HostProblem<'a, T> = ProblemIn<'a, T, Fleet<T, Grown>>;
 
-/// A loaded scenario with the host capacities, borrowing the scenario bytes.
-pub type HostLoaded<'a, T> = Loaded<'a, T, VEHICLES>;
+/// A loaded scenario in the host's storage, borrowing the scenario bytes.
+pub type HostLoaded<'a, T> = LoadedIn<'a, T, Fleet<T, Grown>>;
 
 /// Fails unless `lanes` is one of [`LANE_CHOICES`].
 ///

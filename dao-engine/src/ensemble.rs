@@ -13,15 +13,13 @@ use std::time::{Duration, Instant};
 
 use dao_core::Real;
 use dao_core::plan::Evaluator;
-use dao_core::plan::Search;
 use dao_core::scenario::GridSpec;
-use dao_core::sweep::Partial;
 use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
 };
 
 use crate::capacity::{
-    HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES,
+    Grown,     HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS,
 };
 use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
@@ -29,10 +27,9 @@ use crate::format::ensemble::{EnsembleSpec, FileSpec};
 use crate::plan::{HostSearch, Planned, observer, plan_file, settings};
 use crate::session::{Evaluation, Precision, waypoints};
 use crate::watch::Watch;
-use crate::zeroed::boxed;
 
 /// The band sensitivities the ensemble engine sums, at the host's capacities.
-pub type HostPartial<T> = Partial<T, VEHICLES, STEPS>;
+pub type HostPartial<T> = dao_core::sweep::PartialIn<T, Grown>;
 
 /// The ensemble factor of a plan, held in memory or read from a file.
 pub enum Members<T> {
@@ -150,8 +147,8 @@ fn load<'b, T: Real>(
     spec: &EnsembleSpec,
     source: &str,
 ) -> Result<LoadedEnsemble<'b, T>> {
-    let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).in_file(source)?;
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, crate::capacity::Grown>(bytes, &mut initial).in_file(source)?;
     let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
     let members = Members::build(spec, grid, steps, forecast, source)?;
     Ok((loaded, initial, members))
@@ -171,7 +168,7 @@ fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
 
 /// The ensemble evaluator at the host capacities.
 pub type HostEnsemble<'w, 'p, 'a, 's, T> =
-    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, VEHICLES, STEPS, { crate::capacity::LANES }>;
+    Ensemble<'w, 'p, 'a, 's, T, dyn Source<T> + 's, Grown, { crate::capacity::LANES }>;
 
 /// `J`, its parts and the gradient over the ensemble of `spec` at the scenario's initial
 /// controls, or at those of the controls file `controls`; `source` names the scenario.
@@ -195,15 +192,15 @@ pub fn evaluate<T: Real + Send + Sync>(
         Some(path) => {
             let table = controls_file::read(path, &shape)?;
             let label = path.display().to_string();
-            let mut u = boxed::<HostControls<T>>();
+            let mut u = Box::new(HostControls::<T>::empty());
             shape.fill(&table, &mut u).in_file(&label)?;
             (u, label)
         }
     };
-    let mut workspace = boxed::<HostWorkspace<T>>();
-    let mut total = boxed::<HostPartial<T>>();
+    let mut workspace = Box::new(HostWorkspace::<T>::new());
+    let mut total = Box::new(HostPartial::<T>::new());
     let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
-    let mut grad = boxed::<HostControls<T>>();
+    let mut grad = Box::new(HostControls::<T>::empty());
     let cost = ensemble.run(&u, Some(&mut grad), Maps::default()).in_file(&label)?;
     Ok(Evaluation {
         precision: T::NAME,
@@ -260,16 +257,16 @@ pub fn plan_split<T: Real + Send + Sync>(
     let shape = ControlShape::of(problem);
     dao_core::plan::check_limits(problem, &loaded.limits).in_file(source)?;
     let (spread, spread_of) = members.spread()?;
-    let mut workspace = boxed::<HostWorkspace<T>>();
-    let mut total = boxed::<HostPartial<T>>();
+    let mut workspace = Box::new(HostWorkspace::<T>::new());
+    let mut total = Box::new(HostPartial::<T>::new());
     let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
     watch.begin(settings.stopping.max_iterations as u64, "");
     let mut observer = observer::<T>(watch);
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
-    let mut search: Box<HostSearch<T>> = Box::new(Search::new());
+    let mut search: Box<HostSearch<T>> = Box::new(HostSearch::new());
     let mut shared;
-    let evaluator: &mut dyn Evaluator<T, VEHICLES, STEPS> = match split.as_deref_mut() {
+    let evaluator: &mut dyn Evaluator<T, Grown> = match split.as_deref_mut() {
         Some(split) => {
             shared = Shared { ensemble: &mut ensemble, split };
             &mut shared
@@ -341,7 +338,6 @@ mod tests {
     use crate::format::ensemble::{BuiltinSpec, FileSpec};
     use crate::format::scenario::to_postcard;
     use crate::preset::{TargetingOptions, targeting};
-    use crate::stack::on_large_stack;
     use crate::watch::Unwatched;
 
     /// The targeting preset, smaller: its bytes, grid and ensemble.
@@ -352,7 +348,7 @@ mod tests {
 
     #[test]
     fn the_targeting_preset_evaluates_alike_in_both_precisions() {
-        on_large_stack(|| {
+        {
             // The preset as `dao-host preset targeting` writes it: 41 x 41, K = 60, 32 members.
             let (s, spec) = targeting(&TargetingOptions::default()).unwrap();
             let (bytes, grid) = (to_postcard(&s).unwrap(), s.grid);
@@ -368,13 +364,12 @@ mod tests {
             for (x, y) in a.gradient.iter().flatten().flatten().zip(b.gradient.iter().flatten().flatten()) {
                 assert!((x - y).abs() <= 1e-3 * scale, "{x} vs {y}");
             }
-        })
-        .unwrap();
+        }
     }
 
     #[test]
     fn a_short_plan_lowers_j_and_fills_the_maps() {
-        on_large_stack(|| {
+        {
             let (bytes, grid, spec) = small();
             let e = plan::<f64>(&bytes, &grid, &spec, "t", (Some(5), None), 2, &Unwatched).unwrap();
             let cells = 21 * 21;
@@ -384,13 +379,12 @@ mod tests {
             assert!(e.run.forecast.iter().all(|p| p.is_finite() && *p >= -1e-12));
             assert_eq!((e.spread_of, e.members), ("prior", 12));
             assert_eq!(e.run.plan.waypoints[0].len(), 21);
-        })
-        .unwrap();
+        }
     }
 
     #[test]
     fn bad_ensembles_are_input_errors() {
-        on_large_stack(|| {
+        {
             let (bytes, grid, spec) = small();
             let EnsembleSpec::Builtin(b) = spec else { panic!("builtin") };
             let huge = EnsembleSpec::Builtin(BuiltinSpec { current: [1e9, 0.0], ..b });
@@ -402,7 +396,6 @@ mod tests {
             assert!(e.to_string().contains("--features netcdf"), "{e}");
             #[cfg(feature = "netcdf")]
             assert!(e.to_string().contains("members.nc"), "{e}");
-        })
-        .unwrap();
+        }
     }
 }

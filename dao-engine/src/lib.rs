@@ -29,6 +29,7 @@ pub mod capacity;
 pub mod ensemble;
 pub mod error;
 pub mod format;
+pub mod grown;
 pub mod held;
 pub mod mission;
 pub mod parallel;
@@ -37,6 +38,4 @@ pub mod preset;
 #[cfg(feature = "mpi")]
 pub mod ranks;
 pub mod session;
-pub mod stack;
 pub mod watch;
-pub mod zeroed;

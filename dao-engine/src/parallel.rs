@@ -19,39 +19,39 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use dao_core::controls::Controls;
+use dao_core::controls::ControlsIn;
 use dao_core::optimize::{Budget, Unlimited};
 use dao_core::plan::Evaluator;
-use dao_core::problem::Problem;
-use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
-use dao_core::workspace::{Cost, Workspace};
+use dao_core::problem::ProblemIn;
+use dao_core::storage::{Fleet, Table};
+use dao_core::sweep::{BAND_CELLS, Maps, PartialIn, SweepIn};
+use dao_core::workspace::{Cost, WorkspaceIn};
 use dao_core::{Error, Real, Result};
 
-use crate::zeroed::boxed;
 use dao_ensemble::split::Split;
 
 /// Evaluation storage for one problem size class: a workspace for the rollout and the vehicle
 /// adjoint, one sweep scratch per thread, one partial per band (one in all on one thread).
-pub struct Parallel<T: Real, const NV: usize, const NK: usize, const B: usize> {
-    workspace: Box<Workspace<T, NV, NK, B>>,
-    sweeps: Vec<Box<Sweep<T, NV, NK, B>>>,
-    partials: Vec<Box<Partial<T, NV, NK>>>,
-    total: Box<Partial<T, NV, NK>>,
+pub struct Parallel<T: Real, L: dao_core::storage::Layout, const B: usize> {
+    workspace: Box<WorkspaceIn<T, L, B>>,
+    sweeps: Vec<Box<SweepIn<T, L, B>>>,
+    partials: Vec<Box<PartialIn<T, L>>>,
+    total: Box<PartialIn<T, L>>,
     avx2: bool,
     split: Option<Box<dyn Split<T>>>,
     /// This process's band partials, packed ([`Layout`]), with a split.
     packed: Vec<T>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, NK, B> {
+impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
     /// Storage for `threads >= 1` threads (0 is taken as 1).
     pub fn new(threads: usize) -> Self {
         let threads = threads.max(1);
         Self {
-            workspace: boxed(),
-            sweeps: (0..threads).map(|_| boxed()).collect(),
+            workspace: Box::default(),
+            sweeps: (0..threads).map(|_| Box::default()).collect(),
             partials: Vec::new(),
-            total: boxed(),
+            total: Box::default(),
             avx2: detect_avx2(),
             split: None,
             packed: Vec::new(),
@@ -64,7 +64,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         let threads = threads.max(1);
         self.sweeps.truncate(threads);
         while self.sweeps.len() < threads {
-            self.sweeps.push(boxed());
+            self.sweeps.push(Box::default());
         }
     }
 
@@ -94,7 +94,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     }
 
     /// The workspace of the last evaluation (its rollout: positions and states).
-    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
+    pub fn workspace(&self) -> &WorkspaceIn<T, L, B> {
         &self.workspace
     }
 
@@ -102,9 +102,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// per cell). Same bits as the core's sequential evaluation with `B` lanes.
     pub fn evaluate(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         self.evaluate_within(problem, controls, grad, maps, &mut Unlimited)
@@ -117,9 +117,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// bits are those of [`Self::evaluate`].
     pub fn evaluate_within(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         maps: Maps<'_, T>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
@@ -140,7 +140,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             return self.sequential(problem, controls, grad, maps, bands, budget);
         }
         while self.partials.len() < bands {
-            self.partials.push(boxed());
+            self.partials.push(Box::default());
         }
         let gradient = grad.is_some();
         let mut forecast = split(maps.forecast, bands);
@@ -148,7 +148,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         let positions = self.workspace.positions();
         let avx2 = self.avx2;
         // Hand every thread its bands: band b goes to thread b % threads (thread 0 is this one).
-        let mut jobs: Vec<Vec<Job<'_, T, NV, NK>>> = (0..threads).map(|_| Vec::new()).collect();
+        let mut jobs: Vec<Vec<Job<'_, T, L>>> = (0..threads).map(|_| Vec::new()).collect();
         for (b, ((partial, f), s)) in
             self.partials.iter_mut().take(bands).zip(forecast.iter_mut()).zip(sensitivity.iter_mut()).enumerate()
         {
@@ -156,7 +156,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         }
         // Raised by this thread when the caller's budget runs out; read by the others.
         let stop = AtomicBool::new(false);
-        let run = |sweep: &mut Sweep<T, NV, NK, B>, jobs: Vec<Job<'_, T, NV, NK>>, poll: &mut dyn FnMut() -> bool| {
+        let run = |sweep: &mut SweepIn<T, L, B>, jobs: Vec<Job<'_, T, L>>, poll: &mut dyn FnMut() -> bool| {
             for job in jobs {
                 if job.band > 0 && poll() {
                     return Err(Error::Interrupted { band: job.band, bands });
@@ -208,19 +208,19 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// memory instead of one per band. Polls `budget` before every band but band 0.
     fn sequential(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         mut maps: Maps<'_, T>,
         bands: usize,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         if self.partials.is_empty() {
-            self.partials.push(boxed());
+            self.partials.push(Box::default());
         }
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
         let gradient = grad.is_some();
-        self.total.clear(vehicles, steps);
+        self.total.clear(vehicles, steps)?;
         for b in 0..bands {
             if b > 0 && budget.exhausted() {
                 return Err(Error::Interrupted { band: b, bands });
@@ -254,9 +254,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// values is [`Partial::add`] component by component, so the bits are those of one process.
     fn evaluate_split(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
     ) -> Result<Cost<T>> {
         self.workspace.rollout(problem, controls)?;
         let bands = problem.grid().band_count(BAND_CELLS);
@@ -272,7 +272,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
         self.packed.resize(own.len() * values, T::ZERO);
         let threads = self.sweeps.len().min(own.len()).max(1);
         while self.partials.len() < threads {
-            self.partials.push(boxed());
+            self.partials.push(Box::default());
         }
         let mut jobs: Vec<Vec<(usize, &mut [T])>> = (0..threads).map(|_| Vec::new()).collect();
         for (i, out) in self.packed.chunks_exact_mut(values).enumerate() {
@@ -312,7 +312,7 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
             return Err(own_error);
         }
         folded.map_err(|_| Error::NonFiniteResult { stage: "another MPI rank's evaluation" })?;
-        self.total.clear(vehicles, steps);
+        self.total.clear(vehicles, steps)?;
         layout.unpack(&state, &mut self.total);
         self.workspace.finish(problem, controls, &self.total, grad)
     }
@@ -320,13 +320,13 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Parallel<T, NV, 
     /// Adds the band partials in band order and completes the evaluation.
     fn finish(
         &mut self,
-        problem: &Problem<'_, T, NV>,
-        controls: &Controls<T, NV, NK>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
         bands: usize,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        grad: Option<&mut ControlsIn<T, L>>,
     ) -> Result<Cost<T>> {
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
-        self.total.clear(vehicles, steps);
+        self.total.clear(vehicles, steps)?;
         for partial in self.partials.iter().take(bands) {
             self.total.add(partial, vehicles, steps);
         }
@@ -353,49 +353,53 @@ impl Layout {
     }
 
     /// Copies `state` (laid out as [`Self::values`] says) into `total`.
-    fn unpack<T: Real, const NV: usize, const NK: usize>(&self, state: &[T], total: &mut Partial<T, NV, NK>) {
+    fn unpack<T: Real, L: dao_core::storage::Layout>(&self, state: &[T], total: &mut PartialIn<T, L>) {
         let Some((trace, d)) = state.split_first() else { return };
         total.trace = *trace;
         if self.gradient {
-            let rows = total.d.iter_mut().take(self.vehicles).flat_map(|row| row.iter_mut().take(self.steps));
-            for (x, y) in rows.zip(d.chunks_exact(2)) {
-                *x = [y[0], y[1]];
+            let steps = self.steps;
+            for (i, ds) in d.chunks_exact(2 * steps.max(1)).enumerate().take(self.vehicles) {
+                for (x, y) in total.d.row_mut(i).iter_mut().take(steps).zip(ds.chunks_exact(2)) {
+                    *x = [y[0], y[1]];
+                }
             }
         }
     }
 
     /// Copies `total` into `state` (laid out as [`Self::values`] says).
-    fn pack<T: Real, const NV: usize, const NK: usize>(&self, total: &Partial<T, NV, NK>, state: &mut [T]) {
+    fn pack<T: Real, L: dao_core::storage::Layout>(&self, total: &PartialIn<T, L>, state: &mut [T]) {
         let Some((trace, d)) = state.split_first_mut() else { return };
         *trace = total.trace;
         if self.gradient {
-            let rows = total.d.iter().take(self.vehicles).flat_map(|row| row.iter().take(self.steps));
-            for (x, y) in rows.zip(d.chunks_exact_mut(2)) {
-                y.copy_from_slice(x);
+            let steps = self.steps;
+            for (i, ds) in d.chunks_exact_mut(2 * steps.max(1)).enumerate().take(self.vehicles) {
+                for (x, y) in total.d.row(i).iter().take(steps).zip(ds.chunks_exact_mut(2)) {
+                    y.copy_from_slice(x);
+                }
             }
         }
     }
 }
 
 /// A problem bound to a [`Parallel`], as the planner's [`Evaluator`].
-pub struct ParallelEvaluator<'p, 'a, T: Real, const NV: usize, const NK: usize, const B: usize> {
+pub struct ParallelEvaluator<'p, 'a, T: Real, L: dao_core::storage::Layout, const B: usize> {
     /// The problem.
-    pub problem: &'p Problem<'a, T, NV>,
+    pub problem: &'p ProblemIn<'a, T, Fleet<T, L>>,
     /// Where it is evaluated.
-    pub parallel: &'p mut Parallel<T, NV, NK, B>,
+    pub parallel: &'p mut Parallel<T, L, B>,
 }
 
-impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for ParallelEvaluator<'_, '_, T, NV, NK, B>
+impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L>
+    for ParallelEvaluator<'_, '_, T, L, B>
 {
-    fn evaluate(&mut self, controls: &Controls<T, NV, NK>, grad: Option<&mut Controls<T, NV, NK>>) -> Result<Cost<T>> {
+    fn evaluate(&mut self, controls: &ControlsIn<T, L>, grad: Option<&mut ControlsIn<T, L>>) -> Result<Cost<T>> {
         self.parallel.evaluate(self.problem, controls, grad, Maps::default())
     }
 
     fn evaluate_within(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         self.parallel.evaluate_within(self.problem, controls, grad, Maps::default(), budget)
@@ -403,9 +407,9 @@ impl<T: Real, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV,
 }
 
 /// One band's work for a thread.
-struct Job<'a, T, const NV: usize, const NK: usize> {
+struct Job<'a, T: Real, L: dao_core::storage::Layout> {
     band: usize,
-    partial: &'a mut Partial<T, NV, NK>,
+    partial: &'a mut PartialIn<T, L>,
     forecast: Option<&'a mut [T]>,
     sensitivity: Option<&'a mut [T]>,
 }
@@ -432,15 +436,15 @@ fn detect_avx2() -> bool {
 
 /// One band, in the AVX2 build when `avx2` is set (and detected), else the portable build.
 #[allow(clippy::too_many_arguments)]
-fn band<T: Real, const NV: usize, const NK: usize, const B: usize>(
+fn band<T: Real, L: dao_core::storage::Layout, const B: usize>(
     avx2: bool,
-    sweep: &mut Sweep<T, NV, NK, B>,
-    problem: &Problem<'_, T, NV>,
-    positions: &dao_core::sweep::Positions<T, NV, NK>,
+    sweep: &mut SweepIn<T, L, B>,
+    problem: &ProblemIn<'_, T, Fleet<T, L>>,
+    positions: &dao_core::sweep::Positions<T, L>,
     range: std::ops::Range<usize>,
     gradient: bool,
     maps: &mut Maps<'_, T>,
-    out: &mut Partial<T, NV, NK>,
+    out: &mut PartialIn<T, L>,
 ) -> Result<()> {
     #[cfg(target_arch = "x86_64")]
     if avx2 {
@@ -455,14 +459,14 @@ fn band<T: Real, const NV: usize, const NK: usize, const B: usize>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-fn band_avx2<T: Real, const NV: usize, const NK: usize, const B: usize>(
-    sweep: &mut Sweep<T, NV, NK, B>,
-    problem: &Problem<'_, T, NV>,
-    positions: &dao_core::sweep::Positions<T, NV, NK>,
+fn band_avx2<T: Real, L: dao_core::storage::Layout, const B: usize>(
+    sweep: &mut SweepIn<T, L, B>,
+    problem: &ProblemIn<'_, T, Fleet<T, L>>,
+    positions: &dao_core::sweep::Positions<T, L>,
     range: std::ops::Range<usize>,
     gradient: bool,
     maps: &mut Maps<'_, T>,
-    out: &mut Partial<T, NV, NK>,
+    out: &mut PartialIn<T, L>,
 ) -> Result<()> {
     sweep.band(problem, positions, range, gradient, maps, out)
 }

@@ -11,11 +11,10 @@ use std::time::{Duration, Instant};
 
 use dao_core::Real;
 use dao_core::optimize::{Progress, Settings};
-use dao_core::plan::Search;
 use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
 
-use crate::capacity::{HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES, check_lanes};
+use crate::capacity::{Grown, HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, check_lanes};
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
 use crate::format::plan_file::PlanFile;
@@ -26,7 +25,7 @@ use crate::watch::Watch;
 use dao_ensemble::split::Split;
 
 /// The planner's search with the host capacities.
-pub type HostSearch<T> = Search<T, VEHICLES, STEPS, PLAN_PAIRS>;
+pub type HostSearch<T> = dao_core::plan::SearchIn<T, Grown, PLAN_PAIRS>;
 
 /// What a run produced: the plan file and `J` at the initial controls.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,7 +163,7 @@ fn plan_in<'a, T: Real, const B: usize>(
 ) -> Result<Planned> {
     let &PlanOptions { max_iters, time_limit, threads, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
-    let mut loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).in_file(source)?;
+    let mut loaded = dao_core::scenario::load::<T, crate::capacity::Grown>(bytes, &mut initial).in_file(source)?;
     if let Some(held) = held {
         let field = held.field(loaded.problem.field());
         loaded.problem = loaded.problem.clone().with_field(field).in_file(source)?;
@@ -177,7 +176,7 @@ fn plan_in<'a, T: Real, const B: usize>(
     let start = Instant::now();
     let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search = Box::new(HostSearch::<T>::new());
-    let mut engine = Parallel::<T, VEHICLES, STEPS, B>::new(threads);
+    let mut engine = Parallel::<T, Grown, B>::new(threads);
     engine.set_split(split);
     let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
     let outcome = search

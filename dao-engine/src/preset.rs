@@ -21,7 +21,6 @@
 //! [`explicit`] writes any scenario's field cell by cell, for the paths that treat explicit
 //! per-cell arrays differently (an MPI rank holds only its own cells' values of them).
 
-use dao_core::controls::Controls;
 use dao_core::dynamics::{CONTROL_CAP, STATE_CAP};
 use dao_core::field::MAX_BUMPS;
 use dao_core::grid::Grid;
@@ -33,7 +32,6 @@ use dao_core::scenario::{
 };
 use dao_core::{Error, Location};
 
-use crate::capacity::STEPS;
 use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
 use crate::format::scenario::HostScenario;
@@ -49,7 +47,7 @@ pub fn explicit(scenario: &HostScenario) -> Result<HostScenario, Error> {
     let bytes = crate::format::scenario::to_postcard(scenario)
         .map_err(|_| Error::Invalid { at: Location::field("scenario"), rule: "must encode" })?;
     let mut controls = Box::new(crate::capacity::HostControls::<f64>::empty());
-    let loaded = dao_core::scenario::load::<f64, { crate::capacity::VEHICLES }, STEPS>(&bytes, &mut controls)?;
+    let loaded = dao_core::scenario::load(&bytes, &mut controls)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     let cells = |v: &dao_core::field::CellValue<'_, f64>| -> Result<CellSpec<FloatVec>, Error> {
         let values = (0..grid.cells()).map(|j| v.at(j, grid.position(j))).collect::<Result<Vec<f64>, Error>>()?;
@@ -97,7 +95,7 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
     let g = options.grid;
     let spacing = Grid::<f64>::square_spacing(g as usize, PAPER_SIDE)?;
     let steps = options.steps as usize;
-    let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
+    let mut arc = crate::capacity::HostControls::<f64>::empty();
     arc_controls(steps, &mut arc)?;
     let p0 = match options.prior {
         Prior::Uniform => CellSpec::Uniform(1.0),
@@ -191,7 +189,7 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
         return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "the fleet preset needs >= 2 steps" });
     }
     let steps = options.steps as usize;
-    let mut arc = Box::new(Controls::<f64, 2, STEPS>::empty());
+    let mut arc = crate::capacity::HostControls::<f64>::empty();
     let out = steps.div_ceil(2);
     arc_controls(out, &mut arc)?;
     let side = [PAPER_SIDE, PAPER_SIDE];
@@ -386,12 +384,12 @@ pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
 ///   size (0.35) downstream, toward the target (the naive plan);
 /// - the default optimiser settings with at most 300 iterations.
 ///
-/// Fails on `G < 2`, `K = 0`, `K` above the host's step capacity or `N < 2`.
+/// Fails on `G < 2`, `K = 0`, `K` above 1,000,000 or `N < 2`.
 pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSpec), Error> {
     let g = options.grid;
     let spacing = Grid::<f64>::square_spacing(g as usize, PAPER_SIDE)?;
-    if options.steps == 0 || options.steps as usize > STEPS {
-        return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be in 1..=the step capacity" });
+    if options.steps == 0 || options.steps > crate::mission::MISSION_STEPS as u32 {
+        return Err(Error::Invalid { at: Location::field("horizon.steps"), rule: "must be in 1..=1000000" });
     }
     if options.members < 2 {
         return Err(Error::Invalid { at: Location::field("ensemble.builtin.members"), rule: "must be >= 2" });
@@ -477,9 +475,7 @@ mod tests {
 
     #[test]
     fn arc_controls_have_the_documented_magnitude_and_mirror() {
-        let s = crate::stack::on_large_stack(|| paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }))
-            .unwrap()
-            .unwrap();
+        let s = paper(&PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         let (u1, u2) = (&s.vehicles[0].controls.0, &s.vehicles[1].controls.0);
         assert_eq!(u1.len(), 8);
         for k in 0..4 {
@@ -510,7 +506,7 @@ mod tests {
 
     #[test]
     fn the_targeting_preset_round_trips_through_its_json() {
-        let (s, e) = crate::stack::on_large_stack(|| targeting(&TargetingOptions::default())).unwrap().unwrap();
+        let (s, e) = targeting(&TargetingOptions::default()).unwrap();
         assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 160));
         let text = crate::format::ensemble::to_json(&s, &e).unwrap();
         let (back, ensemble) = crate::format::ensemble::from_json(&text).unwrap();

@@ -6,15 +6,16 @@
 //! that `dao-host eval --json` prints.
 
 use dao_core::Real;
-use dao_core::problem::Problem;
-use dao_core::sweep::{Maps, Positions};
+use dao_core::problem::ProblemIn;
+use dao_core::storage::{List, Table};
+use dao_core::vehicle::Vehicle;
+use dao_core::sweep::Maps;
 use dao_core::workspace::Cost;
 use serde::Serialize;
 
-use crate::capacity::{HostControls, HostLoaded, HostProblem, LANES, STEPS, VEHICLES};
+use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, LANES};
 use crate::format::controls_file::{ControlShape, ControlTable};
 use crate::parallel::Parallel;
-use crate::zeroed::boxed;
 
 /// The arithmetic an evaluation runs in (also the `--precision` argument).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,13 +46,13 @@ impl Precision {
 /// ([`crate::capacity::LANE_CHOICES`]).
 enum Lanes<T: Real> {
     /// `B = 1`.
-    One(Parallel<T, VEHICLES, STEPS, 1>),
+    One(Parallel<T, Grown, 1>),
     /// `B = 2`.
-    Two(Parallel<T, VEHICLES, STEPS, 2>),
+    Two(Parallel<T, Grown, 2>),
     /// `B = 4`.
-    Four(Parallel<T, VEHICLES, STEPS, 4>),
+    Four(Parallel<T, Grown, 4>),
     /// `B = 8`.
-    Eight(Parallel<T, VEHICLES, STEPS, 8>),
+    Eight(Parallel<T, Grown, 8>),
 }
 
 /// Runs `$body` with `$e` bound to the engine, whatever its lane count.
@@ -101,8 +102,8 @@ impl<'a, T: Real> Session<'a, T> {
     /// Decodes, validates and loads the postcard `bytes` (see [`crate::stack`] about the stack
     /// this needs in unoptimised builds).
     pub fn load(bytes: &'a [u8]) -> dao_core::Result<Self> {
-        let mut initial = boxed::<HostControls<T>>();
-        let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial)?;
+        let mut initial = Box::new(HostControls::<T>::empty());
+        let loaded = dao_core::scenario::load::<T, crate::capacity::Grown>(bytes, &mut initial)?;
         let shape = ControlShape::of(&loaded.problem);
         Ok(Self { loaded, initial, engine: Lanes::new(LANES, 1), shape })
     }
@@ -176,7 +177,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// A copy of the scenario's initial controls on the heap, in time proportional to the
     /// scenario (only its vehicles x steps are copied, not the capacity).
     pub fn initial_copy(&self) -> dao_core::Result<Box<HostControls<T>>> {
-        let mut out = boxed::<HostControls<T>>();
+        let mut out = Box::new(HostControls::<T>::empty());
         let (vehicles, steps) = (self.initial.vehicles(), self.initial.steps());
         out.reset(vehicles, steps)?;
         for v in 0..vehicles {
@@ -188,7 +189,7 @@ impl<'a, T: Real> Session<'a, T> {
     /// Controls from a table of the right shape (check it with [`ControlShape::check`] first),
     /// rounded to `T`.
     pub fn controls_of(&self, table: &ControlTable) -> dao_core::Result<Box<HostControls<T>>> {
-        let mut out = boxed::<HostControls<T>>();
+        let mut out = Box::new(HostControls::<T>::empty());
         self.shape.fill(table, &mut out)?;
         Ok(out)
     }
@@ -217,7 +218,7 @@ impl<'a, T: Real> Session<'a, T> {
 
     /// The summary of `J` and its gradient at `controls`, in `f64`.
     pub fn evaluation(&mut self, controls: &HostControls<T>) -> dao_core::Result<Evaluation> {
-        let mut grad = boxed::<HostControls<T>>();
+        let mut grad = Box::new(HostControls::<T>::empty());
         let cost = self.gradient(controls, &mut grad)?;
         Ok(Evaluation {
             precision: T::NAME,
@@ -232,14 +233,15 @@ impl<'a, T: Real> Session<'a, T> {
 
 /// Every vehicle's position `(x, y)` at steps `0..=K` from the `positions` of a rollout
 /// ([`dao_core::workspace::Workspace::positions`]; step 0 from the initial states): `waypoints[i][k]`, in `f64`.
-pub fn waypoints<T: Real, const NV: usize, const NK: usize>(
-    problem: &Problem<'_, T, NV>,
-    positions: &Positions<T, NV, NK>,
+pub fn waypoints<T: Real, F: List<Vehicle<T>>>(
+    problem: &ProblemIn<'_, T, F>,
+    positions: &impl Table<[T; 2]>,
 ) -> Vec<Vec<[f64; 2]>> {
     problem
         .fleet()
         .iter()
-        .zip(positions.iter())
+        .enumerate()
+        .map(|(i, v)| (v, positions.row(i)))
         .map(|(v, later)| {
             let start = v.dynamics.position(&v.initial).map(|x| x.as_f64());
             let later = later.iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));

@@ -22,12 +22,14 @@
 use std::ops::Range;
 
 use dao_core::Real;
-use dao_core::controls::Controls;
+use dao_core::controls::ControlsIn;
 use dao_core::plan::Evaluator;
-use dao_core::problem::Problem;
+use dao_core::problem::ProblemIn;
+use dao_core::storage::{Fleet, Layout, Table};
+use dao_core::sweep::position;
 use dao_core::sensor::{Radial, Sensor};
-use dao_core::sweep::Partial;
-use dao_core::workspace::{Cost, Workspace};
+use dao_core::sweep::PartialIn;
+use dao_core::workspace::{Cost, WorkspaceIn};
 
 use crate::cholesky;
 use crate::error::{Error, Result};
@@ -49,11 +51,11 @@ pub struct Maps<'m, T> {
 }
 
 /// The ensemble evaluator of one problem over one factor, with the storage it borrows.
-pub struct Ensemble<'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, const NV: usize, const NK: usize, const B: usize> {
-    problem: &'p Problem<'a, T, NV>,
+pub struct Ensemble<'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, L: Layout, const B: usize> {
+    problem: &'p ProblemIn<'a, T, Fleet<T, L>>,
     source: &'s S,
-    workspace: &'w mut Workspace<T, NV, NK, B>,
-    total: &'w mut Partial<T, NV, NK>,
+    workspace: &'w mut WorkspaceIn<T, L, B>,
+    total: &'w mut PartialIn<T, L>,
     /// `Q = E_F^T diag(t) E_F`, `m x m` row-major.
     q: Vec<f64>,
     threads: usize,
@@ -104,7 +106,7 @@ impl<T: Real> Scratch<T> {
     }
 }
 
-impl<'w, 'p, 'a, 's, T, S, const NV: usize, const NK: usize, const B: usize> Ensemble<'w, 'p, 'a, 's, T, S, NV, NK, B>
+impl<'w, 'p, 'a, 's, T, S, L: Layout, const B: usize> Ensemble<'w, 'p, 'a, 's, T, S, L, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,
@@ -120,10 +122,10 @@ where
     /// problem with process noise (`w > 0` in some cell) or logistic growth, which the factor
     /// form cannot represent; the source's read errors.
     pub fn new(
-        problem: &'p Problem<'a, T, NV>,
+        problem: &'p ProblemIn<'a, T, Fleet<T, L>>,
         source: &'s S,
-        workspace: &'w mut Workspace<T, NV, NK, B>,
-        total: &'w mut Partial<T, NV, NK>,
+        workspace: &'w mut WorkspaceIn<T, L, B>,
+        total: &'w mut PartialIn<T, L>,
         threads: usize,
     ) -> Result<Self> {
         let shape = source.shape();
@@ -224,7 +226,7 @@ where
     }
 
     /// The workspace of the last evaluation (its rollout: states and positions).
-    pub fn workspace(&self) -> &Workspace<T, NV, NK, B> {
+    pub fn workspace(&self) -> &WorkspaceIn<T, L, B> {
         self.workspace
     }
 
@@ -237,8 +239,8 @@ where
     /// overflowed; the source's read errors.
     pub fn run(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
         self.run_split(controls, grad, maps, None)
@@ -254,8 +256,8 @@ where
     /// another process failed.
     pub fn run_split(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
         maps: Maps<'_, T>,
         mut split: Option<&mut (dyn Split<T> + '_)>,
     ) -> Result<Cost<T>> {
@@ -278,7 +280,7 @@ where
         let cinv = cholesky::inverse(&c, m)?;
         let trace = cholesky::trace_of_product(&cinv, &self.q, m);
         let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
-        self.total.clear(vehicles, steps);
+        self.total.clear(vehicles, steps)?;
         self.total.trace = T::of_f64(trace);
         if grad.is_some() || maps.sensitivity.is_some() {
             let s = cholesky::product(&cholesky::product(&cinv, &self.q, m), &cinv, m);
@@ -383,8 +385,8 @@ where
                 x[1] += y[1];
             }
         })?;
-        for (i, row) in self.total.d.iter_mut().enumerate().take(vehicles) {
-            for (x, y) in row.iter_mut().zip(d[2 * i * steps..].chunks_exact(2)).take(steps) {
+        for i in 0..vehicles {
+            for (x, y) in self.total.d.row_mut(i).iter_mut().zip(d[2 * i * steps..].chunks_exact(2)).take(steps) {
                 *x = [y[0], y[1]];
             }
         }
@@ -427,8 +429,7 @@ where
         rho.iter_mut().for_each(|x| *x = T::ZERO);
         let mut any = false;
         let positions = self.workspace.positions();
-        let vehicles =
-            self.problem.fleet().iter().zip(positions.iter()).map(|(v, p)| (&v.sensor, &v.schedule, p[k - 1]));
+        let vehicles = self.problem.fleet().iter().enumerate().map(|(i, v)| (&v.sensor, &v.schedule, position(positions, i, k - 1)));
         let fixed = self.problem.fixed_sensors().iter().map(|f| (&f.sensor, &f.schedule, f.position));
         for (sensor, schedule, x) in vehicles.chain(fixed) {
             if !schedule.active(k) {
@@ -451,11 +452,11 @@ where
         let positions = self.workspace.positions();
         let n = scratch.zx.len();
         let (s, zx, zy) = (&scratch.s[..n], &scratch.zx[..n], &scratch.zy[..n]);
-        for (i, (vehicle, p)) in self.problem.fleet().iter().zip(positions.iter()).enumerate() {
+        for (i, vehicle) in self.problem.fleet().iter().enumerate() {
             if !vehicle.schedule.active(k) {
                 continue;
             }
-            let x = p[k - 1];
+            let x = position(positions, i, k - 1);
             let acc = match &vehicle.sensor {
                 Sensor::Camera(c) => pull(c, x, zx, zy, s),
                 Sensor::Probe(p) => pull(p, x, zx, zy, s),
@@ -628,16 +629,16 @@ impl<T: Real> Radial<T> for AnyKind<'_, T> {
 
 /// An [`Ensemble`] with a [`Split`], as the planner's [`Evaluator`]: every evaluation sweeps
 /// this process's bands and folds them across the processes (see [`Ensemble::run_split`]).
-pub struct Shared<'e, 'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, const NV: usize, const NK: usize, const B: usize>
+pub struct Shared<'e, 'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, L: Layout, const B: usize>
 {
     /// The evaluator.
-    pub ensemble: &'e mut Ensemble<'w, 'p, 'a, 's, T, S, NV, NK, B>,
+    pub ensemble: &'e mut Ensemble<'w, 'p, 'a, 's, T, S, L, B>,
     /// How the bands are shared.
     pub split: &'e mut dyn Split<T>,
 }
 
-impl<T, S, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for Shared<'_, '_, '_, '_, '_, T, S, NV, NK, B>
+impl<T, S, L: Layout, const B: usize> Evaluator<T, L>
+    for Shared<'_, '_, '_, '_, '_, T, S, L, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,
@@ -645,16 +646,16 @@ where
     /// As the [`Ensemble`]'s own [`Evaluator::evaluate`], over the split.
     fn evaluate(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
     ) -> dao_core::Result<Cost<T>> {
         let out = self.ensemble.run_split(controls, grad, Maps::default(), Some(&mut *self.split));
         self.ensemble.keep_failure(out)
     }
 }
 
-impl<T, S, const NV: usize, const NK: usize, const B: usize> Evaluator<T, NV, NK>
-    for Ensemble<'_, '_, '_, '_, T, S, NV, NK, B>
+impl<T, S, L: Layout, const B: usize> Evaluator<T, L>
+    for Ensemble<'_, '_, '_, '_, T, S, L, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,
@@ -665,8 +666,8 @@ where
     /// is kept whole for [`Ensemble::take_failure`].
     fn evaluate(
         &mut self,
-        controls: &Controls<T, NV, NK>,
-        grad: Option<&mut Controls<T, NV, NK>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
     ) -> dao_core::Result<Cost<T>> {
         let out = self.run(controls, grad, Maps::default());
         self.keep_failure(out)

@@ -13,9 +13,10 @@
 use std::path::Path;
 
 use dao_core::Real;
-use dao_core::controls::Controls;
+use dao_core::controls::ControlsIn;
 use dao_core::dynamics::Control;
-use dao_core::problem::Problem;
+use dao_core::problem::ProblemIn;
+use dao_core::storage::Layout;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{InFile, Result};
@@ -44,7 +45,7 @@ pub struct ControlShape {
 
 impl ControlShape {
     /// The shape of `problem`'s controls.
-    pub fn of<T: Real, const NV: usize>(problem: &Problem<'_, T, NV>) -> Self {
+    pub fn of<T: Real, F: dao_core::storage::List<dao_core::vehicle::Vehicle<T>>>(problem: &ProblemIn<'_, T, F>) -> Self {
         Self { steps: problem.steps(), dims: problem.fleet().iter().map(|v| v.dynamics.control_dim()).collect() }
     }
 
@@ -87,7 +88,7 @@ impl ControlShape {
     }
 
     /// `controls` as a table of this shape (in `f64`).
-    pub fn table<T: Real, const NV: usize, const NK: usize>(&self, controls: &Controls<T, NV, NK>) -> ControlTable {
+    pub fn table<T: Real, L: Layout>(&self, controls: &ControlsIn<T, L>) -> ControlTable {
         self.dims
             .iter()
             .enumerate()
@@ -105,10 +106,10 @@ impl ControlShape {
 
     /// Writes `table` (which must have this shape, see [`Self::check`]) into `out`, rounding to
     /// `T`.
-    pub fn fill<T: Real, const NV: usize, const NK: usize>(
+    pub fn fill<T: Real, L: Layout>(
         &self,
         table: &ControlTable,
-        out: &mut Controls<T, NV, NK>,
+        out: &mut ControlsIn<T, L>,
     ) -> dao_core::Result<()> {
         out.reset(self.dims.len(), self.steps)?;
         for (i, steps) in table.iter().enumerate() {
@@ -152,7 +153,7 @@ mod tests {
         bad[1][1].push(7.0);
         assert_eq!(shape.check(&bad).unwrap_err().to_string(), "controls[1][1]: expected 1 components, got 2");
         assert!(shape.check(&good[..1].to_vec()).unwrap_err().to_string().starts_with("controls: expected 2 vehicles"));
-        let mut c = Controls::<f64, 2, 4>::empty();
+        let mut c = dao_core::controls::Controls::<f64, 2, 4>::empty();
         shape.fill(&good, &mut c).unwrap();
         assert_eq!(shape.table(&c), good);
         let e = from_json("{\"controls\": [[[1.0, \"x\"]]]}").unwrap_err().to_string();

@@ -233,11 +233,7 @@ mod tests {
     use super::*;
 
     fn paper_text(ensemble: &str, w: f64) -> String {
-        let mut s = crate::stack::on_large_stack(|| {
-            crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
-        })
-        .unwrap()
-        .unwrap();
+        let mut s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         s.field.w = CellSpec::Uniform(w);
         let text = scenario::to_json(&s).unwrap();
         let body = text.trim_end().strip_suffix('}').unwrap().trim_end();
@@ -321,11 +317,7 @@ mod tests {
             diffusion: 0.0,
             inflation: 1.01,
         });
-        let s = crate::stack::on_large_stack(|| {
-            crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() })
-        })
-        .unwrap()
-        .unwrap();
+        let s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         let mut s = s;
         s.field.w = CellSpec::Uniform(0.0);
         let text = to_json(&s, &spec).unwrap();

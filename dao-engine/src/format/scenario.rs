@@ -22,7 +22,7 @@ use std::path::Path;
 
 use dao_core::scenario::{FORMAT_VERSION, Scenario};
 
-use crate::capacity::{HostControls, STEPS, VEHICLES};
+use crate::capacity::HostControls;
 use crate::error::{Error, InFile, Result};
 use crate::format::float_vec::FloatVec;
 use crate::format::invalid::Invalid;
@@ -135,7 +135,7 @@ pub fn to_postcard(scenario: &HostScenario) -> Result<Vec<u8>> {
 /// `f64`, with the host's capacities).
 pub fn validate(bytes: &[u8]) -> dao_core::Result<()> {
     let mut controls = Box::new(HostControls::<f64>::empty());
-    dao_core::scenario::load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut controls).map(|_| ())
+    dao_core::scenario::load::<f64, crate::capacity::Grown>(bytes, &mut controls).map(|_| ())
 }
 
 /// The owned scenario of validated postcard `bytes`.

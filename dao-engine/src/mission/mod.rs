@@ -29,14 +29,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dao_core::mission::Verification;
 
-use crate::capacity::STEPS;
 use crate::error::{Error, Result};
 use crate::format::scenario::HostScenario;
 use crate::session::Precision;
-use crate::stack::STACK_BYTES;
 use crate::watch::Watch;
 use run::Record;
 use strategy::{Budget, Strategy};
+
+/// Most steps a mission flies (`--steps`), and most planned steps of a preset.
+pub const MISSION_STEPS: usize = 1_000_000;
 
 /// Frames of the animated GIF.
 pub const GIF_FRAMES: usize = 30;
@@ -113,8 +114,8 @@ impl Request {
     /// An input error naming the flag of the first value out of range.
     pub fn options(&self, k: usize, vehicles: usize) -> Result<Options> {
         let steps = self.steps.unwrap_or(4 * k);
-        if steps == 0 || steps > STEPS {
-            return Err(Error::input("--steps", format_args!("must be in 1..={STEPS}, got {steps}")));
+        if steps == 0 || steps > MISSION_STEPS {
+            return Err(Error::input("--steps", format_args!("must be in 1..={MISSION_STEPS}, got {steps}")));
         }
         let replan_every = self.replan_every.unwrap_or((k / 5).max(1));
         let counts = [("--replan-every", replan_every as u64), ("--evals", self.evals as u64)];
@@ -294,7 +295,6 @@ pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
         for _ in 0..threads {
             let h = std::thread::Builder::new()
                 .name("dao-host-mission".into())
-                .stack_size(STACK_BYTES)
                 .spawn_scoped(scope, work)
                 .map_err(|e| Error::internal(format_args!("cannot start a thread: {e}")))?;
             handles.push(h);

@@ -14,21 +14,18 @@
 use dao_core::Real;
 use dao_core::dynamics::State;
 use dao_core::filter::{Filter, Measurement, Source};
-use dao_core::mission::{Mission, MissionSettings};
-use dao_core::problem::MAX_FIXED;
+use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::scenario::load;
-use heapless::Vec as HVec;
 
-use crate::capacity::{HostControls, STEPS, VEHICLES};
+use crate::capacity::{Grown, HostControls};
+use crate::grown::GrownList;
+use dao_core::storage::List;
 use crate::error::{InFile, Result};
 use crate::mission::Setup;
 use crate::mission::lawnmower::Lawnmower;
 use crate::mission::metrics::{Row, effort};
 use crate::mission::strategy::{Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Truth, measure};
-
-/// Most measurement sources of one step.
-const SOURCES: usize = VEHICLES + MAX_FIXED;
 
 /// What one run recorded.
 #[derive(Debug, Clone)]
@@ -55,9 +52,9 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let o = &setup.options;
     let source = setup.source.as_str();
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut initial).in_file(source)?;
+    let loaded = load::<T, crate::capacity::Grown>(&setup.bytes, &mut initial).in_file(source)?;
     let mut initial64 = Box::new(HostControls::<f64>::empty());
-    let model = load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut initial64).in_file(source)?;
+    let model = load::<f64, crate::capacity::Grown>(&setup.bytes, &mut initial64).in_file(source)?;
     let base = &loaded.problem;
     let truth_model = &model.problem;
     let (grid, n, nv) = (*base.grid(), base.grid().cells(), base.fleet().len());
@@ -66,12 +63,12 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let mut pilot = match strategy {
         Strategy::Dao => {
             let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut init).in_file(source)?;
+            let own = load::<T, crate::capacity::Grown>(&setup.bytes, &mut init).in_file(source)?;
             Pilot::planned(own, &init, settings, o.budget, true, source)?
         }
         Strategy::OpenLoop => {
             let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.open_bytes, &mut init).in_file(source)?;
+            let own = load::<T, crate::capacity::Grown>(&setup.open_bytes, &mut init).in_file(source)?;
             let whole = MissionSettings { replan_every: o.steps, ..settings };
             let plans = o.steps.div_ceil(o.replan_every);
             Pilot::planned(own, &init, whole, o.budget.times(plans), false, source)?
@@ -82,7 +79,7 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
         }
     };
     // Bookkeeping of who flies and what measures, the same for every strategy.
-    let mut tracker = Box::new(Mission::<T, VEHICLES, STEPS>::new());
+    let mut tracker = Box::new(MissionIn::<T, Grown>::new());
     tracker.start(base, settings, &initial).in_file(source)?;
 
     let (mut e, mut p) = (vec![T::ZERO; n], vec![T::ZERO; n]);
@@ -131,7 +128,9 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
         truth.advance();
         filter.predict(base).in_file(source)?;
         let at = s + 1;
-        let sources: HVec<Source<T>, SOURCES> = tracker.sources(base, at, &states).in_file(source)?;
+        let mut sources = <GrownList<Source<T>> as List<_>>::EMPTY;
+        tracker.sources_into(base, at, &states, &mut sources).in_file(source)?;
+        let sources = sources.as_slice();
         // The same order as `sources`: flying vehicles whose schedule is on, then fixed sensors.
         let mut ids: Vec<u64> =
             tracker.vehicles().iter().filter(|v| base.fleet()[**v].schedule.active(at)).map(|v| *v as u64).collect();

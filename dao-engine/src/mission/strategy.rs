@@ -22,11 +22,12 @@ use std::time::Instant;
 use dao_core::Real;
 use dao_core::dynamics::{CONTROL_CAP, Control, State};
 use dao_core::filter::Filter;
-use dao_core::mission::{Mission, MissionSettings};
-use dao_core::optimize::{Settings, Silent};
-use dao_core::plan::{Outcome, Planner};
 
-use crate::capacity::{HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, STEPS, VEHICLES};
+use dao_core::mission::{MissionIn, MissionSettings};
+use dao_core::optimize::{Settings, Silent};
+use dao_core::plan::Outcome;
+
+use crate::capacity::{Grown, HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS};
 use crate::error::{InFile, Result};
 use crate::mission::lawnmower::Lawnmower;
 
@@ -54,10 +55,10 @@ impl Strategy {
 }
 
 /// The mission state with the host capacities.
-pub type HostMission<T> = Mission<T, VEHICLES, STEPS>;
+pub type HostMission<T> = MissionIn<T, Grown>;
 
 /// The core planner with the host capacities.
-pub type HostPlanner<T> = Planner<T, VEHICLES, STEPS, LANES, PLAN_PAIRS>;
+pub type HostPlanner<T> = dao_core::plan::PlannerIn<T, Grown, LANES, PLAN_PAIRS>;
 
 /// How long each plan may search.
 #[derive(Debug, Clone, Copy, PartialEq)]

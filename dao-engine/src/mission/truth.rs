@@ -21,7 +21,7 @@
 //! the stream and the indices): a run is reproducible from its seed with the same build.
 
 use dao_core::Real;
-use dao_core::problem::Problem;
+use dao_core::problem::ProblemIn;
 use dao_core::sensor::Sensor;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -85,7 +85,7 @@ impl Truth {
     /// # Errors
     ///
     /// A per-cell value of the model that cannot be read (the core's error).
-    pub fn new<const NV: usize>(model: &Problem<'_, f64, NV>, seed: u64) -> dao_core::Result<Self> {
+    pub fn new<V: dao_core::storage::List<dao_core::vehicle::Vehicle<f64>>>(model: &ProblemIn<'_, f64, V>, seed: u64) -> dao_core::Result<Self> {
         let (grid, field) = (model.grid(), model.field());
         let mut rng = generator(seed, Stream::Field, 0, 0);
         let cells = grid.cells();
