@@ -481,6 +481,7 @@ fn check_source<T: Real>(fixed: &[FixedSensor<T>], source: Source<T>) -> core::r
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::problem::Problem;
     use crate::field::{CellValue, Field, Growth};
     use crate::grid::Grid;
     use crate::sensor::Schedule;

@@ -24,7 +24,7 @@ fn bench_precision<T: Real>(c: &mut Criterion) {
         b.iter(|| ws.gradient(&problem, &u, &mut g, Maps::default()).expect("gradient"))
     });
     for threads in [1, 2] {
-        let mut par = Parallel::<T, 2, 300, 8>::new(threads);
+        let mut par = Parallel::<T, dao_core::storage::Fixed<2, 300>, 8>::new(threads);
         let simd = if par.uses_avx2() { "avx2" } else { "baseline" };
         c.bench_function(&format!("{name} J host {simd} {threads} thread(s)"), |b| {
             b.iter(|| par.evaluate(&problem, &u, None, Maps::default()).expect("J"))

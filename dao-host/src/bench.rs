@@ -274,7 +274,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
     } else {
         None
     };
-    let avx2 = Parallel::<f64, NV, STEPS, LANES>::new(1).uses_avx2();
+    let avx2 = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1).uses_avx2();
     let mut targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     targets.extend(ensemble.iter().flat_map(ensemble::targets));
     Ok(BenchSummary {
@@ -419,7 +419,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
 
     // The portable build on one thread (when AVX2 would otherwise run), then every requested
     // thread count with the best build; plans only for the latter.
-    let avx2 = Parallel::<T, NV, STEPS, LANES>::new(1).uses_avx2();
+    let avx2 = Parallel::<T, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1).uses_avx2();
     let mut configs: Vec<(usize, bool, bool)> = Vec::new();
     if avx2 {
         configs.push((1, false, false));
@@ -427,7 +427,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     configs.extend(options.threads.iter().map(|&t| (t, avx2, options.plan_runs > 0)));
     let mut cell_major = Vec::new();
     for (threads, avx2, with_plan) in configs {
-        let mut par = Parallel::<T, NV, STEPS, LANES>::new(threads);
+        let mut par = Parallel::<T, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(threads);
         par.set_avx2(avx2);
         note(&format!("cell-major sweep, {threads} thread(s), {}", if avx2 { "AVX2" } else { "portable" }));
         let cost = par.evaluate(&problem, &u, None, Maps::default()).map_err(core)?.total.as_f64();
@@ -472,7 +472,7 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
 fn plan<T: Real>(
     problem: &BenchProblem<T>,
     initial: &BenchControls<T>,
-    par: &mut Parallel<T, NV, STEPS, LANES>,
+    par: &mut Parallel<T, dao_core::storage::Fixed<NV, STEPS>, LANES>,
     runs: usize,
     last_controls: Option<&mut BenchControls<f64>>,
     within: Option<Duration>,
@@ -523,7 +523,7 @@ fn plan<T: Real>(
 /// `J` and its gradient on a [`Parallel`] evaluator, as an optimiser objective.
 struct OnParallel<'a, T: Real> {
     problem: &'a BenchProblem<T>,
-    par: &'a mut Parallel<T, NV, STEPS, LANES>,
+    par: &'a mut Parallel<T, dao_core::storage::Fixed<NV, STEPS>, LANES>,
 }
 
 impl<T: Real> Objective<BenchControls<T>> for OnParallel<'_, T> {
@@ -641,7 +641,7 @@ impl<T: Real> Naive<T> {
             }
             trace += self.t[j] * pf;
         }
-        self.partial.clear(fleet.len(), steps);
+        self.partial.clear(fleet.len(), steps)?;
         self.partial.trace = trace;
         if grad.is_some() {
             // Backward, step-major, reading the stored history.

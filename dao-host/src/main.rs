@@ -10,7 +10,6 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use dao_engine::error::{EXIT_INTERNAL, Error};
-use dao_engine::stack::{self, Failure};
 use dao_host::cli::Cli;
 
 fn main() -> ExitCode {
@@ -25,20 +24,12 @@ fn main() -> ExitCode {
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
-    match stack::on_large_stack(|| dao_host::cli::run(&cli)) {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dao_host::cli::run(&cli))) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
             let _ = writeln!(std::io::stderr(), "dao-host: {e}");
             ExitCode::from(e.exit_code())
         }
-        Err(Failure::Panicked) => ExitCode::from(EXIT_INTERNAL),
-        Err(Failure::Spawn(e)) => {
-            let _ = writeln!(
-                std::io::stderr(),
-                "dao-host: {}",
-                Error::internal(format_args!("cannot start a thread: {e}"))
-            );
-            ExitCode::from(EXIT_INTERNAL)
-        }
+        Err(_) => ExitCode::from(EXIT_INTERNAL),
     }
 }

@@ -10,7 +10,6 @@ use std::path::Path;
 
 use dao_engine::capacity::HostControls;
 use dao_engine::session::Session;
-use dao_engine::stack::on_large_stack;
 
 use common::{dao_host, ok};
 
@@ -55,7 +54,7 @@ fn eval_json_matches_the_library() {
         assert_eq!(sorted, expected);
         assert_eq!(v["precision"], precision);
         let bytes = bytes.clone();
-        let lib = on_large_stack(move || {
+        let lib = {
             if precision == "f64" {
                 let mut ev = Session::<f64>::load(&bytes).unwrap();
                 let u = Box::new(ev.initial().clone());
@@ -65,8 +64,7 @@ fn eval_json_matches_the_library() {
                 let u = Box::new(ev.initial().clone());
                 ev.evaluation(&u).unwrap()
             }
-        })
-        .unwrap();
+        };
         assert_eq!(v["cost"].as_f64().unwrap(), lib.cost);
         assert_eq!(v["trace_term"].as_f64().unwrap(), lib.trace_term);
         assert_eq!(v["effort_term"].as_f64().unwrap(), lib.effort_term);
@@ -137,7 +135,7 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
     // The waypoints are the rollout of the plan's controls.
     let bytes = fs::read(d.join("s.json")).unwrap();
     let table: Vec<Vec<Vec<f64>>> = serde_json::from_value(plan["controls"].clone()).unwrap();
-    let expected = on_large_stack(move || {
+    let expected = {
         let bytes = dao_engine::format::scenario::to_postcard(
             &dao_engine::format::scenario::from_json(std::str::from_utf8(&bytes).unwrap()).unwrap(),
         )
@@ -145,8 +143,7 @@ fn plan_improves_and_its_controls_evaluate_to_its_cost() {
         let mut ev = Session::<f64>::load(&bytes).unwrap();
         let u: Box<HostControls<f64>> = ev.controls_of(&table).unwrap();
         ev.waypoints(&u).unwrap()
-    })
-    .unwrap();
+    };
     assert_eq!(waypoints, expected);
     // f32 (the default) to stdout, stopped by a time limit.
     let out = dao_host(&["plan", "s.json", "--time-limit", "0.000001"], d);

@@ -29,9 +29,7 @@ use dao_host::paper::{self, Case, CaseRun, Config, Planning};
 fn planned(case: Case, cell: &'static OnceLock<(CaseRun, Measurements)>) -> &'static (CaseRun, Measurements) {
     cell.get_or_init(|| {
         let planning = Planning { threads: 2, ..Planning::default() };
-        let run = dao_engine::stack::on_large_stack(|| paper::plan_case(Config::QUICK, case, &planning))
-            .expect("planning thread")
-            .expect("quick plan");
+        let run = paper::plan_case(Config::QUICK, case, &planning).expect("quick plan");
         let m = measure::measure(&run);
         (run, m)
     })

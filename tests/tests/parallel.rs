@@ -25,7 +25,7 @@ fn thread_count_and_avx2_do_not_change_the_bits() {
     let seq = ws.gradient(&problem, &u, &mut g_seq, maps).unwrap();
     for threads in [1, 2, 3] {
         for avx2 in [false, true] {
-            let mut par = Parallel::<f32, 2, 120, 8>::new(threads);
+            let mut par = Parallel::<f32, dao_core::storage::Fixed<2, 120>, 8>::new(threads);
             par.set_avx2(avx2);
             let mut g = Controls::empty();
             let mut map = vec![0.0f32; 1681];
@@ -46,7 +46,7 @@ fn set_threads_keeps_the_bits() {
     let problem: Problem<'static, f32, 2> = paper(Prior::Sum, 0.1, 41, 120).unwrap();
     let mut u = Controls::empty();
     arc_controls(120, &mut u).unwrap();
-    let mut par = Parallel::<f32, 2, 120, 8>::new(1);
+    let mut par = Parallel::<f32, dao_core::storage::Fixed<2, 120>, 8>::new(1);
     let mut g_one = Controls::empty();
     let one = par.evaluate(&problem, &u, Some(&mut g_one), Maps::default()).unwrap();
     for threads in [3, 2, 1, 0] {
@@ -73,7 +73,7 @@ fn a_budget_stops_the_threaded_evaluation_between_bands() {
     let mut g_seq = Controls::empty();
     let seq = ws.gradient(&problem, &u, &mut g_seq, Maps::default()).unwrap();
     for threads in [1, 2, 3] {
-        let mut par = Parallel::<f32, 2, 120, 8>::new(threads);
+        let mut par = Parallel::<f32, dao_core::storage::Fixed<2, 120>, 8>::new(threads);
         let mut polls = 0;
         let mut never = || {
             polls += 1;

@@ -176,11 +176,11 @@ fn the_budget_is_polled_between_bands() {
 
 /// An evaluator that counts the evaluations a budget stopped part way.
 struct Watch<'w> {
-    inner: WorkspaceEvaluator<'w, 'w, 'static, f64, 2, 40, 4>,
+    inner: WorkspaceEvaluator<'w, 'w, 'static, f64, dao_core::storage::Fixed<2, 40>, 4>,
     interrupted: usize,
 }
 
-impl Evaluator<f64, 2, 40> for Watch<'_> {
+impl Evaluator<f64, dao_core::storage::Fixed<2, 40>> for Watch<'_> {
     fn evaluate(&mut self, c: &Controls<f64, 2, 40>, g: Option<&mut Controls<f64, 2, 40>>) -> Result<Cost<f64>> {
         self.inner.evaluate(c, g)
     }

@@ -13,7 +13,6 @@ use dao_engine::capacity::{HostControls, LANES};
 use dao_engine::format::scenario;
 use dao_engine::preset::{self, PaperOptions};
 use dao_engine::session::Session;
-use dao_engine::stack::on_large_stack;
 
 /// `(J, trace, effort, gradient[vehicle][step])` of the core preset.
 fn core_paper<T: Real, const NK: usize>(prior: Prior, beta: f64, g: usize) -> (T, T, T, Vec<Vec<[T; 2]>>) {
@@ -45,7 +44,7 @@ fn host_paper<T: Real>(prior: Prior, beta: f64, g: u32, steps: u32) -> (T, T, T,
 
 #[test]
 fn small_paper_scenarios_match_the_core_preset_bit_for_bit() {
-    on_large_stack(|| {
+    {
         for prior in [Prior::Uniform, Prior::Bumps, Prior::Sum] {
             for beta in [0.1, 1.0] {
                 let host = host_paper::<f64>(prior, beta, 21, 40);
@@ -63,18 +62,16 @@ fn small_paper_scenarios_match_the_core_preset_bit_for_bit() {
                 );
             }
         }
-    })
-    .unwrap();
+    }
 }
 
 #[test]
 fn the_full_paper_scenario_matches_the_core_preset_bit_for_bit() {
-    on_large_stack(|| {
+    {
         let host = host_paper::<f64>(Prior::Bumps, 0.1, 101, 300);
         let core = core_paper::<f64, 300>(Prior::Bumps, 0.1, 101);
         assert_eq!(host.0.to_bits(), core.0.to_bits(), "J {} vs {}", host.0, core.0);
         assert_eq!(host, core);
         println!("paper J = {} (trace {}, effort {})", host.0, host.1, host.2);
-    })
-    .unwrap();
+    }
 }

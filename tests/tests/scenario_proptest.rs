@@ -198,7 +198,7 @@ fn agree<T: dao_core::Real>(bytes: &[u8], decoded: Option<&wire::Scenario<wire::
     let mut streamed = Box::new(Controls::<T, 4, 512>::empty());
     let mut built = Box::new(Controls::<T, 4, 512>::empty());
     let a = wire::load::<T, dao_core::storage::Fixed<4, 512>>(bytes, &mut streamed);
-    let b = decoded.map(|s| s.build::<T, 4, 512>(&mut built));
+    let b = decoded.map(|s| s.build::<T, dao_core::storage::Fixed<4, 512>>(&mut built));
     match (a, b) {
         (Ok(a), Some(Ok(b))) => {
             assert_eq!(a.problem, b.problem);

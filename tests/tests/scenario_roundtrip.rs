@@ -6,7 +6,6 @@ use dao_core::scenario::{self as wire, CellSpec, FORMAT_VERSION};
 use dao_engine::format::float_vec::FloatVec;
 use dao_engine::format::scenario::{self, HostScenario};
 use dao_engine::preset::{self, PaperOptions};
-use dao_engine::stack::on_large_stack;
 
 fn small(grid: u32, steps: u32) -> HostScenario {
     preset::paper(&PaperOptions { grid, steps, ..Default::default() }).unwrap()
@@ -14,7 +13,7 @@ fn small(grid: u32, steps: u32) -> HostScenario {
 
 #[test]
 fn json_to_postcard_to_json_is_exact() {
-    on_large_stack(|| {
+    {
         let mut s = small(6, 7);
         // Awkward numbers: shortest round-trip forms, subnormals, huge and negative zero.
         let values: Vec<f64> = (0..36)
@@ -41,8 +40,7 @@ fn json_to_postcard_to_json_is_exact() {
             assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
         assert_eq!(scenario::to_postcard(&back).unwrap(), bytes);
-    })
-    .unwrap();
+    }
 }
 
 #[test]
@@ -99,7 +97,7 @@ fn the_json_reader_is_strict_and_precise() {
 
 #[test]
 fn validation_errors_name_the_member() {
-    on_large_stack(|| {
+    {
         let mut s = small(5, 4);
         s.vehicles[1].sensor = wire::SensorSpec::Camera { beta: -0.1, eps: 0.001 };
         let bytes = scenario::to_postcard(&s).unwrap();
@@ -126,8 +124,7 @@ fn validation_errors_name_the_member() {
             scenario::validate(&bytes).unwrap_err().to_string(),
             "vehicles[0].controls: expected length 8, got 7"
         );
-    })
-    .unwrap();
+    }
 }
 
 #[test]

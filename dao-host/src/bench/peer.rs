@@ -257,7 +257,7 @@ fn reference(prior: Prior, beta: f64) -> Result<Reference> {
     let mut u = Box::new(BenchControls::<f64>::empty());
     preset::arc_controls(STEPS, &mut u).map_err(core)?;
     let mut g = Box::new(BenchControls::<f64>::empty());
-    let mut par = Parallel::<f64, NV, STEPS, LANES>::new(1);
+    let mut par = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1);
     let cost = par.evaluate(&problem, &u, Some(&mut g), Maps::default()).map_err(core)?.total;
     let mut gradient = Vec::with_capacity(NV);
     for v in 0..NV {
@@ -342,11 +342,11 @@ fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     let problem: BenchProblem<f32> = preset::paper(prior, beta as f32, GRID, STEPS).map_err(core)?;
     let mut u = Box::new(BenchControls::<f32>::empty());
     preset::arc_controls(STEPS, &mut u).map_err(core)?;
-    let mut par = Parallel::<f32, NV, STEPS, LANES>::new(PLAN_THREADS);
+    let mut par = Parallel::<f32, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(PLAN_THREADS);
     let mut planned = Box::new(BenchControls::<f64>::empty());
     let report = plan(&problem, &u, &mut par, runs, Some(&mut planned), Some(Duration::from_secs(1)))?;
     let exact: BenchProblem<f64> = preset::paper(prior, beta, GRID, STEPS).map_err(core)?;
-    let mut par = Parallel::<f64, NV, STEPS, LANES>::new(PLAN_THREADS);
+    let mut par = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(PLAN_THREADS);
     let cost = par.evaluate(&exact, &planned, None, Maps::default()).map_err(core)?.total;
     Ok((report, cost))
 }

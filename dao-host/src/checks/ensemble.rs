@@ -15,20 +15,18 @@
 use std::path::{Path, PathBuf};
 
 use dao_core::Real;
-use dao_core::controls::Controls;
 use dao_ensemble::{Current, Ensemble, Maps, Model, gaussian_prior};
 use nalgebra::DMatrix;
 
 use crate::checks::adapter::reference_problem;
 use crate::checks::fixtures::{Golden, MAP_CELLS, Provenance, Row, Tolerance, worst};
-use dao_engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
+use dao_engine::capacity::{HostControls, HostWorkspace};
 use dao_engine::ensemble::{HostPartial, Members};
 use dao_engine::error::{Error, Result};
 use dao_engine::format::ensemble::{self, EnsembleSpec, HostFile};
 use dao_engine::format::io;
 use dao_engine::format::scenario::HostScenario;
 use dao_engine::preset::{TargetingOptions, targeting};
-use dao_engine::zeroed::boxed;
 
 /// The subdirectory of a fixtures directory that holds the ensemble fixtures.
 pub const SUBDIR: &str = "ensemble";
@@ -176,14 +174,14 @@ fn compare<T: Real + Send + Sync>(
     let tol = Tolerance::of(T::NAME);
     let core = |e: dao_core::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
     let ens = |e: dao_ensemble::Error| Error::check(format!("{name} ({}): {e}", T::NAME));
-    let mut initial = boxed::<HostControls<T>>();
-    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(&file.bytes, &mut initial).map_err(core)?;
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, dao_engine::capacity::Grown>(&file.bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let members = Members::<T>::build(spec, &file.scenario.grid, problem.steps(), problem.forecast(), name)?;
-    let mut workspace = boxed::<HostWorkspace<T>>();
-    let mut total = boxed::<HostPartial<T>>();
+    let mut workspace = Box::new(HostWorkspace::<T>::new());
+    let mut total = Box::new(HostPartial::<T>::new());
     let mut engine = Ensemble::new(problem, members.source(), &mut workspace, &mut total, 2).map_err(ens)?;
-    let mut grad = boxed::<Controls<T, VEHICLES, STEPS>>();
+    let mut grad = Box::new(HostControls::<T>::empty());
     let mut forecast = vec![T::ZERO; problem.grid().cells()];
     let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
     let cost = engine.run(&initial, Some(&mut grad), maps).map_err(ens)?;

@@ -14,7 +14,6 @@
 use std::path::{Path, PathBuf};
 
 use dao_core::Real;
-use dao_core::controls::Controls;
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
     CellSpec, DynamicsSpec, FixedSensorSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
@@ -23,7 +22,7 @@ use dao_core::sensor::MAX_SCHEDULE_STEPS;
 use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
-use dao_engine::capacity::{HostControls, HostWorkspace, STEPS, VEHICLES};
+use dao_engine::capacity::{HostControls, HostWorkspace};
 use dao_engine::error::{Error, Result};
 use dao_engine::format::float_vec::FloatVec;
 use dao_engine::format::io;
@@ -191,11 +190,11 @@ fn compare<T: Real>(bytes: &[u8], golden: &Golden) -> Result<(f64, f64)> {
     let tol = Tolerance::of(T::NAME);
     let core = |e: dao_core::Error| Error::check(format!("dao-core ({}): {e}", T::NAME));
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, dao_core::storage::Fixed<VEHICLES, STEPS>>(bytes, &mut initial).map_err(core)?;
+    let loaded = dao_core::scenario::load::<T, dao_engine::capacity::Grown>(bytes, &mut initial).map_err(core)?;
     let problem = &loaded.problem;
     let cells = problem.grid().cells();
     let mut ws = Box::new(HostWorkspace::<T>::new());
-    let mut grad = Box::new(Controls::empty());
+    let mut grad = Box::new(HostControls::<T>::empty());
     let (mut forecast, mut sensitivity) = (vec![T::ZERO; cells], vec![T::ZERO; cells]);
     let maps = Maps { forecast: Some(&mut forecast), sensitivity: Some(&mut sensitivity) };
     let cost = ws.gradient(problem, &initial, &mut grad, maps).map_err(core)?;
@@ -525,7 +524,7 @@ mod tests {
     /// [`check`] on `J`, its parts, the maps and the gradient (and f32 to its own).
     #[test]
     fn reference_and_core_agree_on_the_standard_set() {
-        dao_engine::stack::on_large_stack(|| {
+        {
             let mut failures = Vec::new();
             for (name, s) in standard().unwrap() {
                 let bytes = scenario::encode_checked(&s, name).unwrap();
@@ -542,8 +541,7 @@ mod tests {
                 }
             }
             assert!(failures.is_empty(), "disagree: {failures:?}");
-        })
-        .unwrap();
+        }
     }
 
     /// The reference's gradient on the new fixtures matches central differences of its cost

@@ -13,7 +13,7 @@ use dao_core::mission::Verification;
 use crate::cli::positive_number;
 use crate::plot::mission::{self as figures, Square};
 use crate::progress::Bar;
-use dao_engine::capacity::{HostControls, STEPS, VEHICLES};
+use dao_engine::capacity::HostControls;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io::{self, write_atomic};
 use dao_engine::format::scenario;
@@ -143,7 +143,7 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
     let mut init = Box::new(HostControls::<f64>::empty());
-    let model = dao_core::scenario::load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(&setup.bytes, &mut init).in_file(&source)?;
+    let model = dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&setup.bytes, &mut init).in_file(&source)?;
     let lawnmower = if o.strategies.contains(&Strategy::Lawnmower) {
         let limits: Vec<_> = model.limits.iter().copied().collect();
         Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps).in_file(&source)?)

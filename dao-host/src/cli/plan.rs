@@ -19,7 +19,7 @@ use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
 use crate::cli::positive_number;
 use crate::plot;
 use crate::progress::Bar;
-use dao_engine::capacity::{LANES, PLAN_PAIRS, STEPS, VEHICLES};
+use dao_engine::capacity::{LANES, PLAN_PAIRS};
 use dao_engine::ensemble::EnsembleRun;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::ensemble::{self, EnsembleSpec};
@@ -179,8 +179,8 @@ pub fn ensemble_picture(
 /// The target weights `t` per cell of `scenario`, as the loaded problem has them.
 fn target_weights(scenario: &HostScenario, source: &str) -> Result<Vec<f64>> {
     let bytes = scenario::to_postcard(scenario)?;
-    let mut initial = dao_engine::zeroed::boxed::<dao_engine::capacity::HostControls<f64>>();
-    let loaded = dao_core::scenario::load::<f64, dao_core::storage::Fixed<VEHICLES, STEPS>>(&bytes, &mut initial).in_file(source)?;
+    let mut initial = Box::new(dao_engine::capacity::HostControls::<f64>::empty());
+    let loaded = dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&bytes, &mut initial).in_file(source)?;
     let (grid, field) = (loaded.problem.grid(), loaded.problem.field());
     (0..grid.cells()).map(|j| field.t.at(j, grid.position(j))).collect::<dao_core::Result<Vec<f64>>>().in_file(source)
 }

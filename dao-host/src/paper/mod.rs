@@ -46,7 +46,7 @@ use dao_core::dynamics::Control;
 use dao_core::optimize::{Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
 use dao_core::preset::{self, Prior};
 use dao_core::problem::Problem;
-use dao_core::sweep::{Maps, Positions};
+use dao_core::sweep::Maps;
 use dao_core::workspace::Cost;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -79,7 +79,7 @@ pub type PaperControls = Controls<f64, PAPER_VEHICLES, MAX_STEPS>;
 pub type PaperProblem = Problem<'static, f64, PAPER_VEHICLES>;
 
 /// The threaded evaluation with the `paper` command's capacities.
-pub type PaperEvaluation = Parallel<f64, PAPER_VEHICLES, MAX_STEPS, LANES>;
+pub type PaperEvaluation = Parallel<f64, dao_core::storage::Fixed<PAPER_VEHICLES, MAX_STEPS>, LANES>;
 
 /// Grid and horizon of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -563,10 +563,11 @@ fn optimise(
 /// The largest distance, over steps `1..=K`, between vehicle 1's position and vehicle 2's
 /// mirrored about the diagonal (`(x, y) -> (y, x)`), in length units. Zero for paths that are
 /// exact mirror images, as the arc controls give.
-pub fn mirror_mismatch(positions: &Positions<f64, PAPER_VEHICLES, MAX_STEPS>, steps: usize) -> f64 {
-    positions[0]
+pub fn mirror_mismatch(positions: &impl dao_core::storage::Table<[f64; 2]>, steps: usize) -> f64 {
+    positions
+        .row(0)
         .iter()
-        .zip(positions[1].iter())
+        .zip(positions.row(1).iter())
         .take(steps)
         .map(|(a, b)| (a[0] - b[1]).hypot(a[1] - b[0]))
         .fold(0.0, f64::max)
@@ -763,7 +764,7 @@ mod tests {
             planning: Planning { threads: 1, max_iterations: 20 },
             progress: false,
         };
-        let summary = dao_engine::stack::on_large_stack(|| run(&options)).unwrap().unwrap();
+        let summary = run(&options).unwrap();
         assert_eq!(summary.runs.len(), 6);
         // Per case: two pictures in two formats and the plan; then the report and the summary.
         assert_eq!(summary.files.len(), 6 * 5 + 2);
