@@ -100,7 +100,8 @@ impl<T: Real, L: Layout> ControlsIn<T, L> {
         let (vehicles, steps) = (self.vehicles, self.steps);
         in_range("controls.vehicle", v, vehicles)?;
         in_range("controls.step", k, steps)?;
-        let e = self.u.row_mut(v).get_mut(k).ok_or(Error::OutOfRange { what: "controls.step", index: k, len: steps })?;
+        let e =
+            self.u.row_mut(v).get_mut(k).ok_or(Error::OutOfRange { what: "controls.step", index: k, len: steps })?;
         *e = value.into();
         Ok(())
     }

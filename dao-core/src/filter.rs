@@ -43,9 +43,9 @@
 use crate::Real;
 use crate::error::{Error, Location, MeasurementFault, Result, finite, non_negative};
 use crate::problem::ProblemIn;
+use crate::sensor::{FixedSensor, Sensor};
 use crate::storage::List;
 use crate::vehicle::Vehicle;
-use crate::sensor::{FixedSensor, Sensor};
 
 /// Where one measurement comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -481,9 +481,9 @@ fn check_source<T: Real>(fixed: &[FixedSensor<T>], source: Source<T>) -> core::r
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Problem;
     use crate::field::{CellValue, Field, Growth};
     use crate::grid::Grid;
+    use crate::problem::Problem;
     use crate::sensor::Schedule;
     use heapless::Vec;
 

@@ -503,8 +503,8 @@ pub fn shifted(schedule: &Schedule, s: usize) -> Schedule {
 mod tests {
     use super::*;
     use crate::controls::Controls;
-    use crate::plan::Planner;
     use crate::optimize::{Silent, Unlimited};
+    use crate::plan::Planner;
     use crate::preset::{Prior, arc_controls, paper};
 
     #[test]

@@ -10,11 +10,11 @@ use core::ops::Range;
 use heapless::Vec;
 
 use crate::Real;
-use crate::storage::List;
 use crate::error::{Error, Location, Result};
 use crate::field::{CellValue, Field, Growth};
 use crate::grid::Grid;
 use crate::sensor::FixedSensor;
+use crate::storage::List;
 use crate::vehicle::Vehicle;
 
 /// A checked problem whose fleet is kept in the list `F` (see [`crate::storage`]), on a grid of
@@ -44,13 +44,7 @@ pub const MAX_GROWTH_LEAD: usize = 10_000;
 impl<'a, T: Real, F: List<Vehicle<T>>> ProblemIn<'a, T, F> {
     /// Checks and assembles a problem with `steps = K >= 1` planned steps and forecast time
     /// `forecast = F >= K` (both in steps).
-    pub fn new(
-        grid: Grid<T>,
-        field: Field<'a, T>,
-        steps: usize,
-        forecast: usize,
-        fleet: F,
-    ) -> Result<Self> {
+    pub fn new(grid: Grid<T>, field: Field<'a, T>, steps: usize, forecast: usize, fleet: F) -> Result<Self> {
         let mut problem = Self::empty();
         problem.reset(grid, field, steps, forecast)?;
         for vehicle in fleet.as_slice() {

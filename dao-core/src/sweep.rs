@@ -611,9 +611,7 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
                         gain[l] = c;
                     }
                 }
-                if GRAD
-                    && let (Some(ps), Some(gs)) = (cell_mut(&mut self.post, k, 0), cell_mut(&mut self.gain, k, 0))
-                {
+                if GRAD && let (Some(ps), Some(gs)) = (cell_mut(&mut self.post, k, 0), cell_mut(&mut self.gain, k, 0)) {
                     *ps = post;
                     *gs = gain;
                 }
@@ -758,7 +756,9 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
                 let info = info.get(i).unwrap_or(&zero);
                 position_sensitivity(&Prepared::Camera { h, eps }, position(positions, i, k), b, &g, info, acc);
             }
-            for (i, (vehicle, acc)) in fleet.iter().zip(lanes.iter_mut()).enumerate().take(if N > 0 { 0 } else { usize::MAX }) {
+            for (i, (vehicle, acc)) in
+                fleet.iter().zip(lanes.iter_mut()).enumerate().take(if N > 0 { 0 } else { usize::MAX })
+            {
                 if vehicle.schedule.active(step) {
                     let pos = position(positions, i, k);
                     let info = info.get(i).unwrap_or(&zero);
@@ -880,12 +880,7 @@ impl<T: Real> Pending<T> {
 
     /// Hands the waiting cameras to [`cameras`] (one division), if there are any.
     #[inline(always)]
-    fn flush<const GRAD: bool, const B: usize>(
-        &mut self,
-        b: &Block<T, B>,
-        rho: &mut [T; B],
-        info: &mut [[T; B]],
-    ) {
+    fn flush<const GRAD: bool, const B: usize>(&mut self, b: &Block<T, B>, rho: &mut [T; B], info: &mut [[T; B]]) {
         let [m0, m1, m2, m3] = self.list;
         match self.len {
             0 => {}

@@ -18,9 +18,7 @@ use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
 };
 
-use crate::capacity::{
-    Grown,     HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS,
-};
+use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS};
 use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
 use crate::format::ensemble::{EnsembleSpec, FileSpec};

@@ -389,9 +389,7 @@ pub struct ParallelEvaluator<'p, 'a, T: Real, L: dao_core::storage::Layout, cons
     pub parallel: &'p mut Parallel<T, L, B>,
 }
 
-impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L>
-    for ParallelEvaluator<'_, '_, T, L, B>
-{
+impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L> for ParallelEvaluator<'_, '_, T, L, B> {
     fn evaluate(&mut self, controls: &ControlsIn<T, L>, grad: Option<&mut ControlsIn<T, L>>) -> Result<Cost<T>> {
         self.parallel.evaluate(self.problem, controls, grad, Maps::default())
     }

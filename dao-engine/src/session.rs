@@ -8,8 +8,8 @@
 use dao_core::Real;
 use dao_core::problem::ProblemIn;
 use dao_core::storage::{List, Table};
-use dao_core::vehicle::Vehicle;
 use dao_core::sweep::Maps;
+use dao_core::vehicle::Vehicle;
 use dao_core::workspace::Cost;
 use serde::Serialize;
 

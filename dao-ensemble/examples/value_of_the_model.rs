@@ -132,7 +132,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let factor = factor_of(&a, &DMatrix::from_row_slice(n, MEMBERS, &z0), big_k, f);
     let mut ews = Box::new(Workspace::<f64, 2, NK, 1>::new());
     let mut total = Box::new(Partial::<f64, 2, NK>::new());
-    let mut ensemble = Ensemble::<f64, _, dao_core::storage::Fixed<2, NK>, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
+    let mut ensemble =
+        Ensemble::<f64, _, dao_core::storage::Fixed<2, NK>, 1>::new(&problem, &factor, &mut ews, &mut total, 2)?;
     let mut esearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let ens = esearch.run::<_, 1024, _, _>(&mut ensemble, &initial, &limits, &settings, &mut || false, &mut Silent)?;
     let ensemble_plan = table(esearch.best());
@@ -142,7 +143,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let exact_factor = factor_of(&a, &p0.clone().cholesky().ok_or("P0 is not positive definite")?.l(), big_k, f);
     let mut xws = Box::new(Workspace::<f64, 2, NK, 1>::new());
     let mut xtotal = Box::new(Partial::<f64, 2, NK>::new());
-    let mut exact_engine = Ensemble::<f64, _, dao_core::storage::Fixed<2, NK>, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
+    let mut exact_engine =
+        Ensemble::<f64, _, dao_core::storage::Fixed<2, NK>, 1>::new(&problem, &exact_factor, &mut xws, &mut xtotal, 2)?;
     let mut xsearch = Box::new(Search::<f64, 2, NK, 8>::new());
     let x =
         xsearch.run::<_, 1024, _, _>(&mut exact_engine, &initial, &limits, &settings, &mut || false, &mut Silent)?;

@@ -25,10 +25,10 @@ use dao_core::Real;
 use dao_core::controls::ControlsIn;
 use dao_core::plan::Evaluator;
 use dao_core::problem::ProblemIn;
-use dao_core::storage::{Fleet, Layout, Table};
-use dao_core::sweep::position;
 use dao_core::sensor::{Radial, Sensor};
+use dao_core::storage::{Fleet, Layout, Table};
 use dao_core::sweep::PartialIn;
+use dao_core::sweep::position;
 use dao_core::workspace::{Cost, WorkspaceIn};
 
 use crate::cholesky;
@@ -429,7 +429,12 @@ where
         rho.iter_mut().for_each(|x| *x = T::ZERO);
         let mut any = false;
         let positions = self.workspace.positions();
-        let vehicles = self.problem.fleet().iter().enumerate().map(|(i, v)| (&v.sensor, &v.schedule, position(positions, i, k - 1)));
+        let vehicles = self
+            .problem
+            .fleet()
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (&v.sensor, &v.schedule, position(positions, i, k - 1)));
         let fixed = self.problem.fixed_sensors().iter().map(|f| (&f.sensor, &f.schedule, f.position));
         for (sensor, schedule, x) in vehicles.chain(fixed) {
             if !schedule.active(k) {
@@ -629,16 +634,14 @@ impl<T: Real> Radial<T> for AnyKind<'_, T> {
 
 /// An [`Ensemble`] with a [`Split`], as the planner's [`Evaluator`]: every evaluation sweeps
 /// this process's bands and folds them across the processes (see [`Ensemble::run_split`]).
-pub struct Shared<'e, 'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, L: Layout, const B: usize>
-{
+pub struct Shared<'e, 'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, L: Layout, const B: usize> {
     /// The evaluator.
     pub ensemble: &'e mut Ensemble<'w, 'p, 'a, 's, T, S, L, B>,
     /// How the bands are shared.
     pub split: &'e mut dyn Split<T>,
 }
 
-impl<T, S, L: Layout, const B: usize> Evaluator<T, L>
-    for Shared<'_, '_, '_, '_, '_, T, S, L, B>
+impl<T, S, L: Layout, const B: usize> Evaluator<T, L> for Shared<'_, '_, '_, '_, '_, T, S, L, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,
@@ -654,8 +657,7 @@ where
     }
 }
 
-impl<T, S, L: Layout, const B: usize> Evaluator<T, L>
-    for Ensemble<'_, '_, '_, '_, T, S, L, B>
+impl<T, S, L: Layout, const B: usize> Evaluator<T, L> for Ensemble<'_, '_, '_, '_, T, S, L, B>
 where
     T: Real + Send + Sync,
     S: Source<T> + ?Sized,

@@ -203,7 +203,9 @@ fn the_gradient_is_the_workspace_s_bit_for_bit() {
     assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
 
     let mut initial = Box::new(FfiControls::empty());
-    let loaded = dao_core::scenario::load::<f32, dao_core::storage::Fixed<DAO_MAX_VEHICLES, DAO_MAX_STEPS>>(PAPER, &mut initial).unwrap();
+    let loaded =
+        dao_core::scenario::load::<f32, dao_core::storage::Fixed<DAO_MAX_VEHICLES, DAO_MAX_STEPS>>(PAPER, &mut initial)
+            .unwrap();
     let mut controls = Box::new(Controls::zeros(v, k).unwrap());
     for (i, e) in (0..v).flat_map(|i| (0..k).map(move |s| (i, s))).enumerate() {
         let c = dao_core::dynamics::Control::new(u[2 * i], u[2 * i + 1]);
@@ -334,7 +336,9 @@ fn fewer_pairs_are_a_smaller_planner_s_bits_and_a_warm_start_starts_there() {
     assert_eq!(unsafe { dao_plan_controls(b.ctx(), u.as_mut_ptr(), u.len()) }, DaoStatus::Ok);
 
     let mut initial = Box::new(FfiControls::empty());
-    let loaded = dao_core::scenario::load::<f32, dao_core::storage::Fixed<DAO_MAX_VEHICLES, DAO_MAX_STEPS>>(PAPER, &mut initial).unwrap();
+    let loaded =
+        dao_core::scenario::load::<f32, dao_core::storage::Fixed<DAO_MAX_VEHICLES, DAO_MAX_STEPS>>(PAPER, &mut initial)
+            .unwrap();
     let mut planner =
         Box::new(
             dao_core::plan::Planner::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, { crate::capacity::DAO_LANES }, 3>::new(),

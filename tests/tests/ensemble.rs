@@ -21,7 +21,9 @@ fn ensemble_eval<T: Real + Send + Sync>(
     let problem = case.problem(&arrays).expect("valid case");
     let mut ws = Box::new(Workspace::<T, NV, NK, 1>::new());
     let mut total = Box::new(Partial::<T, NV, NK>::new());
-    let mut engine = Ensemble::<T, _, dao_core::storage::Fixed<NV, NK>, 1>::new(&problem, factor, &mut ws, &mut total, threads).expect("engine");
+    let mut engine =
+        Ensemble::<T, _, dao_core::storage::Fixed<NV, NK>, 1>::new(&problem, factor, &mut ws, &mut total, threads)
+            .expect("engine");
     let mut grad = TestControls::<T>::empty();
     let controls = controls_from::<T>(u).expect("controls");
     let cost = engine.run(&controls, Some(&mut grad), Maps::default()).expect("evaluation");

@@ -45,7 +45,9 @@ pub struct ControlShape {
 
 impl ControlShape {
     /// The shape of `problem`'s controls.
-    pub fn of<T: Real, F: dao_core::storage::List<dao_core::vehicle::Vehicle<T>>>(problem: &ProblemIn<'_, T, F>) -> Self {
+    pub fn of<T: Real, F: dao_core::storage::List<dao_core::vehicle::Vehicle<T>>>(
+        problem: &ProblemIn<'_, T, F>,
+    ) -> Self {
         Self { steps: problem.steps(), dims: problem.fleet().iter().map(|v| v.dynamics.control_dim()).collect() }
     }
 
@@ -106,11 +108,7 @@ impl ControlShape {
 
     /// Writes `table` (which must have this shape, see [`Self::check`]) into `out`, rounding to
     /// `T`.
-    pub fn fill<T: Real, L: Layout>(
-        &self,
-        table: &ControlTable,
-        out: &mut ControlsIn<T, L>,
-    ) -> dao_core::Result<()> {
+    pub fn fill<T: Real, L: Layout>(&self, table: &ControlTable, out: &mut ControlsIn<T, L>) -> dao_core::Result<()> {
         out.reset(self.dims.len(), self.steps)?;
         for (i, steps) in table.iter().enumerate() {
             for (k, u) in steps.iter().enumerate() {

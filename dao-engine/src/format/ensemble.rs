@@ -233,7 +233,8 @@ mod tests {
     use super::*;
 
     fn paper_text(ensemble: &str, w: f64) -> String {
-        let mut s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
+        let mut s =
+            crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         s.field.w = CellSpec::Uniform(w);
         let text = scenario::to_json(&s).unwrap();
         let body = text.trim_end().strip_suffix('}').unwrap().trim_end();

@@ -18,14 +18,14 @@ use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::scenario::load;
 
 use crate::capacity::{Grown, HostControls};
-use crate::grown::GrownList;
-use dao_core::storage::List;
 use crate::error::{InFile, Result};
+use crate::grown::GrownList;
 use crate::mission::Setup;
 use crate::mission::lawnmower::Lawnmower;
 use crate::mission::metrics::{Row, effort};
 use crate::mission::strategy::{Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Truth, measure};
+use dao_core::storage::List;
 
 /// What one run recorded.
 #[derive(Debug, Clone)]

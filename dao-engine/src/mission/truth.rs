@@ -85,7 +85,10 @@ impl Truth {
     /// # Errors
     ///
     /// A per-cell value of the model that cannot be read (the core's error).
-    pub fn new<V: dao_core::storage::List<dao_core::vehicle::Vehicle<f64>>>(model: &ProblemIn<'_, f64, V>, seed: u64) -> dao_core::Result<Self> {
+    pub fn new<V: dao_core::storage::List<dao_core::vehicle::Vehicle<f64>>>(
+        model: &ProblemIn<'_, f64, V>,
+        seed: u64,
+    ) -> dao_core::Result<Self> {
         let (grid, field) = (model.grid(), model.field());
         let mut rng = generator(seed, Stream::Field, 0, 0);
         let cells = grid.cells();

@@ -150,7 +150,9 @@ fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Ve
     let mut g = Box::new(Controls::<T, NV, STEPS>::empty());
     let mut ws = Box::new(Workspace::<T, NV, STEPS, 1>::new());
     let mut total = Box::new(Partial::<T, NV, STEPS>::new());
-    let mut engine = Ensemble::<T, _, dao_core::storage::Fixed<NV, STEPS>, 1>::new(&problem, &factor, &mut ws, &mut total, 1).map_err(ens)?;
+    let mut engine =
+        Ensemble::<T, _, dao_core::storage::Fixed<NV, STEPS>, 1>::new(&problem, &factor, &mut ws, &mut total, 1)
+            .map_err(ens)?;
     let mut rows = Vec::new();
     for &t in threads {
         engine.set_threads(t);

@@ -143,7 +143,8 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
     let mut init = Box::new(HostControls::<f64>::empty());
-    let model = dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&setup.bytes, &mut init).in_file(&source)?;
+    let model =
+        dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&setup.bytes, &mut init).in_file(&source)?;
     let lawnmower = if o.strategies.contains(&Strategy::Lawnmower) {
         let limits: Vec<_> = model.limits.iter().copied().collect();
         Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps).in_file(&source)?)

@@ -92,7 +92,7 @@ pub fn settings<T: Real>(spec: &OptimizerSpec) -> Settings<T> {
 /// the initial controls are borrowed from the bytes.
 #[inline(never)]
 pub fn load<T: Real>(initial: &mut Plan<T>, loaded: &mut PaperLoaded<T>) -> Result<()> {
-    scenario::load_into::<T, NV, NK>(SCENARIO, initial, loaded)
+    scenario::load_into::<T, dao_core::storage::Fixed<NV, NK>>(SCENARIO, initial, loaded)
 }
 
 /// What a planning run produced (the plan itself is `planner.best()`).
