@@ -11,7 +11,8 @@
 //!   controls, plans, JSON layout, atomic writes.
 //! - [`preset`]: ready-made scenarios (the paper's example, a mixed fleet, a mission, a
 //!   targeting problem over a field that moves).
-//! - [`capacity`]: the capacities the host instantiates dao-core with.
+//! - [`capacity`] and [`grown`]: how the host instantiates dao-core: storage sized by the
+//!   scenario at run time (the `Grown` layout), the lanes, pairs and history it is built for.
 //! - [`session`]: a loaded scenario and its evaluation (`J`, its parts, its gradient).
 //! - [`parallel`]: threaded, AVX2-dispatched evaluation of bands of cells.
 //! - [`held`] and `ranks` (feature `mpi`): evaluations shared between processes (through
@@ -21,8 +22,6 @@
 //! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
 //!   its baselines, their metrics and files.
 //! - [`watch`]: what a long run tells whoever watches it.
-//! - [`stack`] and [`zeroed`]: the large-stack thread and the zeroed allocation that the host
-//!   capacities need.
 //! - [`error`]: the error of every room, its one-line message and its exit code.
 
 pub mod capacity;

@@ -1,7 +1,7 @@
 //! `dao-host`: the command line around dao-core (see `dao_host::cli` for the commands and
 //! `dao_engine::error` for the exit codes).
 //!
-//! The command runs on a thread with a large stack ([`dao_engine::stack`]). Every failure is one
+//! A panic (a bug) is caught and reported as an internal error. Every failure is one
 //! line on stderr, `dao-host: <file>: <what is wrong>`, and an exit code: 0 success, 1 a check
 //! failed, 2 bad input or usage (clap's own usage errors included).
 

@@ -47,7 +47,7 @@ impl Evaluation {
 }
 
 /// Evaluates `data` in precision `T` at `table` (the initial controls if `None`) on `threads`
-/// threads. Needs a large stack.
+/// threads.
 fn compute<T: Real + Send + Sync>(data: &Data, table: Option<&ControlTable>, threads: usize) -> Result<HostEvaluation> {
     let source = data.source.as_str();
     match &data.ensemble {

@@ -5,7 +5,7 @@
 //! from Python is the result of the same command: the same loading and validation
 //! ([`scenario`], [`presets`]), evaluation ([`evaluate`], [`rollout`]), planner ([`plan`]) and
 //! mission ([`mission`]). Arrays cross as float64 numpy arrays of documented shapes
-//! ([`arrays`]); every computation runs with the GIL released on a large-stack thread
+//! ([`arrays`]); every computation runs with the GIL released
 //! ([`compute`]); dao's errors raise [`error::DaoError`] with the field path.
 //!
 //! Built with maturin as an abi3 extension (CPython 3.9 and later): `pip install ./dao-python`.

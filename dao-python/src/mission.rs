@@ -89,7 +89,7 @@ fn strategy(name: &str) -> PyResult<Strategy> {
     })
 }
 
-/// Flies the mission `args` over `data`, the summary as JSON text. Needs a large stack.
+/// Flies the mission `args` over `data`, the summary as JSON text.
 fn compute(data: &Data, request: &Request) -> Result<(Results, String, dao_engine::mission::Options)> {
     let source = data.source.as_str();
     if data.ensemble.is_some() {

@@ -81,7 +81,7 @@ impl Plan {
 /// What a plan computed: the engine's run and, for an ensemble, the sensitivity map.
 type Computed = (Planned, Option<Vec<f64>>);
 
-/// Plans `data` in precision `T`. Needs a large stack.
+/// Plans `data` in precision `T`.
 fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<Computed> {
     let (bytes, source) = (&data.bytes, data.source.as_str());
     let &PlanOptions { max_iters, time_limit, threads, .. } = options;

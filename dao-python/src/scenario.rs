@@ -45,7 +45,7 @@ pub struct Data {
 
 impl Data {
     /// Validates `scenario` (and `ensemble`) through the postcard bytes; `source` names it in
-    /// errors. Needs a large stack (see [`crate::compute`]).
+    /// errors.
     pub fn checked(source: &str, scenario: HostScenario, ensemble: Option<EnsembleSpec>) -> Result<Self> {
         let bytes = scenario::encode_checked(&scenario, source)?;
         if let Some(e) = &ensemble {

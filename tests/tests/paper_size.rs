@@ -15,7 +15,7 @@ type PaperProblem<T> = Problem<'static, T, 2>;
 fn paper_example_runs_in_the_documented_workspace() {
     let p32: PaperProblem<f32> = paper(Prior::Bumps, 0.1, 101, 300).unwrap();
     let p64: PaperProblem<f64> = paper(Prior::Bumps, 0.1, 101, 300).unwrap();
-    // 110,408 bytes in f32 (see the dao_core::workspace docs and their size_of test).
+    // 110,440 bytes in f32 (see the dao_core::workspace docs and their size_of test).
     let mut w32 = Box::new(Workspace::<f32, 2, 300, 8>::new());
     let mut w64 = Box::new(Workspace::<f64, 2, 300, 8>::new());
     let (mut u32_, mut u64_) = (Controls::empty(), Controls::empty());
