@@ -28,7 +28,7 @@ use dao_core::preset::{PAPER_BUMPS, PAPER_EPS, Prior, arc_controls};
 use dao_core::problem::MAX_FIXED;
 use dao_core::scenario::{
     BumpSpec, CellSpec, DynamicsSpec, FORMAT_VERSION, FieldSpec, FixedSensorSpec, GridSpec, GrowthSpec, HorizonSpec,
-    OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec, WIRE_VEHICLES,
+    OptimizerSpec, PenaltiesSpec, RunningSpec, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
 };
 use dao_core::{Error, Location};
 
@@ -102,7 +102,7 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
         Prior::Bumps => CellSpec::Bumps { base: 0.0, bumps: paper_bumps()? },
         Prior::Sum => CellSpec::Bumps { base: 1.0, bumps: paper_bumps()? },
     };
-    let mut vehicles = heapless::Vec::new();
+    let mut vehicles = Vec::new();
     for v in 0..2 {
         let controls: Vec<f64> = arc.vehicle(v).iter().flatten().copied().collect();
         let vehicle = VehicleSpec {
@@ -123,7 +123,7 @@ pub fn paper(options: &PaperOptions) -> Result<HostScenario, Error> {
             schedule: Default::default(),
             penalties: Default::default(),
         };
-        vehicles.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: WIRE_VEHICLES })?;
+        vehicles.push(vehicle);
     }
     Ok(HostScenario {
         version: FORMAT_VERSION,
@@ -194,7 +194,7 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
     arc_controls(out, &mut arc)?;
     let side = [PAPER_SIDE, PAPER_SIDE];
     let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: side, weight: 10.0 };
-    let mut vehicles = heapless::Vec::new();
+    let mut vehicles = Vec::new();
     for (v, beta) in [0.1, 0.3].into_iter().enumerate() {
         // Out along the arc, then the same pushes reversed and negated: back.
         let half: Vec<[f64; 2]> = arc.vehicle(v).iter().map(|u| [u[0], u[1]]).collect();
@@ -214,7 +214,7 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
             schedule: ScheduleSpec::default(),
             penalties,
         };
-        vehicles.push(drone).map_err(|_| Error::Capacity { what: "vehicles", got: 3, max: WIRE_VEHICLES })?;
+        vehicles.push(drone);
     }
     let speed = RunningSpec::Quadratic {
         weights: vec_of("penalty weights", &[0.0, 0.0, 0.0, 100.0])?,
@@ -233,7 +233,7 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
             terminal: heapless::Vec::new(),
         },
     };
-    vehicles.push(boat).map_err(|_| Error::Capacity { what: "vehicles", got: 3, max: WIRE_VEHICLES })?;
+    vehicles.push(boat);
     let buoys: Vec<FixedSensorSpec> = FLEET_BUOYS
         .iter()
         .map(|&position| FixedSensorSpec {
@@ -406,7 +406,7 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
         .collect();
     let keep_in = RunningSpec::KeepIn { min: [0.0, 0.0], max: [PAPER_SIDE, PAPER_SIDE], weight: 10.0 };
     let push = dao_core::preset::ARC_PUSH;
-    let mut vehicles = heapless::Vec::new();
+    let mut vehicles = Vec::new();
     for start in TARGETING_STARTS {
         let vehicle = VehicleSpec {
             dynamics: DynamicsSpec::PointMass { dt: 1.0 },
@@ -421,7 +421,7 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
                 terminal: heapless::Vec::new(),
             },
         };
-        vehicles.push(vehicle).map_err(|_| Error::Capacity { what: "vehicles", got: 2, max: WIRE_VEHICLES })?;
+        vehicles.push(vehicle);
     }
     let scenario = HostScenario {
         version: FORMAT_VERSION,

@@ -163,17 +163,23 @@ fn capacities_are_reported() {
         &["grid.json: grid cells: 1600000000 exceeds the compiled capacity of 1073741824"],
         Some("out.dao"),
     );
-    fails(
-        d,
-        &["preset", "paper", "--steps", "5000", "-o", "out.json"],
-        &["preset paper: steps: 5000 exceeds the compiled capacity of 4096"],
-        Some("out.json"),
-    );
+    // The host holds no compiled vehicle or step count: 5,000 steps and a fleet of 17 (past the
+    // 4,096 and 16 it was once built for) are scenarios like any other.
+    let out = dao_host(&["preset", "paper", "--grid", "5", "--steps", "5000", "-o", "long.json"], d);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     edited(d, "fleet.json", |v| {
         let one = v["vehicles"][0].clone();
         v["vehicles"] = serde_json::Value::Array(vec![one; 17]);
     });
-    fails(d, &["eval", "fleet.json"], &["fleet.json: vehicles"], None);
+    for file in ["long.json", "fleet.json"] {
+        let out = dao_host(&["eval", file, "--json"], d);
+        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    // A device's fixed storage still reports its capacity by name (two vehicles into room for one).
+    let bytes = fs::read(d.join("small.dao")).unwrap();
+    let mut room = dao_core::controls::Controls::<f32, 1, 8>::empty();
+    let e = dao_core::scenario::load(&bytes, &mut room).unwrap_err();
+    assert_eq!(e, dao_core::Error::Capacity { what: "vehicles", got: 2, max: 1 });
 }
 
 #[test]

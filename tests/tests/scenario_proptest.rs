@@ -177,7 +177,7 @@ fn valid_scenario() -> impl Strategy<Value = HostScenario> {
                 grid: GridSpec { nx, ny, origin: [ox, oy], spacing: [hx, hy] },
                 field,
                 horizon: HorizonSpec { steps, forecast: steps + extra },
-                vehicles: heapless::Vec::from_slice(&vehicles).unwrap(),
+                vehicles: vehicles.to_vec(),
                 fixed_sensors: heapless::Vec::from_slice(&fixed).unwrap(),
                 optimizer,
             })

@@ -5,7 +5,7 @@ use heapless::Vec;
 
 use super::{
     CellSpec, DynamicsSpec, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, LoadedIn, MethodSpec,
-    OptimizerSpec, RunningSpec, Scenario, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
+    OptimizerSpec, RunningSpec, ScenarioIn, ScheduleSpec, SensorSpec, TerminalSpec, VehicleSpec,
 };
 use crate::Real;
 use crate::controls::ControlsIn;
@@ -21,7 +21,7 @@ use crate::sensor::{FixedSensor, Schedule, Sensor};
 use crate::storage::{Fleet, Layout, List};
 use crate::vehicle::Vehicle;
 
-impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
+impl<'a, V: AsRef<[VehicleSpec<Floats<'a>>]>> ScenarioIn<Floats<'a>, V> {
     /// Validates the scenario and builds what [`load`](super::load) returns, from a scenario
     /// already decoded as a whole (a host's path; a device's [`load_into`](super::load_into)
     /// streams the bytes through the same checks, in the same order, into storage it is lent).
@@ -38,9 +38,10 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
     ) -> Result<()> {
         let f = &self.field;
         let growth = f.growth.as_ref().map(GrowthSpec::growth).transpose()?;
-        let mut b = Builder::start(out, &self.grid, [&f.a, &f.w, &f.p0, &f.t], self.horizon, self.vehicles.len())?;
+        let mut b =
+            Builder::start(out, &self.grid, [&f.a, &f.w, &f.p0, &f.t], self.horizon, self.vehicles.as_ref().len())?;
         b.begin_controls(controls)?;
-        for spec in &self.vehicles {
+        for spec in self.vehicles.as_ref() {
             b.vehicle(spec, controls)?;
         }
         b.fixed_count(self.fixed_sensors.len())?;
@@ -53,7 +54,7 @@ impl<'a, const NW: usize> Scenario<Floats<'a>, NW> {
 
 /// Builds a [`Loaded`] in place, one wire piece at a time in the wire's order: grid, field and
 /// horizon, then each vehicle (with its initial controls and limits), then the fixed sensors,
-/// the growth and the optimiser settings. [`Scenario::build`] feeds it a decoded scenario; the
+/// the growth and the optimiser settings. [`ScenarioIn::build`] feeds it a decoded scenario; the
 /// streaming [`load_into`](super::load_into) feeds it each piece as it is decoded, so both check
 /// the same rules in the same order and neither holds a second copy of the problem.
 pub(super) struct Builder<'o, 'a, T: Real, V: List<Vehicle<T>>> {

@@ -6,7 +6,7 @@ use heapless::Vec;
 use super::build::Builder;
 use super::{
     CellSpec, FORMAT_VERSION, FixedSensorSpec, Floats, GridSpec, GrowthSpec, HorizonSpec, OptimizerSpec, Scenario,
-    VehicleSpec, WIRE_VEHICLES,
+    VehicleSpec,
 };
 
 use crate::Real;
@@ -140,7 +140,9 @@ fn stream<'a, T: Real, L: Layout>(
     let t: CellSpec<Floats<'a>> = r.take()?;
     let growth: Option<GrowthSpec<Floats<'a>>> = r.take()?;
     let horizon: HorizonSpec = r.take()?;
-    let vehicles = r.len(WIRE_VEHICLES)?;
+    // Each vehicle takes bytes: a count past what is left is malformed, and bounds the work
+    // before the fleet's storage is asked for room.
+    let vehicles = r.len(r.0.len())?;
     let growth = growth.as_ref().map(GrowthSpec::growth).transpose()?;
     let mut b = Builder::start(out, &grid, [&a, &w, &p0, &t], horizon, vehicles)?;
     b.begin_controls(controls)?;

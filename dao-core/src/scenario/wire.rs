@@ -17,18 +17,26 @@ use crate::sensor::MAX_SCHEDULE_STEPS;
 /// The wire format version this build writes and reads.
 pub const FORMAT_VERSION: u16 = 1;
 
-/// Most vehicles a scenario can carry on the wire (a receiver's own capacity may be lower).
+/// The vehicles a decoded [`Scenario`] has room for unless its type says otherwise. Not a limit
+/// of the wire form: a vehicle list is a length and its entries, the streamed loader
+/// ([`load`](super::load)) takes as many as the caller's storage holds, and the host's
+/// [`ScenarioIn`] keeps them in a growable list.
 pub const WIRE_VEHICLES: usize = 16;
 
-/// A scenario with arrays of type `A` ([`Floats`](super::Floats) on a device, a growable array on the host)
-/// and room for `NV` vehicles.
+/// A scenario decoded whole on a device: arrays of type `A` ([`Floats`](super::Floats)) and room
+/// for `NV` vehicles in a fixed list.
 ///
-/// `NV` does not change the wire form (a vehicle list is a length and its entries); it is the
-/// receiver's capacity. A vehicle built for two decodes into `Scenario<Floats, 2>`, which is a
-/// fraction of the size of one with room for [`WIRE_VEHICLES`], and so needs a fraction of the
-/// stack to decode; a scenario with more vehicles than that is rejected as a decoding error.
+/// `NV` does not change the wire form; it is the receiver's capacity. A vehicle built for two
+/// decodes into `Scenario<Floats, 2>`, which is a fraction of the size of one with room for
+/// [`WIRE_VEHICLES`], and so needs a fraction of the stack to decode; a scenario with more
+/// vehicles than that is rejected as a decoding error.
+pub type Scenario<A, const NV: usize = WIRE_VEHICLES> = ScenarioIn<A, Vec<VehicleSpec<A>, NV>>;
+
+/// A scenario with arrays of type `A` and its vehicles in the list `V` (a fixed list on a
+/// device, [`Scenario`]; a growable one on the host, whose scenarios have any number of
+/// vehicles). Every `V` has the same wire form.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Scenario<A, const NV: usize = WIRE_VEHICLES> {
+pub struct ScenarioIn<A, V> {
     /// Wire format version; must be [`FORMAT_VERSION`].
     pub version: u16,
     /// Grid geometry.
@@ -37,8 +45,8 @@ pub struct Scenario<A, const NV: usize = WIRE_VEHICLES> {
     pub field: FieldSpec<A>,
     /// Planning window and forecast time.
     pub horizon: HorizonSpec,
-    /// The fleet, at most [`WIRE_VEHICLES`].
-    pub vehicles: Vec<VehicleSpec<A>, NV>,
+    /// The fleet.
+    pub vehicles: V,
     /// Routine sensors at fixed positions, at most [`MAX_FIXED`].
     #[serde(default)]
     pub fixed_sensors: Vec<FixedSensorSpec, MAX_FIXED>,

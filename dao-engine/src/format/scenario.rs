@@ -1,7 +1,7 @@
 //! The host side of the scenario format: JSON text, postcard bytes, and validation through the
 //! device's own decoder.
 //!
-//! The host works with [`HostScenario`], dao-core's [`Scenario`] with [`FloatVec`] arrays. Its
+//! The host works with [`HostScenario`], dao-core's [`ScenarioIn`] with [`FloatVec`] arrays and a growable vehicle list. Its
 //! JSON form is the same structure (documented field by field in `docs/scenario.md`); its
 //! postcard form is exactly what a vehicle receives. Every scenario the host reads, whatever
 //! its file format, is turned into postcard bytes and checked with
@@ -20,7 +20,7 @@
 
 use std::path::Path;
 
-use dao_core::scenario::{FORMAT_VERSION, Scenario};
+use dao_core::scenario::{FORMAT_VERSION, ScenarioIn, VehicleSpec};
 
 use crate::capacity::HostControls;
 use crate::error::{Error, InFile, Result};
@@ -33,8 +33,8 @@ use crate::format::json_text;
 /// ([`crate::format::ensemble`] reads it; this module refuses it).
 pub const ENSEMBLE_MEMBER: &str = "ensemble";
 
-/// A scenario as the host holds it: owned arrays.
-pub type HostScenario = Scenario<FloatVec>;
+/// A scenario as the host holds it: owned arrays and any number of vehicles.
+pub type HostScenario = ScenarioIn<FloatVec, Vec<VehicleSpec<FloatVec>>>;
 
 /// Parses the JSON form. The error message names the member path and the line and column, for
 /// example `vehicles[0].sensor.camera.beta: invalid type: string "x", expected f64 at line 40

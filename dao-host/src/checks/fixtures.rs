@@ -323,7 +323,7 @@ pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
     third.control_weight = heapless::Vec::from_slice(&[2.0, 0.5, 0.5, 1.0]).map_err(|_| Error::internal("weight"))?;
     third.controls = FloatVec((0..24).map(|i| 0.1 * ((i as f64) * 0.7).sin()).collect());
     s.vehicles[1].initial = heapless::Vec::from_slice(&[10.0, 0.3, 80.0, 0.0]).map_err(|_| Error::internal("state"))?;
-    s.vehicles.push(third).map_err(|_| Error::internal("vehicles"))?;
+    s.vehicles.push(third);
     set.push(("three_vehicles", s));
 
     // A vehicle at rest exactly on a grid point with a tiny eps: the noise variance there is
@@ -439,7 +439,7 @@ pub fn standard() -> Result<Vec<(&'static str, HostScenario)>> {
         .terminal
         .push(TerminalSpec::ReturnTo { point: [70.0, 30.0], weight: 0.01 })
         .map_err(|_| Error::internal("penalties"))?;
-    s.vehicles.push(boat).map_err(|_| Error::internal("vehicles"))?;
+    s.vehicles.push(boat);
     s.fixed_sensors = fixed(&[
         ([50.0, 50.0], SensorSpec::Camera { beta: 1.0, eps: 0.01 }, ScheduleSpec::default()),
         ([20.0, 80.0], SensorSpec::Probe { r0: 0.1, sigma: 12.0 }, ScheduleSpec::Steps(steps(&[4, 8, 9])?)),
