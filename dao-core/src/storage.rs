@@ -97,6 +97,16 @@ impl<E: Zero + PartialEq, const C: usize, const R: usize> Table<E> for [[E; C]; 
         fits(names.0, rows, R)?;
         fits(names.1, cols, C)
     }
+
+    #[inline]
+    fn row(&self, r: usize) -> &[E] {
+        self.get(r).map_or(&[], |row| row.as_slice())
+    }
+
+    #[inline]
+    fn row_mut(&mut self, r: usize) -> &mut [E] {
+        self.get_mut(r).map_or(&mut [], |row| row.as_mut_slice())
+    }
 }
 
 /// A list of entries in order (the fleet's vehicles, their prepared sensors).

@@ -482,13 +482,15 @@ impl<T: Real, L: Layout, const B: usize> SweepIn<T, L, B> {
 }
 
 impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
-    /// Makes room for `steps` steps of `vehicles` vehicles.
+    /// Makes room for `steps` steps of `vehicles` vehicles (the walks of `forward` and
+    /// `backward` rely on a row per step in every table).
     fn reserve(&mut self, steps: usize, vehicles: usize) -> Result<()> {
         for t in [&mut self.post, &mut self.gain, &mut self.trans] {
             t.reserve(steps, 1, BY_STEP)?;
         }
-        self.info.reserve(steps, vehicles, BY_STEP)?;
-        self.lanes.reserve(steps, vehicles, BY_STEP)
+        // At least one column, so that every step has a row to walk even without vehicles.
+        self.info.reserve(steps, vehicles.max(1), BY_STEP)?;
+        self.lanes.reserve(steps, vehicles.max(1), BY_STEP)
     }
 
     /// Per-lane constants of the cells `start..start + lanes`; unused lanes get all-zero
@@ -588,32 +590,39 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
         // The variance `p`, or with `INFO` the information `y`.
         let mut p = if INFO { b.y0 } else { b.p0 };
         let uniform = sensors.unrolled::<N>();
+        let rows: [&[[T; 2]]; N] = core::array::from_fn(|m| positions.row(m));
+        // Walk the scratch step by step (`reserve` made a row for every step; per-step tables
+        // have one entry per row), so no step is looked up by index.
+        let stride = self.info.stride().max(1);
+        let mut info_rows = self.info.entries_mut().chunks_exact_mut(stride);
+        let mut scratch = self.post.entries_mut().iter_mut().zip(self.gain.entries_mut().iter_mut());
+        let mut trans = self.trans.entries_mut().iter_mut();
         for k in 0..problem.steps() {
+            let (info, post_gain, trans) = (info_rows.next(), scratch.next(), trans.next());
             if let Some((gamma, kappa)) = growth {
                 linearise(&mut estimate, &mut a2, &b.a, gamma, kappa);
-                if GRAD && let Some(t) = cell_mut(&mut self.trans, k, 0) {
+                if GRAD && let Some(t) = trans {
                     *t = a2;
                 }
             }
-            let rho = self.information::<GRAD, N>(problem, positions, b, sensors, &uniform, k);
+            let rho = Self::information::<GRAD, N>(problem, positions, b, sensors, (&uniform, &rows), k, info);
             if INFO {
                 for l in 0..B {
                     p[l] = b.shrink[l] * p[l] + rho[l];
                 }
-            } else {
-                let (mut post, mut gain) = ([T::ZERO; B], [T::ZERO; B]);
+            } else if let (true, Some((post, gain))) = (GRAD, post_gain) {
                 for l in 0..B {
                     let prior = a2[l] * p[l] + b.w[l];
                     let c = T::ONE / (T::ONE + prior * rho[l]);
                     p[l] = prior * c;
-                    if GRAD {
-                        post[l] = p[l];
-                        gain[l] = c;
-                    }
+                    post[l] = p[l];
+                    gain[l] = c;
                 }
-                if GRAD && let (Some(ps), Some(gs)) = (cell_mut(&mut self.post, k, 0), cell_mut(&mut self.gain, k, 0)) {
-                    *ps = post;
-                    *gs = gain;
+            } else {
+                for l in 0..B {
+                    let prior = a2[l] * p[l] + b.w[l];
+                    let c = T::ONE / (T::ONE + prior * rho[l]);
+                    p[l] = prior * c;
                 }
             }
         }
@@ -657,21 +666,22 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
     #[allow(clippy::indexing_slicing)] // const-generic bounds: see the module comment
     #[allow(clippy::too_many_arguments)]
     fn information<const GRAD: bool, const N: usize>(
-        &mut self,
         problem: &ProblemIn<'_, T, Fleet<T, L>>,
         positions: &Positions<T, L>,
         b: &Block<T, B>,
         sensors: &Sensors<'_, T>,
-        uniform: &[(T, T); N],
+        (uniform, rows): (&[(T, T); N], &[&[[T; 2]]; N]),
         k: usize,
+        info: Option<&mut [[T; B]]>,
     ) -> [T; B] {
         let step = k + 1;
         let mut rho = [T::ZERO; B];
-        let info = self.info.row_mut(k);
+        let info = info.unwrap_or(&mut []);
         if N > 0 {
-            // The uniform fleet's cameras: `uniform[m]` is vehicle `m`'s `(h, eps)`.
+            // The uniform fleet's cameras: `uniform[m]` is vehicle `m`'s `(h, eps)`, `rows[m]` its
+            // positions.
             let group: [Measuring<T>; N] = core::array::from_fn(|m| {
-                let pos = position(positions, m, k);
+                let pos = rows.get(m).and_then(|r| r.get(k)).copied().unwrap_or([T::ZERO; 2]);
                 let (h, eps) = uniform.get(m).copied().unwrap_or((T::ONE, T::ONE));
                 Measuring { pos, h, eps, vehicle: m }
             });
@@ -741,20 +751,26 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
             }
         }
         let zero = [T::ZERO; B];
-        for k in (0..problem.steps()).rev() {
+        let rows: [&[[T; 2]]; N] = core::array::from_fn(|m| positions.row(m));
+        // Walk the scratch back from the last step (`reserve` made a row for every step).
+        let steps = problem.steps();
+        let stride = self.info.stride().max(1);
+        let per_step = self.post.entries().iter().zip(self.gain.entries()).zip(self.trans.entries());
+        let per_vehicle = self.info.entries().chunks_exact(stride).zip(self.lanes.entries_mut().chunks_exact_mut(stride));
+        for (k, (((post, gain), trans), (info, lanes))) in per_step.zip(per_vehicle).enumerate().take(steps).rev() {
             let step = k + 1;
             // g = -dJ/drho_k per lane.
             let mut g = s;
             if !INFO {
-                let post = self.post.row(k).first().unwrap_or(&zero);
                 for l in 0..B {
                     g[l] = s[l] * post[l] * post[l];
                 }
             }
-            let (info, lanes) = (self.info.row(k), self.lanes.row_mut(k));
-            for (i, (&(h, eps), acc)) in uniform.iter().zip(lanes.iter_mut()).enumerate() {
-                let info = info.get(i).unwrap_or(&zero);
-                position_sensitivity(&Prepared::Camera { h, eps }, position(positions, i, k), b, &g, info, acc);
+            for (i, &(h, eps)) in uniform.iter().enumerate() {
+                let pos = rows.get(i).and_then(|r| r.get(k)).copied().unwrap_or([T::ZERO; 2]);
+                if let (Some(info), Some(acc)) = (info.get(i), lanes.get_mut(i)) {
+                    position_sensitivity(&Prepared::Camera { h, eps }, pos, b, &g, info, acc);
+                }
             }
             for (i, (vehicle, acc)) in
                 fleet.iter().zip(lanes.iter_mut()).enumerate().take(if N > 0 { 0 } else { usize::MAX })
@@ -773,8 +789,7 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
                     s[l] *= b.shrink[l];
                 }
             } else {
-                let a2 = if growing { self.trans.row(k).first().unwrap_or(&zero) } else { &b.a2 };
-                let gain = self.gain.row(k).first().unwrap_or(&zero);
+                let a2 = if growing { trans } else { &b.a2 };
                 for l in 0..B {
                     let c = gain[l];
                     s[l] = s[l] * a2[l] * c * c;

@@ -33,6 +33,8 @@
 //! [`Sweep::band`] per band itself, adds the partials in band order and calls
 //! [`Workspace::finish`]: the bits are the same as [`Workspace::gradient`]'s.
 
+use core::ops::Range;
+
 use crate::Real;
 use crate::controls::ControlsIn;
 use crate::dynamics::{Control, STATE_CAP, State};
@@ -171,21 +173,10 @@ impl<T: Real, L: Layout, const B: usize> WorkspaceIn<T, L, B> {
         maps.check(problem.grid().cells())?;
         self.rollout(problem, controls)?;
         let gradient = grad.is_some();
-        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
-        self.total.clear(vehicles, steps)?;
-        let bands = problem.grid().band_count(BAND_CELLS);
-        for b in 0..bands {
-            if b > 0 && budget.exhausted() {
-                return Err(Error::Interrupted { band: b, bands });
-            }
-            let range = problem.grid().band(b, BAND_CELLS);
-            let mut band_maps = Maps {
-                forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
-                sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
-            };
-            self.sweep.band(problem, &self.positions, range, gradient, &mut band_maps, &mut self.band)?;
-            self.total.add(&self.band, vehicles, steps);
-        }
+        let (sweep, positions) = (&mut self.sweep, &self.positions);
+        sweep_bands(problem, &mut maps, &mut self.total, &mut self.band, budget, |range, maps, out| {
+            sweep.band(problem, positions, range, gradient, maps, out)
+        })?;
         self.finish(problem, controls, &self.total, grad)
     }
 
@@ -193,10 +184,10 @@ impl<T: Real, L: Layout, const B: usize> WorkspaceIn<T, L, B> {
     /// rolls every vehicle out: states `q_1..q_K` and positions, kept for the sweep and the
     /// adjoint.
     pub fn rollout(&mut self, problem: &ProblemIn<'_, T, Fleet<T, L>>, controls: &ControlsIn<T, L>) -> Result<()> {
-        check_shape(problem, controls)?;
         let (vehicles, steps) = (problem.fleet().len(), problem.steps());
         self.states.reserve(vehicles, steps, SIZES)?;
         self.positions.reserve(vehicles, steps, SIZES)?;
+        check_shape(problem, controls)?;
         for (i, vehicle) in problem.fleet().iter().enumerate() {
             let mut q = vehicle.initial;
             let (states, positions) = (self.states.row_mut(i), self.positions.row_mut(i));
@@ -304,6 +295,41 @@ impl<T: Real, L: Layout, const B: usize> WorkspaceIn<T, L, B> {
         crate::error::in_range("workspace.vehicle", i, rows)?;
         self.states.row(i).get(..steps).ok_or(Error::Capacity { what: "steps", got: steps, max: stride })
     }
+}
+
+/// The sweep of one evaluation on one thread: every band of `problem` in band order, each swept
+/// by `sweep(cells, maps, partial)` into `band` (the maps are the band's slices of `maps`) and
+/// added into `total` (cleared first) at once, which are the additions a threaded host makes
+/// after sweeping the bands apart, in the same order. Polls `budget` before every band but the
+/// first: when it answers `true` the sweep stops with [`Error::Interrupted`].
+///
+/// # Errors
+///
+/// [`Error::Interrupted`]; the errors of `sweep` and of [`PartialIn::clear`].
+pub fn sweep_bands<T: Real, L: Layout>(
+    problem: &ProblemIn<'_, T, Fleet<T, L>>,
+    maps: &mut Maps<'_, T>,
+    total: &mut PartialIn<T, L>,
+    band: &mut PartialIn<T, L>,
+    budget: &mut dyn Budget,
+    mut sweep: impl FnMut(Range<usize>, &mut Maps<'_, T>, &mut PartialIn<T, L>) -> Result<()>,
+) -> Result<()> {
+    let (vehicles, steps) = (problem.fleet().len(), problem.steps());
+    total.clear(vehicles, steps)?;
+    let bands = problem.grid().band_count(BAND_CELLS);
+    for b in 0..bands {
+        if b > 0 && budget.exhausted() {
+            return Err(Error::Interrupted { band: b, bands });
+        }
+        let range = problem.grid().band(b, BAND_CELLS);
+        let mut band_maps = Maps {
+            forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+            sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
+        };
+        sweep(range, &mut band_maps, band)?;
+        total.add(band, vehicles, steps);
+    }
+    Ok(())
 }
 
 /// Checks the shapes of `problem` and `controls` against each other.

@@ -25,7 +25,7 @@ use dao_core::plan::Evaluator;
 use dao_core::problem::ProblemIn;
 use dao_core::storage::{Fleet, Table};
 use dao_core::sweep::{BAND_CELLS, Maps, PartialIn, SweepIn};
-use dao_core::workspace::{Cost, WorkspaceIn};
+use dao_core::workspace::{Cost, WorkspaceIn, sweep_bands};
 use dao_core::{Error, Real, Result};
 
 use dao_ensemble::split::Split;
@@ -137,7 +137,7 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
         let bands = problem.grid().band_count(BAND_CELLS);
         let threads = self.sweeps.len().min(bands).max(1);
         if threads == 1 {
-            return self.sequential(problem, controls, grad, maps, bands, budget);
+            return self.sequential(problem, controls, grad, maps, budget);
         }
         while self.partials.len() < bands {
             self.partials.push(Box::default());
@@ -202,47 +202,30 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
         self.finish(problem, controls, bands, grad)
     }
 
-    /// The evaluation on this thread alone: each band is swept into one partial and added to
-    /// the total at once, in band order, which are the additions of [`Self::finish`] (and of the
-    /// core's sequential evaluation) in the same order, so the same bits, with one partial in
-    /// memory instead of one per band. Polls `budget` before every band but band 0.
+    /// The evaluation on this thread alone: the core's [`sweep_bands`] (the band loop of the
+    /// core's own evaluation) with this host's band sweep, one partial in memory instead of one
+    /// per band; the additions are those of [`Self::finish`] in the same order, so the same bits.
+    /// Polls `budget` before every band but band 0.
     fn sequential(
         &mut self,
         problem: &ProblemIn<'_, T, Fleet<T, L>>,
         controls: &ControlsIn<T, L>,
         grad: Option<&mut ControlsIn<T, L>>,
         mut maps: Maps<'_, T>,
-        bands: usize,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
         if self.partials.is_empty() {
             self.partials.push(Box::default());
         }
-        let (vehicles, steps) = (problem.fleet().len(), problem.steps());
-        let gradient = grad.is_some();
-        self.total.clear(vehicles, steps)?;
-        for b in 0..bands {
-            if b > 0 && budget.exhausted() {
-                return Err(Error::Interrupted { band: b, bands });
-            }
-            let range = problem.grid().band(b, BAND_CELLS);
-            let mut band_maps = Maps {
-                forecast: maps.forecast.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
-                sensitivity: maps.sensitivity.as_deref_mut().and_then(|m| m.get_mut(range.clone())),
-            };
-            let partial = &mut self.partials[0];
-            band(
-                self.avx2,
-                &mut self.sweeps[0],
-                problem,
-                self.workspace.positions(),
-                range,
-                gradient,
-                &mut band_maps,
-                partial,
-            )?;
-            self.total.add(partial, vehicles, steps);
+        if self.sweeps.is_empty() {
+            self.sweeps.push(Box::default());
         }
+        let gradient = grad.is_some();
+        let avx2 = self.avx2;
+        let (sweep, positions) = (&mut self.sweeps[0], self.workspace.positions());
+        sweep_bands(problem, &mut maps, &mut self.total, &mut self.partials[0], budget, |range, maps, out| {
+            band(avx2, sweep, problem, positions, range, gradient, maps, out)
+        })?;
         self.workspace.finish(problem, controls, &self.total, grad)
     }
 

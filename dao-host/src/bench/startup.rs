@@ -3,16 +3,12 @@
 //!
 //! The paper scenario (bumps, beta 0.1, 101 x 101, K = F = 300, postcard) is written to a
 //! temporary file. Each run spawns `exe eval FILE` (f64, one thread, its summary discarded)
-//! and then, in this process, evaluates `J` and the gradient at the initial controls of the
-//! same scenario, loaded once into a [`Session`] beforehand: the arithmetic `eval` does. The two
-//! are interleaved run by run, after one untimed warm-up of each, and the medians are reported
-//! with their difference: what start-up, reading, loading and set-up cost beyond the
-//! arithmetic (the target: at most 2 ms).
-//!
-//! The load is not timed in process on purpose: repeated in one process, the host's large
-//! buffers come back from the allocator already used, so they are zeroed by hand (tens of
-//! milliseconds here), while a fresh process gets them as untouched pages; timing it would
-//! measure the allocator's history, not the program.
+//! and then, in this process, loads the same bytes into a new [`Session`] and evaluates `J` and
+//! the gradient at its initial controls: what `eval` computes. The two are interleaved run by
+//! run, after one untimed warm-up of each, and the medians are reported with their difference:
+//! what starting a process, reading the file and writing the summary cost beyond the work (the
+//! target: at most 2 ms). The host's storage is sized by the scenario, so a load in a warm
+//! process costs what it costs in a fresh one.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -21,7 +17,6 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::median_of;
-use dao_engine::capacity::HostControls;
 use dao_engine::error::{Error, Result};
 use dao_engine::format::scenario;
 use dao_engine::preset::{self, PaperOptions};
@@ -50,12 +45,10 @@ pub fn measure(exe: &Path, runs: usize) -> Result<StartupBench> {
     let file = dir.path().join("paper.dao");
     std::fs::write(&file, &bytes)
         .map_err(|e| Error::internal(format_args!("bench start-up: {}: {e}", file.display())))?;
-    let mut session = Session::<f64>::load(&bytes).map_err(core)?;
-    let initial = Box::new(session.initial().clone());
     let (mut process, mut in_process) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
     for run in 0..=runs {
         let p = timed(|| whole_process(exe, &file))?;
-        let i = timed(|| evaluate_in_process(&mut session, &initial))?;
+        let i = timed(|| evaluate_in_process(&bytes))?;
         if run > 0 {
             process.push(p);
             in_process.push(i);
@@ -101,8 +94,11 @@ fn whole_process(exe: &Path, file: &Path) -> Result<()> {
     }
 }
 
-/// What `eval` computes once the scenario is loaded: `J` and the gradient at the initial
-/// controls, in this process.
-fn evaluate_in_process(session: &mut Session<'_, f64>, initial: &HostControls<f64>) -> Result<()> {
-    session.evaluation(initial).map(|_| ()).map_err(|e| Error::internal(format_args!("bench start-up: {e}")))
+/// What `eval` computes from the scenario's bytes, in this process: the load, then `J` and the
+/// gradient at the initial controls.
+fn evaluate_in_process(bytes: &[u8]) -> Result<()> {
+    let fail = |e: dao_core::Error| Error::internal(format_args!("bench start-up: {e}"));
+    let mut session = Session::<f64>::load(bytes).map_err(fail)?;
+    let initial = session.initial().clone();
+    session.evaluation(&initial).map(|_| ()).map_err(fail)
 }
