@@ -362,6 +362,10 @@ fn group_length<T: Real, F: List<crate::vehicle::Vehicle<T>>>(
     (n as usize).max(1)
 }
 
+/// A uniform fleet's `N` cameras for [`Scratch::information`]: each one's `(h, eps)` and the row
+/// of its positions.
+type Uniform<'r, T, const N: usize> = (&'r [(T, T); N], &'r [&'r [[T; 2]]; N]);
+
 /// The vehicle index of a routine sensor's [`Measuring`]: past every fleet.
 const ROUTINE: usize = usize::MAX;
 
@@ -670,7 +674,7 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
         positions: &Positions<T, L>,
         b: &Block<T, B>,
         sensors: &Sensors<'_, T>,
-        (uniform, rows): (&[(T, T); N], &[&[[T; 2]]; N]),
+        (uniform, rows): Uniform<'_, T, N>,
         k: usize,
         info: Option<&mut [[T; B]]>,
     ) -> [T; B] {
@@ -756,7 +760,8 @@ impl<T: Real, L: Layout, const B: usize> Scratch<T, L, B> {
         let steps = problem.steps();
         let stride = self.info.stride().max(1);
         let per_step = self.post.entries().iter().zip(self.gain.entries()).zip(self.trans.entries());
-        let per_vehicle = self.info.entries().chunks_exact(stride).zip(self.lanes.entries_mut().chunks_exact_mut(stride));
+        let per_vehicle =
+            self.info.entries().chunks_exact(stride).zip(self.lanes.entries_mut().chunks_exact_mut(stride));
         for (k, (((post, gain), trans), (info, lanes))) in per_step.zip(per_vehicle).enumerate().take(steps).rev() {
             let step = k + 1;
             // g = -dJ/drho_k per lane.

@@ -232,38 +232,65 @@ impl Figure for CaseFigure<'_> {
 pub(crate) type MapChart<'a, DB> =
     ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
 
-impl CaseFigure<'_> {
-    /// Half a cell, so that the cells at the edge are drawn whole.
-    fn half_cell(&self) -> f64 {
-        self.side / (self.grid.max(2) - 1) as f64 / 2.0
-    }
+/// The sizes of a map panel's text and label areas (pixels), and its ticks per axis.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MapStyle {
+    /// Caption font size.
+    pub caption: u32,
+    /// Tick label font size.
+    pub labels: u32,
+    /// Axis description font size; `None` draws no axis descriptions.
+    pub desc: Option<u32>,
+    /// Ticks per axis.
+    pub ticks: usize,
+    /// Margin around the panel.
+    pub margin: u32,
+    /// Heights of the x and widths of the y label areas.
+    pub areas: (u32, u32),
+}
 
+/// The maps of a paper case's figure.
+pub(crate) const CASE_MAP: MapStyle =
+    MapStyle { caption: 20, labels: 16, desc: Some(18), ticks: 6, margin: 12, areas: (56, 66) };
+
+/// A map panel over `[0, side]^2` of a `grid` x `grid` field, with half a cell of margin so that
+/// the cells at the edge are drawn whole, and its axes drawn in `style`.
+pub(crate) fn map_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    side: f64,
+    grid: usize,
+    caption: &str,
+    style: MapStyle,
+) -> std::result::Result<MapChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let h = side / (grid.max(2) - 1) as f64 / 2.0;
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FAMILY, style.caption))
+        .margin(style.margin)
+        .x_label_area_size(style.areas.0)
+        .y_label_area_size(style.areas.1)
+        .build_cartesian_2d(-h..side + h, -h..side + h)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .x_labels(style.ticks)
+        .y_labels(style.ticks)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FAMILY, style.labels));
+    if let Some(desc) = style.desc {
+        mesh.x_desc("x (length units)").y_desc("y (length units)").axis_desc_style((FAMILY, desc));
+    }
+    mesh.draw()?;
+    Ok(chart)
+}
+
+impl CaseFigure<'_> {
     /// A map panel with its axes drawn.
     fn map_chart<'a, DB: DrawingBackend>(
         &self,
         area: &'a DrawingArea<DB, Shift>,
         caption: &str,
     ) -> std::result::Result<MapChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-        let h = self.half_cell();
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, (FAMILY, 20))
-            .margin(12)
-            .x_label_area_size(56)
-            .y_label_area_size(66)
-            .build_cartesian_2d(-h..self.side + h, -h..self.side + h)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_labels(6)
-            .y_labels(6)
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_desc("x (length units)")
-            .y_desc("y (length units)")
-            .label_style((FAMILY, 16))
-            .axis_desc_style((FAMILY, 18))
-            .draw()?;
-        Ok(chart)
+        map_chart(area, self.side, self.grid, caption, CASE_MAP)
     }
 
     /// The fixed sensors as triangles outlined in `outline`.

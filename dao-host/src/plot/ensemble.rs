@@ -15,8 +15,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::plot::{
-    ColorMap, DrawResult, Drawn, FAMILY, Figure, GREYS, MapChart, VEHICLE, VEHICLE_INITIAL, VIRIDIS, color_bar, heat,
-    render,
+    ColorMap, DrawResult, Drawn, FAMILY, Figure, GREYS, MapChart, MapStyle, VEHICLE, VEHICLE_INITIAL, VIRIDIS,
+    color_bar, heat, map_chart, render,
 };
 use dao_engine::error::Result;
 
@@ -149,26 +149,8 @@ impl EnsembleFigure<'_> {
         area: &'a DrawingArea<DB, Shift>,
         caption: &str,
     ) -> DrawResult<MapChart<'a, DB>, DB> {
-        let h = self.side / (self.grid.max(2) - 1) as f64 / 2.0;
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, (FAMILY, 18))
-            .margin(12)
-            .x_label_area_size(52)
-            .y_label_area_size(62)
-            .build_cartesian_2d(-h..self.side + h, -h..self.side + h)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_labels(6)
-            .y_labels(6)
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_desc("x (length units)")
-            .y_desc("y (length units)")
-            .label_style((FAMILY, 15))
-            .axis_desc_style((FAMILY, 17))
-            .draw()?;
-        Ok(chart)
+        let style = MapStyle { caption: 18, labels: 15, desc: Some(17), ticks: 6, margin: 12, areas: (52, 62) };
+        map_chart(area, self.side, self.grid, caption, style)
     }
 
     /// The initial (dashed) and planned (solid, a dot per step) paths, starts and ends.

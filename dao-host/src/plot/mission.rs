@@ -18,7 +18,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::plot::{
-    ColorMap, Drawn, FAMILY, Figure, GREYS, MapChart, VEHICLE, VIRIDIS, color_bar, fonts, heat, render, tick,
+    ColorMap, Drawn, FAMILY, Figure, GREYS, MapChart, MapStyle, VEHICLE, VIRIDIS, color_bar, fonts, heat, render, tick,
 };
 use dao_engine::error::{Error, Result};
 use dao_engine::mission::run::Record;
@@ -165,30 +165,19 @@ pub fn paths_figure(
     render(stem, &Paths { title: title.to_string(), square, names: names.to_vec(), runs: runs.to_vec(), lanes })
 }
 
-/// A map panel over `[0, side]^2` with half a cell of margin.
+/// A map panel over `[0, side]^2` with half a cell of margin, large (`labels`) or small.
 fn map_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     square: Square,
     caption: &str,
     labels: bool,
 ) -> std::result::Result<MapChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let h = square.side / (square.grid.max(2) - 1) as f64 / 2.0;
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FAMILY, if labels { 20 } else { 16 }))
-        .margin(10)
-        .x_label_area_size(if labels { 40 } else { 24 })
-        .y_label_area_size(if labels { 50 } else { 34 })
-        .build_cartesian_2d(-h..square.side + h, -h..square.side + h)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_labels(5)
-        .y_labels(5)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style((FAMILY, if labels { 15 } else { 12 }))
-        .draw()?;
-    Ok(chart)
+    let style = if labels {
+        MapStyle { caption: 20, labels: 15, desc: None, ticks: 5, margin: 10, areas: (40, 50) }
+    } else {
+        MapStyle { caption: 16, labels: 12, desc: None, ticks: 5, margin: 10, areas: (24, 34) }
+    };
+    crate::plot::map_chart(area, square.side, square.grid, caption, style)
 }
 
 /// The paths (up to point `upto` of each), starts and current positions.
