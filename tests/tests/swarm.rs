@@ -82,7 +82,7 @@ fn forty_vehicles_over_ten_thousand_steps_plan() {
     for i in 0..VEHICLES {
         let (x, y) = (5.0 + 2.0 * i as f64, 50.0);
         let start = State::new(x, y, 0.0, 0.0);
-        let vehicle = Vehicle::new(dynamics.clone(), Sensor::camera(0.1, 0.001), start, 1.0);
+        let vehicle = Vehicle::new(dynamics, Sensor::camera(0.1, 0.001), start, 1.0);
         fleet.push(vehicle, "vehicles").unwrap();
     }
     let problem: HostProblem<'_, f64> = ProblemIn::new(grid, field, STEPS, STEPS, fleet).unwrap();
