@@ -146,7 +146,7 @@ fn load<'b, T: Real>(
     source: &str,
 ) -> Result<LoadedEnsemble<'b, T>> {
     let mut initial = Box::new(HostControls::<T>::empty());
-    let loaded = dao_core::scenario::load::<T, crate::capacity::Grown>(bytes, &mut initial).in_file(source)?;
+    let loaded = dao_core::scenario::load::<T, Grown>(bytes, &mut initial).in_file(source)?;
     let (steps, forecast) = (loaded.problem.steps(), loaded.problem.forecast());
     let members = Members::build(spec, grid, steps, forecast, source)?;
     Ok((loaded, initial, members))

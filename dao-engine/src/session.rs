@@ -241,10 +241,9 @@ pub fn waypoints<T: Real, F: List<Vehicle<T>>>(
         .fleet()
         .iter()
         .enumerate()
-        .map(|(i, v)| (v, positions.row(i)))
-        .map(|(v, later)| {
+        .map(|(i, v)| {
             let start = v.dynamics.position(&v.initial).map(|x| x.as_f64());
-            let later = later.iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));
+            let later = positions.row(i).iter().take(problem.steps()).map(|p| p.map(|x| x.as_f64()));
             std::iter::once(start).chain(later).collect()
         })
         .collect()
