@@ -360,7 +360,7 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
     ) -> Result<Outcome<T, H>>
     where
         Bu: Budget + ?Sized,
-        Ob: Observer<T> + ?Sized,
+        Ob: Observer<ControlsIn<T, L>> + ?Sized,
     {
         let n = self.vehicles.as_slice().len();
         if problem.fleet().len() != n {

@@ -135,7 +135,7 @@ impl<T: Real, L: Layout, const M: usize> SearchIn<T, L, M> {
     /// limits `limits` (`|u_c| <= limits[i][c]`; `None` or a missing entry leaves a vehicle
     /// unbounded), until a stopping rule of `settings` or the `budget` ends the run. The best
     /// plan is then [`Self::best`], and the evaluator's last evaluation was of that plan.
-    pub fn run<E, const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    pub fn run<E, const H: usize, Bu: Budget + ?Sized, Ob: Observer<ControlsIn<T, L>> + ?Sized>(
         &mut self,
         evaluator: &mut E,
         initial: &ControlsIn<T, L>,
@@ -317,7 +317,7 @@ impl<T: Real, L: Layout, const B: usize, const M: usize> PlannerIn<T, L, B, M> {
     ///
     /// The errors of [`check_limits`], then those of [`SearchIn::run`] (among them
     /// [`Error::Capacity`] when `settings.pairs` exceeds `M`).
-    pub fn plan_with<const H: usize, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+    pub fn plan_with<const H: usize, Bu: Budget + ?Sized, Ob: Observer<ControlsIn<T, L>> + ?Sized>(
         &mut self,
         problem: &ProblemIn<'_, T, Fleet<T, L>>,
         initial: &ControlsIn<T, L>,

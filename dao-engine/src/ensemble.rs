@@ -9,20 +9,21 @@
 //! format; [`EnsembleRun`] also keeps the three maps the `plan --picture` figure draws.
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use dao_core::Real;
+use dao_core::optimize::Silent;
 use dao_core::plan::Evaluator;
 use dao_core::scenario::GridSpec;
 use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
 };
 
-use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS};
+use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_PAIRS};
 use crate::error::{Error, InFile, Result};
 use crate::format::controls_file::{self, ControlShape};
 use crate::format::ensemble::{EnsembleSpec, FileSpec};
-use crate::plan::{HostSearch, Planned, observer, plan_file, settings};
+use crate::plan::{HostSearch, Limits, Planned, plan_file};
 use crate::session::{Evaluation, Precision, waypoints};
 use crate::watch::Watch;
 
@@ -251,17 +252,11 @@ pub fn plan_split<T: Real + Send + Sync>(
     let (max_iters, time_limit) = limits;
     let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
     let problem = &loaded.problem;
-    let settings = settings::<T>(&loaded.optimizer, max_iters, PLAN_PAIRS);
     let shape = ControlShape::of(problem);
-    dao_core::plan::check_limits(problem, &loaded.limits).in_file(source)?;
     let (spread, spread_of) = members.spread()?;
     let mut workspace = Box::new(HostWorkspace::<T>::new());
     let mut total = Box::new(HostPartial::<T>::new());
     let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
-    watch.begin(settings.stopping.max_iterations as u64, "");
-    let mut observer = observer::<T>(watch);
-    let start = Instant::now();
-    let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
     let mut search: Box<HostSearch<T>> = Box::new(HostSearch::new());
     let mut shared;
     let evaluator: &mut dyn Evaluator<T, Grown> = match split.as_deref_mut() {
@@ -271,9 +266,8 @@ pub fn plan_split<T: Real + Send + Sync>(
         }
         None => &mut ensemble,
     };
-    let outcome =
-        search.run::<_, PLAN_HISTORY, _, _>(evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer);
-    watch.end();
+    let limits = Limits { max_iters, time_limit, pairs: PLAN_PAIRS };
+    let outcome = crate::plan::search(&mut search, evaluator, &loaded, &initial, &limits, watch, &mut Silent);
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {

@@ -48,7 +48,11 @@ impl<E: Zero + PartialEq> Table<E> for GrownTable<E> {
     }
 
     fn reserve(&mut self, rows: usize, cols: usize, names: (&'static str, &'static str)) -> Result<()> {
-        let overflow = dao_core::Error::Capacity { what: names.0, got: rows, max: usize::MAX / cols.max(1) };
+        // Not a compiled capacity: the entry count itself does not fit in a `usize`.
+        let overflow = dao_core::Error::Invalid {
+            at: dao_core::Location::field(names.0),
+            rule: "too many entries for this machine's addresses (rows x columns overflow)",
+        };
         if cols > self.stride {
             // Lay the stored rows out again with the wider stride, each entry at its (row, col).
             let held = self.entries.len().checked_div(self.stride).unwrap_or(0);
@@ -130,6 +134,7 @@ mod tests {
         t.reserve(1, 1, ("vehicles", "steps")).unwrap();
         assert_eq!((t.stride(), t.entries().len()), (3, 9));
         let e = t.reserve(usize::MAX, 5, ("vehicles", "steps"));
-        assert!(matches!(e, Err(dao_core::Error::Capacity { what: "vehicles", .. })), "{e:?}");
+        let vehicles = dao_core::Location::field("vehicles");
+        assert!(matches!(e, Err(dao_core::Error::Invalid { at, .. }) if at == vehicles), "{e:?}");
     }
 }

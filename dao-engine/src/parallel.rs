@@ -99,23 +99,26 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
     }
 
     /// `J`, its parts and, if `grad` is given, `dJ/du`; fills the given per-cell maps (one entry
-    /// per cell). Same bits as the core's sequential evaluation with `B` lanes.
-    pub fn evaluate(
+    /// per cell). Same bits as the core's sequential evaluation with `B` lanes
+    /// ([`WorkspaceIn::evaluate`] without the gradient, [`WorkspaceIn::gradient`] with it).
+    /// Named as the ensemble engine's [`dao_ensemble::Ensemble::run`], which takes the same
+    /// arguments.
+    pub fn run(
         &mut self,
         problem: &ProblemIn<'_, T, Fleet<T, L>>,
         controls: &ControlsIn<T, L>,
         grad: Option<&mut ControlsIn<T, L>>,
         maps: Maps<'_, T>,
     ) -> Result<Cost<T>> {
-        self.evaluate_within(problem, controls, grad, maps, &mut Unlimited)
+        self.run_within(problem, controls, grad, maps, &mut Unlimited)
     }
 
-    /// [`Self::evaluate`], stopping with [`Error::Interrupted`] when `budget` runs out part way.
+    /// [`Self::run`], stopping with [`Error::Interrupted`] when `budget` runs out part way.
     /// The calling thread sweeps its own share of the bands and polls `budget` before each of
     /// them but band 0; when it fires it raises a flag that the other threads read before each
     /// of their bands, so every thread stops within one band. When the budget never fires the
-    /// bits are those of [`Self::evaluate`].
-    pub fn evaluate_within(
+    /// bits are those of [`Self::run`].
+    pub fn run_within(
         &mut self,
         problem: &ProblemIn<'_, T, Fleet<T, L>>,
         controls: &ControlsIn<T, L>,
@@ -374,7 +377,7 @@ pub struct ParallelEvaluator<'p, 'a, T: Real, L: dao_core::storage::Layout, cons
 
 impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L> for ParallelEvaluator<'_, '_, T, L, B> {
     fn evaluate(&mut self, controls: &ControlsIn<T, L>, grad: Option<&mut ControlsIn<T, L>>) -> Result<Cost<T>> {
-        self.parallel.evaluate(self.problem, controls, grad, Maps::default())
+        self.parallel.run(self.problem, controls, grad, Maps::default())
     }
 
     fn evaluate_within(
@@ -383,7 +386,7 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L> for 
         grad: Option<&mut ControlsIn<T, L>>,
         budget: &mut dyn Budget,
     ) -> Result<Cost<T>> {
-        self.parallel.evaluate_within(self.problem, controls, grad, Maps::default(), budget)
+        self.parallel.run_within(self.problem, controls, grad, Maps::default(), budget)
     }
 }
 

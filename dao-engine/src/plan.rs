@@ -1,20 +1,27 @@
 //! Planning a scenario on the host: the on-board planner's search over the host's threaded
 //! evaluation, producing a [`PlanFile`] and the maps a picture needs.
 //!
-//! The scenario is loaded exactly as a vehicle loads it, then [`dao_core::plan::Search`] (the
-//! paper's algorithm: L-BFGS by default, inside the actuator limits) improves the initial
-//! controls with the scenario's optimiser settings, optionally capped by an iteration count and
-//! stopped by a wall-clock limit (the core's budget hook). Each iteration's `J`,
-//! projected-gradient norm and evaluation count go to the caller's [`Watch`].
+//! [`search`] is the one search on the host: every surface that plans (`dao-host plan`, the
+//! ensemble engine, the MPI ranks, `dao-host paper`, `dao-host bench`, Python) runs it over its
+//! own [`Evaluator`]. It checks the scenario's actuator limits, takes the scenario's optimiser
+//! settings with the caller's iteration cap and L-BFGS pairs, and runs
+//! [`dao_core::plan::SearchIn`] (the paper's algorithm: L-BFGS by default, inside the limits)
+//! under a wall-clock limit (the core's budget hook). Each iteration's `J`, projected-gradient
+//! norm and evaluation count go to the caller's [`Watch`], and the iteration itself (its point
+//! included) to the caller's observer.
+//!
+//! [`plan_with`] is the road of a scenario file: loaded exactly as a vehicle loads it, planned
+//! by [`search`] on [`Parallel`], written up as a [`Planned`].
 
 use std::time::{Duration, Instant};
 
 use dao_core::Real;
-use dao_core::optimize::{Progress, Settings};
+use dao_core::optimize::{Observer, Progress, Settings, Silent, observe};
+use dao_core::plan::{Evaluator, Outcome};
 use dao_core::scenario::OptimizerSpec;
 use dao_core::sweep::Maps;
 
-use crate::capacity::{Grown, HostControls, LANES, PLAN_HISTORY, PLAN_PAIRS, check_lanes};
+use crate::capacity::{Grown, HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS, check_lanes};
 use crate::error::{InFile, Result};
 use crate::format::controls_file::ControlShape;
 use crate::format::plan_file::PlanFile;
@@ -76,14 +83,51 @@ pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>, pairs: us
     s
 }
 
-/// The planner's observer: tells `watch` the iteration, `J`, the projected-gradient norm and
-/// the evaluations.
-pub(crate) fn observer<T: Real>(watch: &dyn Watch) -> impl FnMut(&Progress<T>) + '_ {
-    move |p: &Progress<T>| {
+/// How a search is limited: iterations, wall clock and the L-BFGS pairs it keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Most iterations (the scenario's `optimizer.max_iterations` when `None`).
+    pub max_iters: Option<u32>,
+    /// Wall-clock limit, keeping the best controls found.
+    pub time_limit: Option<Duration>,
+    /// L-BFGS pairs kept, 1 to [`PLAN_PAIRS`].
+    pub pairs: usize,
+}
+
+/// The one search on the host, which every planning surface runs (the `plan` command, the
+/// ensemble engine, the MPI ranks, the `paper` cases, the bench, Python): `search` improves
+/// `start` by `evaluator`'s evaluations with the settings of `loaded`'s optimiser section as
+/// `limits` change them, inside `loaded`'s actuator limits (checked here), stopped by the time
+/// limit. Every iteration is shown on `watch` and passed to `observer` (the iterate included).
+///
+/// # Errors
+///
+/// Those of [`dao_core::plan::check_limits`] and of the search.
+pub fn search<T: Real, E: Evaluator<T, Grown> + ?Sized>(
+    search: &mut HostSearch<T>,
+    evaluator: &mut E,
+    loaded: &HostLoaded<'_, T>,
+    start: &HostControls<T>,
+    limits: &Limits,
+    watch: &dyn Watch,
+    observer: &mut dyn Observer<HostControls<T>>,
+) -> dao_core::Result<Outcome<T, PLAN_HISTORY>> {
+    dao_core::plan::check_limits(&loaded.problem, &loaded.limits)?;
+    let settings = settings::<T>(&loaded.optimizer, limits.max_iters, limits.pairs);
+    watch.begin(settings.stopping.max_iterations as u64, "");
+    let mut shown = observe(|p: &Progress<'_, HostControls<T>>| {
         let note =
             format!("J {:.8e}  |pg| {:.3e}  evaluations {}", p.value.as_f64(), p.pg_norm.as_f64(), p.evaluations);
         watch.reach(p.iteration as u64, &note);
-    }
+        observer.iteration(p);
+    });
+    let begun = Instant::now();
+    let time_limit = limits.time_limit;
+    let mut budget = || time_limit.is_some_and(|limit| begun.elapsed() >= limit);
+    let outcome =
+        search.run::<_, PLAN_HISTORY, _, _>(evaluator, start, &loaded.limits, &settings, &mut budget, &mut shown);
+    watch.end();
+    outcome
 }
 
 /// The plan file of a search's `outcome`: its best controls as `controls`, their `waypoints`,
@@ -163,29 +207,20 @@ fn plan_in<'a, T: Real, const B: usize>(
 ) -> Result<Planned> {
     let &PlanOptions { max_iters, time_limit, threads, lanes: _, pairs } = options;
     let mut initial = Box::new(HostControls::<T>::empty());
-    let mut loaded = dao_core::scenario::load::<T, crate::capacity::Grown>(bytes, &mut initial).in_file(source)?;
+    let mut loaded = dao_core::scenario::load::<T, Grown>(bytes, &mut initial).in_file(source)?;
     if let Some(held) = held {
         let field = held.field(loaded.problem.field());
         loaded.problem = loaded.problem.clone().with_field(field).in_file(source)?;
     }
-    let settings = settings::<T>(&loaded.optimizer, max_iters, pairs);
     let shape = ControlShape::of(&loaded.problem);
-    watch.begin(settings.stopping.max_iterations as u64, "");
-    let mut observer = observer::<T>(watch);
-    dao_core::plan::check_limits(&loaded.problem, &loaded.limits).in_file(source)?;
-    let start = Instant::now();
-    let mut budget = || time_limit.is_some_and(|limit| start.elapsed() >= limit);
-    let mut search = Box::new(HostSearch::<T>::new());
+    let mut found = Box::new(HostSearch::<T>::new());
     let mut engine = Parallel::<T, Grown, B>::new(threads);
     engine.set_split(split);
     let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
-    let outcome = search
-        .run::<_, PLAN_HISTORY, _, _>(&mut evaluator, &initial, &loaded.limits, &settings, &mut budget, &mut observer)
-        .in_file(source);
-    watch.end();
-    let outcome = outcome?;
+    let limits = Limits { max_iters, time_limit, pairs };
+    let outcome = search(&mut found, &mut evaluator, &loaded, &initial, &limits, watch, &mut Silent).in_file(source)?;
     engine.set_split(None);
-    let table = shape.table(search.best());
+    let table = shape.table(found.best());
     let plan = plan_file(table, waypoints(&loaded.problem, engine.workspace().positions()), &outcome, B, pairs);
     let precision = Precision::of::<T>();
     let problem = &loaded.problem;
@@ -200,9 +235,9 @@ fn plan_in<'a, T: Real, const B: usize>(
         .in_file(source)?;
     let mut forecast = vec![T::ZERO; grid.cells()];
     engine
-        .evaluate(problem, search.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })
+        .run(problem, found.best(), None, Maps { forecast: Some(&mut forecast), sensitivity: None })
         .in_file(source)?;
-    engine.evaluate(problem, &initial, None, Maps::default()).in_file(source)?;
+    engine.run(problem, &initial, None, Maps::default()).in_file(source)?;
     let initial_waypoints = waypoints(problem, engine.workspace().positions());
     let forecast = forecast.iter().map(|v| v.as_f64()).collect();
     Ok(Planned { plan, initial_cost: outcome.initial.total.as_f64(), precision, initial_waypoints, p0, forecast })

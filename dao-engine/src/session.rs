@@ -197,13 +197,13 @@ impl<'a, T: Real> Session<'a, T> {
     /// `J` and its parts at `controls` (forward pass only).
     pub fn cost(&mut self, controls: &HostControls<T>) -> dao_core::Result<Cost<T>> {
         let problem = &self.loaded.problem;
-        with_engine!(&mut self.engine, e => e.evaluate(problem, controls, None, Maps::default()))
+        with_engine!(&mut self.engine, e => e.run(problem, controls, None, Maps::default()))
     }
 
     /// `J`, its parts and the gradient (into `grad`) at `controls`.
     pub fn gradient(&mut self, controls: &HostControls<T>, grad: &mut HostControls<T>) -> dao_core::Result<Cost<T>> {
         let problem = &self.loaded.problem;
-        with_engine!(&mut self.engine, e => e.evaluate(problem, controls, Some(grad), Maps::default()))
+        with_engine!(&mut self.engine, e => e.run(problem, controls, Some(grad), Maps::default()))
     }
 
     /// Every vehicle's position `(x, y)` at steps `0..=K` under `controls`:
@@ -211,7 +211,7 @@ impl<'a, T: Real> Session<'a, T> {
     pub fn waypoints(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<Vec<[f64; 2]>>> {
         let problem = &self.loaded.problem;
         with_engine!(&mut self.engine, e => {
-            e.evaluate(problem, controls, None, Maps::default())?;
+            e.run(problem, controls, None, Maps::default())?;
             Ok(waypoints(problem, e.workspace().positions()))
         })
     }

@@ -27,10 +27,10 @@ fn bench_precision<T: Real>(c: &mut Criterion) {
         let mut par = Parallel::<T, dao_core::storage::Fixed<2, 300>, 8>::new(threads);
         let simd = if par.uses_avx2() { "avx2" } else { "baseline" };
         c.bench_function(&format!("{name} J host {simd} {threads} thread(s)"), |b| {
-            b.iter(|| par.evaluate(&problem, &u, None, Maps::default()).expect("J"))
+            b.iter(|| par.run(&problem, &u, None, Maps::default()).expect("J"))
         });
         c.bench_function(&format!("{name} J+gradient host {simd} {threads} thread(s)"), |b| {
-            b.iter(|| par.evaluate(&problem, &u, Some(&mut g), Maps::default()).expect("gradient"))
+            b.iter(|| par.run(&problem, &u, Some(&mut g), Maps::default()).expect("gradient"))
         });
     }
 }

@@ -11,8 +11,12 @@
 //! - the same two evaluations by [`Naive`], a textbook step-major implementation: the forward
 //!   pass runs over the steps for all cells and stores the posterior variance `p+_{k,j}` of every
 //!   step and cell (a K x n history), then the adjoint pass runs back over the steps reading it;
-//! - one full plan (L-BFGS with the core's default settings, from the arc controls) through
-//!   [`Parallel`] on each thread count, timed `plan_runs` times.
+//! - one full plan (L-BFGS with the core's default settings, from the arc controls) by the
+//!   host's one search ([`dao_engine::plan::search`]) over [`Parallel`] on each thread count,
+//!   timed `plan_runs` times.
+//!
+//! The problem is loaded from the paper scenario's bytes into the host's grown storage, as
+//! every command loads a scenario, so the rows time the road users run.
 //!
 //! It reports the medians, the speed-ups over the naive sweep, the memory each evaluator
 //! allocates and the ratio, as JSON ([`BenchSummary`]). The naive sweep agrees with the core on
@@ -38,20 +42,25 @@ use std::fmt::Display;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use dao_core::controls::Controls;
+use dao_core::controls::ControlsIn;
 use dao_core::dynamics::Control;
-use dao_core::optimize::{Objective, Optimizer, Settings, Silent};
-use dao_core::preset::{self, Prior};
-use dao_core::problem::Problem;
+use dao_core::optimize::{Settings, Silent};
+use dao_core::preset::Prior;
+use dao_core::problem::ProblemIn;
+use dao_core::scenario::OptimizerSpec;
 use dao_core::sensor::FixedSensor;
-use dao_core::sweep::{BAND_CELLS, Maps, Partial, Sweep};
-use dao_core::workspace::{Cost, Workspace};
+use dao_core::storage::{Fleet, Layout, Table};
+use dao_core::sweep::{BAND_CELLS, Maps, Partial, PartialIn, Sweep};
+use dao_core::workspace::{Cost, Workspace, WorkspaceIn};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use dao_engine::capacity::{LANES, PLAN_PAIRS};
-use dao_engine::error::{Error, Result};
-use dao_engine::parallel::Parallel;
+use dao_engine::capacity::{Grown, HostControls, HostLoaded, LANES, PLAN_PAIRS};
+use dao_engine::error::{Error, InFile, Result};
+use dao_engine::parallel::{Parallel, ParallelEvaluator};
+use dao_engine::plan::{HostSearch, Limits};
+use dao_engine::preset::PaperOptions;
+use dao_engine::watch::Unwatched;
 
 /// Vehicles of the paper example.
 const NV: usize = 2;
@@ -62,11 +71,32 @@ pub const STEPS: usize = 300;
 /// Points per side of the paper example.
 pub const GRID: usize = 101;
 
-/// The benchmark's controls.
-type BenchControls<T> = Controls<T, NV, STEPS>;
+/// The host's evaluation, as every command runs it (storage grown to the scenario).
+pub(crate) type Engine<T> = Parallel<T, Grown, LANES>;
 
-/// The benchmark's problem.
-type BenchProblem<T> = Problem<'static, T, NV>;
+/// The paper scenario of `prior` and `beta` at full size (`GRID`, `STEPS`), from the arc
+/// controls, in postcard bytes, with the core's default optimiser settings or, if `timed`,
+/// those without the gradient tests or caps (a plan that runs until its wall-clock limit, the
+/// relative-decrease rule or a failed line search).
+pub(crate) fn scenario(prior: Prior, beta: f64, timed: bool) -> Result<Vec<u8>> {
+    let options = PaperOptions { prior, beta, grid: GRID as u32, steps: STEPS as u32 };
+    let mut scenario = dao_engine::preset::paper(&options).in_file("bench")?;
+    let mut settings = Settings::<f64>::default();
+    if timed {
+        let stop = &mut settings.stopping;
+        (stop.gradient_abs, stop.gradient_rel) = (0.0, 0.0);
+        (stop.max_iterations, stop.max_evaluations) = (usize::MAX, usize::MAX);
+    }
+    scenario.optimizer = OptimizerSpec::of_settings(&settings);
+    dao_engine::format::scenario::to_postcard(&scenario)
+}
+
+/// The scenario `bytes` loaded in `T` as every command loads it, and its initial controls.
+pub(crate) fn load<T: Real>(bytes: &[u8]) -> Result<(HostLoaded<'_, T>, Box<HostControls<T>>)> {
+    let mut initial = Box::new(HostControls::<T>::empty());
+    let loaded = dao_core::scenario::load::<T, Grown>(bytes, &mut initial).in_file("bench")?;
+    Ok((loaded, initial))
+}
 
 /// What to time.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -274,7 +304,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
     } else {
         None
     };
-    let avx2 = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1).uses_avx2();
+    let avx2 = Engine::<f64>::new(1).uses_avx2();
     let mut targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     targets.extend(ensemble.iter().flat_map(ensemble::targets));
     Ok(BenchSummary {
@@ -394,10 +424,10 @@ pub(crate) fn median_of(t: &mut [f64]) -> f64 {
 /// The timings of one precision.
 fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench: {e}"));
-    let problem: BenchProblem<T> = preset::paper(Prior::Bumps, T::of_f64(0.1), GRID, STEPS).map_err(core)?;
-    let mut u = Box::new(BenchControls::<T>::empty());
-    preset::arc_controls(STEPS, &mut u).map_err(core)?;
-    let mut g = Box::new(BenchControls::<T>::empty());
+    let bytes = scenario(Prior::Bumps, 0.1, false)?;
+    let (loaded, u) = load::<T>(&bytes)?;
+    let problem = &loaded.problem;
+    let mut g = Box::new(HostControls::<T>::empty());
     let note = |what: &str| {
         if options.progress {
             eprintln!("bench {}: {what}", T::NAME);
@@ -405,10 +435,10 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     };
 
     note("naive step-major sweep");
-    let mut naive = Naive::<T>::new(problem.grid().cells(), STEPS);
-    let naive_cost = naive.evaluate(&problem, &u, None).map_err(core)?.total.as_f64();
-    let naive_j = median(options.runs, || naive.evaluate(&problem, &u, None))?;
-    let naive_g = median(options.runs, || naive.evaluate(&problem, &u, Some(&mut g)))?;
+    let mut naive = Naive::<T, Grown>::new(problem.grid().cells(), STEPS);
+    let naive_cost = naive.evaluate(problem, &u, None).map_err(core)?.total.as_f64();
+    let naive_j = median(options.runs, || naive.evaluate(problem, &u, None))?;
+    let naive_g = median(options.runs, || naive.evaluate(problem, &u, Some(&mut g)))?;
     let naive = NaiveBench {
         j_seconds: naive_j,
         gradient_seconds: naive_g,
@@ -419,7 +449,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
 
     // The portable build on one thread (when AVX2 would otherwise run), then every requested
     // thread count with the best build; plans only for the latter.
-    let avx2 = Parallel::<T, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1).uses_avx2();
+    let avx2 = Engine::<T>::new(1).uses_avx2();
     let mut configs: Vec<(usize, bool, bool)> = Vec::new();
     if avx2 {
         configs.push((1, false, false));
@@ -427,15 +457,15 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     configs.extend(options.threads.iter().map(|&t| (t, avx2, options.plan_runs > 0)));
     let mut cell_major = Vec::new();
     for (threads, avx2, with_plan) in configs {
-        let mut par = Parallel::<T, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(threads);
+        let mut par = Engine::<T>::new(threads);
         par.set_avx2(avx2);
         note(&format!("cell-major sweep, {threads} thread(s), {}", if avx2 { "AVX2" } else { "portable" }));
-        let cost = par.evaluate(&problem, &u, None, Maps::default()).map_err(core)?.total.as_f64();
-        let j = median(options.runs, || par.evaluate(&problem, &u, None, Maps::default()))?;
-        let grad = median(options.runs, || par.evaluate(&problem, &u, Some(&mut g), Maps::default()))?;
+        let cost = par.run(problem, &u, None, Maps::default()).map_err(core)?.total.as_f64();
+        let j = median(options.runs, || par.run(problem, &u, None, Maps::default()))?;
+        let grad = median(options.runs, || par.run(problem, &u, Some(&mut g), Maps::default()))?;
         let plan = if with_plan {
             note(&format!("plan, {threads} thread(s)"));
-            Some(plan(&problem, &u, &mut par, options.plan_runs, None, None)?)
+            Some(plan(&loaded, &u, &mut par, options.plan_runs, None, None)?)
         } else {
             None
         };
@@ -457,52 +487,46 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     Ok(PrecisionBench { precision: T::NAME, naive, cell_major })
 }
 
-/// Bytes a [`Parallel`] evaluator allocates with `threads` threads on `bands` bands.
+/// Bytes a [`Parallel`] evaluator allocates with `threads` threads on `bands` bands for the
+/// paper's shape (its grown storage holds the entries of the fixed layout of that shape).
 fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
     size_of::<Workspace<T, NV, STEPS, LANES>>()
         + threads * size_of::<Sweep<T, NV, STEPS, LANES>>()
         + (bands + 1) * size_of::<Partial<T, NV, STEPS>>()
 }
 
-/// Times `runs` full plans from `initial` on `par`: L-BFGS with the host's [`PLAN_PAIRS`] pairs
-/// and the core's default [`Settings`]; with `within`, the gradient tests off, no iteration or
-/// evaluation cap and a wall-clock budget of `within` instead, so the plan reports the `J` it
-/// reaches in that time (or earlier, by the relative-decrease rule or a failed line search).
-/// The last run's controls are copied into `last_controls` (widened to `f64`) when given.
+/// Times `runs` full plans of `loaded` from `initial` on `par` by the host's one search
+/// ([`dao_engine::plan::search`], [`PLAN_PAIRS`] pairs, the scenario's optimiser settings, see
+/// [`scenario`]), within the wall-clock limit `within` if given. The last run's controls are
+/// copied into `last_controls` (widened to `f64`) when given.
 fn plan<T: Real>(
-    problem: &BenchProblem<T>,
-    initial: &BenchControls<T>,
-    par: &mut Parallel<T, dao_core::storage::Fixed<NV, STEPS>, LANES>,
+    loaded: &HostLoaded<'_, T>,
+    initial: &HostControls<T>,
+    par: &mut Engine<T>,
     runs: usize,
-    last_controls: Option<&mut BenchControls<f64>>,
+    last_controls: Option<&mut HostControls<f64>>,
     within: Option<Duration>,
 ) -> Result<PlanBench> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench plan: {e}"));
-    let mut optimizer = Box::new(Optimizer::<BenchControls<T>, PLAN_PAIRS>::new());
-    let mut settings = Settings::<T>::default();
-    if within.is_some() {
-        let stop = &mut settings.stopping;
-        (stop.gradient_abs, stop.gradient_rel) = (T::ZERO, T::ZERO);
-        (stop.max_iterations, stop.max_evaluations) = (usize::MAX / 2, usize::MAX / 2);
-    }
+    let mut found = Box::new(HostSearch::<T>::new());
+    let limits = Limits { max_iters: None, time_limit: within, pairs: PLAN_PAIRS };
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
     for _ in 0..runs {
-        let mut objective = OnParallel { problem, par: &mut *par };
+        let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut *par };
         let start = Instant::now();
-        let mut budget = || within.is_some_and(|w| start.elapsed() >= w);
-        let report = optimizer
-            .minimize::<_, _, _, 2>(&mut objective, initial, None, &settings, &mut budget, &mut Silent)
-            .map_err(core)?;
+        let outcome =
+            dao_engine::plan::search(&mut found, &mut evaluator, loaded, initial, &limits, &Unwatched, &mut Silent)
+                .map_err(core)?;
         times.push(start.elapsed().as_secs_f64());
-        last = Some(report);
+        last = Some(outcome.report);
     }
     let report = last.ok_or_else(|| Error::internal("bench plan: no run"))?;
     if let Some(out) = last_controls {
-        let best = optimizer.best();
-        let steps = problem.steps();
-        out.reset(NV, steps).map_err(core)?;
-        for v in 0..NV {
+        let best = found.best();
+        let (vehicles, steps) = (best.vehicles(), best.steps());
+        out.reset(vehicles, steps).map_err(core)?;
+        for v in 0..vehicles {
             for k in 0..steps {
                 let c = best.get(v, k).map_err(core)?;
                 out.set(v, k, Control::new(c[0].as_f64(), c[1].as_f64())).map_err(core)?;
@@ -520,18 +544,6 @@ fn plan<T: Real>(
     })
 }
 
-/// `J` and its gradient on a [`Parallel`] evaluator, as an optimiser objective.
-struct OnParallel<'a, T: Real> {
-    problem: &'a BenchProblem<T>,
-    par: &'a mut Parallel<T, dao_core::storage::Fixed<NV, STEPS>, LANES>,
-}
-
-impl<T: Real> Objective<BenchControls<T>> for OnParallel<'_, T> {
-    fn evaluate(&mut self, x: &BenchControls<T>, grad: &mut BenchControls<T>) -> CoreResult<T> {
-        Ok(self.par.evaluate(self.problem, x, Some(grad), Maps::default())?.total)
-    }
-}
-
 /// The textbook step-major evaluation: the forward pass over the steps for all cells, storing
 /// the posterior variance of every step and cell, then the adjoint pass back over the steps.
 ///
@@ -541,7 +553,7 @@ impl<T: Real> Objective<BenchControls<T>> for OnParallel<'_, T> {
 ///
 /// Memory: `(K n + 7 n) * size_of::<T>()` for the history and the per-cell arrays, plus a band
 /// partial and a one-lane workspace.
-pub struct Naive<T: Real> {
+pub struct Naive<T: Real, L: Layout> {
     /// `p+_{k,j}` at `history[k * n + j]`, steps `1..=K`.
     history: Vec<T>,
     /// Per-cell constants: position, `a^2`, `w`, `p0`, `t`.
@@ -555,12 +567,12 @@ pub struct Naive<T: Real> {
     /// shares it).
     s: Vec<T>,
     /// The trace term and the position sensitivities.
-    partial: Box<Partial<T, NV, STEPS>>,
+    partial: Box<PartialIn<T, L>>,
     /// Rollout and vehicle adjoint.
-    workspace: Box<Workspace<T, NV, STEPS, 1>>,
+    workspace: Box<WorkspaceIn<T, L, 1>>,
 }
 
-impl<T: Real> Naive<T> {
+impl<T: Real, L: Layout> Naive<T, L> {
     /// Storage for `cells` cells and `steps` steps.
     pub fn new(cells: usize, steps: usize) -> Self {
         let v = || vec![T::ZERO; cells];
@@ -573,12 +585,13 @@ impl<T: Real> Naive<T> {
             p0: v(),
             t: v(),
             s: v(),
-            partial: Box::new(Partial::new()),
-            workspace: Box::new(Workspace::new()),
+            partial: Box::new(PartialIn::new()),
+            workspace: Box::new(WorkspaceIn::new()),
         }
     }
 
-    /// Bytes allocated.
+    /// Bytes allocated for the paper's shape (the grown storage holds the entries of the fixed
+    /// layout of that shape).
     pub fn memory_bytes(&self) -> usize {
         let arrays = self.history.len() + 7 * self.s.len();
         arrays * size_of::<T>() + size_of::<Partial<T, NV, STEPS>>() + size_of::<Workspace<T, NV, STEPS, 1>>()
@@ -589,9 +602,9 @@ impl<T: Real> Naive<T> {
     #[allow(clippy::needless_range_loop)]
     pub fn evaluate(
         &mut self,
-        problem: &BenchProblem<T>,
-        controls: &BenchControls<T>,
-        grad: Option<&mut BenchControls<T>>,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        controls: &ControlsIn<T, L>,
+        grad: Option<&mut ControlsIn<T, L>>,
     ) -> CoreResult<Cost<T>> {
         let (n, steps, forecast) = (problem.grid().cells(), problem.steps(), problem.forecast());
         if problem.growth().is_some() {
@@ -625,7 +638,8 @@ impl<T: Real> Naive<T> {
             for j in 0..n {
                 let mut rho = fixed_information(fixed, k + 1, self.zx[j], self.zy[j]);
                 for (i, v) in fleet.iter().enumerate().filter(|(_, v)| v.schedule.active(k + 1)) {
-                    let (dx, dy) = (positions[i][k][0] - self.zx[j], positions[i][k][1] - self.zy[j]);
+                    let at = positions.row(i)[k];
+                    let (dx, dy) = (at[0] - self.zx[j], at[1] - self.zy[j]);
                     rho += v.sensor.information(dx * dx + dy * dy);
                 }
                 let prior = self.a2[j] * p[j] + self.w[j];
@@ -654,8 +668,9 @@ impl<T: Real> Naive<T> {
                 s[j] = sj;
             }
             let two = T::of_f64(2.0);
+            let mut d = vec![[T::ZERO; 2]; fleet.len()];
             for k in (0..steps).rev() {
-                let mut d = [[T::ZERO; 2]; NV];
+                d.fill([T::ZERO; 2]);
                 for j in 0..n {
                     let post = self.history[k * n + j];
                     let before = if k == 0 { self.p0[j] } else { self.history[(k - 1) * n + j] };
@@ -663,7 +678,8 @@ impl<T: Real> Naive<T> {
                     let g = s[j] * post * post;
                     let mut rho = fixed_information(fixed, k + 1, self.zx[j], self.zy[j]);
                     for (i, v) in fleet.iter().enumerate().filter(|(_, v)| v.schedule.active(k + 1)) {
-                        let (dx, dy) = (positions[i][k][0] - self.zx[j], positions[i][k][1] - self.zy[j]);
+                        let at = positions.row(i)[k];
+                        let (dx, dy) = (at[0] - self.zx[j], at[1] - self.zy[j]);
                         let d2 = dx * dx + dy * dy;
                         let phi = v.sensor.information(d2);
                         rho += phi;
@@ -674,8 +690,8 @@ impl<T: Real> Naive<T> {
                     let c = T::ONE / (T::ONE + prior * rho);
                     s[j] = s[j] * self.a2[j] * c * c;
                 }
-                for (i, di) in d.iter().enumerate().take(fleet.len()) {
-                    self.partial.d[i][k] = *di;
+                for (i, di) in d.iter().enumerate() {
+                    self.partial.d.row_mut(i)[k] = *di;
                 }
             }
         }
@@ -696,6 +712,19 @@ fn fixed_information<T: Real>(fixed: &[FixedSensor<T>], step: usize, zx: T, zy: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dao_core::controls::Controls;
+    use dao_core::preset;
+    use dao_core::problem::Problem;
+    use dao_core::storage::Fixed;
+
+    /// Controls in the paper's fixed layout.
+    type BenchControls<T> = Controls<T, NV, STEPS>;
+
+    /// The paper's problem in the fixed layout.
+    type BenchProblem<T> = Problem<'static, T, NV>;
+
+    /// The step-major sweep in the paper's fixed layout.
+    type FixedNaive = Naive<f64, Fixed<NV, STEPS>>;
 
     /// The step-major sweep computes what the core computes: `J` to 1e-12 and the gradient to
     /// 1e-9 of its largest entry in f64, on a small paper problem of every prior.
@@ -708,7 +737,7 @@ mod tests {
             let mut ws = Box::new(Workspace::<f64, NV, STEPS, LANES>::new());
             let (mut g_core, mut g_naive) = (Box::new(BenchControls::empty()), Box::new(BenchControls::empty()));
             let core = ws.gradient(&problem, &u, &mut g_core, Maps::default()).unwrap();
-            let mut naive = Naive::<f64>::new(problem.grid().cells(), 40);
+            let mut naive = FixedNaive::new(problem.grid().cells(), 40);
             let j_only = naive.evaluate(&problem, &u, None).unwrap();
             let with_grad = naive.evaluate(&problem, &u, Some(&mut g_naive)).unwrap();
             assert_eq!(j_only, with_grad);
@@ -740,7 +769,7 @@ mod tests {
         let mut ws = Box::new(Workspace::<f64, NV, STEPS, LANES>::new());
         let (mut g_core, mut g_naive) = (Box::new(BenchControls::empty()), Box::new(BenchControls::empty()));
         let core = ws.gradient(&problem, &u, &mut g_core, Maps::default()).unwrap();
-        let naive = Naive::<f64>::new(problem.grid().cells(), 24).evaluate(&problem, &u, Some(&mut g_naive)).unwrap();
+        let naive = FixedNaive::new(problem.grid().cells(), 24).evaluate(&problem, &u, Some(&mut g_naive)).unwrap();
         assert!((naive.total - core.total).abs() <= 1e-12 * core.total, "{naive:?} {core:?}");
         let scale = g_core.max_abs();
         for v in 0..NV {
@@ -838,7 +867,7 @@ mod tests {
 
     #[test]
     fn memory_counts_the_history() {
-        let n = Naive::<f32>::new(100, 30);
+        let n = Naive::<f32, Grown>::new(100, 30);
         assert!(n.memory_bytes() > 100 * 30 * 4);
         assert!(parallel_bytes::<f32>(2, 1) > parallel_bytes::<f32>(1, 1));
     }

@@ -26,6 +26,18 @@ impl Bar {
         }
         Self(bar)
     }
+
+    /// Adds `words` to the end of the label (for example when a run moves on to another part).
+    pub fn extend_label(&self, words: &str) {
+        let label = self.0.prefix();
+        self.0.set_prefix(format!("{} {words} ", label.trim_end()));
+    }
+
+    /// Prints `line` above the bar on a terminal, or as a plain line on stderr when the bar is
+    /// hidden (not asked for, or stderr not a terminal).
+    pub fn println(&self, line: &str) {
+        if self.0.is_hidden() { eprintln!("{line}") } else { self.0.println(line) }
+    }
 }
 
 impl Watch for Bar {

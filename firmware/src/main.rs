@@ -62,7 +62,7 @@ use cortex_m_semihosting::{debug, hio};
 #[cfg(not(feature = "mission"))]
 use dao_core::controls::Controls;
 #[cfg(not(feature = "mission"))]
-use dao_core::optimize::{Optimizer, Progress};
+use dao_core::optimize::{Optimizer, observe};
 #[cfg(not(feature = "mission"))]
 use dao_core::scenario::{Floats, Scenario};
 #[cfg(not(feature = "mission"))]
@@ -210,7 +210,7 @@ fn paper(
     let deadline = loaded_at + DEADLINE_TICKS;
     let mut budget = || ticks::now() >= deadline;
     let mut last = ticks::now();
-    let mut observer = |p: &Progress<f32>| {
+    let mut observer = observe(|p| {
         let now = ticks::now();
         say!(
             "iter {} evals {} J {:08x} pg {:08x} ticks {}",
@@ -221,7 +221,7 @@ fn paper(
             now - last
         );
         last = now;
-    };
+    });
     let s = dao_paper::plan_loaded(planner, loaded, initial, &mut budget, &mut observer).unwrap_or_else(|e| fail(e));
     let end = ticks::now();
     let cycles = cycles::read(dwt);

@@ -30,11 +30,11 @@ fn thread_count_and_avx2_do_not_change_the_bits() {
             let mut g = Controls::empty();
             let mut map = vec![0.0f32; 1681];
             let maps = Maps { forecast: None, sensitivity: Some(&mut map) };
-            let c = par.evaluate(&problem, &u, Some(&mut g), maps).unwrap();
+            let c = par.run(&problem, &u, Some(&mut g), maps).unwrap();
             assert_eq!(c.total.to_bits(), seq.total.to_bits(), "threads {threads}, avx2 {avx2}");
             assert_eq!(bits(&g), bits(&g_seq), "threads {threads}, avx2 {avx2}");
             assert!(map.iter().zip(&map_seq).all(|(a, b)| a.to_bits() == b.to_bits()));
-            let j = par.evaluate(&problem, &u, None, Maps::default()).unwrap();
+            let j = par.run(&problem, &u, None, Maps::default()).unwrap();
             assert_eq!(j.total.to_bits(), seq.total.to_bits());
         }
     }
@@ -48,12 +48,12 @@ fn set_threads_keeps_the_bits() {
     arc_controls(120, &mut u).unwrap();
     let mut par = Parallel::<f32, dao_core::storage::Fixed<2, 120>, 8>::new(1);
     let mut g_one = Controls::empty();
-    let one = par.evaluate(&problem, &u, Some(&mut g_one), Maps::default()).unwrap();
+    let one = par.run(&problem, &u, Some(&mut g_one), Maps::default()).unwrap();
     for threads in [3, 2, 1, 0] {
         par.set_threads(threads);
         assert_eq!(par.threads(), threads.max(1));
         let mut g = Controls::empty();
-        let c = par.evaluate(&problem, &u, Some(&mut g), Maps::default()).unwrap();
+        let c = par.run(&problem, &u, Some(&mut g), Maps::default()).unwrap();
         assert_eq!(c.total.to_bits(), one.total.to_bits(), "threads {threads}");
         assert_eq!(bits(&g), bits(&g_one), "threads {threads}");
     }
@@ -80,7 +80,7 @@ fn a_budget_stops_the_threaded_evaluation_between_bands() {
             false
         };
         let mut g = Controls::empty();
-        let c = par.evaluate_within(&problem, &u, Some(&mut g), Maps::default(), &mut never).unwrap();
+        let c = par.run_within(&problem, &u, Some(&mut g), Maps::default(), &mut never).unwrap();
         assert_eq!(c.total.to_bits(), seq.total.to_bits(), "threads {threads}");
         assert_eq!(bits(&g), bits(&g_seq), "threads {threads}");
         // Four bands, band b on thread b % threads: this thread sweeps 0, threads, 2 threads...
@@ -89,7 +89,7 @@ fn a_budget_stops_the_threaded_evaluation_between_bands() {
 
         let mut g = Controls::empty();
         let mut at_once = || true;
-        let e = par.evaluate_within(&problem, &u, Some(&mut g), Maps::default(), &mut at_once).unwrap_err();
+        let e = par.run_within(&problem, &u, Some(&mut g), Maps::default(), &mut at_once).unwrap_err();
         assert!(matches!(e, Error::Interrupted { bands: 4, .. }), "threads {threads}: {e:?}");
         assert_eq!(g.vehicles(), 0, "an interrupted evaluation leaves the gradient alone");
     }

@@ -3,7 +3,7 @@
 //! actuator limits and warm starts.
 
 use dao_core::controls::{Controls, Tail};
-use dao_core::optimize::{Budget, Method, Progress, Settings, Silent, Status, Unlimited, observe};
+use dao_core::optimize::{Budget, Method, Settings, Silent, Status, Unlimited, observe};
 use dao_core::plan::{Evaluator, Planner, Search, WorkspaceEvaluator};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::Problem;
@@ -78,7 +78,7 @@ fn budget_stops_early_with_the_best_plan_seen() {
         polls > 12
     };
     let mut seen = Vec::new();
-    let mut observer = |p: &Progress<f64>| seen.push(p.value);
+    let mut observer = observe(|p| seen.push(p.value));
     let out = planner.plan_with::<64, _, _>(&problem, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
     assert_eq!(out.report.status, Status::Budget);
     assert!(out.report.evaluations <= 13);
@@ -219,7 +219,7 @@ fn a_budget_that_fires_inside_an_evaluation_keeps_the_best_plan() {
             polls >= n
         };
         let mut seen = Vec::new();
-        let mut observer = |p: &Progress<f64>| seen.push(p.value);
+        let mut observer = observe(|p| seen.push(p.value));
         let out = search.run::<_, 64, _, _>(&mut watch, &u, &[], &settings(500), &mut budget, &mut observer).unwrap();
         let interrupted = watch.interrupted;
         assert_eq!(out.report.status, Status::Budget, "n {n}");

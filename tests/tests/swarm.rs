@@ -41,9 +41,9 @@ fn the_growing_layout_gives_the_fixed_layouts_bits() {
         let (mut ga, mut gb) = (Controls::<f64, 2, 120>::empty(), HostControls::<f64>::empty());
         let (mut ma, mut mb) = (vec![0.0; 41 * 41], vec![0.0; 41 * 41]);
         let mut a = Parallel::<f64, Fixed<2, 120>, 8>::new(threads);
-        let ja = a.evaluate(&fixed, &u, Some(&mut ga), Maps { forecast: Some(&mut ma), sensitivity: None }).unwrap();
+        let ja = a.run(&fixed, &u, Some(&mut ga), Maps { forecast: Some(&mut ma), sensitivity: None }).unwrap();
         let mut b = Parallel::<f64, Grown, 8>::new(threads);
-        let jb = b.evaluate(&host, &v, Some(&mut gb), Maps { forecast: Some(&mut mb), sensitivity: None }).unwrap();
+        let jb = b.run(&host, &v, Some(&mut gb), Maps { forecast: Some(&mut mb), sensitivity: None }).unwrap();
         assert_eq!(ja.total.to_bits(), jb.total.to_bits(), "threads {threads}");
         for i in 0..2 {
             let (x, y): (Vec<u64>, Vec<u64>) = (

@@ -141,7 +141,7 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
     where
         O: Objective<V> + ?Sized,
         B: Budget + ?Sized,
-        Obs: Observer<Scalar<V>> + ?Sized,
+        Obs: Observer<V> + ?Sized,
     {
         settings.validate(M)?;
         let bounds = match bounds {
@@ -187,7 +187,13 @@ impl<V: Vector, const M: usize> Optimizer<V, M> {
         let status = 'run: loop {
             let pg = self.active_set(bounds);
             report.pg_norm = pg;
-            observer.iteration(&Progress { iteration, evaluations: spend.evaluations, value: f, pg_norm: pg });
+            observer.iteration(&Progress {
+                iteration,
+                evaluations: spend.evaluations,
+                value: f,
+                pg_norm: pg,
+                point: &self.x,
+            });
             if let Some(status) = self.converged(settings, iteration, f, pg) {
                 break status;
             }

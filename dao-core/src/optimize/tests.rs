@@ -384,18 +384,22 @@ fn history_stops_recording_when_full_and_counts() {
 fn observer_sees_every_iteration() {
     let mut opt = Optimizer::<V10, 8>::new();
     let mut p = probe(rosenbrock::<f64>);
-    let mut seen: heapless::Vec<Progress<f64>, 128> = heapless::Vec::new();
-    let mut observer = |pr: &Progress<f64>| {
-        let _ = seen.push(*pr);
+    // (iteration, value, projected-gradient norm, value at the reported point)
+    let mut seen: heapless::Vec<(usize, f64, f64, f64), 128> = heapless::Vec::new();
+    let mut observer = |pr: &Progress<V10>| {
+        let at = rosenbrock::<f64>(pr.point.s(), &mut [0.0; 10][..pr.point.len]);
+        let _ = seen.push((pr.iteration, pr.value, pr.pg_norm, at));
     };
     let r: Report<f64, 128> =
         opt.minimize(&mut p, &standard_start(2), None, &tight(Method::Lbfgs), &mut Unlimited, &mut observer).unwrap();
     assert_eq!(seen.len(), r.iterations + 1);
-    for (k, pr) in seen.iter().enumerate() {
-        assert_eq!(pr.iteration, k);
-        assert_eq!(pr.value.to_bits(), r.history[k].to_bits());
+    for (k, &(iteration, value, _, at)) in seen.iter().enumerate() {
+        assert_eq!(iteration, k);
+        assert_eq!(value.to_bits(), r.history[k].to_bits());
+        // The reported point is the iterate whose value is reported.
+        assert_eq!(at.to_bits(), value.to_bits(), "iteration {k}");
     }
-    assert_eq!(seen.last().map(|pr| pr.pg_norm), Some(r.pg_norm));
+    assert_eq!(seen.last().map(|pr| pr.2), Some(r.pg_norm));
 }
 
 #[test]

@@ -328,6 +328,27 @@ impl<A> VehicleSpec<A> {
 }
 
 impl OptimizerSpec {
+    /// The wire settings that load as `settings` as far as a scenario can say: the method, the
+    /// iteration and evaluation limits (`u32::MAX` for larger ones) and the three tolerances.
+    /// The rest (the line search, the decrease window, the L-BFGS pairs) is not on the wire,
+    /// so [`Self::settings`] gives it back only when it has its default.
+    pub fn of_settings(settings: &Settings<f64>) -> Self {
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let stop = &settings.stopping;
+        Self {
+            method: match settings.method {
+                Method::Lbfgs => MethodSpec::Lbfgs,
+                Method::ConjugateGradient => MethodSpec::ConjugateGradient,
+                Method::SteepestDescent => MethodSpec::SteepestDescent,
+            },
+            max_iterations: count(stop.max_iterations),
+            max_evaluations: count(stop.max_evaluations),
+            gradient_tolerance: stop.gradient_abs,
+            relative_gradient_tolerance: stop.gradient_rel,
+            relative_decrease: stop.decrease_rel,
+        }
+    }
+
     /// The planner's settings for these wire settings: the method, the iteration and
     /// evaluation limits, and the gradient and decrease tolerances (the other settings keep
     /// their defaults, [`Settings::default`]).

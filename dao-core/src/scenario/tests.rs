@@ -187,3 +187,21 @@ fn blank_copies_of_a_vehicle_start_apart_the_same_way_when_streamed() {
     load::<f64, crate::storage::Fixed<3, 8>>(bytes, &mut streamed).unwrap();
     assert_eq!(streamed, controls);
 }
+
+#[test]
+fn optimizer_sections_round_trip_settings_they_can_carry() {
+    use crate::optimize::{Method, Settings};
+    for method in [Method::Lbfgs, Method::ConjugateGradient, Method::SteepestDescent] {
+        let mut s = Settings::<f64>::with_method(method);
+        s.stopping.max_iterations = 77;
+        s.stopping.gradient_abs = 0.0;
+        assert_eq!(OptimizerSpec::of_settings(&s).settings::<f64>(), s, "{method:?}");
+    }
+    // The core's defaults, which a scenario's defaults are not.
+    let d = Settings::<f64>::default();
+    assert_eq!(OptimizerSpec::of_settings(&d).settings::<f64>(), d);
+    assert_ne!(OptimizerSpec::DEFAULT.settings::<f64>(), d);
+    let mut huge = d;
+    huge.stopping.max_iterations = usize::MAX;
+    assert_eq!(OptimizerSpec::of_settings(&huge).max_iterations, u32::MAX);
+}

@@ -16,18 +16,15 @@
 //! and two 8-lane adds per cycle on this core) at the nominal clock.
 
 use dao_core::Real;
-use dao_core::controls::Controls;
-use dao_core::preset::{self, Prior};
-use dao_core::sweep::Partial;
-use dao_core::workspace::Workspace;
+use dao_core::preset::Prior;
+use dao_core::sweep::PartialIn;
+use dao_core::workspace::WorkspaceIn;
 use dao_ensemble::{Current, Ensemble, Factor, Maps, Model, free_forecast, gaussian_prior, kernel};
 use serde::Serialize;
 
 use crate::bench::{GRID, STEPS, Target, median, median_of};
+use dao_engine::capacity::{Grown, HostControls};
 use dao_engine::error::{Error, Result};
-
-/// Vehicles of the paper example.
-const NV: usize = 2;
 
 /// Members of the benchmark's ensemble.
 pub const MEMBERS: usize = 32;
@@ -135,24 +132,20 @@ pub fn targets(bench: &EnsembleBench) -> Vec<Target> {
 
 /// The rows of one precision and the (factor, engine) bytes.
 fn rows_for<T: Real + Send + Sync>(runs: usize, threads: &[usize]) -> Result<(Vec<EnsembleRow>, (usize, usize))> {
-    let core = |e: dao_core::Error| Error::internal(format_args!("bench ensemble: {e}"));
     let ens = |e: dao_ensemble::Error| Error::internal(format_args!("bench ensemble: {e}"));
-    let problem: dao_core::problem::Problem<'static, T, NV> =
-        preset::paper(Prior::Uniform, T::of_f64(0.1), GRID, STEPS).map_err(core)?;
+    let bytes = crate::bench::scenario(Prior::Uniform, 0.1, false)?;
+    let (loaded, u) = crate::bench::load::<T>(&bytes)?;
+    let problem = &loaded.problem;
     let grid = problem.grid();
     let spacing = grid.spacing().map(|h| h.as_f64());
     let z0 = gaussian_prior::<T>(GRID, GRID, spacing, MEMBERS, 1.0, 5.0 * spacing[0], 1).map_err(ens)?;
     let current = Current::Uniform([0.25 * spacing[0], 0.0]);
     let model = Model::new(GRID, GRID, spacing, current, 0.05 * spacing[0] * spacing[0]).map_err(ens)?;
     let factor: Factor<T> = free_forecast(&model, &z0, MEMBERS, STEPS, STEPS, 1.0).map_err(ens)?;
-    let mut u = Box::new(Controls::<T, NV, STEPS>::empty());
-    preset::arc_controls(STEPS, &mut u).map_err(core)?;
-    let mut g = Box::new(Controls::<T, NV, STEPS>::empty());
-    let mut ws = Box::new(Workspace::<T, NV, STEPS, 1>::new());
-    let mut total = Box::new(Partial::<T, NV, STEPS>::new());
-    let mut engine =
-        Ensemble::<T, _, dao_core::storage::Fixed<NV, STEPS>, 1>::new(&problem, &factor, &mut ws, &mut total, 1)
-            .map_err(ens)?;
+    let mut g = Box::new(HostControls::<T>::empty());
+    let mut ws = Box::new(WorkspaceIn::<T, Grown, 1>::new());
+    let mut total = Box::new(PartialIn::<T, Grown>::new());
+    let mut engine = Ensemble::<T, _, Grown, 1>::new(problem, &factor, &mut ws, &mut total, 1).map_err(ens)?;
     let mut rows = Vec::new();
     for &t in threads {
         engine.set_threads(t);

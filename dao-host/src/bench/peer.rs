@@ -13,14 +13,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use dao_core::preset::{self, Prior};
+use dao_core::preset::Prior;
 use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
-use super::{BenchControls, BenchProblem, GRID, NV, PlanBench, STEPS, plan};
-use dao_engine::capacity::LANES;
+use super::{Engine, GRID, PlanBench, STEPS, load, plan, scenario};
+use dao_engine::capacity::HostControls;
 use dao_engine::error::{Error, Result};
-use dao_engine::parallel::Parallel;
 
 /// The peer's directory in a checkout of the repository.
 pub const DEFAULT_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/peer");
@@ -253,14 +252,13 @@ struct Reference {
 /// dao's f64 `J` and gradient at the arc controls of `prior`, `beta` on one thread.
 fn reference(prior: Prior, beta: f64) -> Result<Reference> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench peer reference: {e}"));
-    let problem: BenchProblem<f64> = preset::paper(prior, beta, GRID, STEPS).map_err(core)?;
-    let mut u = Box::new(BenchControls::<f64>::empty());
-    preset::arc_controls(STEPS, &mut u).map_err(core)?;
-    let mut g = Box::new(BenchControls::<f64>::empty());
-    let mut par = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(1);
-    let cost = par.evaluate(&problem, &u, Some(&mut g), Maps::default()).map_err(core)?.total;
-    let mut gradient = Vec::with_capacity(NV);
-    for v in 0..NV {
+    let bytes = scenario(prior, beta, false)?;
+    let (loaded, u) = load::<f64>(&bytes)?;
+    let mut g = Box::new(HostControls::<f64>::empty());
+    let mut par = Engine::<f64>::new(1);
+    let cost = par.run(&loaded.problem, &u, Some(&mut g), Maps::default()).map_err(core)?.total;
+    let mut gradient = Vec::with_capacity(g.vehicles());
+    for v in 0..g.vehicles() {
         let mut row = Vec::with_capacity(STEPS);
         for k in 0..STEPS {
             let c = g.get(v, k).map_err(core)?;
@@ -339,15 +337,14 @@ pub fn parse(json: &str) -> Result<PeerSummary> {
 /// controls evaluated in f64.
 fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench peer plan: {e}"));
-    let problem: BenchProblem<f32> = preset::paper(prior, beta as f32, GRID, STEPS).map_err(core)?;
-    let mut u = Box::new(BenchControls::<f32>::empty());
-    preset::arc_controls(STEPS, &mut u).map_err(core)?;
-    let mut par = Parallel::<f32, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(PLAN_THREADS);
-    let mut planned = Box::new(BenchControls::<f64>::empty());
-    let report = plan(&problem, &u, &mut par, runs, Some(&mut planned), Some(Duration::from_secs(1)))?;
-    let exact: BenchProblem<f64> = preset::paper(prior, beta, GRID, STEPS).map_err(core)?;
-    let mut par = Parallel::<f64, dao_core::storage::Fixed<NV, STEPS>, LANES>::new(PLAN_THREADS);
-    let cost = par.evaluate(&exact, &planned, None, Maps::default()).map_err(core)?.total;
+    let timed = scenario(prior, beta, true)?;
+    let (loaded, u) = load::<f32>(&timed)?;
+    let mut par = Engine::<f32>::new(PLAN_THREADS);
+    let mut planned = Box::new(HostControls::<f64>::empty());
+    let report = plan(&loaded, &u, &mut par, runs, Some(&mut planned), Some(Duration::from_secs(1)))?;
+    let (exact, _) = load::<f64>(&timed)?;
+    let mut par = Engine::<f64>::new(PLAN_THREADS);
+    let cost = par.run(&exact.problem, &planned, None, Maps::default()).map_err(core)?.total;
     Ok((report, cost))
 }
 

@@ -2,15 +2,15 @@
 //! claims, drawn and written up.
 //!
 //! Six plans, one per prior `p0` (uniform, bumps, sum) and camera `beta` (0.1, 1), on the
-//! paper preset of docs/math.md section 13 ([`dao_core::preset::paper`], from the arc controls).
-//! Each plan runs L-BFGS ([`Optimizer`] with [`PAIRS`] pairs and the core's default
-//! [`Settings`]) in `f64`, on the host's threaded, AVX2-dispatched evaluation
-//! ([`Parallel`]), without actuator bounds. Its evaluations have the bits of the on-board
-//! evaluation with the same lanes; its search is the paper's own (20 pairs, no bounds, the
-//! core's default stopping rules), not the planner a vehicle runs ([`dao_core::plan::Planner`]
-//! keeps `plan::DEFAULT_PAIRS` = 8 pairs unless told otherwise, and honours the scenario's
-//! limits). An indicatif progress bar on stderr shows the case, the iteration and `J` (hidden
-//! when stderr is not a terminal; one line per finished case is printed instead).
+//! paper preset of docs/math.md section 13 ([`dao_engine::preset::paper`], from the arc
+//! controls). Each case is a scenario like any other: the preset with the optimiser section
+//! set to the core's default [`Settings`] ([`case_scenario`]), encoded, loaded and planned by
+//! the host's one search ([`dao_engine::plan::search`], L-BFGS with [`PAIRS`] pairs, the
+//! scenario's limits: none) in `f64` on the host's threaded, AVX2-dispatched evaluation
+//! ([`Parallel`]). Its evaluations have the bits of the on-board evaluation with the same
+//! lanes. A progress bar on stderr ([`crate::progress::Bar`]) shows the case, the iteration
+//! and `J` (hidden when stderr is not a terminal; one line per finished case is printed
+//! instead).
 //!
 //! [`run`] writes into the output directory, for every case `NAME` (for example
 //! `bumps-beta0.1`):
@@ -36,50 +36,42 @@
 pub mod measure;
 pub mod report;
 
-use std::cell::RefCell;
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use dao_core::controls::Controls;
+use dao_core::controls::ControlsIn;
 use dao_core::dynamics::Control;
-use dao_core::optimize::{Objective, Optimizer, Progress, Report, Settings, Status, Unlimited};
-use dao_core::preset::{self, Prior};
-use dao_core::problem::Problem;
+use dao_core::optimize::{Budget, Progress, Report, Settings, Status, observe};
+use dao_core::plan::Evaluator;
+use dao_core::preset::Prior;
+use dao_core::scenario::OptimizerSpec;
+use dao_core::storage::Layout;
 use dao_core::sweep::Maps;
 use dao_core::workspace::Cost;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::plot;
+use crate::progress::Bar;
 use dao_core::grid::MAX_CELLS;
-use dao_engine::capacity::LANES;
+use dao_engine::capacity::{Grown, HostControls, HostLoaded, HostWorkspace, LANES, PLAN_HISTORY, PLAN_PAIRS};
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io;
-use dao_engine::parallel::Parallel;
-use dao_engine::preset::PAPER_SIDE;
+use dao_engine::parallel::{Parallel, ParallelEvaluator};
+use dao_engine::plan::{HostSearch, Limits};
+use dao_engine::preset::{PAPER_SIDE, PaperOptions};
 use dao_engine::session::waypoints;
 
-/// Most steps `S` the `paper` command plans (its storage is sized for this).
+/// Most steps `S` the `paper` command plans (a bound on its work; the paper's example has 300).
 pub const MAX_STEPS: usize = 512;
 
-/// L-BFGS pairs kept by the optimiser (as the host's planner does).
-pub const PAIRS: usize = 20;
+/// L-BFGS pairs kept by the optimiser (the host planner's default).
+pub const PAIRS: usize = PLAN_PAIRS;
 
 /// The pictures ring every this many steps of the paths.
 pub const RING_EVERY: usize = 20;
 
-/// Vehicles in the paper's example.
-pub const PAPER_VEHICLES: usize = 2;
-
-/// Controls of the paper's two vehicles.
-pub type PaperControls = Controls<f64, PAPER_VEHICLES, MAX_STEPS>;
-
-/// The paper's problem with the `paper` command's capacities.
-pub type PaperProblem = Problem<'static, f64, PAPER_VEHICLES>;
-
-/// The threaded evaluation with the `paper` command's capacities.
-pub type PaperEvaluation = Parallel<f64, dao_core::storage::Fixed<PAPER_VEHICLES, MAX_STEPS>, LANES>;
+/// The evaluation the cases are planned on.
+type Engine = Parallel<f64, Grown, LANES>;
 
 /// Grid and horizon of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -189,6 +181,12 @@ impl Planning {
         let mut s = Settings::<f64>::default();
         s.stopping.max_iterations = self.max_iterations;
         s
+    }
+
+    /// The scenario's optimiser section that loads as [`Self::settings`] (the core's default
+    /// stopping rules, which differ from a scenario's defaults).
+    pub fn optimizer(&self) -> OptimizerSpec {
+        OptimizerSpec::of_settings(&self.settings())
     }
 }
 
@@ -367,16 +365,14 @@ pub fn run(options: &Options) -> Result<PaperSummary> {
     std::fs::create_dir_all(out).in_file(out.display())?;
     let mut runs = Vec::with_capacity(CASES.len());
     for (i, case) in CASES.iter().enumerate() {
-        let bar = progress_bar(options.progress, options.planning.max_iterations, i, *case);
+        let label = format!("{}/{} {}", i + 1, CASES.len(), case.label());
+        let bar = Bar::labelled(options.progress, "iteration", &label);
         let run = plan_case_with(options.config, *case, &options.planning, &bar);
         if options.progress
             && let Ok(run) = &run
         {
-            // Above the bar on a terminal; as a plain line when stderr is not one.
-            let line = format!("{}/{} {}", i + 1, CASES.len(), case_line(run));
-            if bar.is_hidden() { eprintln!("{line}") } else { bar.println(line) }
+            bar.println(&format!("{}/{} {}", i + 1, CASES.len(), case_line(run)));
         }
-        bar.finish_and_clear();
         runs.push(run?);
     }
     let measurements: Vec<_> = runs.iter().map(measure::measure).collect();
@@ -384,7 +380,7 @@ pub fn run(options: &Options) -> Result<PaperSummary> {
     for (run, m) in runs.iter().zip(&measurements) {
         files.extend(write_case(out, run, m)?);
     }
-    let avx2 = PaperEvaluation::new(1).uses_avx2();
+    let avx2 = Engine::new(1).uses_avx2();
     let mut summary = PaperSummary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
     let report_path = out.join("report.md");
     io::write_atomic(&report_path, report::markdown(&summary, &options.planning).as_bytes())?;
@@ -401,57 +397,57 @@ pub fn command(options: &Options) -> Result<()> {
     io::write_stdout(summary.describe().as_bytes())
 }
 
-/// The progress bar of case `index` (hidden unless `show`).
-fn progress_bar(show: bool, max_iterations: usize, index: usize, case: Case) -> ProgressBar {
-    let bar = if show { ProgressBar::new(max_iterations as u64) } else { ProgressBar::hidden() };
-    if let Ok(style) =
-        ProgressStyle::with_template("{prefix} {elapsed_precise} [{bar:24}] iteration {pos}/{len}  {msg}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix(format!("{}/{} {}", index + 1, CASES.len(), case.label()));
-    bar
+/// The scenario of one case: the paper preset on `config` with the optimiser section of
+/// `planning` ([`Planning::optimizer`]), in postcard bytes.
+pub fn case_scenario(config: Config, case: Case, planning: &Planning) -> Result<Vec<u8>> {
+    config.check()?;
+    let size = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+    let options =
+        PaperOptions { prior: case.prior, beta: case.beta, grid: size(config.grid), steps: size(config.steps) };
+    let mut scenario = dao_engine::preset::paper(&options).in_file(case.name())?;
+    scenario.optimizer = planning.optimizer();
+    dao_engine::format::scenario::to_postcard(&scenario)
 }
 
 /// Plans one case on `config` from the arc controls, silently.
 pub fn plan_case(config: Config, case: Case, planning: &Planning) -> Result<CaseRun> {
-    plan_case_with(config, case, planning, &ProgressBar::hidden())
+    plan_case_with(config, case, planning, &Bar::new(false, "iteration"))
 }
 
-/// Plans one case on `config` from the arc controls, showing progress on `bar`.
-pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &ProgressBar) -> Result<CaseRun> {
-    config.check()?;
-    let core = |e: dao_core::Error| Error::internal(format_args!("{}: {e}", case.name()));
-    let problem: PaperProblem = preset::paper(case.prior, case.beta, config.grid, config.steps).map_err(core)?;
+/// Plans one case on `config` from the arc controls (its scenario's initial controls), showing
+/// progress on `bar`.
+pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Bar) -> Result<CaseRun> {
+    let bytes = case_scenario(config, case, planning)?;
+    let name = case.name();
+    let mut arc = Box::new(HostControls::<f64>::empty());
+    let loaded = dao_core::scenario::load::<f64, Grown>(&bytes, &mut arc).in_file(&name)?;
+    let problem = &loaded.problem;
     let threads = planning.thread_count();
-    let mut evaluation = PaperEvaluation::new(threads);
-    let mut arc = Box::new(PaperControls::empty());
-    preset::arc_controls(config.steps, &mut arc).map_err(core)?;
+    let mut engine = Engine::new(threads);
     let cells = problem.grid().cells();
     let p0: Vec<f64> = (0..cells)
         .map(|j| problem.field().p0.at(j, problem.grid().position(j)))
         .collect::<dao_core::Result<_>>()
-        .map_err(core)?;
+        .in_file(&name)?;
 
     let mut forecast_initial = vec![0.0; cells];
     let maps = Maps { forecast: Some(&mut forecast_initial), sensitivity: None };
-    let initial = evaluation.evaluate(&problem, &arc, None, maps).map_err(core)?;
-    let initial_waypoints = waypoints(&problem, evaluation.workspace().positions());
+    let initial = engine.run(problem, &arc, None, maps).in_file(&name)?;
+    let initial_waypoints = waypoints(problem, engine.workspace().positions());
 
-    let settings = planning.settings();
-    let mut optimizer = Box::new(Optimizer::<PaperControls, PAIRS>::new());
-    let free = optimise(&problem, &arc, &settings, &mut evaluation, &mut optimizer, false, bar).map_err(core)?;
-    let best = optimizer.best();
+    let mut found = Box::new(HostSearch::<f64>::new());
+    let free = optimise(&loaded, &arc, &mut engine, &mut found, false, bar).in_file(&name)?;
+    let best = found.best();
     let mut forecast = vec![0.0; cells];
     let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
-    let cost = evaluation.evaluate(&problem, best, None, maps).map_err(core)?;
-    let waypoints = waypoints(&problem, evaluation.workspace().positions());
-    let controls = (0..PAPER_VEHICLES).map(|v| best.vehicle(v).to_vec()).collect();
+    let cost = engine.run(problem, best, None, maps).in_file(&name)?;
+    let waypoints = waypoints(problem, engine.workspace().positions());
+    let controls = (0..best.vehicles()).map(|v| best.vehicle(v).to_vec()).collect();
     let symmetric = if case.prior == Prior::Uniform {
-        bar.set_prefix(format!("{} (symmetric reference)", bar.prefix()));
+        bar.extend_label("(symmetric reference)");
         let mut start = Box::new(best.clone());
         symmetrise(&mut start);
-        Some(symmetric_reference(&problem, &start, &settings, &mut evaluation, &mut optimizer, bar).map_err(core)?)
+        Some(symmetric_reference(&loaded, &start, &mut engine, &mut found, bar).in_file(&name)?)
     } else {
         None
     };
@@ -479,19 +475,19 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Pro
 
 /// The [`SymmetricPlan`] from the symmetric controls `start`.
 fn symmetric_reference(
-    problem: &PaperProblem,
-    start: &PaperControls,
-    settings: &Settings<f64>,
-    evaluation: &mut PaperEvaluation,
-    optimizer: &mut Optimizer<PaperControls, PAIRS>,
-    bar: &ProgressBar,
+    loaded: &HostLoaded<'_, f64>,
+    start: &HostControls<f64>,
+    engine: &mut Engine,
+    found: &mut HostSearch<f64>,
+    bar: &Bar,
 ) -> dao_core::Result<SymmetricPlan> {
-    let projected = evaluation.evaluate(problem, start, None, Maps::default())?.total;
-    let run = optimise(problem, start, settings, evaluation, optimizer, true, bar)?;
-    let cost = evaluation.evaluate(problem, optimizer.best(), None, Maps::default())?;
-    let mut nudged = Box::new(optimizer.best().clone());
+    let problem = &loaded.problem;
+    let projected = engine.run(problem, start, None, Maps::default())?.total;
+    let run = optimise(loaded, start, engine, found, true, bar)?;
+    let cost = engine.run(problem, found.best(), None, Maps::default())?;
+    let mut nudged = Box::new(found.best().clone());
     nudge_antisymmetric(&mut nudged, ESCAPE_NUDGE);
-    let free = optimise(problem, &nudged, settings, evaluation, optimizer, false, bar)?;
+    let free = optimise(loaded, &nudged, engine, found, false, bar)?;
     let escape = Escape {
         cost: free.report.value,
         status: free.report.status,
@@ -513,7 +509,7 @@ fn symmetric_reference(
 /// Adds an antisymmetric perturbation of size `size` per component to the two vehicles'
 /// controls: `d_k` to vehicle 1 and `-mirror(d_k)` to vehicle 2, with `d_k` a fixed
 /// deterministic pattern of `+-size` entries, so that [`symmetrise`] would undo it.
-pub fn nudge_antisymmetric(u: &mut PaperControls, size: f64) {
+pub fn nudge_antisymmetric<L: Layout>(u: &mut ControlsIn<f64, L>, size: f64) {
     for k in 0..u.steps() {
         // A fixed pattern that is not itself aligned with the arc.
         let d = [if k % 3 == 0 { size } else { -size }, if k % 2 == 0 { size } else { -size }];
@@ -524,40 +520,40 @@ pub fn nudge_antisymmetric(u: &mut PaperControls, size: f64) {
     }
 }
 
-/// What one optimisation run gave (the plan itself stays in the optimiser).
+/// What one optimisation run gave (the plan itself stays in the search).
 struct Optimised {
-    report: Report<f64, 2>,
+    report: Report<f64, PLAN_HISTORY>,
     values: Vec<f64>,
     mirror: Vec<f64>,
     seconds: f64,
 }
 
-/// Minimises `J` from `start` with `optimizer` on `evaluation`, tracking every iterate's `J`
-/// and mirror mismatch; with `symmetric`, the gradient is symmetrised ([`SymmetricPlan`]).
-#[allow(clippy::too_many_arguments)]
+/// Minimises `J` from `start` by the host's one search on `engine`, noting every iterate's `J`
+/// and mirror mismatch (of the iterate's own rollout); with `symmetric`, the gradient is
+/// symmetrised ([`SymmetricPlan`]).
 fn optimise(
-    problem: &PaperProblem,
-    start: &PaperControls,
-    settings: &Settings<f64>,
-    evaluation: &mut PaperEvaluation,
-    optimizer: &mut Optimizer<PaperControls, PAIRS>,
+    loaded: &HostLoaded<'_, f64>,
+    start: &HostControls<f64>,
+    engine: &mut Engine,
+    found: &mut HostSearch<f64>,
     symmetric: bool,
-    bar: &ProgressBar,
+    bar: &Bar,
 ) -> dao_core::Result<Optimised> {
-    let track = RefCell::new(Track::default());
+    let problem = &loaded.problem;
+    let mut rollout = Box::new(HostWorkspace::<f64>::new());
+    let (mut values, mut mirror) = (Vec::new(), Vec::new());
+    let mut track = observe(|p: &Progress<'_, HostControls<f64>>| {
+        values.push(p.value);
+        let mismatch =
+            rollout.rollout(problem, p.point).map(|()| mirror_mismatch(rollout.positions(), problem.steps()));
+        mirror.push(mismatch.unwrap_or(f64::NAN));
+    });
     let started = Instant::now();
-    let report = {
-        let mut objective = Tracked { problem, evaluation, track: &track, symmetric };
-        let mut observer = |p: &Progress<f64>| {
-            track.borrow_mut().iteration(p);
-            bar.set_position(p.iteration as u64);
-            bar.set_message(format!("J {:.6e}  |pg| {:.2e}", p.value, p.pg_norm));
-        };
-        optimizer.minimize::<_, _, _, 2>(&mut objective, start, None, settings, &mut Unlimited, &mut observer)?
-    };
+    let mut evaluator = Symmetrised { inner: ParallelEvaluator { problem, parallel: engine }, symmetric };
+    let limits = Limits { max_iters: None, time_limit: None, pairs: PAIRS };
+    let outcome = dao_engine::plan::search(found, &mut evaluator, loaded, start, &limits, bar, &mut track)?;
     let seconds = started.elapsed().as_secs_f64();
-    let Track { values, mirror, .. } = track.into_inner();
-    Ok(Optimised { report, values, mirror, seconds })
+    Ok(Optimised { report: outcome.report, values, mirror, seconds })
 }
 
 /// The largest distance, over steps `1..=K`, between vehicle 1's position and vehicle 2's
@@ -573,57 +569,34 @@ pub fn mirror_mismatch(positions: &impl dao_core::storage::Table<[f64; 2]>, step
         .fold(0.0, f64::max)
 }
 
-/// The mirror mismatch and `J` of recent evaluations and of every iterate.
-#[derive(Debug, Default)]
-struct Track {
-    /// `(J bits, mismatch)` of the last evaluations, newest last.
-    recent: VecDeque<(u64, f64)>,
-    /// `J` of every iterate.
-    values: Vec<f64>,
-    /// Mirror mismatch of every iterate (NaN if it was not found among the recent evaluations).
-    mirror: Vec<f64>,
-}
-
-impl Track {
-    /// Evaluations remembered; a line search never makes more than a few dozen.
-    const RECENT: usize = 64;
-
-    /// Notes an evaluation.
-    fn evaluated(&mut self, value: f64, mismatch: f64) {
-        if self.recent.len() == Self::RECENT {
-            self.recent.pop_front();
-        }
-        self.recent.push_back((value.to_bits(), mismatch));
-    }
-
-    /// Notes an iterate: the optimiser reports its value, which identifies the evaluation
-    /// (the newest one with that value, which is the accepted trial point).
-    fn iteration(&mut self, p: &Progress<f64>) {
-        let bits = p.value.to_bits();
-        let mismatch = self.recent.iter().rev().find(|(b, _)| *b == bits).map_or(f64::NAN, |(_, m)| *m);
-        self.values.push(p.value);
-        self.mirror.push(mismatch);
-    }
-}
-
-/// `J` on the threaded evaluation, noting the mirror mismatch of every point evaluated; with
-/// `symmetric`, the gradient is replaced by its symmetric part.
-struct Tracked<'a> {
-    problem: &'a PaperProblem,
-    evaluation: &'a mut PaperEvaluation,
-    track: &'a RefCell<Track>,
+/// An evaluator whose gradient, with `symmetric`, is replaced by its symmetric part
+/// ([`symmetrise`]).
+struct Symmetrised<E> {
+    inner: E,
     symmetric: bool,
 }
 
-impl Objective<PaperControls> for Tracked<'_> {
-    fn evaluate(&mut self, x: &PaperControls, grad: &mut PaperControls) -> dao_core::Result<f64> {
-        let cost = self.evaluation.evaluate(self.problem, x, Some(grad), Maps::default())?;
-        if self.symmetric {
-            symmetrise(grad);
+impl<E: Evaluator<f64, Grown>> Evaluator<f64, Grown> for Symmetrised<E> {
+    fn evaluate(&mut self, x: &HostControls<f64>, grad: Option<&mut HostControls<f64>>) -> dao_core::Result<Cost<f64>> {
+        self.evaluate_within(x, grad, &mut dao_core::optimize::Unlimited)
+    }
+
+    fn evaluate_within(
+        &mut self,
+        x: &HostControls<f64>,
+        grad: Option<&mut HostControls<f64>>,
+        budget: &mut dyn Budget,
+    ) -> dao_core::Result<Cost<f64>> {
+        match grad {
+            Some(g) => {
+                let cost = self.inner.evaluate_within(x, Some(&mut *g), budget)?;
+                if self.symmetric {
+                    symmetrise(g);
+                }
+                Ok(cost)
+            }
+            None => self.inner.evaluate_within(x, None, budget),
         }
-        let mismatch = mirror_mismatch(self.evaluation.workspace().positions(), self.problem.steps());
-        self.track.borrow_mut().evaluated(cost.total, mismatch);
-        Ok(cost.total)
     }
 }
 
@@ -632,7 +605,7 @@ impl Objective<PaperControls> for Tracked<'_> {
 /// mirror image, where `mirror((a, b)) = (b, a)`. Starting from mirror-image controls with
 /// symmetrised gradients, every iterate stays an exact mirror image (the optimiser only adds
 /// multiples of such vectors).
-pub fn symmetrise(v: &mut PaperControls) {
+pub fn symmetrise<L: Layout>(v: &mut ControlsIn<f64, L>) {
     for k in 0..v.steps() {
         // The paper's plans have two vehicles, so every index here is inside the shape.
         let (Ok(a), Ok(b)) = (v.get(0, k), v.get(1, k)) else { continue };
@@ -740,8 +713,8 @@ mod tests {
 
     #[test]
     fn symmetrise_undoes_an_antisymmetric_nudge() {
-        let mut u = Box::new(PaperControls::empty());
-        preset::arc_controls(12, &mut u).unwrap();
+        let mut u = Box::new(HostControls::<f64>::empty());
+        dao_core::preset::arc_controls(12, &mut u).unwrap();
         let arc = u.clone();
         nudge_antisymmetric(&mut u, 1e-3);
         assert_ne!(u, arc);

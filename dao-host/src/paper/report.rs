@@ -46,11 +46,12 @@ fn header(s: &mut String, summary: &PaperSummary, planning: &Planning) {
     );
     let _ = writeln!(
         s,
-        "Every plan: L-BFGS with {pairs} pairs in f64, the core's default stopping rules (gradient \
-         tolerance sqrt(eps) absolute and relative to J, relative decrease max(10 eps, 2.2e-8) over 10 iterations) \
-         with at most {it} iterations, on the host's threaded evaluation ({threads} thread{plural}, AVX2 \
-         {avx}), which gives the same bits as the on-board planner with 8 lanes. Units: lengths in the \
-         grid's length units, time in steps (dt = 1), variances in field units².\n",
+        "Every plan: the host's planner (the search `dao-host plan` runs) on the case's scenario, \
+         L-BFGS with {pairs} pairs in f64, no actuator limits, the core's default stopping rules \
+         (gradient tolerance sqrt(eps) absolute and relative to J, relative decrease max(10 eps, 2.2e-8) \
+         over 10 iterations) with at most {it} iterations, on the host's threaded evaluation ({threads} \
+         thread{plural}, AVX2 {avx}), whose evaluations have the bits of the on-board evaluation with 8 \
+         lanes. Units: lengths in the grid's length units, time in steps (dt = 1), variances in field units².\n",
         pairs = super::PAIRS,
         it = planning.max_iterations,
         plural = if threads == 1 { "" } else { "s" },

@@ -14,7 +14,7 @@
 use std::fmt::Write as _;
 use std::process::exit;
 
-use dao_core::optimize::{Progress, Unlimited};
+use dao_core::optimize::{Progress, Unlimited, observe};
 use dao_paper::mission::{Cycle, Storage};
 use dao_paper::{Bits, PaperLoaded, PaperPlanner, Plan, Summary};
 
@@ -25,7 +25,7 @@ fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T
     let mut planner: Box<PaperPlanner<T>> = Box::new(PaperPlanner::new());
     let mut initial: Box<Plan<T>> = Box::new(Plan::empty());
     let w = 2 * T::BYTES;
-    let mut observer = |p: &Progress<T>| {
+    let mut observer = observe(|p: &Progress<Plan<T>>| {
         if print {
             println!(
                 "iter {} evals {} J {:0w$x} pg {:0w$x}",
@@ -36,7 +36,7 @@ fn run<T: Bits>(print: bool) -> dao_core::Result<(Summary<T>, Box<PaperPlanner<T
             );
             println!("iter-values {} J {} pg {}", p.iteration, p.value, p.pg_norm);
         }
-    };
+    });
     let mut loaded: Box<PaperLoaded<T>> = Box::new(PaperLoaded::empty());
     dao_paper::load(&mut initial, &mut loaded)?;
     if print {

@@ -30,7 +30,7 @@ use dao_core::controls::Controls;
 use dao_core::dynamics::State;
 use dao_core::filter::{Filter, Measurement, Source};
 use dao_core::mission::{Mission, MissionSettings, Verification};
-use dao_core::optimize::{Budget, Progress};
+use dao_core::optimize::{Budget, Silent};
 use dao_core::plan::{Outcome, Planner};
 use dao_core::preset::{Prior, arc_controls, paper};
 use dao_core::problem::{MAX_FIXED, Problem};
@@ -254,7 +254,7 @@ fn replan<T: Real, Bu: Budget + ?Sized>(
     settings.stopping.max_iterations = iterations;
     let problem = mission.problem(base, filter, states)?;
     let limits = [None; NV];
-    let mut quiet = |_: &Progress<T>| {};
+    let mut quiet = Silent;
     let outcome = mission.replan::<B, M, HISTORY, _, _>(planner, &problem, &limits, &settings, budget, &mut quiet)?;
     Ok((problem.steps(), outcome))
 }
