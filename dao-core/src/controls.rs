@@ -1,4 +1,4 @@
-//! Fixed-capacity storage for one value per vehicle, step and control component.
+//! Controls: one value per vehicle, step and control component, in a layout's storage.
 //!
 //! [`Controls`] holds a plan (the controls `u^i_k`, in the unit of the vehicle model's inputs,
 //! for example acceleration for the paper's point mass) and, with the same shape, the gradient

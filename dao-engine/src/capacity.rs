@@ -33,6 +33,9 @@ pub type HostControls<T> = ControlsIn<T, Grown>;
 /// The evaluation storage of the host, with the default lanes.
 pub type HostWorkspace<T> = WorkspaceIn<T, Grown, LANES>;
 
+/// The host's threaded evaluation in its storage, with the default lanes.
+pub type HostParallel<T> = crate::parallel::Parallel<T, Grown, LANES>;
+
 /// A validated problem in the host's storage, borrowing the scenario bytes.
 pub type HostProblem<'a, T> = ProblemIn<'a, T, Fleet<T, Grown>>;
 

@@ -17,7 +17,8 @@
 //! - [`parallel`]: threaded, AVX2-dispatched evaluation of bands of cells.
 //! - [`held`] and `ranks` (feature `mpi`): evaluations shared between processes (through
 //!   `dao_ensemble::split::Split`), each holding only its own cells.
-//! - [`plan`]: the planner's search over the threaded evaluation.
+//! - [`plan`]: the one search every planning surface runs ([`plan::search`]), and the road of a
+//!   scenario file to a plan file over the threaded evaluation.
 //! - [`ensemble`]: evaluation and planning over an ensemble factor (fields that move).
 //! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
 //!   its baselines, their metrics and files.

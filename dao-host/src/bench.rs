@@ -5,14 +5,14 @@
 //! bumps prior, beta = 0.1, arc controls). [`run`] times, as the median of `runs` repetitions
 //! after one warm-up, in `f32` and in `f64`:
 //!
-//! - one evaluation of `J`, and one of `J` with its gradient, through the host's [`Parallel`]
+//! - one evaluation of `J`, and one of `J` with its gradient, through the host's [`HostParallel`]
 //!   evaluation (the core's cell-major sweep) on each requested thread count, with its AVX2 build
 //!   and, on one thread, with its portable build too;
 //! - the same two evaluations by [`Naive`], a textbook step-major implementation: the forward
 //!   pass runs over the steps for all cells and stores the posterior variance `p+_{k,j}` of every
 //!   step and cell (a K x n history), then the adjoint pass runs back over the steps reading it;
 //! - one full plan (L-BFGS with the core's default settings, from the arc controls) by the
-//!   host's one search ([`dao_engine::plan::search`]) over [`Parallel`] on each thread count,
+//!   host's one search ([`dao_engine::plan::search`]) over [`HostParallel`] on each thread count,
 //!   timed `plan_runs` times.
 //!
 //! The problem is loaded from the paper scenario's bytes into the host's grown storage, as
@@ -29,7 +29,7 @@
 //! - the numpy/scipy peer ([`peer`]): its evaluations and scipy L-BFGS-B plans of the six paper
 //!   cases beside dao's (f32 plans on two threads), with its agreement with dao's f64 result.
 //!
-//! The targets are checked against the medians ([`Target`]) and everything is also
+//! The project's speed targets are checked against the medians ([`Target`]) and everything is also
 //! rendered as a table ([`table`]). Nothing here bends a result towards its target: a missed
 //! target is reported as missed.
 
@@ -55,9 +55,9 @@ use dao_core::workspace::{Cost, Workspace, WorkspaceIn};
 use dao_core::{Real, Result as CoreResult};
 use serde::Serialize;
 
-use dao_engine::capacity::{Grown, HostControls, HostLoaded, LANES, PLAN_PAIRS};
+use dao_engine::capacity::{Grown, HostControls, HostLoaded, HostParallel, LANES, PLAN_PAIRS};
 use dao_engine::error::{Error, InFile, Result};
-use dao_engine::parallel::{Parallel, ParallelEvaluator};
+use dao_engine::parallel::ParallelEvaluator;
 use dao_engine::plan::{HostSearch, Limits};
 use dao_engine::preset::PaperOptions;
 use dao_engine::watch::Unwatched;
@@ -70,9 +70,6 @@ pub const STEPS: usize = 300;
 
 /// Points per side of the paper example.
 pub const GRID: usize = 101;
-
-/// The host's evaluation, as every command runs it (storage grown to the scenario).
-pub(crate) type Engine<T> = Parallel<T, Grown, LANES>;
 
 /// The paper scenario of `prior` and `beta` at full size (`GRID`, `STEPS`), from the arc
 /// controls, in postcard bytes, with the core's default optimiser settings or, if `timed`,
@@ -103,7 +100,7 @@ pub(crate) fn load<T: Real>(bytes: &[u8]) -> Result<(HostLoaded<'_, T>, Box<Host
 pub struct BenchOptions {
     /// Repetitions of each evaluation timing (the median is reported), at least 1.
     pub runs: usize,
-    /// Thread counts of the [`Parallel`] evaluation to time.
+    /// Thread counts of the [`HostParallel`] evaluation to time.
     pub threads: Vec<usize>,
     /// Repetitions of each full plan (0 skips the plans).
     pub plan_runs: usize,
@@ -161,7 +158,7 @@ pub struct BenchSummary {
     pub peer: Option<peer::PeerComparison>,
     /// The ensemble engine's row, if measured.
     pub ensemble: Option<ensemble::EnsembleBench>,
-    /// The targets against what was measured.
+    /// The speed targets against what was measured.
     pub targets: Vec<Target>,
 }
 
@@ -194,7 +191,7 @@ pub struct PrecisionBench {
     pub precision: &'static str,
     /// The textbook step-major sweep.
     pub naive: NaiveBench,
-    /// The core's cell-major sweep through [`Parallel`], one entry per configuration.
+    /// The core's cell-major sweep through [`HostParallel`], one entry per configuration.
     pub cell_major: Vec<CellMajorBench>,
 }
 
@@ -304,7 +301,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
     } else {
         None
     };
-    let avx2 = Engine::<f64>::new(1).uses_avx2();
+    let avx2 = HostParallel::<f64>::new(1).uses_avx2();
     let mut targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     targets.extend(ensemble.iter().flat_map(ensemble::targets));
     Ok(BenchSummary {
@@ -348,7 +345,7 @@ pub fn headline(p: &PrecisionBench, avx2: bool) -> Option<&CellMajorBench> {
     p.cell_major.iter().find(|c| c.threads == 1 && c.avx2 == avx2)
 }
 
-/// The targets against the measurements.
+/// The speed targets against the measurements.
 fn targets(
     avx2: bool,
     precisions: &[PrecisionBench],
@@ -449,7 +446,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
 
     // The portable build on one thread (when AVX2 would otherwise run), then every requested
     // thread count with the best build; plans only for the latter.
-    let avx2 = Engine::<T>::new(1).uses_avx2();
+    let avx2 = HostParallel::<T>::new(1).uses_avx2();
     let mut configs: Vec<(usize, bool, bool)> = Vec::new();
     if avx2 {
         configs.push((1, false, false));
@@ -457,7 +454,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     configs.extend(options.threads.iter().map(|&t| (t, avx2, options.plan_runs > 0)));
     let mut cell_major = Vec::new();
     for (threads, avx2, with_plan) in configs {
-        let mut par = Engine::<T>::new(threads);
+        let mut par = HostParallel::<T>::new(threads);
         par.set_avx2(avx2);
         note(&format!("cell-major sweep, {threads} thread(s), {}", if avx2 { "AVX2" } else { "portable" }));
         let cost = par.run(problem, &u, None, Maps::default()).map_err(core)?.total.as_f64();
@@ -487,7 +484,7 @@ fn precision<T: Real>(options: &BenchOptions) -> Result<PrecisionBench> {
     Ok(PrecisionBench { precision: T::NAME, naive, cell_major })
 }
 
-/// Bytes a [`Parallel`] evaluator allocates with `threads` threads on `bands` bands for the
+/// Bytes a [`HostParallel`] evaluator allocates with `threads` threads on `bands` bands for the
 /// paper's shape (its grown storage holds the entries of the fixed layout of that shape).
 fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
     size_of::<Workspace<T, NV, STEPS, LANES>>()
@@ -502,7 +499,7 @@ fn parallel_bytes<T: Real>(threads: usize, bands: usize) -> usize {
 fn plan<T: Real>(
     loaded: &HostLoaded<'_, T>,
     initial: &HostControls<T>,
-    par: &mut Engine<T>,
+    par: &mut HostParallel<T>,
     runs: usize,
     last_controls: Option<&mut HostControls<f64>>,
     within: Option<Duration>,

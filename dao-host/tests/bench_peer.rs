@@ -5,12 +5,10 @@
 //! which `.ci/run` creates). Without it the test says loudly on stderr that it is SKIPPED; with
 //! `DAO_PEER_REQUIRED` set (as `.ci/run` sets it) a missing environment is a failure instead.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{dao_host, ok};
+use crate::common::{dao_host, ok};
 
 /// The peer's directory in this checkout.
 fn peer_dir() -> PathBuf {

@@ -5,9 +5,8 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-mod common;
 
-use common::dao_host;
+use crate::common::dao_host;
 
 /// A temporary directory holding a small valid scenario as `small.json` and `small.dao`.
 fn setup() -> tempfile::TempDir {

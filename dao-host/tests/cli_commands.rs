@@ -3,15 +3,13 @@
 //!
 //! (In the dao-host package because only its own tests can locate the binary.)
 
-mod common;
-
 use std::fs;
 use std::path::Path;
 
 use dao_engine::capacity::HostControls;
 use dao_engine::session::Session;
 
-use common::{dao_host, ok};
+use crate::common::{dao_host, ok};
 
 #[test]
 fn preset_encode_decode_round_trip_is_identical() {

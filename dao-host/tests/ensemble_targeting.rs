@@ -3,11 +3,9 @@
 //! f64, `plan` lowers `J` and draws the three-panel picture, the other commands refuse the
 //! host-only member, and a file ensemble without the `netcdf` feature says how to build.
 
-mod common;
-
 use std::fs;
 
-use common::{dao_host, ok};
+use crate::common::{dao_host, ok};
 
 /// `eval --json` of `file` in `precision`: cost and gradient.
 fn eval(file: &str, precision: &str, dir: &std::path::Path) -> (f64, Vec<f64>) {

@@ -4,13 +4,11 @@
 //!
 //! (In the dao-host package because only its own tests can locate the binary; see `common`.)
 
-mod common;
-
 use std::collections::BTreeSet;
 use std::fs;
 use std::path::Path;
 
-use common::{dao_host, ok};
+use crate::common::{dao_host, ok};
 
 /// The mission preset on 15 x 15 points with horizon `k`, as `name` in `dir`; with `scaled`,
 /// the target weights are `t = (50 / 14)^2`: the cell area of this grid over that of the 51 x 51

@@ -1,11 +1,9 @@
 //! The fleet preset: it validates, its gradient passes `gradcheck`, `plan` lowers `J`, and
 //! `plan --picture` draws it.
 
-mod common;
-
 use std::fs;
 
-use common::ok;
+use crate::common::ok;
 
 #[test]
 fn the_fleet_preset_validates_checks_and_plans() {

@@ -3,9 +3,7 @@
 //!
 //! (In the dao-host package because only its own tests can locate the binary.)
 
-mod common;
-
-use common::ok_bytes as run;
+use crate::common::ok_bytes as run;
 
 #[test]
 fn one_two_and_three_threads_give_identical_results() {

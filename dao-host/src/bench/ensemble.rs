@@ -1,4 +1,4 @@
-//! The ensemble row of `dao-host bench` (issue: ensemble DAO): `J` and `J` with its gradient
+//! The ensemble row of `dao-host bench`: `J` and `J` with its gradient
 //! of the ensemble engine ([`dao_ensemble::Ensemble`]) at the paper's size.
 //!
 //! The problem is the paper example's grid, horizon and fleet (101 x 101 cells, K = F = 300,
@@ -114,7 +114,7 @@ fn executed_per_cell(m: usize, cols: usize) -> usize {
     (0..mp).step_by(kernel::ROWS).map(|r0| (mp - (r0 / cols) * cols) * kernel::ROWS).sum()
 }
 
-/// The issue's speed targets for this row.
+/// The speed targets of this row.
 pub fn targets(bench: &EnsembleBench) -> Vec<Target> {
     let mut out = Vec::new();
     for (threads, limit) in [(1, 250.0), (2, 150.0)] {

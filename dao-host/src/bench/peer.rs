@@ -6,7 +6,7 @@
 //! or scipy. [`compare`] then, case by case for the six paper cases, writes dao's f64 `J` and
 //! gradient at the arc controls to a temporary file, runs `peer.py bench` on that case with it
 //! (the peer checks its agreement with them and times its evaluations and its scipy plan),
-//! plans the same case with dao (f32, two threads, [`Parallel`], the core's default optimiser
+//! plans the same case with dao (f32, two threads, [`HostParallel`], the core's default optimiser
 //! settings, from the arc controls) and pairs the results.
 
 use std::path::{Path, PathBuf};
@@ -17,14 +17,14 @@ use dao_core::preset::Prior;
 use dao_core::sweep::Maps;
 use serde::{Deserialize, Serialize};
 
-use super::{Engine, GRID, PlanBench, STEPS, load, plan, scenario};
-use dao_engine::capacity::HostControls;
+use super::{GRID, PlanBench, STEPS, load, plan, scenario};
+use dao_engine::capacity::{HostControls, HostParallel};
 use dao_engine::error::{Error, Result};
 
 /// The peer's directory in a checkout of the repository.
 pub const DEFAULT_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/peer");
 
-/// Threads of dao's plans in the comparison (the target is on two).
+/// Threads of dao's plans in the comparison (the speed target is on two).
 pub const PLAN_THREADS: usize = 2;
 
 /// The six paper cases: every prior with both cameras.
@@ -255,7 +255,7 @@ fn reference(prior: Prior, beta: f64) -> Result<Reference> {
     let bytes = scenario(prior, beta, false)?;
     let (loaded, u) = load::<f64>(&bytes)?;
     let mut g = Box::new(HostControls::<f64>::empty());
-    let mut par = Engine::<f64>::new(1);
+    let mut par = HostParallel::<f64>::new(1);
     let cost = par.run(&loaded.problem, &u, Some(&mut g), Maps::default()).map_err(core)?.total;
     let mut gradient = Vec::with_capacity(g.vehicles());
     for v in 0..g.vehicles() {
@@ -333,17 +333,17 @@ pub fn parse(json: &str) -> Result<PeerSummary> {
 }
 
 /// dao's plan of one case: f32 on [`PLAN_THREADS`] threads from the arc controls for one second
-/// of wall time (the planning target: the `J` reached within 1 s), and `J` of its
+/// of wall time (the planning target: the `J` reached within 1 s), and `J` of its
 /// controls evaluated in f64.
 fn dao_plan(prior: Prior, beta: f64, runs: usize) -> Result<(PlanBench, f64)> {
     let core = |e: dao_core::Error| Error::internal(format_args!("bench peer plan: {e}"));
     let timed = scenario(prior, beta, true)?;
     let (loaded, u) = load::<f32>(&timed)?;
-    let mut par = Engine::<f32>::new(PLAN_THREADS);
+    let mut par = HostParallel::<f32>::new(PLAN_THREADS);
     let mut planned = Box::new(HostControls::<f64>::empty());
     let report = plan(&loaded, &u, &mut par, runs, Some(&mut planned), Some(Duration::from_secs(1)))?;
     let (exact, _) = load::<f64>(&timed)?;
-    let mut par = Engine::<f64>::new(PLAN_THREADS);
+    let mut par = HostParallel::<f64>::new(PLAN_THREADS);
     let cost = par.run(&exact.problem, &planned, None, Maps::default()).map_err(core)?.total;
     Ok((report, cost))
 }

@@ -1,5 +1,5 @@
 //! The readable table of a [`BenchSummary`]: the same medians as the JSON, milliseconds for
-//! evaluations, seconds for plans, and the targets beside what was measured.
+//! evaluations, seconds for plans, and the speed targets beside what was measured.
 
 use std::fmt::Write as _;
 

@@ -7,7 +7,7 @@
 //! set to the core's default [`Settings`] ([`case_scenario`]), encoded, loaded and planned by
 //! the host's one search ([`dao_engine::plan::search`], L-BFGS with [`PAIRS`] pairs, the
 //! scenario's limits: none) in `f64` on the host's threaded, AVX2-dispatched evaluation
-//! ([`Parallel`]). Its evaluations have the bits of the on-board evaluation with the same
+//! ([`HostParallel`]). Its evaluations have the bits of the on-board evaluation with the same
 //! lanes. A progress bar on stderr ([`crate::progress::Bar`]) shows the case, the iteration
 //! and `J` (hidden when stderr is not a terminal; one line per finished case is printed
 //! instead).
@@ -53,10 +53,10 @@ use serde::Serialize;
 use crate::plot;
 use crate::progress::Bar;
 use dao_core::grid::MAX_CELLS;
-use dao_engine::capacity::{Grown, HostControls, HostLoaded, HostWorkspace, LANES, PLAN_HISTORY, PLAN_PAIRS};
+use dao_engine::capacity::{Grown, HostControls, HostLoaded, HostParallel, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS};
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io;
-use dao_engine::parallel::{Parallel, ParallelEvaluator};
+use dao_engine::parallel::ParallelEvaluator;
 use dao_engine::plan::{HostSearch, Limits};
 use dao_engine::preset::{PAPER_SIDE, PaperOptions};
 use dao_engine::session::waypoints;
@@ -69,9 +69,6 @@ pub const PAIRS: usize = PLAN_PAIRS;
 
 /// The pictures ring every this many steps of the paths.
 pub const RING_EVERY: usize = 20;
-
-/// The evaluation the cases are planned on.
-type Engine = Parallel<f64, Grown, LANES>;
 
 /// Grid and horizon of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -380,7 +377,7 @@ pub fn run(options: &Options) -> Result<PaperSummary> {
     for (run, m) in runs.iter().zip(&measurements) {
         files.extend(write_case(out, run, m)?);
     }
-    let avx2 = Engine::new(1).uses_avx2();
+    let avx2 = HostParallel::<f64>::new(1).uses_avx2();
     let mut summary = PaperSummary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
     let report_path = out.join("report.md");
     io::write_atomic(&report_path, report::markdown(&summary, &options.planning).as_bytes())?;
@@ -423,7 +420,7 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Bar
     let loaded = dao_core::scenario::load::<f64, Grown>(&bytes, &mut arc).in_file(&name)?;
     let problem = &loaded.problem;
     let threads = planning.thread_count();
-    let mut engine = Engine::new(threads);
+    let mut engine = HostParallel::<f64>::new(threads);
     let cells = problem.grid().cells();
     let p0: Vec<f64> = (0..cells)
         .map(|j| problem.field().p0.at(j, problem.grid().position(j)))
@@ -477,7 +474,7 @@ pub fn plan_case_with(config: Config, case: Case, planning: &Planning, bar: &Bar
 fn symmetric_reference(
     loaded: &HostLoaded<'_, f64>,
     start: &HostControls<f64>,
-    engine: &mut Engine,
+    engine: &mut HostParallel<f64>,
     found: &mut HostSearch<f64>,
     bar: &Bar,
 ) -> dao_core::Result<SymmetricPlan> {
@@ -534,7 +531,7 @@ struct Optimised {
 fn optimise(
     loaded: &HostLoaded<'_, f64>,
     start: &HostControls<f64>,
-    engine: &mut Engine,
+    engine: &mut HostParallel<f64>,
     found: &mut HostSearch<f64>,
     symmetric: bool,
     bar: &Bar,

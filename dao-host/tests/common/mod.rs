@@ -1,7 +1,5 @@
 //! Running the `dao-host` binary from the package's integration tests (only a package's own
-//! tests can locate its binary, through `CARGO_BIN_EXE_dao-host`). Each test file takes what it
-//! needs, so some of these go unused in some of them.
-#![allow(dead_code)]
+//! tests can locate its binary, through `CARGO_BIN_EXE_dao-host`).
 
 use std::path::Path;
 use std::process::{Command, Output};
