@@ -136,6 +136,17 @@ pub enum Error {
         /// The precision it is used in, `"f32"` or `"f64"`.
         precision: &'static str,
     },
+    /// A control is beyond its vehicle's actuator limit (`|u_c| <= control_limits[c]`).
+    Limit {
+        /// The vehicle and step of the control (`vehicles[i].controls[k]`).
+        at: Location,
+        /// The control component `c`.
+        component: usize,
+        /// The control's value.
+        value: f64,
+        /// The limit on its magnitude.
+        limit: f64,
+    },
     /// An index is outside the range of what it indexes: a vehicle or step outside a plan's
     /// shape, a cell past the end of a grid or a per-cell array.
     OutOfRange {
@@ -221,6 +232,9 @@ impl fmt::Display for Error {
             }
             Error::Precision { at, value, precision } => {
                 write!(f, "{at}: {value:e} rounds to zero or overflows in {precision}")
+            }
+            Error::Limit { at, component, value, limit } => {
+                write!(f, "{at}[{component}]: {value:e} is beyond the control limit {limit:e}")
             }
             Error::OutOfRange { what, index, len } => write!(f, "{what}: index {index} is outside 0..{len}"),
             Error::Interrupted { band, bands } => {

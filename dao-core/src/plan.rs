@@ -220,6 +220,32 @@ pub fn check_limits<T: Real, F: List<Vehicle<T>>>(
     Ok(())
 }
 
+/// Checks that `controls` keep within the actuator limits `limits` (`|u_c| <= limits[i][c]`,
+/// as every plan of [`SearchIn::run`] does); `None` or a missing entry leaves a vehicle
+/// unbounded.
+///
+/// # Errors
+///
+/// [`Error::Limit`] at the first control beyond its limit (`vehicles[i].controls[k]`, component
+/// `c`).
+pub fn check_within<T: Real, L: Layout>(
+    controls: &ControlsIn<T, L>,
+    limits: &[Option<[T; CONTROL_CAP]>],
+) -> Result<()> {
+    for (i, limit) in limits.iter().enumerate().take(controls.vehicles()) {
+        let Some(limit) = limit else { continue };
+        for (k, u) in controls.vehicle(i).iter().enumerate() {
+            for (c, (x, l)) in u.iter().zip(limit).enumerate() {
+                if x.abs() > *l {
+                    let at = Location::vehicle(i, "controls").at(k);
+                    return Err(Error::Limit { at, component: c, value: x.as_f64(), limit: l.as_f64() });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Sweep lanes of a [`Planner`] whose type does not name them: 4 cells per block, which suits
 /// a microcontroller's registers and a host's 128-bit vectors alike.
 pub const DEFAULT_LANES: usize = 4;
@@ -353,6 +379,23 @@ impl<T: Real, L: Layout, const B: usize, const M: usize> Default for PlannerIn<T
 mod tests {
     use super::*;
     use crate::controls::Controls;
+
+    /// Controls beyond a limit are found, with their vehicle, step, component, value and limit.
+    #[test]
+    fn controls_within_limits() {
+        let mut u = Controls::<f64, 2, 4>::empty();
+        u.reset(2, 4).unwrap();
+        u.set(1, 3, crate::dynamics::Control::new(0.25, -0.75)).unwrap();
+        assert_eq!(check_within(&u, &[Some([0.5, 0.5]), None]), Ok(()));
+        assert_eq!(check_within(&u, &[None, Some([1.0, 1.0])]), Ok(()));
+        let at = Location::vehicle(1, "controls").at(3);
+        let e = check_within(&u, &[None, Some([1.0, 0.5])]);
+        assert_eq!(e, Err(Error::Limit { at, component: 1, value: -0.75, limit: 0.5 }));
+        let mut text = heapless::String::<96>::new();
+        core::fmt::write(&mut text, format_args!("{}", e.unwrap_err())).unwrap();
+        assert_eq!(text.as_str(), "vehicles[1].controls[3][1]: -7.5e-1 is beyond the control limit 5e-1");
+        assert_eq!(check_within(&u, &[]), Ok(()), "no limits, no bounds");
+    }
 
     /// Limits that would freeze a vehicle or that name a vehicle the problem lacks are errors.
     #[test]

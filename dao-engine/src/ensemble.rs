@@ -193,6 +193,7 @@ pub fn evaluate<T: Real + Send + Sync>(
             let label = path.display().to_string();
             let mut u = Box::new(HostControls::<T>::empty());
             shape.fill(&table, &mut u).in_file(&label)?;
+            dao_core::plan::check_within(&u, &loaded.limits).in_file(&label)?;
             (u, label)
         }
     };

@@ -83,6 +83,23 @@ pub fn settings<T: Real>(spec: &OptimizerSpec, max_iters: Option<u32>, pairs: us
     s
 }
 
+/// The longest wall-clock limit a plan takes, in seconds (about 32 years).
+pub const MAX_TIME_LIMIT: f64 = 1e9;
+
+/// `seconds` as a plan's wall-clock limit; `name` (a flag or an argument) names it in errors.
+///
+/// # Errors
+///
+/// An input error about `name` unless `seconds` is finite, `> 0` and at most
+/// [`MAX_TIME_LIMIT`].
+pub fn time_limit(seconds: f64, name: &str) -> Result<Duration> {
+    if seconds.is_finite() && seconds > 0.0 && seconds <= MAX_TIME_LIMIT {
+        return Ok(Duration::from_secs_f64(seconds));
+    }
+    let why = format!("must be a number of seconds > 0 and at most {MAX_TIME_LIMIT:e}, got {seconds:e}");
+    Err(crate::error::Error::input(name, why))
+}
+
 /// How a search is limited: iterations, wall clock and the L-BFGS pairs it keeps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {

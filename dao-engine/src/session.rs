@@ -191,6 +191,7 @@ impl<'a, T: Real> Session<'a, T> {
     pub fn controls_of(&self, table: &ControlTable) -> dao_core::Result<Box<HostControls<T>>> {
         let mut out = Box::new(HostControls::<T>::empty());
         self.shape.fill(table, &mut out)?;
+        dao_core::plan::check_within(&out, &self.loaded.limits)?;
         Ok(out)
     }
 

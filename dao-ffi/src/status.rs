@@ -58,6 +58,7 @@ impl DaoStatus {
             | Error::Invalid { .. }
             | Error::Precision { .. }
             | Error::OutOfRange { .. }
+            | Error::Limit { .. }
             | Error::Measurement { .. } => DaoStatus::Invalid,
             Error::Capacity { .. } => DaoStatus::Capacity,
             Error::Decode { .. } => DaoStatus::Decode,

@@ -227,6 +227,56 @@ fn controls_files_of_the_wrong_shape_are_named() {
     fails(d, &["eval", "small.json", "--controls", "huge.json"], &["huge.json: "], None);
 }
 
+/// Inputs a hostile user tried that were taken or crashed: no vehicle, controls beyond the
+/// actuator limits, a wall-clock limit past what a `Duration` holds, a seed count that overflows.
+#[test]
+fn limits_of_counts_and_controls_are_named() {
+    let dir = setup();
+    let d = dir.path();
+    edited(d, "none.json", |v| v["vehicles"] = serde_json::json!([]));
+    let none = ["none.json: vehicles: a scenario has at least one vehicle"];
+    fails(d, &["eval", "none.json"], &none, None);
+    fails(d, &["plan", "none.json", "-o", "out.json"], &none, Some("out.json"));
+    fails(d, &["encode", "none.json", "-o", "out.dao"], &none, Some("out.dao"));
+    edited(d, "limited.json", |v| v["vehicles"][1]["control_limits"] = serde_json::json!([1.0, 1.0]));
+    let five = serde_json::json!({"controls": [vec![[0.0, 0.0]; 4], [[0.0, 0.0], [0.0, 5.0], [0.0, 0.0], [0.0, 0.0]]]});
+    fs::write(d.join("five.json"), five.to_string()).unwrap();
+    fails(
+        d,
+        &["eval", "limited.json", "--controls", "five.json"],
+        &["five.json: vehicles[1].controls[1][1]: 5e0 is beyond the control limit 1e0"],
+        None,
+    );
+    // A picture that cannot be drawn fails before the plan is written.
+    fails(
+        d,
+        &["plan", "small.json", "--picture", "missing/plan.png", "-o", "out.json"],
+        &["--picture: missing: the folder does not exist"],
+        Some("out.json"),
+    );
+    edited(d, "oblong.json", |v| v["grid"]["nx"] = serde_json::json!(6));
+    let args = ["plan", "oblong.json", "--picture", "p.png", "-o", "out.json"];
+    fails(d, &args, &["oblong.json: --picture needs a square grid"], Some("out.json"));
+    fails(
+        d,
+        &["plan", "small.json", "--time-limit", "1e20", "-o", "out.json"],
+        &["--time-limit: must be a number of seconds > 0 and at most 1e9, got 1e20"],
+        Some("out.json"),
+    );
+    fails(
+        d,
+        &["mission", "small.json", "--seeds", "18446744073709551615", "--out", "m"],
+        &["--seeds: must be at most 100000"],
+        Some("m"),
+    );
+    fails(
+        d,
+        &["mission", "small.json", "--seed", "18446744073709551615", "--seeds", "2", "--out", "m"],
+        &["--seed: ", "runs past the last seed"],
+        Some("m"),
+    );
+}
+
 #[test]
 fn a_bad_input_leaves_an_existing_output_untouched() {
     let dir = setup();

@@ -3,8 +3,6 @@
 //! scenario with an ensemble): L-BFGS from the scenario's initial controls, within its
 //! actuator limits, with its optimiser settings.
 
-use std::time::Duration;
-
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 
@@ -128,11 +126,7 @@ pub fn plan(
     if max_iters == Some(0) {
         return Err(input("max_iters", "must be >= 1, got 0"));
     }
-    let limit = match time_limit {
-        None => None,
-        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
-        Some(s) => return Err(input("time_limit", format_args!("must be a finite number of seconds > 0, got {s}"))),
-    };
+    let limit = time_limit.map(|s| host_plan::time_limit(s, "time_limit")).transpose()?;
     let options = PlanOptions { max_iters, time_limit: limit, threads, lanes, pairs };
     let (run, sensitivity) = detached(py, host, || match precision {
         Precision::F32 => compute::<f32>(&data, &options),

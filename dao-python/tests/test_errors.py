@@ -97,6 +97,8 @@ def test_bad_arguments_are_named():
         dao.evaluate(s, threads=0)
     with pytest.raises(dao.DaoError, match=r"^time_limit: "):
         dao.plan(s, time_limit=-1.0)
+    with pytest.raises(dao.DaoError, match=r"^time_limit: must be a number of seconds > 0 and at most 1e9, got 1e20"):
+        dao.plan(s, time_limit=1e20)
     with pytest.raises(dao.DaoError, match=r"^prior: "):
         dao.preset_paper(prior="flat")
     with pytest.raises(dao.DaoError, match=r"^preset paper: "):

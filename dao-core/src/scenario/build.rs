@@ -63,8 +63,9 @@ pub(super) struct Builder<'o, 'a, T: Real, V: List<Vehicle<T>>> {
 }
 
 impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
-    /// Clears `out`, then checks the grid, the field's four quantities (`a, w, p0, t`), the
-    /// horizon's rules, and that `vehicles` fit the fleet's storage.
+    /// Clears `out`, then checks that there is at least one vehicle, the grid, the field's four
+    /// quantities (`a, w, p0, t`), the horizon's rules, and that `vehicles` fit the fleet's
+    /// storage.
     pub(super) fn start(
         out: &'o mut LoadedIn<'a, T, V>,
         g: &GridSpec,
@@ -73,6 +74,12 @@ impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
         vehicles: usize,
     ) -> Result<Self> {
         out.clear();
+        if vehicles == 0 {
+            return Err(Error::Invalid {
+                at: Location::field("vehicles"),
+                rule: "a scenario has at least one vehicle",
+            });
+        }
         for (name, v) in [("grid.origin", g.origin), ("grid.spacing", g.spacing)] {
             for (i, x) in v.iter().enumerate() {
                 finite(Location::field(name).at(i), *x)?;

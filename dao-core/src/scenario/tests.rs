@@ -77,6 +77,15 @@ fn errors_name_the_field() {
     let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap_err();
     assert_eq!(e, Error::NotPositive { at: Location::vehicle(0, "sensor.beta"), value: -0.1 });
 
+    // No vehicle: refused by the streamed loader and by the builder alike.
+    let mut s = sample(&p0, &u);
+    s.vehicles.clear();
+    let bytes = postcard::to_slice(&s, &mut buf).unwrap();
+    let e = load::<f32, crate::storage::Fixed<2, 8>>(bytes, &mut controls).unwrap_err();
+    assert!(matches!(e, Error::Invalid { at, .. } if at == Location::field("vehicles")), "{e}");
+    let e = s.build::<f32, crate::storage::Fixed<2, 8>>(&mut controls).unwrap_err();
+    assert!(matches!(e, Error::Invalid { at, .. } if at == Location::field("vehicles")), "{e}");
+
     let mut s = sample(&p0, &u);
     s.version = FORMAT_VERSION + 1;
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();

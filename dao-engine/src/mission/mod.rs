@@ -39,6 +39,9 @@ use strategy::{Budget, Strategy};
 /// Most steps a mission flies (`--steps`), and most planned steps of a preset.
 pub const MISSION_STEPS: usize = 1_000_000;
 
+/// Most seeds (worlds) a mission flies; every strategy flies each one.
+pub const MISSION_SEEDS: u64 = 100_000;
+
 /// Frames of the animated GIF.
 pub const GIF_FRAMES: usize = 30;
 
@@ -124,6 +127,13 @@ impl Request {
             if n == 0 {
                 return Err(Error::input(flag, "must be >= 1, got 0"));
             }
+        }
+        if self.seeds > MISSION_SEEDS {
+            return Err(Error::input("--seeds", format_args!("must be at most {MISSION_SEEDS}, got {}", self.seeds)));
+        }
+        if self.seed.checked_add(self.seeds).is_none() {
+            let why = format_args!("{} + {} seeds runs past the last seed, {}", self.seed, self.seeds, u64::MAX);
+            return Err(Error::input("--seed", why));
         }
         if let Some(b) = self.budget
             && !(b.is_finite() && b > 0.0)
@@ -363,6 +373,8 @@ mod tests {
         bad(|r| r.replan_every = Some(0), "--replan-every", ">= 1");
         bad(|r| r.evals = 0, "--evals", ">= 1");
         bad(|r| r.seeds = 0, "--seeds", ">= 1");
+        bad(|r| r.seeds = u64::MAX, "--seeds", "at most 100000");
+        bad(|r| r.seed = u64::MAX - 1, "--seed", "runs past the last seed");
         bad(|r| r.threads = 0, "--threads", ">= 1");
         bad(|r| r.budget = Some(f64::NAN), "--budget", "finite");
         bad(|r| r.current_walk = -1.0, "--current-walk", ">= 0");

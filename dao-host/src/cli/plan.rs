@@ -11,7 +11,6 @@
 //! plan, with the target region.
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use clap::Args;
 use dao_core::scenario::{DynamicsSpec, ScheduleSpec, SensorSpec};
@@ -116,6 +115,21 @@ fn stem_of(path: &Path) -> PathBuf {
         Some("png" | "svg") => path.with_extension(""),
         _ => path.to_path_buf(),
     }
+}
+
+/// Checks, before anything is planned or written, that the picture `path` can be drawn: the
+/// grid of `scenario` ([`drawable_side`]) and the folder it goes into (an existing directory).
+fn check_picture(path: &Path, scenario: &HostScenario, source: &str) -> Result<()> {
+    drawable_side(scenario, source)?;
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        let why = format!("{}: the folder does not exist (or is not a directory)", folder.display());
+        return Err(Error::input("--picture", why));
+    }
+    Ok(())
 }
 
 /// Checks that `scenario`'s grid can be drawn (square, origin `(0, 0)`); returns the side of
@@ -228,7 +242,10 @@ pub fn summary(run: &Planned, source: &str) -> String {
 pub fn run(args: &PlanArgs) -> Result<()> {
     let file = ensemble::read(&args.scenario)?;
     let source = args.scenario.display().to_string();
-    let limit = args.time_limit.map(Duration::from_secs_f64);
+    if let Some(path) = &args.picture {
+        check_picture(path, &file.scenario, &source)?;
+    }
+    let limit = args.time_limit.map(|s| dao_engine::plan::time_limit(s, "--time-limit")).transpose()?;
     let threads = usize::from(args.threads);
     let bytes = &file.bytes;
     let mut ensemble_run = None;
