@@ -126,7 +126,7 @@ pub fn plan(
     if max_iters == Some(0) {
         return Err(input("max_iters", "must be >= 1, got 0"));
     }
-    let limit = time_limit.map(|s| host_plan::time_limit(s, "time_limit")).transpose()?;
+    let limit = time_limit.map(|s| host_plan::time_limit(s, "time_limit")).transpose().map_err(host)?;
     let options = PlanOptions { max_iters, time_limit: limit, threads, lanes, pairs };
     let (run, sensitivity) = detached(py, host, || match precision {
         Precision::F32 => compute::<f32>(&data, &options),
