@@ -107,7 +107,7 @@ pub struct Summary<T> {
 
 /// Plans a scenario returned by [`load`] with `planner`, from `initial`, under the [`settings`]
 /// of its optimiser section, `budget` and `observer`.
-pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<T> + ?Sized>(
+pub fn plan_loaded<T: Bits, Bu: Budget + ?Sized, Ob: Observer<Plan<T>> + ?Sized>(
     planner: &mut PaperPlanner<T>,
     loaded: &PaperLoaded<T>,
     initial: &Plan<T>,
