@@ -62,7 +62,7 @@ use cortex_m_semihosting::{debug, hio};
 #[cfg(not(feature = "mission"))]
 use dao_core::controls::Controls;
 #[cfg(not(feature = "mission"))]
-use dao_core::optimize::{Optimizer, observe};
+use dao_core::optimize::{Optimizer, Progress, observe};
 #[cfg(not(feature = "mission"))]
 use dao_core::scenario::{Floats, Scenario};
 #[cfg(not(feature = "mission"))]
@@ -210,7 +210,7 @@ fn paper(
     let deadline = loaded_at + DEADLINE_TICKS;
     let mut budget = || ticks::now() >= deadline;
     let mut last = ticks::now();
-    let mut observer = observe(|p| {
+    let mut observer = observe(|p: &Progress<Plan<f32>>| {
         let now = ticks::now();
         say!(
             "iter {} evals {} J {:08x} pg {:08x} ticks {}",
