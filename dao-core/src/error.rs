@@ -136,6 +136,21 @@ pub enum Error {
         /// The precision it is used in, `"f32"` or `"f64"`.
         precision: &'static str,
     },
+    /// A finite input outside the range the arithmetic can carry it through in its precision (a
+    /// coordinate whose squared distances would overflow, a sensor so precise that its
+    /// information overflows, a time step whose effort would).
+    Range {
+        /// Which input.
+        at: Location,
+        /// The value given (in `f64`).
+        value: f64,
+        /// The smallest allowed value (`-inf` for none).
+        min: f64,
+        /// The largest allowed value (`inf` for none).
+        max: f64,
+        /// Why the range is what it is, for the message.
+        reason: &'static str,
+    },
     /// A control is beyond its vehicle's actuator limit (`|u_c| <= control_limits[c]`).
     Limit {
         /// The vehicle and step of the control (`vehicles[i].controls[k]`).
@@ -213,9 +228,19 @@ pub enum MeasurementFault {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            Error::NonFinite { at, value } => write!(f, "{at}: must be finite, got {value}"),
-            Error::NotPositive { at, value } => write!(f, "{at}: must be > 0, got {value}"),
-            Error::Negative { at, value } => write!(f, "{at}: must be >= 0, got {value}"),
+            Error::NonFinite { at, value } => write!(f, "{at}: must be finite, got {}", Short(value)),
+            Error::NotPositive { at, value } => write!(f, "{at}: must be > 0, got {}", Short(value)),
+            Error::Negative { at, value } => write!(f, "{at}: must be >= 0, got {}", Short(value)),
+            Error::Range { at, value, min, max, reason } => {
+                let v = Short(value);
+                if max == f64::INFINITY {
+                    write!(f, "{at}: {v} is below {} ({reason})", Short(min))
+                } else if min == f64::NEG_INFINITY {
+                    write!(f, "{at}: {v} is above {} ({reason})", Short(max))
+                } else {
+                    write!(f, "{at}: {v} is outside {}..={} ({reason})", Short(min), Short(max))
+                }
+            }
             Error::Capacity { what, got, max } => {
                 write!(f, "{what}: {got} exceeds the compiled capacity of {max}")
             }
@@ -231,10 +256,10 @@ impl fmt::Display for Error {
                 write!(f, "numerical failure: the {stage} is not finite")
             }
             Error::Precision { at, value, precision } => {
-                write!(f, "{at}: {value:e} rounds to zero or overflows in {precision}")
+                write!(f, "{at}: {} rounds to zero or overflows in {precision}", Short(value))
             }
             Error::Limit { at, component, value, limit } => {
-                write!(f, "{at}[{component}]: {value:e} is beyond the control limit {limit:e}")
+                write!(f, "{at}[{component}]: {} is beyond the control limit {}", Short(value), Short(limit))
             }
             Error::OutOfRange { what, index, len } => write!(f, "{what}: index {index} is outside 0..{len}"),
             Error::Interrupted { band, bands } => {
@@ -275,6 +300,7 @@ impl Error {
             Error::SizeMismatch { at, expected, got } => Error::SizeMismatch { at: tag(at), expected, got },
             Error::Invalid { at, rule } => Error::Invalid { at: tag(at), rule },
             Error::Precision { at, value, precision } => Error::Precision { at: tag(at), value, precision },
+            Error::Range { at, value, min, max, reason } => Error::Range { at: tag(at), value, min, max, reason },
             other => other,
         }
     }
@@ -338,6 +364,83 @@ pub fn non_negative_in<T: crate::Real>(at: Location, value: f64) -> Result<T> {
     finite_in::<T>(at, value)
 }
 
+/// A number as errors print it: plainly between `1e-3` and `1e6` (`0.35`, `28284.27`), in
+/// exponent form outside (`1e300`, `5e-324`), never as hundreds of digits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Short(pub f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = libm::fabs(v);
+        let mut buf = heapless::String::<64>::new();
+        if !v.is_finite() || v == 0.0 || (a < 1e15 && libm::trunc(v) == v) {
+            // Infinities, zero and whole numbers (counts, cells) as they are.
+            return write!(f, "{v}");
+        }
+        if (1e-3..1e6).contains(&a) {
+            // Seven significant digits, trailing zeros dropped.
+            let decimals = (6.0 - libm::floor(libm::log10(a))).clamp(0.0, 9.0) as usize;
+            fmt::write(&mut buf, format_args!("{v:.decimals$}"))?;
+            let text = if buf.contains('.') { buf.trim_end_matches('0').trim_end_matches('.') } else { buf.as_str() };
+            return f.write_str(text);
+        }
+        // The shortest exponent form when it is short (`1e300`, `5e-324`), else seven digits.
+        fmt::write(&mut buf, format_args!("{v:e}"))?;
+        if buf.len() <= 12 {
+            return f.write_str(&buf);
+        }
+        buf.clear();
+        fmt::write(&mut buf, format_args!("{v:.6e}"))?;
+        match buf.split_once('e') {
+            Some((m, e)) => {
+                let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+                write!(f, "{m}e{e}")
+            }
+            None => f.write_str(&buf),
+        }
+    }
+}
+
+/// The largest magnitude of a coordinate, a state component or a control in precision `T`:
+/// `2^(E/2 - 20)` for `T`'s largest binary exponent `E` (`6.4e147` in `f64`, `8.8e12` in
+/// `f32`), so that squared distances, and their sums over cells, steps and vehicles, stay
+/// finite.
+pub fn length_limit<T: crate::Real>() -> f64 {
+    libm::pow(2.0, f64::from(T::MAX_EXPONENT / 2 - 20))
+}
+
+/// The smallest sensor noise variance (at the sensor) in precision `T`, the reciprocal of
+/// [`length_limit`] (`1.6e-148` in `f64`, `1.1e-13` in `f32`): its information and the
+/// information's slope stay finite.
+pub fn noise_floor<T: crate::Real>() -> f64 {
+    1.0 / length_limit::<T>()
+}
+
+/// Converts the coordinate-like input `value` (a position, a length, a state component, a
+/// control) to `T`, within [`length_limit`].
+///
+/// # Errors
+///
+/// As [`finite_in`]; [`Error::Range`] beyond the limit.
+pub fn length_in<T: crate::Real>(at: Location, value: f64) -> Result<T> {
+    finite(at, value)?;
+    let max = length_limit::<T>();
+    if value.abs() > max {
+        return Err(Error::Range { at, value, min: -max, max, reason: length_reason::<T>() });
+    }
+    finite_in::<T>(at, value)
+}
+
+/// Why [`length_limit`] is the limit, in errors.
+pub(crate) fn length_reason<T: crate::Real>() -> &'static str {
+    if precision::<T>() == "f32" {
+        "the largest coordinate whose squared distances stay finite in f32"
+    } else {
+        "the largest coordinate whose squared distances stay finite in f64"
+    }
+}
+
 /// `"f32"` or `"f64"`: the name of the precision `T` in errors.
 fn precision<T: crate::Real>() -> &'static str {
     if T::of_f64(1.0 + 1e-10) == T::ONE { "f32" } else { "f64" }
@@ -357,6 +460,47 @@ pub fn fits(what: &'static str, got: usize, max: usize) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn shown(v: f64) -> heapless::String<64> {
+        let mut out = heapless::String::new();
+        fmt::write(&mut out, format_args!("{}", Short(v))).unwrap();
+        out
+    }
+
+    /// Numbers in errors are short: plain in the everyday range, exponent form outside it.
+    #[test]
+    fn numbers_in_errors_are_short() {
+        for (v, text) in [
+            (0.35, "0.35"),
+            (28284.271247461897, "28284.27"),
+            (1e300, "1e300"),
+            (5e-324, "5e-324"),
+            (-1e308, "-1e308"),
+            (2.8284271247461903e300, "2.828427e300"),
+            (1e-3, "0.001"),
+            (0.0, "0"),
+            (f64::NEG_INFINITY, "-inf"),
+            (1e6, "1000000"),
+            (1048576.0, "1048576"),
+            (1e15, "1e15"),
+            (999999.5, "999999.5"),
+        ] {
+            assert_eq!(shown(v).as_str(), text, "{v:e}");
+        }
+    }
+
+    /// The coordinate limit is a power of two per precision, and refuses past it.
+    #[test]
+    fn coordinates_are_bounded_by_the_precision() {
+        assert_eq!(length_limit::<f64>(), libm::pow(2.0, 491.0));
+        assert_eq!(length_limit::<f32>(), libm::pow(2.0, 43.0));
+        let at = Location::vehicle(0, "initial").at(0);
+        assert_eq!(length_in::<f64>(at, 1e100), Ok(1e100));
+        let Err(Error::Range { max, .. }) = length_in::<f64>(at, 1e308) else { panic!("refused") };
+        assert_eq!(max, length_limit::<f64>());
+        assert!(length_in::<f32>(at, 1e13).is_err());
+        assert_eq!(length_in::<f32>(at, -1e12), Ok(-1e12));
+    }
 
     /// A value that rounds to zero or overflows in `f32` is an error there and fine in `f64`.
     #[test]

@@ -220,18 +220,30 @@ pub fn check_limits<T: Real, F: List<Vehicle<T>>>(
     Ok(())
 }
 
-/// Checks that `controls` keep within the actuator limits `limits` (`|u_c| <= limits[i][c]`,
-/// as every plan of [`SearchIn::run`] does); `None` or a missing entry leaves a vehicle
-/// unbounded.
+/// Checks that `controls` are coordinates of the precision (magnitude at most
+/// [`crate::error::length_limit`]) and keep within the actuator limits `limits`
+/// (`|u_c| <= limits[i][c]`, as every plan of [`SearchIn::run`] does); `None` or a missing entry
+/// leaves a vehicle without an actuator limit.
 ///
 /// # Errors
 ///
-/// [`Error::Limit`] at the first control beyond its limit (`vehicles[i].controls[k]`, component
-/// `c`).
+/// [`Error::Range`] at the first control past the coordinate limit (`vehicles[i].controls[k]`);
+/// [`Error::Limit`] at the first control beyond its actuator limit (`vehicles[i].controls[k]`,
+/// component `c`).
 pub fn check_within<T: Real, L: Layout>(
     controls: &ControlsIn<T, L>,
     limits: &[Option<[T; CONTROL_CAP]>],
 ) -> Result<()> {
+    let max = crate::error::length_limit::<T>();
+    for i in 0..controls.vehicles() {
+        for (k, u) in controls.vehicle(i).iter().enumerate() {
+            if let Some(x) = u.iter().find(|x| !(x.as_f64().abs() <= max)) {
+                let at = Location::vehicle(i, "controls").at(k);
+                let reason = "the largest magnitude of a control component, a coordinate of this precision";
+                return Err(Error::Range { at, value: x.as_f64(), min: -max, max, reason });
+            }
+        }
+    }
     for (i, limit) in limits.iter().enumerate().take(controls.vehicles()) {
         let Some(limit) = limit else { continue };
         for (k, u) in controls.vehicle(i).iter().enumerate() {
@@ -393,7 +405,7 @@ mod tests {
         assert_eq!(e, Err(Error::Limit { at, component: 1, value: -0.75, limit: 0.5 }));
         let mut text = heapless::String::<96>::new();
         core::fmt::write(&mut text, format_args!("{}", e.unwrap_err())).unwrap();
-        assert_eq!(text.as_str(), "vehicles[1].controls[3][1]: -7.5e-1 is beyond the control limit 5e-1");
+        assert_eq!(text.as_str(), "vehicles[1].controls[3][1]: -0.75 is beyond the control limit 0.5");
         assert_eq!(check_within(&u, &[]), Ok(()), "no limits, no bounds");
     }
 

@@ -12,17 +12,20 @@ use std::path::Path;
 use std::time::Duration;
 
 use dao_core::Real;
+use dao_core::error::Short;
 use dao_core::optimize::Silent;
 use dao_core::plan::Evaluator;
 use dao_core::scenario::GridSpec;
 use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
+    kernel_radius, substeps_needed,
 };
 
 use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_PAIRS};
 use crate::error::{Error, InFile, Result};
+use crate::footprint::{Allowance, Count, product};
 use crate::format::controls_file::{self, ControlShape};
-use crate::format::ensemble::{EnsembleSpec, FileSpec};
+use crate::format::ensemble::{BuiltinSpec, EnsembleSpec, FileSpec};
 use crate::plan::{HostSearch, Limits, Planned, plan_file};
 use crate::session::{Evaluation, Precision, waypoints};
 use crate::watch::Watch;
@@ -58,6 +61,7 @@ impl<T: Real> Members<T> {
         let (nx, ny) = (grid.nx as usize, grid.ny as usize);
         match spec {
             EnsembleSpec::Builtin(b) => {
+                estimate::<T>(b, grid, steps, forecast).in_file(source)?;
                 let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble.builtin: {e}"));
                 let z0 =
                     gaussian_prior::<T>(nx, ny, grid.spacing, b.members, b.variance, b.length, b.seed).map_err(fail)?;
@@ -119,6 +123,62 @@ impl<T: Real> Members<T> {
             }
         }
     }
+}
+
+/// Refuses a built-in ensemble whose variance the precision `T` cannot carry, or whose
+/// memory (the prior's padded noise, the factor, the engine's copies) or forecast work (cells x
+/// members x sub-steps x steps) exceeds the [`Allowance`] of the environment, before anything is
+/// allocated.
+fn estimate<T: Real>(b: &BuiltinSpec, grid: &GridSpec, steps: usize, forecast: usize) -> Result<()> {
+    let max = dao_core::error::length_limit::<T>();
+    if b.variance > max {
+        let why = format_args!(
+            "{} is above {}, the largest variance whose products stay finite in this precision",
+            Short(b.variance),
+            Short(max)
+        );
+        return Err(Error::input("ensemble.builtin.variance", why));
+    }
+    let limits = Allowance::from_env()?;
+    let (nx, ny) = (u64::from(grid.nx), u64::from(grid.ny));
+    let h = grid.spacing[0].min(grid.spacing[1]);
+    // Both at most 2^16 and 2^20 once the scenario was read; saturating for other callers.
+    let radius = kernel_radius(b.length, h).clamp(0.0, 1e15) as u64;
+    let substeps = substeps_needed(grid.spacing, &[b.current], b.diffusion).clamp(1.0, 1e15) as u64;
+    let (cells, m) = (nx.saturating_mul(ny), b.members as u64);
+    let mp = dao_ensemble::kernel::padded(b.members) as u64;
+    let padded = product(&[nx.saturating_add(radius.saturating_mul(2)), ny.saturating_add(radius.saturating_mul(2))]);
+    // f64 noise and its x pass; the prior, the held steps, the forecast's state, scratch and
+    // last step (at most 8 bytes each); the engine's read, E and W E copies.
+    let factor = product(&[cells, m, steps as u64 + 6]).saturating_add(product(&[cells, mp, 3]));
+    let noise = padded.saturating_mul(2);
+    let bytes = factor.saturating_add(noise).saturating_mul(8);
+    if noise > factor {
+        // The prior's padding (its correlation length against the spacing) drives the estimate.
+        let factors = format_args!(
+            "{} length units is a kernel of {} cells a side; the prior's noise padded by it ({} cells)",
+            Short(b.length),
+            Count(radius),
+            Count(padded)
+        );
+        limits.memory("ensemble.builtin.length", bytes, factors)?;
+    }
+    let factors = format_args!(
+        "the ensemble ({} cells x {} members x {} held steps, and a prior padded to {} cells)",
+        Count(cells),
+        Count(m),
+        Count(steps as u64),
+        Count(padded)
+    );
+    limits.memory("ensemble", bytes, factors)?;
+    let factors = format_args!(
+        "its forecast of {} cells x {} members x {} sub-steps per step x {} steps",
+        Count(cells),
+        Count(m),
+        Count(substeps),
+        Count(forecast as u64)
+    );
+    limits.work("ensemble", product(&[cells, m, substeps, forecast as u64]), factors)
 }
 
 /// An ensemble plan and the maps of its picture.
@@ -328,7 +388,6 @@ pub fn builtin_members<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::format::ensemble::{BuiltinSpec, FileSpec};
     use crate::format::scenario::to_postcard;
     use crate::preset::{TargetingOptions, targeting};
     use crate::watch::Unwatched;

@@ -53,11 +53,24 @@ impl<E: Zero + PartialEq> Table<E> for GrownTable<E> {
             at: dao_core::Location::field(names.0),
             rule: "too many entries for this machine's addresses (rows x columns overflow)",
         };
+        // Within the memory allowance, and allocated fallibly: a shape no machine holds is an
+        // error value, never an aborted process.
+        let too_big = dao_core::Error::Invalid {
+            at: dao_core::Location::field(names.0),
+            rule: "the storage for this many vehicles and steps is beyond the memory limit (DAO_MEMORY_LIMIT)",
+        };
+        let fits = |n: usize| {
+            let bytes = (n as u64).saturating_mul(core::mem::size_of::<E>() as u64);
+            if bytes <= crate::footprint::memory_allowance() { Ok(()) } else { Err(too_big) }
+        };
         if cols > self.stride {
             // Lay the stored rows out again with the wider stride, each entry at its (row, col).
             let held = self.entries.len().checked_div(self.stride).unwrap_or(0);
             let n = rows.max(held).checked_mul(cols).ok_or(overflow)?;
-            let mut wider = vec![E::ZERO; n];
+            fits(n)?;
+            let mut wider = Vec::new();
+            wider.try_reserve_exact(n).map_err(|_| too_big)?;
+            wider.resize(n, E::ZERO);
             if self.stride > 0 {
                 for (old, new) in self.entries.chunks_exact(self.stride).zip(wider.chunks_exact_mut(cols)) {
                     new.iter_mut().zip(old).for_each(|(d, s)| *d = *s);
@@ -68,6 +81,8 @@ impl<E: Zero + PartialEq> Table<E> for GrownTable<E> {
         }
         let n = rows.checked_mul(self.stride).ok_or(overflow)?;
         if self.entries.len() < n {
+            fits(n)?;
+            self.entries.try_reserve_exact(n - self.entries.len()).map_err(|_| too_big)?;
             self.entries.resize(n, E::ZERO);
         }
         Ok(())
@@ -136,5 +151,9 @@ mod tests {
         let e = t.reserve(usize::MAX, 5, ("vehicles", "steps"));
         let vehicles = dao_core::Location::field("vehicles");
         assert!(matches!(e, Err(dao_core::Error::Invalid { at, .. }) if at == vehicles), "{e:?}");
+        // A shape that fits the addresses but not the memory limit is refused before allocating.
+        let e = t.reserve(1 << 40, 3, ("vehicles", "steps"));
+        assert!(matches!(e, Err(dao_core::Error::Invalid { rule, .. }) if rule.contains("DAO_MEMORY_LIMIT")), "{e:?}");
+        assert_eq!(t.entries().len(), 9);
     }
 }

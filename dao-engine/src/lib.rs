@@ -13,6 +13,8 @@
 //!   targeting problem over a field that moves).
 //! - [`capacity`] and [`grown`]: how the host instantiates dao-core: storage sized by the
 //!   scenario at run time (the `Grown` layout), the lanes, pairs and history it is built for.
+//! - [`footprint`]: the memory and work a command will take, estimated before it allocates,
+//!   and the host's limits.
 //! - [`session`]: a loaded scenario and its evaluation (`J`, its parts, its gradient).
 //! - [`parallel`]: threaded, AVX2-dispatched evaluation of bands of cells.
 //! - [`held`] and `ranks` (feature `mpi`): evaluations shared between processes (through
@@ -28,6 +30,7 @@
 pub mod capacity;
 pub mod ensemble;
 pub mod error;
+pub mod footprint;
 pub mod format;
 pub mod grown;
 pub mod held;

@@ -32,6 +32,26 @@ use crate::factor::Factor;
 /// The largest Courant-type number a substep may have (the rule of [`Model::substeps`]).
 pub const MAX_SUBSTEP_CFL: f64 = 0.9;
 
+/// The substeps one planning step needs (before rounding up to at least one) on a grid of
+/// `spacing` for the currents `velocities` (length units per step) and diffusivity `kappa`
+/// (length² per step): `ceil(max rate / MAX_SUBSTEP_CFL)`, the rate of a cell being
+/// `|u|/hx + |v|/hy + 2 kappa (1/hx² + 1/hy²)`; `inf` or NaN for rates that overflow. Callers
+/// estimate the forecast's work with it before making a [`Model`].
+pub fn substeps_needed(spacing: [f64; 2], velocities: &[[f64; 2]], kappa: f64) -> f64 {
+    let [hx, hy] = spacing;
+    // Written so that `kappa = 0` on a very fine grid gives 0, not `0 * inf`.
+    let diffusion = if kappa > 0.0 { 2.0 * kappa * (1.0 / (hx * hx) + 1.0 / (hy * hy)) } else { 0.0 };
+    let mut worst: f64 = 0.0;
+    for w in velocities {
+        let rate = w[0].abs() / hx + w[1].abs() / hy + diffusion;
+        // An infinite rate (a tiny spacing) is caught by the caller's substep limit.
+        if rate > worst || rate.is_nan() {
+            worst = rate;
+        }
+    }
+    (worst / MAX_SUBSTEP_CFL).ceil()
+}
+
 /// The most substeps one planning step may need before [`Model::new`] refuses the model (a
 /// current or diffusion this strong relative to the grid is almost surely a unit mistake).
 pub const MAX_SUBSTEPS: usize = 1 << 20;
@@ -104,23 +124,14 @@ impl Model {
                 w
             }
         };
-        let [hx, hy] = spacing;
-        // Written so that `kappa = 0` on a very fine grid gives 0, not `0 * inf`.
-        let diffusion = if kappa > 0.0 { 2.0 * kappa * (1.0 / (hx * hx) + 1.0 / (hy * hy)) } else { 0.0 };
-        let mut worst: f64 = 0.0;
         for w in velocities {
             for (what, value) in [("current velocity u (any sign)", w[0]), ("current velocity v (any sign)", w[1])] {
                 if !value.is_finite() {
                     return Err(Error::Parameter { what, value });
                 }
             }
-            let rate = w[0].abs() / hx + w[1].abs() / hy + diffusion;
-            // An infinite rate (a tiny spacing) is caught by the substep limit below.
-            if rate > worst || rate.is_nan() {
-                worst = rate;
-            }
         }
-        let needed = (worst / MAX_SUBSTEP_CFL).ceil();
+        let needed = substeps_needed(spacing, velocities, kappa);
         if needed.is_nan() || needed > MAX_SUBSTEPS as f64 {
             return Err(Error::Parameter { what: "substeps per planning step (at most MAX_SUBSTEPS)", value: needed });
         }

@@ -22,11 +22,11 @@ pub mod netcdf;
 pub mod prior;
 pub mod split;
 
-pub use advection::{Current, Model, free_forecast};
+pub use advection::{Current, MAX_SUBSTEP_CFL, Model, free_forecast, substeps_needed};
 pub use engine::{BAND_CELLS, Ensemble, Maps, Shared};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
 #[cfg(feature = "netcdf")]
 pub use netcdf::{Axes, NetcdfSource, write_ensemble};
-pub use prior::{ensemble_variance, gaussian_prior};
+pub use prior::{MAX_KERNEL_RADIUS, ensemble_variance, gaussian_prior, kernel_radius};
 pub use split::Split;

@@ -25,7 +25,19 @@ const KERNEL_RADIUS_SIGMAS: f64 = 4.0;
 
 /// The largest kernel radius, in cells, the prior accepts (a correlation length of hundreds of
 /// thousands of cells is a unit mistake, and its padded noise would not fit in memory).
-const MAX_KERNEL_RADIUS: usize = 1 << 16;
+pub const MAX_KERNEL_RADIUS: usize = 1 << 16;
+
+/// The kernel radius, in cells, of a prior of correlation `length` on a grid of spacing `h`
+/// (both length units): `ceil(4 length / (sqrt(2) h))`; each side of the noise field is padded
+/// by it. `inf` or NaN for values that overflow.
+pub fn kernel_radius(length: f64, h: f64) -> f64 {
+    radius_in_cells(length / core::f64::consts::SQRT_2 / h)
+}
+
+/// The radius of a kernel of standard deviation `s` cells.
+fn radius_in_cells(s: f64) -> f64 {
+    (KERNEL_RADIUS_SIGMAS * s).ceil()
+}
 
 /// The anomaly factor `Z0` (`n x members`, row-major: `z0[j * members + c]`, cells in the
 /// grid's order `j = iy * nx + ix`) of `members` random fields on an `nx x ny` grid of spacing
@@ -131,7 +143,7 @@ pub fn ensemble_variance<T: Real>(z: &[T], members: usize) -> Vec<f64> {
 
 /// The sampled Gaussian `exp(-i² / (2 s²))`, `i = -r..=r`, `r = ceil(4 s)` (s in cells).
 fn kernel(s: f64) -> Result<Vec<f64>> {
-    let radius = (KERNEL_RADIUS_SIGMAS * s).ceil();
+    let radius = radius_in_cells(s);
     if radius.is_nan() || radius > MAX_KERNEL_RADIUS as f64 {
         return Err(Error::Parameter {
             what: "prior correlation length in cells (kernel radius at most 65536)",

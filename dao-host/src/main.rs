@@ -3,7 +3,8 @@
 //!
 //! A panic (a bug) is caught and reported as an internal error. Every failure is one
 //! line on stderr, `dao-host: <file>: <what is wrong>`, and an exit code: 0 success, 1 a check
-//! failed, 2 bad input or usage (clap's own usage errors included).
+//! failed, 2 bad input or usage (clap's own usage errors included), 130 interrupted (after
+//! removing the temporary outputs).
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -17,6 +18,12 @@ fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
         let _ = writeln!(std::io::stderr(), "dao-host: {}", Error::internal(info.to_string().replace('\n', " ")));
     }));
+    // SIGINT, SIGTERM and SIGHUP remove the temporary files and staging directories of the
+    // outputs being written (a failed handler install only loses that tidying).
+    let _ = ctrlc::set_handler(|| {
+        dao_engine::format::staging::interrupted();
+        std::process::exit(130);
+    });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

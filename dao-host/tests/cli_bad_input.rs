@@ -244,7 +244,7 @@ fn limits_of_counts_and_controls_are_named() {
     fails(
         d,
         &["eval", "limited.json", "--controls", "five.json"],
-        &["five.json: vehicles[1].controls[1][1]: 5e0 is beyond the control limit 1e0"],
+        &["five.json: vehicles[1].controls[1][1]: 5 is beyond the control limit 1"],
         None,
     );
     // A picture that cannot be drawn fails before the plan is written.

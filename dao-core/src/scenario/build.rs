@@ -11,7 +11,9 @@ use crate::Real;
 use crate::controls::ControlsIn;
 use crate::cost::{MAX_RUNNING, MAX_TERMINAL, Penalties, Running, Terminal};
 use crate::dynamics::{CONTROL_CAP, ControlWeight, Dynamics, Linear, STATE_CAP, State, Unicycle};
-use crate::error::{Error, Location, Result, finite, finite_in, fits, positive_in};
+use crate::error::{
+    Error, Location, Result, finite, finite_in, fits, length_in, length_limit, length_reason, noise_floor, positive_in,
+};
 use crate::field::Growth;
 use crate::field::{Bump, CellValue, Field, MAX_BUMPS};
 use crate::grid::Grid;
@@ -83,6 +85,15 @@ impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
         for (name, v) in [("grid.origin", g.origin), ("grid.spacing", g.spacing)] {
             for (i, x) in v.iter().enumerate() {
                 finite(Location::field(name).at(i), *x)?;
+                length_in::<T>(Location::field(name).at(i), *x)?;
+            }
+        }
+        // The far corner must be a coordinate too.
+        for (i, (h, n)) in g.spacing.iter().zip([g.nx, g.ny]).enumerate() {
+            let max = length_limit::<T>() / f64::from(n.max(1)) / 2.0;
+            if h.abs() > max {
+                let at = Location::field("grid.spacing").at(i);
+                return Err(Error::Range { at, value: *h, min: -max, max, reason: length_reason::<T>() });
             }
         }
         let grid = Grid::new(g.nx as usize, g.ny as usize, g.origin.map(T::of_f64), g.spacing.map(T::of_f64))?;
@@ -130,7 +141,7 @@ impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
             }
             for (k, entry) in row.iter_mut().enumerate() {
                 for (c, x) in entry.iter_mut().enumerate().take(nu) {
-                    *x = finite_in::<T>(at.at(k * nu + c), spec.controls.get(k * nu + c))?;
+                    *x = length_in::<T>(at.at(k * nu + c), spec.controls.get(k * nu + c))?;
                 }
             }
         }
@@ -178,8 +189,8 @@ impl<'o, 'a, T: Real, V: List<Vehicle<T>>> Builder<'o, 'a, T, V> {
         let at = |name| Location { vehicle: None, name, index: Some(i) };
         let sensor = FixedSensor {
             position: [
-                finite_in::<T>(at("fixed_sensors.position"), f.position[0])?,
-                finite_in::<T>(at("fixed_sensors.position"), f.position[1])?,
+                length_in::<T>(at("fixed_sensors.position"), f.position[0])?,
+                length_in::<T>(at("fixed_sensors.position"), f.position[1])?,
             ],
             sensor: f.sensor.sensor(at("fixed_sensors"))?,
             schedule: f.schedule.schedule(),
@@ -222,7 +233,7 @@ impl<'a> CellSpec<Floats<'a>> {
                     let at = at.at(i);
                     let bump = Bump {
                         amplitude: finite_in::<T>(at, b.amplitude)?,
-                        center: [finite_in::<T>(at, b.center[0])?, finite_in::<T>(at, b.center[1])?],
+                        center: [length_in::<T>(at, b.center[0])?, length_in::<T>(at, b.center[1])?],
                         width: positive_in::<T>(at, b.width)?,
                     };
                     out.push(bump).map_err(|_| Error::Capacity { what: "bumps", got: bumps.len(), max: MAX_BUMPS })?;
@@ -234,17 +245,35 @@ impl<'a> CellSpec<Floats<'a>> {
     }
 }
 
+/// The time steps a vehicle's `dt` may take (time units): outside, a control's effort
+/// (`1/dt^2` per length) or a state's change per step overflows or vanishes.
+pub const TIME_STEPS: core::ops::RangeInclusive<f64> = 1e-6..=1e6;
+
+/// Vehicle `i`'s time step `dt`, checked against [`TIME_STEPS`] and converted to `T`.
+fn time_step<T: Real>(i: usize, dt: f64) -> Result<T> {
+    let at = Location::vehicle(i, "dynamics.dt");
+    let dt_t = positive_in::<T>(at, dt)?;
+    if !TIME_STEPS.contains(&dt) {
+        let (min, max) = (*TIME_STEPS.start(), *TIME_STEPS.end());
+        return Err(Error::Range {
+            at,
+            value: dt,
+            min,
+            max,
+            reason: "the time steps whose control effort stays finite",
+        });
+    }
+    Ok(dt_t)
+}
+
 impl<A> VehicleSpec<A> {
     /// The core's vehicle `i`, validated.
     fn vehicle<T: Real>(&self, i: usize) -> Result<Vehicle<T>> {
         let dynamics = match &self.dynamics {
             DynamicsSpec::PointMass { dt } => {
-                Linear::point_mass_with_drag(positive_in::<T>(Location::vehicle(i, "dynamics.dt"), *dt)?)
-                    .map(Dynamics::Linear)
+                Linear::point_mass_with_drag(time_step::<T>(i, *dt)?).map(Dynamics::Linear)
             }
-            DynamicsSpec::Unicycle { dt } => {
-                Ok(Dynamics::Unicycle(Unicycle { dt: positive_in::<T>(Location::vehicle(i, "dynamics.dt"), *dt)? }))
-            }
+            DynamicsSpec::Unicycle { dt } => Ok(Dynamics::Unicycle(Unicycle { dt: time_step::<T>(i, *dt)? })),
             DynamicsSpec::Linear { state_dim, control_dim, f, g, position } => {
                 let conv = |name: &'static str, v: &[f64], out: &mut [T]| -> Result<()> {
                     for (j, (o, x)) in out.iter_mut().zip(v).enumerate() {
@@ -270,7 +299,7 @@ impl<A> VehicleSpec<A> {
         }
         let mut initial = State::zeros();
         for (c, (q, v)) in initial.iter_mut().zip(self.initial.iter()).enumerate() {
-            *q = finite_in::<T>(at.at(c), *v)?;
+            *q = length_in::<T>(at.at(c), *v)?;
         }
         let at = Location::vehicle(i, "control_weight");
         if self.control_weight.len() != nu * nu {
@@ -300,13 +329,13 @@ impl<A> VehicleSpec<A> {
                         *wc = finite_in::<T>(at, *v)?;
                     }
                     for (rc, v) in r.iter_mut().zip(reference.iter()) {
-                        *rc = finite_in::<T>(at, *v)?;
+                        *rc = length_in::<T>(at, *v)?;
                     }
                     Running::Quadratic { weights: w, reference: r }
                 }
                 RunningSpec::KeepIn { min, max, weight } => Running::KeepIn {
-                    min: [finite_in::<T>(at, min[0])?, finite_in::<T>(at, min[1])?],
-                    max: [finite_in::<T>(at, max[0])?, finite_in::<T>(at, max[1])?],
+                    min: [length_in::<T>(at, min[0])?, length_in::<T>(at, min[1])?],
+                    max: [length_in::<T>(at, max[0])?, length_in::<T>(at, max[1])?],
                     weight: finite_in::<T>(at, *weight)?,
                 },
             };
@@ -320,7 +349,7 @@ impl<A> VehicleSpec<A> {
             let at = Location::vehicle(i, "penalties.terminal").at(j);
             let penalty = match p {
                 TerminalSpec::ReturnTo { point, weight } => Terminal::ReturnTo {
-                    point: [finite_in::<T>(at, point[0])?, finite_in::<T>(at, point[1])?],
+                    point: [length_in::<T>(at, point[0])?, length_in::<T>(at, point[1])?],
                     weight: finite_in::<T>(at, *weight)?,
                 },
             };
@@ -405,15 +434,37 @@ impl SensorSpec {
     /// The core's sensor, its parameters checked with locations based on `at`.
     fn sensor<T: Real>(&self, at: Location) -> Result<Sensor<T>> {
         let field = |name| Location { name, ..at };
+        // Below the floor, the information at the sensor (and its slope) overflows.
+        let floor = noise_floor::<T>();
+        let reason = "the noise variance at the sensor must keep its information finite";
+        let at_least = |name, value: f64, min: f64| {
+            if value >= min {
+                Ok(())
+            } else {
+                Err(Error::Range { at: field(name), value, min, max: f64::INFINITY, reason })
+            }
+        };
         Ok(match *self {
-            SensorSpec::Camera { beta, eps } => Sensor::camera(
-                positive_in::<T>(field("sensor.beta"), beta)?,
-                positive_in::<T>(field("sensor.eps"), eps)?,
-            ),
-            SensorSpec::Probe { r0, sigma } => Sensor::probe(
-                positive_in::<T>(field("sensor.r0"), r0)?,
-                positive_in::<T>(field("sensor.sigma"), sigma)?,
-            ),
+            SensorSpec::Camera { beta, eps } => {
+                let sensor = Sensor::camera(
+                    positive_in::<T>(field("sensor.beta"), beta)?,
+                    positive_in::<T>(field("sensor.eps"), eps)?,
+                );
+                // r = beta/2 (d2 + eps) is smallest, beta eps / 2, at the sensor.
+                at_least("sensor.eps", eps, floor)?;
+                at_least("sensor.beta", beta, 2.0 * floor / eps)?;
+                sensor
+            }
+            SensorSpec::Probe { r0, sigma } => {
+                let sensor = Sensor::probe(
+                    positive_in::<T>(field("sensor.r0"), r0)?,
+                    positive_in::<T>(field("sensor.sigma"), sigma)?,
+                );
+                at_least("sensor.r0", r0, floor)?;
+                // The information's slope carries 1 / sigma^2.
+                at_least("sensor.sigma", sigma, libm::sqrt(floor))?;
+                sensor
+            }
         })
     }
 }

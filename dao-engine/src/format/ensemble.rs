@@ -21,7 +21,11 @@ use std::path::{Path, PathBuf};
 use dao_core::scenario::CellSpec;
 use serde::{Deserialize, Serialize};
 
+use dao_core::error::Short;
+use dao_ensemble::{MAX_KERNEL_RADIUS, kernel_radius, substeps_needed};
+
 use crate::error::{InFile, Result};
+use crate::footprint::{self, Count, MAX_MEMBERS};
 use crate::format::invalid::Invalid;
 use crate::format::io::{self, Format};
 use crate::format::scenario::{self, HostScenario};
@@ -116,20 +120,73 @@ impl BuiltinSpec {
         if self.members < 2 {
             return at("members", format!("an ensemble needs at least 2 members, got {}", self.members));
         }
+        if self.members > MAX_MEMBERS {
+            return at(
+                "members",
+                format!("{} members exceed the limit of {}", Count(self.members as u64), Count(MAX_MEMBERS as u64)),
+            );
+        }
         if !(self.variance.is_finite() && self.variance > 0.0) {
-            return at("variance", format!("must be finite and > 0 (field units²), got {}", self.variance));
+            return at("variance", format!("must be finite and > 0 (field units²), got {}", Short(self.variance)));
         }
         if !(self.length.is_finite() && self.length > 0.0) {
-            return at("length", format!("must be finite and > 0 (length units), got {}", self.length));
+            return at("length", format!("must be finite and > 0 (length units), got {}", Short(self.length)));
         }
         if let Some(c) = self.current.iter().position(|v| !v.is_finite()) {
-            return at(&format!("current[{c}]"), format!("must be finite, got {}", self.current[c]));
+            return at(&format!("current[{c}]"), format!("must be finite, got {}", Short(self.current[c])));
         }
         if !(self.diffusion.is_finite() && self.diffusion >= 0.0) {
-            return at("diffusion", format!("must be finite and >= 0 (length² per step), got {}", self.diffusion));
+            return at(
+                "diffusion",
+                format!("must be finite and >= 0 (length² per step), got {}", Short(self.diffusion)),
+            );
         }
         if !(self.inflation.is_finite() && self.inflation >= 1.0) {
-            return at("inflation", format!("must be finite and >= 1, got {}", self.inflation));
+            return at("inflation", format!("must be finite and >= 1, got {}", Short(self.inflation)));
+        }
+        Ok(())
+    }
+
+    /// Checks the ensemble against the scenario's grid and forecast: the prior's kernel must
+    /// span at most [`MAX_KERNEL_RADIUS`] cells, and the forecast's sub-steps (per step, from
+    /// the current and the diffusion, times `horizon.forecast`) at most
+    /// [`footprint::MAX_SUBSTEPS`].
+    fn check_on(&self, s: &HostScenario) -> std::result::Result<(), Invalid> {
+        let h = s.grid.spacing;
+        let radius = kernel_radius(self.length, h[0].min(h[1]));
+        if !(radius <= MAX_KERNEL_RADIUS as f64) {
+            let rule = format!(
+                "{} is a kernel radius of {} cells at grid.spacing {}; the prior's kernel (4 lengths / sqrt 2) spans at most {} cells",
+                Short(self.length),
+                Short(radius),
+                Short(h[0].min(h[1])),
+                Count(MAX_KERNEL_RADIUS as u64)
+            );
+            return Err(Invalid::rule("ensemble.builtin.length", rule));
+        }
+        if s.horizon.forecast > footprint::MAX_FORECAST {
+            // The scenario's validation refuses it, naming horizon.forecast.
+            return Ok(());
+        }
+        let per_step = substeps_needed(h, &[self.current], self.diffusion).max(1.0);
+        let forecast = f64::from(s.horizon.forecast);
+        let total = per_step * forecast;
+        if !(total <= footprint::MAX_SUBSTEPS) {
+            // Blame the larger of the two rates.
+            let advection = substeps_needed(h, &[self.current], 0.0);
+            let (member, what, value) = if advection * 2.0 >= per_step {
+                ("current", "the current", format!("[{}, {}]", Short(self.current[0]), Short(self.current[1])))
+            } else {
+                ("diffusion", "the diffusion", Short(self.diffusion).to_string())
+            };
+            let rule = format!(
+                "{value} needs {} sub-steps per step x {} steps = {} sub-steps, beyond the limit of {}; lower {what} or coarsen the grid",
+                Short(per_step),
+                Count(u64::from(s.horizon.forecast)),
+                Short(total),
+                Count(footprint::MAX_SUBSTEPS as u64)
+            );
+            return Err(Invalid::rule(format!("ensemble.builtin.{member}"), rule));
         }
         Ok(())
     }
@@ -140,21 +197,58 @@ impl BuiltinSpec {
 /// path (and, for parse errors, the line and column).
 pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<EnsembleSpec>), Invalid> {
     #[derive(Deserialize)]
+    #[serde(expecting = "a JSON object (a scenario)")]
     struct Probe {
         #[serde(default)]
-        ensemble: Option<EnsembleSpec>,
+        ensemble: Option<serde_json::Value>,
     }
     scenario::check_json_version(text)?;
     let probe: Probe = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
         .map_err(|e| scenario::json_error(text, e))?;
-    if let Some(e) = &probe.ensemble {
+    let ensemble = probe.ensemble.map(of_value).transpose()?;
+    if let Some(e) = &ensemble {
         e.check()?;
     }
     let s = scenario::from_json_with(text, &[scenario::ENSEMBLE_MEMBER])?;
-    if probe.ensemble.is_some() {
+    if let Some(e) = &ensemble {
         check_field(&s)?;
+        if let EnsembleSpec::Builtin(b) = e {
+            b.check_on(&s)?;
+        }
     }
-    Ok((s, probe.ensemble))
+    Ok((s, ensemble))
+}
+
+/// The `ensemble` member's value as a spec: exactly one of its two forms, read strictly.
+fn of_value(value: serde_json::Value) -> std::result::Result<EnsembleSpec, Invalid> {
+    let forms = "{\"builtin\": {...}} or {\"file\": {...}}";
+    let serde_json::Value::Object(members) = &value else {
+        return Err(Invalid::rule("ensemble", format!("must be {forms}, got {}", kind(&value))));
+    };
+    if let Some(other) = members.keys().find(|k| !["builtin", "file"].contains(&k.as_str())) {
+        return Err(Invalid::rule("ensemble", format!("unknown form `{other}`; the ensemble is {forms}")));
+    }
+    match members.len() {
+        0 => return Err(Invalid::rule("ensemble", format!("names no form; it is {forms}"))),
+        1 => {}
+        _ => return Err(Invalid::rule("ensemble", "names both forms, builtin and file; give one")),
+    }
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        Invalid::Syntax(format!("ensemble.{path}: {}", e.into_inner()))
+    })
+}
+
+/// The JSON type of `value`, for errors.
+fn kind(value: &serde_json::Value) -> &'static str {
+    match value {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "an array",
+        serde_json::Value::Object(_) => "an object",
+    }
 }
 
 /// Checks that the scenario's field suits the ensemble form: no process noise (`field.w` zero

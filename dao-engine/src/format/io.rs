@@ -10,6 +10,7 @@ use std::io::{ErrorKind, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, InFile, Result};
+use crate::format::staging;
 
 /// The two file formats of scenarios.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,17 +81,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     };
     let label = path.display();
     let mut builder = tempfile::Builder::new();
-    builder.prefix(".dao-host-").suffix(".tmp");
+    builder.prefix(staging::PREFIX).suffix(".tmp");
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(fs::Permissions::from_mode(0o666));
     }
     let mut tmp = builder.tempfile_in(dir).map_err(|e| cannot_write(&label, &e))?;
-    tmp.write_all(bytes).map_err(|e| cannot_write(&label, &e))?;
-    tmp.as_file().sync_all().map_err(|e| cannot_write(&label, &e))?;
-    tmp.persist(path).map_err(|e| cannot_write(&label, &e.error))?;
-    Ok(())
+    let held = tmp.path().to_path_buf();
+    staging::hold(&held);
+    let written = (|| {
+        tmp.write_all(bytes).map_err(|e| cannot_write(&label, &e))?;
+        tmp.as_file().sync_all().map_err(|e| cannot_write(&label, &e))?;
+        tmp.persist(path).map_err(|e| cannot_write(&label, &e.error))?;
+        Ok(())
+    })();
+    staging::release(&held);
+    written
 }
 
 /// Writes `bytes` to standard output. A closed pipe (`dao-host decode x.dao | head`) is not an

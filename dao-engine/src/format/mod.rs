@@ -1,7 +1,7 @@
 //! The file formats of the host: scenarios in JSON or postcard ([`scenario`], with the owning
 //! array type [`float_vec`]) and the host-only `ensemble` member of a JSON scenario
 //! ([`ensemble`]), controls files ([`controls_file`]), plan files ([`plan_file`]), the layout
-//! of the JSON text written ([`json_text`]), reading and atomic writing ([`io`]), and the
+//! of the JSON text written ([`json_text`]), reading and atomic writing ([`io`]), outputs moved into place together ([`staging`]), and the
 //! error every parser returns ([`invalid`]).
 
 pub mod controls_file;
@@ -12,3 +12,4 @@ pub mod io;
 pub mod json_text;
 pub mod plan_file;
 pub mod scenario;
+pub mod staging;

@@ -74,6 +74,7 @@ pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::
 /// Checks the `version` member of a JSON scenario before the rest is parsed.
 pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), Invalid> {
     #[derive(serde::Deserialize)]
+    #[serde(expecting = "a JSON object (a scenario)")]
     struct Probe {
         version: Option<u64>,
     }
@@ -90,8 +91,31 @@ pub(crate) fn check_json_version(text: &str) -> std::result::Result<(), Invalid>
 pub fn json_error(text: &str, e: serde_path_to_error::Error<serde_json::Error>) -> Invalid {
     let path = e.path().to_string();
     let inner = e.into_inner();
+    if let Some(message) = over_capacity(&path, &inner) {
+        return Invalid::Syntax(message);
+    }
     let message = if path == "." { inner.to_string() } else { format!("{path}: {inner}") };
     Invalid::Syntax(with_hint(text, message, &inner))
+}
+
+/// The lists of the wire format with a fixed capacity (the last part of their member path):
+/// a longer one is refused by heapless as `invalid length N, expected a sequence`, which
+/// [`json_error`] restates with the limit.
+const CAPACITIES: [(&str, &str, usize); 5] = [
+    ("bumps", "bumps", dao_core::field::MAX_BUMPS),
+    ("fixed_sensors", "fixed sensors", dao_core::problem::MAX_FIXED),
+    ("schedule.steps", "schedule steps", dao_core::sensor::MAX_SCHEDULE_STEPS),
+    ("penalties.running", "running penalties", dao_core::cost::MAX_RUNNING),
+    ("penalties.terminal", "terminal penalties", dao_core::cost::MAX_TERMINAL),
+];
+
+/// `path: N what exceed the limit of M (line L column C)` for a list past its capacity.
+fn over_capacity(path: &str, e: &serde_json::Error) -> Option<String> {
+    let text = e.to_string();
+    let n = text.strip_prefix("invalid length ")?.split(',').next()?.parse::<usize>().ok()?;
+    let (_, what, max) = CAPACITIES.iter().find(|(suffix, _, _)| path.ends_with(suffix))?;
+    (n > *max)
+        .then(|| format!("{path}: {n} {what} exceed the limit of {max} (line {} column {})", e.line(), e.column()))
 }
 
 /// `message` with a hint when the error is a non-finite number.
@@ -132,10 +156,37 @@ pub fn to_postcard(scenario: &HostScenario) -> Result<Vec<u8>> {
 }
 
 /// Decodes and validates `bytes` exactly as a vehicle does ([`dao_core::scenario::load`], in
-/// `f64`, with the host's capacities).
+/// `f64`, with the host's capacities), then holds it to the host's limits on the grid's cells
+/// and the forecast ([`crate::footprint`]).
 pub fn validate(bytes: &[u8]) -> dao_core::Result<()> {
+    use crate::footprint::{MAX_CELLS, MAX_FORECAST};
+    use dao_core::error::Location;
     let mut controls = Box::new(HostControls::<f64>::empty());
-    dao_core::scenario::load::<f64, crate::capacity::Grown>(bytes, &mut controls).map(|_| ())
+    let loaded = dao_core::scenario::load::<f64, crate::capacity::Grown>(bytes, &mut controls)?;
+    let (cells, forecast) = (loaded.problem.grid().cells(), loaded.problem.forecast());
+    let within = |name, value: usize, max: usize, reason| {
+        if value <= max {
+            return Ok(());
+        }
+        let (value, max) = (value as f64, max as f64);
+        Err(dao_core::Error::Range { at: Location::field(name), value, min: 1.0, max, reason })
+    };
+    within("grid", cells, MAX_CELLS, "cells nx * ny of the host's largest grid, 2^20")?;
+    within("horizon.forecast", forecast, MAX_FORECAST as usize, "the host's longest forecast, in steps")?;
+    // One evaluation sweeps every cell through every step for every sensor.
+    let sensors = loaded.problem.fleet().len() + loaded.problem.fixed_sensors().len();
+    let work = crate::footprint::product(&[cells as u64, loaded.problem.steps() as u64, sensors as u64]);
+    let limit = crate::footprint::work_allowance();
+    if work > limit {
+        return Err(dao_core::Error::Range {
+            at: Location::field("horizon.steps"),
+            value: work as f64,
+            min: 1.0,
+            max: limit as f64,
+            reason: "cells x steps x sensors of one evaluation, at most DAO_WORK_LIMIT",
+        });
+    }
+    Ok(())
 }
 
 /// The owned scenario of validated postcard `bytes`.

@@ -27,9 +27,11 @@ pub mod truth;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use dao_core::error::Short;
 use dao_core::mission::Verification;
 
 use crate::error::{Error, Result};
+use crate::footprint::MAX_THREADS;
 use crate::format::scenario::HostScenario;
 use crate::session::Precision;
 use crate::watch::Watch;
@@ -141,12 +143,31 @@ impl Request {
             return Err(Error::input("--budget", format_args!("must be a finite number of seconds > 0, got {b}")));
         }
         if !(self.current_walk.is_finite() && self.current_walk >= 0.0) {
-            let why = format_args!("must be a finite number >= 0, got {}", self.current_walk);
+            let why = format_args!("must be a finite number >= 0, got {}", Short(self.current_walk));
             return Err(Error::input("--current-walk", why));
         }
         if !self.current.iter().all(|c| c.is_finite()) {
             let why = format_args!("expected two finite numbers, got {:?}", self.current);
             return Err(Error::input("--current", why));
+        }
+        // The drift over the mission (and a walk's spread, bounded by the same) must stay a
+        // coordinate the filter's squared distances can carry.
+        let drift = dao_core::error::length_limit::<f32>() / steps as f64;
+        for (flag, v) in
+            [("--current", self.current[0]), ("--current", self.current[1]), ("--current-walk", self.current_walk)]
+        {
+            if v.abs() > drift {
+                let why = format_args!(
+                    "{} length units per step over {steps} steps drifts past {}, the largest coordinate (at most {} per step)",
+                    Short(v),
+                    Short(dao_core::error::length_limit::<f32>()),
+                    Short(drift)
+                );
+                return Err(Error::input(flag, why));
+            }
+        }
+        if self.threads > MAX_THREADS {
+            return Err(Error::input("--threads", format_args!("must be at most {MAX_THREADS}, got {}", self.threads)));
         }
         if let Some((i, at)) = self.lose {
             let flag = "--lose-vehicle";

@@ -34,7 +34,7 @@ pub struct EvalArgs {
     pub json: bool,
     /// Threads that sweep bands of cells in parallel (the result is the same bits for any
     /// count).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub threads: u16,
     /// Print on stderr the wall time of each stage: read, load (decode, validate, storage),
     /// controls, evaluate (J and the gradient), output.

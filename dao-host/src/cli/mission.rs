@@ -17,6 +17,7 @@ use dao_engine::capacity::HostControls;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io::{self, write_atomic};
 use dao_engine::format::scenario;
+use dao_engine::format::staging::Staging;
 use dao_engine::mission::lawnmower::Lawnmower;
 use dao_engine::mission::output::{self, Notes};
 use dao_engine::mission::strategy::Strategy;
@@ -152,25 +153,31 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         None
     };
 
+    let g = &setup.scenario.grid;
+    let square_grid = g.nx == g.ny && g.spacing[0] == g.spacing[1] && g.origin == [0.0, 0.0];
+    let csvs: Vec<String> = o.strategies.iter().map(|s| format!("{}.csv", s.name())).collect();
+    let mut names: Vec<&str> = csvs.iter().map(String::as_str).collect();
+    names.extend(["replans.csv", "summary.json", "report.md"]);
+    if !args.no_figures {
+        names.extend(["metrics.png", "metrics.svg"]);
+        if square_grid {
+            names.extend(["paths.png", "paths.svg", "run.gif"]);
+        }
+    }
+    // Every output is made in a hidden staging directory and moved into place at the end, so a
+    // failure (or an interruption) leaves the output directory as it was.
+    let stage = Staging::begin(&args.out, &names)?;
+
     let results = simulate(&setup, &Bar::new(true, "steps"))?;
 
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Error::input(args.out.display(), format_args!("cannot create the directory: {e}")))?;
-    let mut written = Vec::new();
     for (strategy, runs) in o.strategies.iter().zip(&results.records) {
-        let path = args.out.join(format!("{}.csv", strategy.name()));
-        write_atomic(&path, output::strategy_csv(runs).as_bytes())?;
-        written.push(path);
+        write_atomic(&stage.path(&format!("{}.csv", strategy.name())), output::strategy_csv(runs).as_bytes())?;
     }
-    let path = args.out.join("replans.csv");
-    write_atomic(&path, output::replans_csv(&results.records).as_bytes())?;
-    written.push(path);
+    write_atomic(&stage.path("replans.csv"), output::replans_csv(&results.records).as_bytes())?;
     let command = std::iter::once("dao-host".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let summary = output::summary(o, &source, &command, &results.records, results.seconds);
-    let path = args.out.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
-    write_atomic(&path, format!("{text}\n").as_bytes())?;
-    written.push(path);
+    write_atomic(&stage.path("summary.json"), format!("{text}\n").as_bytes())?;
 
     let mut notes = Notes::default();
     if let Some(l) = &lawnmower {
@@ -185,7 +192,6 @@ pub fn run(args: &MissionArgs) -> Result<()> {
             speeds.join(", ")
         ));
     }
-    let g = &setup.scenario.grid;
     let names: Vec<&'static str> = o.strategies.iter().map(|s| s.name()).collect();
     if !args.no_figures {
         let lost = o.lose.map_or(String::new(), |(i, at)| format!(" · vehicle {} lost at step {at}", i + 1));
@@ -198,26 +204,25 @@ pub fn run(args: &MissionArgs) -> Result<()> {
             o.current[1],
             o.seeds
         );
-        written.extend(figures::metrics_figure(&args.out.join("metrics"), &title, &names, &results.records)?);
+        figures::metrics_figure(&stage.path("metrics"), &title, &names, &results.records)?;
         notes.figures.push("metrics.png".into());
-        if g.nx == g.ny && g.spacing[0] == g.spacing[1] && g.origin == [0.0, 0.0] {
+        if square_grid {
             let square = Square { grid: g.nx as usize, side: g.spacing[0] * f64::from(g.nx.max(2) - 1) };
             let first: Vec<&dao_engine::mission::run::Record> =
                 results.records.iter().filter_map(|r| r.first()).collect();
             let lanes = lawnmower.as_ref().map(|l| l.lanes.as_slice());
             let t = format!("{title} · executed paths over the final error, seed {}", o.first_seed);
-            written.extend(figures::paths_figure(&args.out.join("paths"), &t, square, &names, &first, lanes)?);
+            figures::paths_figure(&stage.path("paths"), &t, square, &names, &first, lanes)?;
             notes.figures.push("paths.png".into());
             if let Some(run) = first.first() {
                 let t = format!("{} seed {}", names[0], o.first_seed);
-                written.push(figures::gif(&args.out.join("run.gif"), &t, square, run, 200)?);
+                figures::gif(&stage.path("run.gif"), &t, square, run, 200)?;
                 notes.figures.push("run.gif".into());
             }
         }
     }
-    let path = args.out.join("report.md");
-    write_atomic(&path, output::report(&summary, &notes).as_bytes())?;
-    written.push(path);
+    write_atomic(&stage.path("report.md"), output::report(&summary, &notes).as_bytes())?;
+    let written = stage.commit()?;
 
     let mut text = String::new();
     for st in &summary.strategies {

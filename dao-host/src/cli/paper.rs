@@ -18,7 +18,7 @@ pub struct PaperRunArgs {
     #[arg(long)]
     pub quick: bool,
     /// Threads of the evaluation [default: every core].
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub threads: Option<u32>,
     /// Most L-BFGS iterations per plan.
     #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]

@@ -54,7 +54,7 @@ pub struct PlanArgs {
     #[arg(long, value_name = "OUT.png")]
     pub picture: Option<PathBuf>,
     /// Threads that sweep bands of cells in parallel (the plan is the same bits for any count).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub threads: u16,
     /// Sweep lanes B: 1, 2, 4 or 8. With the precision and --pairs, what a plan's bits depend on
     /// besides the scenario: set them to a vehicle's B and M to reproduce its plan bit for bit.
