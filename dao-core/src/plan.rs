@@ -237,7 +237,7 @@ pub fn check_within<T: Real, L: Layout>(
     let max = crate::error::length_limit::<T>();
     for i in 0..controls.vehicles() {
         for (k, u) in controls.vehicle(i).iter().enumerate() {
-            if let Some(x) = u.iter().find(|x| !(x.as_f64().abs() <= max)) {
+            if let Some(x) = u.iter().find(|x| x.as_f64().is_nan() || x.as_f64().abs() > max) {
                 let at = Location::vehicle(i, "controls").at(k);
                 let reason = "the largest magnitude of a control component, a coordinate of this precision";
                 return Err(Error::Range { at, value: x.as_f64(), min: -max, max, reason });

@@ -441,7 +441,10 @@ mod tests {
             let EnsembleSpec::Builtin(b) = spec else { panic!("builtin") };
             let huge = EnsembleSpec::Builtin(BuiltinSpec { current: [1e9, 0.0], ..b });
             let e = evaluate::<f64>(&bytes, &grid, &huge, "t.json", None, 1).unwrap_err();
-            assert!(e.to_string().starts_with("t.json: ensemble.builtin: "), "{e}");
+            // Refused by the work estimate, before the model is made.
+            let e = e.to_string();
+            assert!(e.starts_with("t.json: ensemble: its forecast of 441 cells x 12 members x"), "{e}");
+            assert!(e.contains("sub-steps per step") && e.contains("DAO_WORK_LIMIT"), "{e}");
             let file = EnsembleSpec::File(FileSpec { path: "members.nc".into(), variable: "field".into() });
             let e = evaluate::<f64>(&bytes, &grid, &file, "t.json", None, 1).unwrap_err();
             #[cfg(not(feature = "netcdf"))]

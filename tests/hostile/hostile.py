@@ -230,7 +230,7 @@ def run(bin_path, case):
             # prlimit caps the address space; GNU time reports the peak RSS of dao-host (a Python
             # child's own figure would include the pre-exec copy of this interpreter).
             proc = subprocess.Popen(["/usr/bin/time", "-f", "%M", "-o", rss_path, "prlimit", f"--as={case.memory}", "--",
-                                     bin_path, *case.argv], cwd=directory,
+                                     bin_path, *case.argv], cwd=directory, start_new_session=True,
                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err)
             timed_out = False
             while True:
@@ -239,7 +239,8 @@ def run(bin_path, case):
                     break
                 if time.monotonic() - start > case.seconds:
                     timed_out = True
-                    os.kill(proc.pid, signal.SIGKILL)
+                    # The whole group: time and prlimit exec, but dao-host is time's child.
+                    os.killpg(proc.pid, signal.SIGKILL)
                     pid, status, _ = os.wait4(proc.pid, 0)
                     break
                 time.sleep(0.005)
@@ -295,6 +296,66 @@ def run(bin_path, case):
         shutil.rmtree(directory, ignore_errors=True)
 
 
+def signals(bin_path, kills=8):
+    """Stops a mission part-way by SIGINT, SIGTERM and SIGKILL at spread-out moments.
+
+    After SIGINT or SIGTERM the output directory must be as it was (here: absent); after a
+    SIGKILL nothing visible may be left (only hidden `.dao-host-*` names), and the next mission
+    into the same directory must remove what the killed one left. Returns the problems found.
+    """
+    ms = scenario(bin_path, "mission", "--grid", "11", "--steps", "10")
+    problems = []
+    argv = ["mission", "ms.json", "--seeds", "3", "--out", "o"]
+    # How long a whole run takes here, to spread the signals over it.
+    directory = tempfile.mkdtemp(prefix="dao-hostile-")
+    try:
+        write_inputs(directory, {"ms.json": ms})
+        start = time.monotonic()
+        subprocess.run([bin_path, *argv], cwd=directory, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        whole = time.monotonic() - start
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)
+    stopped = {}
+    for n in range(kills):
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            directory = tempfile.mkdtemp(prefix="dao-hostile-")
+            try:
+                write_inputs(directory, {"ms.json": ms})
+                proc = subprocess.Popen([bin_path, *argv], cwd=directory, stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL)
+                time.sleep(whole * (n + 0.5) / kills)
+                proc.send_signal(sig)
+                proc.wait(timeout=60)
+                left = listing(directory) - {"ms.json"}
+                name = f"{signal.Signals(sig).name} at {100 * (n + 0.5) / kills:.0f} %"
+                if proc.returncode == 0:
+                    continue  # it finished first
+                if sig != signal.SIGKILL and left:
+                    problems.append(f"{name}: left {sorted(left)}")
+                stopped[sig] = stopped.get(sig, 0) + 1
+                if sig == signal.SIGKILL:
+                    # Files only: the output directory itself may remain, empty but for hidden names.
+                    visible = sorted(p for p in left if os.path.isfile(os.path.join(directory, p))
+                                     and not any(part.startswith(".dao-host-") for part in p.split("/")))
+                    if visible:
+                        problems.append(f"{name}: visible files left {visible}")
+                    subprocess.run([bin_path, *argv], cwd=directory, check=True, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
+                    hidden = sorted(p for p in listing(directory) if ".dao-host-" in p or p.endswith(".partial"))
+                    if hidden:
+                        problems.append(f"{name}: the next run left {hidden}")
+            finally:
+                shutil.rmtree(directory, ignore_errors=True)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        # A signal that always came after the end would have tested nothing.
+        if stopped.get(sig, 0) < kills // 2:
+            problems.append(f"only {stopped.get(sig, 0)} of {kills} {signal.Signals(sig).name}s landed before the end")
+    print(f"signals: stopped part-way {stopped.get(signal.SIGINT, 0)} / {stopped.get(signal.SIGTERM, 0)} / "
+          f"{stopped.get(signal.SIGKILL, 0)} of {kills} missions each by SIGINT / SIGTERM / SIGKILL ({whole:.2f} s a run)")
+    return problems
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "dao-host"))
@@ -319,6 +380,12 @@ def main():
         for name, code, seconds, rss, line in rows:
             print(f"| {name} | {code} | {seconds:.2f} | {rss / MB:.0f} | `{line.replace('|', '/')[:200]}` |")
     print(f"hostile: {len(rows) - failed} of {len(rows)} cases behave")
+    if not args.k:
+        stopped = signals(args.bin)
+        for p in stopped:
+            print(f"FAIL signals: {p}")
+        print(f"hostile: missions stopped by SIGINT, SIGTERM and SIGKILL: {len(stopped)} problems")
+        failed += len(stopped)
     return 1 if failed else 0
 
 

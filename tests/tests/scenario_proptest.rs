@@ -18,6 +18,29 @@ fn finite() -> impl Strategy<Value = f64> {
     prop_oneof![4 => -1e3..1e3f64, 1 => any::<f64>().prop_filter("finite", |x| x.is_finite())]
 }
 
+/// A coordinate-like value (a position, a state, a grid's origin): any finite `f64` within the
+/// core's coordinate limit (`dao_core::error::length_limit`, 2^491 in f64).
+fn coordinate() -> impl Strategy<Value = f64> {
+    let max = dao_core::error::length_limit::<f64>();
+    prop_oneof![4 => -1e3..1e3f64, 1 => any::<f64>().prop_filter("a coordinate", move |x| x.abs() <= max)]
+}
+
+/// A time step within the core's `TIME_STEPS` (1e-6..=1e6), edges included.
+fn time_step() -> impl Strategy<Value = f64> {
+    prop_oneof![4 => 1e-3..1e3f64, 1 => 1e-6..=1e6f64, 1 => Just(1e-6), 1 => Just(1e6)]
+}
+
+/// A sensor's noise parameter whose pairs stay above the core's noise floor (1.6e-148 in f64):
+/// extreme but not so small that the information at the sensor overflows.
+fn noise() -> impl Strategy<Value = f64> {
+    prop_oneof![4 => 1e-3..1e3f64, 1 => 1e-60..1e60f64]
+}
+
+/// A grid spacing whose far corner (at most 6 cells here) stays a coordinate.
+fn spacing() -> impl Strategy<Value = f64> {
+    prop_oneof![4 => 1e-3..1e3f64, 1 => 1e-300..1e140f64]
+}
+
 fn positive() -> impl Strategy<Value = f64> {
     prop_oneof![4 => 1e-3..1e3f64, 1 => any::<f64>().prop_filter("positive", |x| x.is_finite() && *x > 0.0)]
 }
@@ -29,11 +52,8 @@ fn non_negative() -> impl Strategy<Value = f64> {
 /// A per-cell value for `cells` cells; `signed` allows negative values.
 fn cell_spec(cells: usize, signed: bool) -> BoxedStrategy<CellSpec<FloatVec>> {
     let value = if signed { finite().boxed() } else { non_negative().boxed() };
-    let bump = (value.clone(), finite(), finite(), positive()).prop_map(|(amplitude, cx, cy, width)| BumpSpec {
-        amplitude,
-        center: [cx, cy],
-        width,
-    });
+    let bump = (value.clone(), coordinate(), coordinate(), positive())
+        .prop_map(|(amplitude, cx, cy, width)| BumpSpec { amplitude, center: [cx, cy], width });
     prop_oneof![
         value.clone().prop_map(CellSpec::Uniform),
         (value.clone(), proptest::collection::vec(bump, 0..=3))
@@ -59,16 +79,16 @@ fn dynamics() -> impl Strategy<Value = (DynamicsSpec, usize, usize)> {
             })
     });
     prop_oneof![
-        positive().prop_map(|dt| (DynamicsSpec::PointMass { dt }, 4, 2)),
-        positive().prop_map(|dt| (DynamicsSpec::Unicycle { dt }, 4, 2)),
+        time_step().prop_map(|dt| (DynamicsSpec::PointMass { dt }, 4, 2)),
+        time_step().prop_map(|dt| (DynamicsSpec::Unicycle { dt }, 4, 2)),
         linear
     ]
 }
 
 fn sensor() -> impl Strategy<Value = SensorSpec> {
     prop_oneof![
-        (positive(), positive()).prop_map(|(beta, eps)| SensorSpec::Camera { beta, eps }),
-        (positive(), positive()).prop_map(|(r0, sigma)| SensorSpec::Probe { r0, sigma }),
+        (noise(), noise()).prop_map(|(beta, eps)| SensorSpec::Camera { beta, eps }),
+        (noise(), noise()).prop_map(|(r0, sigma)| SensorSpec::Probe { r0, sigma }),
     ]
 }
 
@@ -81,18 +101,16 @@ fn schedule() -> impl Strategy<Value = ScheduleSpec> {
 }
 
 fn penalties(nq: usize) -> impl Strategy<Value = PenaltiesSpec> {
-    let quadratic =
-        (proptest::collection::vec(non_negative(), nq), proptest::collection::vec(finite(), nq)).prop_map(|(w, r)| {
-            RunningSpec::Quadratic {
-                weights: heapless::Vec::from_slice(&w).unwrap(),
-                reference: heapless::Vec::from_slice(&r).unwrap(),
-            }
+    let quadratic = (proptest::collection::vec(non_negative(), nq), proptest::collection::vec(coordinate(), nq))
+        .prop_map(|(w, r)| RunningSpec::Quadratic {
+            weights: heapless::Vec::from_slice(&w).unwrap(),
+            reference: heapless::Vec::from_slice(&r).unwrap(),
         });
-    let keep_in = (finite(), finite(), 0.0..100.0f64, 0.0..100.0f64, non_negative())
+    let keep_in = (coordinate(), coordinate(), 0.0..100.0f64, 0.0..100.0f64, non_negative())
         .prop_map(|(x, y, w, h, weight)| RunningSpec::KeepIn { min: [x, y], max: [x + w, y + h], weight });
     let running = proptest::collection::vec(prop_oneof![quadratic, keep_in], 0..=2);
     let terminal = proptest::collection::vec(
-        (finite(), finite(), non_negative())
+        (coordinate(), coordinate(), non_negative())
             .prop_map(|(x, y, weight)| TerminalSpec::ReturnTo { point: [x, y], weight }),
         0..=1,
     );
@@ -103,7 +121,7 @@ fn penalties(nq: usize) -> impl Strategy<Value = PenaltiesSpec> {
 }
 
 fn fixed_sensor() -> impl Strategy<Value = FixedSensorSpec> {
-    (finite(), finite(), sensor(), schedule()).prop_map(|(x, y, sensor, schedule)| FixedSensorSpec {
+    (coordinate(), coordinate(), sensor(), schedule()).prop_map(|(x, y, sensor, schedule)| FixedSensorSpec {
         position: [x, y],
         sensor,
         schedule,
@@ -122,7 +140,7 @@ fn vehicle(steps: usize) -> impl Strategy<Value = VehicleSpec<FloatVec>> {
         });
         let limits = proptest::option::of(proptest::collection::vec(0.5..5.0f64, nu));
         let controls = prop_oneof![Just(Vec::new()), proptest::collection::vec(-0.5..0.5f64, steps * nu)];
-        (proptest::collection::vec(finite(), nq), weight, limits, controls, penalties(nq)).prop_map(
+        (proptest::collection::vec(coordinate(), nq), weight, limits, controls, penalties(nq)).prop_map(
             move |(initial, weight, limits, controls, penalties)| VehicleSpec {
                 dynamics: dynamics.clone(),
                 sensor,
@@ -166,7 +184,7 @@ fn valid_scenario() -> impl Strategy<Value = HostScenario> {
             (cell_spec(cells, true), cell_spec(cells, false), cell_spec(cells, false), cell_spec(cells, false), growth)
                 .prop_map(|(a, w, p0, t, growth)| FieldSpec { a, w, p0, t, growth });
         (
-            (finite(), finite(), positive(), positive()),
+            (coordinate(), coordinate(), spacing(), spacing()),
             field,
             proptest::collection::vec(vehicle(steps as usize), 1..=3),
             proptest::collection::vec(fixed_sensor(), 0..=2),

@@ -154,7 +154,7 @@ impl BuiltinSpec {
     fn check_on(&self, s: &HostScenario) -> std::result::Result<(), Invalid> {
         let h = s.grid.spacing;
         let radius = kernel_radius(self.length, h[0].min(h[1]));
-        if !(radius <= MAX_KERNEL_RADIUS as f64) {
+        if radius.is_nan() || radius > MAX_KERNEL_RADIUS as f64 {
             let rule = format!(
                 "{} is a kernel radius of {} cells at grid.spacing {}; the prior's kernel (4 lengths / sqrt 2) spans at most {} cells",
                 Short(self.length),
@@ -171,7 +171,7 @@ impl BuiltinSpec {
         let per_step = substeps_needed(h, &[self.current], self.diffusion).max(1.0);
         let forecast = f64::from(s.horizon.forecast);
         let total = per_step * forecast;
-        if !(total <= footprint::MAX_SUBSTEPS) {
+        if total.is_nan() || total > footprint::MAX_SUBSTEPS {
             // Blame the larger of the two rates.
             let advection = substeps_needed(h, &[self.current], 0.0);
             let (member, what, value) = if advection * 2.0 >= per_step {
@@ -366,11 +366,16 @@ mod tests {
         );
         let e = from_json(&paper_text(&builtin(", \"membres\": 3"), 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble.builtin.membres: unknown field `membres`"), "{e}");
-        assert!(e.contains("line"), "{e}");
         let e = from_json(&paper_text(&builtin(", \"inflation\": 0.5"), 0.0)).unwrap_err().to_string();
         assert!(e.starts_with("ensemble.builtin.inflation: must be finite and >= 1"), "{e}");
         let e = from_json(&paper_text(r#"{"fil": {"path": "x.nc"}}"#, 0.0)).unwrap_err().to_string();
-        assert!(e.starts_with("ensemble: unknown variant `fil`"), "{e}");
+        assert!(e.starts_with("ensemble: unknown form `fil`"), "{e}");
+        for (member, says) in
+            [("{}", "names no form"), ("[]", "got an array"), (r#"{"builtin": {}, "file": {}}"#, "both forms")]
+        {
+            let e = from_json(&paper_text(member, 0.0)).unwrap_err().to_string();
+            assert!(e.starts_with("ensemble: ") && e.contains(says), "{member}: {e}");
+        }
         let e = from_json(&paper_text(r#"{"file": {"path": "x.nc", "variable": ""}}"#, 0.0)).unwrap_err().to_string();
         assert_eq!(e, "ensemble.file.variable: must name a variable");
     }

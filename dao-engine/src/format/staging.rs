@@ -29,7 +29,15 @@ pub fn interrupted() {
         Err(poisoned) => std::mem::take(&mut *poisoned.into_inner()),
     };
     for (path, created_out) in pending {
-        let _ = if path.is_dir() { fs::remove_dir_all(&path) } else { fs::remove_file(&path) };
+        if path.is_dir() {
+            // Renamed first, so that a file the command is creating this instant cannot land
+            // in a directory being removed (its path no longer exists).
+            let trash = path.with_extension("removing");
+            let gone = if fs::rename(&path, &trash).is_ok() { trash } else { path.clone() };
+            let _ = fs::remove_dir_all(&gone);
+        } else {
+            let _ = fs::remove_file(&path);
+        }
         if created_out && let Some(out) = path.parent() {
             let _ = fs::remove_dir(out);
         }
@@ -96,6 +104,11 @@ impl Staging {
         fs::create_dir(&staging.stage)
             .map_err(|e| Error::input(out.display(), format_args!("cannot create a staging directory: {e}")))?;
         Ok(staging)
+    }
+
+    /// The staging directory, where outputs are written until [`Staging::commit`].
+    pub fn dir(&self) -> &Path {
+        &self.stage
     }
 
     /// Where to write the output `name` now (inside the staging directory).

@@ -56,6 +56,7 @@ use dao_core::grid::MAX_CELLS;
 use dao_engine::capacity::{Grown, HostControls, HostLoaded, HostParallel, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS};
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io;
+use dao_engine::format::staging::Staging;
 use dao_engine::parallel::ParallelEvaluator;
 use dao_engine::plan::{HostSearch, Limits};
 use dao_engine::preset::{PAPER_SIDE, PaperOptions};
@@ -359,7 +360,8 @@ fn case_line(run: &CaseRun) -> String {
 pub fn run(options: &Options) -> Result<PaperSummary> {
     options.config.check()?;
     let out = &options.out;
-    std::fs::create_dir_all(out).in_file(out.display())?;
+    // Every output is made in a hidden staging directory and moved into place at the end.
+    let stage = Staging::begin(out, &["report.md", "summary.json"])?;
     let mut runs = Vec::with_capacity(CASES.len());
     for (i, case) in CASES.iter().enumerate() {
         let label = format!("{}/{} {}", i + 1, CASES.len(), case.label());
@@ -375,16 +377,15 @@ pub fn run(options: &Options) -> Result<PaperSummary> {
     let measurements: Vec<_> = runs.iter().map(measure::measure).collect();
     let mut files = Vec::new();
     for (run, m) in runs.iter().zip(&measurements) {
-        files.extend(write_case(out, run, m)?);
+        files.extend(write_case(stage.dir(), run, m)?);
     }
     let avx2 = HostParallel::<f64>::new(1).uses_avx2();
     let mut summary = PaperSummary { out: out.clone(), config: options.config, avx2, runs, measurements, files };
-    let report_path = out.join("report.md");
-    io::write_atomic(&report_path, report::markdown(&summary, &options.planning).as_bytes())?;
-    summary.files.push(report_path);
-    let json_path = out.join("summary.json");
-    io::write_atomic(&json_path, report::summary_json(&summary)?.as_bytes())?;
-    summary.files.push(json_path);
+    // The report counts every file, itself and summary.json included.
+    summary.files.extend([stage.path("report.md"), stage.path("summary.json")]);
+    io::write_atomic(&stage.path("report.md"), report::markdown(&summary, &options.planning).as_bytes())?;
+    io::write_atomic(&stage.path("summary.json"), report::summary_json(&summary)?.as_bytes())?;
+    summary.files = stage.commit()?;
     Ok(summary)
 }
 
