@@ -24,11 +24,14 @@ static PENDING: Mutex<Vec<(PathBuf, bool)>> = Mutex::new(Vec::new());
 /// Removes every pending staging directory (and output directories this process created, when
 /// empty); for a signal handler, which then exits.
 pub fn interrupted() {
-    let pending = match PENDING.lock() {
-        Ok(mut p) => std::mem::take(&mut *p),
-        Err(poisoned) => std::mem::take(&mut *poisoned.into_inner()),
+    // The lock is held until everything is removed: a command thread that finishes (or fails)
+    // meanwhile blocks on it in `Staging`'s commit or drop, so the process cannot exit halfway
+    // through the removal.
+    let mut guard = match PENDING.lock() {
+        Ok(p) => p,
+        Err(poisoned) => poisoned.into_inner(),
     };
-    for (path, created_out) in pending {
+    for (path, created_out) in std::mem::take(&mut *guard) {
         if path.is_dir() {
             // Renamed first, so that a file the command is creating this instant cannot land
             // in a directory being removed (its path no longer exists).
