@@ -245,14 +245,13 @@ def run(bin_path, case):
                     break
                 time.sleep(0.005)
         seconds = time.monotonic() - start
-        proc.returncode = os.waitstatus_to_exitcode(status)
         rss = 0
         if os.path.exists(rss_path):
             with open(rss_path) as f:
                 last = [w for w in f.read().split() if w.isdigit()]
             rss = int(last[-1]) * 1024 if last else 0
             os.remove(rss_path)
-        code = proc.returncode
+        code = os.waitstatus_to_exitcode(status)
         with open(err_path, "rb") as f:
             text = f.read().decode("utf-8", "replace").strip()
         os.remove(err_path)
