@@ -20,9 +20,11 @@ fn main() -> ExitCode {
     }));
     // SIGINT, SIGTERM and SIGHUP remove the temporary files and staging directories of the
     // outputs being written (a failed handler install only loses that tidying).
+    // A signal after a command moved all its outputs into place lets it finish.
     let _ = ctrlc::set_handler(|| {
-        dao_engine::format::staging::interrupted();
-        std::process::exit(130);
+        if dao_engine::format::staging::interrupted() {
+            std::process::exit(130);
+        }
     });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

@@ -11,6 +11,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
 
@@ -21,16 +22,25 @@ pub const PREFIX: &str = ".dao-host-";
 /// (flag set) the output directory a staging directory's command created, when empty.
 static PENDING: Mutex<Vec<(PathBuf, bool)>> = Mutex::new(Vec::new());
 
+/// Set (under the `PENDING` lock) once a [`Staging`] has moved all its files into place.
+static COMMITTED: AtomicBool = AtomicBool::new(false);
+
 /// Removes every pending staging directory (and output directories this process created, when
-/// empty); for a signal handler, which then exits.
-pub fn interrupted() {
+/// empty); for a signal handler. Returns whether the process should stop as interrupted:
+/// `false` when a command already put all its outputs in place and nothing is pending, so
+/// that a signal arriving in the last instant neither undoes a complete result nor reports it
+/// as interrupted.
+pub fn interrupted() -> bool {
     // The lock is held until everything is removed: a command thread that finishes (or fails)
     // meanwhile blocks on it in `Staging`'s commit or drop, so the process cannot exit halfway
-    // through the removal.
+    // through the removal, and a commit is never cut in two.
     let mut guard = match PENDING.lock() {
         Ok(p) => p,
         Err(poisoned) => poisoned.into_inner(),
     };
+    if guard.is_empty() && COMMITTED.load(Ordering::SeqCst) {
+        return false;
+    }
     for (path, created_out) in std::mem::take(&mut *guard) {
         if path.is_dir() {
             // Renamed first, so that a file the command is creating this instant cannot land
@@ -45,6 +55,7 @@ pub fn interrupted() {
             let _ = fs::remove_dir(out);
         }
     }
+    true
 }
 
 /// Notes the temporary file or directory `path` for [`interrupted`] to remove.
@@ -124,12 +135,21 @@ impl Staging {
         self.out.join(name)
     }
 
-    /// Moves every staged file into the output directory; returns their final paths.
+    /// Moves every staged file into the output directory; returns their final paths. An
+    /// interrupting signal waits until the move is over (then finds nothing to undo).
     ///
     /// # Errors
     ///
     /// An input error naming the file that could not be moved.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        let mut guard = match PENDING.lock() {
+            Ok(p) => p,
+            Err(poisoned) => poisoned.into_inner(),
+        };
+        if !guard.iter().any(|(path, _)| path == &self.stage) {
+            // The interrupt handler took the staging directory away: nothing left to move.
+            return Err(Error::input(self.out.display(), "interrupted before the outputs were moved into place"));
+        }
         let mut moved = Vec::new();
         let entries = fs::read_dir(&self.stage)
             .map_err(|e| Error::input(self.out.display(), format_args!("cannot read the staging directory: {e}")))?;
@@ -143,7 +163,8 @@ impl Staging {
         }
         self.committed = true;
         let _ = fs::remove_dir(&self.stage);
-        pending(|p| p.retain(|(path, _)| path != &self.stage));
+        guard.retain(|(path, _)| path != &self.stage);
+        COMMITTED.store(true, Ordering::SeqCst);
         Ok(moved)
     }
 }
