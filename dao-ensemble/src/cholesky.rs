@@ -5,14 +5,13 @@
 
 use crate::error::{Error, Result};
 
-/// The inverse of the symmetric positive definite `c` (`m x m`, row-major; only the upper
-/// triangle is read), row-major and symmetric.
+/// The lower Cholesky factor `L` (`C = L L^T`, `m x m` row-major, zero above the diagonal) of
+/// the symmetric positive definite `c` (only its upper triangle is read).
 ///
 /// # Errors
 ///
 /// [`Error::NotPositiveDefinite`] naming the first pivot that is not positive and finite.
-pub fn inverse(c: &[f64], m: usize) -> Result<Vec<f64>> {
-    // Lower factor L with C = L L^T, from the upper triangle (C[r][c] for r <= c).
+pub fn factor(c: &[f64], m: usize) -> Result<Vec<f64>> {
     let mut l = vec![0.0; m * m];
     for i in 0..m {
         for j in 0..=i {
@@ -30,6 +29,37 @@ pub fn inverse(c: &[f64], m: usize) -> Result<Vec<f64>> {
             }
         }
     }
+    Ok(l)
+}
+
+/// `x = C^-1 b` from the factor `l` of [`factor`] (`b` of length `m`; two triangular solves).
+pub fn solve(l: &[f64], b: &[f64], m: usize) -> Vec<f64> {
+    let mut y = vec![0.0; m];
+    for i in 0..m {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= l[i * m + k] * y[k];
+        }
+        y[i] = sum / l[i * m + i];
+    }
+    for i in (0..m).rev() {
+        let mut sum = y[i];
+        for k in i + 1..m {
+            sum -= l[k * m + i] * y[k];
+        }
+        y[i] = sum / l[i * m + i];
+    }
+    y
+}
+
+/// The inverse of the symmetric positive definite `c` (`m x m`, row-major; only the upper
+/// triangle is read), row-major and symmetric.
+///
+/// # Errors
+///
+/// [`Error::NotPositiveDefinite`] naming the first pivot that is not positive and finite.
+pub fn inverse(c: &[f64], m: usize) -> Result<Vec<f64>> {
+    let l = factor(c, m)?;
     // L^-1 (lower triangular), by forward substitution on the identity.
     let mut li = vec![0.0; m * m];
     for col in 0..m {
@@ -103,6 +133,12 @@ mod tests {
             }
         }
         assert!((trace_of_product(&c, &inv, m) - m as f64).abs() < 1e-12);
+        let b: Vec<f64> = (0..m).map(|i| 1.0 - i as f64 * 0.3).collect();
+        let x = solve(&factor(&c, m).expect("definite"), &b, m);
+        for r in 0..m {
+            let cx: f64 = (0..m).map(|k| c[r * m + k] * x[k]).sum();
+            assert!((cx - b[r]).abs() < 1e-13, "row {r}: {cx} vs {}", b[r]);
+        }
     }
 
     #[test]

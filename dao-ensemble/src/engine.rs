@@ -35,7 +35,10 @@ use crate::cholesky;
 use crate::error::{Error, Result};
 use crate::factor::Source;
 use crate::kernel;
+use crate::localisation::Localisation;
 use crate::split::Split;
+
+mod local;
 
 /// Cells per band (the unit of work of a thread and of the fixed-order reduction).
 pub const BAND_CELLS: usize = 256;
@@ -60,6 +63,8 @@ pub struct Ensemble<'w, 'p, 'a, 's, T: Real, S: Source<T> + ?Sized, L: Layout, c
     q: Vec<f64>,
     threads: usize,
     failure: Option<Error>,
+    /// The localisation, when set ([`Ensemble::localise`]).
+    local: Option<local::Local<T>>,
 }
 
 /// What one band's pass-2 work leaves: `d[i * K + k - 1]` of its cells, and `s_{1,j}` if asked.
@@ -78,6 +83,8 @@ struct Scratch<T> {
     /// The band's cell positions, x and y.
     zx: Vec<T>,
     zy: Vec<T>,
+    /// A localised analysis's gathered rows (`BAND_CELLS * mp`, made on first use).
+    gathered: Vec<T>,
 }
 
 impl<T: Real> Scratch<T> {
@@ -91,6 +98,7 @@ impl<T: Real> Scratch<T> {
             rho: vec![T::ZERO; cells],
             zx: Vec::with_capacity(cells),
             zy: Vec::with_capacity(cells),
+            gathered: Vec::new(),
         }
     }
 
@@ -182,7 +190,25 @@ where
                 q[r * m + c] = q[c * m + r];
             }
         }
-        Ok(Self { problem, source, workspace, total, q, threads: threads.max(1), failure: None })
+        Ok(Self { problem, source, workspace, total, q, threads: threads.max(1), failure: None, local: None })
+    }
+
+    /// Localises every later evaluation with `localisation` (docs/math.md section 7,
+    /// "Localisation": one local analysis per target cell, the taper following the flow back
+    /// from `F`), or, with `None`, evaluates with the one global `C` again.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Shape`] for a per-cell current whose entries are not the grid's cells; the
+    /// problem's errors reading its target weights.
+    pub fn localise(&mut self, localisation: Option<Localisation>) -> Result<()> {
+        self.local = localisation.map(|l| local::Local::<T>::new::<L>(l, self.problem)).transpose()?;
+        Ok(())
+    }
+
+    /// The localisation in use, if any.
+    pub fn localisation(&self) -> Option<&Localisation> {
+        self.local.as_ref().map(|l| &l.localisation)
     }
 
     /// Sets the number of threads (at least 1); the results do not depend on it.
@@ -222,7 +248,8 @@ where
         let pass2 = bands * self.problem.fleet().len() * self.problem.steps() * 2 * t + self.problem.grid().cells() * t;
         let threads = self.threads.min(bands).max(1);
         let scratch = threads * (BAND_CELLS * (m + 2 * mp + 4) * t);
-        pass1.max(pass2) + scratch + 6 * m * m * 8 + 2 * mp * mp * t
+        let (held, per_thread) = self.local.as_ref().map_or((0, 0), |l| l.memory_bytes(m, mp, self.problem.grid().cells()));
+        pass1.max(pass2) + scratch + 6 * m * m * 8 + 2 * mp * mp * t + held + self.threads * per_thread
     }
 
     /// The workspace of the last evaluation (its rollout: states and positions).
@@ -276,6 +303,10 @@ where
         self.workspace.rollout(self.problem, controls)?;
         let m = self.source.shape().members;
         let mp = kernel::padded(m);
+        if self.local.is_some() {
+            self.run_local(m, mp, grad.is_some(), maps, split)?;
+            return Ok(self.workspace.finish(self.problem, controls, self.total, grad)?);
+        }
         let c = self.information(m, mp, split.as_deref_mut())?;
         let cinv = cholesky::inverse(&c, m)?;
         let trace = cholesky::trace_of_product(&cinv, &self.q, m);
@@ -304,10 +335,10 @@ where
             scratch.locate(self.problem.grid(), range.clone());
             let n = range.len();
             for k in 1..=steps {
-                if !self.information_at(k, scratch) {
+                let Scratch { read, e, we, rho, zx, zy, .. } = scratch;
+                if !self.information_at(k, zx, zy, &mut rho[..n]) {
                     continue;
                 }
-                let Scratch { read, e, we, rho, .. } = scratch;
                 let rows = self.rows_for(k, range.clone(), m, mp, read, e)?;
                 for ((w, x), r) in we[..n * mp].chunks_exact_mut(mp).zip(rows.chunks_exact(mp)).zip(rho.iter()) {
                     for (wc, xc) in w.iter_mut().zip(x) {
@@ -421,11 +452,9 @@ where
             || self.problem.fixed_sensors().iter().any(|f| f.schedule.active(k))
     }
 
-    /// Writes `rho_{k,j}` of the band's cells (located in `scratch`) into `scratch.rho`; false
-    /// when no sensor measures at step `k` (then the step adds nothing).
-    fn information_at(&self, k: usize, scratch: &mut Scratch<T>) -> bool {
-        let n = scratch.zx.len();
-        let rho = &mut scratch.rho[..n];
+    /// Writes `rho_{k,j}` of the cells at `(zx_j, zy_j)` into `rho` (as long); false when no
+    /// sensor measures at step `k` (then the step adds nothing).
+    fn information_at(&self, k: usize, zx: &[T], zy: &[T], rho: &mut [T]) -> bool {
         rho.iter_mut().for_each(|x| *x = T::ZERO);
         let mut any = false;
         let positions = self.workspace.positions();
@@ -442,9 +471,9 @@ where
             }
             any = true;
             match sensor {
-                Sensor::Camera(c) => add_information(c, x, &scratch.zx, &scratch.zy, rho),
-                Sensor::Probe(p) => add_information(p, x, &scratch.zx, &scratch.zy, rho),
-                other => add_information(&AnyKind(other), x, &scratch.zx, &scratch.zy, rho),
+                Sensor::Camera(c) => add_information(c, x, zx, zy, rho),
+                Sensor::Probe(p) => add_information(p, x, zx, zy, rho),
+                other => add_information(&AnyKind(other), x, zx, zy, rho),
             }
         }
         any
@@ -461,12 +490,7 @@ where
             if !vehicle.schedule.active(k) {
                 continue;
             }
-            let x = position(positions, i, k - 1);
-            let acc = match &vehicle.sensor {
-                Sensor::Camera(c) => pull(c, x, zx, zy, s),
-                Sensor::Probe(p) => pull(p, x, zx, zy, s),
-                other => pull(&AnyKind(other), x, zx, zy, s),
-            };
+            let acc = pull_any(&vehicle.sensor, position(positions, i, k - 1), zx, zy, s);
             if let Some(slot) = d.get_mut(i * steps + k - 1) {
                 slot[0] += acc[0];
                 slot[1] += acc[1];
@@ -497,8 +521,8 @@ where
         Ok(&e[..n * mp])
     }
 
-    /// Runs `work` on the bands `own` (on `self.threads` threads, the `i`-th band of `own` on
-    /// thread `i % threads`) and returns the results in band order.
+    /// Runs `work` on the bands `own` (see [`Self::spread`]) and returns the results in band
+    /// order.
     fn bands<R: Send>(
         &self,
         own: Range<usize>,
@@ -507,14 +531,22 @@ where
         work: impl Fn(Range<usize>, &mut Scratch<T>) -> Result<R> + Sync,
     ) -> Result<Vec<R>> {
         let grid = self.problem.grid();
-        let count = own.len();
+        self.spread(own.len(), m, mp, |i, scratch| work(grid.band(own.start + i, BAND_CELLS), scratch))
+    }
+
+    /// Runs `work` on the items `0..count` (on `self.threads` threads, item `i` on thread
+    /// `i % threads`, each thread with its own scratch) and returns the results in item order.
+    fn spread<R: Send>(
+        &self,
+        count: usize,
+        m: usize,
+        mp: usize,
+        work: impl Fn(usize, &mut Scratch<T>) -> Result<R> + Sync,
+    ) -> Result<Vec<R>> {
         let threads = self.threads.min(count).max(1);
         let run = |t: usize| -> Result<Vec<(usize, R)>> {
             let mut scratch = Scratch::new(m, mp);
-            (t..count)
-                .step_by(threads)
-                .map(|i| Ok((i, work(grid.band(own.start + i, BAND_CELLS), &mut scratch)?)))
-                .collect()
+            (t..count).step_by(threads).map(|i| Ok((i, work(i, &mut scratch)?))).collect()
         };
         let mut done: Vec<Option<R>> = (0..count).map(|_| None).collect();
         let results: Vec<Result<Vec<(usize, R)>>> = if threads == 1 {
@@ -536,7 +568,7 @@ where
                 done[b] = Some(x);
             }
         }
-        done.into_iter().map(|x| x.ok_or(Error::Parameter { what: "a band was not evaluated", value: 0.0 })).collect()
+        done.into_iter().map(|x| x.ok_or(Error::Parameter { what: "a work item was not evaluated", value: 0.0 })).collect()
     }
 }
 
@@ -600,6 +632,15 @@ fn add_information<T: Real, R: Radial<T>>(sensor: &R, x: [T; 2], zx: &[T], zy: &
     for ((r, &px), &py) in rho.iter_mut().zip(zx).zip(zy) {
         let (dx, dy) = (x[0] - px, x[1] - py);
         *r += sensor.information(dx * dx + dy * dy);
+    }
+}
+
+/// [`pull`] for the sensor kind of `sensor`.
+fn pull_any<T: Real>(sensor: &Sensor<T>, x: [T; 2], zx: &[T], zy: &[T], s: &[T]) -> [T; 2] {
+    match sensor {
+        Sensor::Camera(c) => pull(c, x, zx, zy, s),
+        Sensor::Probe(p) => pull(p, x, zx, zy, s),
+        other => pull(&AnyKind(other), x, zx, zy, s),
     }
 }
 

@@ -17,6 +17,7 @@ pub mod engine;
 pub mod error;
 pub mod factor;
 pub mod kernel;
+pub mod localisation;
 #[cfg(feature = "netcdf")]
 pub mod netcdf;
 pub mod prior;
@@ -26,6 +27,7 @@ pub use advection::{Current, MAX_SUBSTEP_CFL, Model, free_forecast, substeps_nee
 pub use engine::{BAND_CELLS, Ensemble, Maps, Shared};
 pub use error::{Error, Result};
 pub use factor::{Factor, Shape, Source};
+pub use localisation::{Localisation, gaspari_cohn};
 #[cfg(feature = "netcdf")]
 pub use netcdf::{Axes, NetcdfSource, write_ensemble};
 pub use prior::{MAX_KERNEL_RADIUS, ensemble_variance, gaussian_prior, kernel_radius};

@@ -6,7 +6,7 @@
 use dao_core::Real;
 use dao_core::sweep::Partial;
 use dao_core::workspace::Workspace;
-use dao_ensemble::{Ensemble, Factor, Maps};
+use dao_ensemble::{Current, Ensemble, Factor, Localisation, Maps};
 use dao_tests::{Case, NK, NV, PerStep, Rng, TestControls, controls_from, cost_and_gradient};
 use nalgebra::{DMatrix, DVector};
 
@@ -17,6 +17,19 @@ fn ensemble_eval<T: Real + Send + Sync>(
     threads: usize,
     u: &PerStep,
 ) -> (f64, PerStep) {
+    let (cost, g, _) = localised_eval(case, factor, threads, u, None);
+    (cost.total, g)
+}
+
+/// `J` (its total, trace and effort), `dJ/du` and each vehicle's positions at the steps
+/// `1..=K`, of `case` over `factor` on `threads` threads, localised with `localisation`.
+fn localised_eval<T: Real + Send + Sync>(
+    case: &Case,
+    factor: &Factor<T>,
+    threads: usize,
+    u: &PerStep,
+    localisation: Option<Localisation>,
+) -> (dao_core::workspace::Cost<f64>, PerStep, Vec<Vec<[f64; 2]>>) {
     let arrays = case.arrays::<T>();
     let problem = case.problem(&arrays).expect("valid case");
     let mut ws = Box::new(Workspace::<T, NV, NK, 1>::new());
@@ -24,13 +37,27 @@ fn ensemble_eval<T: Real + Send + Sync>(
     let mut engine =
         Ensemble::<T, _, dao_core::storage::Fixed<NV, NK>, 1>::new(&problem, factor, &mut ws, &mut total, threads)
             .expect("engine");
+    engine.localise(localisation).expect("localisation");
     let mut grad = TestControls::<T>::empty();
     let controls = controls_from::<T>(u).expect("controls");
     let cost = engine.run(&controls, Some(&mut grad), Maps::default()).expect("evaluation");
     let g = (0..grad.vehicles())
         .map(|i| grad.vehicle(i).iter().map(|e| [e[0].as_f64(), e[1].as_f64()]).collect())
         .collect();
-    (cost.total.as_f64(), g)
+    let positions = engine.workspace().positions();
+    let paths = (0..case.vehicles.len())
+        .map(|i| {
+            (1..=case.steps)
+                .map(|k| dao_core::sweep::position(positions, i, k - 1).map(|x| x.as_f64()))
+                .collect()
+        })
+        .collect();
+    let cost = dao_core::workspace::Cost {
+        total: cost.total.as_f64(),
+        trace: cost.trace.as_f64(),
+        effort: cost.effort.as_f64(),
+    };
+    (cost, g, paths)
 }
 
 /// The factor `E_k = A^k Z0` for `k = 1..=K` and `k = F`, from a dense `A` and `Z0`.
@@ -234,4 +261,138 @@ fn j_converges_in_the_number_of_members() {
     // way, 32 times the members must cut it by more than 3.
     let (first, last) = (errors[0], errors[errors.len() - 1]);
     assert!(last < first / 3.0, "no convergence: {first:e} at m = 8, {last:e} at m = 256");
+}
+
+/// Localisation along the uniform current `[u, v]` with the taper reaching zero at `radius`.
+fn along(radius: f64, current: [f64; 2]) -> Option<Localisation> {
+    Some(Localisation::new(radius, Current::Uniform(current)).expect("localisation"))
+}
+
+#[test]
+fn an_infinite_radius_is_the_unlocalised_engine() {
+    // A random 12-member ensemble, then the exact factor (m = n, Z0 = chol(P0)) against the
+    // float64 dense Kalman filter: with l = 1 every local C_j is the global C.
+    let c = case(81, 9, 8, 2, 10, 14);
+    let (factor, _) = random_factor::<f64>(&c, 12, 0.5, 5);
+    let (global, g_global, _) = localised_eval(&c, &factor, 1, &c.controls, None);
+    let (local, g_local, _) = localised_eval(&c, &factor, 1, &c.controls, along(f64::INFINITY, [0.3, -0.1]));
+    let (rel_j, rel_g) = ((local.total - global.total).abs() / global.total, worst_relative(&g_local, &g_global));
+    println!("infinite radius vs unlocalised: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
+    assert!(rel_j < 1e-12 && rel_g < 1e-12, "J {rel_j:e}, gradient {rel_g:e}");
+
+    let c = case(82, 7, 6, 2, 8, 12);
+    let p0 = smooth_prior(&c);
+    let reference = reference_problem(&c, p0.clone(), 0.6);
+    let z0 = p0.cholesky().expect("definite prior").l();
+    let exact = factor_of::<f64>(&reference.field.a, &z0, c.steps, c.forecast);
+    let (local, g_local, _) = localised_eval(&c, &exact, 2, &c.controls, along(f64::INFINITY, [0.0, 0.0]));
+    let u: Vec<Vec<Vec<f64>>> = c.controls.iter().map(|v| v.iter().map(|e| e.to_vec()).collect()).collect();
+    let dense = reference.evaluate(&u).expect("reference evaluation");
+    let grad: PerStep = dense.gradient.iter().map(|v| v.iter().map(|e| [e[0], e[1]]).collect()).collect();
+    let (rel_j, rel_g) = ((local.total - dense.cost).abs() / dense.cost, worst_relative(&g_local, &grad));
+    println!("infinite radius, m = n vs the dense filter: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
+    assert!(rel_j < 1e-10 && rel_g < 1e-10, "J {rel_j:e}, gradient {rel_g:e}");
+}
+
+/// Gaspari and Cohn (1999), equation 4.10, with half-width `c` (zero from `2 c`).
+fn gaspari_cohn_4_10(r: f64, c: f64) -> f64 {
+    let z = r / c;
+    if z <= 1.0 {
+        -z.powi(5) / 4.0 + z.powi(4) / 2.0 + 5.0 * z.powi(3) / 8.0 - 5.0 * z.powi(2) / 3.0 + 1.0
+    } else if z <= 2.0 {
+        z.powi(5) / 12.0 - z.powi(4) / 2.0 + 5.0 * z.powi(3) / 8.0 + 5.0 * z.powi(2) / 3.0 - 5.0 * z + 4.0
+            - 2.0 / (3.0 * z)
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn the_localised_j_is_the_documented_formula() {
+    // Dense loops over targets j, steps k and cells i of docs/math.md's localised J:
+    // C_j = I + sum_k sum_i rho_ki GC(|z_i - (z_j - u (F - k))|) e_ki e_ki^T and
+    // J = sum_j t_j e_Fj^T C_j^-1 e_Fj, with rho from dao-reference's camera noise at the
+    // engine's rolled-out positions.
+    let c = case(83, 10, 9, 2, 9, 13);
+    let (factor, _) = random_factor::<f64>(&c, 10, 0.4, 9);
+    let (radius, current) = (3.2, [0.35, 0.1]);
+    let (cost, _, paths) = localised_eval(&c, &factor, 1, &c.controls, along(radius, current));
+    let (n, m) = (c.nx * c.ny, 10);
+    let z = |j: usize| [c.origin[0] + (j % c.nx) as f64 * c.spacing[0], c.origin[1] + (j / c.nx) as f64 * c.spacing[1]];
+    let row = |rows: &[f64], j: usize| DVector::from_column_slice(&rows[j * m..(j + 1) * m]);
+    let mut j_field = 0.0;
+    for target in (0..n).filter(|&j| c.t[j] > 0.0) {
+        let mut cj = DMatrix::<f64>::identity(m, m);
+        for k in 1..=c.steps {
+            let back = (c.forecast - k) as f64;
+            let b = [z(target)[0] - current[0] * back, z(target)[1] - current[1] * back];
+            let rows = factor.step(k).expect("step");
+            for i in 0..n {
+                let zi = z(i);
+                let l = gaspari_cohn_4_10((zi[0] - b[0]).hypot(zi[1] - b[1]), radius / 2.0);
+                let rho: f64 = c
+                    .vehicles
+                    .iter()
+                    .zip(&paths)
+                    .map(|(v, path)| {
+                        1.0 / dao_reference::SensorModel::camera(v.beta, v.eps).expect("camera").noise(path[k - 1], zi)
+                    })
+                    .sum();
+                let e = row(rows, i);
+                cj += &e * e.transpose() * (rho * l);
+            }
+        }
+        let ef = row(factor.forecast_rows(), target);
+        let s = cj.cholesky().expect("definite").solve(&ef);
+        j_field += c.t[target] * ef.dot(&s);
+    }
+    let rel = (cost.trace - j_field).abs() / j_field;
+    println!("localised trace {:.17e} vs dense loops {j_field:.17e}: relative {rel:.2e}", cost.trace);
+    assert!(rel < 1e-12, "relative {rel:e}");
+    // The localisation changed something: the unlocalised trace is another number.
+    let (global, _, _) = localised_eval(&c, &factor, 1, &c.controls, None);
+    assert!((global.trace - j_field).abs() / j_field > 1e-3, "unlocalised {} vs {j_field}", global.trace);
+}
+
+#[test]
+fn the_localised_gradient_matches_central_differences() {
+    let c = case(84, 9, 8, 2, 8, 12);
+    let (factor, _) = random_factor::<f64>(&c, 12, 0.5, 13);
+    let loc = along(3.0, [0.4, -0.2]);
+    let eval = |u: &PerStep| localised_eval(&c, &factor, 1, u, loc.clone());
+    let (_, g, _) = eval(&c.controls);
+    let (mut worst, h) = (0.0f64, 1e-5);
+    let scale = g.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..c.vehicles.len() {
+        for k in 0..c.steps {
+            for comp in 0..2 {
+                let (mut up, mut down) = (c.controls.clone(), c.controls.clone());
+                up[i][k][comp] += h;
+                down[i][k][comp] -= h;
+                let fd = (eval(&up).0.total - eval(&down).0.total) / (2.0 * h);
+                worst = worst.max((fd - g[i][k][comp]).abs() / scale);
+            }
+        }
+    }
+    println!("localised gradient vs central differences: worst error / max |g| = {worst:.2e}");
+    assert!(worst < 1e-7, "worst {worst:e}");
+}
+
+#[test]
+fn the_localised_engine_in_f32_and_on_threads() {
+    // 23 x 23 = 529 cells; f32 within single precision of f64, the same bits on 1, 2, 3 threads.
+    let c = case(85, 23, 23, 2, 6, 9);
+    let loc = along(4.0, [0.5, 0.2]);
+    let (f64_factor, _) = random_factor::<f64>(&c, 16, 0.3, 17);
+    let (f32_factor, _) = random_factor::<f32>(&c, 16, 0.3, 17);
+    let (c64, g64, _) = localised_eval(&c, &f64_factor, 1, &c.controls, loc.clone());
+    let (c32, g32, _) = localised_eval(&c, &f32_factor, 1, &c.controls, loc.clone());
+    let (rel_j, rel_g) = ((c32.total - c64.total).abs() / c64.total, worst_relative(&g32, &g64));
+    println!("localised f32 vs f64: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
+    assert!(rel_j < 1e-4 && rel_g < 1e-3, "J {rel_j:e}, gradient {rel_g:e}");
+    for threads in [2, 3] {
+        let (more, g_more, _) = localised_eval(&c, &f32_factor, threads, &c.controls, loc.clone());
+        assert_eq!(c32.total.to_bits(), more.total.to_bits(), "J on {threads} threads");
+        assert_eq!(g32, g_more, "gradient on {threads} threads");
+    }
 }

@@ -1,0 +1,253 @@
+//! Localisation that follows the flow (docs/math.md section 7, "Localisation"): which cells'
+//! measurements may inform the forecast of a target cell, and by how much.
+//!
+//! A small ensemble correlates cells that are not correlated at all, so a measurement seems to
+//! teach something about cells far away. Localisation cuts those correlations with a taper
+//! `l(d)` that is 1 at distance 0 and 0 beyond a radius. For targeting the distance that
+//! matters is not the one between the measured cell and the target cell: what is measured at
+//! step `k` informs the target's forecast at `F` where the target's water *was* at step `k`,
+//! upstream. So each target cell `j` carries its back-trajectory `b_j(k)` (the point that the
+//! current carries onto `z_j` between `k` and `F`), and a measurement of cell `i` at step `k`
+//! counts for `j` with the weight `l(|z_i - b_j(k)|)`.
+//!
+//! The taper is Gaspari and Cohn's fifth-order piecewise rational function (their equation
+//! 4.10), a compactly supported stand-in for a Gaussian whose product with a covariance stays
+//! a covariance.
+
+use core::ops::Range;
+
+use dao_core::Real;
+use dao_core::grid::Grid;
+
+use crate::advection::Current;
+use crate::error::{Error, Result};
+
+/// How measurements are localised: the taper's radius and the current that carries the field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Localisation {
+    radius: f64,
+    current: Current,
+}
+
+impl Localisation {
+    /// Localisation with the taper reaching zero at `radius` (length units, `> 0`; infinite
+    /// means no localisation at all, the weights all exactly 1), along the back-trajectories
+    /// of `current` (length units per planning step; a per-cell current in the grid's order).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Parameter`] for a radius that is not positive (or NaN) and for a velocity
+    /// component that is not finite.
+    pub fn new(radius: f64, current: Current) -> Result<Self> {
+        if !(radius > 0.0) {
+            return Err(Error::Parameter { what: "localisation radius (> 0)", value: radius });
+        }
+        let velocities: &[[f64; 2]] = match &current {
+            Current::Uniform(w) => core::slice::from_ref(w),
+            Current::PerCell(w) => w,
+        };
+        for w in velocities {
+            for value in *w {
+                if !value.is_finite() {
+                    return Err(Error::Parameter { what: "localisation current (finite)", value });
+                }
+            }
+        }
+        Ok(Self { radius, current })
+    }
+
+    /// The distance at which the taper reaches zero (length units).
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// The current the back-trajectories follow.
+    pub fn current(&self) -> &Current {
+        &self.current
+    }
+
+    /// The weight `l(d)` of a measurement at distance `d` (length units) from a back-trajectory
+    /// point: Gaspari-Cohn with half-width `radius / 2`, so 1 at 0 and 0 from `radius` on.
+    pub fn taper(&self, d: f64) -> f64 {
+        gaspari_cohn(d, self.radius)
+    }
+}
+
+/// Gaspari and Cohn's taper of distance `d >= 0` with support `radius`: a fifth-order piecewise
+/// rational in `z = 2 d / radius`, 1 at `z = 0`, 0 for `z >= 2`; exactly 1 for an infinite
+/// radius.
+pub fn gaspari_cohn(d: f64, radius: f64) -> f64 {
+    if radius == f64::INFINITY {
+        return 1.0;
+    }
+    let z = 2.0 * d / radius;
+    if z >= 2.0 {
+        0.0
+    } else if z <= 1.0 {
+        let z2 = z * z;
+        (((-0.25 * z + 0.5) * z + 0.625) * z - 5.0 / 3.0) * z2 + 1.0
+    } else {
+        ((((z / 12.0 - 0.5) * z + 0.625) * z + 5.0 / 3.0) * z - 5.0) * z + 4.0 - 2.0 / (3.0 * z)
+    }
+}
+
+/// The grid's geometry in `f64`, for distances.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Geometry {
+    nx: usize,
+    ny: usize,
+    origin: [f64; 2],
+    spacing: [f64; 2],
+}
+
+impl Geometry {
+    pub(crate) fn of<T: Real>(grid: &Grid<T>) -> Self {
+        let (o, h) = (grid.origin(), grid.spacing());
+        Self { nx: grid.nx(), ny: grid.ny(), origin: [o[0].as_f64(), o[1].as_f64()], spacing: [h[0].as_f64(), h[1].as_f64()] }
+    }
+
+    /// Position of cell `j`.
+    pub(crate) fn position(&self, j: usize) -> [f64; 2] {
+        let (ix, iy) = (j % self.nx, j / self.nx);
+        [self.origin[0] + ix as f64 * self.spacing[0], self.origin[1] + iy as f64 * self.spacing[1]]
+    }
+
+    /// The cell whose centre is nearest to `p`, clamped to the grid.
+    fn nearest(&self, p: [f64; 2]) -> usize {
+        let index = |c: usize, n: usize| ((p[c] - self.origin[c]) / self.spacing[c]).round().clamp(0.0, (n - 1) as f64) as usize;
+        index(1, self.ny) * self.nx + index(0, self.nx)
+    }
+
+    /// Calls `each` with the runs of cells (contiguous in the grid's order, at most `longest`
+    /// long) that cover every cell closer than `radius` to `centre`, row by row.
+    pub(crate) fn runs_near(&self, centre: [f64; 2], radius: f64, longest: usize, mut each: impl FnMut(Range<usize>)) {
+        let [hx, hy] = self.spacing;
+        let last_y = (self.ny - 1) as f64;
+        let y0 = ((centre[1] - radius - self.origin[1]) / hy).ceil().max(0.0);
+        let y1 = ((centre[1] + radius - self.origin[1]) / hy).floor().min(last_y);
+        if !(y0 <= y1) {
+            return;
+        }
+        let last_x = (self.nx - 1) as f64;
+        for iy in y0 as usize..=y1 as usize {
+            let dy = self.origin[1] + iy as f64 * hy - centre[1];
+            let half = (radius * radius - dy * dy).max(0.0).sqrt();
+            let x0 = ((centre[0] - half - self.origin[0]) / hx).ceil().max(0.0);
+            let x1 = ((centre[0] + half - self.origin[0]) / hx).floor().min(last_x);
+            if !(x0 <= x1) {
+                continue;
+            }
+            let (start, end) = (iy * self.nx + x0 as usize, iy * self.nx + x1 as usize + 1);
+            let mut at = start;
+            while at < end {
+                let stop = end.min(at + longest.max(1));
+                each(at..stop);
+                at = stop;
+            }
+        }
+    }
+}
+
+/// Fills `out[k - 1]` with the point carried onto `z` between step `k` and step `forecast`, for
+/// `k = 1..=out.len()`. A uniform current gives `z - u (F - k)` exactly; a per-cell current is
+/// followed backwards in substeps of at most half a cell, each with the velocity of the cell
+/// nearest to the point (explicit Euler; the taper's radius is what absorbs its error and the
+/// spreading by diffusion, which a trajectory does not follow).
+pub(crate) fn back_trajectory(
+    localisation: &Localisation,
+    geometry: &Geometry,
+    z: [f64; 2],
+    steps: usize,
+    forecast: usize,
+    out: &mut [[f64; 2]],
+) {
+    match &localisation.current {
+        Current::Uniform(w) => {
+            for (k, b) in (1..=steps).zip(out.iter_mut()) {
+                let back = (forecast - k) as f64;
+                *b = [z[0] - w[0] * back, z[1] - w[1] * back];
+            }
+        }
+        Current::PerCell(w) => {
+            let h = geometry.spacing[0].min(geometry.spacing[1]);
+            let fastest = w.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
+            let substeps = ((2.0 * fastest / h).ceil() as usize).clamp(1, 64);
+            let dt = 1.0 / substeps as f64;
+            let mut p = z;
+            for step in (1..=forecast).rev() {
+                if step <= steps {
+                    out[step - 1] = p;
+                }
+                if step == 1 {
+                    break;
+                }
+                for _ in 0..substeps {
+                    let v = w.get(geometry.nearest(p)).copied().unwrap_or([0.0; 2]);
+                    p = [p[0] - v[0] * dt, p[1] - v[1] * dt];
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_taper_is_gaspari_and_cohns() {
+        // Closed-form values of the fifth-order function at z = 0, 1 and 2 (half-width c = 1):
+        // 1, 1 - 5/3 + 5/8 + 1/2 - 1/4 = 5/24, and 0; continuous at z = 1 from both sides.
+        assert_eq!(gaspari_cohn(0.0, 2.0), 1.0);
+        assert!((gaspari_cohn(1.0, 2.0) - 5.0 / 24.0).abs() < 1e-15);
+        let above = gaspari_cohn(1.0 + 1e-9, 2.0);
+        assert!((above - 5.0 / 24.0).abs() < 1e-8, "{above}");
+        assert_eq!(gaspari_cohn(2.0, 2.0), 0.0);
+        assert!(gaspari_cohn(2.0 - 1e-6, 2.0) < 1e-15);
+        assert_eq!(gaspari_cohn(1e300, f64::INFINITY), 1.0);
+        let mut last = 1.0;
+        for i in 1..200 {
+            let l = gaspari_cohn(i as f64 * 0.01, 2.0);
+            assert!(l <= last && l >= 0.0, "not decreasing at {i}");
+            last = l;
+        }
+    }
+
+    #[test]
+    fn runs_cover_exactly_the_disc() {
+        let g = Geometry { nx: 13, ny: 9, origin: [0.5, -1.0], spacing: [1.0, 0.5] };
+        for (centre, radius) in [([6.0, 1.0], 2.3), ([-1.0, 0.2], 3.1), ([40.0, 1.0], 2.0), ([3.0, 2.0], f64::INFINITY)] {
+            let mut seen = vec![false; 13 * 9];
+            g.runs_near(centre, radius, 4, |r| {
+                assert!(r.len() <= 4);
+                r.for_each(|j| seen[j] = true);
+            });
+            for (j, &s) in seen.iter().enumerate() {
+                let z = g.position(j);
+                let inside = (z[0] - centre[0]).hypot(z[1] - centre[1]) < radius;
+                // Cells on the circle itself (taper 0) may be either side.
+                let on = ((z[0] - centre[0]).hypot(z[1] - centre[1]) - radius).abs() < 1e-12;
+                assert!(on || s == inside, "cell {j} at {z:?}: seen {s}, inside {inside}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_uniform_current_is_followed_back_exactly_and_a_per_cell_one_closely() {
+        let g = Geometry { nx: 30, ny: 10, origin: [0.0, 0.0], spacing: [1.0, 1.0] };
+        let uniform = Localisation::new(3.0, Current::Uniform([0.25, -0.1])).unwrap();
+        let cells = Current::PerCell(vec![[0.25, -0.1]; 300]);
+        let per_cell = Localisation::new(3.0, cells).unwrap();
+        let (mut a, mut b) = (vec![[0.0; 2]; 12], vec![[0.0; 2]; 12]);
+        back_trajectory(&uniform, &g, [20.0, 5.0], 12, 30, &mut a);
+        back_trajectory(&per_cell, &g, [20.0, 5.0], 12, 30, &mut b);
+        assert_eq!(a[0], [20.0 - 0.25 * 29.0, 5.0 + 0.1 * 29.0]);
+        assert_eq!(a[11], [20.0 - 0.25 * 18.0, 5.0 + 0.1 * 18.0]);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x[0] - y[0]).abs() < 1e-12 && (x[1] - y[1]).abs() < 1e-12, "{x:?} vs {y:?}");
+        }
+        assert!(Localisation::new(0.0, Current::Uniform([0.0; 2])).is_err());
+        assert!(Localisation::new(f64::NAN, Current::Uniform([0.0; 2])).is_err());
+        assert!(Localisation::new(1.0, Current::Uniform([f64::INFINITY, 0.0])).is_err());
+    }
+}
