@@ -213,16 +213,48 @@ fn load<'b, T: Real>(
     Ok((loaded, initial, members))
 }
 
-/// The evaluator over `members` at the host capacities, borrowing `workspace` and `total`.
+/// The evaluator over `members` at the host capacities, borrowing `workspace` and `total`,
+/// localised as `spec` says.
+///
+/// # Errors
+///
+/// The engine's errors; a localised evaluation whose work (every cell a target, as for the
+/// forecast map: cells x steps x cells within the radius x padded columns) is beyond the
+/// [`Allowance`].
 fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
     problem: &'p HostProblem<'a, T>,
     members: &'s Members<T>,
+    spec: &EnsembleSpec,
     workspace: &'w mut HostWorkspace<T>,
     total: &'w mut HostPartial<T>,
     threads: usize,
     source: &str,
 ) -> Result<HostEnsemble<'w, 'p, 'a, 's, T>> {
-    Ensemble::new(problem, members.source(), workspace, total, threads).in_file(source)
+    let mut ensemble = Ensemble::new(problem, members.source(), workspace, total, threads).in_file(source)?;
+    let localisation = spec.localisation()?;
+    if let Some(l) = &localisation {
+        let grid = problem.grid();
+        let (h, cells) = (grid.spacing(), grid.cells() as u64);
+        let disc = (std::f64::consts::PI * l.radius() * l.radius() / (h[0].as_f64() * h[1].as_f64())).ceil();
+        let support = (disc.clamp(1.0, 1e15) as u64).min(cells);
+        let mp = dao_ensemble::kernel::padded(members.source().shape().members) as u64;
+        let at = match spec {
+            EnsembleSpec::Builtin(_) => "ensemble.builtin.localisation.radius",
+            EnsembleSpec::File(_) => "ensemble.file.localisation.radius",
+        };
+        // Counted as the forecast's work is, in rows of the factor: one row's rank-1 update of
+        // a local C_j is mp / 2 vector multiply-adds.
+        let factors = format_args!(
+            "the forecast map's local analyses: {} cells x {} steps x {} cells within the radius x {} columns",
+            Count(cells),
+            Count(problem.steps() as u64),
+            Count(support),
+            Count(mp)
+        );
+        Allowance::from_env()?.work(at, product(&[cells, problem.steps() as u64, support, mp]), factors)?;
+    }
+    ensemble.localise(localisation).in_file(source)?;
+    Ok(ensemble)
 }
 
 /// The ensemble evaluator at the host capacities.
@@ -259,7 +291,7 @@ pub fn evaluate<T: Real + Send + Sync>(
     };
     let mut workspace = Box::new(HostWorkspace::<T>::new());
     let mut total = Box::new(HostPartial::<T>::new());
-    let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
+    let mut ensemble = evaluator(problem, &members, spec, &mut workspace, &mut total, threads, source)?;
     let mut grad = Box::new(HostControls::<T>::empty());
     let cost = ensemble.run(&u, Some(&mut grad), Maps::default()).in_file(&label)?;
     Ok(Evaluation {
@@ -317,7 +349,7 @@ pub fn plan_split<T: Real + Send + Sync>(
     let (spread, spread_of) = members.spread()?;
     let mut workspace = Box::new(HostWorkspace::<T>::new());
     let mut total = Box::new(HostPartial::<T>::new());
-    let mut ensemble = evaluator(problem, &members, &mut workspace, &mut total, threads, source)?;
+    let mut ensemble = evaluator(problem, &members, spec, &mut workspace, &mut total, threads, source)?;
     let mut search: Box<HostSearch<T>> = Box::new(HostSearch::new());
     let mut shared;
     let evaluator: &mut dyn Evaluator<T, Grown> = match split.as_deref_mut() {
@@ -399,6 +431,23 @@ mod tests {
     }
 
     #[test]
+    fn a_localised_scenario_evaluates_through_the_engine() {
+        // The spec's localisation reaches the engine: a radius wider than the grid is the
+        // unlocalised J (to rounding), a short one another J.
+        let (bytes, grid, spec) = small();
+        let with = |radius: f64| {
+            let mut spec = spec.clone();
+            if let EnsembleSpec::Builtin(b) = &mut spec {
+                b.localisation = Some(crate::format::ensemble::LocalisationSpec { radius, current: None });
+            }
+            evaluate::<f64>(&bytes, &grid, &spec, "t", None, 2).unwrap().trace_term
+        };
+        let global = evaluate::<f64>(&bytes, &grid, &spec, "t", None, 1).unwrap().trace_term;
+        assert!((with(1e9) - global).abs() < 1e-12 * global, "{} vs {global}", with(1e9));
+        assert!((with(10.0) - global).abs() > 1e-3 * global, "{} vs {global}", with(10.0));
+    }
+
+    #[test]
     fn the_targeting_preset_evaluates_alike_in_both_precisions() {
         {
             // The preset as `dao-host preset targeting` writes it: 41 x 41, K = 60, 32 members.
@@ -445,7 +494,11 @@ mod tests {
             let e = e.to_string();
             assert!(e.starts_with("t.json: ensemble: its forecast of 441 cells x 12 members x"), "{e}");
             assert!(e.contains("sub-steps per step") && e.contains("DAO_WORK_LIMIT"), "{e}");
-            let file = EnsembleSpec::File(FileSpec { path: "members.nc".into(), variable: "field".into() });
+            let file = EnsembleSpec::File(FileSpec {
+                path: "members.nc".into(),
+                variable: "field".into(),
+                localisation: None,
+            });
             let e = evaluate::<f64>(&bytes, &grid, &file, "t.json", None, 1).unwrap_err();
             #[cfg(not(feature = "netcdf"))]
             assert!(e.to_string().contains("--features netcdf"), "{e}");

@@ -446,6 +446,7 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
         current: TARGETING_CURRENT,
         diffusion: 0.25,
         inflation: 1.0,
+        localisation: None,
     });
     Ok((scenario, ensemble))
 }

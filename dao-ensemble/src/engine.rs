@@ -248,7 +248,8 @@ where
         let pass2 = bands * self.problem.fleet().len() * self.problem.steps() * 2 * t + self.problem.grid().cells() * t;
         let threads = self.threads.min(bands).max(1);
         let scratch = threads * (BAND_CELLS * (m + 2 * mp + 4) * t);
-        let (held, per_thread) = self.local.as_ref().map_or((0, 0), |l| l.memory_bytes(m, mp, self.problem.grid().cells()));
+        let (held, per_thread) =
+            self.local.as_ref().map_or((0, 0), |l| l.memory_bytes(m, mp, self.problem.grid().cells()));
         pass1.max(pass2) + scratch + 6 * m * m * 8 + 2 * mp * mp * t + held + self.threads * per_thread
     }
 
@@ -568,7 +569,9 @@ where
                 done[b] = Some(x);
             }
         }
-        done.into_iter().map(|x| x.ok_or(Error::Parameter { what: "a work item was not evaluated", value: 0.0 })).collect()
+        done.into_iter()
+            .map(|x| x.ok_or(Error::Parameter { what: "a work item was not evaluated", value: 0.0 }))
+            .collect()
     }
 }
 

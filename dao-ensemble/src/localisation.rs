@@ -39,7 +39,7 @@ impl Localisation {
     /// [`Error::Parameter`] for a radius that is not positive (or NaN) and for a velocity
     /// component that is not finite.
     pub fn new(radius: f64, current: Current) -> Result<Self> {
-        if !(radius > 0.0) {
+        if radius.is_nan() || radius <= 0.0 {
             return Err(Error::Parameter { what: "localisation radius (> 0)", value: radius });
         }
         let velocities: &[[f64; 2]] = match &current {
@@ -103,7 +103,12 @@ pub(crate) struct Geometry {
 impl Geometry {
     pub(crate) fn of<T: Real>(grid: &Grid<T>) -> Self {
         let (o, h) = (grid.origin(), grid.spacing());
-        Self { nx: grid.nx(), ny: grid.ny(), origin: [o[0].as_f64(), o[1].as_f64()], spacing: [h[0].as_f64(), h[1].as_f64()] }
+        Self {
+            nx: grid.nx(),
+            ny: grid.ny(),
+            origin: [o[0].as_f64(), o[1].as_f64()],
+            spacing: [h[0].as_f64(), h[1].as_f64()],
+        }
     }
 
     /// Position of cell `j`.
@@ -114,7 +119,9 @@ impl Geometry {
 
     /// The cell whose centre is nearest to `p`, clamped to the grid.
     fn nearest(&self, p: [f64; 2]) -> usize {
-        let index = |c: usize, n: usize| ((p[c] - self.origin[c]) / self.spacing[c]).round().clamp(0.0, (n - 1) as f64) as usize;
+        let index = |c: usize, n: usize| {
+            ((p[c] - self.origin[c]) / self.spacing[c]).round().clamp(0.0, (n - 1) as f64) as usize
+        };
         index(1, self.ny) * self.nx + index(0, self.nx)
     }
 
@@ -125,7 +132,8 @@ impl Geometry {
         let last_y = (self.ny - 1) as f64;
         let y0 = ((centre[1] - radius - self.origin[1]) / hy).ceil().max(0.0);
         let y1 = ((centre[1] + radius - self.origin[1]) / hy).floor().min(last_y);
-        if !(y0 <= y1) {
+        // `max` and `min` turn a NaN bound into the grid's edge, so the bounds are ordered numbers.
+        if y0 > y1 {
             return;
         }
         let last_x = (self.nx - 1) as f64;
@@ -134,7 +142,7 @@ impl Geometry {
             let half = (radius * radius - dy * dy).max(0.0).sqrt();
             let x0 = ((centre[0] - half - self.origin[0]) / hx).ceil().max(0.0);
             let x1 = ((centre[0] + half - self.origin[0]) / hx).floor().min(last_x);
-            if !(x0 <= x1) {
+            if x0 > x1 {
                 continue;
             }
             let (start, end) = (iy * self.nx + x0 as usize, iy * self.nx + x1 as usize + 1);
@@ -216,8 +224,9 @@ mod tests {
     #[test]
     fn runs_cover_exactly_the_disc() {
         let g = Geometry { nx: 13, ny: 9, origin: [0.5, -1.0], spacing: [1.0, 0.5] };
-        for (centre, radius) in [([6.0, 1.0], 2.3), ([-1.0, 0.2], 3.1), ([40.0, 1.0], 2.0), ([3.0, 2.0], f64::INFINITY)] {
-            let mut seen = vec![false; 13 * 9];
+        for (centre, radius) in [([6.0, 1.0], 2.3), ([-1.0, 0.2], 3.1), ([40.0, 1.0], 2.0), ([3.0, 2.0], f64::INFINITY)]
+        {
+            let mut seen = [false; 13 * 9];
             g.runs_near(centre, radius, 4, |r| {
                 assert!(r.len() <= 4);
                 r.for_each(|j| seen[j] = true);

@@ -171,6 +171,10 @@ def cases(bin_path):
              {"s.json": edited(t, lambda s: s["grid"].update(spacing=[1e-300, 1e-300]))}))
     add(ens("ensemble length 1e5", "length", 1e5))
     add(ens("ensemble variance 1e308", "variance", 1e308))
+    add(ens("localisation radius 0", "localisation", {"radius": 0}))
+    add(ens("localisation radius 1e300", "localisation", {"radius": 1e300}))
+    add(ens("localisation current on a builtin", "localisation", {"radius": 10, "current": [1, 0]}))
+    add(ens("localisation unknown key", "localisation", {"radius": 10, "radios": 3}))
     add(Case("ensemble {}", ["eval", "s.json"], "ensemble", {"s.json": edited(t, lambda s: s.update(ensemble={}))}))
     add(Case("ensemble unknown key", ["eval", "s.json"], "ensemble",
              {"s.json": edited(t, lambda s: s["ensemble"].update(extra=1))}))

@@ -46,11 +46,7 @@ fn localised_eval<T: Real + Send + Sync>(
         .collect();
     let positions = engine.workspace().positions();
     let paths = (0..case.vehicles.len())
-        .map(|i| {
-            (1..=case.steps)
-                .map(|k| dao_core::sweep::position(positions, i, k - 1).map(|x| x.as_f64()))
-                .collect()
-        })
+        .map(|i| (1..=case.steps).map(|k| dao_core::sweep::position(positions, i, k - 1).map(|x| x.as_f64())).collect())
         .collect();
     let cost = dao_core::workspace::Cost {
         total: cost.total.as_f64(),

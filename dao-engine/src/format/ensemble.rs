@@ -22,7 +22,7 @@ use dao_core::scenario::CellSpec;
 use serde::{Deserialize, Serialize};
 
 use dao_core::error::Short;
-use dao_ensemble::{MAX_KERNEL_RADIUS, kernel_radius, substeps_needed};
+use dao_ensemble::{Current, Localisation, MAX_KERNEL_RADIUS, kernel_radius, substeps_needed};
 
 use crate::error::{InFile, Result};
 use crate::footprint::{self, Count, MAX_MEMBERS};
@@ -64,6 +64,25 @@ pub struct BuiltinSpec {
     /// Multiplicative inflation per step (`>= 1`, default 1: none).
     #[serde(default = "one")]
     pub inflation: f64,
+    /// Localisation along `current` (absent: none, the one global analysis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub localisation: Option<LocalisationSpec>,
+}
+
+/// How the ensemble's analysis is localised (docs/math.md section 7, "Localisation"): a target
+/// cell's forecast is informed by a measurement of cell `i` at step `k` with the weight of a
+/// Gaspari-Cohn taper on the distance from `z_i` to where the current carried the target's
+/// water from at step `k`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocalisationSpec {
+    /// The distance at which the taper reaches zero (length units, finite and `> 0`).
+    pub radius: f64,
+    /// The uniform current `[u, v]` the back-trajectories follow (length units per step): only
+    /// for a file ensemble, whose model dao does not know (default `[0, 0]`, a field at rest);
+    /// a builtin ensemble follows its own `current`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<[f64; 2]>,
 }
 
 /// A file ensemble: the variable `variable` over `(member, time, y, x)` of the NetCDF file
@@ -76,6 +95,9 @@ pub struct FileSpec {
     /// The variable (default [`DEFAULT_VARIABLE`]).
     #[serde(default = "default_variable")]
     pub variable: String,
+    /// Localisation (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub localisation: Option<LocalisationSpec>,
 }
 
 fn one() -> f64 {
@@ -91,7 +113,17 @@ impl EnsembleSpec {
     /// `ensemble.builtin.members: an ensemble needs at least 2 members, got 1`.
     pub fn check(&self) -> std::result::Result<(), Invalid> {
         match self {
-            EnsembleSpec::Builtin(b) => b.check(),
+            EnsembleSpec::Builtin(b) => {
+                b.check()?;
+                match &b.localisation {
+                    Some(l) if l.current.is_some() => Err(Invalid::rule(
+                        "ensemble.builtin.localisation.current",
+                        "a builtin ensemble's localisation follows ensemble.builtin.current; leave it out",
+                    )),
+                    Some(l) => l.check("ensemble.builtin.localisation"),
+                    None => Ok(()),
+                }
+            }
             EnsembleSpec::File(f) => {
                 if f.path.as_os_str().is_empty() {
                     return Err(Invalid::rule("ensemble.file.path", "must name a file"));
@@ -99,9 +131,27 @@ impl EnsembleSpec {
                 if f.variable.is_empty() {
                     return Err(Invalid::rule("ensemble.file.variable", "must name a variable"));
                 }
-                Ok(())
+                f.localisation.as_ref().map_or(Ok(()), |l| l.check("ensemble.file.localisation"))
             }
         }
+    }
+
+    /// The localisation the engine uses, if any: the builtin's along its own current, a file's
+    /// along the current it states.
+    ///
+    /// # Errors
+    ///
+    /// The engine's refusal of a checked spec cannot happen; reported as an internal error.
+    pub fn localisation(&self) -> crate::error::Result<Option<Localisation>> {
+        let (spec, current) = match self {
+            EnsembleSpec::Builtin(b) => (b.localisation.as_ref(), b.current),
+            EnsembleSpec::File(f) => {
+                (f.localisation.as_ref(), f.localisation.as_ref().and_then(|l| l.current).unwrap_or([0.0; 2]))
+            }
+        };
+        spec.map(|l| Localisation::new(l.radius, Current::Uniform(current)))
+            .transpose()
+            .map_err(|e| crate::error::Error::internal(format!("a checked localisation was refused: {e}")))
     }
 
     /// A file ensemble's relative path taken from `dir` (the scenario file's directory).
@@ -111,6 +161,24 @@ impl EnsembleSpec {
         {
             f.path = dir.join(&f.path);
         }
+    }
+}
+
+impl LocalisationSpec {
+    fn check(&self, at: &str) -> std::result::Result<(), Invalid> {
+        let max = dao_core::error::length_limit::<f32>();
+        if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= max) {
+            let rule =
+                format!("must be finite, > 0 and at most {} (length units), got {}", Short(max), Short(self.radius));
+            return Err(Invalid::rule(format!("{at}.radius"), rule));
+        }
+        if let Some(current) = self.current
+            && let Some(c) = current.iter().position(|v| !(v.is_finite() && v.abs() <= max))
+        {
+            let rule = format!("must be finite and at most {} in size, got {}", Short(max), Short(current[c]));
+            return Err(Invalid::rule(format!("{at}.current[{c}]"), rule));
+        }
+        Ok(())
     }
 }
 
@@ -402,7 +470,11 @@ mod tests {
         e.resolve(Path::new("/data/run"));
         assert_eq!(
             e,
-            EnsembleSpec::File(FileSpec { path: PathBuf::from("/data/run/members.nc"), variable: "field".into() })
+            EnsembleSpec::File(FileSpec {
+                path: PathBuf::from("/data/run/members.nc"),
+                variable: "field".into(),
+                localisation: None
+            })
         );
     }
 
@@ -416,6 +488,7 @@ mod tests {
             current: [0.25, -0.5],
             diffusion: 0.0,
             inflation: 1.01,
+            localisation: Some(LocalisationSpec { radius: 20.0, current: None }),
         });
         let s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         let mut s = s;

@@ -131,10 +131,10 @@ where
                 let k = own.start + i + 1;
                 this.pull_step(local, k, &packed, m, gradient, want_first && k == 1, scratch)
             });
-            if let (Some(map), Ok(pulled)) = (maps.sensitivity, pulled.as_ref()) {
-                if let Some(g) = pulled.iter().find_map(|p| p.g.as_ref()) {
-                    map.copy_from_slice(g);
-                }
+            if let (Some(map), Ok(pulled)) = (maps.sensitivity, pulled.as_ref())
+                && let Some(g) = pulled.iter().find_map(|p| p.g.as_ref())
+            {
+                map.copy_from_slice(g);
             }
             // `d[(i * K + k - 1) * 2 + c]`.
             fold(split, &mut d, pulled, |d, p| {
@@ -162,7 +162,15 @@ where
     }
 
     /// The local analysis of cell `j` with weight `t`: `(t e_{F,j} . s_j, s_j)`, in `f64`.
-    fn analyse(&self, local: &Local<T>, j: usize, t: f64, m: usize, mp: usize, scratch: &mut Scratch<T>) -> Result<(f64, Vec<f64>)> {
+    fn analyse(
+        &self,
+        local: &Local<T>,
+        j: usize,
+        t: f64,
+        m: usize,
+        mp: usize,
+        scratch: &mut Scratch<T>,
+    ) -> Result<(f64, Vec<f64>)> {
         let (steps, forecast) = (self.problem.steps(), self.problem.forecast());
         let radius = local.localisation.radius();
         let mut trail = vec![[0.0; 2]; steps];
@@ -257,7 +265,14 @@ where
         let mut g = vec![T::ZERO; local.zx.len()];
         let mut trail = vec![[0.0; 2]; steps];
         for (t, (&j, &weight)) in local.cells.iter().zip(&local.weights).enumerate() {
-            back_trajectory(&local.localisation, &local.geometry, local.geometry.position(j), steps, forecast, &mut trail);
+            back_trajectory(
+                &local.localisation,
+                &local.geometry,
+                local.geometry.position(j),
+                steps,
+                forecast,
+                &mut trail,
+            );
             let b = trail[k - 1];
             let s = &packed[t * (m + 1) + 1..(t + 1) * (m + 1)];
             let mut failure = None;
