@@ -453,31 +453,9 @@ where
             || self.problem.fixed_sensors().iter().any(|f| f.schedule.active(k))
     }
 
-    /// Writes `rho_{k,j}` of the cells at `(zx_j, zy_j)` into `rho` (as long); false when no
-    /// sensor measures at step `k` (then the step adds nothing).
+    /// [`information`] of this evaluation's rollout.
     fn information_at(&self, k: usize, zx: &[T], zy: &[T], rho: &mut [T]) -> bool {
-        rho.iter_mut().for_each(|x| *x = T::ZERO);
-        let mut any = false;
-        let positions = self.workspace.positions();
-        let vehicles = self
-            .problem
-            .fleet()
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (&v.sensor, &v.schedule, position(positions, i, k - 1)));
-        let fixed = self.problem.fixed_sensors().iter().map(|f| (&f.sensor, &f.schedule, f.position));
-        for (sensor, schedule, x) in vehicles.chain(fixed) {
-            if !schedule.active(k) {
-                continue;
-            }
-            any = true;
-            match sensor {
-                Sensor::Camera(c) => add_information(c, x, zx, zy, rho),
-                Sensor::Probe(p) => add_information(p, x, zx, zy, rho),
-                other => add_information(&AnyKind(other), x, zx, zy, rho),
-            }
-        }
-        any
+        information::<T, L>(self.problem, self.workspace.positions(), k, zx, zy, rho)
     }
 
     /// Adds `-s_j dphi_i/dx` over the band's cells (located in `scratch`, `s_j` in
@@ -606,6 +584,36 @@ fn fold<T: Real, R>(
         return Err(e);
     }
     folded.map_err(|f| Error::Elsewhere { message: f.message })
+}
+
+/// Writes `rho_{k,j}`, the information about the cells at `(zx_j, zy_j)` of every sensor of
+/// `problem` measuring at step `k` (vehicles at their rolled-out `positions`, and the fixed
+/// sensors), into `rho` (as long); false when no sensor measures at step `k`.
+pub(crate) fn information<T: Real, L: Layout>(
+    problem: &ProblemIn<'_, T, Fleet<T, L>>,
+    positions: &impl Table<[T; 2]>,
+    k: usize,
+    zx: &[T],
+    zy: &[T],
+    rho: &mut [T],
+) -> bool {
+    rho.iter_mut().for_each(|x| *x = T::ZERO);
+    let mut any = false;
+    let vehicles =
+        problem.fleet().iter().enumerate().map(|(i, v)| (&v.sensor, &v.schedule, position(positions, i, k - 1)));
+    let fixed = problem.fixed_sensors().iter().map(|f| (&f.sensor, &f.schedule, f.position));
+    for (sensor, schedule, x) in vehicles.chain(fixed) {
+        if !schedule.active(k) {
+            continue;
+        }
+        any = true;
+        match sensor {
+            Sensor::Camera(c) => add_information(c, x, zx, zy, rho),
+            Sensor::Probe(p) => add_information(p, x, zx, zy, rho),
+            other => add_information(&AnyKind(other), x, zx, zy, rho),
+        }
+    }
+    any
 }
 
 /// Copies `n` rows of `m` into rows of `mp` (zero-padded).

@@ -15,6 +15,7 @@ pub mod advection;
 pub mod cholesky;
 pub mod engine;
 pub mod error;
+pub mod exact;
 pub mod factor;
 pub mod kernel;
 pub mod localisation;
@@ -30,5 +31,5 @@ pub use factor::{Factor, Shape, Source};
 pub use localisation::{Localisation, gaspari_cohn};
 #[cfg(feature = "netcdf")]
 pub use netcdf::{Axes, NetcdfSource, write_ensemble};
-pub use prior::{MAX_KERNEL_RADIUS, ensemble_variance, gaussian_prior, kernel_radius};
+pub use prior::{MAX_KERNEL_RADIUS, covariance_factor, ensemble_variance, gaussian_prior, kernel_radius};
 pub use split::Split;

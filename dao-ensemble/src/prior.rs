@@ -131,6 +131,93 @@ pub fn gaussian_prior<T: Real>(
     Ok(z0)
 }
 
+/// Eigenvalues of the prior's covariance below this fraction of the largest are dropped by
+/// [`covariance_factor`] (they are at the level of the eigen-solver's rounding).
+pub const COVARIANCE_TOLERANCE: f64 = 1e-14;
+
+/// The covariance `P0` that [`gaussian_prior`]'s fields are drawn from, as an exact factor
+/// `Z0` (`n x r`, row-major, `z0[j * r + c]`) with `Z0 Z0^T = P0` to rounding; returns `(Z0, r)`.
+///
+/// A field is `scale (Wy (x) Wx) xi` for white noise `xi` on the padded grid, so
+/// `P0 = variance (Py (x) Px)` with `Px[a][b] = acf_x(|a - b|) / acf_x(0)`, `acf_x` the
+/// autocorrelation of the sampled kernel along x (and the same along y): separable, so it is
+/// factored from the eigenvectors of the two small Toeplitz matrices,
+/// `Z0 = sqrt(variance) (Uy Ly^(1/2)) (x) (Ux Lx^(1/2))`, keeping the products of eigenvalues
+/// above [`COVARIANCE_TOLERANCE`] of the largest. A smooth prior keeps far fewer than `n`
+/// columns. Memory: `n r` numbers.
+///
+/// # Errors
+///
+/// As [`gaussian_prior`] for the grid, spacing, variance and length; [`Error::Parameter`] if
+/// an eigen-decomposition fails to converge.
+pub fn covariance_factor(
+    nx: usize,
+    ny: usize,
+    spacing: [f64; 2],
+    variance: f64,
+    length: f64,
+) -> Result<(Vec<f64>, usize)> {
+    let cells = nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
+    if cells == 0 {
+        return Err(Error::Shape { what: "grid cells nx * ny", expected: 1, got: 0 });
+    }
+    for (what, value) in [
+        ("grid spacing hx", spacing[0]),
+        ("grid spacing hy", spacing[1]),
+        ("prior variance", variance),
+        ("prior correlation length", length),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::Parameter { what, value });
+        }
+    }
+    let sigma = length / core::f64::consts::SQRT_2;
+    let x = axis_factor(nx, &kernel(sigma / spacing[0])?)?;
+    let y = axis_factor(ny, &kernel(sigma / spacing[1])?)?;
+    let largest = x.iter().map(|p| p.0).fold(0.0, f64::max) * y.iter().map(|p| p.0).fold(0.0, f64::max);
+    let mut kept = Vec::new();
+    for (qy, (ly, _)) in y.iter().enumerate() {
+        for (qx, (lx, _)) in x.iter().enumerate() {
+            if ly * lx > COVARIANCE_TOLERANCE * largest {
+                kept.push((qy, qx));
+            }
+        }
+    }
+    let r = kept.len();
+    let root = variance.sqrt();
+    let mut z0 = vec![0.0; cells * r];
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let row = &mut z0[(iy * nx + ix) * r..(iy * nx + ix + 1) * r];
+            for (slot, &(qy, qx)) in row.iter_mut().zip(&kept) {
+                *slot = root * y[qy].1[iy] * x[qx].1[ix];
+            }
+        }
+    }
+    Ok((z0, r))
+}
+
+/// The eigenpairs `(lambda, sqrt(lambda) u)` (positive `lambda` only) of the `n x n` Toeplitz
+/// correlation of the noise through `weights` along one axis.
+fn axis_factor(n: usize, weights: &[f64]) -> Result<Vec<(f64, Vec<f64>)>> {
+    let acf = |d: usize| -> f64 { weights.iter().zip(weights.iter().skip(d)).map(|(a, b)| a * b).sum() };
+    let at_zero = acf(0);
+    let lags: Vec<f64> = (0..n).map(|d| acf(d) / at_zero).collect();
+    let p = faer::Mat::<f64>::from_fn(n, n, |a, b| lags[a.abs_diff(b)]);
+    let eigen = p.self_adjoint_eigen(faer::Side::Lower).map_err(|_| Error::Parameter {
+        what: "prior covariance eigen-decomposition (no convergence)",
+        value: n as f64,
+    })?;
+    let (u, s) = (eigen.U(), eigen.S().column_vector());
+    Ok((0..n)
+        .filter(|&q| s[q] > 0.0)
+        .map(|q| {
+            let root = s[q].sqrt();
+            (s[q], (0..n).map(|a| root * u[(a, q)]).collect())
+        })
+        .collect())
+}
+
 /// The diagonal of `Z Z^T` (length `len / members`): the variance each cell has in the
 /// row-major `n x members` factor `z` (`z[j * members + c]`), in field units², accumulated in
 /// `f64`. For `members == 0` the result is empty; entries past the last whole row are ignored.
@@ -212,6 +299,52 @@ impl Normals {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_covariance_factor_is_the_generators_covariance() {
+        let (nx, ny, spacing, variance, length) = (7, 5, [1.0, 1.3], 2.5, 1.7);
+        let (z0, r) = covariance_factor(nx, ny, spacing, variance, length).unwrap();
+        let n = nx * ny;
+        // The generator written out as a dense map W from the padded noise to the cells (the
+        // x pass then the y pass of `gaussian_prior`), P = variance W W^T / gain.
+        let sigma = length / core::f64::consts::SQRT_2;
+        let (wx, wy) = (kernel(sigma / spacing[0]).unwrap(), kernel(sigma / spacing[1]).unwrap());
+        let px = nx + wx.len() - 1;
+        let padded = px * (ny + wy.len() - 1);
+        let mut w = vec![0.0; n * padded];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                for (b, wb) in wy.iter().enumerate() {
+                    for (a, wa) in wx.iter().enumerate() {
+                        w[(iy * nx + ix) * padded + (iy + b) * px + ix + a] += wa * wb;
+                    }
+                }
+            }
+        }
+        let gain: f64 = wx.iter().map(|v| v * v).sum::<f64>() * wy.iter().map(|v| v * v).sum::<f64>();
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let p: f64 = (0..padded).map(|q| w[i * padded + q] * w[j * padded + q]).sum::<f64>() * variance / gain;
+                let zz: f64 = (0..r).map(|c| z0[i * r + c] * z0[j * r + c]).sum();
+                worst = worst.max((p - zz).abs() / variance);
+            }
+        }
+        assert!(worst < 1e-12, "Z0 Z0^T vs the generator's covariance: {worst:e} (r = {r} of {n})");
+        // And against the fields themselves: the sample covariance of 4,000 members (standard
+        // error about 1/sqrt(4000) of the variance, so 0.1 is more than 6 of them).
+        let members = 4000;
+        let sample = gaussian_prior::<f64>(nx, ny, spacing, members, variance, length, 3).unwrap();
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let s: f64 = (0..members).map(|c| sample[i * members + c] * sample[j * members + c]).sum();
+                let zz: f64 = (0..r).map(|c| z0[i * r + c] * z0[j * r + c]).sum();
+                worst = worst.max((s - zz).abs() / variance);
+            }
+        }
+        assert!(worst < 0.1, "sample covariance vs Z0 Z0^T: {worst}");
+    }
 
     /// The sample correlation of cells `a` and `b` in the anomaly factor `z`.
     fn correlation(z: &[f64], m: usize, a: usize, b: usize) -> f64 {

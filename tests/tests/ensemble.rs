@@ -392,3 +392,51 @@ fn the_localised_engine_in_f32_and_on_threads() {
         assert_eq!(g32, g_more, "gradient on {threads} threads");
     }
 }
+
+#[test]
+fn the_exact_scorer_is_the_dense_kalman_filter() {
+    // 11 x 11, the built-in advection-diffusion model as the true A (its dense matrix made by
+    // stepping the identity), a smooth dense P0 factored by Cholesky: the scorer's trace(T P_F)
+    // and forecast map against dao-reference's Joseph-form filter over the same A and P0.
+    let c = case(91, 11, 11, 2, 10, 16);
+    let n = c.nx * c.ny;
+    let model = dao_ensemble::Model::new(c.nx, c.ny, c.spacing, Current::Uniform([0.3, -0.15]), 0.05).expect("model");
+    let identity: Vec<f64> = (0..n * n).map(|i| if i / n == i % n { 1.0 } else { 0.0 }).collect();
+    let mut a = vec![0.0; n * n];
+    model.step(&identity, &mut a, n).expect("step");
+    let a = DMatrix::from_row_slice(n, n, &a);
+    let p0 = smooth_prior(&c);
+    let z0 = p0.clone().cholesky().expect("definite prior").l();
+    let z0_rows: Vec<f64> = (0..n).flat_map(|j| (0..n).map(move |col| (j, col))).map(|(j, col)| z0[(j, col)]).collect();
+
+    let arrays = c.arrays::<f64>();
+    let problem = c.problem(&arrays).expect("valid case");
+    let mut ws = Box::new(Workspace::<f64, NV, NK, 1>::new());
+    ws.rollout(&problem, &c.controls::<f64>().expect("controls")).expect("rollout");
+    let score = dao_ensemble::exact::score::<dao_core::storage::Fixed<NV, NK>>(
+        &problem,
+        ws.positions(),
+        &model,
+        &z0_rows,
+        n,
+        2,
+    )
+    .expect("score");
+
+    let mut reference = reference_problem(&c, p0, 0.5);
+    let grid = dao_reference::Grid::new(c.nx, c.ny, c.origin, c.spacing).expect("grid");
+    let t = DMatrix::from_diagonal(&DVector::from_vec(c.t.clone()));
+    reference.field =
+        dao_reference::Field::new(grid.positions(), a, DMatrix::zeros(n, n), reference.field.p0.clone(), t)
+            .expect("field");
+    let u: Vec<Vec<Vec<f64>>> = c.controls.iter().map(|v| v.iter().map(|e| e.to_vec()).collect()).collect();
+    let dense = reference.evaluate(&u).expect("reference evaluation");
+    let rel = (score.trace - dense.trace_term).abs() / dense.trace_term;
+    let map =
+        score.forecast.iter().zip(&dense.forecast_variance).map(|(x, y)| (x - y).abs() / y.abs()).fold(0.0, f64::max);
+    println!(
+        "exact scorer {:.17e} vs Joseph form {:.17e}: relative {rel:.2e}, map {map:.2e}",
+        score.trace, dense.trace_term
+    );
+    assert!(rel < 1e-10 && map < 1e-10, "trace {rel:e}, map {map:e}");
+}
