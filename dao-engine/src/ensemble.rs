@@ -20,6 +20,7 @@ use dao_ensemble::{
     Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
     kernel_radius, substeps_needed,
 };
+use serde::Serialize;
 
 use crate::capacity::{Grown, HostControls, HostLoaded, HostProblem, HostWorkspace, PLAN_PAIRS};
 use crate::error::{Error, InFile, Result};
@@ -213,6 +214,110 @@ fn load<'b, T: Real>(
     Ok((loaded, initial, members))
 }
 
+/// The controls to evaluate: the scenario's `initial` ones, or those of the controls (or plan)
+/// file `controls`, checked against the scenario's limits; with the name errors should give.
+fn controls_at<T: Real>(
+    loaded: &HostLoaded<'_, T>,
+    initial: Box<HostControls<T>>,
+    controls: Option<&Path>,
+    source: &str,
+) -> Result<(Box<HostControls<T>>, String)> {
+    let Some(path) = controls else {
+        return Ok((initial, source.to_string()));
+    };
+    let shape = ControlShape::of(&loaded.problem);
+    let table = controls_file::read(path, &shape)?;
+    let label = path.display().to_string();
+    let mut u = Box::new(HostControls::<T>::empty());
+    shape.fill(&table, &mut u).in_file(&label)?;
+    dao_core::plan::check_within(&u, &loaded.limits).in_file(&label)?;
+    Ok((u, label))
+}
+
+/// What the exact Kalman filter says of one set of controls of a builtin-ensemble scenario
+/// (`dao-host ensemble score`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scored {
+    /// `trace(T P_F)` of the exact filter: the prior's own covariance and the model without
+    /// inflation (field units²).
+    pub exact_trace: f64,
+    /// `trace(T P_F)` as the scenario's ensemble (and localisation) estimates it at the same
+    /// controls: what the planner believed.
+    pub ensemble_trace: f64,
+    /// The vehicles' effort term at these controls.
+    pub effort: f64,
+    /// Columns `r` of the exact factor (of `cells`): the prior's covariance eigenvalues kept.
+    pub columns: usize,
+    /// Cells `n`.
+    pub cells: usize,
+    /// The exact forecast variance `pF_j` of every cell (field units²), in grid order.
+    #[serde(skip)]
+    pub forecast: Vec<f64>,
+}
+
+/// Scores the scenario's initial controls, or those of the controls (or plan) file
+/// `controls`, with the exact filter of its builtin ensemble's prior and model
+/// ([`dao_ensemble::exact`]), on `threads` threads; `source` names the scenario.
+///
+/// # Errors
+///
+/// An input error naming `ensemble.file` for a file ensemble (its true covariance is not
+/// known); a factor whose storage or work is beyond the [`Allowance`]; load and evaluation
+/// errors as input errors about `source` (or the controls file).
+pub fn score(
+    bytes: &[u8],
+    grid: &GridSpec,
+    spec: &EnsembleSpec,
+    source: &str,
+    controls: Option<&Path>,
+    threads: usize,
+) -> Result<Scored> {
+    let EnsembleSpec::Builtin(b) = spec else {
+        return Err(Error::input(
+            source,
+            "ensemble.file: the exact scorer needs the field's true prior covariance, which dao knows only for a builtin ensemble (from its kernel); a file ensemble cannot be scored",
+        ));
+    };
+    let believed = evaluate::<f64>(bytes, grid, spec, source, controls, threads)?;
+    let mut initial = Box::new(HostControls::<f64>::empty());
+    let loaded = dao_core::scenario::load::<f64, Grown>(bytes, &mut initial).in_file(source)?;
+    let problem = &loaded.problem;
+    let (u, label) = controls_at(&loaded, initial, controls, source)?;
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let (cells, steps) = (problem.grid().cells() as u64, problem.steps() as u64);
+    let limits = Allowance::from_env()?;
+    let factors = format_args!(
+        "the exact filter's factor ({} cells x at most {} columns, four copies)",
+        Count(cells),
+        Count(cells)
+    );
+    limits.memory("ensemble", dao_ensemble::exact::memory_bytes(cells as usize, cells as usize), factors)?;
+    let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble.builtin (exact scorer): {e}"));
+    let (z0, columns) = dao_ensemble::covariance_factor(nx, ny, grid.spacing, b.variance, b.length).map_err(fail)?;
+    // Counted in rows of the factor, as the ensemble's other work: one row's update of C is
+    // columns / 2 multiply-adds on dense kernels.
+    let factors = format_args!(
+        "the exact filter: {} cells x {} steps x {} columns",
+        Count(cells),
+        Count(steps),
+        Count(columns as u64)
+    );
+    limits.work("ensemble", product(&[cells, steps, columns as u64]), factors)?;
+    let model = Model::new(nx, ny, grid.spacing, Current::Uniform(b.current), b.diffusion).map_err(fail)?;
+    let mut workspace = Box::new(HostWorkspace::<f64>::new());
+    workspace.rollout(problem, &u).in_file(&label)?;
+    let exact = dao_ensemble::exact::score::<Grown>(problem, workspace.positions(), &model, &z0, columns, threads)
+        .map_err(fail)?;
+    Ok(Scored {
+        exact_trace: exact.trace,
+        ensemble_trace: believed.trace_term,
+        effort: believed.effort_term,
+        columns,
+        cells: cells as usize,
+        forecast: exact.forecast,
+    })
+}
+
 /// The evaluator over `members` at the host capacities, borrowing `workspace` and `total`,
 /// localised as `spec` says.
 ///
@@ -278,17 +383,7 @@ pub fn evaluate<T: Real + Send + Sync>(
     let (loaded, initial, members) = load::<T>(bytes, grid, spec, source)?;
     let problem = &loaded.problem;
     let shape = ControlShape::of(problem);
-    let (u, label) = match controls {
-        None => (initial, source.to_string()),
-        Some(path) => {
-            let table = controls_file::read(path, &shape)?;
-            let label = path.display().to_string();
-            let mut u = Box::new(HostControls::<T>::empty());
-            shape.fill(&table, &mut u).in_file(&label)?;
-            dao_core::plan::check_within(&u, &loaded.limits).in_file(&label)?;
-            (u, label)
-        }
-    };
+    let (u, label) = controls_at(&loaded, initial, controls, source)?;
     let mut workspace = Box::new(HostWorkspace::<T>::new());
     let mut total = Box::new(HostPartial::<T>::new());
     let mut ensemble = evaluator(problem, &members, spec, &mut workspace, &mut total, threads, source)?;
@@ -423,11 +518,29 @@ mod tests {
     use crate::format::scenario::to_postcard;
     use crate::preset::{TargetingOptions, targeting};
     use crate::watch::Unwatched;
+    use dao_core::scenario::CellSpec;
 
     /// The targeting preset, smaller: its bytes, grid and ensemble.
     fn small() -> (Vec<u8>, GridSpec, EnsembleSpec) {
         let (s, e) = targeting(&TargetingOptions { grid: 21, steps: 20, members: 12 }).unwrap();
         (to_postcard(&s).unwrap(), s.grid, e)
+    }
+
+    #[test]
+    fn the_exact_score_is_below_the_prior_and_refuses_a_file_ensemble() {
+        let (bytes, grid, spec) = small();
+        let s = score(&bytes, &grid, &spec, "t", None, 2).unwrap();
+        // The prior's target variance: the 1 of every target cell, times their weight 1.
+        let EnsembleSpec::Builtin(b) = &spec else { unreachable!() };
+        let targets = match &crate::format::scenario::from_postcard(&bytes).unwrap().field.t {
+            CellSpec::Explicit(t) => t.0.iter().filter(|t| **t > 0.0).count() as f64,
+            other => panic!("{other:?}"),
+        };
+        assert!(s.exact_trace > 0.0 && s.exact_trace < targets * b.variance, "{s:?}");
+        assert!(s.columns > 0 && s.columns <= s.cells && s.forecast.len() == s.cells);
+        let file = EnsembleSpec::File(FileSpec { path: "m.nc".into(), variable: "field".into(), localisation: None });
+        let e = score(&bytes, &grid, &file, "t", None, 1).unwrap_err().to_string();
+        assert!(e.contains("ensemble.file: the exact scorer needs"), "{e}");
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! `dao-host ensemble write SCENARIO -o OUT.nc`: the built-in ensemble of a scenario (its prior
 //! `Z0`, `E_1..E_K` and `E_F`) as a NetCDF file that a `{"file": ...}` ensemble reads back
-//! (needs dao-host's `netcdf` feature).
+//! (needs dao-host's `netcdf` feature). `dao-host ensemble score SCENARIO --controls PLAN`:
+//! the target variance a plan really leaves, by the exact Kalman filter
+//! ([`dao_engine::ensemble::score`]).
 
 use std::path::PathBuf;
 
@@ -16,6 +18,27 @@ pub enum EnsembleCommand {
     /// Write the scenario's built-in ensemble as NetCDF: variable (member, time, y, x), times
     /// 0 (the prior), 1..K and F (needs dao-host built with --features netcdf).
     Write(WriteArgs),
+    /// Score controls (a plan file, or the scenario's initial controls) with the exact Kalman
+    /// filter of a builtin ensemble: the prior's true covariance and the model without
+    /// inflation; prints the exact trace(T P_F) next to the ensemble's own estimate.
+    Score(ScoreArgs),
+}
+
+/// Arguments of `ensemble score`.
+#[derive(Debug, Args)]
+pub struct ScoreArgs {
+    /// The scenario (JSON, with a builtin `ensemble` member).
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// Score these controls (a plan file works) instead of the scenario's initial controls.
+    #[arg(long, value_name = "CONTROLS.json")]
+    pub controls: Option<PathBuf>,
+    /// Print one JSON object {exact_trace, ensemble_trace, effort, columns, cells}.
+    #[arg(long)]
+    pub json: bool,
+    /// Threads of the dense kernels (and of the ensemble's estimate).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub threads: u16,
 }
 
 /// Arguments of `ensemble write`.
@@ -39,7 +62,30 @@ pub struct WriteArgs {
 pub fn run(command: &EnsembleCommand) -> Result<()> {
     match command {
         EnsembleCommand::Write(args) => write(args),
+        EnsembleCommand::Score(args) => score(args),
     }
+}
+
+/// `ensemble score`.
+fn score(args: &ScoreArgs) -> Result<()> {
+    let file = ensemble::read(&args.scenario)?;
+    let source = args.scenario.display().to_string();
+    let Some(spec) = &file.ensemble else {
+        return Err(Error::input(&source, "ensemble: the scenario has no ensemble member (nothing to score over)"));
+    };
+    let (controls, threads) = (args.controls.as_deref(), usize::from(args.threads));
+    let scored = dao_engine::ensemble::score(&file.bytes, &file.scenario.grid, spec, &source, controls, threads)?;
+    let text = if args.json {
+        dao_engine::format::json_text::to_text(&scored)?
+    } else {
+        let what = controls.map_or_else(|| "the initial controls".to_string(), |p| p.display().to_string());
+        format!(
+            "{what}: exact trace(T P_F) = {:.10e} (the exact filter over {} of {} prior columns)\n\
+             ensemble estimate = {:.10e}, effort term = {:.10e}\n",
+            scored.exact_trace, scored.columns, scored.cells, scored.ensemble_trace, scored.effort
+        )
+    };
+    dao_engine::format::io::write_stdout(text.as_bytes())
 }
 
 /// `ensemble write`.
