@@ -17,8 +17,8 @@ use dao_core::optimize::Silent;
 use dao_core::plan::Evaluator;
 use dao_core::scenario::GridSpec;
 use dao_ensemble::{
-    Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, ensemble_variance, free_forecast, gaussian_prior,
-    kernel_radius, substeps_needed,
+    Current, Ensemble, Factor, Maps, Model, Shared, Source, Split, covariance_factor, ensemble_variance, free_forecast,
+    gaussian_prior, kernel_radius, substeps_needed,
 };
 use serde::Serialize;
 
@@ -64,10 +64,16 @@ impl<T: Real> Members<T> {
             EnsembleSpec::Builtin(b) => {
                 estimate::<T>(b, grid, steps, forecast).in_file(source)?;
                 let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble.builtin: {e}"));
-                let z0 =
-                    gaussian_prior::<T>(nx, ny, grid.spacing, b.members, b.variance, b.length, b.seed).map_err(fail)?;
+                let (z0, members) = if b.exact {
+                    let (z0, r) = covariance_factor(nx, ny, grid.spacing, b.variance, b.length).map_err(fail)?;
+                    (z0.iter().map(|x| T::of_f64(*x)).collect(), r)
+                } else {
+                    let z0 = gaussian_prior::<T>(nx, ny, grid.spacing, b.members, b.variance, b.length, b.seed)
+                        .map_err(fail)?;
+                    (z0, b.members)
+                };
                 let model = Model::new(nx, ny, grid.spacing, Current::Uniform(b.current), b.diffusion).map_err(fail)?;
-                let factor = free_forecast(&model, &z0, b.members, steps, forecast, b.inflation).map_err(fail)?;
+                let factor = free_forecast(&model, &z0, members, steps, forecast, b.inflation).map_err(fail)?;
                 Ok(Members::Built { z0, factor })
             }
             EnsembleSpec::File(f) => Self::open(f, nx, ny, steps, forecast, source),
@@ -146,8 +152,11 @@ fn estimate<T: Real>(b: &BuiltinSpec, grid: &GridSpec, steps: usize, forecast: u
     // Both at most 2^16 and 2^20 once the scenario was read; saturating for other callers.
     let radius = kernel_radius(b.length, h).clamp(0.0, 1e15) as u64;
     let substeps = substeps_needed(grid.spacing, &[b.current], b.diffusion).clamp(1.0, 1e15) as u64;
-    let (cells, m) = (nx.saturating_mul(ny), b.members as u64);
-    let mp = dao_ensemble::kernel::padded(b.members) as u64;
+    let cells = nx.saturating_mul(ny);
+    // An exact factor has at most one column per cell (fewer for a smooth prior).
+    let members = if b.exact { usize::try_from(cells.min(1 << 40)).unwrap_or(usize::MAX) } else { b.members };
+    let m = members as u64;
+    let mp = dao_ensemble::kernel::padded(members) as u64;
     let padded = product(&[nx.saturating_add(radius.saturating_mul(2)), ny.saturating_add(radius.saturating_mul(2))]);
     // f64 noise and its x pass; the prior, the held steps, the forecast's state, scratch and
     // last step (at most 8 bytes each); the engine's read, E and W E copies.
@@ -538,6 +547,14 @@ mod tests {
         };
         assert!(s.exact_trace > 0.0 && s.exact_trace < targets * b.variance, "{s:?}");
         assert!(s.columns > 0 && s.columns <= s.cells && s.forecast.len() == s.cells);
+        // The ensemble engine over the same exact factor is the exact filter too: two
+        // implementations (the tiled f64 kernels, faer) of one number.
+        let mut exact = spec.clone();
+        if let EnsembleSpec::Builtin(b) = &mut exact {
+            b.exact = true;
+        }
+        let engine = evaluate::<f64>(&bytes, &grid, &exact, "t", None, 2).unwrap().trace_term;
+        assert!((engine - s.exact_trace).abs() < 1e-10 * s.exact_trace, "{engine} vs {}", s.exact_trace);
         let file = EnsembleSpec::File(FileSpec { path: "m.nc".into(), variable: "field".into(), localisation: None });
         let e = score(&bytes, &grid, &file, "t", None, 1).unwrap_err().to_string();
         assert!(e.contains("ensemble.file: the exact scorer needs"), "{e}");

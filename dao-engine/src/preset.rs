@@ -447,6 +447,7 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
         diffusion: 0.25,
         inflation: 1.0,
         localisation: None,
+        exact: false,
     });
     Ok((scenario, ensemble))
 }

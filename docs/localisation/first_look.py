@@ -2,7 +2,10 @@
 planned five ways and every plan scored by the exact Kalman filter (`dao-host ensemble score`).
 
     cargo build --release -p dao-host
-    python3 docs/localisation/first_look.py [GRID [RADIUS [SEED]]]     # defaults 41 15 1
+    python3 docs/localisation/first_look.py [GRID [RADIUS [SEED [exact]]]]   # defaults 41 15 1
+
+With `exact`, the exact-factor plan is a row too (minutes at 41 x 41: the engine then carries
+one column per kept eigenvalue of the prior, about one per cell).
 
 Writes its scenarios and plans under target/localisation-first-look/gGRID/ and prints one line
 per plan: the exact target variance at F, and what the scenario's 32-member ensemble believed.
@@ -37,13 +40,17 @@ def write(name, f):
 un = write("un32", lambda t: None)
 lo = write("lo32", lambda t: t["ensemble"]["builtin"].update(localisation={"radius": radius}))
 m128 = write("un128", lambda t: t["ensemble"]["builtin"].update(members=128))
+ex = write("exact", lambda t: t["ensemble"]["builtin"].update(exact=True))
 def diag(t):
     del t["ensemble"]; t["field"]["p0"] = {"uniform": 1.0}
 dg = write("diag", diag)
 zero = {"controls": [[[0.0, 0.0]] * s["horizon"]["steps"] for _ in s["vehicles"]]}
 json.dump(zero, open(f"{d}/zero.json", "w"))
 rows = [("no control", f"{d}/zero.json")]
-for name, sc in [("diagonal", dg), ("unlocalised 32", un), (f"localised 32 R={radius}", lo), ("unlocalised 128", m128)]:
+plans = [("diagonal", dg), ("unlocalised 32", un), (f"localised 32 R={radius}", lo), ("unlocalised 128", m128)]
+if len(sys.argv) > 4 and sys.argv[4] == "exact":
+    plans.append(("exact factor", ex))
+for name, sc in plans:
     out = f"{d}/{os.path.basename(sc)[:-5]}-plan.json"
     sh("plan", sc, "-o", out, "--precision", "f32", "--threads", "2")
     rows.append((name, out))

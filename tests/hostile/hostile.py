@@ -176,6 +176,9 @@ def cases(bin_path):
     add(ens("localisation current on a builtin", "localisation", {"radius": 10, "current": [1, 0]}))
     add(ens("localisation unknown key", "localisation", {"radius": 10, "radios": 3}))
     add(Case("ensemble {}", ["eval", "s.json"], "ensemble", {"s.json": edited(t, lambda s: s.update(ensemble={}))}))
+    add(Case("ensemble score without an ensemble", ["ensemble", "score", "p.json"], "ensemble", {"p.json": p}))
+    add(Case("ensemble score of a file ensemble", ["ensemble", "score", "s.json"], "ensemble.file",
+             {"s.json": edited(t, lambda s: s.update(ensemble={"file": {"path": "m.nc"}}))}))
     add(Case("ensemble unknown key", ["eval", "s.json"], "ensemble",
              {"s.json": edited(t, lambda s: s["ensemble"].update(extra=1))}))
     add(Case("ensemble both forms", ["eval", "s.json"], "ensemble",

@@ -67,6 +67,11 @@ pub struct BuiltinSpec {
     /// Localisation along `current` (absent: none, the one global analysis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub localisation: Option<LocalisationSpec>,
+    /// Plan over the prior's exact covariance factor (its columns of eigenvalues above 1e-14
+    /// of the largest, [`dao_ensemble::covariance_factor`]) instead of `members` sampled
+    /// fields: the exact filter's plan, for comparisons (`members` and `seed` are unused).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub exact: bool,
 }
 
 /// How the ensemble's analysis is localised (docs/math.md section 7, "Localisation"): a target
@@ -489,6 +494,7 @@ mod tests {
             diffusion: 0.0,
             inflation: 1.01,
             localisation: Some(LocalisationSpec { radius: 20.0, current: None }),
+            exact: true,
         });
         let s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         let mut s = s;
