@@ -66,22 +66,9 @@ pub fn gaussian_prior<T: Real>(
     length: f64,
     seed: u64,
 ) -> Result<Vec<T>> {
-    let cells = nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
-    if cells == 0 {
-        return Err(Error::Shape { what: "grid cells nx * ny", expected: 1, got: 0 });
-    }
+    let cells = checked_prior(nx, ny, spacing, variance, length)?;
     if members < 2 {
         return Err(Error::TooFewMembers { got: members });
-    }
-    for (what, value) in [
-        ("grid spacing hx", spacing[0]),
-        ("grid spacing hy", spacing[1]),
-        ("prior variance", variance),
-        ("prior correlation length", length),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::Parameter { what, value });
-        }
     }
     let entries = cells.checked_mul(members).ok_or(Error::Shape {
         what: "prior cells x members",
@@ -157,20 +144,7 @@ pub fn covariance_factor(
     variance: f64,
     length: f64,
 ) -> Result<(Vec<f64>, usize)> {
-    let cells = nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
-    if cells == 0 {
-        return Err(Error::Shape { what: "grid cells nx * ny", expected: 1, got: 0 });
-    }
-    for (what, value) in [
-        ("grid spacing hx", spacing[0]),
-        ("grid spacing hy", spacing[1]),
-        ("prior variance", variance),
-        ("prior correlation length", length),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::Parameter { what, value });
-        }
-    }
+    let cells = checked_prior(nx, ny, spacing, variance, length)?;
     let sigma = length / core::f64::consts::SQRT_2;
     let x = axis_factor(nx, &kernel(sigma / spacing[0])?)?;
     let y = axis_factor(ny, &kernel(sigma / spacing[1])?)?;
@@ -195,6 +169,26 @@ pub fn covariance_factor(
         }
     }
     Ok((z0, r))
+}
+
+/// The cells of an `nx x ny` grid, once the grid, its spacing and the prior's variance and
+/// length are known to be usable.
+fn checked_prior(nx: usize, ny: usize, spacing: [f64; 2], variance: f64, length: f64) -> Result<usize> {
+    let cells = nx.checked_mul(ny).ok_or(Error::Shape { what: "grid cells nx * ny", expected: usize::MAX, got: nx })?;
+    if cells == 0 {
+        return Err(Error::Shape { what: "grid cells nx * ny", expected: 1, got: 0 });
+    }
+    for (what, value) in [
+        ("grid spacing hx", spacing[0]),
+        ("grid spacing hy", spacing[1]),
+        ("prior variance", variance),
+        ("prior correlation length", length),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::Parameter { what, value });
+        }
+    }
+    Ok(cells)
 }
 
 /// The eigenpairs `(lambda, sqrt(lambda) u)` (positive `lambda` only) of the `n x n` Toeplitz

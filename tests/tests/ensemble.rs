@@ -181,24 +181,31 @@ fn random_factor<T: Real>(c: &Case, m: usize, courant: f64, seed: u64) -> (Facto
     (factor_of::<T>(&a, &z0, c.steps, c.forecast), a)
 }
 
+/// The largest difference between the gradient `g` of `case` at its controls and central
+/// differences (step 1e-5) of `j`, over the largest `|g|`.
+fn central_difference_error(case: &Case, g: &PerStep, j: impl Fn(&PerStep) -> f64) -> f64 {
+    let (mut worst, h) = (0.0f64, 1e-5);
+    let scale = g.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..case.vehicles.len() {
+        for k in 0..case.steps {
+            for comp in 0..2 {
+                let (mut up, mut down) = (case.controls.clone(), case.controls.clone());
+                up[i][k][comp] += h;
+                down[i][k][comp] -= h;
+                let fd = (j(&up) - j(&down)) / (2.0 * h);
+                worst = worst.max((fd - g[i][k][comp]).abs() / scale);
+            }
+        }
+    }
+    worst
+}
+
 #[test]
 fn gradient_matches_central_differences() {
     let c = case(41, 8, 7, 2, 10, 14);
     let (factor, _) = random_factor::<f64>(&c, 12, 0.5, 7);
     let (_, g) = ensemble_eval(&c, &factor, 1, &c.controls);
-    let (mut worst, h) = (0.0f64, 1e-5);
-    let scale = g.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for i in 0..c.vehicles.len() {
-        for k in 0..c.steps {
-            for comp in 0..2 {
-                let (mut up, mut down) = (c.controls.clone(), c.controls.clone());
-                up[i][k][comp] += h;
-                down[i][k][comp] -= h;
-                let fd = (ensemble_eval(&c, &factor, 1, &up).0 - ensemble_eval(&c, &factor, 1, &down).0) / (2.0 * h);
-                worst = worst.max((fd - g[i][k][comp]).abs() / scale);
-            }
-        }
-    }
+    let worst = central_difference_error(&c, &g, |u| ensemble_eval(&c, &factor, 1, u).0);
     println!("ensemble gradient vs central differences: worst error / max |g| = {worst:.2e}");
     assert!(worst < 1e-7, "worst {worst:e}");
 }
@@ -357,19 +364,7 @@ fn the_localised_gradient_matches_central_differences() {
     let loc = along(3.0, [0.4, -0.2]);
     let eval = |u: &PerStep| localised_eval(&c, &factor, 1, u, loc.clone());
     let (_, g, _) = eval(&c.controls);
-    let (mut worst, h) = (0.0f64, 1e-5);
-    let scale = g.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for i in 0..c.vehicles.len() {
-        for k in 0..c.steps {
-            for comp in 0..2 {
-                let (mut up, mut down) = (c.controls.clone(), c.controls.clone());
-                up[i][k][comp] += h;
-                down[i][k][comp] -= h;
-                let fd = (eval(&up).0.total - eval(&down).0.total) / (2.0 * h);
-                worst = worst.max((fd - g[i][k][comp]).abs() / scale);
-            }
-        }
-    }
+    let worst = central_difference_error(&c, &g, |u| eval(u).0.total);
     println!("localised gradient vs central differences: worst error / max |g| = {worst:.2e}");
     assert!(worst < 1e-7, "worst {worst:e}");
 }
