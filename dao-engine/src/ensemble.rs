@@ -564,17 +564,23 @@ mod tests {
     fn a_localised_scenario_evaluates_through_the_engine() {
         // The spec's localisation reaches the engine: a radius wider than the grid is the
         // unlocalised J (to rounding), a short one another J.
+        // Absent is the default rule's radius, `null` none.
         let (bytes, grid, spec) = small();
-        let with = |radius: f64| {
+        let with = |localisation: Option<Option<f64>>| {
             let mut spec = spec.clone();
             if let EnsembleSpec::Builtin(b) = &mut spec {
-                b.localisation = Some(crate::format::ensemble::LocalisationSpec { radius, current: None });
+                b.localisation = localisation
+                    .map(|r| r.map(|radius| crate::format::ensemble::LocalisationSpec { radius, current: None }));
             }
             evaluate::<f64>(&bytes, &grid, &spec, "t", None, 2).unwrap().trace_term
         };
-        let global = evaluate::<f64>(&bytes, &grid, &spec, "t", None, 1).unwrap().trace_term;
-        assert!((with(1e9) - global).abs() < 1e-12 * global, "{} vs {global}", with(1e9));
-        assert!((with(10.0) - global).abs() > 1e-3 * global, "{} vs {global}", with(10.0));
+        let global = with(Some(None));
+        assert!((with(Some(Some(1e9))) - global).abs() < 1e-12 * global, "{} vs {global}", with(Some(Some(1e9))));
+        assert!((with(Some(Some(10.0))) - global).abs() > 1e-3 * global, "{} vs {global}", with(Some(Some(10.0))));
+        let EnsembleSpec::Builtin(b) = &spec else { unreachable!() };
+        let rule = crate::format::ensemble::RADIUS_PER_LENGTH * b.length;
+        assert_eq!(with(None).to_bits(), with(Some(Some(rule))).to_bits());
+        assert!((with(None) - global).abs() > 1e-3 * global);
     }
 
     #[test]

@@ -343,13 +343,13 @@ impl Default for TargetingOptions {
     }
 }
 
-/// The current of the targeting preset: along `+x` (length units per step).
-pub const TARGETING_CURRENT: [f64; 2] = [0.5, 0.0];
+/// The current of the targeting preset: along `+x` (length units per step, a quarter cell at
+/// the default 41 x 41).
+pub const TARGETING_CURRENT: [f64; 2] = [0.625, 0.0];
 
 /// Steps from the end of the plan to the forecast time, `F - K`: the current carries the field
-/// 50 length units in that time, half the domain; over the whole of `F = K + 100` (160 by
-/// default) it carries it 80 of the domain's 100.
-pub const TARGETING_LEAD: u32 = 100;
+/// 50 length units in that time, half the domain.
+pub const TARGETING_LEAD: u32 = 80;
 
 /// The target region of the targeting preset, `[[x0, y0], [x1, y1]]` (length units): a box at
 /// the downstream (east) edge.
@@ -358,13 +358,15 @@ pub const TARGETING_BOX: [[f64; 2]; 2] = [[80.0, 35.0], [95.0, 65.0]];
 /// Where the two vehicles of the targeting preset start, at rest (length units).
 pub const TARGETING_STARTS: [[f64; 2]; 2] = [[50.0, 40.0], [50.0, 60.0]];
 
-/// The cameras' `[beta, eps]` in the targeting preset: the paper's camera model
-/// `r = beta/2 (d² + eps)`, blunted. With the paper's `beta = 0.1, eps = 0.001` one cell under
-/// each vehicle is measured almost exactly every step and the far field well enough that a
-/// 32-member ensemble without localisation is pinned down wherever the vehicles fly (the trace
-/// term falls to 1 % of its prior value, and the plan is only about effort); a blunter camera
-/// leaves the position something to matter.
-pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
+/// The vehicles' probes `[r0, sigma]` in the targeting preset, `r = r0 exp(d² / (2 sigma²))`
+/// (field units², length units): a sensor whose reach is local (1.5 cells at 41 x 41), so
+/// that where a vehicle goes decides what it learns. (The paper's camera measures the far field
+/// too: a smooth field is then pinned down wherever the vehicles fly, even by the exact filter,
+/// and position does not matter.)
+pub const TARGETING_PROBE: [f64; 2] = [0.05, 3.75];
+
+/// The correlation length of the targeting preset's prior (length units, 2 cells at 41 x 41).
+pub const TARGETING_LENGTH: f64 = 5.0;
 
 /// The targeting preset: a field that moves, for the ensemble planner.
 ///
@@ -374,14 +376,16 @@ pub const TARGETING_CAMERA: [f64; 2] = [10.0, 10.0];
 ///   `a = 1` and `p0 = 1` are not used by the ensemble planner (a vehicle planning this
 ///   scenario's diagonal field would use them);
 /// - ensemble: built in, `N` members (default 32) of point variance 1 and correlation length
-///   12, seed 1, carried by [`TARGETING_CURRENT`] and diffused with `kappa = 0.25`
-///   (length² per step), no inflation. The water in the target box at `F` is, at the end of
-///   the plan, 50 length units upstream (`x` in 30..45), and at the start 80 upstream, at the
-///   west edge;
-/// - two point masses with drag (`dt = 1`) at rest at [`TARGETING_STARTS`], the paper's
-///   camera model with [`TARGETING_CAMERA`] (`beta = 10`, `eps = 10`), `Qu = I`, a keep-in
-///   penalty for the domain (weight 10); initial controls: a steady push of the paper's arc
-///   size (0.35) downstream, toward the target (the naive plan);
+///   [`TARGETING_LENGTH`], seed 1, carried by [`TARGETING_CURRENT`] and diffused with
+///   `kappa = 0.1` (length² per step), no inflation, localised by the default rule (no
+///   `localisation` member: a radius of
+///   [`RADIUS_PER_LENGTH`](crate::format::ensemble::RADIUS_PER_LENGTH) times the length, 30).
+///   The water in the target box at `F` is, at the end of the plan, 50 length units upstream
+///   (`x` in 30..45), and at the start 87.5 upstream, at the west edge;
+/// - two point masses with drag (`dt = 1`) at rest at [`TARGETING_STARTS`], probes
+///   [`TARGETING_PROBE`], `Qu = I`, a keep-in penalty for the domain (weight 10); initial
+///   controls: a steady push of the paper's arc size (0.35) downstream, toward the target (the
+///   naive plan);
 /// - the default optimiser settings with at most 300 iterations.
 ///
 /// Fails on `G < 2`, `K = 0`, `K` above 1,000,000 or `N < 2`.
@@ -410,7 +414,7 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
     for start in TARGETING_STARTS {
         let vehicle = VehicleSpec {
             dynamics: DynamicsSpec::PointMass { dt: 1.0 },
-            sensor: SensorSpec::Camera { beta: TARGETING_CAMERA[0], eps: TARGETING_CAMERA[1] },
+            sensor: SensorSpec::Probe { r0: TARGETING_PROBE[0], sigma: TARGETING_PROBE[1] },
             initial: vec_of("vehicle state", &[start[0], 0.0, start[1], 0.0])?,
             control_weight: vec_of("control weight", &[1.0, 0.0, 0.0, 1.0])?,
             control_limits: None,
@@ -441,10 +445,10 @@ pub fn targeting(options: &TargetingOptions) -> Result<(HostScenario, EnsembleSp
     let ensemble = EnsembleSpec::Builtin(BuiltinSpec {
         members: options.members,
         variance: 1.0,
-        length: 12.0,
+        length: TARGETING_LENGTH,
         seed: 1,
         current: TARGETING_CURRENT,
-        diffusion: 0.25,
+        diffusion: 0.1,
         inflation: 1.0,
         localisation: None,
         exact: false,
@@ -509,7 +513,7 @@ mod tests {
     #[test]
     fn the_targeting_preset_round_trips_through_its_json() {
         let (s, e) = targeting(&TargetingOptions::default()).unwrap();
-        assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 160));
+        assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 140));
         let text = crate::format::ensemble::to_json(&s, &e).unwrap();
         let (back, ensemble) = crate::format::ensemble::from_json(&text).unwrap();
         assert_eq!(back, s);

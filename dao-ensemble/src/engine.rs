@@ -83,8 +83,6 @@ struct Scratch<T> {
     /// The band's cell positions, x and y.
     zx: Vec<T>,
     zy: Vec<T>,
-    /// A localised analysis's gathered rows (`BAND_CELLS * mp`, made on first use).
-    gathered: Vec<T>,
 }
 
 impl<T: Real> Scratch<T> {
@@ -98,7 +96,6 @@ impl<T: Real> Scratch<T> {
             rho: vec![T::ZERO; cells],
             zx: Vec::with_capacity(cells),
             zy: Vec::with_capacity(cells),
-            gathered: Vec::new(),
         }
     }
 
@@ -248,8 +245,10 @@ where
         let pass2 = bands * self.problem.fleet().len() * self.problem.steps() * 2 * t + self.problem.grid().cells() * t;
         let threads = self.threads.min(bands).max(1);
         let scratch = threads * (BAND_CELLS * (m + 2 * mp + 4) * t);
-        let (held, per_thread) =
-            self.local.as_ref().map_or((0, 0), |l| l.memory_bytes(m, mp, self.problem.grid().cells()));
+        let (held, per_thread) = self
+            .local
+            .as_ref()
+            .map_or((0, 0), |l| l.memory_bytes(m, self.problem.grid().cells(), self.problem.steps()));
         pass1.max(pass2) + scratch + 6 * m * m * 8 + 2 * mp * mp * t + held + self.threads * per_thread
     }
 

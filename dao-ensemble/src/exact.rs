@@ -7,8 +7,8 @@
 //! exactly, whatever the model: `E_k = A^k Z0`, `C = I + sum_k E_k^T diag(rho_k) E_k` (`r x r`
 //! for `r` columns), `pF_j = e_{F,j}^T C^-1 e_{F,j}`. The products run on faer's dense `f64`
 //! kernels: each measuring step adds `G^T G` with `G = diag(sqrt(rho_k)) E_k` to the lower
-//! triangle of `C`, and the model step is the built-in advection-diffusion ([`Model::step`])
-//! on the `r` columns. Work: `K n r^2` multiply-adds for `C`, `F` model steps of `n r`, one
+//! triangle of `C`, and the model step is any linear [`Step`] on the `r` columns (the built-in
+//! advection-diffusion [`Model`], or a caller's operator). Work: `K n r^2` multiply-adds for `C`, `F` model steps of `n r`, one
 //! Cholesky and one solve of `n` right-hand sides; memory: four `n x r` and two `r x r`
 //! matrices.
 
@@ -33,6 +33,28 @@ pub struct Score {
     pub columns: usize,
 }
 
+/// One step of a linear field model `A`, applied to the columns of a factor.
+pub trait Step {
+    /// Cells `n` of the field (`A` is `n x n`).
+    fn cells(&self) -> usize;
+    /// `to = A from` for `from`, `to` of `cells() x columns`, row-major (field units).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Shape`] when the lengths are not `cells() x columns`.
+    fn apply(&self, from: &[f64], to: &mut [f64], columns: usize) -> Result<()>;
+}
+
+impl Step for Model {
+    fn cells(&self) -> usize {
+        Model::cells(self)
+    }
+
+    fn apply(&self, from: &[f64], to: &mut [f64], columns: usize) -> Result<()> {
+        self.step(from, to, columns)
+    }
+}
+
 /// Bytes [`score`] holds for `cells` cells and `columns` columns.
 pub fn memory_bytes(cells: usize, columns: usize) -> u64 {
     let (n, r) = (cells as u64, columns as u64);
@@ -41,7 +63,7 @@ pub fn memory_bytes(cells: usize, columns: usize) -> u64 {
 
 /// The exact filter's forecast variance of `problem` (its sensors, target weights `t`, `K` and
 /// `F`) with the vehicles at `positions` (a rollout's, `positions.row(i)[k - 1]` at step `k`),
-/// the field carried by `model` from the prior whose exact factor is `z0` (`n x columns`,
+/// the field carried by the model step `model` from the prior whose exact factor is `z0` (`n x columns`,
 /// row-major), on `threads` threads.
 ///
 /// # Errors
@@ -51,7 +73,7 @@ pub fn memory_bytes(cells: usize, columns: usize) -> u64 {
 pub fn score<L: Layout>(
     problem: &ProblemIn<'_, f64, Fleet<f64, L>>,
     positions: &impl Table<[f64; 2]>,
-    model: &Model,
+    model: &impl Step,
     z0: &[f64],
     columns: usize,
     threads: usize,
@@ -82,7 +104,7 @@ pub fn score<L: Layout>(
     let mut g = Mat::<f64>::zeros(n, r);
     let mut c = Mat::<f64>::zeros(r, r);
     for k in 1..=problem.forecast() {
-        model.step(&e, &mut next, r)?;
+        model.apply(&e, &mut next, r)?;
         core::mem::swap(&mut e, &mut next);
         if k > problem.steps() || !information::<f64, L>(problem, positions, k, &zx, &zy, &mut rho) {
             continue;

@@ -71,6 +71,24 @@ impl Localisation {
     pub fn taper(&self, d: f64) -> f64 {
         gaspari_cohn(d, self.radius)
     }
+
+    /// The tapers of the cells `run` (contiguous cells of one grid row, as
+    /// [`Geometry::runs_near`] gives them) for the back-trajectory point `b`, into
+    /// `out[..run.len()]`: [`Self::taper`] of each cell's distance to `b`, with the row's `y`
+    /// offset and `2 / radius` computed once.
+    pub(crate) fn tapers(&self, geometry: &Geometry, run: Range<usize>, b: [f64; 2], out: &mut [f64]) {
+        if self.radius == f64::INFINITY {
+            out[..run.len()].fill(1.0);
+            return;
+        }
+        let (ix0, iy) = (run.start % geometry.nx, run.start / geometry.nx);
+        let dy = geometry.origin[1] + iy as f64 * geometry.spacing[1] - b[1];
+        let scale = 2.0 / self.radius;
+        for (i, o) in out[..run.len()].iter_mut().enumerate() {
+            let dx = geometry.origin[0] + (ix0 + i) as f64 * geometry.spacing[0] - b[0];
+            *o = gaspari_cohn_of((dx * dx + dy * dy).sqrt() * scale);
+        }
+    }
 }
 
 /// Gaspari and Cohn's taper of distance `d >= 0` with support `radius`: a fifth-order piecewise
@@ -80,14 +98,22 @@ pub fn gaspari_cohn(d: f64, radius: f64) -> f64 {
     if radius == f64::INFINITY {
         return 1.0;
     }
-    let z = 2.0 * d / radius;
+    gaspari_cohn_of(2.0 * d / radius)
+}
+
+/// Gaspari-Cohn of the scaled distance `z = 2 d / radius >= 0`. Just inside `z = 2` the outer
+/// piece's rounding can fall a few ulps below zero; the taper is clamped at 0 (a weight that
+/// the analysis takes the square root of).
+#[inline]
+fn gaspari_cohn_of(z: f64) -> f64 {
     if z >= 2.0 {
         0.0
     } else if z <= 1.0 {
         let z2 = z * z;
         (((-0.25 * z + 0.5) * z + 0.625) * z - 5.0 / 3.0) * z2 + 1.0
     } else {
-        ((((z / 12.0 - 0.5) * z + 0.625) * z + 5.0 / 3.0) * z - 5.0) * z + 4.0 - 2.0 / (3.0 * z)
+        let outer = ((((z / 12.0 - 0.5) * z + 0.625) * z + 5.0 / 3.0) * z - 5.0) * z + 4.0 - 2.0 / (3.0 * z);
+        outer.max(0.0)
     }
 }
 
@@ -218,6 +244,22 @@ mod tests {
             let l = gaspari_cohn(i as f64 * 0.01, 2.0);
             assert!(l <= last && l >= 0.0, "not decreasing at {i}");
             last = l;
+        }
+        // Just inside the support the outer piece rounds to a few ulps either side of zero;
+        // the taper never goes below it (a cell 18 spacings of 100/60 from a trajectory point
+        // is at 30 to rounding: the 61 x 61 targeting preset's radius).
+        for i in 1..100_000 {
+            let d = 30.0 - i as f64 * 1e-15 * 30.0;
+            assert!(gaspari_cohn(d, 30.0) >= 0.0, "negative at {d}");
+        }
+        let geometry = Geometry { nx: 61, ny: 61, origin: [0.0, 0.0], spacing: [100.0 / 60.0; 2] };
+        let localisation = Localisation::new(30.0, Current::Uniform([0.0; 2])).unwrap();
+        let mut out = [0.0; 61];
+        for iy in 0..61 {
+            for b in [[50.0, 50.0], [0.0, 30.0], [100.0 / 60.0 * 7.0, 100.0 / 60.0 * 11.0]] {
+                localisation.tapers(&geometry, iy * 61..(iy + 1) * 61, b, &mut out);
+                assert!(out.iter().all(|l| (0.0..=1.0).contains(l)), "{out:?}");
+            }
         }
     }
 

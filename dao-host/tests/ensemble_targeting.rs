@@ -28,7 +28,7 @@ fn the_targeting_preset_evaluates_plans_and_draws() {
     ok(&["preset", "targeting", "--grid", "21", "--steps", "20", "--members", "12", "-o", "t.json"], d);
     let v: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("t.json")).unwrap()).unwrap();
     assert_eq!(v["ensemble"]["builtin"]["members"].as_u64(), Some(12));
-    assert_eq!((v["horizon"]["steps"].as_u64(), v["horizon"]["forecast"].as_u64()), (Some(20), Some(120)));
+    assert_eq!((v["horizon"]["steps"].as_u64(), v["horizon"]["forecast"].as_u64()), (Some(20), Some(100)));
 
     let (j64, g64) = eval("t.json", "f64", d);
     let (j32, g32) = eval("t.json", "f32", d);
@@ -79,7 +79,11 @@ fn the_host_only_member_is_refused_where_it_cannot_go() {
     assert!(err.contains("bad.json: ensemble.builtin.members: an ensemble needs at least 2 members, got 1"), "{err}");
 
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["ensemble"] = serde_json::json!({"file": {"path": "members.nc"}});
+    // The builtin is localised by the default rule; the file states the same localisation.
+    let b = &v["ensemble"]["builtin"];
+    let radius = dao_engine::format::ensemble::RADIUS_PER_LENGTH * b["length"].as_f64().unwrap();
+    let localisation = serde_json::json!({"radius": radius, "current": b["current"].clone()});
+    v["ensemble"] = serde_json::json!({"file": {"path": "members.nc", "localisation": localisation}});
     fs::write(d.join("file.json"), serde_json::to_string(&v).unwrap()).unwrap();
     let out = dao_host(&["eval", "file.json"], d);
     assert_eq!(out.status.code(), Some(2));
@@ -91,7 +95,8 @@ fn the_host_only_member_is_refused_where_it_cannot_go() {
     }
 }
 
-/// `ensemble write` and reading the file back give the same `J` as the built-in ensemble.
+/// `ensemble write` and reading the file back (localised alike) give the same `J` as the built-in
+/// ensemble.
 #[cfg(feature = "netcdf")]
 #[test]
 fn a_written_ensemble_reads_back_as_a_file_ensemble() {
@@ -100,7 +105,11 @@ fn a_written_ensemble_reads_back_as_a_file_ensemble() {
     ok(&["preset", "targeting", "--grid", "11", "--steps", "6", "--members", "5", "-o", "t.json"], d);
     ok(&["ensemble", "write", "t.json", "-o", "members.nc"], d);
     let mut v: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("t.json")).unwrap()).unwrap();
-    v["ensemble"] = serde_json::json!({"file": {"path": "members.nc"}});
+    // The builtin is localised by the default rule; the file states the same localisation.
+    let b = &v["ensemble"]["builtin"];
+    let radius = dao_engine::format::ensemble::RADIUS_PER_LENGTH * b["length"].as_f64().unwrap();
+    let localisation = serde_json::json!({"radius": radius, "current": b["current"].clone()});
+    v["ensemble"] = serde_json::json!({"file": {"path": "members.nc", "localisation": localisation}});
     fs::create_dir(d.join("sub")).unwrap();
     fs::rename(d.join("members.nc"), d.join("sub/members.nc")).unwrap();
     fs::write(d.join("sub/file.json"), serde_json::to_string(&v).unwrap()).unwrap();

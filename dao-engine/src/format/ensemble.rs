@@ -64,9 +64,11 @@ pub struct BuiltinSpec {
     /// Multiplicative inflation per step (`>= 1`, default 1: none).
     #[serde(default = "one")]
     pub inflation: f64,
-    /// Localisation along `current` (absent: none, the one global analysis).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub localisation: Option<LocalisationSpec>,
+    /// Localisation along `current`: absent (`None`) is the default rule, a radius of
+    /// [`RADIUS_PER_LENGTH`] times `length` for sampled members and none with `exact`; `null`
+    /// (`Some(None)`) is none, the one global analysis; an object (`Some(Some(spec))`) states it.
+    #[serde(default, deserialize_with = "present", skip_serializing_if = "Option::is_none")]
+    pub localisation: Option<Option<LocalisationSpec>>,
     /// Plan over the prior's exact covariance factor (its columns of eigenvalues above 1e-14
     /// of the largest, [`dao_ensemble::covariance_factor`]) instead of `members` sampled
     /// fields: the exact filter's plan, for comparisons (`members` and `seed` are unused).
@@ -105,6 +107,18 @@ pub struct FileSpec {
     pub localisation: Option<LocalisationSpec>,
 }
 
+/// The default localisation radius of a builtin ensemble in units of its correlation length:
+/// the taper falls to zero at `6 length`, where the prior's
+/// correlation is `exp(-18)`. Chosen on a radius sweep of the targeting preset at 41 x 41
+/// (docs/localisation.md): the exact target variance of 32-member plans improves with the radius
+/// up to this value and no seed was tuned.
+pub const RADIUS_PER_LENGTH: f64 = 6.0;
+
+/// A member that is present, `null` included, as `Some` (absent stays `None` by `default`).
+fn present<'de, D: serde::Deserializer<'de>, X: Deserialize<'de>>(d: D) -> std::result::Result<Option<X>, D::Error> {
+    X::deserialize(d).map(Some)
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -121,12 +135,12 @@ impl EnsembleSpec {
             EnsembleSpec::Builtin(b) => {
                 b.check()?;
                 match &b.localisation {
-                    Some(l) if l.current.is_some() => Err(Invalid::rule(
+                    Some(Some(l)) if l.current.is_some() => Err(Invalid::rule(
                         "ensemble.builtin.localisation.current",
                         "a builtin ensemble's localisation follows ensemble.builtin.current; leave it out",
                     )),
-                    Some(l) => l.check("ensemble.builtin.localisation"),
-                    None => Ok(()),
+                    Some(Some(l)) => l.check("ensemble.builtin.localisation"),
+                    Some(None) | None => Ok(()),
                 }
             }
             EnsembleSpec::File(f) => {
@@ -141,20 +155,33 @@ impl EnsembleSpec {
         }
     }
 
-    /// The localisation the engine uses, if any: the builtin's along its own current, a file's
-    /// along the current it states.
+    /// The localisation radius the engine uses (length units), if any: the stated one, or for a
+    /// builtin ensemble of sampled members without one the default rule
+    /// ([`RADIUS_PER_LENGTH`] times its `length`).
+    pub fn radius(&self) -> Option<f64> {
+        match self {
+            EnsembleSpec::Builtin(b) => match &b.localisation {
+                None if b.exact => None,
+                None => Some(RADIUS_PER_LENGTH * b.length),
+                Some(spec) => spec.as_ref().map(|l| l.radius),
+            },
+            EnsembleSpec::File(f) => f.localisation.as_ref().map(|l| l.radius),
+        }
+    }
+
+    /// The localisation the engine uses, if any ([`EnsembleSpec::radius`]): the builtin's along
+    /// its own current, a file's along the current it states.
     ///
     /// # Errors
     ///
     /// The engine's refusal of a checked spec cannot happen; reported as an internal error.
     pub fn localisation(&self) -> crate::error::Result<Option<Localisation>> {
-        let (spec, current) = match self {
-            EnsembleSpec::Builtin(b) => (b.localisation.as_ref(), b.current),
-            EnsembleSpec::File(f) => {
-                (f.localisation.as_ref(), f.localisation.as_ref().and_then(|l| l.current).unwrap_or([0.0; 2]))
-            }
+        let current = match self {
+            EnsembleSpec::Builtin(b) => b.current,
+            EnsembleSpec::File(f) => f.localisation.as_ref().and_then(|l| l.current).unwrap_or([0.0; 2]),
         };
-        spec.map(|l| Localisation::new(l.radius, Current::Uniform(current)))
+        self.radius()
+            .map(|radius| Localisation::new(radius, Current::Uniform(current)))
             .transpose()
             .map_err(|e| crate::error::Error::internal(format!("a checked localisation was refused: {e}")))
     }
@@ -493,7 +520,7 @@ mod tests {
             current: [0.25, -0.5],
             diffusion: 0.0,
             inflation: 1.01,
-            localisation: Some(LocalisationSpec { radius: 20.0, current: None }),
+            localisation: Some(Some(LocalisationSpec { radius: 20.0, current: None })),
             exact: true,
         });
         let s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
@@ -501,6 +528,20 @@ mod tests {
         s.field.w = CellSpec::Uniform(0.0);
         let text = to_json(&s, &spec).unwrap();
         let (back, e) = from_json(&text).unwrap();
-        assert_eq!((back, e), (s, Some(spec)));
+        assert_eq!((back, e), (s.clone(), Some(spec.clone())));
+        // Absent (the rule) and `null` (none) stay apart through the text.
+        for (localisation, radius) in [(None, None), (Some(None), None)] {
+            let EnsembleSpec::Builtin(mut b) = spec.clone() else { unreachable!() };
+            b.localisation = localisation.clone();
+            let spec = EnsembleSpec::Builtin(b);
+            let text = to_json(&s, &spec).unwrap();
+            assert_eq!(text.contains("\"localisation\": null"), matches!(localisation, Some(None)), "{text}");
+            let (_, e) = from_json(&text).unwrap();
+            assert_eq!(e.as_ref(), Some(&spec));
+            assert_eq!(spec.radius(), radius);
+        }
+        let EnsembleSpec::Builtin(mut sampled) = spec.clone() else { unreachable!() };
+        (sampled.localisation, sampled.exact) = (None, false);
+        assert_eq!(EnsembleSpec::Builtin(sampled).radius(), Some(RADIUS_PER_LENGTH * 7.5));
     }
 }

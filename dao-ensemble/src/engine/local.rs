@@ -20,7 +20,8 @@ use super::*;
 use crate::localisation::{Geometry, Localisation, back_trajectory};
 
 /// What a localised evaluator keeps: the localisation, the grid's geometry and cell
-/// positions, and the target cells with their weights.
+/// positions, the target cells with their weights and their back-trajectories (none of which
+/// depends on the controls).
 pub(super) struct Local<T> {
     pub(super) localisation: Localisation,
     geometry: Geometry,
@@ -28,6 +29,8 @@ pub(super) struct Local<T> {
     zy: Vec<T>,
     cells: Vec<usize>,
     weights: Vec<f64>,
+    /// `b_j(k)` of target `t` at `trails[t * K + k - 1]` (length units).
+    trails: Vec<[f64; 2]>,
 }
 
 impl<T: Real> Local<T> {
@@ -55,15 +58,26 @@ impl<T: Real> Local<T> {
                 weights.push(t);
             }
         }
-        Ok(Self { localisation, geometry: Geometry::of(grid), zx, zy, cells, weights })
+        let geometry = Geometry::of(grid);
+        let (steps, forecast) = (problem.steps(), problem.forecast());
+        let mut trails = vec![[0.0; 2]; cells.len() * steps];
+        for (&j, trail) in cells.iter().zip(trails.chunks_exact_mut(steps.max(1))) {
+            back_trajectory(&localisation, &geometry, geometry.position(j), steps, forecast, trail);
+        }
+        Ok(Self { localisation, geometry, zx, zy, cells, weights, trails })
     }
 
-    /// Bytes held, and per thread during an evaluation, for `m` (padded `mp`) columns on `n`
-    /// cells.
-    pub(super) fn memory_bytes(&self, m: usize, mp: usize, n: usize) -> (usize, usize) {
+    /// The back-trajectory of target `t` (`K` points).
+    fn trail(&self, t: usize, steps: usize) -> &[[f64; 2]] {
+        &self.trails[t * steps..(t + 1) * steps]
+    }
+
+    /// Bytes held (with the information of every step, `K x n`, made by each evaluation), and
+    /// per thread during an evaluation, for `m` columns on `n` cells and `steps = K`.
+    pub(super) fn memory_bytes(&self, m: usize, n: usize, steps: usize) -> (usize, usize) {
         let t = core::mem::size_of::<T>();
-        let held = 2 * n * t + self.cells.len() * (8 + 8 + (m + 1) * t);
-        let per_thread = n * t + BAND_CELLS * mp * t + 8 * (m * m + 2 * m);
+        let held = (2 + steps) * n * t + self.cells.len() * (8 + 8 + (m + 1) * t) + self.trails.len() * 16;
+        let per_thread = n * t + 8 * (m * m + 2 * m);
         (held, per_thread)
     }
 }
@@ -104,10 +118,18 @@ where
         let (vehicles, steps) = (this.problem.fleet().len(), this.problem.steps());
         let count = local.cells.len();
         let width = m + 1;
+        // `rho_{k,i}` at `rho[(k - 1) n + i]`, made once for every analysis (zero where no one
+        // measures).
+        let n = local.zx.len();
+        let mut rho = vec![T::ZERO; steps * n];
+        for (k, r) in (1..=steps).zip(rho.chunks_exact_mut(n.max(1))) {
+            this.information_at(k, &local.zx, &local.zy, r);
+        }
         let own = split.as_deref().map_or(0..count, |s| s.bands(count));
         let analyses = this.spread(own.len(), m, mp, |i, scratch| {
             let t = own.start + i;
-            this.analyse(local, local.cells[t], local.weights[t], m, mp, scratch).map(|(variance, s)| Analysis {
+            let (j, weight, trail) = (local.cells[t], local.weights[t], local.trail(t, steps));
+            this.analyse(local, j, weight, trail, &rho, m, mp, scratch).map(|(variance, s)| Analysis {
                 target: t,
                 variance,
                 s,
@@ -146,8 +168,12 @@ where
             })?;
         }
         if let Some(out) = maps.forecast {
+            let forecast = this.problem.forecast();
             let variances = this.spread(this.problem.grid().cells(), m, mp, |j, scratch| {
-                this.analyse(local, j, 1.0, m, mp, scratch).map(|(v, _)| T::of_f64(v))
+                let mut trail = vec![[0.0; 2]; steps];
+                let z = local.geometry.position(j);
+                back_trajectory(&local.localisation, &local.geometry, z, steps, forecast, &mut trail);
+                this.analyse(local, j, 1.0, &trail, &rho, m, mp, scratch).map(|(v, _)| T::of_f64(v))
             })?;
             out.copy_from_slice(&variances);
         }
@@ -161,63 +187,61 @@ where
         Ok(())
     }
 
-    /// The local analysis of cell `j` with weight `t`: `(t e_{F,j} . s_j, s_j)`, in `f64`.
+    /// The local analysis of cell `j` with weight `t` and back-trajectory `trail`, from the
+    /// information `rho` of every step (`K x n`): `(t e_{F,j} . s_j, s_j)`, in `f64`. The rows
+    /// within the radius are gathered scaled by `sqrt(rho l)`, `BAND_CELLS` at a time, into the
+    /// rank-1 kernel.
+    #[allow(clippy::too_many_arguments)]
     fn analyse(
         &self,
         local: &Local<T>,
         j: usize,
         t: f64,
+        trail: &[[f64; 2]],
+        rho: &[T],
         m: usize,
         mp: usize,
         scratch: &mut Scratch<T>,
     ) -> Result<(f64, Vec<f64>)> {
-        let (steps, forecast) = (self.problem.steps(), self.problem.forecast());
+        let steps = self.problem.steps();
+        let n = local.zx.len();
         let radius = local.localisation.radius();
-        let mut trail = vec![[0.0; 2]; steps];
-        back_trajectory(&local.localisation, &local.geometry, local.geometry.position(j), steps, forecast, &mut trail);
         let mut cb = vec![T::ZERO; mp * mp];
-        scratch.gathered.resize(BAND_CELLS * mp, T::ZERO);
         let mut filled = 0;
         for k in 1..=steps {
             if !self.measuring(k) {
                 continue;
             }
-            let b = trail[k - 1];
+            let (b, rho_k) = (trail[k - 1], &rho[(k - 1) * n..k * n]);
             let mut failure = None;
-            let Scratch { read, e, we, rho, gathered, .. } = scratch;
+            let Scratch { read, e, we, .. } = scratch;
             local.geometry.runs_near(b, radius, BAND_CELLS, |run| {
-                if failure.is_some() {
+                if failure.is_some() || rho_k[run.clone()].iter().all(|r| *r == T::ZERO) {
                     return;
                 }
-                let n = run.len();
-                let rho = &mut rho[..n];
-                self.information_at(k, &local.zx[run.clone()], &local.zy[run.clone()], rho);
-                for (r, cell) in rho.iter_mut().zip(run.clone()) {
-                    let z = local.geometry.position(cell);
-                    *r *= T::of_f64(local.localisation.taper((z[0] - b[0]).hypot(z[1] - b[1])));
-                }
-                if rho.iter().all(|r| *r == T::ZERO) {
-                    return;
-                }
-                let rows = match self.rows_for(k, run, m, mp, read, e) {
+                let rows = match self.rows_for(k, run.clone(), m, mp, read, e) {
                     Ok(rows) => rows,
                     Err(err) => {
                         failure = Some(err);
                         return;
                     }
                 };
-                for (w, row) in rho.iter().zip(rows.chunks_exact(mp)) {
-                    if *w == T::ZERO {
+                let mut l = [0.0; BAND_CELLS];
+                local.localisation.tapers(&local.geometry, run.clone(), b, &mut l);
+                for ((cell, row), l) in run.zip(rows.chunks_exact(mp)).zip(l) {
+                    let w = rho_k[cell] * T::of_f64(l);
+                    if w <= T::ZERO {
                         continue;
                     }
+                    let root = w.sqrt();
                     let at = filled * mp;
-                    gathered[at..at + mp].copy_from_slice(row);
                     for (x, y) in we[at..at + mp].iter_mut().zip(row) {
-                        *x = *w * *y;
+                        *x = root * *y;
                     }
                     filled += 1;
                     if filled == BAND_CELLS {
-                        kernel::accumulate(&gathered[..], &we[..BAND_CELLS * mp], mp, &mut cb);
+                        let rows = &we[..BAND_CELLS * mp];
+                        kernel::accumulate(rows, rows, mp, &mut cb);
                         filled = 0;
                     }
                 }
@@ -226,7 +250,8 @@ where
                 return Err(err);
             }
         }
-        kernel::accumulate(&scratch.gathered[..filled * mp], &scratch.we[..filled * mp], mp, &mut cb);
+        let rows = &scratch.we[..filled * mp];
+        kernel::accumulate(rows, rows, mp, &mut cb);
         let mut c = vec![0.0; m * m];
         for r in 0..m {
             for col in r..m {
@@ -254,7 +279,7 @@ where
         keep: bool,
         scratch: &mut Scratch<T>,
     ) -> Result<Pulled<T>> {
-        let (vehicles, steps, forecast) = (self.problem.fleet().len(), self.problem.steps(), self.problem.forecast());
+        let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
         let mut out = Pulled { k, d: vec![[T::ZERO; 2]; vehicles], g: None };
         let measured = gradient && self.problem.fleet().iter().any(|v| v.schedule.active(k));
         if !(measured || keep) {
@@ -263,17 +288,8 @@ where
         let mp = kernel::padded(m);
         let radius = local.localisation.radius();
         let mut g = vec![T::ZERO; local.zx.len()];
-        let mut trail = vec![[0.0; 2]; steps];
-        for (t, (&j, &weight)) in local.cells.iter().zip(&local.weights).enumerate() {
-            back_trajectory(
-                &local.localisation,
-                &local.geometry,
-                local.geometry.position(j),
-                steps,
-                forecast,
-                &mut trail,
-            );
-            let b = trail[k - 1];
+        for (t, &weight) in local.weights.iter().enumerate() {
+            let b = local.trail(t, steps)[k - 1];
             let s = &packed[t * (m + 1) + 1..(t + 1) * (m + 1)];
             let mut failure = None;
             let Scratch { read, e, .. } = scratch;
@@ -288,9 +304,9 @@ where
                         return;
                     }
                 };
-                for (cell, row) in run.zip(rows.chunks_exact(mp)) {
-                    let z = local.geometry.position(cell);
-                    let l = local.localisation.taper((z[0] - b[0]).hypot(z[1] - b[1]));
+                let mut tapers = [0.0; BAND_CELLS];
+                local.localisation.tapers(&local.geometry, run.clone(), b, &mut tapers);
+                for ((cell, row), l) in run.zip(rows.chunks_exact(mp)).zip(tapers) {
                     if l == 0.0 {
                         continue;
                     }

@@ -14,6 +14,11 @@
 //! the kernels' tiles execute (they compute whole tiles along the diagonal); the fraction of
 //! peak uses the executed count against 16 `f32` multiply-adds per cycle (two 8-lane multiplies
 //! and two 8-lane adds per cycle on this core) at the nominal clock.
+//!
+//! The localised rows time the targeting preset as `dao-host preset targeting` writes it
+//! (41 x 41, `K = 60`, `F = 140`, 32 members, 91 target cells, the default radius 30) with and
+//! without its localisation, in `f32`, and check that every thread count gives one thread's `J`
+//! and gradient bits.
 
 use dao_core::Real;
 use dao_core::preset::Prior;
@@ -24,6 +29,7 @@ use serde::Serialize;
 
 use crate::bench::{GRID, STEPS, Target, median, median_of};
 use dao_engine::capacity::{Grown, HostControls};
+use dao_engine::ensemble::Members;
 use dao_engine::error::{Error, Result};
 
 /// Members of the benchmark's ensemble.
@@ -74,6 +80,40 @@ pub struct EnsembleBench {
     pub peak_fraction: f64,
     /// The timings.
     pub rows: Vec<EnsembleRow>,
+    /// The localised engine on the targeting preset.
+    pub localised: LocalisedBench,
+}
+
+/// The localised engine against the unlocalised one on the targeting preset (`f32`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalisedBench {
+    /// Cells `n`.
+    pub cells: usize,
+    /// Steps `K`.
+    pub steps: usize,
+    /// Members `m`.
+    pub members: usize,
+    /// Target cells (`t_j > 0`): one local analysis each.
+    pub targets: usize,
+    /// The localisation radius (length units; the preset's default rule).
+    pub radius: f64,
+    /// Whether every thread count gave the one-thread `J` and gradient bits, localised.
+    pub same_bits: bool,
+    /// The timings, one per thread count.
+    pub rows: Vec<LocalisedRow>,
+}
+
+/// One thread count's medians of `J` with its gradient.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalisedRow {
+    /// Threads.
+    pub threads: usize,
+    /// Localised, wall clock (seconds).
+    pub localised_seconds: f64,
+    /// Localised, the calling thread's CPU time (seconds; one thread only).
+    pub localised_cpu_seconds: Option<f64>,
+    /// Unlocalised (one global analysis), wall clock (seconds).
+    pub unlocalised_seconds: f64,
 }
 
 /// Times the ensemble engine in `f32` on `threads` (and in `f64` on one thread).
@@ -89,6 +129,10 @@ pub fn measure(runs: usize, threads: &[usize], progress: bool) -> Result<Ensembl
         facts.get_or_insert(f);
     }
     let (factor_bytes, engine_bytes) = facts.unwrap_or((0, 0));
+    if progress {
+        eprintln!("bench: localised ensemble engine, the targeting preset, f32, threads {threads:?}");
+    }
+    let localised = localised(runs, threads)?;
     let cells = GRID * GRID;
     let (k, m) = (STEPS as f64, MEMBERS as f64);
     let multiply_adds = 2.0 * k * cells as f64 * m * (m + 1.0) / 2.0;
@@ -105,6 +149,61 @@ pub fn measure(runs: usize, threads: &[usize], progress: bool) -> Result<Ensembl
         executed_multiply_adds,
         peak_fraction,
         rows,
+        localised,
+    })
+}
+
+/// Times the localised and the unlocalised engine on the targeting preset on `threads`.
+fn localised(runs: usize, threads: &[usize]) -> Result<LocalisedBench> {
+    let ens = |e: dao_ensemble::Error| Error::internal(format_args!("bench localised ensemble: {e}"));
+    let (scenario, spec) = dao_engine::preset::targeting(&dao_engine::preset::TargetingOptions::default())
+        .map_err(|e| Error::internal(format_args!("preset targeting: {e}")))?;
+    let bytes = dao_engine::format::scenario::to_postcard(&scenario)?;
+    let (loaded, u) = crate::bench::load::<f32>(&bytes)?;
+    let problem = &loaded.problem;
+    let (steps, forecast) = (problem.steps(), problem.forecast());
+    let members = Members::<f32>::build(&spec, &scenario.grid, steps, forecast, "preset targeting")?;
+    let localisation = spec.localisation()?;
+    let radius = localisation.as_ref().map_or(f64::INFINITY, |l| l.radius());
+    let mut g = Box::new(HostControls::<f32>::empty());
+    let mut ws = Box::new(WorkspaceIn::<f32, Grown, 1>::new());
+    let mut total = Box::new(PartialIn::<f32, Grown>::new());
+    let mut engine =
+        Ensemble::<f32, _, Grown, 1>::new(problem, members.source(), &mut ws, &mut total, 1).map_err(ens)?;
+    let mut rows = Vec::new();
+    let mut bits: Option<(u32, Vec<u32>)> = None;
+    let mut same_bits = true;
+    for &t in threads {
+        engine.set_threads(t);
+        engine.localise(None).map_err(ens)?;
+        let unlocalised = median(runs, || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ()))?;
+        engine.localise(localisation.clone()).map_err(ens)?;
+        let cost = engine.run(&u, Some(&mut g), Maps::default()).map_err(ens)?.total.to_bits();
+        let gradient: Vec<u32> =
+            (0..g.vehicles()).flat_map(|i| g.vehicle(i).iter().flatten().map(|x| x.to_bits())).collect();
+        same_bits &= bits.get_or_insert((cost, gradient.clone())) == &(cost, gradient);
+        let run = || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ());
+        let local = median(runs, run)?;
+        let cpu =
+            if t == 1 { thread_cpu(runs, || engine.run(&u, Some(&mut g), Maps::default()).map(|_| ()))? } else { None };
+        rows.push(LocalisedRow {
+            threads: t,
+            localised_seconds: local,
+            localised_cpu_seconds: cpu,
+            unlocalised_seconds: unlocalised,
+        });
+    }
+    let targets = (0..problem.grid().cells())
+        .filter(|&j| problem.field().t.at(j, problem.grid().position(j)).is_ok_and(|t| t > 0.0))
+        .count();
+    Ok(LocalisedBench {
+        cells: problem.grid().cells(),
+        steps,
+        members: members.source().shape().members,
+        targets,
+        radius,
+        same_bits,
+        rows,
     })
 }
 
@@ -117,6 +216,34 @@ fn executed_per_cell(m: usize, cols: usize) -> usize {
 /// The speed targets of this row.
 pub fn targets(bench: &EnsembleBench) -> Vec<Target> {
     let mut out = Vec::new();
+    let l = &bench.localised;
+    if let Some(r) = l.rows.iter().find(|r| r.threads == 1) {
+        let case = format!(
+            "({} x {} cells, K {}, m {}, {} targets)",
+            l.cells.isqrt(),
+            l.cells.isqrt(),
+            l.steps,
+            l.members,
+            l.targets
+        );
+        out.push(Target::new(
+            format!("localised ensemble f32 J+gradient {case}, 1 thread, wall"),
+            r.localised_seconds * 1e3,
+            250.0,
+            "ms",
+        ));
+        if let Some(cpu) = r.localised_cpu_seconds {
+            out.push(Target::new(
+                "localised ensemble f32 J+gradient, 1 thread, thread CPU time",
+                cpu * 1e3,
+                250.0,
+                "ms",
+            ));
+        }
+        // One local analysis per target cell against the one global analysis.
+        let per_target = r.localised_seconds / l.targets.max(1) as f64 / r.unlocalised_seconds;
+        out.push(Target::new("localised time per target cell / unlocalised time, 1 thread", per_target, 2.0, "x"));
+    }
     for (threads, limit) in [(1, 250.0), (2, 150.0)] {
         if let Some(r) = bench.rows.iter().find(|r| r.precision == "f32" && r.threads == threads) {
             let name = format!("ensemble f32 J+gradient (101 x 101, K 300, m 32), {threads} thread(s), wall");

@@ -68,6 +68,34 @@ fn ensemble(out: &mut String, s: &BenchSummary) {
             cpu
         );
     }
+    localised(out, &e.localised);
+}
+
+/// The localised engine's rows on the targeting preset.
+fn localised(out: &mut String, l: &crate::bench::ensemble::LocalisedBench) {
+    let _ = writeln!(
+        out,
+        "\nlocalised ensemble engine, the targeting preset ({} cells, K {}, m {}, {} target cells, radius {}), f32; the same bits on every thread count: {}",
+        l.cells,
+        l.steps,
+        l.members,
+        l.targets,
+        l.radius,
+        if l.same_bits { "yes" } else { "NO" }
+    );
+    let _ = writeln!(out, "threads  localised J+grad (ms)  CPU (ms)  unlocalised J+grad (ms)  ratio");
+    for r in &l.rows {
+        let cpu = r.localised_cpu_seconds.map_or("-".to_string(), |c| format!("{:.1}", c * 1e3));
+        let _ = writeln!(
+            out,
+            "{:>7} {:>22.1} {:>9} {:>24.1} {:>6.1}",
+            r.threads,
+            r.localised_seconds * 1e3,
+            cpu,
+            r.unlocalised_seconds * 1e3,
+            r.localised_seconds / r.unlocalised_seconds
+        );
+    }
 }
 
 /// The evaluation rows: every configuration of both precisions and the naive sweep.

@@ -37,12 +37,17 @@ pub fn standard() -> Result<Vec<(&'static str, HostScenario, EnsembleSpec)>> {
     let make = |grid, steps, members| {
         targeting(&TargetingOptions { grid, steps, members }).map_err(|e| Error::internal(format_args!("preset: {e}")))
     };
-    let (small, small_e) = make(9, 6, 8)?;
+    // The dense reference is the global analysis: these fixtures are unlocalised (`null`).
+    let (small, mut small_e) = make(9, 6, 8)?;
     let (mut tilted, mut tilted_e) = make(11, 8, 16)?;
+    if let EnsembleSpec::Builtin(b) = &mut small_e {
+        b.localisation = Some(None);
+    }
     if let EnsembleSpec::Builtin(b) = &mut tilted_e {
         b.current = [b.current[0] * 0.8, b.current[0] * 0.5];
         b.inflation = 1.02;
         b.seed += 1;
+        b.localisation = Some(None);
     }
     tilted.horizon.forecast += 3;
     Ok(vec![("ensemble_small", small, small_e), ("ensemble_tilted_inflated", tilted, tilted_e)])
