@@ -66,9 +66,9 @@ pub fn preset_mission(py: Python<'_>, growing: bool, grid: u32, steps: u32) -> P
 }
 
 /// A field that moves, for the ensemble engine: `grid x grid` points over `[0, 100]^2`, a
-/// current of 0.5 length units per step along `+x`, a target box at the east edge, `K =
-/// steps`, `F = K + 100`, a built-in ensemble of `members` members, two camera vehicles
-/// starting in the middle. The scenario carries the host-only `ensemble` member.
+/// current of 0.625 length units per step along `+x`, a target box at the east edge, `K =
+/// steps`, `F = K + 80`, a built-in ensemble of `members` members localised by the default
+/// rule, two vehicles with short-range probes starting in the middle. The scenario carries the host-only `ensemble` member.
 #[pyfunction]
 #[pyo3(signature = (grid=41, steps=60, members=32))]
 pub fn preset_targeting(py: Python<'_>, grid: u32, steps: u32, members: usize) -> PyResult<Scenario> {

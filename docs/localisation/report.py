@@ -9,8 +9,8 @@ factor, one column per kept eigenvalue: about 28 s per evaluation at 41 x 41 on 
 only at 41 x 41, twice within M minutes each (default 15): from the preset's naive controls and
 warm started from the seed-1 localised plan; the better of the two is the row's plan.
 
-Plans, scores and pictures go under target/localisation-report/gGRID/ (a plan that exists is
-reused: delete the directory to start again); the tables are printed as markdown and written to
+Plans, scores and pictures go under target/localisation-report/gGRID/ (a plan or a score that
+exists is reused: delete the directory to start again); the tables are printed as markdown and written to
 target/localisation-report/results.json.
 """
 import copy
@@ -61,10 +61,17 @@ def plan(d, name, scenario, *extra, picture=False):
 
 
 def score(d, scorer, plan_file):
-    r = json.loads(sh("ensemble", "score", scorer, "--controls", plan_file, "--json"))
+    """The exact score of `plan_file`, kept beside it (`.score.json`) and reused."""
+    kept = plan_file[:-5] + ".score.json"
+    if os.path.exists(kept) and os.path.getmtime(kept) >= os.path.getmtime(plan_file):
+        r = json.load(open(kept))
+    else:
+        r = json.loads(sh("ensemble", "score", scorer, "--controls", plan_file, "--json"))
+        json.dump(r, open(kept, "w"))
     p = json.load(open(plan_file)) if "plan" in os.path.basename(plan_file) else {}
+    # What the plan's own planner believed its variance to be (its model or ensemble).
     return {"variance": r["exact_trace"], "effort": r["effort"], "J": r["exact_trace"] + r["effort"],
-            "believed": r["ensemble_trace"], "iterations": p.get("iterations"), "status": p.get("status")}
+            "believed": p.get("trace_term"), "iterations": p.get("iterations"), "status": p.get("status")}
 
 
 def with_controls(s, plan_file):
@@ -123,12 +130,14 @@ def mean(xs):
 
 def table(grid, rows):
     print(f"\n### {grid} x {grid}\n")
-    print("| plan | exact J = variance + effort (mean, min..max over seeds) | exact variance | effort | the ensemble believed |")
+    print("| plan | exact J = variance + effort: mean (min..max over seeds) | exact variance | effort | variance its planner believed |")
     print("|---|---|---|---|---|")
     for name, rs in rows.items():
         j = [r["J"] for r in rs]
+        believed = [r["believed"] for r in rs if r["believed"] is not None]
+        said = f"{mean(believed):.3f}" if believed else "-"
         print(f"| {name} | {mean(j):.3f} ({min(j):.3f}..{max(j):.3f}) | {mean([r['variance'] for r in rs]):.3f} "
-              f"| {mean([r['effort'] for r in rs]):.3f} | {mean([r['believed'] for r in rs]):.3f} |")
+              f"| {mean([r['effort'] for r in rs]):.3f} | {said} |")
     un, lo, diag = rows["unlocalised 32"], rows["localised 32 (rule)"], rows["diagonal plan"]
     print(f"\nlocalised 32 against the diagonal plan: J {100 * (1 - mean([r['J'] for r in lo]) / diag[0]['J']):.0f} % lower")
     if "exact-factor plan" in rows:

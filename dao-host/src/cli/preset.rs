@@ -28,9 +28,9 @@ pub enum Preset {
     /// (docs/mission-report.md uses --current 0.15,0.1). --growing adds logistic growth.
     Mission(MissionPresetArgs),
     /// A field that moves, for the ensemble planner: 41 x 41 points over [0,100]^2, a current
-    /// along +x (0.5 per step), a target box at the east edge, K = 60, F = K + 100, a built-in
-    /// ensemble of 32 members, two camera vehicles starting in the middle (JSON only: the
-    /// ensemble member is host only).
+    /// along +x (0.625 per step), a target box at the east edge, K = 60, F = K + 80, a built-in
+    /// ensemble of 32 members localised by the default rule, two vehicles with short-range
+    /// probes starting in the middle (JSON only: the ensemble member is host only).
     Targeting(TargetingArgs),
 }
 
@@ -40,7 +40,7 @@ pub struct TargetingArgs {
     /// Grid points per side (>= 2; spacing 100 / (G - 1)).
     #[arg(long, default_value_t = 41, value_parser = clap::value_parser!(u32).range(2..))]
     pub grid: u32,
-    /// Planned steps K (>= 1); the forecast time is F = K + 100.
+    /// Planned steps K (>= 1); the forecast time is F = K + 80.
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(1..))]
     pub steps: u32,
     /// Ensemble members (>= 2).
