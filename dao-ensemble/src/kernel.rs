@@ -104,6 +104,28 @@ fn accumulate_with<T: Real, const C: usize>(e: &[T], we: &[T], mp: usize, c: &mu
     }
 }
 
+/// Lanes of [`dot`]'s partial sums.
+const LANES: usize = 8;
+
+/// `a . b` over the shorter of the two, in [`LANES`] partial sums (lane `l` takes the entries
+/// `l, l + LANES, ...`) added in lane order at the end: a fixed order the compiler can
+/// vectorise.
+pub fn dot<T: Real>(a: &[T], b: &[T]) -> T {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut lanes = [T::ZERO; LANES];
+    for (x, y) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
+        for ((acc, x), y) in lanes.iter_mut().zip(x).zip(y) {
+            *acc += *x * *y;
+        }
+    }
+    let tail = n - n % LANES;
+    for ((acc, x), y) in lanes.iter_mut().zip(&a[tail..]).zip(&b[tail..]) {
+        *acc += *x * *y;
+    }
+    lanes.iter().fold(T::ZERO, |sum, x| sum + *x)
+}
+
 /// `s[j] = e_j . (U e_j)` for the band's padded rows `e` (`cells * mp`), where `ut` is the
 /// upper triangle of `U` stored by columns (`ut[col * mp + r] = U_r,col` for `r <= col`, zero
 /// below the diagonal). `s.len()` is the band's cell count.

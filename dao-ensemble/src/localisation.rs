@@ -76,7 +76,7 @@ impl Localisation {
     /// [`Geometry::runs_near`] gives them) for the back-trajectory point `b`, into
     /// `out[..run.len()]`: [`Self::taper`] of each cell's distance to `b`, with the row's `y`
     /// offset and `2 / radius` computed once.
-    pub(crate) fn tapers(&self, geometry: &Geometry, run: Range<usize>, b: [f64; 2], out: &mut [f64]) {
+    fn tapers(&self, geometry: &Geometry, run: Range<usize>, b: [f64; 2], out: &mut [f64]) {
         if self.radius == f64::INFINITY {
             out[..run.len()].fill(1.0);
             return;
@@ -153,7 +153,7 @@ impl Geometry {
 
     /// Calls `each` with the runs of cells (contiguous in the grid's order, at most `longest`
     /// long) that cover every cell closer than `radius` to `centre`, row by row.
-    pub(crate) fn runs_near(&self, centre: [f64; 2], radius: f64, longest: usize, mut each: impl FnMut(Range<usize>)) {
+    fn runs_near(&self, centre: [f64; 2], radius: f64, longest: usize, mut each: impl FnMut(Range<usize>)) {
         let [hx, hy] = self.spacing;
         let last_y = (self.ny - 1) as f64;
         let y0 = ((centre[1] - radius - self.origin[1]) / hy).ceil().max(0.0);
@@ -182,12 +182,156 @@ impl Geometry {
     }
 }
 
+/// The tapers of the analyses of some cells at every step `k = 1..=K`, visited run by run.
+///
+/// Under a uniform current `u` every cell's back-trajectory point at step `k` is the cell
+/// moved by the same `-u (F - k)`, so the taper of cell `z_j + d` for target `z_j` depends on
+/// the offset `d` alone: one *stencil* per step (the tapers over the offsets within the radius,
+/// made once) serves every target. A per-cell current (or an infinite radius) keeps each
+/// target's back-trajectory and computes the tapers of a run as it is visited.
+pub(crate) struct Tapers {
+    localisation: Localisation,
+    geometry: Geometry,
+    /// The cells analysed, in the caller's order.
+    cells: Vec<usize>,
+    steps: usize,
+    kind: Kind,
+}
+
+/// How [`Tapers`] finds a target's tapers.
+enum Kind {
+    /// Step `k`'s rows of offsets at `rows[bounds[k - 1]..bounds[k]]`, their tapers in `values`.
+    Stencils { bounds: Vec<usize>, rows: Vec<StencilRow>, values: Vec<f64> },
+    /// Target `t`'s back-trajectory point at step `k` at `trails[t * K + k - 1]`.
+    Trails(Vec<[f64; 2]>),
+}
+
+/// One grid row of a stencil: offsets `(dx0 + i, dy)` (in cells) for `i < len`, their tapers at
+/// `values[start + i]`.
+struct StencilRow {
+    dy: isize,
+    dx0: isize,
+    start: usize,
+    len: usize,
+}
+
+impl Tapers {
+    /// The tapers of the analyses of `cells` over `steps` steps with forecast step `forecast`.
+    pub(crate) fn new(localisation: &Localisation, geometry: Geometry, cells: &[usize], steps: usize, forecast: usize) -> Self {
+        let kind = match localisation.current {
+            Current::Uniform(w) if localisation.radius.is_finite() => {
+                let (mut bounds, mut rows, mut values) = (vec![0], Vec::new(), Vec::new());
+                for k in 1..=steps {
+                    let back = (forecast - k) as f64;
+                    stencil(localisation, &geometry, [w[0] * back, w[1] * back], &mut rows, &mut values);
+                    bounds.push(rows.len());
+                }
+                Kind::Stencils { bounds, rows, values }
+            }
+            _ => {
+                let mut trails = vec![[0.0; 2]; cells.len() * steps];
+                for (&j, trail) in cells.iter().zip(trails.chunks_exact_mut(steps.max(1))) {
+                    back_trajectory(localisation, &geometry, geometry.position(j), steps, forecast, trail);
+                }
+                Kind::Trails(trails)
+            }
+        };
+        Self { localisation: localisation.clone(), geometry, cells: cells.to_vec(), steps, kind }
+    }
+
+    /// The `t`-th cell analysed.
+    pub(crate) fn cell(&self, t: usize) -> usize {
+        self.cells[t]
+    }
+
+    /// Bytes held.
+    pub(crate) fn bytes(&self) -> usize {
+        let kind = match &self.kind {
+            Kind::Stencils { bounds, rows, values } => {
+                8 * bounds.len() + core::mem::size_of::<StencilRow>() * rows.len() + 8 * values.len()
+            }
+            Kind::Trails(trails) => 16 * trails.len(),
+        };
+        8 * self.cells.len() + kind
+    }
+
+    /// Calls `each(run, tapers)` for the runs of cells (contiguous in the grid's order, at most
+    /// `longest` long) within the radius of the back-trajectory point of the `t`-th cell at step
+    /// `k`, with their tapers (`tapers.len() == run.len()`), row by row.
+    pub(crate) fn each_run(&self, t: usize, k: usize, longest: usize, mut each: impl FnMut(Range<usize>, &[f64])) {
+        let longest = longest.max(1);
+        match &self.kind {
+            Kind::Stencils { bounds, rows, values } => {
+                let Some(&j) = self.cells.get(t) else { return };
+                let Geometry { nx, ny, .. } = self.geometry;
+                let (jx, jy) = ((j % nx) as isize, (j / nx) as isize);
+                for row in &rows[bounds[k - 1]..bounds[k]] {
+                    let iy = jy + row.dy;
+                    let first = jx + row.dx0;
+                    let (a, b) = (first.max(0), (first + row.len as isize).min(nx as isize));
+                    if iy < 0 || iy >= ny as isize || a >= b {
+                        continue;
+                    }
+                    let (base, skip) = (iy as usize * nx, row.start + (a - first) as usize);
+                    let (mut at, end) = (a as usize, b as usize);
+                    while at < end {
+                        let stop = end.min(at + longest);
+                        let from = skip + (at - a as usize);
+                        each(base + at..base + stop, &values[from..from + stop - at]);
+                        at = stop;
+                    }
+                }
+            }
+            Kind::Trails(trails) => {
+                let b = trails[t * self.steps + k - 1];
+                let mut out = vec![0.0; longest];
+                self.geometry.runs_near(b, self.localisation.radius, longest, |run| {
+                    self.localisation.tapers(&self.geometry, run.clone(), b, &mut out);
+                    each(run.clone(), &out[..run.len()]);
+                });
+            }
+        }
+    }
+}
+
+/// Appends the stencil of the back-trajectory offset `o` (a target's point is the target moved
+/// by `-o`) to `rows` and `values`: the offsets `d` (in cells, at most the grid's extent) with
+/// `|d h + o|` below the radius, row by row, and their tapers.
+fn stencil(localisation: &Localisation, geometry: &Geometry, o: [f64; 2], rows: &mut Vec<StencilRow>, values: &mut Vec<f64>) {
+    let ([hx, hy], radius) = (geometry.spacing, localisation.radius);
+    let scale = 2.0 / radius;
+    // Offsets `d` in cells within `[-(n - 1), n - 1]`: no other offset lands on the grid.
+    let span = |n: usize| n as f64 - 1.0;
+    let (cx, cy) = (-o[0], -o[1]);
+    let y0 = ((cy - radius) / hy).ceil().max(-span(geometry.ny));
+    let y1 = ((cy + radius) / hy).floor().min(span(geometry.ny));
+    if y0 > y1 {
+        return;
+    }
+    for dy in y0 as isize..=y1 as isize {
+        let ddy = dy as f64 * hy - cy;
+        let half = (radius * radius - ddy * ddy).max(0.0).sqrt();
+        let x0 = ((cx - half) / hx).ceil().max(-span(geometry.nx));
+        let x1 = ((cx + half) / hx).floor().min(span(geometry.nx));
+        if x0 > x1 {
+            continue;
+        }
+        let (dx0, dx1) = (x0 as isize, x1 as isize);
+        let start = values.len();
+        for dx in dx0..=dx1 {
+            let ddx = dx as f64 * hx - cx;
+            values.push(gaspari_cohn_of((ddx * ddx + ddy * ddy).sqrt() * scale));
+        }
+        rows.push(StencilRow { dy, dx0, start, len: (dx1 - dx0 + 1) as usize });
+    }
+}
+
 /// Fills `out[k - 1]` with the point carried onto `z` between step `k` and step `forecast`, for
 /// `k = 1..=out.len()`. A uniform current gives `z - u (F - k)` exactly; a per-cell current is
 /// followed backwards in substeps of at most half a cell, each with the velocity of the cell
 /// nearest to the point (explicit Euler; the taper's radius is what absorbs its error and the
 /// spreading by diffusion, which a trajectory does not follow).
-pub(crate) fn back_trajectory(
+fn back_trajectory(
     localisation: &Localisation,
     geometry: &Geometry,
     z: [f64; 2],
@@ -281,6 +425,43 @@ mod tests {
                 assert!(on || s == inside, "cell {j} at {z:?}: seen {s}, inside {inside}");
             }
         }
+    }
+
+    #[test]
+    fn a_stencil_gives_each_targets_own_runs_and_tapers() {
+        // A uniform current through the stencils against the same current per cell through
+        // each target's back-trajectory: the same runs, the same tapers to rounding, for
+        // targets in the middle, at the edges and corners, with trajectories leaving the grid.
+        let g = Geometry { nx: 17, ny: 11, origin: [1.0, -2.0], spacing: [1.5, 1.0] };
+        let (steps, forecast, w) = (6, 15, [0.7, -0.3]);
+        let cells: Vec<usize> = (0..17 * 11).collect();
+        let uniform = Localisation::new(4.1, Current::Uniform(w)).unwrap();
+        let per_cell = Localisation::new(4.1, Current::PerCell(vec![w; 17 * 11])).unwrap();
+        let (a, b) = (Tapers::new(&uniform, g, &cells, steps, forecast), Tapers::new(&per_cell, g, &cells, steps, forecast));
+        assert!(matches!(a.kind, Kind::Stencils { .. }) && matches!(b.kind, Kind::Trails(_)));
+        let visit = |tapers: &Tapers, t: usize, k: usize| {
+            let mut seen = Vec::new();
+            tapers.each_run(t, k, 4, |run, l| {
+                assert_eq!(run.len(), l.len());
+                seen.extend(run.zip(l.iter().copied()));
+            });
+            seen
+        };
+        let mut visited = 0;
+        for t in 0..cells.len() {
+            for k in 1..=steps {
+                let (x, y) = (visit(&a, t, k), visit(&b, t, k));
+                // Cells on the circle itself (taper 0) may be visited by one road only.
+                let kept = |v: Vec<(usize, f64)>| v.into_iter().filter(|p| p.1 > 1e-12).collect::<Vec<_>>();
+                let (x, y) = (kept(x), kept(y));
+                assert_eq!(x.len(), y.len(), "target {t}, step {k}");
+                for (p, q) in x.iter().zip(&y) {
+                    assert!(p.0 == q.0 && (p.1 - q.1).abs() < 1e-13, "target {t}, step {k}: {p:?} vs {q:?}");
+                }
+                visited += x.len();
+            }
+        }
+        assert!(visited > 1000, "{visited}");
     }
 
     #[test]

@@ -358,6 +358,22 @@ fn the_localised_j_is_the_documented_formula() {
 }
 
 #[test]
+fn a_per_cell_current_follows_each_trajectory_to_the_stencils_result() {
+    // A uniform current is served by one taper stencil per step; the same current given per
+    // cell takes the other road (each target's back-trajectory, tapers as cells are visited).
+    // Both evaluate the same formula, so J and the gradient agree to rounding.
+    let c = case(85, 10, 9, 2, 9, 13);
+    let (factor, _) = random_factor::<f64>(&c, 10, 0.4, 11);
+    let (radius, current) = (3.2, [0.35, 0.1]);
+    let per_cell = Localisation::new(radius, Current::PerCell(vec![current; c.nx * c.ny])).expect("localisation");
+    let (stencil, g_stencil, _) = localised_eval(&c, &factor, 1, &c.controls, along(radius, current));
+    let (trails, g_trails, _) = localised_eval(&c, &factor, 1, &c.controls, Some(per_cell));
+    let (rel_j, rel_g) = ((stencil.total - trails.total).abs() / trails.total, worst_relative(&g_stencil, &g_trails));
+    println!("stencil vs per-cell trajectories: J relative {rel_j:.2e}, gradient {rel_g:.2e}");
+    assert!(rel_j < 1e-12 && rel_g < 1e-12, "J {rel_j:e}, gradient {rel_g:e}");
+}
+
+#[test]
 fn the_localised_gradient_matches_central_differences() {
     let c = case(84, 9, 8, 2, 8, 12);
     let (factor, _) = random_factor::<f64>(&c, 12, 0.5, 13);

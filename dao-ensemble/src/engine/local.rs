@@ -17,20 +17,19 @@
 
 use super::*;
 
-use crate::localisation::{Geometry, Localisation, back_trajectory};
+use crate::localisation::{Geometry, Localisation, Tapers};
 
 /// What a localised evaluator keeps: the localisation, the grid's geometry and cell
-/// positions, the target cells with their weights and their back-trajectories (none of which
-/// depends on the controls).
+/// positions, the target cells with their weights and their tapers (none of which depends on
+/// the controls).
 pub(super) struct Local<T> {
     pub(super) localisation: Localisation,
     geometry: Geometry,
     zx: Vec<T>,
     zy: Vec<T>,
-    cells: Vec<usize>,
     weights: Vec<f64>,
-    /// `b_j(k)` of target `t` at `trails[t * K + k - 1]` (length units).
-    trails: Vec<[f64; 2]>,
+    /// The tapers of the target cells (those with `t_j > 0`, in the grid's order).
+    tapers: Tapers,
 }
 
 impl<T: Real> Local<T> {
@@ -59,24 +58,15 @@ impl<T: Real> Local<T> {
             }
         }
         let geometry = Geometry::of(grid);
-        let (steps, forecast) = (problem.steps(), problem.forecast());
-        let mut trails = vec![[0.0; 2]; cells.len() * steps];
-        for (&j, trail) in cells.iter().zip(trails.chunks_exact_mut(steps.max(1))) {
-            back_trajectory(&localisation, &geometry, geometry.position(j), steps, forecast, trail);
-        }
-        Ok(Self { localisation, geometry, zx, zy, cells, weights, trails })
-    }
-
-    /// The back-trajectory of target `t` (`K` points).
-    fn trail(&self, t: usize, steps: usize) -> &[[f64; 2]] {
-        &self.trails[t * steps..(t + 1) * steps]
+        let tapers = Tapers::new(&localisation, geometry, &cells, problem.steps(), problem.forecast());
+        Ok(Self { localisation, geometry, zx, zy, weights, tapers })
     }
 
     /// Bytes held (with the information of every step, `K x n`, made by each evaluation), and
     /// per thread during an evaluation, for `m` columns on `n` cells and `steps = K`.
     pub(super) fn memory_bytes(&self, m: usize, n: usize, steps: usize) -> (usize, usize) {
         let t = core::mem::size_of::<T>();
-        let held = (2 + steps) * n * t + self.cells.len() * (8 + 8 + (m + 1) * t) + self.trails.len() * 16;
+        let held = (2 + steps) * n * t + self.weights.len() * (8 + (m + 1) * t) + self.tapers.bytes();
         let per_thread = n * t + 8 * (m * m + 2 * m);
         (held, per_thread)
     }
@@ -116,7 +106,7 @@ where
             return Err(Error::Parameter { what: "a localised evaluation without a localisation", value: 0.0 });
         };
         let (vehicles, steps) = (this.problem.fleet().len(), this.problem.steps());
-        let count = local.cells.len();
+        let count = local.weights.len();
         let width = m + 1;
         // `rho_{k,i}` at `rho[(k - 1) n + i]`, made once for every analysis (zero where no one
         // measures).
@@ -128,8 +118,7 @@ where
         let own = split.as_deref().map_or(0..count, |s| s.bands(count));
         let analyses = this.spread(own.len(), m, mp, |i, scratch| {
             let t = own.start + i;
-            let (j, weight, trail) = (local.cells[t], local.weights[t], local.trail(t, steps));
-            this.analyse(local, j, weight, trail, &rho, m, mp, scratch).map(|(variance, s)| Analysis {
+            this.analyse(&local.tapers, t, local.weights[t], &rho, m, mp, scratch).map(|(variance, s)| Analysis {
                 target: t,
                 variance,
                 s,
@@ -168,12 +157,10 @@ where
             })?;
         }
         if let Some(out) = maps.forecast {
-            let forecast = this.problem.forecast();
-            let variances = this.spread(this.problem.grid().cells(), m, mp, |j, scratch| {
-                let mut trail = vec![[0.0; 2]; steps];
-                let z = local.geometry.position(j);
-                back_trajectory(&local.localisation, &local.geometry, z, steps, forecast, &mut trail);
-                this.analyse(local, j, 1.0, &trail, &rho, m, mp, scratch).map(|(v, _)| T::of_f64(v))
+            let cells: Vec<usize> = (0..n).collect();
+            let every = Tapers::new(&local.localisation, local.geometry, &cells, steps, this.problem.forecast());
+            let variances = this.spread(n, m, mp, |j, scratch| {
+                this.analyse(&every, j, 1.0, &rho, m, mp, scratch).map(|(v, _)| T::of_f64(v))
             })?;
             out.copy_from_slice(&variances);
         }
@@ -187,35 +174,33 @@ where
         Ok(())
     }
 
-    /// The local analysis of cell `j` with weight `t` and back-trajectory `trail`, from the
+    /// The local analysis of the `index`-th cell `j` of `tapers` with weight `t`, from the
     /// information `rho` of every step (`K x n`): `(t e_{F,j} . s_j, s_j)`, in `f64`. The rows
     /// within the radius are gathered scaled by `sqrt(rho l)`, `BAND_CELLS` at a time, into the
     /// rank-1 kernel.
     #[allow(clippy::too_many_arguments)]
     fn analyse(
         &self,
-        local: &Local<T>,
-        j: usize,
+        tapers: &Tapers,
+        index: usize,
         t: f64,
-        trail: &[[f64; 2]],
         rho: &[T],
         m: usize,
         mp: usize,
         scratch: &mut Scratch<T>,
     ) -> Result<(f64, Vec<f64>)> {
         let steps = self.problem.steps();
-        let n = local.zx.len();
-        let radius = local.localisation.radius();
+        let n = rho.len() / steps.max(1);
         let mut cb = vec![T::ZERO; mp * mp];
         let mut filled = 0;
         for k in 1..=steps {
             if !self.measuring(k) {
                 continue;
             }
-            let (b, rho_k) = (trail[k - 1], &rho[(k - 1) * n..k * n]);
+            let rho_k = &rho[(k - 1) * n..k * n];
             let mut failure = None;
             let Scratch { read, e, we, .. } = scratch;
-            local.geometry.runs_near(b, radius, BAND_CELLS, |run| {
+            tapers.each_run(index, k, BAND_CELLS, |run, l| {
                 if failure.is_some() || rho_k[run.clone()].iter().all(|r| *r == T::ZERO) {
                     return;
                 }
@@ -226,9 +211,7 @@ where
                         return;
                     }
                 };
-                let mut l = [0.0; BAND_CELLS];
-                local.localisation.tapers(&local.geometry, run.clone(), b, &mut l);
-                for ((cell, row), l) in run.zip(rows.chunks_exact(mp)).zip(l) {
+                for ((cell, row), &l) in run.zip(rows.chunks_exact(mp)).zip(l) {
                     let w = rho_k[cell] * T::of_f64(l);
                     if w <= T::ZERO {
                         continue;
@@ -259,6 +242,7 @@ where
             }
         }
         let l = cholesky::factor(&c, m)?;
+        let j = tapers.cell(index);
         self.source.forecast(j..j + 1, &mut scratch.read[..m])?;
         let ef: Vec<f64> = scratch.read[..m].iter().map(|x| x.as_f64()).collect();
         let s = cholesky::solve(&l, &ef, m);
@@ -279,21 +263,19 @@ where
         keep: bool,
         scratch: &mut Scratch<T>,
     ) -> Result<Pulled<T>> {
-        let (vehicles, steps) = (self.problem.fleet().len(), self.problem.steps());
+        let vehicles = self.problem.fleet().len();
         let mut out = Pulled { k, d: vec![[T::ZERO; 2]; vehicles], g: None };
         let measured = gradient && self.problem.fleet().iter().any(|v| v.schedule.active(k));
         if !(measured || keep) {
             return Ok(out);
         }
         let mp = kernel::padded(m);
-        let radius = local.localisation.radius();
         let mut g = vec![T::ZERO; local.zx.len()];
         for (t, &weight) in local.weights.iter().enumerate() {
-            let b = local.trail(t, steps)[k - 1];
             let s = &packed[t * (m + 1) + 1..(t + 1) * (m + 1)];
             let mut failure = None;
             let Scratch { read, e, .. } = scratch;
-            local.geometry.runs_near(b, radius, BAND_CELLS, |run| {
+            local.tapers.each_run(t, k, BAND_CELLS, |run, tapers| {
                 if failure.is_some() {
                     return;
                 }
@@ -304,16 +286,11 @@ where
                         return;
                     }
                 };
-                let mut tapers = [0.0; BAND_CELLS];
-                local.localisation.tapers(&local.geometry, run.clone(), b, &mut tapers);
-                for ((cell, row), l) in run.zip(rows.chunks_exact(mp)).zip(tapers) {
+                for ((cell, row), &l) in run.zip(rows.chunks_exact(mp)).zip(tapers) {
                     if l == 0.0 {
                         continue;
                     }
-                    let mut v = T::ZERO;
-                    for (x, y) in row.iter().zip(s) {
-                        v += *x * *y;
-                    }
+                    let v = kernel::dot(&row[..m], s);
                     g[cell] += T::of_f64(weight * l) * v * v;
                 }
             });
