@@ -217,7 +217,13 @@ struct StencilRow {
 
 impl Tapers {
     /// The tapers of the analyses of `cells` over `steps` steps with forecast step `forecast`.
-    pub(crate) fn new(localisation: &Localisation, geometry: Geometry, cells: &[usize], steps: usize, forecast: usize) -> Self {
+    pub(crate) fn new(
+        localisation: &Localisation,
+        geometry: Geometry,
+        cells: &[usize],
+        steps: usize,
+        forecast: usize,
+    ) -> Self {
         let kind = match localisation.current {
             Current::Uniform(w) if localisation.radius.is_finite() => {
                 let (mut bounds, mut rows, mut values) = (vec![0], Vec::new(), Vec::new());
@@ -297,7 +303,13 @@ impl Tapers {
 /// Appends the stencil of the back-trajectory offset `o` (a target's point is the target moved
 /// by `-o`) to `rows` and `values`: the offsets `d` (in cells, at most the grid's extent) with
 /// `|d h + o|` below the radius, row by row, and their tapers.
-fn stencil(localisation: &Localisation, geometry: &Geometry, o: [f64; 2], rows: &mut Vec<StencilRow>, values: &mut Vec<f64>) {
+fn stencil(
+    localisation: &Localisation,
+    geometry: &Geometry,
+    o: [f64; 2],
+    rows: &mut Vec<StencilRow>,
+    values: &mut Vec<f64>,
+) {
     let ([hx, hy], radius) = (geometry.spacing, localisation.radius);
     let scale = 2.0 / radius;
     // Offsets `d` in cells within `[-(n - 1), n - 1]`: no other offset lands on the grid.
@@ -437,7 +449,8 @@ mod tests {
         let cells: Vec<usize> = (0..17 * 11).collect();
         let uniform = Localisation::new(4.1, Current::Uniform(w)).unwrap();
         let per_cell = Localisation::new(4.1, Current::PerCell(vec![w; 17 * 11])).unwrap();
-        let (a, b) = (Tapers::new(&uniform, g, &cells, steps, forecast), Tapers::new(&per_cell, g, &cells, steps, forecast));
+        let (a, b) =
+            (Tapers::new(&uniform, g, &cells, steps, forecast), Tapers::new(&per_cell, g, &cells, steps, forecast));
         assert!(matches!(a.kind, Kind::Stencils { .. }) && matches!(b.kind, Kind::Trails(_)));
         let visit = |tapers: &Tapers, t: usize, k: usize| {
             let mut seen = Vec::new();
