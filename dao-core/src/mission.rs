@@ -52,7 +52,7 @@ use crate::error::{Error, Location, Result};
 use crate::field::{CellValue, Growth};
 use crate::filter::{Filter, Source};
 use crate::optimize::{Budget, Observer, Settings, Vector};
-use crate::plan::{Outcome, PlannerIn};
+use crate::plan::{Evaluator, Outcome, PlannerIn, SearchIn, WorkspaceEvaluator, check_limits};
 use crate::problem::{MAX_FIXED, ProblemIn};
 use crate::sensor::{FixedSensor, Schedule};
 use crate::storage::{Fixed, Fleet, Layout, List};
@@ -362,6 +362,34 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
         Bu: Budget + ?Sized,
         Ob: Observer<ControlsIn<T, L>> + ?Sized,
     {
+        let (workspace, search) = planner.parts();
+        let mut evaluator = WorkspaceEvaluator { problem, workspace };
+        self.replan_by(search, &mut evaluator, problem, limits, settings, budget, observer)
+    }
+
+    /// [`Self::replan`] with the caller's search and any evaluator of `problem` (the host's
+    /// threaded one, for example): the same warm start, limits and bookkeeping, the
+    /// evaluations made by `evaluator`.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Self::replan`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn replan_by<const M: usize, const H: usize, E, Bu, Ob>(
+        &mut self,
+        search: &mut SearchIn<T, L, M>,
+        evaluator: &mut E,
+        problem: &ProblemIn<'_, T, Fleet<T, L>>,
+        limits: &[Option<[T; CONTROL_CAP]>],
+        settings: &Settings<T>,
+        budget: &mut Bu,
+        observer: &mut Ob,
+    ) -> Result<Outcome<T, H>>
+    where
+        E: Evaluator<T, L> + ?Sized,
+        Bu: Budget + ?Sized,
+        Ob: Observer<ControlsIn<T, L>> + ?Sized,
+    {
         let n = self.vehicles.as_slice().len();
         if problem.fleet().len() != n {
             return Err(Error::SizeMismatch {
@@ -374,9 +402,10 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
         for &v in self.vehicles.as_slice() {
             active.push(limits.get(v).copied().flatten(), "vehicles")?;
         }
+        check_limits(problem, active.as_slice())?;
         self.warm_start(problem.steps())?;
-        let outcome = planner.plan_with(problem, &self.plan, active.as_slice(), settings, budget, observer)?;
-        self.plan.copy_from(planner.best());
+        let outcome = search.run(evaluator, &self.plan, active.as_slice(), settings, budget, observer)?;
+        self.plan.copy_from(search.best());
         Ok(outcome)
     }
 

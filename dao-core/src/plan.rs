@@ -374,6 +374,12 @@ impl<T: Real, L: Layout, const B: usize, const M: usize> PlannerIn<T, L, B, M> {
         self.search.best()
     }
 
+    /// The workspace and the search, apart (the mission's replan evaluates in one and searches
+    /// with the other).
+    pub(crate) fn parts(&mut self) -> (&mut WorkspaceIn<T, L, B>, &mut SearchIn<T, L, M>) {
+        (&mut self.workspace, &mut self.search)
+    }
+
     /// The workspace, holding the rollout of the last evaluation (after [`Self::plan`], that of
     /// the best plan: its positions are the plan's waypoints).
     pub fn workspace(&self) -> &WorkspaceIn<T, L, B> {

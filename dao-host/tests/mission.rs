@@ -39,16 +39,19 @@ fn rows(path: &Path) -> Vec<Row> {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations")
+        Some(
+            "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,\
+             physical_effort"
+        )
     );
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 8, "{l}");
+            assert_eq!(f.len(), 9, "{l}");
             Row {
                 seed: f[0].parse().unwrap(),
                 step: f[1].parse().unwrap(),
-                values: f[2..7].iter().map(|x| x.parse().unwrap()).collect(),
+                values: f[2..7].iter().chain(&f[8..9]).map(|x| x.parse().unwrap()).collect(),
                 evaluations: f[7].parse().unwrap(),
             }
         })
@@ -199,6 +202,135 @@ fn replanning_is_no_worse_than_open_loop_under_a_current() {
     assert!(open > open_still * 1.02, "the current must matter: open loop {open} vs {open_still} without it");
 }
 
+/// The shrinking horizon (`K' = T - s`) without a current: its first plan is the open-loop
+/// plan (the same prediction, to the bit), and every replan starts from the shifted tail of the
+/// last plan, which is a candidate, so the mission's own objective (final weighted variance plus
+/// all effort, with `F = K` so the plans are verified at `T`) ends at or below the open-loop
+/// plan's on every seed, to f64 rounding and no more. The replans do move the plan (the test
+/// checks that some replan improved its warm start), so the comparison is not vacuous.
+#[test]
+fn a_shrinking_horizon_never_loses_to_its_open_loop_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    small(d, "s.json", 10, true);
+    let args = [
+        "mission",
+        "s.json",
+        "--steps",
+        "30",
+        "--seeds",
+        "3",
+        "--evals",
+        "8",
+        "--strategies",
+        "open-loop,dao-shrinking",
+        "--no-figures",
+        "--out",
+        "out",
+    ];
+    ok(&args, d);
+    let o = d.join("out");
+    let (open, shrinking) = (rows(&o.join("open-loop.csv")), rows(&o.join("dao-shrinking.csv")));
+    for seed in 0..3u64 {
+        let end = |rows: &[Row]| rows.iter().find(|r| r.seed == seed && r.step == 30).unwrap().values.clone();
+        let (a, b) = (end(&open), end(&shrinking));
+        // values: weighted variance, RMSE, consistency, within 2 sigma, effort, physical effort.
+        let (objective_open, objective_shrinking) = (a[0] + a[4], b[0] + b[4]);
+        println!(
+            "seed {seed}: open loop {objective_open} (variance {}, effort {}), shrinking {objective_shrinking} (variance {}, effort {})",
+            a[0], a[4], b[0], b[4]
+        );
+        assert!(
+            objective_shrinking <= objective_open * (1.0 + 1e-13),
+            "seed {seed}: shrinking {objective_shrinking} above open loop {objective_open}"
+        );
+    }
+    let replans = fs::read_to_string(o.join("replans.csv")).unwrap();
+    let plans: Vec<Vec<&str>> = replans.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let first =
+        |name: &str, seed: &str| plans.iter().find(|p| p[0] == name && p[1] == seed && p[2] == "0").unwrap().clone();
+    for seed in ["0", "1", "2"] {
+        let (a, b) = (first("open-loop", seed), first("dao-shrinking", seed));
+        assert_eq!((a[3], a[4], a[6], a[7]), (b[3], b[4], b[6], b[7]), "seed {seed}: the first plans differ");
+    }
+    // Horizons shrink to the end: a plan made at step s runs T - s steps.
+    let later: Vec<&Vec<&str>> = plans.iter().filter(|p| p[0] == "dao-shrinking" && p[2] != "0").collect();
+    assert!(later.len() >= 3 * 10, "{} replans", later.len());
+    for p in &later {
+        assert_eq!(p[3].parse::<usize>().unwrap(), 30 - p[2].parse::<usize>().unwrap(), "{p:?}");
+    }
+    let predicted = |p: &Vec<&str>| p[6].parse::<f64>().unwrap() + p[7].parse::<f64>().unwrap();
+    let improved = later.windows(2).any(|w| w[0][1] == w[1][1] && predicted(w[1]) < predicted(w[0]) * (1.0 - 1e-9));
+    assert!(improved, "no replan improved on its warm start: the test would not see a loss");
+}
+
+/// `--effort-scales`, `--lawnmower-passes` and `--greedy-speeds` fly each setting as its own
+/// entry; `pareto.csv` has one row per entry, more lawnmower passes cost more effort, and the
+/// report leads with the equal-effort table read off the fronts.
+#[test]
+fn knob_settings_give_pareto_fronts_and_an_equal_effort_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    small(d, "p.json", 10, true);
+    let args = [
+        "mission",
+        "p.json",
+        "--steps",
+        "30",
+        "--seeds",
+        "2",
+        "--evals",
+        "8",
+        "--strategies",
+        "dao,lawnmower,greedy",
+        "--effort-scales",
+        "1,0.1",
+        "--lawnmower-passes",
+        "0.5,1,2",
+        "--greedy-speeds",
+        "0.5,1",
+        "--out",
+        "out",
+    ];
+    ok(&args, d);
+    let o = d.join("out");
+    for f in [
+        "dao-x1.csv",
+        "dao-x0.1.csv",
+        "lawnmower-x0.5.csv",
+        "lawnmower-x1.csv",
+        "lawnmower-x2.csv",
+        "greedy-x0.5.csv",
+        "greedy-x1.csv",
+        "pareto.png",
+        "pareto.svg",
+    ] {
+        assert!(fs::metadata(o.join(f)).unwrap().len() > 100, "{f}");
+    }
+    let pareto = fs::read_to_string(o.join("pareto.csv")).unwrap();
+    let lines: Vec<&str> = pareto.lines().collect();
+    assert_eq!(lines.len(), 1 + 7, "{pareto}");
+    let effort = |name: &str| -> f64 {
+        let l = lines.iter().find(|l| l.split(',').nth(2) == Some(name)).unwrap();
+        l.split(',').nth(7).unwrap().parse().unwrap()
+    };
+    assert!(effort("lawnmower-x0.5") < effort("lawnmower-x1") && effort("lawnmower-x1") < effort("lawnmower-x2"));
+    // The physical effort in pareto.csv is the CSV's last row's, averaged over the seeds.
+    let mower = rows(&o.join("lawnmower-x1.csv"));
+    let ends: Vec<f64> = mower.iter().filter(|r| r.step == 30).map(|r| r.values[5]).collect();
+    assert_eq!(effort("lawnmower-x1"), (ends[0] + ends[1]) / 2.0);
+    let report = fs::read_to_string(o.join("report.md")).unwrap();
+    let first_table = report.find("## Equal effort").unwrap();
+    assert!(first_table < report.find("## At the end").unwrap(), "the equal-effort table must lead");
+    let s = summary(&o);
+    let eq = s["equal_effort"].as_array().unwrap();
+    assert_eq!(eq.len(), 2);
+    // At the lawnmower's own effort its front gives back its own final variance.
+    let own = eq[0]["values"].as_array().unwrap().iter().find(|v| v["strategy"] == "lawnmower").unwrap();
+    let mower_final = final_variance(&s, "lawnmower-x1");
+    assert!((own["final_variance"].as_f64().unwrap() - mower_final).abs() <= 1e-12 * mower_final);
+}
+
 /// (d) The same command gives the same CSV bytes, for any thread count; another first seed
 /// gives other bytes, and within one run the seeds differ.
 #[test]
@@ -207,16 +339,17 @@ fn same_seed_same_bytes_other_seed_other_bytes() {
     let d = dir.path();
     small(d, "small.json", 10, true);
     let base = ["mission", "small.json", "--steps", "20", "--seeds", "2", "--current", "0.3,0.2", "--current-walk"];
+    let all = "dao,dao-shrinking,open-loop,lawnmower,greedy";
     let run = |extra: &[&str], out: &str| {
         let mut args: Vec<&str> = base.to_vec();
-        args.extend_from_slice(&["0.01", "--no-figures", "--out", out]);
+        args.extend_from_slice(&["0.01", "--no-figures", "--strategies", all, "--out", out]);
         args.extend_from_slice(extra);
         ok(&args, d);
     };
     run(&[], "a");
-    run(&["--threads", "2"], "b");
+    run(&["--threads", "2", "--plan-threads", "3"], "b");
     run(&["--seed", "5"], "c");
-    for f in ["dao.csv", "open-loop.csv", "lawnmower.csv"] {
+    for f in ["dao.csv", "dao-shrinking.csv", "open-loop.csv", "lawnmower.csv", "greedy.csv"] {
         let (a, b, c) = (
             fs::read(d.join("a").join(f)).unwrap(),
             fs::read(d.join("b").join(f)).unwrap(),

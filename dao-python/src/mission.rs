@@ -25,23 +25,34 @@ use crate::options as shared;
 use crate::scenario::{Data, Scenario};
 
 /// The columns of [`StrategyRuns::rows`], in order.
-pub const COLUMNS: [&str; 7] =
-    ["step", "weighted_variance", "weighted_rmse", "consistency", "within_two_sigma", "effort", "replan_evaluations"];
+pub const COLUMNS: [&str; 8] = [
+    "step",
+    "weighted_variance",
+    "weighted_rmse",
+    "consistency",
+    "within_two_sigma",
+    "effort",
+    "replan_evaluations",
+    "physical_effort",
+];
 
-/// Every seed's run of one strategy.
+/// Every seed's run of one strategy at one knob setting.
 #[pyclass(frozen, get_all, module = "dao")]
 pub struct StrategyRuns {
-    /// `"dao"`, `"open-loop"` or `"lawnmower"`.
+    /// `"dao"`, `"dao-shrinking"`, `"open-loop"`, `"lawnmower"` or `"greedy"`, with `-x<knob>`
+    /// when the strategy is flown at several knob settings or at one that is not 1
+    /// (`"dao-x0.1"`).
     pub name: String,
     /// The seeds, in the order of the runs.
     pub seeds: Vec<u64>,
     /// The names of the last axis of `rows`.
     pub columns: Vec<String>,
-    /// Per seed and mission step `0..=T`, float64 `(seeds, T + 1, 7)`: the step, the filter's
+    /// Per seed and mission step `0..=T`, float64 `(seeds, T + 1, 8)`: the step, the filter's
     /// weighted variance `sum_j t_j p_j`, the weighted RMSE of the estimate against the truth
     /// (field units), the mean normalised squared error, the share of cells within two sigma,
-    /// the control effort executed so far, and the evaluations of `J` of a replan made at that
-    /// step (0: none). Step 0 is the prior.
+    /// the control effort executed so far (`sum 1/2 u^T Qu u` with the scenario's `Qu`), the
+    /// evaluations of `J` of a replan made at that step (0: none) and the physical effort so
+    /// far (`sum 1/2 |u|^2`). Step 0 is the prior.
     pub rows: Py<PyArray3<f64>>,
     /// The executed positions `(x, y)` of every vehicle at steps `0..=T`, float64
     /// `(seeds, vehicles, T + 1, 2)` (length units).
@@ -60,12 +71,12 @@ impl StrategyRuns {
     }
 }
 
-/// A simulated mission: every strategy on every seed.
+/// A simulated mission: every strategy (at every knob setting) on every seed.
 #[pyclass(frozen, get_all, module = "dao")]
 pub struct Mission {
-    /// The strategies flown, in order.
+    /// The names of the runs flown (strategy and knob), in order.
     pub strategies: Vec<String>,
-    /// The runs of each strategy, by name.
+    /// The runs of each, by name.
     pub runs: BTreeMap<String, Py<StrategyRuns>>,
     /// `dao-host mission`'s `summary.json` as a dict: the settings and, per strategy, the
     /// spread over seeds (mean, std, min, max) of the final metrics, the plans and their wall
@@ -84,8 +95,9 @@ impl Mission {
 
 /// The strategy named `name`.
 fn strategy(name: &str) -> PyResult<Strategy> {
-    [Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower].into_iter().find(|s| s.name() == name).ok_or_else(|| {
-        input("strategies", format_args!("expected \"dao\", \"open-loop\" or \"lawnmower\", got {name:?}"))
+    Strategy::named(name).ok_or_else(|| {
+        let all: Vec<String> = Strategy::ALL.iter().map(|s| format!("{:?}", s.name())).collect();
+        input("strategies", format_args!("expected one of {}, got {name:?}", all.join(", ")))
     })
 }
 
@@ -124,6 +136,7 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
                 w.within_two_sigma,
                 w.effort,
                 w.replan_evaluations as f64,
+                w.physical_effort,
             ]
         })
         .collect();
@@ -168,14 +181,23 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
 /// cy)` length units per step added to every vehicle's position; `current_walk`: standard
 /// deviation of its random walk per axis and step. `seeds` worlds from `seed` on.
 /// `lose_vehicle`: `(vehicle, step)`, the vehicle (from 0) lost at that mission step.
-/// `strategies`: some of `"dao"`, `"open-loop"`, `"lawnmower"` (default all three).
+/// `strategies`: some of `"dao"`, `"dao-shrinking"` (replanning to the mission's end, `K' = T -
+/// s`), `"open-loop"`, `"lawnmower"`, `"greedy"` (default the first, third and fourth).
+/// `effort_scales`: scales of the control weight the planning strategies plan with, each flown
+/// (default `[1]`); `lawnmower_passes`: the lawnmower's passes over its pattern (default `[1]`);
+/// `greedy_speeds`: the greedy baseline's speeds in lawnmower one-pass speeds (default `[1]`).
+/// Effort is counted with the scenario's `Qu` (`effort`) and as `sum 1/2 |u|^2`
+/// (`physical_effort`); `summary["equal_effort"]` reads every strategy's front at the
+/// lawnmower's effort and at a quarter of it.
 /// `verification`: `"rolling"` or `"fixed"`. `precision`: of the filter and the planner.
-/// `threads`: runs (strategy x seed) flown in parallel; the results do not depend on it.
+/// `threads`: runs (strategy x seed) flown in parallel; `plan_threads`: threads each plan is
+/// evaluated on; the results depend on neither.
 /// The GIL is released while dao flies. Raises `DaoError` naming the argument.
 #[pyfunction]
 #[pyo3(signature = (
     scenario, steps=None, replan_every=None, evals=40, budget=None, current=(0.0, 0.0), current_walk=0.0,
-    seeds=10, seed=0, lose_vehicle=None, strategies=None, verification="rolling", precision="f64", threads=1
+    seeds=10, seed=0, lose_vehicle=None, strategies=None, effort_scales=None, lawnmower_passes=None,
+    greedy_speeds=None, verification="rolling", precision="f64", threads=1, plan_threads=1
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn mission(
@@ -191,9 +213,13 @@ pub fn mission(
     seed: u64,
     lose_vehicle: Option<(usize, usize)>,
     strategies: Option<Vec<String>>,
+    effort_scales: Option<Vec<f64>>,
+    lawnmower_passes: Option<Vec<f64>>,
+    greedy_speeds: Option<Vec<f64>>,
     verification: &str,
     precision: &str,
     threads: usize,
+    plan_threads: usize,
 ) -> PyResult<Mission> {
     let data = scenario.get().data.clone();
     let precision = shared::precision(precision)?;
@@ -217,18 +243,22 @@ pub fn mission(
         seed,
         lose: lose_vehicle,
         strategies,
+        effort_scales: effort_scales.unwrap_or_else(|| vec![1.0]),
+        lawnmower_passes: lawnmower_passes.unwrap_or_else(|| vec![1.0]),
+        greedy_speeds: greedy_speeds.unwrap_or_else(|| vec![1.0]),
         verification,
         precision,
         threads,
+        plan_threads,
     };
     let (results, summary, options) = detached(py, from_flag, || compute(&data, &request))?;
     let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
     let mut by_name = BTreeMap::new();
     let mut names = Vec::new();
-    for (s, records) in options.strategies.iter().zip(&results.records) {
-        let r = runs(py, s.name(), records, nx, ny)?;
-        by_name.insert(s.name().to_string(), Py::new(py, r)?);
-        names.push(s.name().to_string());
+    for (e, records) in options.entries().iter().zip(&results.records) {
+        let r = runs(py, &e.name(), records, nx, ny)?;
+        by_name.insert(e.name(), Py::new(py, r)?);
+        names.push(e.name());
     }
     let summary = py.import("json")?.call_method1("loads", (summary,))?.unbind();
     Ok(Mission { strategies: names, runs: by_name, summary, seconds: results.seconds })

@@ -10,6 +10,7 @@ mod held_cells;
 mod information_form;
 mod mission_filter;
 mod mission_replan;
+mod mission_strategies;
 mod paper_claims;
 mod paper_size;
 mod parallel;

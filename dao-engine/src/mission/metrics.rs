@@ -24,16 +24,25 @@ pub struct Row {
     pub consistency: f64,
     /// Share of cells with `|fhat_j - f_j| <= 2 sqrt(p_j)` (about 0.95 when consistent).
     pub within_two_sigma: f64,
-    /// `sum 1/2 u^T Qu u` over the controls executed by every vehicle up to this step.
+    /// `sum 1/2 u^T Qu u` over the controls executed by every vehicle up to this step, with
+    /// the scenario's `Qu` (whatever weight a strategy planned with).
     pub effort: f64,
+    /// `sum 1/2 |u|^2` over the same controls: the physical effort, one unit for every
+    /// strategy and vehicle.
+    pub physical_effort: f64,
     /// Evaluations of `J` spent by a replan made at this step (0: none).
     pub replan_evaluations: usize,
 }
 
 impl Row {
-    /// The row of step `step` from the filter's metrics, the effort so far and the evaluations
-    /// of a replan made at that step.
-    pub fn new<T: Real>(step: usize, m: &Metrics<T>, effort: f64, replan_evaluations: usize) -> Self {
+    /// The row of step `step` from the filter's metrics, the effort and the physical effort so
+    /// far and the evaluations of a replan made at that step.
+    pub fn new<T: Real>(
+        step: usize,
+        m: &Metrics<T>,
+        [effort, physical_effort]: [f64; 2],
+        replan_evaluations: usize,
+    ) -> Self {
         Self {
             step,
             weighted_variance: m.weighted_variance.as_f64(),
@@ -41,6 +50,7 @@ impl Row {
             consistency: m.consistency.as_f64(),
             within_two_sigma: m.within_two_sigma.as_f64(),
             effort,
+            physical_effort,
             replan_evaluations,
         }
     }
@@ -52,6 +62,11 @@ pub fn effort<T: Real>(weight: &ControlWeight<T>, u: &Control<T>) -> f64 {
     let w = weight.map(|x| x.as_f64());
     let u = u.map(|x| x.as_f64());
     0.5 * u.dot(&(w * u))
+}
+
+/// The physical effort `1/2 |u|^2` of one executed control, in `f64`.
+pub fn physical_effort<T: Real>(u: &Control<T>) -> f64 {
+    0.5 * u.iter().map(|x| x.as_f64() * x.as_f64()).sum::<f64>()
 }
 
 /// Mean, spread and range of one number over seeds.
@@ -97,5 +112,7 @@ mod tests {
         let u = Control::new(1.0, -2.0);
         // 1/2 (2 - 2 * 0.5 * 2 + 4) = 2.
         assert_eq!(effort(&w, &u), 2.0);
+        // 1/2 (1 + 4).
+        assert_eq!(physical_effort(&u), 2.5);
     }
 }

@@ -6,17 +6,20 @@
 //!
 //! - [`truth`]: the simulated world: the true field, the current, the measurements, and the
 //!   seeded generators they draw from;
-//! - [`strategy`]: DAO replanning, the open-loop plan and the lawnmower, and the pilot that
-//!   gives each vehicle its control;
+//! - [`strategy`]: DAO replanning (rolling or shrinking horizon), the open-loop plan, the
+//!   lawnmower and the greedy baseline, each at one or more settings of its effort knob, and
+//!   the pilot that gives each vehicle its control;
 //! - [`lawnmower`]: the lawnmower's lanes and controllers;
+//! - [`greedy`]: the greedy information baseline;
 //! - [`run`]: one strategy flown through one seed's world;
 //! - [`metrics`]: the per-step numbers and their spread over seeds;
 //! - [`output`]: the CSV files, the JSON summary and `report.md` (the figures are dao-host's
 //!   `plot::mission`).
 //!
-//! [`simulate`] runs every strategy on every seed, on `--threads` threads (each run is
-//! independent and deterministic, so the results do not depend on the thread count).
+//! [`simulate`] runs every entry (strategy and knob) on every seed, on `--threads` threads (each
+//! run is independent and deterministic, so the results do not depend on the thread count).
 
+pub mod greedy;
 pub mod lawnmower;
 pub mod metrics;
 pub mod output;
@@ -36,7 +39,7 @@ use crate::format::scenario::HostScenario;
 use crate::session::Precision;
 use crate::watch::Watch;
 use run::Record;
-use strategy::{Budget, Strategy};
+use strategy::{Budget, Entry, Strategy};
 
 /// Most steps a mission flies (`--steps`), and most planned steps of a preset.
 pub const MISSION_STEPS: usize = 1_000_000;
@@ -46,6 +49,9 @@ pub const MISSION_SEEDS: u64 = 100_000;
 
 /// Frames of the animated GIF.
 pub const GIF_FRAMES: usize = 30;
+
+/// Most settings in each knob list (`--effort-scales`, `--lawnmower-passes`, `--greedy-speeds`).
+pub const MAX_KNOBS: usize = 16;
 
 /// The settings of a simulated mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,10 +77,35 @@ pub struct Options {
     pub lose: Option<(usize, usize)>,
     /// The strategies, in the order of the tables.
     pub strategies: Vec<Strategy>,
+    /// Scales of the control weight `Qu` the planning strategies plan with (each `> 0`).
+    pub effort_scales: Vec<f64>,
+    /// The lawnmower's passes over its pattern (each `> 0`).
+    pub lawnmower_passes: Vec<f64>,
+    /// The greedy baseline's speeds, in lawnmower one-pass speeds (each `> 0`).
+    pub greedy_speeds: Vec<f64>,
     /// The arithmetic of the filter and the planner.
     pub precision: Precision,
     /// Runs in parallel.
     pub threads: usize,
+    /// Threads each plan is evaluated on (the same bits for any count).
+    pub plan_threads: usize,
+}
+
+impl Options {
+    /// Every entry flown: each strategy in order, at each setting of its knob in order.
+    pub fn entries(&self) -> Vec<Entry> {
+        let mut out = Vec::new();
+        for &strategy in &self.strategies {
+            let knobs = match strategy {
+                Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking => &self.effort_scales,
+                Strategy::Lawnmower => &self.lawnmower_passes,
+                Strategy::Greedy => &self.greedy_speeds,
+            };
+            let labelled = knobs.len() > 1 || knobs.iter().any(|k| *k != 1.0);
+            out.extend(knobs.iter().map(|&knob| Entry { strategy, knob, labelled }));
+        }
+        out
+    }
 }
 
 /// A mission as a user asks for it (`dao-host mission`'s flags, `dao.mission`'s arguments),
@@ -102,12 +133,20 @@ pub struct Request {
     pub lose: Option<(usize, usize)>,
     /// The strategies to fly (repeats are flown once).
     pub strategies: Vec<Strategy>,
+    /// Scales of the control weight for the planning strategies (`[1]`: the scenario's).
+    pub effort_scales: Vec<f64>,
+    /// The lawnmower's passes over its pattern (`[1]`: once in the mission).
+    pub lawnmower_passes: Vec<f64>,
+    /// The greedy baseline's speeds in lawnmower one-pass speeds (`[1]`).
+    pub greedy_speeds: Vec<f64>,
     /// When each replanned forecast is verified.
     pub verification: Verification,
     /// The arithmetic of the filter and the planner.
     pub precision: Precision,
     /// Runs flown in parallel (`>= 1`).
     pub threads: usize,
+    /// Threads each plan is evaluated on (`>= 1`; the same bits for any count).
+    pub plan_threads: usize,
 }
 
 impl Request {
@@ -124,7 +163,11 @@ impl Request {
         }
         let replan_every = self.replan_every.unwrap_or((k / 5).max(1));
         let counts = [("--replan-every", replan_every as u64), ("--evals", self.evals as u64)];
-        let counts = counts.into_iter().chain([("--seeds", self.seeds), ("--threads", self.threads as u64)]);
+        let counts = counts.into_iter().chain([
+            ("--seeds", self.seeds),
+            ("--threads", self.threads as u64),
+            ("--plan-threads", self.plan_threads as u64),
+        ]);
         for (flag, n) in counts {
             if n == 0 {
                 return Err(Error::input(flag, "must be >= 1, got 0"));
@@ -166,8 +209,10 @@ impl Request {
                 return Err(Error::input(flag, why));
             }
         }
-        if self.threads > MAX_THREADS {
-            return Err(Error::input("--threads", format_args!("must be at most {MAX_THREADS}, got {}", self.threads)));
+        for (flag, n) in [("--threads", self.threads), ("--plan-threads", self.plan_threads)] {
+            if n > MAX_THREADS {
+                return Err(Error::input(flag, format_args!("must be at most {MAX_THREADS}, got {n}")));
+            }
         }
         if let Some((i, at)) = self.lose {
             let flag = "--lose-vehicle";
@@ -188,6 +233,28 @@ impl Request {
                 strategies.push(*s);
             }
         }
+        let knobs = |flag: &str, values: &[f64]| -> Result<Vec<f64>> {
+            if values.is_empty() || values.len() > MAX_KNOBS {
+                let why = format_args!("must list 1 to {MAX_KNOBS} numbers, got {}", values.len());
+                return Err(Error::input(flag, why));
+            }
+            let mut out: Vec<f64> = Vec::new();
+            for &v in values {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::input(
+                        flag,
+                        format_args!("every value must be a finite number > 0, got {}", Short(v)),
+                    ));
+                }
+                if !out.contains(&v) {
+                    out.push(v);
+                }
+            }
+            Ok(out)
+        };
+        let effort_scales = knobs("--effort-scales", &self.effort_scales)?;
+        let lawnmower_passes = knobs("--lawnmower-passes", &self.lawnmower_passes)?;
+        let greedy_speeds = knobs("--greedy-speeds", &self.greedy_speeds)?;
         Ok(Options {
             steps,
             replan_every,
@@ -199,8 +266,12 @@ impl Request {
             first_seed: self.seed,
             lose: self.lose,
             strategies,
+            effort_scales,
+            lawnmower_passes,
+            greedy_speeds,
             precision: self.precision,
             threads: self.threads,
+            plan_threads: self.plan_threads,
         })
     }
 }
@@ -216,8 +287,11 @@ pub struct Setup {
     /// Its validated postcard bytes.
     pub bytes: Vec<u8>,
     /// The open-loop plan's scenario: horizon `T`, its forecast per the verification rule,
-    /// initial controls extended by repeating the last (validated postcard bytes).
+    /// initial controls extended by repeating the last (validated postcard bytes); the
+    /// shrinking horizon's base problem too.
     pub open_bytes: Vec<u8>,
+    /// The same scenario, decoded.
+    pub open: HostScenario,
     /// The mission's settings.
     pub options: Options,
 }
@@ -257,7 +331,26 @@ impl Setup {
             v.controls.0 = u;
         }
         let open_bytes = crate::format::scenario::encode_checked(&open, &format!("{source} (open-loop, K = T)"))?;
-        Ok(Self { source: source.to_string(), scenario, bytes, open_bytes, options })
+        Ok(Self { source: source.to_string(), scenario, bytes, open_bytes, open, options })
+    }
+
+    /// The scenario bytes a planning strategy plans with: the scenario's (`whole`: the
+    /// whole-mission scenario's) with every vehicle's control weight `Qu` times `scale`; the
+    /// bytes as given for a scale of 1.
+    ///
+    /// # Errors
+    ///
+    /// A scaled scenario that no longer validates (a weight that overflows).
+    pub fn planning_bytes(&self, whole: bool, scale: f64) -> Result<Vec<u8>> {
+        let given = if whole { &self.open_bytes } else { &self.bytes };
+        if scale == 1.0 {
+            return Ok(given.clone());
+        }
+        let mut s = if whole { self.open.clone() } else { self.scenario.clone() };
+        for v in &mut s.vehicles {
+            v.control_weight.iter_mut().for_each(|w| *w *= scale);
+        }
+        crate::format::scenario::encode_checked(&s, &format!("{} (control weight x {scale})", self.source))
     }
 }
 
@@ -278,13 +371,13 @@ impl<A> ControlDim for dao_core::scenario::VehicleSpec<A> {
 /// Every run of a mission: one [`Record`] per strategy and seed.
 #[derive(Debug, Clone)]
 pub struct Results {
-    /// `records[strategy][seed]`, in the order of [`Options::strategies`] and of the seeds.
+    /// `records[entry][seed]`, in the order of [`Options::entries`] and of the seeds.
     pub records: Vec<Vec<Record>>,
     /// Wall time of the whole simulation (seconds).
     pub seconds: f64,
 }
 
-/// Runs every strategy on every seed (the first seed's run of the first strategy keeps
+/// Runs every entry on every seed (the first seed's run of the first entry keeps
 /// [`GIF_FRAMES`] variance maps for the GIF), telling `watch` of every step flown.
 ///
 /// # Errors
@@ -292,8 +385,9 @@ pub struct Results {
 /// The first error of any run.
 pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
     let o = &setup.options;
+    let entries = o.entries();
     let jobs: Vec<(usize, u64)> =
-        (0..o.strategies.len()).flat_map(|s| (0..o.seeds).map(move |k| (s, o.first_seed + k))).collect();
+        (0..entries.len()).flat_map(|s| (0..o.seeds).map(move |k| (s, o.first_seed + k))).collect();
     let total = (jobs.len() * o.steps) as u64;
     watch.begin(total, &format!("{} runs on {} threads", jobs.len(), o.threads.max(1)));
     let start = std::time::Instant::now();
@@ -305,10 +399,10 @@ pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
             let Some(&(s, seed)) = jobs.get(j) else { break };
             let frames = if s == 0 && seed == o.first_seed { GIF_FRAMES } else { 0 };
             let tick = || watch.tick();
-            let strategy = o.strategies[s];
+            let entry = entries[s];
             let out = match o.precision {
-                Precision::F32 => run::fly::<f32>(setup, strategy, seed, frames, &tick),
-                Precision::F64 => run::fly::<f64>(setup, strategy, seed, frames, &tick),
+                Precision::F32 => run::fly::<f32>(setup, entry, seed, frames, &tick),
+                Precision::F64 => run::fly::<f64>(setup, entry, seed, frames, &tick),
             };
             let failed = out.is_err();
             if let Ok(mut d) = done.lock() {
@@ -343,7 +437,7 @@ pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
     }) {
         return Err(e);
     }
-    let mut records: Vec<Vec<Record>> = o.strategies.iter().map(|_| Vec::new()).collect();
+    let mut records: Vec<Vec<Record>> = entries.iter().map(|_| Vec::new()).collect();
     for (out, (s, _)) in done.into_iter().zip(&jobs) {
         match out {
             Some(Ok(r)) => records[*s].push(r),
@@ -369,9 +463,13 @@ mod tests {
             seed: 0,
             lose: Some((1, 100)),
             strategies: vec![Strategy::Dao, Strategy::Dao, Strategy::Lawnmower],
+            effort_scales: vec![1.0, 0.1, 1.0],
+            lawnmower_passes: vec![1.0],
+            greedy_speeds: vec![1.0],
             verification: Verification::Rolling,
             precision: Precision::F64,
             threads: 1,
+            plan_threads: 1,
         }
     }
 
@@ -382,6 +480,9 @@ mod tests {
         let o = request().options(50, 2).unwrap();
         assert_eq!((o.steps, o.replan_every, o.lose), (200, 10, Some((1, 100))));
         assert_eq!(o.strategies, [Strategy::Dao, Strategy::Lawnmower]);
+        assert_eq!(o.effort_scales, [1.0, 0.1]);
+        let names: Vec<String> = o.entries().iter().map(|e| e.name()).collect();
+        assert_eq!(names, ["dao-x1", "dao-x0.1", "lawnmower"]);
         let bad = |change: fn(&mut Request), flag: &str, why: &str| {
             let mut r = request();
             change(&mut r);
@@ -397,9 +498,15 @@ mod tests {
         bad(|r| r.seeds = u64::MAX, "--seeds", "at most 100000");
         bad(|r| r.seed = u64::MAX - 1, "--seed", "runs past the last seed");
         bad(|r| r.threads = 0, "--threads", ">= 1");
+        bad(|r| r.plan_threads = 0, "--plan-threads", ">= 1");
+        bad(|r| r.plan_threads = MAX_THREADS + 1, "--plan-threads", "at most");
         bad(|r| r.budget = Some(f64::NAN), "--budget", "finite");
         bad(|r| r.current_walk = -1.0, "--current-walk", ">= 0");
         bad(|r| r.current = [f64::INFINITY, 0.0], "--current", "finite");
         bad(|r| r.strategies.clear(), "--strategies", "at least one");
+        bad(|r| r.effort_scales = vec![1.0, 0.0], "--effort-scales", "finite number > 0, got 0");
+        bad(|r| r.lawnmower_passes = vec![f64::NAN], "--lawnmower-passes", "finite number > 0");
+        bad(|r| r.greedy_speeds.clear(), "--greedy-speeds", "1 to 16 numbers, got 0");
+        bad(|r| r.greedy_speeds = vec![1.0; 17], "--greedy-speeds", "got 17");
     }
 }

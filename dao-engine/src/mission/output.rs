@@ -1,9 +1,14 @@
 //! The files a mission writes: per-step CSVs, the replans, a JSON summary and `report.md`.
 //!
-//! - `STRATEGY.csv` (`dao.csv`, `open-loop.csv`, `lawnmower.csv`): one row per seed and step
-//!   `0..=T`: `seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,
-//!   replan_evaluations` (the last: evaluations of `J` spent by a replan made at that step). No
-//!   wall time is in them, so the same command gives the same bytes.
+//! - `ENTRY.csv` (`dao.csv`, `open-loop.csv`, `lawnmower.csv`, ...; `dao-x0.1.csv` for a
+//!   strategy flown at a knob setting, [`Entry::name`]): one row per seed and step `0..=T`:
+//!   `seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,
+//!   replan_evaluations,physical_effort` (`effort` with the scenario's `Qu`, `physical_effort`
+//!   `sum 1/2 |u|^2`; `replan_evaluations`: evaluations of `J` spent by a replan made at that
+//!   step). No wall time is in them, so the same command gives the same bytes.
+//! - `pareto.csv`: one row per entry: its strategy and knob and, over the seeds, the mean and
+//!   standard deviation of the final and the mission-mean weighted variance and of the
+//!   physical effort (the points of the Pareto fronts).
 //! - `replans.csv`: one row per plan made: `strategy,seed,step,horizon,evaluations,status,
 //!   predicted_trace,predicted_effort,seconds` (the plan's own prediction of its trace and
 //!   effort terms, and the replan's wall time).
@@ -20,11 +25,11 @@ use serde::Serialize;
 use crate::mission::Options;
 use crate::mission::metrics::{Row, Spread};
 use crate::mission::run::Record;
-use crate::mission::strategy::{Budget, Strategy};
+use crate::mission::strategy::{Budget, Entry, Strategy};
 
-/// The header of a strategy's CSV.
+/// The header of an entry's CSV.
 pub const CSV_HEADER: &str =
-    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations";
+    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,physical_effort";
 
 /// The CSV of one strategy's runs (one row per seed and step).
 pub fn strategy_csv(records: &[Record]) -> String {
@@ -33,7 +38,7 @@ pub fn strategy_csv(records: &[Record]) -> String {
         for row in &r.rows {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{}",
                 r.seed,
                 row.step,
                 row.weighted_variance,
@@ -41,7 +46,8 @@ pub fn strategy_csv(records: &[Record]) -> String {
                 row.consistency,
                 row.within_two_sigma,
                 row.effort,
-                row.replan_evaluations
+                row.replan_evaluations,
+                row.physical_effort
             );
         }
     }
@@ -57,7 +63,7 @@ pub fn replans_csv(records: &[Vec<Record>]) -> String {
             let _ = writeln!(
                 out,
                 "{},{},{},{},{},{},{},{},{}",
-                r.strategy.name(),
+                r.entry.name(),
                 r.seed,
                 p.step,
                 p.horizon,
@@ -83,8 +89,10 @@ pub struct Final {
     pub consistency: Spread,
     /// Share within two sigma.
     pub within_two_sigma: Spread,
-    /// Effort of the whole mission.
+    /// Effort of the whole mission (the scenario's `Qu`).
     pub effort: Spread,
+    /// Physical effort of the whole mission, `sum 1/2 |u|^2`.
+    pub physical_effort: Spread,
     /// `sum_j t_j p_j + effort` at the end: the mission's value of DAO's objective `J`
     /// (trace term with `F = T`, plus the effort of every executed control).
     pub objective: Spread,
@@ -92,11 +100,15 @@ pub struct Final {
     pub mean_weighted_variance: Spread,
 }
 
-/// One strategy's summary.
+/// One entry's summary.
 #[derive(Debug, Clone, Serialize)]
 pub struct StrategySummary {
-    /// `dao`, `open-loop` or `lawnmower`.
-    pub name: &'static str,
+    /// The entry's name ([`Entry::name`]): `dao`, `open-loop`, `lawnmower-x2`, ...
+    pub name: String,
+    /// Its strategy's name.
+    pub strategy: &'static str,
+    /// Its knob (see [`Entry`]).
+    pub knob: f64,
     /// The final numbers.
     #[serde(rename = "final")]
     pub last: Final,
@@ -137,8 +149,109 @@ pub struct MissionSummary {
     pub precision: &'static str,
     /// Wall time of all runs (seconds).
     pub wall_seconds: f64,
-    /// Per strategy.
+    /// Per entry, in the order of [`Options::entries`].
     pub strategies: Vec<StrategySummary>,
+    /// The equal-effort comparison read off the Pareto fronts.
+    pub equal_effort: Vec<EqualEffort>,
+}
+
+/// One strategy's front read at one effort.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontValue {
+    /// The strategy's name.
+    pub strategy: &'static str,
+    /// Its final weighted variance at that effort, interpolated on its front (`None`: the
+    /// effort is outside the efforts its settings spent).
+    pub final_variance: Option<f64>,
+    /// Its mission-mean weighted variance at that effort, likewise.
+    pub mean_variance: Option<f64>,
+}
+
+/// The strategies compared at one physical effort.
+#[derive(Debug, Clone, Serialize)]
+pub struct EqualEffort {
+    /// Which effort: `the lawnmower's` (its one-pass setting, or its first) or `a quarter of
+    /// the lawnmower's`.
+    pub at: &'static str,
+    /// The physical effort `sum 1/2 |u|^2` compared at (the mean over seeds).
+    pub effort: f64,
+    /// One value per strategy flown, in the order of the entries.
+    pub values: Vec<FrontValue>,
+}
+
+/// `y` at `x` on the polyline through `points` (`(x, y)` with `x > 0`, sorted by `x`), linear
+/// in `log x`; `None` outside `[x_first, x_last]`.
+fn on_front(points: &[(f64, f64)], x: f64) -> Option<f64> {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    for w in points.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        if x >= x0 && x <= x1 && x1 > x0 && x0 > 0.0 {
+            let f = (x / x0).ln() / (x1 / x0).ln();
+            return Some(y0 + f * (y1 - y0));
+        }
+    }
+    points.iter().find(|p| close(p.0, x)).map(|p| p.1)
+}
+
+/// The equal-effort comparison of `entries`: every strategy's front at the lawnmower's effort
+/// and at a quarter of it (nothing without a lawnmower).
+pub fn equal_effort(entries: &[StrategySummary]) -> Vec<EqualEffort> {
+    let lawnmower = Strategy::Lawnmower.name();
+    let mowers: Vec<&StrategySummary> = entries.iter().filter(|e| e.strategy == lawnmower).collect();
+    let Some(mower) = mowers.iter().find(|e| e.knob == 1.0).or(mowers.first()) else { return Vec::new() };
+    let own = mower.last.physical_effort.mean;
+    let mut names: Vec<&'static str> = Vec::new();
+    for e in entries {
+        if !names.contains(&e.strategy) {
+            names.push(e.strategy);
+        }
+    }
+    let front = |name: &str, f: &dyn Fn(&StrategySummary) -> f64| {
+        let mut p: Vec<(f64, f64)> =
+            entries.iter().filter(|e| e.strategy == name).map(|e| (e.last.physical_effort.mean, f(e))).collect();
+        p.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p
+    };
+    [("the lawnmower's", own), ("a quarter of the lawnmower's", own / 4.0)]
+        .into_iter()
+        .map(|(at, effort)| EqualEffort {
+            at,
+            effort,
+            values: names
+                .iter()
+                .map(|&strategy| FrontValue {
+                    strategy,
+                    final_variance: on_front(&front(strategy, &|e| e.last.weighted_variance.mean), effort),
+                    mean_variance: on_front(&front(strategy, &|e| e.last.mean_weighted_variance.mean), effort),
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+/// `pareto.csv`: one row per entry (see the module docs).
+pub fn pareto_csv(entries: &[StrategySummary]) -> String {
+    let mut out = String::from(
+        "strategy,knob,name,final_weighted_variance,final_weighted_variance_std,mean_weighted_variance,\
+         mean_weighted_variance_std,physical_effort,physical_effort_std\n",
+    );
+    for e in entries {
+        let l = &e.last;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{}",
+            e.strategy,
+            e.knob,
+            e.name,
+            l.weighted_variance.mean,
+            l.weighted_variance.std,
+            l.mean_weighted_variance.mean,
+            l.mean_weighted_variance.std,
+            l.physical_effort.mean,
+            l.physical_effort.std
+        );
+    }
+    out
 }
 
 /// The budget in words.
@@ -151,8 +264,9 @@ pub fn budget_words(b: Budget) -> String {
 
 /// The summary of `records` (`records[strategy][seed]`).
 pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<Record>], wall: f64) -> MissionSummary {
-    let strategies =
-        options.strategies.iter().zip(records).map(|(s, runs)| strategy_summary(*s, runs, options.steps)).collect();
+    let strategies: Vec<StrategySummary> =
+        options.entries().iter().zip(records).map(|(e, runs)| strategy_summary(*e, runs, options.steps)).collect();
+    let equal_effort = equal_effort(&strategies);
     MissionSummary {
         scenario: scenario.to_string(),
         command: command.to_string(),
@@ -170,6 +284,7 @@ pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<
         precision: options.precision.name(),
         wall_seconds: wall,
         strategies,
+        equal_effort,
     }
 }
 
@@ -179,13 +294,14 @@ fn at(runs: &[Record], step: usize, f: impl Fn(&Row) -> f64) -> Spread {
     Spread::of(&v)
 }
 
-fn strategy_summary(s: Strategy, runs: &[Record], steps: usize) -> StrategySummary {
+fn strategy_summary(e: Entry, runs: &[Record], steps: usize) -> StrategySummary {
     let last = Final {
         weighted_variance: at(runs, steps, |r| r.weighted_variance),
         weighted_rmse: at(runs, steps, |r| r.weighted_rmse),
         consistency: at(runs, steps, |r| r.consistency),
         within_two_sigma: at(runs, steps, |r| r.within_two_sigma),
         effort: at(runs, steps, |r| r.effort),
+        physical_effort: at(runs, steps, |r| r.physical_effort),
         objective: at(runs, steps, |r| r.weighted_variance + r.effort),
         mean_weighted_variance: Spread::of(
             &runs
@@ -203,7 +319,9 @@ fn strategy_summary(s: Strategy, runs: &[Record], steps: usize) -> StrategySumma
     let evaluations: Vec<f64> = runs.iter().map(|r| r.replans.iter().map(|p| p.evaluations as f64).sum()).collect();
     let seconds: Vec<f64> = runs.iter().flat_map(|r| r.replans.iter().map(|p| p.seconds)).collect();
     StrategySummary {
-        name: s.name(),
+        name: e.name(),
+        strategy: e.strategy.name(),
+        knob: e.knob,
         last,
         weighted_variance_at,
         plans: Spread::of(&plans),
@@ -263,22 +381,51 @@ pub fn report(summary: &MissionSummary, notes: &Notes) -> String {
         summary.precision,
         summary.wall_seconds
     );
+    if !summary.equal_effort.is_empty() {
+        o.push_str(
+            "## Equal effort\n\nEach strategy's final and mission-mean weighted variance at the same physical effort \
+             (Σ ½|u|², the mean over seeds), read off its Pareto front (`pareto.csv`, `pareto.png`: one point per \
+             setting of its knob, interpolated linearly in log effort; `-` where that effort is outside what its \
+             settings spent).\n\n| strategy |",
+        );
+        for e in &summary.equal_effort {
+            let _ = write!(o, " final Σ t p at {} effort ({}) | mean Σ t p there |", e.at, sig(e.effort));
+        }
+        o.push_str("\n|---|");
+        for _ in &summary.equal_effort {
+            o.push_str("---|---|");
+        }
+        o.push('\n');
+        let names: Vec<&str> =
+            summary.equal_effort.first().map_or(Vec::new(), |e| e.values.iter().map(|v| v.strategy).collect());
+        let show = |x: Option<f64>| x.map_or("-".to_string(), sig);
+        for (i, name) in names.iter().enumerate() {
+            let _ = write!(o, "| {name} |");
+            for e in &summary.equal_effort {
+                let v = &e.values[i];
+                let _ = write!(o, " {} | {} |", show(v.final_variance), show(v.mean_variance));
+            }
+            o.push('\n');
+        }
+        o.push('\n');
+    }
     let _ =
         writeln!(o, "## At the end of the mission (step {}), over the seeds: mean ± std [min, max]\n", summary.steps);
-    o.push_str("| strategy | weighted variance Σ t p | weighted RMSE | consistency (≈ 1) | within 2σ (≈ 0.95) | effort Σ ½ uᵀQu | Σ t p + effort |\n");
-    o.push_str("|---|---|---|---|---|---|---|\n");
+    o.push_str("| strategy | weighted variance Σ t p | weighted RMSE | consistency (≈ 1) | within 2σ (≈ 0.95) | effort Σ ½ uᵀQu | Σ t p + effort | physical effort Σ ½ \\|u\\|² |\n");
+    o.push_str("|---|---|---|---|---|---|---|---|\n");
     for s in &summary.strategies {
         let f = &s.last;
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             s.name,
             spread(&f.weighted_variance),
             spread(&f.weighted_rmse),
             spread(&f.consistency),
             spread(&f.within_two_sigma),
             spread(&f.effort),
-            spread(&f.objective)
+            spread(&f.objective),
+            spread(&f.physical_effort)
         );
     }
     o.push_str("\n## Weighted variance along the mission (mean over the seeds)\n\n| strategy | mean over steps 1..T |");
@@ -335,5 +482,18 @@ mod tests {
         assert_eq!(sig(0.012345), "0.01235");
         assert_eq!(sig(0.0), "0");
         assert_eq!(sig(2.5e-5), "2.500e-5");
+    }
+
+    #[test]
+    fn fronts_interpolate_in_log_effort_and_not_beyond() {
+        // Closed form: halfway in log between efforts 10 and 1000 is 100.
+        let p = [(10.0, 4.0), (1000.0, 2.0)];
+        assert_eq!(on_front(&p, 100.0), Some(3.0));
+        assert_eq!(on_front(&p, 10.0), Some(4.0));
+        assert_eq!(on_front(&p, 1000.0), Some(2.0));
+        assert_eq!(on_front(&p, 9.0), None);
+        assert_eq!(on_front(&p, 1001.0), None);
+        assert_eq!(on_front(&[(5.0, 1.0)], 5.0), Some(1.0));
+        assert_eq!(on_front(&[], 5.0), None);
     }
 }

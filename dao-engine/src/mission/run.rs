@@ -12,7 +12,7 @@
 //! metrics' sums are computed in `f64` and rounded to `T` where the filter takes them.
 
 use dao_core::Real;
-use dao_core::dynamics::State;
+use dao_core::dynamics::{CONTROL_CAP, State};
 use dao_core::filter::{Filter, Measurement, Source};
 use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::scenario::load;
@@ -21,17 +21,18 @@ use crate::capacity::{Grown, HostControls};
 use crate::error::{InFile, Result};
 use crate::grown::GrownList;
 use crate::mission::Setup;
+use crate::mission::greedy::{Greedy, GreedySettings};
 use crate::mission::lawnmower::Lawnmower;
-use crate::mission::metrics::{Row, effort};
-use crate::mission::strategy::{Pilot, Replan, Strategy};
+use crate::mission::metrics::{Row, effort, physical_effort};
+use crate::mission::strategy::{Entry, Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Truth, measure};
 use dao_core::storage::List;
 
 /// What one run recorded.
 #[derive(Debug, Clone)]
 pub struct Record {
-    /// The strategy flown.
-    pub strategy: Strategy,
+    /// The strategy and knob flown.
+    pub entry: Entry,
     /// The seed of the world.
     pub seed: u64,
     /// One row per step, `0..=T`.
@@ -40,15 +41,18 @@ pub struct Record {
     pub replans: Vec<Replan>,
     /// Every vehicle's executed positions at steps `0..=T`, `paths[i][s]` (length units).
     pub paths: Vec<Vec<[f64; 2]>>,
+    /// Every vehicle's executed control at steps `0..T`, `controls[i][s]` (`None`: lost, or no
+    /// control given).
+    pub controls: Vec<Vec<Option<[f64; CONTROL_CAP]>>>,
     /// `|fhat_j - f_j|` per cell at the end (field units).
     pub final_error: Vec<f64>,
     /// The filter's variance per cell at a few steps, `(step, map)`, when asked for.
     pub frames: Vec<(usize, Vec<f64>)>,
 }
 
-/// Flies `strategy` through the world of `seed`. With `frames > 0`, keeps the variance map at
+/// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the variance map at
 /// about that many evenly spaced steps. `tick` is called once per step (progress).
-pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
+pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
     let o = &setup.options;
     let source = setup.source.as_str();
     let mut initial = Box::new(HostControls::<T>::empty());
@@ -60,22 +64,43 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let (grid, n, nv) = (*base.grid(), base.grid().cells(), base.fleet().len());
     let settings = MissionSettings { steps: o.steps, replan_every: o.replan_every, verification: o.verification };
 
+    let strategy = entry.strategy;
+    // The open-loop plan's budget: what DAO spends over the whole mission, in one go.
+    let whole_budget = o.budget.times(o.steps.div_ceil(o.replan_every));
+    let planning =
+        if strategy.plans() { setup.planning_bytes(strategy != Strategy::Dao, entry.knob)? } else { Vec::new() };
+    let mut init = Box::new(HostControls::<T>::empty());
+    let limits: Vec<_> = model.limits.iter().copied().collect();
     let mut pilot = match strategy {
         Strategy::Dao => {
-            let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, crate::capacity::Grown>(&setup.bytes, &mut init).in_file(source)?;
-            Pilot::planned(own, &init, settings, o.budget, true, source)?
+            let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
+            Pilot::planned(own, &init, settings, (o.budget, o.budget), (true, o.plan_threads), source)?
         }
         Strategy::OpenLoop => {
-            let mut init = Box::new(HostControls::<T>::empty());
-            let own = load::<T, crate::capacity::Grown>(&setup.open_bytes, &mut init).in_file(source)?;
+            let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
             let whole = MissionSettings { replan_every: o.steps, ..settings };
-            let plans = o.steps.div_ceil(o.replan_every);
-            Pilot::planned(own, &init, whole, o.budget.times(plans), false, source)?
+            Pilot::planned(own, &init, whole, (whole_budget, whole_budget), (false, o.plan_threads), source)?
+        }
+        Strategy::Shrinking => {
+            let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
+            Pilot::planned(own, &init, settings, (whole_budget, o.budget), (true, o.plan_threads), source)?
         }
         Strategy::Lawnmower => {
-            let limits: Vec<_> = model.limits.iter().copied().collect();
-            Pilot::Lawnmower(Box::new(Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps)?))
+            let lawnmower = Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps, entry.knob)?;
+            Pilot::Lawnmower(Box::new(lawnmower))
+        }
+        Strategy::Greedy => {
+            // The unit of the knob: the fastest lawnmower vehicle's one-pass speed.
+            let once = Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps, 1.0)?;
+            let unit = (0..nv).map(|i| once.speed(i)).fold(0.0, f64::max);
+            if unit <= 0.0 {
+                let why = "the lawnmower's pattern (the unit of the greedy speeds) has no length here";
+                return Err(crate::error::Error::input("--greedy-speeds", why));
+            }
+            let speed = entry.knob * unit;
+            let every = o.replan_every;
+            let settings = GreedySettings { speed, every, lookahead: every };
+            Pilot::Greedy(Box::new(Greedy::new(&setup.scenario, truth_model, &limits, settings)?))
         }
     };
     // Bookkeeping of who flies and what measures, the same for every strategy.
@@ -90,6 +115,7 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     let mut lost = vec![false; nv];
     let position = |i: usize, q: &State<T>| base.fleet()[i].dynamics.position(q).map(|x| x.as_f64());
     let mut paths: Vec<Vec<[f64; 2]>> = states.iter().enumerate().map(|(i, q)| vec![position(i, q)]).collect();
+    let mut executed: Vec<Vec<Option<[f64; CONTROL_CAP]>>> = vec![Vec::with_capacity(o.steps); nv];
     let frame_every = if frames > 0 { o.steps.div_ceil(frames).max(1) } else { 0 };
     let mut kept = Vec::new();
     let keep = |s: usize, filter: &Filter<'_, T>, kept: &mut Vec<(usize, Vec<f64>)>| {
@@ -99,10 +125,10 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
     };
 
     let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
-    let mut rows = vec![Row::new(0, &metrics, 0.0, 0)];
+    let mut rows = vec![Row::new(0, &metrics, [0.0, 0.0], 0)];
     keep(0, &filter, &mut kept);
     let mut replans = Vec::new();
-    let mut spent = 0.0;
+    let (mut spent, mut physical) = (0.0, 0.0);
     for s in 0..o.steps {
         let mut force = false;
         if let Some((i, at)) = o.lose
@@ -118,11 +144,15 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
         replans.extend(replan);
         let c = current.step();
         for (i, q) in states.iter_mut().enumerate() {
+            let mut flown = None;
             if let (false, Some(u)) = (lost[i], controls.get(i).copied().flatten()) {
                 let v = &base.fleet()[i];
                 spent += effort(&v.control_weight, &u);
+                physical += physical_effort(&u);
                 *q = v.dynamics.step(q, &u) + v.dynamics.position_to_state([T::of_f64(c[0]), T::of_f64(c[1])]);
+                flown = Some(core::array::from_fn(|c| u[c].as_f64()));
             }
+            executed[i].push(flown);
             paths[i].push(position(i, q));
         }
         truth.advance();
@@ -159,7 +189,7 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
             sources.iter().zip(&values).map(|(source, v)| Measurement { source: *source, values: v }).collect();
         filter.assimilate(base, &measurements).in_file(source)?;
         let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
-        rows.push(Row::new(at, &metrics, spent, 0));
+        rows.push(Row::new(at, &metrics, [spent, physical], 0));
         if let Some(row) = rows.get_mut(s) {
             row.replan_evaluations = evaluations;
         }
@@ -167,5 +197,5 @@ pub fn fly<T: Real>(setup: &Setup, strategy: Strategy, seed: u64, frames: usize,
         tick();
     }
     let final_error = filter.estimate().iter().zip(truth.values()).map(|(e, f)| (e.as_f64() - f).abs()).collect();
-    Ok(Record { strategy, seed, rows, replans, paths, final_error, frames: kept })
+    Ok(Record { entry, seed, rows, replans, paths, controls: executed, final_error, frames: kept })
 }

@@ -12,10 +12,24 @@
 //!   past it with a rolling verification, the scenario's `F` with a fixed one), flown to the
 //!   end without replanning. It gets the budget DAO spends over the whole mission in one go:
 //!   `ceil(T / M)` times the per-replan budget. A lost vehicle simply stops; the others fly on.
+//! - [`Strategy::Shrinking`]: DAO replanning every `M` steps with a horizon that shrinks to
+//!   the mission's end: each plan runs `K' = T - s` steps and is verified as the open-loop
+//!   plan is (rolling: `F' = T - s + (F - K)`, so `F' = T` in mission time when the scenario's
+//!   `F = K`; fixed: `F' = F - s`). Its first plan is the open-loop plan (the same problem, the
+//!   same warm start, the same budget); every later plan starts from the shifted tail of the
+//!   last one, which is a candidate, so with nothing to disturb it its objective can only go
+//!   down.
 //! - [`Strategy::Lawnmower`]: boustrophedon lanes, see [`crate::mission::lawnmower`].
+//! - [`Strategy::Greedy`]: the greedy information baseline, see [`crate::mission::greedy`].
 //!
-//! All three fly through the same truth, current and measurement noise of a seed, start from
+//! All of them fly through the same truth, current and measurement noise of a seed, start from
 //! the scenario's states and feed the same filter.
+//!
+//! Each strategy has one *knob* that trades effort for information ([`Entry`]): the scale of
+//! the control weight `Qu` the planning strategies plan with (`--effort-scales`; their effort
+//! is still counted with the scenario's `Qu`), the lawnmower's passes over its pattern
+//! (`--lawnmower-passes`) and the greedy baseline's speed as a multiple of the lawnmower's
+//! one-pass speed (`--greedy-speeds`).
 
 use std::time::Instant;
 
@@ -27,9 +41,12 @@ use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::optimize::{Settings, Silent};
 use dao_core::plan::Outcome;
 
-use crate::capacity::{Grown, HostControls, HostLoaded, LANES, PLAN_HISTORY, PLAN_PAIRS};
+use crate::capacity::{Grown, HostControls, HostLoaded, HostParallel, PLAN_HISTORY, PLAN_PAIRS};
 use crate::error::{InFile, Result};
+use crate::mission::greedy::Greedy;
 use crate::mission::lawnmower::Lawnmower;
+use crate::parallel::ParallelEvaluator;
+use crate::plan::HostSearch;
 
 /// A mission strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -39,26 +56,66 @@ pub enum Strategy {
     Dao,
     /// One DAO plan over the whole mission from the prior, never replanned.
     OpenLoop,
+    /// DAO replanning every M steps over the rest of the mission (K' = T - s).
+    #[cfg_attr(feature = "clap", value(name = "dao-shrinking"))]
+    Shrinking,
     /// Boustrophedon lanes tracked by a feedback controller.
     Lawnmower,
+    /// Every M steps each vehicle steers to the reachable point that most lowers the variance.
+    Greedy,
 }
 
 impl Strategy {
-    /// The name used in files and tables: `dao`, `open-loop`, `lawnmower`.
+    /// Every strategy, in the default order of the tables.
+    pub const ALL: [Strategy; 5] =
+        [Strategy::Dao, Strategy::Shrinking, Strategy::OpenLoop, Strategy::Lawnmower, Strategy::Greedy];
+
+    /// The name used in files and tables: `dao`, `dao-shrinking`, `open-loop`, `lawnmower`,
+    /// `greedy`.
     pub fn name(self) -> &'static str {
         match self {
             Strategy::Dao => "dao",
             Strategy::OpenLoop => "open-loop",
+            Strategy::Shrinking => "dao-shrinking",
             Strategy::Lawnmower => "lawnmower",
+            Strategy::Greedy => "greedy",
         }
+    }
+
+    /// The strategy named `name` ([`Self::name`]).
+    pub fn named(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// Whether it plans with DAO (its knob is the control-weight scale).
+    pub fn plans(self) -> bool {
+        matches!(self, Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking)
+    }
+}
+
+/// One curve point of a mission: a strategy at one setting of its knob (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Entry {
+    /// The strategy.
+    pub strategy: Strategy,
+    /// Its knob: the control-weight scale of a planning strategy (`Qu` times this), the
+    /// lawnmower's passes, the greedy baseline's speed in lawnmower one-pass speeds (`> 0`).
+    pub knob: f64,
+    /// Whether the knob is part of the name (the strategy is flown at several settings, or at
+    /// one that is not 1).
+    pub labelled: bool,
+}
+
+impl Entry {
+    /// The name used in files and tables: the strategy's, with `-x<knob>` when labelled
+    /// (`dao-x0.1`, `lawnmower-x2`).
+    pub fn name(&self) -> String {
+        if self.labelled { format!("{}-x{}", self.strategy.name(), self.knob) } else { self.strategy.name().into() }
     }
 }
 
 /// The mission state with the host capacities.
 pub type HostMission<T> = MissionIn<T, Grown>;
-
-/// The core planner with the host capacities.
-pub type HostPlanner<T> = dao_core::plan::PlannerIn<T, Grown, LANES, PLAN_PAIRS>;
 
 /// How long each plan may search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,8 +163,13 @@ pub type Step<T> = (Vec<Option<Control<T>>>, Option<Replan>);
 pub struct Planned<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     mission: Box<HostMission<T>>,
-    planner: Box<HostPlanner<T>>,
+    search: Box<HostSearch<T>>,
+    /// The threaded engine every replan evaluates on (the same bits for any thread count).
+    parallel: Box<HostParallel<T>>,
     settings: Settings<T>,
+    /// The budget of the first plan (step 0).
+    first: Budget,
+    /// The budget of every later plan.
     budget: Budget,
     replans: bool,
     source: &'a str,
@@ -119,31 +181,33 @@ pub enum Pilot<'a, T: Real> {
     Planned(Box<Planned<'a, T>>),
     /// The lawnmower (computed in `f64`).
     Lawnmower(Box<Lawnmower>),
+    /// The greedy baseline (computed in `f64`).
+    Greedy(Box<Greedy>),
 }
 
 impl<'a, T: Real> Pilot<'a, T> {
     /// A planning pilot over `loaded` (the scenario for DAO, the whole-mission scenario for
-    /// open loop), replanning every `settings.replan_every` steps if `replans`, with `budget` per
-    /// plan; `source` names the scenario in errors.
+    /// open loop and the shrinking horizon), replanning every `settings.replan_every` steps if
+    /// `replans`, with `first` for the plan at step 0 and `budget` for every later one, each
+    /// plan evaluated on `threads` threads; `source` names the scenario in errors.
     pub fn planned(
         loaded: HostLoaded<'a, T>,
         initial: &HostControls<T>,
         settings: MissionSettings,
-        budget: Budget,
-        replans: bool,
+        (first, budget): (Budget, Budget),
+        (replans, threads): (bool, usize),
         source: &'a str,
     ) -> Result<Self> {
         let mut mission = Box::new(HostMission::<T>::new());
         mission.start(&loaded.problem, settings, initial).in_file(source)?;
-        let mut plan_settings = crate::plan::settings::<T>(&loaded.optimizer, None, PLAN_PAIRS);
-        if let Budget::Evaluations(n) = budget {
-            plan_settings.stopping.max_evaluations = n.max(1);
-        }
+        let plan_settings = crate::plan::settings::<T>(&loaded.optimizer, None, PLAN_PAIRS);
         Ok(Pilot::Planned(Box::new(Planned {
             loaded,
             mission,
-            planner: Box::new(HostPlanner::<T>::new()),
+            search: Box::new(HostSearch::<T>::new()),
+            parallel: Box::new(HostParallel::<T>::new(threads)),
             settings: plan_settings,
+            first,
             budget,
             replans,
             source,
@@ -157,7 +221,7 @@ impl<'a, T: Real> Pilot<'a, T> {
                 p.mission.lose(i).in_file("--lose-vehicle")?;
                 Ok(p.replans)
             }
-            Pilot::Lawnmower(_) => Ok(false),
+            Pilot::Lawnmower(_) | Pilot::Greedy(_) => Ok(false),
         }
     }
 
@@ -187,6 +251,12 @@ impl<'a, T: Real> Pilot<'a, T> {
                     .collect();
                 Ok((out, None))
             }
+            Pilot::Greedy(g) => {
+                let states: Vec<State<f64>> = states.iter().map(|q| q.map(|x| x.as_f64())).collect();
+                let variance: Vec<f64> = filter.variance().iter().map(|p| p.as_f64()).collect();
+                let out = g.controls(step, &states, lost, &variance)?;
+                Ok((out.into_iter().map(|u| u.map(|u| u.map(T::of_f64))).collect(), None))
+            }
         }
     }
 }
@@ -203,14 +273,27 @@ impl<T: Real> Planned<'_, T> {
             let problem = self.mission.problem(base, filter, states).in_file(source)?;
             let limits: Vec<Option<[T; CONTROL_CAP]>> = self.loaded.limits.iter().copied().collect();
             let start = Instant::now();
-            let deadline = match self.budget {
+            let budget = if first { self.first } else { self.budget };
+            let deadline = match budget {
                 Budget::Seconds(s) => Some(s),
-                Budget::Evaluations(_) => None,
+                Budget::Evaluations(n) => {
+                    self.settings.stopping.max_evaluations = n.max(1);
+                    None
+                }
             };
             let mut budget = || deadline.is_some_and(|s| start.elapsed().as_secs_f64() >= s);
+            let mut evaluator = ParallelEvaluator { problem: &problem, parallel: &mut self.parallel };
             let outcome: Outcome<T, PLAN_HISTORY> = self
                 .mission
-                .replan(&mut self.planner, &problem, &limits, &self.settings, &mut budget, &mut Silent)
+                .replan_by(
+                    &mut self.search,
+                    &mut evaluator,
+                    &problem,
+                    &limits,
+                    &self.settings,
+                    &mut budget,
+                    &mut Silent,
+                )
                 .in_file(source)?;
             made = Some(Replan {
                 step,

@@ -27,10 +27,12 @@ use dao_engine::session::Precision;
 /// Arguments of `mission`.
 #[derive(Debug, Args)]
 #[command(after_help = "Defaults: T = 4 K and M = max(1, K / 5) for the scenario's horizon K, no current, \
-    40 evaluations of J per replan, 10 seeds from 0, all three strategies, rolling verification, f64. \
-    For the mission preset (K = 50): T = 200, M = 10; its report uses --current 0.15,0.1.\n\
-    Outputs in DIR: dao.csv, open-loop.csv, lawnmower.csv (one row per seed and step), replans.csv, \
-    summary.json, report.md, metrics.png/.svg, paths.png/.svg, run.gif.")]
+    40 evaluations of J per replan, 10 seeds from 0, the strategies dao, open-loop and lawnmower, each at \
+    knob 1, rolling verification, f64. For the mission preset (K = 50): T = 200, M = 10; its report uses \
+    --current 0.15,0.1.\n\
+    Outputs in DIR: one CSV per strategy and knob (dao.csv, open-loop.csv, lawnmower.csv, ...; dao-x0.1.csv \
+    for a knob; one row per seed and step), replans.csv, pareto.csv, summary.json, report.md, \
+    metrics.png/.svg, pareto.png/.svg, paths.png/.svg, run.gif.")]
 pub struct MissionArgs {
     /// The scenario (.dao: postcard, otherwise JSON); its horizon K is the planning window.
     #[arg(value_name = "SCENARIO")]
@@ -65,6 +67,18 @@ pub struct MissionArgs {
     /// The strategies to fly, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower])]
     pub strategies: Vec<Strategy>,
+    /// Scales of the control weight Qu that dao, dao-shrinking and open-loop plan with,
+    /// comma-separated (each flown; effort is still counted with the scenario's Qu).
+    #[arg(long, value_name = "S,...", value_delimiter = ',', default_values_t = [1.0])]
+    pub effort_scales: Vec<f64>,
+    /// The lawnmower's passes over its pattern in the mission, comma-separated (a pass is the
+    /// pattern flown once; below 1 only its front part; above 1 its lanes back and forth).
+    #[arg(long, value_name = "P,...", value_delimiter = ',', default_values_t = [1.0])]
+    pub lawnmower_passes: Vec<f64>,
+    /// The greedy baseline's speeds, in multiples of the lawnmower's one-pass speed,
+    /// comma-separated.
+    #[arg(long, value_name = "V,...", value_delimiter = ',', default_values_t = [1.0])]
+    pub greedy_speeds: Vec<f64>,
     /// When each replanned forecast is verified: a rolling window past each plan, or the
     /// scenario's fixed step F.
     #[arg(long, value_enum, default_value_t = VerificationArg::Rolling)]
@@ -75,6 +89,9 @@ pub struct MissionArgs {
     /// Runs (strategy x seed) flown in parallel; the results are the same for any count.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub threads: usize,
+    /// Threads each plan (and replan) is evaluated on; the results are the same for any count.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub plan_threads: usize,
     /// Output directory.
     #[arg(long, value_name = "DIR", default_value = "out/mission")]
     pub out: PathBuf,
@@ -125,12 +142,16 @@ pub fn request(args: &MissionArgs) -> Result<Request> {
         seed: args.seed,
         lose: args.lose_vehicle.as_deref().map(parse_loss).transpose()?,
         strategies: args.strategies.clone(),
+        effort_scales: args.effort_scales.clone(),
+        lawnmower_passes: args.lawnmower_passes.clone(),
+        greedy_speeds: args.greedy_speeds.clone(),
         verification: match args.verification {
             VerificationArg::Rolling => Verification::Rolling,
             VerificationArg::Fixed => Verification::Fixed,
         },
         precision: args.precision,
         threads: args.threads,
+        plan_threads: args.plan_threads,
     })
 }
 
@@ -146,20 +167,21 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let mut init = Box::new(HostControls::<f64>::empty());
     let model =
         dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&setup.bytes, &mut init).in_file(&source)?;
-    let lawnmower = if o.strategies.contains(&Strategy::Lawnmower) {
+    let lawnmower = if o.strategies.iter().any(|s| matches!(s, Strategy::Lawnmower | Strategy::Greedy)) {
         let limits: Vec<_> = model.limits.iter().copied().collect();
-        Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps).in_file(&source)?)
+        Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps, 1.0).in_file(&source)?)
     } else {
         None
     };
+    let entries = o.entries();
 
     let g = &setup.scenario.grid;
     let square_grid = g.nx == g.ny && g.spacing[0] == g.spacing[1] && g.origin == [0.0, 0.0];
-    let csvs: Vec<String> = o.strategies.iter().map(|s| format!("{}.csv", s.name())).collect();
+    let csvs: Vec<String> = entries.iter().map(|e| format!("{}.csv", e.name())).collect();
     let mut names: Vec<&str> = csvs.iter().map(String::as_str).collect();
-    names.extend(["replans.csv", "summary.json", "report.md"]);
+    names.extend(["replans.csv", "pareto.csv", "summary.json", "report.md"]);
     if !args.no_figures {
-        names.extend(["metrics.png", "metrics.svg"]);
+        names.extend(["metrics.png", "metrics.svg", "pareto.png", "pareto.svg"]);
         if square_grid {
             names.extend(["paths.png", "paths.svg", "run.gif"]);
         }
@@ -170,14 +192,15 @@ pub fn run(args: &MissionArgs) -> Result<()> {
 
     let results = simulate(&setup, &Bar::new(true, "steps"))?;
 
-    for (strategy, runs) in o.strategies.iter().zip(&results.records) {
-        write_atomic(&stage.path(&format!("{}.csv", strategy.name())), output::strategy_csv(runs).as_bytes())?;
+    for (csv, runs) in csvs.iter().zip(&results.records) {
+        write_atomic(&stage.path(csv), output::strategy_csv(runs).as_bytes())?;
     }
     write_atomic(&stage.path("replans.csv"), output::replans_csv(&results.records).as_bytes())?;
     let command = std::iter::once("dao-host".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let summary = output::summary(o, &source, &command, &results.records, results.seconds);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
     write_atomic(&stage.path("summary.json"), format!("{text}\n").as_bytes())?;
+    write_atomic(&stage.path("pareto.csv"), output::pareto_csv(&summary.strategies).as_bytes())?;
 
     let mut notes = Notes::default();
     if let Some(l) = &lawnmower {
@@ -192,7 +215,8 @@ pub fn run(args: &MissionArgs) -> Result<()> {
             speeds.join(", ")
         ));
     }
-    let names: Vec<&'static str> = o.strategies.iter().map(|s| s.name()).collect();
+    let names: Vec<String> = entries.iter().map(|e| e.name()).collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
     if !args.no_figures {
         let lost = o.lose.map_or(String::new(), |(i, at)| format!(" · vehicle {} lost at step {at}", i + 1));
         let title = format!(
@@ -206,15 +230,27 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         );
         figures::metrics_figure(&stage.path("metrics"), &title, &names, &results.records)?;
         notes.figures.push("metrics.png".into());
+        figures::pareto_figure(&stage.path("pareto"), &title, &summary.strategies)?;
+        notes.figures.push("pareto.png".into());
         if square_grid {
             let square = Square { grid: g.nx as usize, side: g.spacing[0] * f64::from(g.nx.max(2) - 1) };
+            // One panel per strategy: its entry at knob 1 (or its first), the first seed's run.
+            let mut shown: Vec<usize> = Vec::new();
+            for s in &o.strategies {
+                let mine = || entries.iter().enumerate().filter(|(_, e)| e.strategy == *s);
+                if let Some((k, _)) = mine().find(|(_, e)| e.knob == 1.0).or_else(|| mine().next()) {
+                    shown.push(k);
+                }
+            }
             let first: Vec<&dao_engine::mission::run::Record> =
-                results.records.iter().filter_map(|r| r.first()).collect();
+                shown.iter().filter_map(|&k| results.records.get(k).and_then(|r| r.first())).collect();
+            let panel_names: Vec<&str> = shown.iter().map(|&k| names[k]).collect();
             let lanes = lawnmower.as_ref().map(|l| l.lanes.as_slice());
             let t = format!("{title} · executed paths over the final error, seed {}", o.first_seed);
-            figures::paths_figure(&stage.path("paths"), &t, square, &names, &first, lanes)?;
+            figures::paths_figure(&stage.path("paths"), &t, square, &panel_names, &first, lanes)?;
             notes.figures.push("paths.png".into());
-            if let Some(run) = first.first() {
+            // The first entry's first seed kept the frames.
+            if let Some(run) = results.records.first().and_then(|r| r.first()) {
                 let t = format!("{} seed {}", names[0], o.first_seed);
                 figures::gif(&stage.path("run.gif"), &t, square, run, 200)?;
                 notes.figures.push("run.gif".into());
@@ -235,7 +271,7 @@ pub fn run(args: &MissionArgs) -> Result<()> {
             output::sig(st.last.effort.mean)
         ));
     }
-    text.push_str(&format!("{} runs in {:.1} s; wrote:\n", o.seeds as usize * o.strategies.len(), results.seconds));
+    text.push_str(&format!("{} runs in {:.1} s; wrote:\n", o.seeds as usize * entries.len(), results.seconds));
     for w in &written {
         text.push_str(&format!("  {}\n", w.display()));
     }

@@ -3,6 +3,10 @@
 //! - `metrics.png` / `.svg` ([`metrics_figure`]): weighted variance, weighted RMSE,
 //!   consistency and effort against the step, one line per strategy (the mean over the seeds)
 //!   with a shaded band from the smallest to the largest seed;
+//! - `pareto.png` / `.svg` ([`pareto_figure`]): the Pareto fronts: final and mission-mean
+//!   weighted variance against the physical effort `sum 1/2 |u|^2` (log scale), one curve per
+//!   strategy through its knob settings (means over the seeds) with a band from the smallest to
+//!   the largest seed;
 //! - `paths.png` / `.svg` ([`paths_figure`]): for the first seed, one panel per strategy: the
 //!   final error map `|fhat - f|` (one colour scale for all panels) with the executed paths;
 //! - `run.gif` ([`gif`]): the first strategy's first seed unfolding: the filter's standard
@@ -21,14 +25,23 @@ use crate::plot::{
     ColorMap, Drawn, FAMILY, Figure, GREYS, MapChart, MapStyle, VEHICLE, VIRIDIS, color_bar, fonts, heat, render, tick,
 };
 use dao_engine::error::{Error, Result};
+use dao_engine::mission::output::StrategySummary;
 use dao_engine::mission::run::Record;
 
 /// Size of the GIF's frames (pixels).
 const GIF_SIZE: (u32, u32) = (460, 350);
 
 /// Colours of the strategies (lines and bands), in the order given.
-const STRATEGY: [RGBColor; 4] =
-    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+const STRATEGY: [RGBColor; 8] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
 
 /// The square map geometry of the scenario: points per side and side length.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,19 +55,115 @@ pub struct Square {
 /// What [`metrics_figure`] draws.
 struct Metrics<'a> {
     title: String,
-    names: Vec<&'static str>,
+    names: Vec<String>,
     records: &'a [Vec<Record>],
 }
 
 /// Draws the metrics of `records` (`records[strategy][seed]`, named `names`) into
 /// `STEM.png` and `STEM.svg`.
-pub fn metrics_figure(
-    stem: &Path,
-    title: &str,
-    names: &[&'static str],
-    records: &[Vec<Record>],
-) -> Result<Vec<PathBuf>> {
-    render(stem, &Metrics { title: title.to_string(), names: names.to_vec(), records })
+pub fn metrics_figure(stem: &Path, title: &str, names: &[&str], records: &[Vec<Record>]) -> Result<Vec<PathBuf>> {
+    let names = names.iter().map(|n| n.to_string()).collect();
+    render(stem, &Metrics { title: title.to_string(), names, records })
+}
+
+/// What [`pareto_figure`] draws: per strategy, its entries sorted by effort.
+struct Pareto<'a> {
+    title: String,
+    fronts: Vec<(&'static str, Vec<&'a StrategySummary>)>,
+}
+
+/// Draws the Pareto fronts of the entries `entries` (one curve per strategy) into `STEM.png`
+/// and `STEM.svg`.
+pub fn pareto_figure(stem: &Path, title: &str, entries: &[StrategySummary]) -> Result<Vec<PathBuf>> {
+    let mut fronts: Vec<(&'static str, Vec<&StrategySummary>)> = Vec::new();
+    for e in entries {
+        match fronts.iter_mut().find(|f| f.0 == e.strategy) {
+            Some(f) => f.1.push(e),
+            None => fronts.push((e.strategy, vec![e])),
+        }
+    }
+    for f in &mut fronts {
+        f.1.sort_by(|a, b| a.last.physical_effort.mean.total_cmp(&b.last.physical_effort.mean));
+    }
+    render(stem, &Pareto { title: title.to_string(), fronts })
+}
+
+impl Figure for Pareto<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1400, 620)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+        root.fill(&WHITE)?;
+        let (header, body) = root.split_vertically(80);
+        header.draw(&Text::new(self.title.clone(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
+        let font = (FAMILY, 18).into_font().color(&BLACK);
+        let mut x = 30;
+        for (k, (name, _)) in self.fronts.iter().enumerate() {
+            let c = STRATEGY[k % STRATEGY.len()];
+            header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
+            header.draw(&Circle::new((x + 18, 57), 4, c.filled()))?;
+            header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
+            x += 60 + 12 * name.len() as i32 + 30;
+        }
+        header.draw(&Text::new(
+            "points: one knob setting, mean over the seeds; bands: min to max",
+            (x + 20, 47),
+            font,
+        ))?;
+        let efforts: Vec<f64> = self
+            .fronts
+            .iter()
+            .flat_map(|f| f.1.iter().map(|e| e.last.physical_effort.mean))
+            .filter(|e| *e > 0.0)
+            .collect();
+        let lo = efforts.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = efforts.iter().copied().fold(0.0, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo { (lo / 1.5, hi * 1.5) } else { (0.1, 10.0) };
+        type Pick = fn(&StrategySummary) -> dao_engine::mission::metrics::Spread;
+        let what: [(&str, Pick); 2] = [
+            ("final weighted variance Σ t p", |e| e.last.weighted_variance),
+            ("mission-mean weighted variance", |e| e.last.mean_weighted_variance),
+        ];
+        for (area, (caption, pick)) in body.split_evenly((1, 2)).iter().zip(what) {
+            let top = self.fronts.iter().flat_map(|f| f.1.iter().map(|e| pick(e).max)).fold(0.0, f64::max);
+            let top = if top > 0.0 { top * 1.05 } else { 1.0 };
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, (FAMILY, 20))
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(70)
+                .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE.mix(0.0))
+                .x_desc("physical effort Σ ½ |u|² (log scale)")
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
+                .label_style((FAMILY, 15))
+                .axis_desc_style((FAMILY, 16))
+                .draw()?;
+            for (k, (_, front)) in self.fronts.iter().enumerate() {
+                let c = STRATEGY[k % STRATEGY.len()];
+                let points: Vec<(f64, dao_engine::mission::metrics::Spread)> =
+                    front.iter().map(|e| (e.last.physical_effort.mean, pick(e))).filter(|p| p.0 > 0.0).collect();
+                if points.len() > 1 {
+                    let mut poly: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1.max)).collect();
+                    poly.extend(points.iter().rev().map(|p| (p.0, p.1.min)));
+                    chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))?;
+                }
+                for p in &points {
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(p.0, p.1.min), (p.0, p.1.max)],
+                        c.stroke_width(1),
+                    )))?;
+                }
+                chart.draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1.mean)), c.stroke_width(2)))?;
+                chart.draw_series(points.iter().map(|p| Circle::new((p.0, p.1.mean), 4, c.filled())))?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Mean, minimum and maximum over seeds of `f` at every step.
@@ -146,7 +255,7 @@ impl Figure for Metrics<'_> {
 struct Paths<'a> {
     title: String,
     square: Square,
-    names: Vec<&'static str>,
+    names: Vec<String>,
     runs: Vec<&'a Record>,
     lanes: Option<&'a [[[f64; 2]; 2]]>,
 }
@@ -158,11 +267,12 @@ pub fn paths_figure(
     stem: &Path,
     title: &str,
     square: Square,
-    names: &[&'static str],
+    names: &[&str],
     runs: &[&Record],
     lanes: Option<&[[[f64; 2]; 2]]>,
 ) -> Result<Vec<PathBuf>> {
-    render(stem, &Paths { title: title.to_string(), square, names: names.to_vec(), runs: runs.to_vec(), lanes })
+    let names = names.iter().map(|n| n.to_string()).collect();
+    render(stem, &Paths { title: title.to_string(), square, names, runs: runs.to_vec(), lanes })
 }
 
 /// A map panel over `[0, side]^2` with half a cell of margin, large (`labels`) or small.
@@ -231,7 +341,7 @@ impl Figure for Paths<'_> {
         let greys = ColorMap(&GREYS);
         let panels = maps.split_evenly((1, self.runs.len().max(1)));
         for (k, (area, run)) in panels.iter().zip(&self.runs).enumerate() {
-            let name = self.names.get(k).copied().unwrap_or("");
+            let name = self.names.get(k).map_or("", String::as_str);
             let end = run.rows.last();
             let caption = format!(
                 "{name}: Σ t p = {}, RMSE {}, effort {}",
@@ -241,7 +351,7 @@ impl Figure for Paths<'_> {
             );
             let mut chart = map_chart(area, self.square, &caption, true)?;
             heat(&mut chart, &run.final_error, self.square.grid, self.square.side, range, greys)?;
-            if name == "lawnmower"
+            if name.starts_with("lawnmower")
                 && let Some(lanes) = self.lanes
             {
                 for l in lanes {
