@@ -192,9 +192,15 @@ def mission(
     seed: int = 0,
     lose_vehicle: Optional[Tuple[int, int]] = None,
     strategies: Optional[Sequence[str]] = None,
+    effort_scales: Optional[Sequence[float]] = None,
+    lawnmower_passes: Optional[Sequence[float]] = None,
+    greedy_speeds: Optional[Sequence[float]] = None,
     verification: str = "rolling",
     precision: str = "f64",
     threads: int = 1,
+    plan_threads: int = 1,
 ) -> Mission:
-    """Simulates the adaptive mission (DAO replanning, open-loop plan, lawnmower) as
-    ``dao-host mission`` does and returns its metrics. Releases the GIL."""
+    """Simulates the adaptive mission (DAO replanning with a rolling or a shrinking horizon,
+    the open-loop plan, the lawnmower, the greedy baseline), each strategy at every setting of
+    its effort knob, as ``dao-host mission`` does, and returns its metrics (``summary`` has the
+    equal-effort comparison). Releases the GIL."""

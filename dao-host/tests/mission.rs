@@ -324,9 +324,14 @@ fn knob_settings_give_pareto_fronts_and_an_equal_effort_table() {
     assert!(first_table < report.find("## At the end").unwrap(), "the equal-effort table must lead");
     let s = summary(&o);
     let eq = s["equal_effort"].as_array().unwrap();
-    assert_eq!(eq.len(), 2);
+    // The one-pass effort, a quarter of it and the two other settings', in effort order.
+    let at: Vec<&str> = eq.iter().map(|e| e["at"].as_str().unwrap()).collect();
+    assert_eq!(at.len(), 4, "{at:?}");
+    assert!(at.contains(&"the lawnmower's") && at.contains(&"lawnmower-x2's"), "{at:?}");
+    assert!(eq.windows(2).all(|w| w[0]["effort"].as_f64() <= w[1]["effort"].as_f64()));
     // At the lawnmower's own effort its front gives back its own final variance.
-    let own = eq[0]["values"].as_array().unwrap().iter().find(|v| v["strategy"] == "lawnmower").unwrap();
+    let own_at = eq.iter().find(|e| e["at"] == "the lawnmower's").unwrap();
+    let own = own_at["values"].as_array().unwrap().iter().find(|v| v["strategy"] == "lawnmower").unwrap();
     let mower_final = final_variance(&s, "lawnmower-x1");
     assert!((own["final_variance"].as_f64().unwrap() - mower_final).abs() <= 1e-12 * mower_final);
 }

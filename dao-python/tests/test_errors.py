@@ -109,5 +109,9 @@ def test_bad_arguments_are_named():
         dao.mission(dao.preset_mission(grid=5, steps=4), lose_vehicle=(5, 1))
     with pytest.raises(dao.DaoError, match=r"^strategies: "):
         dao.mission(dao.preset_mission(grid=5, steps=4), strategies=["spiral"])
+    with pytest.raises(dao.DaoError, match=r"^effort_scales: every value must be a finite number > 0, got -1"):
+        dao.mission(dao.preset_mission(grid=5, steps=4), effort_scales=[1, -1])
+    with pytest.raises(dao.DaoError, match=r"^plan_threads: must be >= 1"):
+        dao.mission(dao.preset_mission(grid=5, steps=4), plan_threads=0)
     with pytest.raises(dao.DaoError, match=r"^load: expected a path"):
         dao.load(42)

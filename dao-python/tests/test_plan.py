@@ -72,7 +72,7 @@ def test_mission_metrics():
     for name in m.strategies:
         r = m.runs[name]
         assert r.name == name and r.seeds == [0, 1]
-        assert r.rows.shape == (2, 17, 7) and r.columns[1] == "weighted_variance"
+        assert r.rows.shape == (2, 17, 8) and r.columns[1] == "weighted_variance" and r.columns[7] == "physical_effort"
         assert r.paths.shape == (2, 2, 17, 2)
         assert r.final_error.shape == (2, 11, 11)
         assert np.all(np.diff(r.rows[:, :, 0], axis=1) == 1)
@@ -86,3 +86,12 @@ def test_mission_metrics():
     assert final == pytest.approx(m.runs["dao"].rows[:, -1, 1].mean())
     again = dao.mission(s, steps=16, seeds=2, current=(0.15, 0.1), evals=10, threads=1, strategies=["dao"])
     assert np.array_equal(again.runs["dao"].rows, m.runs["dao"].rows)
+    # Knob settings, the shrinking horizon and the greedy baseline, on threaded replans.
+    k = dao.mission(s, steps=16, seeds=2, evals=6, strategies=["dao", "dao-shrinking", "lawnmower", "greedy"],
+                    effort_scales=[1, 0.1], lawnmower_passes=[0.5, 1], plan_threads=2)
+    assert k.strategies == ["dao-x1", "dao-x0.1", "dao-shrinking-x1", "dao-shrinking-x0.1", "lawnmower-x0.5",
+                            "lawnmower-x1", "greedy"]
+    assert sorted(e["at"] for e in k.summary["equal_effort"]) == [
+        "a quarter of the lawnmower's", "lawnmower-x0.5's", "the lawnmower's"]
+    cheap, dear = k.runs["lawnmower-x0.5"].rows[:, -1, 7], k.runs["lawnmower-x1"].rows[:, -1, 7]
+    assert np.all(cheap < dear)

@@ -153,6 +153,9 @@ def cases(bin_path):
              "--current", {"ms.json": ms}))
     add(Case("mission --current-walk 1e308", ["mission", "ms.json", "--current-walk", "1e308", "--out", "o"],
              "--current-walk", {"ms.json": ms}))
+    for flag, value in (("--effort-scales", "1,nan"), ("--lawnmower-passes", "0"), ("--greedy-speeds", "-inf"),
+                        ("--plan-threads", "0")):
+        add(Case(f"mission {flag} {value}", ["mission", "ms.json", flag, value, "--out", "o"], flag, {"ms.json": ms}))
     for what, value in (("beta", 5e-324), ("beta", 1e-308), ("eps", 1e-308)):
         add(Case(f"camera {what} {value}", ["eval", "s.json"], f"vehicles[0].sensor.{what}",
                  {"s.json": edited(ms, lambda s, w=what, v=value: sensor(s)["camera"].update({w: v}))}))

@@ -70,12 +70,12 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
             let n = grid.cells();
             let mut var: Vec<f64> = (0..n).map(|j| p.field().p0.at(j, cell(j)).expect("p0")).collect();
             for s in 0..24 {
-                for j in 0..n {
+                for (j, v) in var.iter_mut().enumerate() {
                     let (a, w) = (p.field().a.at(j, cell(j)).expect("a"), p.field().w.at(j, cell(j)).expect("w"));
-                    var[j] = a * a * var[j] + w;
+                    *v = a * a * *v + w;
                 }
-                for j in 0..n {
-                    let mut information = 1.0 / var[j];
+                for (j, var) in var.iter_mut().enumerate() {
+                    let mut information = 1.0 / *var;
                     for (i, v) in p.fleet().iter().enumerate() {
                         if i == 1 && s + 1 > 13 {
                             continue;
@@ -85,7 +85,7 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
                         let d2 = (x[0] - z[0]).powi(2) + (x[1] - z[1]).powi(2);
                         information += 1.0 / v.sensor.variance(d2);
                     }
-                    var[j] = 1.0 / information;
+                    *var = 1.0 / information;
                 }
                 let weighted: f64 = (0..n).map(|j| p.field().t.at(j, cell(j)).expect("t") * var[j]).sum();
                 let row = &r.rows[s + 1];

@@ -170,9 +170,9 @@ pub struct FrontValue {
 /// The strategies compared at one physical effort.
 #[derive(Debug, Clone, Serialize)]
 pub struct EqualEffort {
-    /// Which effort: `the lawnmower's` (its one-pass setting, or its first) or `a quarter of
-    /// the lawnmower's`.
-    pub at: &'static str,
+    /// Which effort: `the lawnmower's` (its one-pass setting, or its first), `a quarter of
+    /// the lawnmower's`, or another lawnmower setting's (`lawnmower-x2's`).
+    pub at: String,
     /// The physical effort `sum 1/2 |u|^2` compared at (the mean over seeds).
     pub effort: f64,
     /// One value per strategy flown, in the order of the entries.
@@ -193,8 +193,9 @@ fn on_front(points: &[(f64, f64)], x: f64) -> Option<f64> {
     points.iter().find(|p| close(p.0, x)).map(|p| p.1)
 }
 
-/// The equal-effort comparison of `entries`: every strategy's front at the lawnmower's effort
-/// and at a quarter of it (nothing without a lawnmower).
+/// The equal-effort comparison of `entries`: every strategy's front at the lawnmower's effort,
+/// at a quarter of it, and at the effort of each of the lawnmower's other settings (nothing
+/// without a lawnmower).
 pub fn equal_effort(entries: &[StrategySummary]) -> Vec<EqualEffort> {
     let lawnmower = Strategy::Lawnmower.name();
     let mowers: Vec<&StrategySummary> = entries.iter().filter(|e| e.strategy == lawnmower).collect();
@@ -212,7 +213,15 @@ pub fn equal_effort(entries: &[StrategySummary]) -> Vec<EqualEffort> {
         p.sort_by(|a, b| a.0.total_cmp(&b.0));
         p
     };
-    [("the lawnmower's", own), ("a quarter of the lawnmower's", own / 4.0)]
+    let mut efforts =
+        vec![("the lawnmower's".to_string(), own), ("a quarter of the lawnmower's".to_string(), own / 4.0)];
+    for m in &mowers {
+        if !core::ptr::eq(*m, *mower) {
+            efforts.push((format!("{}'s", m.name), m.last.physical_effort.mean));
+        }
+    }
+    efforts.sort_by(|a, b| a.1.total_cmp(&b.1));
+    efforts
         .into_iter()
         .map(|(at, effort)| EqualEffort {
             at,
@@ -381,31 +390,34 @@ pub fn report(summary: &MissionSummary, notes: &Notes) -> String {
         summary.precision,
         summary.wall_seconds
     );
-    if !summary.equal_effort.is_empty() {
+    if let Some(first) = summary.equal_effort.first() {
         o.push_str(
-            "## Equal effort\n\nEach strategy's final and mission-mean weighted variance at the same physical effort \
-             (Σ ½|u|², the mean over seeds), read off its Pareto front (`pareto.csv`, `pareto.png`: one point per \
-             setting of its knob, interpolated linearly in log effort; `-` where that effort is outside what its \
-             settings spent).\n\n| strategy |",
+            "## Equal effort\n\nEach strategy's weighted variance at the same physical effort (Σ ½|u|², the mean over \
+             seeds), read off its Pareto front (`pareto.csv`, `pareto.png`: one point per setting of its knob, \
+             interpolated linearly in log effort; `-` where that effort is outside what its settings spent), at the \
+             lawnmower's one-pass effort, a quarter of it, and the efforts of its other settings.\n",
         );
-        for e in &summary.equal_effort {
-            let _ = write!(o, " final Σ t p at {} effort ({}) | mean Σ t p there |", e.at, sig(e.effort));
-        }
-        o.push_str("\n|---|");
-        for _ in &summary.equal_effort {
-            o.push_str("---|---|");
-        }
-        o.push('\n');
-        let names: Vec<&str> =
-            summary.equal_effort.first().map_or(Vec::new(), |e| e.values.iter().map(|v| v.strategy).collect());
+        type Pick = fn(&FrontValue) -> Option<f64>;
+        let tables: [(&str, Pick); 2] =
+            [("final Σ t p", |v| v.final_variance), ("mission-mean Σ t p (steps 1..T)", |v| v.mean_variance)];
         let show = |x: Option<f64>| x.map_or("-".to_string(), sig);
-        for (i, name) in names.iter().enumerate() {
-            let _ = write!(o, "| {name} |");
-            for e in &summary.equal_effort {
-                let v = &e.values[i];
-                let _ = write!(o, " {} | {} |", show(v.final_variance), show(v.mean_variance));
+        for (what, pick) in tables {
+            let _ = write!(o, "\n{what} at equal effort:\n\n| effort | at |");
+            for v in &first.values {
+                let _ = write!(o, " {} |", v.strategy);
+            }
+            o.push_str("\n|---|---|");
+            for _ in &first.values {
+                o.push_str("---|");
             }
             o.push('\n');
+            for e in &summary.equal_effort {
+                let _ = write!(o, "| {} | {} |", sig(e.effort), e.at);
+                for v in &e.values {
+                    let _ = write!(o, " {} |", show(pick(v)));
+                }
+                o.push('\n');
+            }
         }
         o.push('\n');
     }

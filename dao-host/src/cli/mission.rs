@@ -69,15 +69,15 @@ pub struct MissionArgs {
     pub strategies: Vec<Strategy>,
     /// Scales of the control weight Qu that dao, dao-shrinking and open-loop plan with,
     /// comma-separated (each flown; effort is still counted with the scenario's Qu).
-    #[arg(long, value_name = "S,...", value_delimiter = ',', default_values_t = [1.0])]
+    #[arg(long, value_name = "S,...", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [1.0])]
     pub effort_scales: Vec<f64>,
     /// The lawnmower's passes over its pattern in the mission, comma-separated (a pass is the
     /// pattern flown once; below 1 only its front part; above 1 its lanes back and forth).
-    #[arg(long, value_name = "P,...", value_delimiter = ',', default_values_t = [1.0])]
+    #[arg(long, value_name = "P,...", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [1.0])]
     pub lawnmower_passes: Vec<f64>,
     /// The greedy baseline's speeds, in multiples of the lawnmower's one-pass speed,
     /// comma-separated.
-    #[arg(long, value_name = "V,...", value_delimiter = ',', default_values_t = [1.0])]
+    #[arg(long, value_name = "V,...", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [1.0])]
     pub greedy_speeds: Vec<f64>,
     /// When each replanned forecast is verified: a rolling window past each plan, or the
     /// scenario's fixed step F.

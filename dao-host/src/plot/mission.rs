@@ -66,6 +66,30 @@ pub fn metrics_figure(stem: &Path, title: &str, names: &[&str], records: &[Vec<R
     render(stem, &Metrics { title: title.to_string(), names, records })
 }
 
+/// Fills `root` white, writes `title` and a legend (a band and a line in each name's colour,
+/// then `note`) in an 80-pixel header, and returns the area below it.
+fn headed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    names: &[&str],
+    note: &str,
+) -> std::result::Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let (header, body) = root.split_vertically(80);
+    header.draw(&Text::new(title.to_string(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
+    let font = (FAMILY, 18).into_font().color(&BLACK);
+    let mut x = 30;
+    for (k, name) in names.iter().enumerate() {
+        let c = STRATEGY[k % STRATEGY.len()];
+        header.draw(&Rectangle::new([(x, 50), (x + 36, 64)], c.mix(0.2).filled()))?;
+        header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
+        header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
+        x += 60 + 12 * name.len() as i32 + 30;
+    }
+    header.draw(&Text::new(note.to_string(), (x + 20, 47), font))?;
+    Ok(body)
+}
+
 /// What [`pareto_figure`] draws: per strategy, its entries sorted by effort.
 struct Pareto<'a> {
     title: String,
@@ -94,23 +118,9 @@ impl Figure for Pareto<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
-        root.fill(&WHITE)?;
-        let (header, body) = root.split_vertically(80);
-        header.draw(&Text::new(self.title.clone(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
-        let font = (FAMILY, 18).into_font().color(&BLACK);
-        let mut x = 30;
-        for (k, (name, _)) in self.fronts.iter().enumerate() {
-            let c = STRATEGY[k % STRATEGY.len()];
-            header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
-            header.draw(&Circle::new((x + 18, 57), 4, c.filled()))?;
-            header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
-            x += 60 + 12 * name.len() as i32 + 30;
-        }
-        header.draw(&Text::new(
-            "points: one knob setting, mean over the seeds; bands: min to max",
-            (x + 20, 47),
-            font,
-        ))?;
+        let names: Vec<&str> = self.fronts.iter().map(|f| f.0).collect();
+        let note = "points: one knob setting, mean over the seeds; bands: min to max";
+        let body = headed(root, &self.title, &names, note)?;
         let efforts: Vec<f64> = self
             .fronts
             .iter()
@@ -186,19 +196,8 @@ impl Figure for Metrics<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
-        root.fill(&WHITE)?;
-        let (header, body) = root.split_vertically(80);
-        header.draw(&Text::new(self.title.clone(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
-        let font = (FAMILY, 18).into_font().color(&BLACK);
-        let mut x = 30;
-        for (k, name) in self.names.iter().enumerate() {
-            let c = STRATEGY[k % STRATEGY.len()];
-            header.draw(&Rectangle::new([(x, 50), (x + 36, 64)], c.mix(0.2).filled()))?;
-            header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
-            header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
-            x += 60 + 12 * name.len() as i32 + 30;
-        }
-        header.draw(&Text::new("lines: mean over the seeds; bands: min to max", (x + 20, 47), font))?;
+        let names: Vec<&str> = self.names.iter().map(String::as_str).collect();
+        let body = headed(root, &self.title, &names, "lines: mean over the seeds; bands: min to max")?;
         let panels = body.split_evenly((2, 2));
         type Pick = fn(&dao_engine::mission::metrics::Row) -> f64;
         let what: [(&str, Pick, Option<f64>); 4] = [
