@@ -347,8 +347,9 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
     /// # Errors
     ///
     /// [`Error::SizeMismatch`] at `mission.problem` if the problem's fleet is not the vehicles
-    /// still flying (nothing changes then); the planner's errors (the plan is then the shifted
-    /// warm start, starting now, which can still be flown).
+    /// still flying, and the limits' errors ([`check_limits`]; nothing changes then either);
+    /// the search's errors (the plan is then the shifted warm start, starting now, which can
+    /// still be flown).
     pub fn replan<const B: usize, const M: usize, const H: usize, Bu, Ob>(
         &mut self,
         planner: &mut PlannerIn<T, L, B, M>,
@@ -369,7 +370,8 @@ impl<T: Real, L: Layout> MissionIn<T, L> {
 
     /// [`Self::replan`] with the caller's search and any evaluator of `problem` (the host's
     /// threaded one, for example): the same warm start, limits and bookkeeping, the
-    /// evaluations made by `evaluator`.
+    /// evaluations made by `evaluator`, which must evaluate that same `problem` (nothing here
+    /// can check it).
     ///
     /// # Errors
     ///

@@ -202,12 +202,14 @@ fn replanning_is_no_worse_than_open_loop_under_a_current() {
     assert!(open > open_still * 1.02, "the current must matter: open loop {open} vs {open_still} without it");
 }
 
-/// The shrinking horizon (`K' = T - s`) without a current: its first plan is the open-loop
-/// plan (the same prediction, to the bit), and every replan starts from the shifted tail of the
-/// last plan, which is a candidate, so the mission's own objective (final weighted variance plus
-/// all effort, with `F = K` so the plans are verified at `T`) ends at or below the open-loop
-/// plan's on every seed, to f64 rounding and no more. The replans do move the plan (the test
-/// checks that some replan improved its warm start), so the comparison is not vacuous.
+/// The shrinking horizon (`K' = T - s`) without a current, at the control-weight scale
+/// `c = 0.1`: its first plan is the open-loop plan (the same prediction, to the bit), and every
+/// replan starts from the shifted tail of the last plan, which is a candidate, so the mission's
+/// own objective (final weighted variance plus `c` times all effort, with `F = K` so the plans
+/// are verified at `T`) never rises from one plan to the next (each plan's prediction plus the
+/// weighted effort flown before it) and ends at or below the open-loop plan's on every seed, to
+/// f64 rounding and no more. At this scale the replans improve on their warm starts by far more
+/// than rounding (the test checks it), so the comparison is not vacuous.
 #[test]
 fn a_shrinking_horizon_never_loses_to_its_open_loop_plan() {
     let dir = tempfile::tempdir().unwrap();
@@ -224,18 +226,21 @@ fn a_shrinking_horizon_never_loses_to_its_open_loop_plan() {
         "8",
         "--strategies",
         "open-loop,dao-shrinking",
+        "--effort-scales",
+        "0.1",
         "--no-figures",
         "--out",
         "out",
     ];
     ok(&args, d);
+    let c = 0.1;
     let o = d.join("out");
-    let (open, shrinking) = (rows(&o.join("open-loop.csv")), rows(&o.join("dao-shrinking.csv")));
+    let (open, shrinking) = (rows(&o.join("open-loop-x0.1.csv")), rows(&o.join("dao-shrinking-x0.1.csv")));
     for seed in 0..3u64 {
         let end = |rows: &[Row]| rows.iter().find(|r| r.seed == seed && r.step == 30).unwrap().values.clone();
         let (a, b) = (end(&open), end(&shrinking));
         // values: weighted variance, RMSE, consistency, within 2 sigma, effort, physical effort.
-        let (objective_open, objective_shrinking) = (a[0] + a[4], b[0] + b[4]);
+        let (objective_open, objective_shrinking) = (a[0] + c * a[4], b[0] + c * b[4]);
         println!(
             "seed {seed}: open loop {objective_open} (variance {}, effort {}), shrinking {objective_shrinking} (variance {}, effort {})",
             a[0], a[4], b[0], b[4]
@@ -250,18 +255,39 @@ fn a_shrinking_horizon_never_loses_to_its_open_loop_plan() {
     let first =
         |name: &str, seed: &str| plans.iter().find(|p| p[0] == name && p[1] == seed && p[2] == "0").unwrap().clone();
     for seed in ["0", "1", "2"] {
-        let (a, b) = (first("open-loop", seed), first("dao-shrinking", seed));
+        let (a, b) = (first("open-loop-x0.1", seed), first("dao-shrinking-x0.1", seed));
         assert_eq!((a[3], a[4], a[6], a[7]), (b[3], b[4], b[6], b[7]), "seed {seed}: the first plans differ");
     }
     // Horizons shrink to the end: a plan made at step s runs T - s steps.
-    let later: Vec<&Vec<&str>> = plans.iter().filter(|p| p[0] == "dao-shrinking" && p[2] != "0").collect();
-    assert!(later.len() >= 3 * 10, "{} replans", later.len());
-    for p in &later {
+    let mine: Vec<&Vec<&str>> = plans.iter().filter(|p| p[0] == "dao-shrinking-x0.1").collect();
+    assert!(mine.len() >= 3 * 10, "{} plans", mine.len());
+    for p in &mine {
         assert_eq!(p[3].parse::<usize>().unwrap(), 30 - p[2].parse::<usize>().unwrap(), "{p:?}");
     }
-    let predicted = |p: &Vec<&str>| p[6].parse::<f64>().unwrap() + p[7].parse::<f64>().unwrap();
-    let improved = later.windows(2).any(|w| w[0][1] == w[1][1] && predicted(w[1]) < predicted(w[0]) * (1.0 - 1e-9));
-    assert!(improved, "no replan improved on its warm start: the test would not see a loss");
+    // The mission objective as each plan saw it: its predicted trace and (scaled) effort terms
+    // plus the weighted effort flown before it was made.
+    let flown = |seed: &str, step: usize| {
+        let s: u64 = seed.parse().unwrap();
+        shrinking.iter().find(|r| r.seed == s && r.step == step).unwrap().values[4]
+    };
+    let seen = |p: &Vec<&str>| {
+        let step: usize = p[2].parse().unwrap();
+        p[6].parse::<f64>().unwrap() + p[7].parse::<f64>().unwrap() + c * flown(p[1], step)
+    };
+    let mut improved = 0;
+    for w in mine.windows(2).filter(|w| w[0][1] == w[1][1]) {
+        let (before, after) = (seen(w[0]), seen(w[1]));
+        assert!(
+            after <= before * (1.0 + 1e-13),
+            "seed {}: the objective rose at step {}: {before} -> {after}",
+            w[1][1],
+            w[1][2]
+        );
+        if after < before * (1.0 - 1e-6) {
+            improved += 1;
+        }
+    }
+    assert!(improved >= 3, "only {improved} replans improved on their warm start: the test would not see a loss");
 }
 
 /// `--effort-scales`, `--lawnmower-passes` and `--greedy-speeds` fly each setting as its own

@@ -16,6 +16,11 @@ use dao_engine::watch::Unwatched;
 fn every_strategy_is_scored_by_the_same_filter_and_effort() {
     let mut scenario = mission(&MissionOptions { growing: false, grid: 13, steps: 8 }).expect("preset");
     scenario.field.t = dao_core::scenario::CellSpec::Uniform(16.0);
+    // A control weight that is not the identity, and planners that plan with a tenth of it: the
+    // effort must still be counted with the scenario's, and the physical effort apart.
+    for v in &mut scenario.vehicles {
+        v.control_weight = heapless::Vec::from_slice(&[2.0, 0.0, 0.0, 1.0]).expect("weight");
+    }
     let bytes = dao_engine::format::scenario::to_postcard(&scenario).expect("bytes");
     let request = Request {
         steps: Some(24),
@@ -28,7 +33,7 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
         seed: 3,
         lose: Some((1, 13)),
         strategies: vec![Strategy::Dao, Strategy::Shrinking, Strategy::Lawnmower, Strategy::Greedy],
-        effort_scales: vec![1.0],
+        effort_scales: vec![0.1],
         lawnmower_passes: vec![1.5],
         greedy_speeds: vec![1.0],
         verification: Verification::Rolling,
@@ -64,6 +69,7 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
             assert!(close(effort, last.effort), "{name}: effort {effort} vs {}", last.effort);
             assert!(close(physical, last.physical_effort), "{name}: physical {physical} vs {}", last.physical_effort);
             assert!(physical > 0.0, "{name} never moved");
+            assert!(!close(effort, physical), "{name}: Qu is not the identity, yet effort {effort} = {physical}");
             // The lost vehicle gave no control from step 13 on.
             assert!(r.controls[1][13..].iter().all(Option::is_none), "{name}: vehicle 1 flew after it was lost");
             // The filter from the paths: predict, then every flying vehicle measures where it is.
@@ -100,5 +106,5 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
         }
     }
     let names: Vec<String> = results.records.iter().map(|r| r[0].entry.name()).collect();
-    assert_eq!(names, ["dao", "dao-shrinking", "lawnmower-x1.5", "greedy"]);
+    assert_eq!(names, ["dao-x0.1", "dao-shrinking-x0.1", "lawnmower-x1.5", "greedy"]);
 }

@@ -90,8 +90,9 @@ impl Greedy {
     ///
     /// # Errors
     ///
-    /// `speed` not finite and `> 0` (`--greedy-speeds`), `every = 0` (`--greedy-every`),
-    /// `lookahead = 0` or `lookahead * speed` not finite (`--greedy-lookahead`), a vehicle that
+    /// `speed` not finite and `> 0` (`--greedy-speeds`), `every = 0` (`--replan-every`, which
+    /// sets it), `lookahead = 0` (`--replan-every`) or `lookahead * speed` not finite
+    /// (`--greedy-speeds`), a vehicle that
     /// is neither a point mass nor a unicycle (`vehicles[i].dynamics`), or target weights that
     /// cannot be read.
     pub fn new(
@@ -106,14 +107,14 @@ impl Greedy {
             return Err(Error::input("--greedy-speeds", why));
         }
         if every == 0 {
-            return Err(Error::input("--greedy-every", "must be >= 1, got 0"));
+            return Err(Error::input("--replan-every", "must be >= 1, got 0"));
         }
         if lookahead == 0 {
-            return Err(Error::input("--greedy-lookahead", "must be >= 1, got 0"));
+            return Err(Error::input("--replan-every", "must be >= 1, got 0 (the greedy look-ahead)"));
         }
         if !(lookahead as f64 * speed).is_finite() {
             let why = format_args!("{lookahead} steps at speed {} is not a finite distance", Short(speed));
-            return Err(Error::input("--greedy-lookahead", why));
+            return Err(Error::input("--greedy-speeds", why));
         }
         let (grid, field) = (model.grid(), model.field());
         let cells: Vec<[f64; 2]> = (0..grid.cells()).map(|j| grid.position(j)).collect();
@@ -399,9 +400,9 @@ mod tests {
             assert!(e.starts_with("--greedy-speeds: must be a finite speed > 0"), "{e}");
             assert!(e.contains(&format!("got {bad}")), "{e}");
         }
-        assert_eq!(new(settings(1.0, 0, 1)), "--greedy-every: must be >= 1, got 0");
-        assert_eq!(new(settings(1.0, 1, 0)), "--greedy-lookahead: must be >= 1, got 0");
-        assert!(new(settings(f64::MAX, 1, 4)).starts_with("--greedy-lookahead:"));
+        assert_eq!(new(settings(1.0, 0, 1)), "--replan-every: must be >= 1, got 0");
+        assert_eq!(new(settings(1.0, 1, 0)), "--replan-every: must be >= 1, got 0 (the greedy look-ahead)");
+        assert!(new(settings(f64::MAX, 1, 4)).starts_with("--greedy-speeds:"));
 
         let mut g = Greedy::new(&scenario, &m.problem, &[None], settings(1.0, 1, 1)).unwrap();
         let q = [m.problem.fleet()[0].initial];

@@ -53,6 +53,9 @@ pub const GIF_FRAMES: usize = 30;
 /// Most settings in each knob list (`--effort-scales`, `--lawnmower-passes`, `--greedy-speeds`).
 pub const MAX_KNOBS: usize = 16;
 
+/// The range of every knob value: `KNOB_RANGE.0 ..= KNOB_RANGE.1`.
+pub const KNOB_RANGE: (f64, f64) = (1e-6, 1e6);
+
 /// The settings of a simulated mission.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
@@ -241,10 +244,13 @@ impl Request {
             let mut out: Vec<f64> = Vec::new();
             for &v in values {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(Error::input(
-                        flag,
-                        format_args!("every value must be a finite number > 0, got {}", Short(v)),
-                    ));
+                    let why = format_args!("every value must be a finite number > 0, got {}", Short(v));
+                    return Err(Error::input(flag, why));
+                }
+                let (lo, hi) = KNOB_RANGE;
+                if !(lo..=hi).contains(&v) {
+                    let why = format_args!("every value must be in {lo:e}..={hi:e}, got {}", Short(v));
+                    return Err(Error::input(flag, why));
                 }
                 if !out.contains(&v) {
                     out.push(v);
@@ -508,5 +514,6 @@ mod tests {
         bad(|r| r.lawnmower_passes = vec![f64::NAN], "--lawnmower-passes", "finite number > 0");
         bad(|r| r.greedy_speeds.clear(), "--greedy-speeds", "1 to 16 numbers, got 0");
         bad(|r| r.greedy_speeds = vec![1.0; 17], "--greedy-speeds", "got 17");
+        bad(|r| r.lawnmower_passes = vec![1e-300], "--lawnmower-passes", "must be in 1e-6..=1e6");
     }
 }

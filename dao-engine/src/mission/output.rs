@@ -170,8 +170,9 @@ pub struct FrontValue {
 /// The strategies compared at one physical effort.
 #[derive(Debug, Clone, Serialize)]
 pub struct EqualEffort {
-    /// Which effort: `the lawnmower's` (its one-pass setting, or its first), `a quarter of
-    /// the lawnmower's`, or another lawnmower setting's (`lawnmower-x2's`).
+    /// Which effort: `the lawnmower's` (its one-pass setting; when that is not flown, its first
+    /// setting's, named as `lawnmower-x2's`), `a quarter of` that, or another lawnmower
+    /// setting's.
     pub at: String,
     /// The physical effort `sum 1/2 |u|^2` compared at (the mean over seeds).
     pub effort: f64,
@@ -213,8 +214,10 @@ pub fn equal_effort(entries: &[StrategySummary]) -> Vec<EqualEffort> {
         p.sort_by(|a, b| a.0.total_cmp(&b.0));
         p
     };
-    let mut efforts =
-        vec![("the lawnmower's".to_string(), own), ("a quarter of the lawnmower's".to_string(), own / 4.0)];
+    // Named for its one-pass setting when it is flown, else for the setting it is.
+    let name = if mower.knob == 1.0 { "the lawnmower's".to_string() } else { format!("{}'s", mower.name) };
+    let quarter = format!("a quarter of {name}");
+    let mut efforts = vec![(name, own), (quarter, own / 4.0)];
     for m in &mowers {
         if !core::ptr::eq(*m, *mower) {
             efforts.push((format!("{}'s", m.name), m.last.physical_effort.mean));
