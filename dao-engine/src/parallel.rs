@@ -1,12 +1,17 @@
 //! Evaluating `J` and its gradient on several threads, with AVX2 where the processor has it,
 //! giving the same bits as the core's sequential evaluation.
 //!
-//! The grid is cut into the core's fixed bands of [`BAND_CELLS`] cells. Each thread sweeps the
-//! bands `t, t + n, t + 2n, ...` with its own [`Sweep`] scratch and keeps one [`Partial`] per
-//! band; the partials are then added in band order, exactly as
-//! [`Workspace::gradient`](dao_core::workspace::Workspace::gradient) adds them, so the result
-//! does not depend on the thread count. One thread adds each band's partial as soon as it is
-//! swept, in the same order, and so needs one partial in all. The per-band work runs in a function compiled for
+//! The grid is cut into the core's fixed bands of [`BAND_CELLS`] cells, and each band's
+//! [`Partial`] goes to its own slot. The calling thread and the workers of a pool (started by the
+//! first evaluation that needs them and kept as long as this storage) each take the next band
+//! nobody has taken and sweep it with their own [`Sweep`] scratch, so a worker that wakes late
+//! takes fewer bands; a replan's evaluations last a fraction of a millisecond, about what it
+//! costs to start and join a thread, so no thread is started per evaluation. The partials are
+//! then added in band order, exactly as
+//! [`Workspace::gradient`](dao_core::workspace::Workspace::gradient) adds them, so which thread
+//! swept a band changes no bit and the result does not depend on the thread count. One thread
+//! adds each band's partial as soon as it is swept, in the same order, and so needs one partial
+//! in all. The per-band work runs in a function compiled for
 //! AVX2 when the processor reports it at run time: with the same lane count `B` every lane
 //! does the same IEEE operations in the same order either way (Rust never fuses a multiply and
 //! an add on its own), so AVX2 changes the speed, not the bits.
@@ -17,7 +22,9 @@
 //! processes' bands: the same additions in the same order, so the same bits for any number of
 //! processes.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use dao_core::controls::ControlsIn;
 use dao_core::optimize::{Budget, Unlimited};
@@ -41,6 +48,9 @@ pub struct Parallel<T: Real, L: dao_core::storage::Layout, const B: usize> {
     split: Option<Box<dyn Split<T>>>,
     /// This process's band partials, packed ([`Layout`]), with a split.
     packed: Vec<T>,
+    /// The worker threads (one fewer than the threads), started by the first evaluation that
+    /// needs them and kept until the thread count changes.
+    pool: Option<rayon::ThreadPool>,
 }
 
 impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
@@ -55,6 +65,7 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
             avx2: detect_avx2(),
             split: None,
             packed: Vec::new(),
+            pool: None,
         }
     }
 
@@ -62,6 +73,9 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
     /// workspace and the partials: only sweep scratch is added or dropped.
     pub fn set_threads(&mut self, threads: usize) {
         let threads = threads.max(1);
+        if threads != self.sweeps.len() {
+            self.pool = None;
+        }
         self.sweeps.truncate(threads);
         while self.sweeps.len() < threads {
             self.sweeps.push(Box::default());
@@ -114,9 +128,9 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
     }
 
     /// [`Self::run`], stopping with [`Error::Interrupted`] when `budget` runs out part way.
-    /// The calling thread sweeps its own share of the bands and polls `budget` before each of
-    /// them but band 0; when it fires it raises a flag that the other threads read before each
-    /// of their bands, so every thread stops within one band. When the budget never fires the
+    /// The calling thread polls `budget` before each band it takes but band 0; when it fires it
+    /// raises a flag that the other threads read before each of their bands, so every thread
+    /// stops within one band. When the budget never fires the
     /// bits are those of [`Self::run`].
     pub fn run_within(
         &mut self,
@@ -150,58 +164,15 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
         let mut sensitivity = split(maps.sensitivity, bands);
         let positions = self.workspace.positions();
         let avx2 = self.avx2;
-        // Hand every thread its bands: band b goes to thread b % threads (thread 0 is this one).
-        let mut jobs: Vec<Vec<Job<'_, T, L>>> = (0..threads).map(|_| Vec::new()).collect();
-        for (b, ((partial, f), s)) in
-            self.partials.iter_mut().take(bands).zip(forecast.iter_mut()).zip(sensitivity.iter_mut()).enumerate()
-        {
-            jobs[b % threads].push(Job { band: b, partial, forecast: f.take(), sensitivity: s.take() });
-        }
-        // Raised by this thread when the caller's budget runs out; read by the others.
-        let stop = AtomicBool::new(false);
-        let run = |sweep: &mut SweepIn<T, L, B>, jobs: Vec<Job<'_, T, L>>, poll: &mut dyn FnMut() -> bool| {
-            for job in jobs {
-                if job.band > 0 && poll() {
-                    return Err(Error::Interrupted { band: job.band, bands });
-                }
-                let range = problem.grid().band(job.band, BAND_CELLS);
-                let mut maps = Maps { forecast: job.forecast, sensitivity: job.sensitivity };
-                band(avx2, sweep, problem, positions, range, gradient, &mut maps, job.partial)?;
-            }
-            Ok(())
-        };
-        let mut jobs = jobs.into_iter();
-        let mine = jobs.next().unwrap_or_default();
-        let (first, others) = self.sweeps.split_at_mut(1);
-        let mut caller = || {
-            let out = budget.exhausted();
-            if out {
-                stop.store(true, Ordering::Relaxed);
-            }
-            out
-        };
-        let results: Vec<Result<()>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = others
-                .iter_mut()
-                .zip(jobs)
-                .map(|(sweep, jobs)| {
-                    let (run, stop) = (&run, &stop);
-                    scope.spawn(move || run(sweep, jobs, &mut || stop.load(Ordering::Relaxed)))
-                })
-                .collect();
-            let own = run(&mut first[0], mine, &mut caller);
-            std::iter::once(own)
-                .chain(
-                    handles
-                        .into_iter()
-                        // A worker that panicked is a bug: carry its panic on to this thread,
-                        // where the command's own panic handling reports it as one (see
-                        // `engine::stack`).
-                        .map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload))),
-                )
-                .collect()
-        });
-        results.into_iter().collect::<Result<Vec<()>>>()?;
+        let jobs = self.partials.iter_mut().take(bands).zip(forecast.iter_mut()).zip(sensitivity.iter_mut());
+        let jobs = jobs.enumerate().map(|(b, ((partial, f), s))| (b, (partial, f.take(), s.take()))).collect();
+        let mut poll = || budget.exhausted();
+        let pool = workers(&mut self.pool, self.sweeps.len())?;
+        share(pool, self.sweeps.iter_mut(), jobs, &mut poll, |sweep, b, (partial, forecast, sensitivity)| {
+            let range = problem.grid().band(b, BAND_CELLS);
+            let mut maps = Maps { forecast, sensitivity };
+            band(avx2, sweep, problem, positions, range, gradient, &mut maps, partial)
+        })?;
         self.finish(problem, controls, bands, grad)
     }
 
@@ -233,7 +204,7 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
     }
 
     /// The evaluation of this process's bands with the split set: the bands are swept on the
-    /// threads (the `i`-th of this process's bands on thread `i % threads`), each band's
+    /// threads (each taking the next band nobody has taken, with its own partial), each band's
     /// partial packed into [`Self::packed`] ([`Layout`]: the trace and, with the gradient, the
     /// sensitivities, so memory and messages follow the problem, not the capacities), then the
     /// split's fold adds them in band order after the earlier processes' bands. Adding packed
@@ -260,30 +231,20 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Parallel<T, L, B> {
         while self.partials.len() < threads {
             self.partials.push(Box::default());
         }
-        let mut jobs: Vec<Vec<(usize, &mut [T])>> = (0..threads).map(|_| Vec::new()).collect();
-        for (i, out) in self.packed.chunks_exact_mut(values).enumerate() {
-            jobs[i % threads].push((own.start + i, out));
-        }
+        let jobs = self.packed.chunks_exact_mut(values).enumerate().map(|(i, out)| (own.start + i, out)).collect();
         let (positions, avx2) = (self.workspace.positions(), self.avx2);
-        let workers = self.sweeps.iter_mut().zip(self.partials.iter_mut()).zip(jobs);
-        let results: Vec<Result<()>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = workers
-                .map(|((sweep, partial), jobs)| {
-                    scope.spawn(move || {
-                        for (b, out) in jobs {
-                            let range = problem.grid().band(b, BAND_CELLS);
-                            band(avx2, sweep, problem, positions, range, gradient, &mut Maps::default(), partial)?;
-                            layout.pack(partial, out);
-                        }
-                        Ok(())
-                    })
+        let pool = workers(&mut self.pool, self.sweeps.len());
+        let scratch = self.sweeps.iter_mut().zip(self.partials.iter_mut());
+        let failure = pool
+            .and_then(|pool| {
+                share(pool, scratch, jobs, &mut || false, |(sweep, partial), b, out: &mut [T]| {
+                    let range = problem.grid().band(b, BAND_CELLS);
+                    band(avx2, sweep, problem, positions, range, gradient, &mut Maps::default(), partial)?;
+                    layout.pack(partial, out);
+                    Ok(())
                 })
-                .collect();
-            // A worker that panicked is a bug: carry its panic on to this thread (see
-            // `Self::evaluate_within`).
-            handles.into_iter().map(|h| h.join().unwrap_or_else(|payload| std::panic::resume_unwind(payload))).collect()
-        });
-        let failure = results.into_iter().collect::<Result<Vec<()>>>().err();
+            })
+            .err();
         let packed = &self.packed;
         let mut local = |state: &mut [T]| {
             for partial in packed.chunks_exact(values) {
@@ -390,12 +351,97 @@ impl<T: Real, L: dao_core::storage::Layout, const B: usize> Evaluator<T, L> for 
     }
 }
 
-/// One band's work for a thread.
-struct Job<'a, T: Real, L: dao_core::storage::Layout> {
-    band: usize,
-    partial: &'a mut PartialIn<T, L>,
-    forecast: Option<&'a mut [T]>,
-    sensitivity: Option<&'a mut [T]>,
+/// The pool of `threads - 1` workers in `pool` (an evaluation may use fewer), started now if it
+/// is not there yet (`None` for one thread).
+fn workers(pool: &mut Option<rayon::ThreadPool>, threads: usize) -> Result<Option<&rayon::ThreadPool>> {
+    if threads < 2 {
+        return Ok(None);
+    }
+    if pool.as_ref().is_none_or(|p| p.current_num_threads() != threads - 1) {
+        let built = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads - 1)
+            .thread_name(|i| format!("dao-sweep-{}", i + 1))
+            .build()
+            .map_err(|_| Error::Invalid {
+                at: dao_core::error::Location::field("threads"),
+                rule: "the operating system must start this many worker threads",
+            })?;
+        *pool = Some(built);
+    }
+    Ok(pool.as_ref())
+}
+
+/// How long this thread spins for the workers' last jobs before it sleeps until they end: a
+/// sleeping thread takes some ten microseconds to wake, a twentieth of a replan's evaluation.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// Does `work(scratch, band, job)` for every `(band, job)` of `jobs` on this thread and the
+/// workers of `pool` (this thread alone without one): each thread, with its own item of
+/// `scratch` (one per thread), takes the next job nobody has taken, so a worker that starts late
+/// or runs slow takes fewer. Which thread does a job changes no bit: each job writes only its
+/// own output. This thread calls `poll` before every job but band 0's; when it returns `true`
+/// (or any job fails) the other threads stop before their next job too, and the result is
+/// [`Error::Interrupted`] naming the band not swept. Returns the error of the earliest failed
+/// job. A worker that panicked is a bug: its panic is carried on to this thread, where the
+/// command's own panic handling reports it as one (see `engine::stack`).
+fn share<S: Send, J: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    scratch: impl Iterator<Item = S>,
+    jobs: Vec<(usize, J)>,
+    poll: &mut dyn FnMut() -> bool,
+    work: impl Fn(&mut S, usize, J) -> Result<()> + Sync,
+) -> Result<()> {
+    let bands = jobs.last().map_or(0, |(b, _)| b + 1);
+    let slots: Vec<(usize, Mutex<Option<J>>)> = jobs.into_iter().map(|(b, j)| (b, Mutex::new(Some(j)))).collect();
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let failures: Mutex<Vec<(usize, Error)>> = Mutex::new(Vec::new());
+    let take = |state: &mut S, poll: &mut dyn FnMut() -> bool| loop {
+        let Some((b, slot)) = slots.get(next.fetch_add(1, Ordering::Relaxed)) else { return };
+        let job = slot.lock().unwrap_or_else(PoisonError::into_inner).take();
+        let Some(job) = job else { continue };
+        let outcome = if *b > 0 && poll() { Err(Error::Interrupted { band: *b, bands }) } else { work(state, *b, job) };
+        if let Err(e) = outcome {
+            stop.store(true, Ordering::Relaxed);
+            failures.lock().unwrap_or_else(PoisonError::into_inner).push((*b, e));
+            return;
+        }
+    };
+    let mut scratch = scratch;
+    let mine = scratch.next();
+    let done = AtomicUsize::new(0);
+    let mut own_poll = || {
+        let out = poll() || stop.load(Ordering::Relaxed);
+        stop.fetch_or(out, Ordering::Relaxed);
+        out
+    };
+    match pool {
+        None => {
+            if let Some(mut state) = mine {
+                take(&mut state, &mut own_poll);
+            }
+        }
+        Some(pool) => pool.in_place_scope(|scope| {
+            let mut spawned = 0;
+            for mut state in scratch.take(pool.current_num_threads()) {
+                let (take, stop, done) = (&take, &stop, &done);
+                scope.spawn(move |_| {
+                    take(&mut state, &mut || stop.load(Ordering::Relaxed));
+                    done.fetch_add(1, Ordering::Release);
+                });
+                spawned += 1;
+            }
+            if let Some(mut state) = mine {
+                take(&mut state, &mut own_poll);
+            }
+            let waiting = Instant::now();
+            while done.load(Ordering::Acquire) < spawned && waiting.elapsed() < SPIN {
+                std::hint::spin_loop();
+            }
+        }),
+    }
+    let failures = failures.into_inner().unwrap_or_else(PoisonError::into_inner);
+    failures.into_iter().min_by_key(|(b, _)| *b).map_or(Ok(()), |(_, e)| Err(e))
 }
 
 /// Cuts a per-cell map into per-band pieces (`None` for every band when there is no map).

@@ -27,7 +27,9 @@
 //! - the start-up row ([`startup`]): a whole-process `dao-host eval` of the paper scenario
 //!   against the same evaluation in process;
 //! - the numpy/scipy peer ([`peer`]): its evaluations and scipy L-BFGS-B plans of the six paper
-//!   cases beside dao's (f32 plans on two threads), with its agreement with dao's f64 result.
+//!   cases beside dao's (f32 plans on two threads), with its agreement with dao's f64 result;
+//! - the ensemble engine's rows ([`ensemble`]);
+//! - a mission's replans on one thread and more ([`replans`]).
 //!
 //! The project's speed targets are checked against the medians ([`Target`]) and everything is also
 //! rendered as a table ([`table`]). Nothing here bends a result towards its target: a missed
@@ -35,6 +37,7 @@
 
 pub mod ensemble;
 pub mod peer;
+pub mod replans;
 pub mod startup;
 pub mod table;
 
@@ -113,12 +116,23 @@ pub struct BenchOptions {
     pub peer: Option<PathBuf>,
     /// Whether to time the ensemble engine too ([`ensemble`]).
     pub ensemble: bool,
+    /// Whether to time a mission's replans too ([`replans`]).
+    pub replans: bool,
 }
 
 impl Default for BenchOptions {
     /// Five evaluation runs, one thread, one plan run.
     fn default() -> Self {
-        Self { runs: 5, threads: vec![1], plan_runs: 1, progress: true, startup: None, peer: None, ensemble: false }
+        Self {
+            runs: 5,
+            threads: vec![1],
+            plan_runs: 1,
+            progress: true,
+            startup: None,
+            peer: None,
+            ensemble: false,
+            replans: false,
+        }
     }
 }
 
@@ -158,6 +172,8 @@ pub struct BenchSummary {
     pub peer: Option<peer::PeerComparison>,
     /// The ensemble engine's row, if measured.
     pub ensemble: Option<ensemble::EnsembleBench>,
+    /// The mission replans' row, if measured.
+    pub replans: Option<replans::ReplanBench>,
     /// The speed targets against what was measured.
     pub targets: Vec<Target>,
 }
@@ -292,18 +308,18 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
         }
         _ => None,
     };
-    let ensemble = if options.ensemble {
-        let mut threads = options.threads.clone();
-        if !threads.contains(&2) {
-            threads.push(2);
-        }
-        Some(ensemble::measure(options.runs, &threads, options.progress)?)
-    } else {
-        None
-    };
+    // The ensemble and replan rows time 2 threads whatever was asked: their targets are there.
+    let mut with_two = options.threads.clone();
+    if !with_two.contains(&2) {
+        with_two.push(2);
+    }
+    let ensemble =
+        options.ensemble.then(|| ensemble::measure(options.runs, &with_two, options.progress)).transpose()?;
+    let replans = options.replans.then(|| replans::measure(options.runs, &with_two, options.progress)).transpose()?;
     let avx2 = HostParallel::<f64>::new(1).uses_avx2();
     let mut targets = targets(avx2, &precisions, startup.as_ref(), peer.as_ref());
     targets.extend(ensemble.iter().flat_map(ensemble::targets));
+    targets.extend(replans.iter().flat_map(replans::targets));
     Ok(BenchSummary {
         problem: BenchCase { grid: GRID, cells: GRID * GRID, steps: STEPS, vehicles: NV, prior: "bumps", beta: 0.1 },
         runs: options.runs,
@@ -313,6 +329,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary> {
         startup,
         peer,
         ensemble,
+        replans,
         targets,
     })
 }
@@ -837,6 +854,7 @@ mod tests {
             startup: Some(startup),
             peer: None,
             ensemble: None,
+            replans: None,
             targets,
         }
     }

@@ -60,9 +60,10 @@ fn set_threads_keeps_the_bits() {
 }
 
 /// A budget lent to the threaded evaluation: when it never fires the bits are those of the
-/// sequential evaluation (and this thread polls before each of its bands but band 0); when it
-/// fires at its first poll the evaluation stops with `Interrupted` and leaves the gradient as it
-/// was.
+/// sequential evaluation (and this thread polls before each band it takes but band 0: every
+/// band but one on one thread, fewer on more); when it fires at its first poll the evaluation
+/// stops with `Interrupted` and leaves the gradient as it was (on more threads the workers may
+/// have taken every band before this thread polled: then the evaluation is whole).
 #[test]
 fn a_budget_stops_the_threaded_evaluation_between_bands() {
     use dao_core::Error;
@@ -83,14 +84,30 @@ fn a_budget_stops_the_threaded_evaluation_between_bands() {
         let c = par.run_within(&problem, &u, Some(&mut g), Maps::default(), &mut never).unwrap();
         assert_eq!(c.total.to_bits(), seq.total.to_bits(), "threads {threads}");
         assert_eq!(bits(&g), bits(&g_seq), "threads {threads}");
-        // Four bands, band b on thread b % threads: this thread sweeps 0, threads, 2 threads...
-        let own_bands = 4usize.div_ceil(threads);
-        assert_eq!(polls, own_bands - 1, "threads {threads}");
+        let bands = 1681usize.div_ceil(dao_core::sweep::BAND_CELLS);
+        assert_eq!(bands, 4);
+        if threads == 1 {
+            assert_eq!(polls, bands - 1);
+        } else {
+            assert!(polls < bands, "threads {threads}: {polls} polls");
+        }
 
         let mut g = Controls::empty();
-        let mut at_once = || true;
-        let e = par.run_within(&problem, &u, Some(&mut g), Maps::default(), &mut at_once).unwrap_err();
-        assert!(matches!(e, Error::Interrupted { bands: 4, .. }), "threads {threads}: {e:?}");
-        assert_eq!(g.vehicles(), 0, "an interrupted evaluation leaves the gradient alone");
+        let mut polls = 0;
+        let mut at_once = || {
+            polls += 1;
+            true
+        };
+        match par.run_within(&problem, &u, Some(&mut g), Maps::default(), &mut at_once) {
+            Err(e) => {
+                assert!(matches!(e, Error::Interrupted { bands: 4, .. }), "threads {threads}: {e:?}");
+                assert_eq!(polls, 1, "threads {threads}");
+                assert_eq!(g.vehicles(), 0, "an interrupted evaluation leaves the gradient alone");
+            }
+            Ok(c) => {
+                assert!(threads > 1 && polls == 0, "threads {threads}: {polls} polls, not interrupted");
+                assert_eq!(c.total.to_bits(), seq.total.to_bits());
+            }
+        }
     }
 }

@@ -242,13 +242,15 @@ impl Lawnmower {
     /// # Errors
     ///
     /// `passes` not finite and `> 0` (`--lawnmower-passes`), a vehicle with general linear
-    /// dynamics (`vehicles[i].dynamics`), or no cell with `t > 0`.
+    /// dynamics (`vehicles[i].dynamics`), or no cell with `t > 0`; the last two name `who` as
+    /// the strategy that needs the pattern (`"lawnmower"`, or `"greedy baseline"` for its unit
+    /// of speed).
     pub fn new(
         scenario: &HostScenario,
         model: &HostProblem<'_, f64>,
         limits: &[Option<[f64; CONTROL_CAP]>],
-        steps: usize,
-        passes: f64,
+        (steps, passes): (usize, f64),
+        who: &str,
     ) -> Result<Self> {
         if !(passes.is_finite() && passes > 0.0) {
             let why = format_args!("must be a finite number > 0, got {}", Short(passes));
@@ -259,19 +261,19 @@ impl Lawnmower {
         let (mut tp, mut tp2) = (0.0, 0.0);
         for j in 0..grid.cells() {
             let z = grid.position(j);
-            let t = field.t.at(j, z).map_err(|e| Error::usage(format_args!("lawnmower: {e}")))?;
+            let t = field.t.at(j, z).map_err(|e| Error::usage(format_args!("{who}: {e}")))?;
             if t > 0.0 {
                 for a in 0..2 {
                     lo[a] = lo[a].min(z[a]);
                     hi[a] = hi[a].max(z[a]);
                 }
-                let p = field.p0.at(j, z).map_err(|e| Error::usage(format_args!("lawnmower: {e}")))?;
+                let p = field.p0.at(j, z).map_err(|e| Error::usage(format_args!("{who}: {e}")))?;
                 tp += t * p;
                 tp2 += t * p * p;
             }
         }
         if !lo[0].is_finite() {
-            return Err(Error::usage("lawnmower: no cell has a target weight t > 0"));
+            return Err(Error::usage(format_args!("{who}: no cell has a target weight t > 0")));
         }
         let p_ref = if tp > 0.0 { tp2 / tp } else { 0.0 };
         let h = [grid.spacing()[0].abs(), grid.spacing()[1].abs()];
@@ -300,7 +302,7 @@ impl Lawnmower {
         let mut tracks = Vec::with_capacity(n);
         for (i, v) in model.fleet().iter().enumerate() {
             let start = v.dynamics.position(&v.initial);
-            let mut track = Track::new(scenario, i, limits.get(i).copied().flatten(), start, "lawnmower")?;
+            let mut track = Track::new(scenario, i, limits.get(i).copied().flatten(), start, who)?;
             let mine = &lanes[i * count / n..(i + 1) * count / n];
             let mut corners = vec![start];
             let mut forward = mine.first().is_none_or(|l| dist(start, l[0]) <= dist(start, l[1]));
@@ -458,14 +460,19 @@ pub(crate) mod tests {
         let (scenario, bytes) = world(11, 11, CAMERA, &[("point_mass", [0.0; 2])]);
         let m = loaded(&bytes);
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = Lawnmower::new(&scenario, &m.problem, &[None], 100, bad).unwrap_err().to_string();
+            let e = Lawnmower::new(&scenario, &m.problem, &[None], (100, bad), "lawnmower").unwrap_err().to_string();
             assert!(e.starts_with("--lawnmower-passes: must be a finite number > 0, got"), "{e}");
             assert!(e.contains(&format!("{bad}")), "{e}");
         }
         let (scenario, bytes) = world(11, 11, CAMERA, &[("point_mass", [0.0; 2]), ("linear", [0.0; 2])]);
         let m = loaded(&bytes);
-        let e = Lawnmower::new(&scenario, &m.problem, &[None, None], 100, 1.0).unwrap_err().to_string();
+        let e = Lawnmower::new(&scenario, &m.problem, &[None, None], (100, 1.0), "lawnmower").unwrap_err().to_string();
         assert_eq!(e, "vehicles[1].dynamics: the lawnmower flies point-mass and unicycle vehicles only");
+        let e = Lawnmower::new(&scenario, &m.problem, &[None, None], (100, 1.0), "greedy baseline").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "vehicles[1].dynamics: the greedy baseline flies point-mass and unicycle vehicles only"
+        );
     }
 
     /// `passes = 1` is the single pass of before: the reference at arc length `s L / T` along
@@ -475,7 +482,7 @@ pub(crate) mod tests {
         let (scenario, bytes) = world(21, 11, CAMERA, &[("point_mass", [3.0, 1.0])]);
         let m = loaded(&bytes);
         let steps = 37;
-        let l = Lawnmower::new(&scenario, &m.problem, &[None], steps, 1.0).unwrap();
+        let l = Lawnmower::new(&scenario, &m.problem, &[None], (steps, 1.0), "lawnmower").unwrap();
         let c = l.path(0).to_vec();
         assert!(c.len() >= 3, "{c:?}");
         let mut lengths = vec![0.0];
@@ -516,7 +523,7 @@ pub(crate) mod tests {
         let v = &m.problem.fleet()[0];
         let steps = 400;
         let spent = |passes: f64| {
-            let l = Lawnmower::new(&scenario, &m.problem, &[None], steps, passes).unwrap();
+            let l = Lawnmower::new(&scenario, &m.problem, &[None], (steps, passes), "lawnmower").unwrap();
             let mut q = v.initial;
             let mut e = 0.0;
             for step in 0..steps {

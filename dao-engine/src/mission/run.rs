@@ -86,12 +86,12 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
             Pilot::planned(own, &init, settings, (whole_budget, o.budget), (true, o.plan_threads), source)?
         }
         Strategy::Lawnmower => {
-            let lawnmower = Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps, entry.knob)?;
+            let lawnmower = Lawnmower::new(&setup.scenario, truth_model, &limits, (o.steps, entry.knob), "lawnmower")?;
             Pilot::Lawnmower(Box::new(lawnmower))
         }
         Strategy::Greedy => {
             // The unit of the knob: the fastest lawnmower vehicle's one-pass speed.
-            let once = Lawnmower::new(&setup.scenario, truth_model, &limits, o.steps, 1.0)?;
+            let once = Lawnmower::new(&setup.scenario, truth_model, &limits, (o.steps, 1.0), "greedy baseline")?;
             let unit = (0..nv).map(|i| once.speed(i)).fold(0.0, f64::max);
             if unit <= 0.0 {
                 let why = "the lawnmower's pattern (the unit of the greedy speeds) has no length here";

@@ -37,7 +37,35 @@ pub fn render(s: &BenchSummary) -> String {
     }
     peer(&mut out, s);
     ensemble(&mut out, s);
+    replans(&mut out, s);
     out
+}
+
+/// The mission replans' rows.
+fn replans(out: &mut String, s: &BenchSummary) {
+    let Some(r) = &s.replans else { return };
+    let _ = writeln!(
+        out,
+        "\nmission replans (the mission preset, {} cells, rolling DAO, {} replans and {} evaluations per flight, {} repetitions); the same CSV bytes on every thread count: {}",
+        r.cells,
+        r.replans,
+        r.evaluations,
+        r.runs,
+        if r.same_bits { "yes" } else { "NO" }
+    );
+    let _ = writeln!(out, "threads  replan (ms)  per evaluation (ms)  over 1 thread (min..max)");
+    for row in &r.rows {
+        let _ = writeln!(
+            out,
+            "{:>7} {:>12.2} {:>20.3}  {:.3} ({:.3}..{:.3})",
+            row.threads,
+            row.replan_seconds * 1e3,
+            row.evaluation_seconds * 1e3,
+            row.ratio,
+            row.ratio_range[0],
+            row.ratio_range[1]
+        );
+    }
 }
 
 /// The ensemble engine's rows, its multiply-adds, memory and fraction of peak.

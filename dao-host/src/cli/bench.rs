@@ -33,6 +33,11 @@ pub struct BenchArgs {
     /// counts and on 2, f64 on 1).
     #[arg(long)]
     pub ensemble: bool,
+    /// Also time a mission's replans (the mission preset flown by rolling DAO, 2 seeds, with a
+    /// current) on one thread and on the given thread counts and 2, --runs times each,
+    /// interleaved; the ratio to one thread is taken within each repetition.
+    #[arg(long)]
+    pub replans: bool,
     /// The peer's directory (its peer.py and requirements.txt).
     #[arg(long, value_name = "DIR", default_value = peer::DEFAULT_DIR)]
     pub peer_dir: PathBuf,
@@ -53,5 +58,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         startup,
         peer: args.peer.then(|| args.peer_dir.clone()),
         ensemble: args.ensemble,
+        replans: args.replans,
     })
 }

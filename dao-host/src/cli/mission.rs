@@ -169,7 +169,8 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         dao_core::scenario::load::<f64, dao_engine::capacity::Grown>(&setup.bytes, &mut init).in_file(&source)?;
     let lawnmower = if o.strategies.iter().any(|s| matches!(s, Strategy::Lawnmower | Strategy::Greedy)) {
         let limits: Vec<_> = model.limits.iter().copied().collect();
-        Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, o.steps, 1.0).in_file(&source)?)
+        let who = if o.strategies.contains(&Strategy::Lawnmower) { "lawnmower" } else { "greedy baseline" };
+        Some(Lawnmower::new(&setup.scenario, &model.problem, &limits, (o.steps, 1.0), who).in_file(&source)?)
     } else {
         None
     };

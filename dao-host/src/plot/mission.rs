@@ -27,11 +27,12 @@ use crate::plot::{
 use dao_engine::error::{Error, Result};
 use dao_engine::mission::output::StrategySummary;
 use dao_engine::mission::run::Record;
+use dao_engine::mission::strategy::{Entry, Strategy};
 
 /// Size of the GIF's frames (pixels).
 const GIF_SIZE: (u32, u32) = (460, 350);
 
-/// Colours of the strategies (lines and bands), in the order given.
+/// Colours of the strategies (lines and bands), in the order of [`Strategy::ALL`].
 const STRATEGY: [RGBColor; 8] = [
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
@@ -66,27 +67,82 @@ pub fn metrics_figure(stem: &Path, title: &str, names: &[&str], records: &[Vec<R
     render(stem, &Metrics { title: title.to_string(), names, records })
 }
 
-/// Fills `root` white, writes `title` and a legend (a band and a line in each name's colour,
-/// then `note`) in an 80-pixel header, and returns the area below it.
+/// The colour of `strategy` in every mission figure (the same in the metrics, the Pareto fronts
+/// and the paths), lighter for its later knob settings: setting `rank` of `count` is mixed with
+/// white by up to a half.
+fn colour(strategy: Strategy, rank: usize, count: usize) -> RGBColor {
+    let k = Strategy::ALL.iter().position(|s| *s == strategy).unwrap_or(0);
+    let RGBColor(r, g, b) = STRATEGY[k % STRATEGY.len()];
+    let white = if count > 1 { 0.5 * rank as f64 / (count - 1) as f64 } else { 0.0 };
+    let mix = |c: u8| (f64::from(c) + (255.0 - f64::from(c)) * white).round() as u8;
+    RGBColor(mix(r), mix(g), mix(b))
+}
+
+/// Each entry's colour ([`colour`]), from its strategy and its rank among that strategy's
+/// entries.
+fn entry_colours(entries: &[Entry]) -> Vec<RGBColor> {
+    entries
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            let same = |o: &&Entry| o.strategy == e.strategy;
+            let rank = entries[..k].iter().filter(same).count();
+            colour(e.strategy, rank, entries.iter().filter(same).count())
+        })
+        .collect()
+}
+
+/// Width of a legend item for `name` (pixels: swatch, gap, text, space after).
+fn legend_width(name: &str) -> i32 {
+    44 + 11 * name.chars().count() as i32 + 30
+}
+
+/// Legend rows that fit in `width` pixels: the items of each row, in order.
+fn legend_rows(names: &[&str], width: i32) -> Vec<Vec<usize>> {
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut x = 30;
+    for (k, name) in names.iter().enumerate() {
+        let w = legend_width(name);
+        if x + w > width - 20 && rows.last().is_some_and(|r| !r.is_empty()) {
+            rows.push(Vec::new());
+            x = 30;
+        }
+        if let Some(r) = rows.last_mut() {
+            r.push(k);
+        }
+        x += w;
+    }
+    rows
+}
+
+/// Fills `root` white, writes `title`, a legend (a band and a line in each name's colour, in
+/// as many rows as the names need) and `note` in a header, and returns the area below it.
 fn headed<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    names: &[&str],
+    legend: (&[&str], &[RGBColor]),
     note: &str,
 ) -> std::result::Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let (names, colours) = legend;
     root.fill(&WHITE)?;
-    let (header, body) = root.split_vertically(80);
+    let width = root.dim_in_pixel().0 as i32;
+    let rows = legend_rows(names, width);
+    let height = 44 + 26 * rows.len() as i32 + 28;
+    let (header, body) = root.split_vertically(height);
     header.draw(&Text::new(title.to_string(), (24, 12), (FAMILY, 24).into_font().color(&BLACK)))?;
     let font = (FAMILY, 18).into_font().color(&BLACK);
-    let mut x = 30;
-    for (k, name) in names.iter().enumerate() {
-        let c = STRATEGY[k % STRATEGY.len()];
-        header.draw(&Rectangle::new([(x, 50), (x + 36, 64)], c.mix(0.2).filled()))?;
-        header.draw(&PathElement::new(vec![(x, 57), (x + 36, 57)], c.stroke_width(3)))?;
-        header.draw(&Text::new(name.to_string(), (x + 44, 47), font.clone()))?;
-        x += 60 + 12 * name.len() as i32 + 30;
+    for (r, row) in rows.iter().enumerate() {
+        let y = 44 + 26 * r as i32;
+        let mut x = 30;
+        for &k in row {
+            let c = colours.get(k).copied().unwrap_or(BLACK);
+            header.draw(&Rectangle::new([(x, y + 3), (x + 36, y + 17)], c.mix(0.2).filled()))?;
+            header.draw(&PathElement::new(vec![(x, y + 10), (x + 36, y + 10)], c.stroke_width(3)))?;
+            header.draw(&Text::new(names[k].to_string(), (x + 44, y), font.clone()))?;
+            x += legend_width(names[k]);
+        }
     }
-    header.draw(&Text::new(note.to_string(), (x + 20, 47), font))?;
+    header.draw(&Text::new(note.to_string(), (30, 44 + 26 * rows.len() as i32), font))?;
     Ok(body)
 }
 
@@ -119,8 +175,10 @@ impl Figure for Pareto<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
         let names: Vec<&str> = self.fronts.iter().map(|f| f.0).collect();
+        let colours: Vec<RGBColor> =
+            names.iter().map(|n| colour(Strategy::named(n).unwrap_or(Strategy::Dao), 0, 1)).collect();
         let note = "points: one knob setting, mean over the seeds; bands: min to max";
-        let body = headed(root, &self.title, &names, note)?;
+        let body = headed(root, &self.title, (&names, &colours), note)?;
         let efforts: Vec<f64> = self
             .fronts
             .iter()
@@ -153,8 +211,7 @@ impl Figure for Pareto<'_> {
                 .label_style((FAMILY, 15))
                 .axis_desc_style((FAMILY, 16))
                 .draw()?;
-            for (k, (_, front)) in self.fronts.iter().enumerate() {
-                let c = STRATEGY[k % STRATEGY.len()];
+            for ((_, front), &c) in self.fronts.iter().zip(&colours) {
                 let points: Vec<(f64, dao_engine::mission::metrics::Spread)> =
                     front.iter().map(|e| (e.last.physical_effort.mean, pick(e))).filter(|p| p.0 > 0.0).collect();
                 if points.len() > 1 {
@@ -197,7 +254,10 @@ impl Figure for Metrics<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
         let names: Vec<&str> = self.names.iter().map(String::as_str).collect();
-        let body = headed(root, &self.title, &names, "lines: mean over the seeds; bands: min to max")?;
+        let entries: Vec<Entry> = self.records.iter().filter_map(|runs| runs.first().map(|r| r.entry)).collect();
+        let colours = entry_colours(&entries);
+        let note = "lines: mean over the seeds; bands: min to max; lighter: a later knob setting";
+        let body = headed(root, &self.title, (&names, &colours), note)?;
         let panels = body.split_evenly((2, 2));
         type Pick = fn(&dao_engine::mission::metrics::Row) -> f64;
         let what: [(&str, Pick, Option<f64>); 4] = [
@@ -238,8 +298,7 @@ impl Figure for Metrics<'_> {
                     BLACK.mix(0.5).stroke_width(1),
                 ))?;
             }
-            for (k, b) in bands.iter().enumerate() {
-                let c = STRATEGY[k % STRATEGY.len()];
+            for (b, &c) in bands.iter().zip(&colours) {
                 let mut poly: Vec<(f64, f64)> = b.iter().map(|p| (p.0, p.3)).collect();
                 poly.extend(b.iter().rev().map(|p| (p.0, p.2)));
                 chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))?;
@@ -396,4 +455,33 @@ pub fn gif(path: &Path, title: &str, square: Square, run: &Record, delay_ms: u32
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::input(path.display(), format_args!("cannot write: {e}")))?;
     Ok(path.to_path_buf())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_strategy_keeps_its_colour_and_its_knobs_grow_lighter() {
+        let entry = |strategy, knob| Entry { strategy, knob, labelled: true };
+        let entries = [entry(Strategy::Dao, 1.0), entry(Strategy::Dao, 0.1), entry(Strategy::Lawnmower, 1.0)];
+        let c = entry_colours(&entries);
+        assert_eq!(c[0], STRATEGY[0]);
+        assert_eq!(c[2], STRATEGY[3], "the lawnmower is fourth in Strategy::ALL in every figure");
+        // The last of two settings: halfway to white, (214, 39, 40) -> (234.5, 147, 147.5) rounded.
+        assert_eq!(c[1], RGBColor(235, 147, 148));
+    }
+
+    #[test]
+    fn the_legend_wraps_before_the_right_edge() {
+        let names = ["dao-x1"; 30];
+        let rows = legend_rows(&names, 1400);
+        assert!(rows.len() > 1);
+        assert_eq!(rows.iter().map(Vec::len).sum::<usize>(), 30);
+        for row in &rows {
+            let width: i32 = 30 + row.iter().map(|&k| legend_width(names[k])).sum::<i32>();
+            assert!(width <= 1400 - 20, "{width}");
+        }
+        assert_eq!(legend_rows(&["dao", "lawnmower"], 1400).len(), 1);
+    }
 }
