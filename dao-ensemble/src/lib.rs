@@ -17,6 +17,7 @@ pub mod engine;
 pub mod error;
 pub mod exact;
 pub mod factor;
+pub mod filter;
 pub mod kernel;
 pub mod localisation;
 #[cfg(feature = "netcdf")]

@@ -1,0 +1,278 @@
+//! The ensemble filter of a mission: a mean and an `n x m` anomaly factor `Z` (`P = Z Z^T`),
+//! analysed by a deterministic square-root update in ensemble space (the ETKF).
+//!
+//! The vehicles' and fixed sensors' measurements are of every cell (`H = I`, a diagonal `R`:
+//! docs/math.md section 1), so one step's measurements of cell `j` reach the filter as two
+//! numbers: the information `rho_j = sum_i 1/r_ij` and the information-weighted value
+//! `b_j = sum_i y_ij / r_ij` ([`Observations`]). With them the update is
+//!
+//! ```text
+//! C      = I + Z^T diag(rho) Z              (m x m: the planner's information matrix)
+//! w      = C^-1 Z^T (b - rho . mean)        (the mean's weights)
+//! mean+  = mean + Z w
+//! Z+     = Z C^-1/2                         (the symmetric square root)
+//! ```
+//!
+//! so that `Z+ Z+^T = Z C^-1 Z^T`, the Kalman filter's analysis covariance of the prior
+//! `Z Z^T` (exactly, whatever `m`: a rank-deficient prior stays in its span), and the mean is the
+//! Kalman filter's. `C` is symmetric positive definite (`I` plus a sum of positive
+//! semi-definite terms); its square root comes from one symmetric eigendecomposition. All
+//! arithmetic is `f64`.
+
+use crate::error::{Error, Result};
+use crate::prior::ensemble_variance;
+
+/// One step's measurements, per cell: `information[j] = sum_i 1/r_ij >= 0` (1 / field units²)
+/// and `weighted[j] = sum_i y_ij / r_ij` (1 / field units), both of length `n`. A cell nobody
+/// measured has 0 in both.
+#[derive(Debug, Clone, Copy)]
+pub struct Observations<'a> {
+    /// `rho_j`, the summed information of the measurements of cell `j`.
+    pub information: &'a [f64],
+    /// `b_j`, the information-weighted sum of the measured values of cell `j`.
+    pub weighted: &'a [f64],
+}
+
+/// The filter's state: the ensemble mean (`n` values, field units) and the anomalies `Z`
+/// (`n x m`, row-major: `z[j * m + c]`, field units), `P = Z Z^T`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnsembleFilter {
+    members: usize,
+    mean: Vec<f64>,
+    anomalies: Vec<f64>,
+}
+
+impl EnsembleFilter {
+    /// The filter of `mean` (`n` values) and `anomalies` (`n x members`, row-major).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::TooFewMembers`] for no column, [`Error::Shape`] when the anomalies are not
+    /// `n x members`, [`Error::NonFinite`] for a non-finite number (step 0).
+    pub fn new(mean: Vec<f64>, anomalies: Vec<f64>, members: usize) -> Result<Self> {
+        if members == 0 {
+            return Err(Error::TooFewMembers { got: 0 });
+        }
+        let n = mean.len();
+        if anomalies.len() != n * members {
+            return Err(Error::Shape {
+                what: "anomalies vs cells x members",
+                expected: n * members,
+                got: anomalies.len(),
+            });
+        }
+        if let Some(j) = mean.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { step: 0, cell: j, member: 0 });
+        }
+        if let Some(i) = anomalies.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { step: 0, cell: i / members, member: i % members });
+        }
+        Ok(Self { members, mean, anomalies })
+    }
+
+    /// Cells `n`.
+    pub fn cells(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Columns `m` of the anomalies.
+    pub fn members(&self) -> usize {
+        self.members
+    }
+
+    /// The mean (`n` values, field units).
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// The anomalies `Z` (`n x m`, row-major, field units).
+    pub fn anomalies(&self) -> &[f64] {
+        &self.anomalies
+    }
+
+    /// The variance of every cell, the diagonal of `Z Z^T` (field units²).
+    pub fn variance(&self) -> Vec<f64> {
+        ensemble_variance(&self.anomalies, self.members)
+    }
+
+    /// Multiplies the anomalies by `lambda` (multiplicative inflation: `P` by `lambda²`).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Parameter`] unless `lambda` is finite and `> 0`; the state is unchanged then.
+    pub fn inflate(&mut self, lambda: f64) -> Result<()> {
+        if !(lambda.is_finite() && lambda > 0.0) {
+            return Err(Error::Parameter { what: "inflation factor", value: lambda });
+        }
+        self.anomalies.iter_mut().for_each(|z| *z *= lambda);
+        Ok(())
+    }
+
+    /// The analysis of one step's measurements `obs` (see the module docs).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Shape`] when `obs` is not of `n` cells, [`Error::Parameter`] for information
+    /// that is negative or not finite or a weighted value that is not finite,
+    /// [`Error::NotPositiveDefinite`] if `C` loses definiteness (only through overflow). The
+    /// state is unchanged on error.
+    pub fn assimilate(&mut self, obs: &Observations<'_>) -> Result<()> {
+        let (n, m) = (self.cells(), self.members);
+        for (what, v) in [("information per cell", obs.information), ("weighted values per cell", obs.weighted)] {
+            if v.len() != n {
+                return Err(Error::Shape { what, expected: n, got: v.len() });
+            }
+        }
+        if let Some(&r) = obs.information.iter().find(|r| !(r.is_finite() && **r >= 0.0)) {
+            return Err(Error::Parameter { what: "measurement information (finite and >= 0)", value: r });
+        }
+        if let Some(&b) = obs.weighted.iter().find(|b| !b.is_finite()) {
+            return Err(Error::Parameter { what: "information-weighted measurement (finite)", value: b });
+        }
+        // C = I + Z^T diag(rho) Z and d = Z^T (b - rho mean), over the measured cells only.
+        let mut c = vec![0.0; m * m];
+        let mut d = vec![0.0; m];
+        for (j, row) in self.anomalies.chunks_exact(m).enumerate() {
+            let rho = obs.information[j];
+            if rho == 0.0 {
+                continue;
+            }
+            let innovation = obs.weighted[j] - rho * self.mean[j];
+            for a in 0..m {
+                let ra = rho * row[a];
+                d[a] += row[a] * innovation;
+                for b in a..m {
+                    c[a * m + b] += ra * row[b];
+                }
+            }
+        }
+        let c = faer::Mat::<f64>::from_fn(m, m, |a, b| {
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            c[lo * m + hi] + if a == b { 1.0 } else { 0.0 }
+        });
+        let eigen = c.self_adjoint_eigen(faer::Side::Upper).map_err(|_| Error::NotPositiveDefinite { pivot: 0 })?;
+        let (u, s) = (eigen.U(), eigen.S().column_vector());
+        if let Some(q) = (0..m).find(|&q| !(s[q].is_finite() && s[q] > 0.0)) {
+            return Err(Error::NotPositiveDefinite { pivot: q });
+        }
+        // w = U diag(1/s) U^T d and T = U diag(1/sqrt s) U^T.
+        let ud: Vec<f64> = (0..m).map(|q| (0..m).map(|a| u[(a, q)] * d[a]).sum::<f64>() / s[q]).collect();
+        let w: Vec<f64> = (0..m).map(|a| (0..m).map(|q| u[(a, q)] * ud[q]).sum()).collect();
+        let root: Vec<f64> = (0..m * m)
+            .map(|i| {
+                let (a, b) = (i / m, i % m);
+                (0..m).map(|q| u[(a, q)] * u[(b, q)] / s[q].sqrt()).sum()
+            })
+            .collect();
+        let mut next = vec![0.0; n * m];
+        for ((row, out), mean) in self.anomalies.chunks_exact(m).zip(next.chunks_exact_mut(m)).zip(self.mean.iter_mut())
+        {
+            *mean += row.iter().zip(&w).map(|(z, w)| z * w).sum::<f64>();
+            for (b, o) in out.iter_mut().enumerate() {
+                *o = (0..m).map(|a| row[a] * root[a * m + b]).sum();
+            }
+        }
+        self.anomalies = next;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// A prior of `n` cells: a mean, and anomalies `n x m` from a fixed pseudo-random pattern.
+    fn prior(n: usize, m: usize) -> (Vec<f64>, Vec<f64>) {
+        let mean = (0..n).map(|j| 1.0 + 0.3 * (j as f64).sin()).collect();
+        let z = (0..n * m).map(|i| ((i * 7919 % 113) as f64 / 113.0 - 0.45) * 0.8).collect();
+        (mean, z)
+    }
+
+    /// The dense Kalman filter (covariance form, Joseph update) of the prior `Z Z^T` with the
+    /// measured cells' rows of `H = I` and `R = diag(1 / rho)`; `y_j = b_j / rho_j`.
+    fn dense(mean: &[f64], z: &[f64], m: usize, rho: &[f64], b: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        let n = mean.len();
+        let zm = DMatrix::from_row_slice(n, m, z);
+        let p = &zm * zm.transpose();
+        let seen: Vec<usize> = (0..n).filter(|&j| rho[j] > 0.0).collect();
+        let h = DMatrix::from_fn(seen.len(), n, |r, c| if seen[r] == c { 1.0 } else { 0.0 });
+        let r = DMatrix::from_diagonal(&DVector::from_iterator(seen.len(), seen.iter().map(|&j| 1.0 / rho[j])));
+        let s = &h * &p * h.transpose() + &r;
+        let gain = &p * h.transpose() * s.try_inverse().unwrap();
+        let x = DVector::from_column_slice(mean);
+        let y = DVector::from_iterator(seen.len(), seen.iter().map(|&j| b[j] / rho[j]));
+        let mean_plus = &x + &gain * (y - &h * &x);
+        let ikh = DMatrix::identity(n, n) - &gain * &h;
+        let p_plus = &ikh * p * ikh.transpose() + &gain * r * gain.transpose();
+        (mean_plus, p_plus)
+    }
+
+    #[test]
+    fn the_analysis_is_the_dense_kalman_filters_for_full_and_deficient_factors() {
+        let n = 7;
+        // Cells 2 and 5 unmeasured; the others with uneven information and values.
+        let rho = [2.0, 0.5, 0.0, 4.0, 1.5, 0.0, 0.25];
+        let y = [1.3, 0.7, 0.0, 1.1, 0.4, 0.0, 2.0];
+        let b: Vec<f64> = rho.iter().zip(&y).map(|(r, y)| r * y).collect();
+        for m in [7, 3] {
+            let (mean, z) = prior(n, m);
+            let (mean_ref, p_ref) = dense(&mean, &z, m, &rho, &b);
+            let mut f = EnsembleFilter::new(mean, z, m).unwrap();
+            f.assimilate(&Observations { information: &rho, weighted: &b }).unwrap();
+            let zp = DMatrix::from_row_slice(n, m, f.anomalies());
+            let p = &zp * zp.transpose();
+            let scale = p_ref.amax();
+            assert!((p - &p_ref).amax() <= 1e-12 * scale, "m = {m}: covariance");
+            for (a, r) in f.mean().iter().zip(mean_ref.iter()) {
+                assert!((a - r).abs() <= 1e-12 * r.abs().max(1.0), "m = {m}: mean {a} vs {r}");
+            }
+            let variance = f.variance();
+            for j in 0..n {
+                assert!((variance[j] - p_ref[(j, j)]).abs() <= 1e-12 * scale);
+            }
+        }
+    }
+
+    #[test]
+    fn two_halves_of_the_information_give_one_whole_analysis() {
+        let (n, m) = (5, 4);
+        let rho = [1.0, 3.0, 0.0, 0.5, 2.0];
+        let b = [0.4, 2.1, 0.0, -0.3, 1.0];
+        let (mean, z) = prior(n, m);
+        let mut once = EnsembleFilter::new(mean.clone(), z.clone(), m).unwrap();
+        once.assimilate(&Observations { information: &rho, weighted: &b }).unwrap();
+        let half = |v: &[f64]| v.iter().map(|x| x / 2.0).collect::<Vec<f64>>();
+        let (rh, bh) = (half(&rho), half(&b));
+        let mut twice = EnsembleFilter::new(mean, z, m).unwrap();
+        for _ in 0..2 {
+            twice.assimilate(&Observations { information: &rh, weighted: &bh }).unwrap();
+        }
+        for (a, b) in once.mean().iter().zip(twice.mean()) {
+            assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
+        }
+        for (a, b) in once.variance().iter().zip(twice.variance()) {
+            assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_refused_and_leave_the_state() {
+        let (mean, z) = prior(3, 2);
+        assert!(matches!(EnsembleFilter::new(mean.clone(), z.clone(), 0), Err(Error::TooFewMembers { .. })));
+        assert!(matches!(EnsembleFilter::new(mean.clone(), z[..5].to_vec(), 2), Err(Error::Shape { .. })));
+        let mut f = EnsembleFilter::new(mean, z, 2).unwrap();
+        let before = f.clone();
+        let ok = [1.0, 1.0, 1.0];
+        for (rho, b) in [([1.0, -1.0, 0.0], ok), ([1.0, f64::NAN, 0.0], ok), (ok, [0.0, f64::INFINITY, 0.0])] {
+            assert!(f.assimilate(&Observations { information: &rho, weighted: &b }).is_err());
+        }
+        assert!(f.assimilate(&Observations { information: &ok[..2], weighted: &ok }).is_err());
+        assert!(f.inflate(0.0).is_err() && f.inflate(f64::NAN).is_err());
+        assert_eq!(f, before);
+        f.inflate(2.0).unwrap();
+        for (a, b) in f.variance().iter().zip(before.variance()) {
+            assert!((a - 4.0 * b).abs() <= 1e-15 * b.max(1.0));
+        }
+    }
+}
