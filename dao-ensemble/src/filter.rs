@@ -20,6 +20,7 @@
 //! arithmetic is `f64`.
 
 use crate::error::{Error, Result};
+use crate::exact::Step;
 use crate::prior::ensemble_variance;
 
 /// One step's measurements, per cell: `information[j] = sum_i 1/r_ij >= 0` (1 / field units²)
@@ -106,6 +107,50 @@ impl EnsembleFilter {
         }
         self.anomalies.iter_mut().for_each(|z| *z *= lambda);
         Ok(())
+    }
+
+    /// The forecast of one step: `mean <- A mean`, `Z <- lambda A Z` with the field model
+    /// `model` and multiplicative inflation `lambda` (1: none).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Parameter`] unless `lambda` is finite and `> 0`, the model's
+    /// [`Error::Shape`] when it is not of this filter's cells; the state is unchanged then.
+    pub fn predict(&mut self, model: &impl Step, lambda: f64) -> Result<()> {
+        let (mean, anomalies) = self.stepped(model, lambda)?;
+        (self.mean, self.anomalies) = (mean, anomalies);
+        Ok(())
+    }
+
+    /// The mean and variance per cell `steps` steps ahead of the present state under `model`
+    /// and inflation `lambda` per step, without changing the state (what a mission scores at
+    /// the verification step).
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::predict`].
+    pub fn forecast(&self, model: &impl Step, lambda: f64, steps: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+        let mut ahead = self.clone();
+        for _ in 0..steps {
+            ahead.predict(model, lambda)?;
+        }
+        let variance = ahead.variance();
+        Ok((ahead.mean, variance))
+    }
+
+    /// `(A mean, lambda A Z)`.
+    fn stepped(&self, model: &impl Step, lambda: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+        if !(lambda.is_finite() && lambda > 0.0) {
+            return Err(Error::Parameter { what: "inflation factor", value: lambda });
+        }
+        let mut mean = vec![0.0; self.mean.len()];
+        model.apply(&self.mean, &mut mean, 1)?;
+        let mut anomalies = vec![0.0; self.anomalies.len()];
+        model.apply(&self.anomalies, &mut anomalies, self.members)?;
+        if lambda != 1.0 {
+            anomalies.iter_mut().for_each(|z| *z *= lambda);
+        }
+        Ok((mean, anomalies))
     }
 
     /// The analysis of one step's measurements `obs` (see the module docs).
@@ -232,6 +277,42 @@ mod tests {
                 assert!((variance[j] - p_ref[(j, j)]).abs() <= 1e-12 * scale);
             }
         }
+    }
+
+    #[test]
+    fn a_forecast_is_the_dense_models_on_the_mean_and_the_covariance() {
+        use crate::advection::{Current, Model};
+        let model = Model::new(4, 3, [1.0, 1.5], Current::Uniform([0.3, -0.2]), 0.2).unwrap();
+        let (n, m) = (12, 5);
+        // The model's dense A, column by column from the identity.
+        let mut a = DMatrix::zeros(n, n);
+        for c in 0..n {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            let mut out = vec![0.0; n];
+            model.apply(&e, &mut out, 1).unwrap();
+            a.set_column(c, &DVector::from_vec(out));
+        }
+        let (mean, z) = prior(n, m);
+        let f = EnsembleFilter::new(mean.clone(), z.clone(), m).unwrap();
+        let lambda = 1.1;
+        let (mean2, var2) = f.forecast(&model, lambda, 2).unwrap();
+        let x = DVector::from_column_slice(&mean);
+        let zm = DMatrix::from_row_slice(n, m, &z);
+        let a2 = &a * &a;
+        let mean_ref = &a2 * x;
+        let p_ref = &a2 * &zm * zm.transpose() * a2.transpose() * lambda.powi(4);
+        for j in 0..n {
+            assert!((mean2[j] - mean_ref[j]).abs() <= 1e-13 * mean_ref.amax());
+            assert!((var2[j] - p_ref[(j, j)]).abs() <= 1e-13 * p_ref.amax());
+        }
+        assert_eq!(f.mean(), &mean[..], "a forecast leaves the state");
+        let mut g = f.clone();
+        assert!(g.predict(&model, 0.0).is_err());
+        assert_eq!(g, f);
+        let small = Model::new(2, 2, [1.0, 1.0], Current::Uniform([0.0, 0.0]), 0.1).unwrap();
+        assert!(matches!(g.predict(&small, 1.0), Err(Error::Shape { .. })));
+        assert_eq!(g, f);
     }
 
     #[test]
