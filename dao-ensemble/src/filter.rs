@@ -315,6 +315,70 @@ mod tests {
         assert_eq!(g, f);
     }
 
+    /// A dense `A` (`n x n`) as a field model.
+    struct Dense(DMatrix<f64>);
+
+    impl Step for Dense {
+        fn cells(&self) -> usize {
+            self.0.nrows()
+        }
+
+        fn apply(&self, from: &[f64], to: &mut [f64], columns: usize) -> Result<()> {
+            let n = self.0.nrows();
+            let x = DMatrix::from_row_slice(n, columns, from);
+            let y = &self.0 * x;
+            for (j, row) in to.chunks_exact_mut(columns).enumerate() {
+                for (c, o) in row.iter_mut().enumerate() {
+                    *o = y[(j, c)];
+                }
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_filter_over_a_horizon_is_dao_references_dense_kalman_filter() {
+        // 5 x 4 cells, the built-in advection-diffusion model's dense A, a smooth dense P0
+        // factored by Cholesky (m = n: the exact factor), W = 0, one camera vehicle flying 8
+        // steps: the filter (predict, then the camera's information at the reference's own
+        // rollout positions) against dao-reference's Joseph-form P+_k at every step.
+        use crate::advection::{Current, Model};
+        use dao_reference::{Field, Grid, Problem, SensorModel, Vehicle, gaussian_covariance};
+        let (nx, ny, spacing, steps) = (5, 4, [1.0, 1.0], 8);
+        let n = nx * ny;
+        let model = Model::new(nx, ny, spacing, Current::Uniform([0.3, -0.15]), 0.05).unwrap();
+        let identity: Vec<f64> = (0..n * n).map(|i| if i / n == i % n { 1.0 } else { 0.0 }).collect();
+        let mut a = vec![0.0; n * n];
+        model.apply(&identity, &mut a, n).unwrap();
+        let a = DMatrix::from_row_slice(n, n, &a);
+        let grid = Grid::new(nx, ny, [0.0, 0.0], spacing).unwrap();
+        let p0 = gaussian_covariance(&grid.positions(), 1.5, 2.0).unwrap() + DMatrix::identity(n, n) * 0.01;
+        let camera = SensorModel::camera(0.1, 0.01).unwrap();
+        let vehicle = Vehicle::point_mass([0.5, 0.5], 0.5, camera.clone()).unwrap();
+        let field = Field::new(grid.positions(), a.clone(), DMatrix::zeros(n, n), p0.clone(), DMatrix::identity(n, n));
+        let problem = Problem::new(field.unwrap(), steps, steps, vec![vehicle], Vec::new()).unwrap();
+        let controls = vec![(0..steps).map(|k| vec![0.4, 0.1 * k as f64]).collect::<Vec<_>>()];
+        let reference = problem.covariances(&controls).unwrap();
+        let positions = problem.evaluate(&controls).unwrap().positions;
+
+        let l = p0.clone().cholesky().unwrap().l();
+        let z0: Vec<f64> = (0..n * n).map(|i| l[(i / n, i % n)]).collect();
+        let mut filter = EnsembleFilter::new(vec![0.0; n], z0, n).unwrap();
+        let dense = Dense(a);
+        let cells = grid.positions();
+        let mut worst: f64 = 0.0;
+        for k in 1..=steps {
+            filter.predict(&dense, 1.0).unwrap();
+            let rho: Vec<f64> = cells.iter().map(|&z| 1.0 / camera.noise(positions[0][k], z)).collect();
+            filter.assimilate(&Observations { information: &rho, weighted: &vec![0.0; n] }).unwrap();
+            let z = DMatrix::from_row_slice(n, n, filter.anomalies());
+            let p = &z * z.transpose();
+            worst = worst.max((p - &reference[k]).amax() / reference[k].amax());
+        }
+        println!("ETKF against the dense Joseph-form filter over {steps} steps: worst relative {worst:.2e}");
+        assert!(worst <= 1e-10, "worst relative difference {worst:e}");
+    }
+
     #[test]
     fn two_halves_of_the_information_give_one_whole_analysis() {
         let (n, m) = (5, 4);

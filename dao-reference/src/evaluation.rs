@@ -105,6 +105,8 @@ struct Forward {
     /// tape was requested).
     tape: Vec<Option<StepTape>>,
     posterior_variance: Vec<Vec<f64>>,
+    /// `P+_k` whole, `k = 0..=K` (only when asked for: `n^2 (K + 1)` numbers).
+    posterior: Vec<DMatrix<f64>>,
     p_forecast: DMatrix<f64>,
     trace_term: f64,
     effort: f64,
@@ -180,15 +182,27 @@ impl Problem {
     /// `J` only (forward pass, no tape).
     pub fn cost(&self, controls: &[Vec<Vec<f64>>]) -> Result<f64> {
         self.validate()?;
-        let fw = self.forward(controls, false)?;
+        let fw = self.forward(controls, false, false)?;
         Ok(fw.trace_term + fw.effort)
     }
 
     /// `J`, its gradient and the diagnostic maps (forward and adjoint pass).
     pub fn evaluate(&self, controls: &[Vec<Vec<f64>>]) -> Result<Evaluation> {
         self.validate()?;
-        let fw = self.forward(controls, true)?;
+        let fw = self.forward(controls, true, false)?;
         self.backward(fw)
+    }
+
+    /// The analysis covariances `P+_k` whole, `k = 0..=K` (`P+_0 = P0`), of the filter the
+    /// evaluation runs at `controls` (Joseph form): `n x n` each, so `n^2 (K + 1)` numbers; for
+    /// checking other filters on small problems.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::evaluate`].
+    pub fn covariances(&self, controls: &[Vec<Vec<f64>>]) -> Result<Vec<DMatrix<f64>>> {
+        self.validate()?;
+        Ok(self.forward(controls, false, true)?.posterior)
     }
 
     fn check_controls(&self, controls: &[Vec<Vec<f64>>]) -> Result<Vec<Vec<DVector<f64>>>> {
@@ -286,7 +300,7 @@ impl Problem {
         Ok((gain, p_plus))
     }
 
-    fn forward(&self, controls: &[Vec<Vec<f64>>], tape: bool) -> Result<Forward> {
+    fn forward(&self, controls: &[Vec<Vec<f64>>], tape: bool, whole: bool) -> Result<Forward> {
         let controls = self.check_controls(controls)?;
         let kk = self.horizon;
         // Vehicle rollout.
@@ -314,6 +328,10 @@ impl Problem {
         let mut steps = Vec::new();
         let mut posterior_variance = Vec::with_capacity(kk + 1);
         posterior_variance.push(diag_vec(&p));
+        let mut posterior = Vec::new();
+        if whole {
+            posterior.push(p.clone());
+        }
         for k in 1..=kk {
             let a = transitions.get(k);
             let pm = sym(&(&*a * &p * a.transpose() + &w));
@@ -332,6 +350,9 @@ impl Problem {
             };
             check_finite_matrix(&format!("P+ at step {k}"), &p)?;
             posterior_variance.push(diag_vec(&p));
+            if whole {
+                posterior.push(p.clone());
+            }
             if tape {
                 steps.push(step);
             }
@@ -346,7 +367,7 @@ impl Problem {
         if !(trace_term.is_finite() && effort.is_finite()) {
             return Err(RefError::NonFinite("cost".into()));
         }
-        Ok(Forward { states, controls, tape: steps, posterior_variance, p_forecast: p, trace_term, effort })
+        Ok(Forward { states, controls, tape: steps, posterior_variance, posterior, p_forecast: p, trace_term, effort })
     }
 
     fn backward(&self, fw: Forward) -> Result<Evaluation> {

@@ -631,3 +631,20 @@ fn timing_20x20() {
     let e = p.evaluate(&u).unwrap();
     println!("20x20, K = 60: J = {}, {:?}", e.cost, t0.elapsed());
 }
+
+#[test]
+fn the_whole_covariances_carry_the_evaluations_diagonals() {
+    // The same filter run twice: `covariances` keeps P+_k whole, `evaluate` its diagonal.
+    let p = advection_problem();
+    let u = random_controls(&p, 0.5, 11);
+    let whole = p.covariances(&u).unwrap();
+    let e = p.evaluate(&u).unwrap();
+    assert_eq!(whole.len(), e.posterior_variance.len());
+    for (pk, diag) in whole.iter().zip(&e.posterior_variance) {
+        assert_eq!(pk.nrows(), diag.len());
+        for (j, d) in diag.iter().enumerate() {
+            assert_eq!(pk[(j, j)].to_bits(), d.to_bits(), "cell {j}");
+        }
+        assert!((pk - pk.transpose()).amax() <= 1e-15 * pk.amax(), "symmetric");
+    }
+}
