@@ -48,6 +48,25 @@ impl Rng {
     }
 }
 
+/// An interval for the mean `X / N` of a chi-square variable `X` with `N` degrees of freedom
+/// that holds with probability at least `1 - 2 tail`: Chernoff's bounds
+/// `P(X >= (1 + d) N) <= ((1 + d) e^-d)^(N/2)` and `P(X <= (1 - d) N) <= ((1 - d) e^d)^(N/2)`,
+/// each set to `tail` and solved for `d` by bisection.
+pub fn chi_square_mean_interval(n: f64, tail: f64) -> (f64, f64) {
+    let target = (1.0 / tail).ln() * 2.0 / n;
+    let solve = |rate: &dyn Fn(f64) -> f64, hi: f64| {
+        let (mut lo, mut hi) = (0.0, hi);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if rate(mid) < target { lo = mid } else { hi = mid }
+        }
+        hi
+    };
+    let up = solve(&|d| d - (1.0 + d).ln(), 1.0);
+    let down = solve(&|d| -d - (1.0 - d).ln(), 1.0 - 1e-12);
+    (1.0 - down, 1.0 + up)
+}
+
 /// A vehicle of a random case: point mass with drag.
 #[derive(Debug, Clone)]
 pub struct CaseVehicle {

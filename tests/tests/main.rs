@@ -4,6 +4,7 @@
 mod bounded_work;
 mod closed_form;
 mod ensemble;
+mod ensemble_filter;
 mod generalizations;
 mod gradient;
 mod held_cells;

@@ -313,17 +313,6 @@ fn filter_matches_a_dense_kalman_update() {
     println!("largest relative difference to the dense update: {worst:e}");
 }
 
-/// `delta` with `exp(-(N/2) * rate(delta)) = tail`, by bisection on `(0, hi)`.
-fn chernoff_delta(n: f64, tail: f64, rate: impl Fn(f64) -> f64, hi: f64) -> f64 {
-    let target = (1.0 / tail).ln() * 2.0 / n;
-    let (mut lo, mut hi) = (0.0, hi);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if rate(mid) < target { lo = mid } else { hi = mid }
-    }
-    hi
-}
-
 /// Filter consistency over 300 seeded runs on a 10 x 10 grid, 15 steps each: the truth
 /// `f_0 ~ N(fhat_0, p0)`, `f_{k+1} = a f_k + sqrt(w) xi`, measurements `y = f + sqrt(r) nu` from
 /// a camera on a circle, a probe on a line and a fixed camera every other step.
@@ -419,9 +408,7 @@ fn filter_is_consistent_over_seeded_runs() {
         }
     }
     let nn = count as f64;
-    let up = chernoff_delta(nn, 0.0005, |d| d - (1.0 + d).ln(), 1.0);
-    let down = chernoff_delta(nn, 0.0005, |d| -d - (1.0 - d).ln(), 1.0 - 1e-12);
-    let (lo, hi) = (1.0 - down, 1.0 + up);
+    let (lo, hi) = dao_tests::chi_square_mean_interval(nn, 0.0005);
     let mean = sum_nees / nn;
     let share = inside as f64 / nn;
     let half = ((1.0f64 / 0.0005).ln() / (2.0 * nn)).sqrt();
