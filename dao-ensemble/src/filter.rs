@@ -18,6 +18,10 @@
 //! Kalman filter's. `C` is symmetric positive definite (`I` plus a sum of positive
 //! semi-definite terms); its square root comes from one symmetric eigendecomposition. All
 //! arithmetic is `f64`.
+//!
+//! With `m < n` the analysis also draws on spurious long-range correlations; the local analysis
+//! ([`EnsembleFilter::assimilate_local`], the LETKF) analyses every cell on its own with the
+//! measurements tapered by distance, Gaspari and Cohn's taper of the planner's localisation.
 
 use crate::error::{Error, Result};
 use crate::exact::Step;
@@ -163,6 +167,67 @@ impl EnsembleFilter {
     /// state is unchanged on error.
     pub fn assimilate(&mut self, obs: &Observations<'_>) -> Result<()> {
         let (n, m) = (self.cells(), self.members);
+        self.check(obs)?;
+        // C = I + Z^T diag(rho) Z and d = Z^T (b - rho mean), over the measured cells only.
+        let mut c = vec![0.0; m * m];
+        let mut d = vec![0.0; m];
+        for (j, row) in self.anomalies.chunks_exact(m).enumerate() {
+            add_cell(&mut c, &mut d, row, obs.information[j], obs.weighted[j] - obs.information[j] * self.mean[j]);
+        }
+        let (w, root) = transform(&c, &d, m)?;
+        let mut next = vec![0.0; n * m];
+        for ((row, out), mean) in self.anomalies.chunks_exact(m).zip(next.chunks_exact_mut(m)).zip(self.mean.iter_mut())
+        {
+            *mean += analysed(row, &w, &root, out);
+        }
+        self.anomalies = next;
+        Ok(())
+    }
+
+    /// The local analysis of `obs` (the LETKF): every cell `j` is analysed on its own, with the
+    /// measurements of cell `i` weighted by Gaspari and Cohn's taper of the distance
+    /// `|z_i - z_j|` with support `radius` (the planner's localisation at zero lag,
+    /// [`crate::localisation`]): `C_j = I + Z^T diag(rho l_j) Z`, `d_j = Z^T diag(l_j) (b - rho
+    /// mean)`, then row `j` of the mean and of `Z` as in [`Self::assimilate`]. An infinite
+    /// radius gives the global analysis. `positions` are the cells' `(x, y)` (length units).
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::assimilate`], and [`Error::Shape`] for `positions` not of `n` cells,
+    /// [`Error::Parameter`] for a radius that is not `> 0` (or NaN).
+    pub fn assimilate_local(&mut self, obs: &Observations<'_>, positions: &[[f64; 2]], radius: f64) -> Result<()> {
+        let (n, m) = (self.cells(), self.members);
+        self.check(obs)?;
+        if positions.len() != n {
+            return Err(Error::Shape { what: "cell positions vs cells", expected: n, got: positions.len() });
+        }
+        if radius.is_nan() || radius <= 0.0 {
+            return Err(Error::Parameter { what: "localisation radius", value: radius });
+        }
+        let measured: Vec<usize> = (0..n).filter(|&i| obs.information[i] > 0.0).collect();
+        let (mut mean, mut next) = (self.mean.clone(), vec![0.0; n * m]);
+        for j in 0..n {
+            let (mut c, mut d) = (vec![0.0; m * m], vec![0.0; m]);
+            for &i in &measured {
+                let (dx, dy) = (positions[i][0] - positions[j][0], positions[i][1] - positions[j][1]);
+                let taper = crate::localisation::gaspari_cohn(dx.hypot(dy), radius);
+                if taper > 0.0 {
+                    let row = &self.anomalies[i * m..(i + 1) * m];
+                    let rho = obs.information[i];
+                    add_cell(&mut c, &mut d, row, rho * taper, taper * (obs.weighted[i] - rho * self.mean[i]));
+                }
+            }
+            let (w, root) = transform(&c, &d, m)?;
+            mean[j] += analysed(&self.anomalies[j * m..(j + 1) * m], &w, &root, &mut next[j * m..(j + 1) * m]);
+        }
+        (self.mean, self.anomalies) = (mean, next);
+        Ok(())
+    }
+
+    /// Checks that `obs` is of this filter's cells, with finite information `>= 0` and finite
+    /// weighted values.
+    fn check(&self, obs: &Observations<'_>) -> Result<()> {
+        let n = self.cells();
         for (what, v) in [("information per cell", obs.information), ("weighted values per cell", obs.weighted)] {
             if v.len() != n {
                 return Err(Error::Shape { what, expected: n, got: v.len() });
@@ -174,52 +239,58 @@ impl EnsembleFilter {
         if let Some(&b) = obs.weighted.iter().find(|b| !b.is_finite()) {
             return Err(Error::Parameter { what: "information-weighted measurement (finite)", value: b });
         }
-        // C = I + Z^T diag(rho) Z and d = Z^T (b - rho mean), over the measured cells only.
-        let mut c = vec![0.0; m * m];
-        let mut d = vec![0.0; m];
-        for (j, row) in self.anomalies.chunks_exact(m).enumerate() {
-            let rho = obs.information[j];
-            if rho == 0.0 {
-                continue;
-            }
-            let innovation = obs.weighted[j] - rho * self.mean[j];
-            for a in 0..m {
-                let ra = rho * row[a];
-                d[a] += row[a] * innovation;
-                for b in a..m {
-                    c[a * m + b] += ra * row[b];
-                }
-            }
-        }
-        let c = faer::Mat::<f64>::from_fn(m, m, |a, b| {
-            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-            c[lo * m + hi] + if a == b { 1.0 } else { 0.0 }
-        });
-        let eigen = c.self_adjoint_eigen(faer::Side::Upper).map_err(|_| Error::NotPositiveDefinite { pivot: 0 })?;
-        let (u, s) = (eigen.U(), eigen.S().column_vector());
-        if let Some(q) = (0..m).find(|&q| !(s[q].is_finite() && s[q] > 0.0)) {
-            return Err(Error::NotPositiveDefinite { pivot: q });
-        }
-        // w = U diag(1/s) U^T d and T = U diag(1/sqrt s) U^T.
-        let ud: Vec<f64> = (0..m).map(|q| (0..m).map(|a| u[(a, q)] * d[a]).sum::<f64>() / s[q]).collect();
-        let w: Vec<f64> = (0..m).map(|a| (0..m).map(|q| u[(a, q)] * ud[q]).sum()).collect();
-        let root: Vec<f64> = (0..m * m)
-            .map(|i| {
-                let (a, b) = (i / m, i % m);
-                (0..m).map(|q| u[(a, q)] * u[(b, q)] / s[q].sqrt()).sum()
-            })
-            .collect();
-        let mut next = vec![0.0; n * m];
-        for ((row, out), mean) in self.anomalies.chunks_exact(m).zip(next.chunks_exact_mut(m)).zip(self.mean.iter_mut())
-        {
-            *mean += row.iter().zip(&w).map(|(z, w)| z * w).sum::<f64>();
-            for (b, o) in out.iter_mut().enumerate() {
-                *o = (0..m).map(|a| row[a] * root[a * m + b]).sum();
-            }
-        }
-        self.anomalies = next;
         Ok(())
     }
+}
+
+/// Adds one cell's measurement to `c` (upper triangle, `m x m`) and `d`: `c += rho z z^T`,
+/// `d += z innovation`, for the cell's anomaly row `z` (nothing for `rho = 0`).
+fn add_cell(c: &mut [f64], d: &mut [f64], z: &[f64], rho: f64, innovation: f64) {
+    if rho == 0.0 {
+        return;
+    }
+    let m = z.len();
+    for a in 0..m {
+        let ra = rho * z[a];
+        d[a] += z[a] * innovation;
+        for b in a..m {
+            c[a * m + b] += ra * z[b];
+        }
+    }
+}
+
+/// `(C^-1 d, C^-1/2)` for `C = I + c` (`c` given by its upper triangle, `m x m`), from one
+/// symmetric eigendecomposition.
+fn transform(c: &[f64], d: &[f64], m: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    let c = faer::Mat::<f64>::from_fn(m, m, |a, b| {
+        let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+        c[lo * m + hi] + if a == b { 1.0 } else { 0.0 }
+    });
+    let eigen = c.self_adjoint_eigen(faer::Side::Upper).map_err(|_| Error::NotPositiveDefinite { pivot: 0 })?;
+    let (u, s) = (eigen.U(), eigen.S().column_vector());
+    if let Some(q) = (0..m).find(|&q| !(s[q].is_finite() && s[q] > 0.0)) {
+        return Err(Error::NotPositiveDefinite { pivot: q });
+    }
+    // w = U diag(1/s) U^T d and T = U diag(1/sqrt s) U^T.
+    let ud: Vec<f64> = (0..m).map(|q| (0..m).map(|a| u[(a, q)] * d[a]).sum::<f64>() / s[q]).collect();
+    let w = (0..m).map(|a| (0..m).map(|q| u[(a, q)] * ud[q]).sum()).collect();
+    let root = (0..m * m)
+        .map(|i| {
+            let (a, b) = (i / m, i % m);
+            (0..m).map(|q| u[(a, q)] * u[(b, q)] / s[q].sqrt()).sum()
+        })
+        .collect();
+    Ok((w, root))
+}
+
+/// One cell's analysis from its anomaly row `z` (length `m`): writes `z T` into `out` and
+/// returns the mean's increment `z w`.
+fn analysed(z: &[f64], w: &[f64], root: &[f64], out: &mut [f64]) -> f64 {
+    let m = z.len();
+    for (b, o) in out.iter_mut().enumerate() {
+        *o = (0..m).map(|a| z[a] * root[a * m + b]).sum();
+    }
+    z.iter().zip(w).map(|(a, b)| a * b).sum()
 }
 
 #[cfg(test)]
@@ -377,6 +448,48 @@ mod tests {
         }
         println!("ETKF against the dense Joseph-form filter over {steps} steps: worst relative {worst:.2e}");
         assert!(worst <= 1e-10, "worst relative difference {worst:e}");
+    }
+
+    #[test]
+    fn each_cells_local_analysis_is_the_dense_filter_with_tapered_information() {
+        // Row j of the LETKF is the dense Kalman filter's cell j when every measurement of cell
+        // i enters with information rho_i l_ij (R localisation): checked cell by cell, for a
+        // factor with fewer columns than cells, against the dense Joseph-form update.
+        let (nx, ny, m) = (4usize, 3usize, 5usize);
+        let n = nx * ny;
+        let positions: Vec<[f64; 2]> = (0..n).map(|j| [(j % nx) as f64 * 1.5, (j / nx) as f64]).collect();
+        let rho: Vec<f64> = (0..n).map(|j| if j % 5 == 2 { 0.0 } else { 0.5 + 0.25 * (j % 3) as f64 }).collect();
+        let b: Vec<f64> = (0..n).map(|j| rho[j] * (0.8 + 0.1 * j as f64)).collect();
+        let (mean, z) = prior(n, m);
+        let radius = 3.0;
+        let mut local = EnsembleFilter::new(mean.clone(), z.clone(), m).unwrap();
+        local.assimilate_local(&Observations { information: &rho, weighted: &b }, &positions, radius).unwrap();
+        let variance = local.variance();
+        for j in 0..n {
+            let taper: Vec<f64> = (0..n)
+                .map(|i| {
+                    let d = (positions[i][0] - positions[j][0]).hypot(positions[i][1] - positions[j][1]);
+                    crate::localisation::gaspari_cohn(d, radius)
+                })
+                .collect();
+            let rho_j: Vec<f64> = rho.iter().zip(&taper).map(|(r, l)| r * l).collect();
+            let b_j: Vec<f64> = b.iter().zip(&taper).map(|(b, l)| b * l).collect();
+            let (mean_ref, p_ref) = dense(&mean, &z, m, &rho_j, &b_j);
+            assert!((local.mean()[j] - mean_ref[j]).abs() <= 1e-12 * mean_ref[j].abs().max(1.0), "cell {j} mean");
+            assert!((variance[j] - p_ref[(j, j)]).abs() <= 1e-12 * p_ref[(j, j)].max(1e-3), "cell {j} variance");
+        }
+        // An infinite radius is the global analysis, bit for bit.
+        let mut global = EnsembleFilter::new(mean.clone(), z.clone(), m).unwrap();
+        global.assimilate(&Observations { information: &rho, weighted: &b }).unwrap();
+        let mut wide = EnsembleFilter::new(mean, z, m).unwrap();
+        wide.assimilate_local(&Observations { information: &rho, weighted: &b }, &positions, f64::INFINITY).unwrap();
+        assert_eq!(wide, global);
+        let before = wide.clone();
+        let obs = Observations { information: &rho, weighted: &b };
+        assert!(wide.assimilate_local(&obs, &positions[1..], radius).is_err());
+        assert!(wide.assimilate_local(&obs, &positions, 0.0).is_err());
+        assert!(wide.assimilate_local(&obs, &positions, f64::NAN).is_err());
+        assert_eq!(wide, before);
     }
 
     #[test]
