@@ -161,8 +161,9 @@ class StrategyRuns:
     columns: List[str]
     """Names of the last axis of ``rows``."""
     rows: FloatArray
-    """``(seeds, T + 1, 7)``: step, weighted_variance, weighted_rmse, consistency,
-    within_two_sigma, effort, replan_evaluations."""
+    """``(seeds, T + 1, 9)``: step, weighted_variance, weighted_rmse, consistency,
+    within_two_sigma, effort, replan_evaluations, physical_effort, grid_rmse (in an ensemble
+    mission, of the forecast F - K steps ahead)."""
     paths: FloatArray
     """Executed positions ``(seeds, vehicles, T + 1, 2)``."""
     final_error: FloatArray
@@ -188,6 +189,8 @@ def mission(
     budget: Optional[float] = None,
     current: Tuple[float, float] = (0.0, 0.0),
     current_walk: float = 0.0,
+    current_error: Tuple[float, float] = (0.0, 0.0),
+    current_error_walk: float = 0.0,
     seeds: int = 10,
     seed: int = 0,
     lose_vehicle: Optional[Tuple[int, int]] = None,

@@ -335,7 +335,7 @@ pub fn score(
 /// The engine's errors; a localised evaluation whose work (every cell a target, as for the
 /// forecast map: cells x steps x cells within the radius x padded columns) is beyond the
 /// [`Allowance`].
-fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
+pub(crate) fn evaluator<'w, 'p, 'a, 's, T: Real + Send + Sync>(
     problem: &'p HostProblem<'a, T>,
     members: &'s Members<T>,
     spec: &EnsembleSpec,

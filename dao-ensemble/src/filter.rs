@@ -23,6 +23,9 @@
 //! ([`EnsembleFilter::assimilate_local`], the LETKF) analyses every cell on its own with the
 //! measurements tapered by distance, Gaspari and Cohn's taper of the planner's localisation.
 
+use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+use faer::{Accum, Par};
+
 use crate::error::{Error, Result};
 use crate::exact::Step;
 use crate::prior::ensemble_variance;
@@ -168,13 +171,9 @@ impl EnsembleFilter {
     pub fn assimilate(&mut self, obs: &Observations<'_>) -> Result<()> {
         let (n, m) = (self.cells(), self.members);
         self.check(obs)?;
-        // C = I + Z^T diag(rho) Z and d = Z^T (b - rho mean), over the measured cells only.
-        let mut c = vec![0.0; m * m];
-        let mut d = vec![0.0; m];
-        for (j, row) in self.anomalies.chunks_exact(m).enumerate() {
-            add_cell(&mut c, &mut d, row, obs.information[j], obs.weighted[j] - obs.information[j] * self.mean[j]);
-        }
-        let (w, root) = transform(&c, &d, m)?;
+        let measured: Vec<(usize, f64)> = (0..n).filter(|&i| obs.information[i] > 0.0).map(|i| (i, 1.0)).collect();
+        let mut rows = Rows::new();
+        let (w, root) = self.transform(obs, &measured, &mut rows)?;
         let mut next = vec![0.0; n * m];
         for ((row, out), mean) in self.anomalies.chunks_exact(m).zip(next.chunks_exact_mut(m)).zip(self.mean.iter_mut())
         {
@@ -185,16 +184,20 @@ impl EnsembleFilter {
     }
 
     /// The local analysis of `obs` (the LETKF): every cell `j` is analysed on its own, with the
-    /// measurements of cell `i` weighted by Gaspari and Cohn's taper of the distance
+    /// measurements of cell `i` weighted by Gaspari and Cohn's taper `l_ij` of the distance
     /// `|z_i - z_j|` with support `radius` (the planner's localisation at zero lag,
     /// [`crate::localisation`]): `C_j = I + Z^T diag(rho l_j) Z`, `d_j = Z^T diag(l_j) (b - rho
     /// mean)`, then row `j` of the mean and of `Z` as in [`Self::assimilate`]. An infinite
-    /// radius gives the global analysis. `positions` are the cells' `(x, y)` (length units).
+    /// radius gives the global analysis (the same bits). `positions` are the cells' `(x, y)`
+    /// (length units). Work: for every cell, `L m^2` multiply-adds over the `L` measured cells
+    /// within `radius` and one `m x m` symmetric eigendecomposition; the cells within reach are
+    /// found through square buckets of side `radius`.
     ///
     /// # Errors
     ///
     /// As [`Self::assimilate`], and [`Error::Shape`] for `positions` not of `n` cells,
-    /// [`Error::Parameter`] for a radius that is not `> 0` (or NaN).
+    /// [`Error::Parameter`] for a radius that is not `> 0` (or NaN) or a position that is not
+    /// finite.
     pub fn assimilate_local(&mut self, obs: &Observations<'_>, positions: &[[f64; 2]], radius: f64) -> Result<()> {
         let (n, m) = (self.cells(), self.members);
         self.check(obs)?;
@@ -204,24 +207,68 @@ impl EnsembleFilter {
         if radius.is_nan() || radius <= 0.0 {
             return Err(Error::Parameter { what: "localisation radius", value: radius });
         }
+        if let Some(p) = positions.iter().flatten().find(|x| !x.is_finite()) {
+            return Err(Error::Parameter { what: "cell position (finite)", value: *p });
+        }
         let measured: Vec<usize> = (0..n).filter(|&i| obs.information[i] > 0.0).collect();
+        let buckets = Buckets::new(positions, &measured, radius);
         let (mut mean, mut next) = (self.mean.clone(), vec![0.0; n * m]);
+        let (mut near, mut rows) = (Vec::new(), Rows::new());
         for j in 0..n {
-            let (mut c, mut d) = (vec![0.0; m * m], vec![0.0; m]);
-            for &i in &measured {
+            near.clear();
+            buckets.near(positions, j, |i| {
                 let (dx, dy) = (positions[i][0] - positions[j][0], positions[i][1] - positions[j][1]);
-                let taper = crate::localisation::gaspari_cohn(dx.hypot(dy), radius);
-                if taper > 0.0 {
-                    let row = &self.anomalies[i * m..(i + 1) * m];
-                    let rho = obs.information[i];
-                    add_cell(&mut c, &mut d, row, rho * taper, taper * (obs.weighted[i] - rho * self.mean[i]));
+                // The taper is 0 from the radius on: only closer cells need the distance.
+                if dx * dx + dy * dy < radius * radius {
+                    let taper = crate::localisation::gaspari_cohn(dx.hypot(dy), radius);
+                    if taper > 0.0 {
+                        near.push((i, taper));
+                    }
                 }
-            }
-            let (w, root) = transform(&c, &d, m)?;
+            });
+            let (w, root) = self.transform(obs, &near, &mut rows)?;
             mean[j] += analysed(&self.anomalies[j * m..(j + 1) * m], &w, &root, &mut next[j * m..(j + 1) * m]);
         }
         (self.mean, self.anomalies) = (mean, next);
         Ok(())
+    }
+
+    /// `(C^-1 d, C^-1/2)` for the measured cells `near` (cell, taper `l`), in increasing cell
+    /// order: `C = I + G^T G` with the rows `G_r = sqrt(l rho_i) z_i` (one dense product) and
+    /// `d = sum_r l z_i (b_i - rho_i mean_i)`; `rows` is the reused storage of `G`.
+    fn transform(
+        &self,
+        obs: &Observations<'_>,
+        near: &[(usize, f64)],
+        rows: &mut Rows,
+    ) -> Result<(Vec<f64>, faer::Mat<f64>)> {
+        let m = self.members;
+        let g = rows.sized(near.len(), m);
+        let mut d = vec![0.0; m];
+        for (r, &(i, taper)) in near.iter().enumerate() {
+            let z = &self.anomalies[i * m..(i + 1) * m];
+            let rho = obs.information[i];
+            let (scale, innovation) = ((taper * rho).sqrt(), taper * (obs.weighted[i] - rho * self.mean[i]));
+            for (a, za) in z.iter().enumerate() {
+                g[(r, a)] = scale * za;
+                d[a] += za * innovation;
+            }
+        }
+        let mut c = faer::Mat::<f64>::identity(m, m);
+        if !near.is_empty() {
+            matmul(
+                c.as_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                g.transpose(),
+                BlockStructure::Rectangular,
+                g.as_ref(),
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            );
+        }
+        symmetric_root(&c, &d)
     }
 
     /// Checks that `obs` is of this filter's cells, with finite information `>= 0` and finite
@@ -243,52 +290,118 @@ impl EnsembleFilter {
     }
 }
 
-/// Adds one cell's measurement to `c` (upper triangle, `m x m`) and `d`: `c += rho z z^T`,
-/// `d += z innovation`, for the cell's anomaly row `z` (nothing for `rho = 0`).
-fn add_cell(c: &mut [f64], d: &mut [f64], z: &[f64], rho: f64, innovation: f64) {
-    if rho == 0.0 {
-        return;
-    }
-    let m = z.len();
-    for a in 0..m {
-        let ra = rho * z[a];
-        d[a] += z[a] * innovation;
-        for b in a..m {
-            c[a * m + b] += ra * z[b];
-        }
-    }
-}
-
-/// `(C^-1 d, C^-1/2)` for `C = I + c` (`c` given by its upper triangle, `m x m`), from one
-/// symmetric eigendecomposition.
-fn transform(c: &[f64], d: &[f64], m: usize) -> Result<(Vec<f64>, Vec<f64>)> {
-    let c = faer::Mat::<f64>::from_fn(m, m, |a, b| {
-        let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-        c[lo * m + hi] + if a == b { 1.0 } else { 0.0 }
-    });
-    let eigen = c.self_adjoint_eigen(faer::Side::Upper).map_err(|_| Error::NotPositiveDefinite { pivot: 0 })?;
-    let (u, s) = (eigen.U(), eigen.S().column_vector());
+/// `(C^-1 d, C^-1/2)` for the symmetric positive definite `C` (its lower triangle read), from
+/// one symmetric eigendecomposition `C = U S U^T`: `C^-1 d = U S^-1 U^T d` and
+/// `C^-1/2 = (U S^-1/2) U^T` (one dense product).
+fn symmetric_root(c: &faer::Mat<f64>, d: &[f64]) -> Result<(Vec<f64>, faer::Mat<f64>)> {
+    let m = d.len();
+    // nalgebra's symmetric eigensolver: about 1.7 times faster than faer's at m = 32.
+    let full = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| if a >= b { c[(a, b)] } else { c[(b, a)] });
+    let eigen = nalgebra::SymmetricEigen::try_new(full, f64::EPSILON, 0).ok_or(Error::NotPositiveDefinite { pivot: 0 })?;
+    let (u, s) = (&eigen.eigenvectors, &eigen.eigenvalues);
     if let Some(q) = (0..m).find(|&q| !(s[q].is_finite() && s[q] > 0.0)) {
         return Err(Error::NotPositiveDefinite { pivot: q });
     }
-    // w = U diag(1/s) U^T d and T = U diag(1/sqrt s) U^T.
-    let ud: Vec<f64> = (0..m).map(|q| (0..m).map(|a| u[(a, q)] * d[a]).sum::<f64>() / s[q]).collect();
-    let w = (0..m).map(|a| (0..m).map(|q| u[(a, q)] * ud[q]).sum()).collect();
-    let root = (0..m * m)
-        .map(|i| {
-            let (a, b) = (i / m, i % m);
-            (0..m).map(|q| u[(a, q)] * u[(b, q)] / s[q].sqrt()).sum()
-        })
-        .collect();
+    let ud: Vec<f64> = (0..m).map(|q| u.column(q).iter().zip(d).map(|(x, y)| x * y).sum::<f64>() / s[q]).collect();
+    let mut w = vec![0.0; m];
+    for (q, c) in ud.iter().enumerate() {
+        w.iter_mut().zip(u.column(q).iter()).for_each(|(w, x)| *w += x * c);
+    }
+    let scaled = faer::Mat::<f64>::from_fn(m, m, |a, q| u[(a, q)] / s[q].sqrt());
+    let unscaled = faer::Mat::<f64>::from_fn(m, m, |a, q| u[(a, q)]);
+    let mut root = faer::Mat::<f64>::zeros(m, m);
+    faer::linalg::matmul::matmul(root.as_mut(), Accum::Replace, scaled.as_ref(), unscaled.transpose(), 1.0, Par::Seq);
     Ok((w, root))
+}
+
+/// The reused storage of the rows `G` of one analysis.
+struct Rows(faer::Mat<f64>);
+
+impl Rows {
+    fn new() -> Self {
+        Self(faer::Mat::zeros(0, 0))
+    }
+
+    /// `G` as an `rows x m` matrix (its entries are all written by the caller).
+    fn sized(&mut self, rows: usize, m: usize) -> &mut faer::Mat<f64> {
+        if self.0.nrows() != rows || self.0.ncols() != m {
+            self.0 = faer::Mat::zeros(rows, m);
+        }
+        &mut self.0
+    }
+}
+
+/// The measured cells sorted into square buckets of side `radius` over their bounding box, so
+/// that the cells within `radius` of a point are in its bucket and the eight around it (one
+/// bucket for an infinite or very large radius).
+struct Buckets {
+    origin: [f64; 2],
+    side: f64,
+    shape: [usize; 2],
+    /// Cells of bucket `by * shape[0] + bx`, in increasing order.
+    cells: Vec<Vec<usize>>,
+}
+
+impl Buckets {
+    /// Most buckets along an axis.
+    const MAX_PER_AXIS: f64 = 4096.0;
+
+    fn new(positions: &[[f64; 2]], measured: &[usize], radius: f64) -> Self {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in positions {
+            for a in 0..2 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(0.0);
+        // A side of at least `radius`, and few enough buckets to hold.
+        let side = radius.max(extent / Self::MAX_PER_AXIS).max(f64::MIN_POSITIVE);
+        let count = |a: usize| {
+            if hi[a] >= lo[a] && side.is_finite() { ((hi[a] - lo[a]) / side).floor() as usize + 1 } else { 1 }
+        };
+        let shape = [count(0), count(1)];
+        let mut buckets = Self { origin: lo, side, shape, cells: vec![Vec::new(); shape[0] * shape[1]] };
+        for &i in measured {
+            let b = buckets.of(positions[i]);
+            buckets.cells[b[1] * shape[0] + b[0]].push(i);
+        }
+        buckets
+    }
+
+    /// The bucket of `p`.
+    fn of(&self, p: [f64; 2]) -> [usize; 2] {
+        let at = |a: usize| {
+            if self.side.is_finite() {
+                (((p[a] - self.origin[a]) / self.side).floor().max(0.0) as usize).min(self.shape[a] - 1)
+            } else {
+                0
+            }
+        };
+        [at(0), at(1)]
+    }
+
+    /// Calls `visit` with every measured cell in the buckets around cell `j`, in increasing
+    /// cell order.
+    fn near(&self, positions: &[[f64; 2]], j: usize, mut visit: impl FnMut(usize)) {
+        let [bx, by] = self.of(positions[j]);
+        let span = |b: usize, len: usize| b.saturating_sub(1)..(b + 2).min(len);
+        let mut found: Vec<usize> = Vec::new();
+        for y in span(by, self.shape[1]) {
+            for x in span(bx, self.shape[0]) {
+                found.extend(&self.cells[y * self.shape[0] + x]);
+            }
+        }
+        found.sort_unstable();
+        found.into_iter().for_each(&mut visit);
+    }
 }
 
 /// One cell's analysis from its anomaly row `z` (length `m`): writes `z T` into `out` and
 /// returns the mean's increment `z w`.
-fn analysed(z: &[f64], w: &[f64], root: &[f64], out: &mut [f64]) -> f64 {
-    let m = z.len();
+fn analysed(z: &[f64], w: &[f64], root: &faer::Mat<f64>, out: &mut [f64]) -> f64 {
     for (b, o) in out.iter_mut().enumerate() {
-        *o = (0..m).map(|a| z[a] * root[a * m + b]).sum();
+        *o = root.col(b).iter().zip(z).map(|(t, z)| z * t).sum();
     }
     z.iter().zip(w).map(|(a, b)| a * b).sum()
 }

@@ -66,9 +66,42 @@ pub fn gaussian_prior<T: Real>(
     length: f64,
     seed: u64,
 ) -> Result<Vec<T>> {
-    let cells = checked_prior(nx, ny, spacing, variance, length)?;
     if members < 2 {
+        checked_prior(nx, ny, spacing, variance, length)?;
         return Err(Error::TooFewMembers { got: members });
+    }
+    let x = gaussian_fields(nx, ny, spacing, members, variance, length, seed)?;
+    let norm = 1.0 / ((members - 1) as f64).sqrt();
+    let mut z0 = Vec::with_capacity(x.len());
+    for row in x.chunks_exact(members) {
+        let mean = row.iter().sum::<f64>() / members as f64;
+        z0.extend(row.iter().map(|v| T::of_f64((v - mean) * norm)));
+    }
+    Ok(z0)
+}
+
+/// `count` independent random fields `X` (`n x count`, row-major: `x[j * count + c]`) drawn from
+/// the zero-mean Gaussian of [`gaussian_prior`] (point variance `variance`, correlation
+/// `exp(-d² / (2 length²))`) with `seed`: the fields [`gaussian_prior`] centres, uncentred, so
+/// each column is one draw (a mission's true field is one). The same seed and `count` give
+/// the same fields; the first columns of a larger `count` are not the same draws.
+///
+/// # Errors
+///
+/// As [`gaussian_prior`], with [`Error::TooFewMembers`] for `count = 0`.
+pub fn gaussian_fields(
+    nx: usize,
+    ny: usize,
+    spacing: [f64; 2],
+    count: usize,
+    variance: f64,
+    length: f64,
+    seed: u64,
+) -> Result<Vec<f64>> {
+    let cells = checked_prior(nx, ny, spacing, variance, length)?;
+    let members = count;
+    if members == 0 {
+        return Err(Error::TooFewMembers { got: 0 });
     }
     let entries = cells.checked_mul(members).ok_or(Error::Shape {
         what: "prior cells x members",
@@ -109,13 +142,7 @@ pub fn gaussian_prior<T: Real>(
             }
         }
     }
-    let norm = 1.0 / ((members - 1) as f64).sqrt();
-    let mut z0 = Vec::with_capacity(entries);
-    for row in x.chunks_exact(members) {
-        let mean = row.iter().sum::<f64>() / members as f64;
-        z0.extend(row.iter().map(|v| T::of_f64((v - mean) * norm)));
-    }
-    Ok(z0)
+    Ok(x)
 }
 
 /// Eigenvalues of the prior's covariance below this fraction of the largest are dropped by

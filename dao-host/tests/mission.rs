@@ -460,8 +460,8 @@ fn bad_flags_are_one_line_and_exit_code_2() {
         (&["--lose-vehicle", "1@30"], "--lose-vehicle: step 30 is not before the mission's end T = 30"),
         (&["--lose-vehicle", "one@5"], "--lose-vehicle: expected I@STEP"),
         (&["--replan-every", "0"], "--replan-every: must be >= 1, got 0"),
-        (&["--current", "abc"], "--current: expected CX,CY (two finite numbers), got `abc`"),
-        (&["--current", "1,2,3"], "--current: expected CX,CY"),
+        (&["--current", "abc"], "--current: expected two finite numbers X,Y, got `abc`"),
+        (&["--current", "1,2,3"], "--current: expected two finite numbers X,Y"),
         (&["--verification", "fixed"], "--verification: fixed: the scenario's forecast step F = 10"),
     ];
     for (extra, expect) in cases {

@@ -25,7 +25,7 @@ use crate::options as shared;
 use crate::scenario::{Data, Scenario};
 
 /// The columns of [`StrategyRuns::rows`], in order.
-pub const COLUMNS: [&str; 8] = [
+pub const COLUMNS: [&str; 9] = [
     "step",
     "weighted_variance",
     "weighted_rmse",
@@ -34,6 +34,7 @@ pub const COLUMNS: [&str; 8] = [
     "effort",
     "replan_evaluations",
     "physical_effort",
+    "grid_rmse",
 ];
 
 /// Every seed's run of one strategy at one knob setting.
@@ -104,15 +105,9 @@ fn strategy(name: &str) -> PyResult<Strategy> {
 /// Flies the mission `args` over `data`, the summary as JSON text.
 fn compute(data: &Data, request: &Request) -> Result<(Results, String, dao_engine::mission::Options)> {
     let source = data.source.as_str();
-    if data.ensemble.is_some() {
-        return Err(Error::input(
-            source,
-            "ensemble: the mission flies the diagonal field; remove the host-only ensemble member",
-        ));
-    }
     let s = &data.scenario;
     let options = request.options(s.horizon.steps as usize, s.vehicles.len())?;
-    let setup = Setup::new(source, s.clone(), data.bytes.clone(), options)?;
+    let setup = Setup::new(source, s.clone(), data.bytes.clone(), data.ensemble.clone(), options)?;
     let results = simulate(&setup, &Unwatched)?;
     let summary = output::summary(&setup.options, source, "dao.mission", &results.records, results.seconds);
     let text = serde_json::to_string(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
@@ -137,6 +132,7 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
                 w.effort,
                 w.replan_evaluations as f64,
                 w.physical_effort,
+                w.grid_rmse,
             ]
         })
         .collect();
@@ -179,10 +175,15 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
 /// (default `max(1, K / 5)`). `evals`: evaluations of `J` per replan (deterministic);
 /// `budget`: seconds of wall clock per replan instead (not reproducible). `current`: `(cx,
 /// cy)` length units per step added to every vehicle's position; `current_walk`: standard
-/// deviation of its random walk per axis and step. `seeds` worlds from `seed` on.
+/// deviation of its random walk per axis and step. A scenario with an ensemble member flies an
+/// ensemble mission (the field moves): `current_error`: `(bx, by)`, the true current of the
+/// field minus the ensemble's, length units per step, and `current_error_walk` its random
+/// walk's standard deviation per axis and step. `seeds` worlds from `seed` on.
 /// `lose_vehicle`: `(vehicle, step)`, the vehicle (from 0) lost at that mission step.
 /// `strategies`: some of `"dao"`, `"dao-shrinking"` (replanning to the mission's end, `K' = T -
-/// s`), `"open-loop"`, `"lawnmower"`, `"greedy"` (default the first, third and fourth).
+/// s`), `"open-loop"`, `"lawnmower"`, `"greedy"`, and over an ensemble `"ensemble-dao"`,
+/// `"ensemble-open-loop"` (default `dao`, `open-loop`, `lawnmower`; over an ensemble
+/// `ensemble-dao`, `ensemble-open-loop`, `dao`, `lawnmower`, `greedy`).
 /// `effort_scales`: scales of the control weight the planning strategies plan with, each flown
 /// (default `[1]`); `lawnmower_passes`: the lawnmower's passes over its pattern (default `[1]`);
 /// `greedy_speeds`: the greedy baseline's speeds in lawnmower one-pass speeds (default `[1]`).
@@ -196,7 +197,7 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
 #[pyfunction]
 #[pyo3(signature = (
     scenario, steps=None, replan_every=None, evals=40, budget=None, current=(0.0, 0.0), current_walk=0.0,
-    seeds=10, seed=0, lose_vehicle=None, strategies=None, effort_scales=None, lawnmower_passes=None,
+    current_error=(0.0, 0.0), current_error_walk=0.0, seeds=10, seed=0, lose_vehicle=None, strategies=None, effort_scales=None, lawnmower_passes=None,
     greedy_speeds=None, verification="rolling", precision="f64", threads=1, plan_threads=1
 ))]
 #[allow(clippy::too_many_arguments)]
@@ -209,6 +210,8 @@ pub fn mission(
     budget: Option<f64>,
     current: (f64, f64),
     current_walk: f64,
+    current_error: (f64, f64),
+    current_error_walk: f64,
     seeds: u64,
     seed: u64,
     lose_vehicle: Option<(usize, usize)>,
@@ -229,7 +232,7 @@ pub fn mission(
         other => return Err(input("verification", format_args!("expected \"rolling\" or \"fixed\", got {other:?}"))),
     };
     let strategies = match strategies {
-        None => vec![Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower],
+        None => dao_engine::mission::default_strategies(data.ensemble.is_some()),
         Some(names) => names.iter().map(|n| strategy(n)).collect::<PyResult<_>>()?,
     };
     let request = Request {
@@ -239,6 +242,8 @@ pub fn mission(
         evals,
         current: [current.0, current.1],
         current_walk,
+        current_error: [current_error.0, current_error.1],
+        current_error_walk,
         seeds,
         seed,
         lose: lose_vehicle,

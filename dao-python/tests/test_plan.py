@@ -72,7 +72,8 @@ def test_mission_metrics():
     for name in m.strategies:
         r = m.runs[name]
         assert r.name == name and r.seeds == [0, 1]
-        assert r.rows.shape == (2, 17, 8) and r.columns[1] == "weighted_variance" and r.columns[7] == "physical_effort"
+        assert r.rows.shape == (2, 17, 9) and r.columns[1] == "weighted_variance" and r.columns[7] == "physical_effort"
+        assert r.columns[8] == "grid_rmse"
         assert r.paths.shape == (2, 2, 17, 2)
         assert r.final_error.shape == (2, 11, 11)
         assert np.all(np.diff(r.rows[:, :, 0], axis=1) == 1)

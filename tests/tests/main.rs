@@ -5,6 +5,7 @@ mod bounded_work;
 mod closed_form;
 mod ensemble;
 mod ensemble_filter;
+mod ensemble_mission;
 mod generalizations;
 mod gradient;
 mod held_cells;

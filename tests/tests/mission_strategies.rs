@@ -29,6 +29,8 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
         evals: 6,
         current: [0.0, 0.0],
         current_walk: 0.0,
+        current_error: [0.0, 0.0],
+        current_error_walk: 0.0,
         seeds: 2,
         seed: 3,
         lose: Some((1, 13)),
@@ -42,7 +44,7 @@ fn every_strategy_is_scored_by_the_same_filter_and_effort() {
         plan_threads: 1,
     };
     let options = request.options(8, 2).expect("options");
-    let setup = Setup::new("mission preset", scenario, bytes.clone(), options).expect("setup");
+    let setup = Setup::new("mission preset", scenario, bytes.clone(), None, options).expect("setup");
     let results = simulate(&setup, &Unwatched).expect("mission");
     let mut init = Box::new(HostControls::<f64>::empty());
     let loaded = load::<f64, Grown>(&bytes, &mut init).expect("load");

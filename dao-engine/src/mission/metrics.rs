@@ -20,6 +20,8 @@ pub struct Row {
     pub weighted_variance: f64,
     /// `sqrt(sum_j t_j (fhat_j - f_j)^2 / sum_j t_j)` (field units).
     pub weighted_rmse: f64,
+    /// `sqrt(mean_j (fhat_j - f_j)^2)` over every cell of the grid (field units).
+    pub grid_rmse: f64,
     /// Mean over cells of `(fhat_j - f_j)^2 / p_j` (about 1 when consistent).
     pub consistency: f64,
     /// Share of cells with `|fhat_j - f_j| <= 2 sqrt(p_j)` (about 0.95 when consistent).
@@ -35,11 +37,12 @@ pub struct Row {
 }
 
 impl Row {
-    /// The row of step `step` from the filter's metrics, the effort and the physical effort so
-    /// far and the evaluations of a replan made at that step.
+    /// The row of step `step` from the filter's metrics, the RMSE over the grid, the effort
+    /// and the physical effort so far and the evaluations of a replan made at that step.
     pub fn new<T: Real>(
         step: usize,
         m: &Metrics<T>,
+        grid_rmse: f64,
         [effort, physical_effort]: [f64; 2],
         replan_evaluations: usize,
     ) -> Self {
@@ -47,6 +50,7 @@ impl Row {
             step,
             weighted_variance: m.weighted_variance.as_f64(),
             weighted_rmse: m.weighted_rmse.as_f64(),
+            grid_rmse,
             consistency: m.consistency.as_f64(),
             within_two_sigma: m.within_two_sigma.as_f64(),
             effort,

@@ -6,6 +6,10 @@
 //!
 //! - [`truth`]: the simulated world: the true field, the current, the measurements, and the
 //!   seeded generators they draw from;
+//! - [`flow`]: the moving world of an ensemble mission: the true field carried by a current the
+//!   ensemble's model gets wrong;
+//! - [`world`]: either world with its filter (per cell, or the ensemble filter) and the per-step
+//!   metrics;
 //! - [`strategy`]: DAO replanning (rolling or shrinking horizon), the open-loop plan, the
 //!   lawnmower and the greedy baseline, each at one or more settings of its effort knob, and
 //!   the pilot that gives each vehicle its control;
@@ -19,6 +23,7 @@
 //! [`simulate`] runs every entry (strategy and knob) on every seed, on `--threads` threads (each
 //! run is independent and deterministic, so the results do not depend on the thread count).
 
+pub mod flow;
 pub mod greedy;
 pub mod lawnmower;
 pub mod metrics;
@@ -26,6 +31,7 @@ pub mod output;
 pub mod run;
 pub mod strategy;
 pub mod truth;
+pub mod world;
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -35,7 +41,9 @@ use dao_core::mission::Verification;
 
 use crate::error::{Error, Result};
 use crate::footprint::MAX_THREADS;
+use crate::format::ensemble::EnsembleSpec;
 use crate::format::scenario::HostScenario;
+use flow::CurrentError;
 use crate::session::Precision;
 use crate::watch::Watch;
 use run::Record;
@@ -56,6 +64,17 @@ pub const MAX_KNOBS: usize = 16;
 /// The range of every knob value: `KNOB_RANGE.0 ..= KNOB_RANGE.1`.
 pub const KNOB_RANGE: (f64, f64) = (1e-6, 1e6);
 
+/// The strategies a mission flies unless told: `dao`, `open-loop` and `lawnmower`; over an
+/// ensemble scenario (`ensemble`) `ensemble-dao`, `ensemble-open-loop`, `dao` (fed the
+/// ensemble's spread), `lawnmower` and `greedy`.
+pub fn default_strategies(ensemble: bool) -> Vec<Strategy> {
+    if ensemble {
+        vec![Strategy::EnsembleDao, Strategy::EnsembleOpenLoop, Strategy::Dao, Strategy::Lawnmower, Strategy::Greedy]
+    } else {
+        vec![Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower]
+    }
+}
+
 /// The settings of a simulated mission.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
@@ -72,6 +91,8 @@ pub struct Options {
     /// Standard deviation of the current's random walk per axis and step (length units per
     /// step; 0: constant).
     pub current_walk: f64,
+    /// An ensemble mission's error of the water's current (zero otherwise).
+    pub current_error: CurrentError,
     /// Seeds `first_seed .. first_seed + seeds`.
     pub seeds: u64,
     /// The first seed.
@@ -100,9 +121,9 @@ impl Options {
         let mut out = Vec::new();
         for &strategy in &self.strategies {
             let knobs = match strategy {
-                Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking => &self.effort_scales,
                 Strategy::Lawnmower => &self.lawnmower_passes,
                 Strategy::Greedy => &self.greedy_speeds,
+                _ => &self.effort_scales,
             };
             let labelled = knobs.len() > 1 || knobs.iter().any(|k| *k != 1.0);
             out.extend(knobs.iter().map(|&knob| Entry { strategy, knob, labelled }));
@@ -128,6 +149,11 @@ pub struct Request {
     pub current: [f64; 2],
     /// Standard deviation of the current's random walk per axis and step.
     pub current_walk: f64,
+    /// An ensemble mission: the true current minus the ensemble's at step 0 (length units per
+    /// step).
+    pub current_error: [f64; 2],
+    /// An ensemble mission: standard deviation of that error's random walk per axis and step.
+    pub current_error_walk: f64,
     /// Number of seeds (worlds).
     pub seeds: u64,
     /// The first seed.
@@ -192,16 +218,26 @@ impl Request {
             let why = format_args!("must be a finite number >= 0, got {}", Short(self.current_walk));
             return Err(Error::input("--current-walk", why));
         }
-        if !self.current.iter().all(|c| c.is_finite()) {
-            let why = format_args!("expected two finite numbers, got {:?}", self.current);
-            return Err(Error::input("--current", why));
+        if !(self.current_error_walk.is_finite() && self.current_error_walk >= 0.0) {
+            let why = format_args!("must be a finite number >= 0, got {}", Short(self.current_error_walk));
+            return Err(Error::input("--current-error-walk", why));
+        }
+        for (flag, c) in [("--current", self.current), ("--current-error", self.current_error)] {
+            if !c.iter().all(|c| c.is_finite()) {
+                return Err(Error::input(flag, format_args!("expected two finite numbers, got {c:?}")));
+            }
         }
         // The drift over the mission (and a walk's spread, bounded by the same) must stay a
         // coordinate the filter's squared distances can carry.
         let drift = dao_core::error::length_limit::<f32>() / steps as f64;
-        for (flag, v) in
-            [("--current", self.current[0]), ("--current", self.current[1]), ("--current-walk", self.current_walk)]
-        {
+        for (flag, v) in [
+            ("--current", self.current[0]),
+            ("--current", self.current[1]),
+            ("--current-walk", self.current_walk),
+            ("--current-error", self.current_error[0]),
+            ("--current-error", self.current_error[1]),
+            ("--current-error-walk", self.current_error_walk),
+        ] {
             if v.abs() > drift {
                 let why = format_args!(
                     "{} length units per step over {steps} steps drifts past {}, the largest coordinate (at most {} per step)",
@@ -268,6 +304,7 @@ impl Request {
             budget: self.budget.map_or(Budget::Evaluations(self.evals), Budget::Seconds),
             current: self.current,
             current_walk: self.current_walk,
+            current_error: CurrentError { bias: self.current_error, walk: self.current_error_walk },
             seeds: self.seeds,
             first_seed: self.seed,
             lose: self.lose,
@@ -298,19 +335,57 @@ pub struct Setup {
     pub open_bytes: Vec<u8>,
     /// The same scenario, decoded.
     pub open: HostScenario,
+    /// The ensemble member of the scenario: an ensemble mission (a moving field) when present.
+    pub ensemble: Option<EnsembleSpec>,
     /// The mission's settings.
     pub options: Options,
 }
 
 impl Setup {
-    /// The setup of `scenario` (validated `bytes`) under `options`.
+    /// The setup of `scenario` (validated `bytes`, with its `ensemble` member if any) under
+    /// `options`.
     ///
     /// # Errors
     ///
     /// A fixed verification time `F` shorter than the mission (`--steps`), or a whole-mission
-    /// scenario beyond the host's capacities.
-    pub fn new(source: &str, scenario: HostScenario, bytes: Vec<u8>, options: Options) -> Result<Self> {
+    /// scenario beyond the host's capacities; an ensemble strategy or a current error without
+    /// an ensemble, a file ensemble, or an ensemble mission whose truths are beyond the
+    /// [`crate::footprint::Allowance`].
+    pub fn new(
+        source: &str,
+        scenario: HostScenario,
+        bytes: Vec<u8>,
+        ensemble: Option<EnsembleSpec>,
+        options: Options,
+    ) -> Result<Self> {
         let (k, f) = (scenario.horizon.steps, scenario.horizon.forecast);
+        match &ensemble {
+            None => {
+                if let Some(s) = options.strategies.iter().find(|s| s.ensemble()) {
+                    let why = format_args!("{} plans over an ensemble: the scenario has no `ensemble` member", s.name());
+                    return Err(Error::input("--strategies", why));
+                }
+                let e = options.current_error;
+                for (flag, on) in [("--current-error", e.bias != [0.0, 0.0]), ("--current-error-walk", e.walk != 0.0)] {
+                    if on {
+                        let why = "moves the true field of an ensemble mission: the scenario has no `ensemble` member";
+                        return Err(Error::input(flag, why));
+                    }
+                }
+            }
+            Some(spec) => {
+                world::builtin(spec, source)?;
+                let cells = u64::from(scenario.grid.nx) * u64::from(scenario.grid.ny);
+                let len = options.steps.saturating_add(f.saturating_sub(k) as usize);
+                let bytes = flow::Flow::bytes(cells as usize, len).saturating_mul(options.threads.max(1) as u64);
+                let what = format_args!(
+                    "the true field at every step (T + F - K + 1 = {} steps x {} cells, per thread)",
+                    len.saturating_add(1),
+                    crate::footprint::Count(cells)
+                );
+                crate::footprint::Allowance::from_env()?.memory("--steps", bytes, what)?;
+            }
+        }
         let t = u32::try_from(options.steps).map_err(|_| Error::input("--steps", "too large"))?;
         let mut open = scenario.clone();
         open.horizon.steps = t;
@@ -337,7 +412,7 @@ impl Setup {
             v.controls.0 = u;
         }
         let open_bytes = crate::format::scenario::encode_checked(&open, &format!("{source} (open-loop, K = T)"))?;
-        Ok(Self { source: source.to_string(), scenario, bytes, open_bytes, open, options })
+        Ok(Self { source: source.to_string(), scenario, bytes, open_bytes, open, ensemble, options })
     }
 
     /// The scenario bytes a planning strategy plans with: the scenario's (`whole`: the
@@ -465,6 +540,8 @@ mod tests {
             evals: 40,
             current: [0.15, 0.1],
             current_walk: 0.0,
+            current_error: [0.0, 0.0],
+            current_error_walk: 0.0,
             seeds: 2,
             seed: 0,
             lose: Some((1, 100)),
@@ -509,6 +586,9 @@ mod tests {
         bad(|r| r.budget = Some(f64::NAN), "--budget", "finite");
         bad(|r| r.current_walk = -1.0, "--current-walk", ">= 0");
         bad(|r| r.current = [f64::INFINITY, 0.0], "--current", "finite");
+        bad(|r| r.current_error = [0.0, f64::NAN], "--current-error", "finite");
+        bad(|r| r.current_error = [1e30, 0.0], "--current-error", "drifts past");
+        bad(|r| r.current_error_walk = -0.5, "--current-error-walk", ">= 0");
         bad(|r| r.strategies.clear(), "--strategies", "at least one");
         bad(|r| r.effort_scales = vec![1.0, 0.0], "--effort-scales", "finite number > 0, got 0");
         bad(|r| r.lawnmower_passes = vec![f64::NAN], "--lawnmower-passes", "finite number > 0");

@@ -3,9 +3,12 @@
 //! - `ENTRY.csv` (`dao.csv`, `open-loop.csv`, `lawnmower.csv`, ...; `dao-x0.1.csv` for a
 //!   strategy flown at a knob setting, [`Entry::name`]): one row per seed and step `0..=T`:
 //!   `seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,
-//!   replan_evaluations,physical_effort` (`effort` with the scenario's `Qu`, `physical_effort`
-//!   `sum 1/2 |u|^2`; `replan_evaluations`: evaluations of `J` spent by a replan made at that
-//!   step). No wall time is in them, so the same command gives the same bytes.
+//!   replan_evaluations,physical_effort,grid_rmse` (`effort` with the scenario's `Qu`,
+//!   `physical_effort` `sum 1/2 |u|^2`; `replan_evaluations`: evaluations of `J` spent by a
+//!   replan made at that step; `grid_rmse` over every cell). In an ensemble mission the
+//!   variance, RMSE and consistency columns are of the forecast `F - K` steps past the step
+//!   ([`crate::mission::world`]). No wall time is in them, so the same command gives the same
+//!   bytes.
 //! - `pareto.csv`: one row per entry: its strategy and knob and, over the seeds, the mean and
 //!   standard deviation of the final and the mission-mean weighted variance and of the
 //!   physical effort (the points of the Pareto fronts).
@@ -29,7 +32,7 @@ use crate::mission::strategy::{Budget, Entry, Strategy};
 
 /// The header of an entry's CSV.
 pub const CSV_HEADER: &str =
-    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,physical_effort";
+    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,physical_effort,grid_rmse";
 
 /// The CSV of one strategy's runs (one row per seed and step).
 pub fn strategy_csv(records: &[Record]) -> String {
@@ -38,7 +41,7 @@ pub fn strategy_csv(records: &[Record]) -> String {
         for row in &r.rows {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{}",
                 r.seed,
                 row.step,
                 row.weighted_variance,
@@ -47,7 +50,8 @@ pub fn strategy_csv(records: &[Record]) -> String {
                 row.within_two_sigma,
                 row.effort,
                 row.replan_evaluations,
-                row.physical_effort
+                row.physical_effort,
+                row.grid_rmse
             );
         }
     }
@@ -85,6 +89,8 @@ pub struct Final {
     pub weighted_variance: Spread,
     /// Weighted RMSE against the truth.
     pub weighted_rmse: Spread,
+    /// RMSE over every cell against the truth.
+    pub grid_rmse: Spread,
     /// Mean normalised squared error.
     pub consistency: Spread,
     /// Share within two sigma.
@@ -141,6 +147,10 @@ pub struct MissionSummary {
     pub current: [f64; 2],
     /// Standard deviation of its random walk per step.
     pub current_walk: f64,
+    /// An ensemble mission's error of the water's current at step 0 (length units per step).
+    pub current_error: [f64; 2],
+    /// The standard deviation of that error's random walk per axis and step.
+    pub current_error_walk: f64,
     /// The seeds.
     pub seeds: Vec<u64>,
     /// `(vehicle, step)` of a lost vehicle (vehicle numbered from 0).
@@ -291,6 +301,8 @@ pub fn summary(options: &Options, scenario: &str, command: &str, records: &[Vec<
         budget: budget_words(options.budget),
         current: options.current,
         current_walk: options.current_walk,
+        current_error: options.current_error.bias,
+        current_error_walk: options.current_error.walk,
         seeds: (0..options.seeds).map(|k| options.first_seed + k).collect(),
         lose_vehicle: options.lose,
         precision: options.precision.name(),
@@ -310,6 +322,7 @@ fn strategy_summary(e: Entry, runs: &[Record], steps: usize) -> StrategySummary 
     let last = Final {
         weighted_variance: at(runs, steps, |r| r.weighted_variance),
         weighted_rmse: at(runs, steps, |r| r.weighted_rmse),
+        grid_rmse: at(runs, steps, |r| r.grid_rmse),
         consistency: at(runs, steps, |r| r.consistency),
         within_two_sigma: at(runs, steps, |r| r.within_two_sigma),
         effort: at(runs, steps, |r| r.effort),
@@ -363,6 +376,8 @@ fn spread(s: &Spread) -> String {
 /// Extra lines of the report: the lawnmower's pattern, the figures.
 #[derive(Debug, Clone, Default)]
 pub struct Notes {
+    /// Lines about the ensemble of an ensemble mission (Markdown).
+    pub ensemble: Option<String>,
     /// Lines about the lawnmower's pattern (Markdown).
     pub lawnmower: Option<String>,
     /// The figure files, relative to the report.
@@ -393,6 +408,13 @@ pub fn report(summary: &MissionSummary, notes: &Notes) -> String {
         summary.precision,
         summary.wall_seconds
     );
+    if let Some(e) = &notes.ensemble {
+        let _ = writeln!(
+            o,
+            "{e} The water's true current differs from the ensemble's by ({}, {}) length units per step (random walk {} per step).\n",
+            summary.current_error[0], summary.current_error[1], summary.current_error_walk
+        );
+    }
     if let Some(first) = summary.equal_effort.first() {
         o.push_str(
             "## Equal effort\n\nEach strategy's weighted variance at the same physical effort (Σ ½|u|², the mean over \
@@ -426,16 +448,17 @@ pub fn report(summary: &MissionSummary, notes: &Notes) -> String {
     }
     let _ =
         writeln!(o, "## At the end of the mission (step {}), over the seeds: mean ± std [min, max]\n", summary.steps);
-    o.push_str("| strategy | weighted variance Σ t p | weighted RMSE | consistency (≈ 1) | within 2σ (≈ 0.95) | effort Σ ½ uᵀQu | Σ t p + effort | physical effort Σ ½ \\|u\\|² |\n");
-    o.push_str("|---|---|---|---|---|---|---|---|\n");
+    o.push_str("| strategy | weighted variance Σ t p | weighted RMSE | grid RMSE | consistency (≈ 1) | within 2σ (≈ 0.95) | effort Σ ½ uᵀQu | Σ t p + effort | physical effort Σ ½ \\|u\\|² |\n");
+    o.push_str("|---|---|---|---|---|---|---|---|---|\n");
     for s in &summary.strategies {
         let f = &s.last;
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.name,
             spread(&f.weighted_variance),
             spread(&f.weighted_rmse),
+            spread(&f.grid_rmse),
             spread(&f.consistency),
             spread(&f.within_two_sigma),
             spread(&f.effort),

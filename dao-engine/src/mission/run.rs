@@ -13,7 +13,7 @@
 
 use dao_core::Real;
 use dao_core::dynamics::{CONTROL_CAP, State};
-use dao_core::filter::{Filter, Measurement, Source};
+use dao_core::filter::Source;
 use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::scenario::load;
 
@@ -24,8 +24,9 @@ use crate::mission::Setup;
 use crate::mission::greedy::{Greedy, GreedySettings};
 use crate::mission::lawnmower::Lawnmower;
 use crate::mission::metrics::{Row, effort, physical_effort};
-use crate::mission::strategy::{Entry, Pilot, Replan, Strategy};
-use crate::mission::truth::{Current, FIXED_ID, Truth, measure};
+use crate::mission::strategy::{EnsembleEngine, Engine, Entry, Pilot, Replan, Strategy};
+use crate::mission::truth::{Current, FIXED_ID, Stream};
+use crate::mission::world::{Seen, World, builtin, ensemble_model};
 use dao_core::storage::List;
 
 /// What one run recorded.
@@ -52,7 +53,7 @@ pub struct Record {
 
 /// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the variance map at
 /// about that many evenly spaced steps. `tick` is called once per step (progress).
-pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
+pub fn fly<T: Real + Send + Sync>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
     let o = &setup.options;
     let source = setup.source.as_str();
     let mut initial = Box::new(HostControls::<T>::empty());
@@ -61,29 +62,38 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
     let model = load::<f64, crate::capacity::Grown>(&setup.bytes, &mut initial64).in_file(source)?;
     let base = &loaded.problem;
     let truth_model = &model.problem;
-    let (grid, n, nv) = (*base.grid(), base.grid().cells(), base.fleet().len());
+    let nv = base.fleet().len();
     let settings = MissionSettings { steps: o.steps, replan_every: o.replan_every, verification: o.verification };
 
     let strategy = entry.strategy;
     // The open-loop plan's budget: what DAO spends over the whole mission, in one go.
     let whole_budget = o.budget.times(o.steps.div_ceil(o.replan_every));
-    let planning =
-        if strategy.plans() { setup.planning_bytes(strategy != Strategy::Dao, entry.knob)? } else { Vec::new() };
+    let whole = strategy != Strategy::Dao && strategy != Strategy::EnsembleDao;
+    let planning = if strategy.plans() { setup.planning_bytes(whole, entry.knob)? } else { Vec::new() };
     let mut init = Box::new(HostControls::<T>::empty());
     let limits: Vec<_> = model.limits.iter().copied().collect();
-    let mut pilot = match strategy {
-        Strategy::Dao => {
-            let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
-            Pilot::planned(own, &init, settings, (o.budget, o.budget), (true, o.plan_threads), source)?
+    let engine = || -> Result<Engine<T>> {
+        if !strategy.ensemble() {
+            return Ok(Engine::diagonal(o.plan_threads));
         }
-        Strategy::OpenLoop => {
+        let spec = setup.ensemble.clone().ok_or_else(|| crate::error::Error::internal("no ensemble"))?;
+        let b = builtin(&spec, source)?;
+        let (model, inflation) = (ensemble_model(b, &setup.scenario.grid, source)?, b.inflation);
+        Ok(Engine::Ensemble(Box::new(EnsembleEngine::new(spec, model, inflation, o.plan_threads))))
+    };
+    let mut pilot = match strategy {
+        Strategy::Dao | Strategy::EnsembleDao => {
+            let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
+            Pilot::planned(own, &init, settings, (o.budget, o.budget), true, engine()?, source)?
+        }
+        Strategy::OpenLoop | Strategy::EnsembleOpenLoop => {
             let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
             let whole = MissionSettings { replan_every: o.steps, ..settings };
-            Pilot::planned(own, &init, whole, (whole_budget, whole_budget), (false, o.plan_threads), source)?
+            Pilot::planned(own, &init, whole, (whole_budget, whole_budget), false, engine()?, source)?
         }
         Strategy::Shrinking => {
             let own = load::<T, crate::capacity::Grown>(&planning, &mut init).in_file(source)?;
-            Pilot::planned(own, &init, settings, (whole_budget, o.budget), (true, o.plan_threads), source)?
+            Pilot::planned(own, &init, settings, (whole_budget, o.budget), true, engine()?, source)?
         }
         Strategy::Lawnmower => {
             let lawnmower = Lawnmower::new(&setup.scenario, truth_model, &limits, (o.steps, entry.knob), "lawnmower")?;
@@ -107,10 +117,8 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
     let mut tracker = Box::new(MissionIn::<T, Grown>::new());
     tracker.start(base, settings, &initial).in_file(source)?;
 
-    let (mut e, mut p) = (vec![T::ZERO; n], vec![T::ZERO; n]);
-    let mut filter = Filter::prior(base, &mut e, &mut p).in_file(source)?;
-    let mut truth = Truth::new(truth_model, seed).in_file(source)?;
-    let mut current = Current::new(o.current, o.current_walk, seed);
+    let mut world = World::<T>::new(setup, base, truth_model, seed)?;
+    let mut current = Current::new(o.current, o.current_walk, seed, Stream::Current);
     let mut states: Vec<State<T>> = base.fleet().iter().map(|v| v.initial).collect();
     let mut lost = vec![false; nv];
     let position = |i: usize, q: &State<T>| base.fleet()[i].dynamics.position(q).map(|x| x.as_f64());
@@ -118,15 +126,14 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
     let mut executed: Vec<Vec<Option<[f64; CONTROL_CAP]>>> = vec![Vec::with_capacity(o.steps); nv];
     let frame_every = if frames > 0 { o.steps.div_ceil(frames).max(1) } else { 0 };
     let mut kept = Vec::new();
-    let keep = |s: usize, filter: &Filter<'_, T>, kept: &mut Vec<(usize, Vec<f64>)>| {
+    let keep = |s: usize, world: &World<T>, kept: &mut Vec<(usize, Vec<f64>)>| {
         if frame_every > 0 && (s.is_multiple_of(frame_every) || s == o.steps) {
-            kept.push((s, filter.variance().iter().map(|v| v.as_f64()).collect()));
+            kept.push((s, world.variance()));
         }
     };
 
-    let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
-    let mut rows = vec![Row::new(0, &metrics, [0.0, 0.0], 0)];
-    keep(0, &filter, &mut kept);
+    let mut rows = vec![world.row(base, 0, [0.0, 0.0])?];
+    keep(0, &world, &mut kept);
     let mut replans = Vec::new();
     let (mut spent, mut physical) = (0.0, 0.0);
     for s in 0..o.steps {
@@ -139,7 +146,10 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
             tracker.lose(i).in_file("--lose-vehicle")?;
             force = pilot.lose(i)?;
         }
-        let (controls, replan) = pilot.controls(s, &filter, &states, &lost, force)?;
+        let (controls, replan) = {
+            let (filter, ensemble) = world.knowledge()?;
+            pilot.controls(s, (&filter, ensemble), &states, &lost, force)?
+        };
         let evaluations = replan.as_ref().map_or(0, |r| r.evaluations);
         replans.extend(replan);
         let c = current.step();
@@ -155,47 +165,33 @@ pub fn fly<T: Real>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick:
             executed[i].push(flown);
             paths[i].push(position(i, q));
         }
-        truth.advance();
-        filter.predict(base).in_file(source)?;
+        world.advance(base)?;
         let at = s + 1;
         let mut sources = <GrownList<Source<T>> as List<_>>::EMPTY;
         tracker.sources_into(base, at, &states, &mut sources).in_file(source)?;
-        let sources = sources.as_slice();
         // The same order as `sources`: flying vehicles whose schedule is on, then fixed sensors.
-        let mut ids: Vec<u64> =
-            tracker.vehicles().iter().filter(|v| base.fleet()[**v].schedule.active(at)).map(|v| *v as u64).collect();
-        ids.extend(
-            base.fixed_sensors()
+        let mut seen: Vec<Seen> = tracker
+            .vehicles()
+            .iter()
+            .filter(|v| base.fleet()[**v].schedule.active(at))
+            .map(|&i| (i as u64, truth_model.fleet()[i].sensor, position(i, &states[i])))
+            .collect();
+        seen.extend(
+            truth_model
+                .fixed_sensors()
                 .iter()
                 .enumerate()
                 .filter(|(_, f)| f.schedule.active(at))
-                .map(|(k, _)| FIXED_ID + k as u64),
+                .map(|(k, f)| (FIXED_ID + k as u64, f.sensor, f.position)),
         );
-        let values: Vec<Vec<T>> = ids
-            .iter()
-            .map(|id| {
-                let (sensor, pos) = if *id >= FIXED_ID {
-                    let f = &truth_model.fixed_sensors()[(*id - FIXED_ID) as usize];
-                    (f.sensor, f.position)
-                } else {
-                    let i = *id as usize;
-                    (truth_model.fleet()[i].sensor, position(i, &states[i]))
-                };
-                let cells = (0..n).map(|j| grid.position(j).map(|x| x.as_f64()));
-                measure(seed, at, *id, &sensor, pos, truth.values(), cells).into_iter().map(T::of_f64).collect()
-            })
-            .collect();
-        let measurements: Vec<Measurement<'_, T>> =
-            sources.iter().zip(&values).map(|(source, v)| Measurement { source: *source, values: v }).collect();
-        filter.assimilate(base, &measurements).in_file(source)?;
-        let metrics = filter.metrics(base, &truth.values_as::<T>()).in_file(source)?;
-        rows.push(Row::new(at, &metrics, [spent, physical], 0));
+        world.assimilate(base, truth_model, (seed, at), &seen, sources.as_slice())?;
+        rows.push(world.row(base, at, [spent, physical])?);
         if let Some(row) = rows.get_mut(s) {
             row.replan_evaluations = evaluations;
         }
-        keep(at, &filter, &mut kept);
+        keep(at, &world, &mut kept);
         tick();
     }
-    let final_error = filter.estimate().iter().zip(truth.values()).map(|(e, f)| (e.as_f64() - f).abs()).collect();
+    let final_error = world.error();
     Ok(Record { entry, seed, rows, replans, paths, controls: executed, final_error, frames: kept })
 }

@@ -41,8 +41,13 @@ use dao_core::mission::{MissionIn, MissionSettings};
 use dao_core::optimize::{Settings, Silent};
 use dao_core::plan::Outcome;
 
-use crate::capacity::{Grown, HostControls, HostLoaded, HostParallel, PLAN_HISTORY, PLAN_PAIRS};
-use crate::error::{InFile, Result};
+use dao_core::plan::Evaluator;
+use dao_ensemble::filter::EnsembleFilter;
+
+use crate::capacity::{Grown, HostControls, HostLoaded, HostParallel, HostWorkspace, PLAN_HISTORY, PLAN_PAIRS};
+use crate::ensemble::{HostPartial, Members};
+use crate::error::{Error, InFile, Result};
+use crate::format::ensemble::EnsembleSpec;
 use crate::mission::greedy::Greedy;
 use crate::mission::lawnmower::Lawnmower;
 use crate::parallel::ParallelEvaluator;
@@ -63,15 +68,28 @@ pub enum Strategy {
     Lawnmower,
     /// Every M steps each vehicle steers to the reachable point that most lowers the variance.
     Greedy,
+    /// DAO replanning every M steps over the ensemble re-forecast from the analysis (an
+    /// ensemble mission only).
+    EnsembleDao,
+    /// One DAO plan over the whole mission from the initial ensemble, never replanned (an
+    /// ensemble mission only).
+    EnsembleOpenLoop,
 }
 
 impl Strategy {
     /// Every strategy, in the default order of the tables.
-    pub const ALL: [Strategy; 5] =
-        [Strategy::Dao, Strategy::Shrinking, Strategy::OpenLoop, Strategy::Lawnmower, Strategy::Greedy];
+    pub const ALL: [Strategy; 7] = [
+        Strategy::Dao,
+        Strategy::Shrinking,
+        Strategy::OpenLoop,
+        Strategy::Lawnmower,
+        Strategy::Greedy,
+        Strategy::EnsembleDao,
+        Strategy::EnsembleOpenLoop,
+    ];
 
     /// The name used in files and tables: `dao`, `dao-shrinking`, `open-loop`, `lawnmower`,
-    /// `greedy`.
+    /// `greedy`, `ensemble-dao`, `ensemble-open-loop`.
     pub fn name(self) -> &'static str {
         match self {
             Strategy::Dao => "dao",
@@ -79,6 +97,8 @@ impl Strategy {
             Strategy::Shrinking => "dao-shrinking",
             Strategy::Lawnmower => "lawnmower",
             Strategy::Greedy => "greedy",
+            Strategy::EnsembleDao => "ensemble-dao",
+            Strategy::EnsembleOpenLoop => "ensemble-open-loop",
         }
     }
 
@@ -89,7 +109,15 @@ impl Strategy {
 
     /// Whether it plans with DAO (its knob is the control-weight scale).
     pub fn plans(self) -> bool {
-        matches!(self, Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking)
+        matches!(
+            self,
+            Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking | Strategy::EnsembleDao | Strategy::EnsembleOpenLoop
+        )
+    }
+
+    /// Whether it plans over the ensemble (and so needs an ensemble mission).
+    pub fn ensemble(self) -> bool {
+        matches!(self, Strategy::EnsembleDao | Strategy::EnsembleOpenLoop)
     }
 }
 
@@ -164,8 +192,8 @@ pub struct Planned<'a, T: Real> {
     loaded: HostLoaded<'a, T>,
     mission: Box<HostMission<T>>,
     search: Box<HostSearch<T>>,
-    /// The threaded engine every replan evaluates on (the same bits for any thread count).
-    parallel: Box<HostParallel<T>>,
+    /// What every replan evaluates on.
+    engine: Engine<T>,
     settings: Settings<T>,
     /// The budget of the first plan (step 0).
     first: Budget,
@@ -173,6 +201,46 @@ pub struct Planned<'a, T: Real> {
     budget: Budget,
     replans: bool,
     source: &'a str,
+}
+
+/// What a planning strategy's replans evaluate `J` on.
+pub enum Engine<T: Real> {
+    /// The diagonal field's threaded engine (the same bits for any thread count).
+    Diagonal(Box<HostParallel<T>>),
+    /// The ensemble's engine over the analysed ensemble, re-forecast at every replan.
+    Ensemble(Box<EnsembleEngine<T>>),
+}
+
+impl<T: Real> Engine<T> {
+    /// The diagonal engine on `threads` threads.
+    pub fn diagonal(threads: usize) -> Self {
+        Engine::Diagonal(Box::new(HostParallel::<T>::new(threads)))
+    }
+}
+
+/// The ensemble engine of a planning strategy: at every replan the analysed anomalies are run
+/// forward by the ensemble's model to the plan's horizon and forecast step
+/// ([`dao_ensemble::free_forecast`]) and the plan is made over that factor, localised as the
+/// scenario's ensemble says.
+pub struct EnsembleEngine<T: Real> {
+    /// The ensemble member of the scenario (for its localisation).
+    pub spec: EnsembleSpec,
+    /// The ensemble's field model.
+    pub model: dao_ensemble::Model,
+    /// Its multiplicative inflation per step.
+    pub inflation: f64,
+    /// Threads each evaluation runs on (the same bits for any count).
+    pub threads: usize,
+    workspace: Box<HostWorkspace<T>>,
+    total: Box<HostPartial<T>>,
+}
+
+impl<T: Real> EnsembleEngine<T> {
+    /// The engine over the field model `model` with inflation `inflation`, localised as `spec`.
+    pub fn new(spec: EnsembleSpec, model: dao_ensemble::Model, inflation: f64, threads: usize) -> Self {
+        let (workspace, total) = (Box::new(HostWorkspace::<T>::new()), Box::new(HostPartial::<T>::new()));
+        Self { spec, model, inflation, threads, workspace, total }
+    }
 }
 
 /// Gives every vehicle its control, step by step.
@@ -189,13 +257,14 @@ impl<'a, T: Real> Pilot<'a, T> {
     /// A planning pilot over `loaded` (the scenario for DAO, the whole-mission scenario for
     /// open loop and the shrinking horizon), replanning every `settings.replan_every` steps if
     /// `replans`, with `first` for the plan at step 0 and `budget` for every later one, each
-    /// plan evaluated on `threads` threads; `source` names the scenario in errors.
+    /// plan evaluated on `engine`; `source` names the scenario in errors.
     pub fn planned(
         loaded: HostLoaded<'a, T>,
         initial: &HostControls<T>,
         settings: MissionSettings,
         (first, budget): (Budget, Budget),
-        (replans, threads): (bool, usize),
+        replans: bool,
+        engine: Engine<T>,
         source: &'a str,
     ) -> Result<Self> {
         let mut mission = Box::new(HostMission::<T>::new());
@@ -205,7 +274,7 @@ impl<'a, T: Real> Pilot<'a, T> {
             loaded,
             mission,
             search: Box::new(HostSearch::<T>::new()),
-            parallel: Box::new(HostParallel::<T>::new(threads)),
+            engine,
             settings: plan_settings,
             first,
             budget,
@@ -226,18 +295,19 @@ impl<'a, T: Real> Pilot<'a, T> {
     }
 
     /// The controls of mission step `step` for every vehicle of the scenario (`None` for a
-    /// lost one), replanning first when due (or when `force`d), with the filter's state and the
-    /// actual `states` (one per vehicle of the scenario); the replan made, if any.
+    /// lost one), replanning first when due (or when `force`d), with the filter's state (per
+    /// cell, and in an ensemble mission the ensemble filter's) and the actual `states` (one per
+    /// vehicle of the scenario); the replan made, if any.
     pub fn controls(
         &mut self,
         step: usize,
-        filter: &Filter<'_, T>,
+        (filter, ensemble): (&Filter<'_, T>, Option<&EnsembleFilter>),
         states: &[State<T>],
         lost: &[bool],
         force: bool,
     ) -> Result<Step<T>> {
         match self {
-            Pilot::Planned(p) => p.controls(step, filter, states, force),
+            Pilot::Planned(p) => p.controls(step, (filter, ensemble), states, force),
             Pilot::Lawnmower(l) => {
                 let out = states
                     .iter()
@@ -263,7 +333,13 @@ impl<'a, T: Real> Pilot<'a, T> {
 
 impl<T: Real> Planned<'_, T> {
     /// See [`Pilot::controls`].
-    fn controls(&mut self, step: usize, filter: &Filter<'_, T>, states: &[State<T>], force: bool) -> Result<Step<T>> {
+    fn controls(
+        &mut self,
+        step: usize,
+        (filter, ensemble): (&Filter<'_, T>, Option<&EnsembleFilter>),
+        states: &[State<T>],
+        force: bool,
+    ) -> Result<Step<T>> {
         let first = step == 0;
         let due = first || (self.replans && (self.mission.replan_due() || force));
         let mut made = None;
@@ -282,19 +358,35 @@ impl<T: Real> Planned<'_, T> {
                 }
             };
             let mut budget = || deadline.is_some_and(|s| start.elapsed().as_secs_f64() >= s);
-            let mut evaluator = ParallelEvaluator { problem: &problem, parallel: &mut self.parallel };
-            let outcome: Outcome<T, PLAN_HISTORY> = self
-                .mission
-                .replan_by(
-                    &mut self.search,
-                    &mut evaluator,
-                    &problem,
-                    &limits,
-                    &self.settings,
-                    &mut budget,
-                    &mut Silent,
-                )
-                .in_file(source)?;
+            let (mission, search, settings) = (&mut self.mission, &mut self.search, &self.settings);
+            let mut replan = |evaluator: &mut dyn Evaluator<T, Grown>| {
+                mission.replan_by(search, evaluator, &problem, &limits, settings, &mut budget, &mut Silent)
+            };
+            let outcome: Outcome<T, PLAN_HISTORY> = match &mut self.engine {
+                Engine::Diagonal(parallel) => {
+                    replan(&mut ParallelEvaluator { problem: &problem, parallel }).in_file(source)?
+                }
+                Engine::Ensemble(e) => {
+                    let Some(analysed) = ensemble else {
+                        return Err(Error::internal("an ensemble strategy flown without an ensemble filter"));
+                    };
+                    let m = analysed.members();
+                    let z0: Vec<T> = analysed.anomalies().iter().map(|x| T::of_f64(*x)).collect();
+                    let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble re-forecast: {e}"));
+                    let factor = dao_ensemble::free_forecast(&e.model, &z0, m, problem.steps(), problem.forecast(), e.inflation)
+                        .map_err(fail)?;
+                    let members = Members::Built { z0, factor };
+                    let (workspace, total) = (&mut e.workspace, &mut e.total);
+                    let mut evaluator =
+                        crate::ensemble::evaluator(&problem, &members, &e.spec, workspace, total, e.threads, source)?;
+                    let out = replan(&mut evaluator);
+                    match (out, evaluator.take_failure()) {
+                        (Ok(o), _) => o,
+                        (Err(_), Some(failure)) => return Err(Error::input(source, failure)),
+                        (Err(e), None) => return Err(Error::input(source, e)),
+                    }
+                }
+            };
             made = Some(Replan {
                 step,
                 horizon: problem.steps(),

@@ -39,6 +39,12 @@ pub enum Stream {
     Current = 2,
     /// Measurement noise (one generator per step and source).
     Noise = 3,
+    /// An ensemble mission's true field at step 0 (one draw of the ensemble's prior).
+    Water = 4,
+    /// An ensemble mission's error of the water's current (its bias's random walk).
+    WaterCurrent = 5,
+    /// An ensemble mission's initial ensemble (a fresh one per seed).
+    Members = 6,
 }
 
 /// One SplitMix64 step: a well-mixed 64-bit value of `x`.
@@ -141,9 +147,9 @@ pub struct Current {
 
 impl Current {
     /// A current starting at `start`, random-walking with standard deviation `walk` per axis
-    /// and step (0: constant).
-    pub fn new(start: [f64; 2], walk: f64, seed: u64) -> Self {
-        Self { now: start, walk, rng: generator(seed, Stream::Current, 0, 0) }
+    /// and step (0: constant), drawn from the `stream` of `seed`.
+    pub fn new(start: [f64; 2], walk: f64, seed: u64, stream: Stream) -> Self {
+        Self { now: start, walk, rng: generator(seed, stream, 0, 0) }
     }
 
     /// The current of this step; then it moves on by one step of its walk.
@@ -238,9 +244,9 @@ mod tests {
 
     #[test]
     fn the_current_walks_only_when_asked() {
-        let mut still = Current::new([0.1, -0.2], 0.0, 3);
+        let mut still = Current::new([0.1, -0.2], 0.0, 3, Stream::Current);
         assert_eq!((still.step(), still.step()), ([0.1, -0.2], [0.1, -0.2]));
-        let mut walk = Current::new([0.1, -0.2], 0.05, 3);
+        let mut walk = Current::new([0.1, -0.2], 0.05, 3, Stream::Current);
         assert_eq!(walk.step(), [0.1, -0.2]);
         assert_ne!(walk.step(), [0.1, -0.2]);
     }

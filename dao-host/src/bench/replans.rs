@@ -86,6 +86,8 @@ pub fn measure(runs: usize, threads: &[usize], progress: bool) -> Result<ReplanB
             evals: 40,
             current: [0.15, 0.1],
             current_walk: 0.005,
+            current_error: [0.0, 0.0],
+            current_error_walk: 0.0,
             seeds: SEEDS,
             seed: 0,
             lose: None,
@@ -99,7 +101,7 @@ pub fn measure(runs: usize, threads: &[usize], progress: bool) -> Result<ReplanB
             plan_threads: t,
         };
         let options = request.options(k, vehicles)?;
-        setups.push(Setup::new("the mission preset", scenario.clone(), bytes.clone(), options)?);
+        setups.push(Setup::new("the mission preset", scenario.clone(), bytes.clone(), None, options)?);
     }
     // medians[c][r]: repetition r's median replan time on counts[c] threads.
     let mut medians = vec![Vec::with_capacity(runs); counts.len()];

@@ -16,7 +16,6 @@ use crate::progress::Bar;
 use dao_engine::capacity::HostControls;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::io::{self, write_atomic};
-use dao_engine::format::scenario;
 use dao_engine::format::staging::Staging;
 use dao_engine::mission::lawnmower::Lawnmower;
 use dao_engine::mission::output::{self, Notes};
@@ -64,9 +63,17 @@ pub struct MissionArgs {
     /// Lose vehicle I (numbered from 0) at mission step STEP: it stops moving and measuring.
     #[arg(long, value_name = "I@STEP")]
     pub lose_vehicle: Option<String>,
-    /// The strategies to fly, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Strategy::Dao, Strategy::OpenLoop, Strategy::Lawnmower])]
-    pub strategies: Vec<Strategy>,
+    /// An ensemble mission (a scenario with an `ensemble` member): the true current of the
+    /// field minus the ensemble's, length units per step: BX,BY [default: 0,0].
+    #[arg(long, value_name = "BX,BY", allow_hyphen_values = true)]
+    pub current_error: Option<String>,
+    /// An ensemble mission: standard deviation of a random walk of that error per axis and step.
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
+    pub current_error_walk: f64,
+    /// The strategies to fly, comma-separated [default: dao,open-loop,lawnmower; for an
+    /// ensemble scenario ensemble-dao,ensemble-open-loop,dao,lawnmower,greedy].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub strategies: Option<Vec<Strategy>>,
     /// Scales of the control weight Qu that dao, dao-shrinking and open-loop plan with,
     /// comma-separated (each flown; effort is still counted with the scenario's Qu).
     #[arg(long, value_name = "S,...", value_delimiter = ',', allow_hyphen_values = true, default_values_t = [1.0])]
@@ -109,9 +116,9 @@ pub enum VerificationArg {
     Fixed,
 }
 
-/// Parses `CX,CY` (two finite numbers).
-pub fn parse_current(s: &str) -> Result<[f64; 2]> {
-    let bad = || Error::input("--current", format_args!("expected CX,CY (two finite numbers), got `{s}`"));
+/// Parses `X,Y` (two finite numbers), the value of `flag`.
+pub fn parse_current(flag: &str, s: &str) -> Result<[f64; 2]> {
+    let bad = || Error::input(flag, format_args!("expected two finite numbers X,Y, got `{s}`"));
     let parts: Vec<&str> = s.split(',').collect();
     let [x, y] = parts.as_slice() else { return Err(bad()) };
     let (x, y): (f64, f64) = (x.trim().parse().map_err(|_| bad())?, y.trim().parse().map_err(|_| bad())?);
@@ -129,19 +136,23 @@ pub fn parse_loss(s: &str) -> Result<(usize, usize)> {
     Ok((i.trim().parse().map_err(|_| bad())?, at.trim().parse().map_err(|_| bad())?))
 }
 
-/// The mission `args` ask for (their strings parsed, nothing checked against a scenario yet).
-pub fn request(args: &MissionArgs) -> Result<Request> {
+/// The mission `args` ask for (their strings parsed, nothing checked against a scenario yet),
+/// for a scenario with an ensemble member when `ensemble`.
+pub fn request(args: &MissionArgs, ensemble: bool) -> Result<Request> {
+    let pair = |flag: &str, v: &Option<String>| v.as_deref().map(|s| parse_current(flag, s)).transpose();
     Ok(Request {
         steps: args.steps,
         replan_every: args.replan_every,
         budget: args.budget,
         evals: args.evals,
-        current: args.current.as_deref().map(parse_current).transpose()?.unwrap_or([0.0; 2]),
+        current: pair("--current", &args.current)?.unwrap_or([0.0; 2]),
         current_walk: args.current_walk,
+        current_error: pair("--current-error", &args.current_error)?.unwrap_or([0.0; 2]),
+        current_error_walk: args.current_error_walk,
         seeds: args.seeds,
         seed: args.seed,
         lose: args.lose_vehicle.as_deref().map(parse_loss).transpose()?,
-        strategies: args.strategies.clone(),
+        strategies: args.strategies.clone().unwrap_or_else(|| dao_engine::mission::default_strategies(ensemble)),
         effort_scales: args.effort_scales.clone(),
         lawnmower_passes: args.lawnmower_passes.clone(),
         greedy_speeds: args.greedy_speeds.clone(),
@@ -157,11 +168,11 @@ pub fn request(args: &MissionArgs) -> Result<Request> {
 
 /// Runs `dao-host mission`.
 pub fn run(args: &MissionArgs) -> Result<()> {
-    let bytes = scenario::read_bytes(&args.scenario)?;
+    let file = dao_engine::format::ensemble::read(&args.scenario)?;
     let source = args.scenario.display().to_string();
-    let s = scenario::from_postcard(&bytes).in_file(&source)?;
-    let options = request(args)?.options(s.horizon.steps as usize, s.vehicles.len())?;
-    let setup = Setup::new(&source, s, bytes, options)?;
+    let (s, bytes) = (file.scenario, file.bytes);
+    let options = request(args, file.ensemble.is_some())?.options(s.horizon.steps as usize, s.vehicles.len())?;
+    let setup = Setup::new(&source, s, bytes, file.ensemble, options)?;
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
     let mut init = Box::new(HostControls::<f64>::empty());
@@ -204,6 +215,20 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     write_atomic(&stage.path("pareto.csv"), output::pareto_csv(&summary.strategies).as_bytes())?;
 
     let mut notes = Notes::default();
+    if let Some(spec) = &setup.ensemble {
+        let b = dao_engine::mission::world::builtin(spec, &source)?;
+        let (k, f) = (setup.scenario.horizon.steps, setup.scenario.horizon.forecast);
+        let members = if b.exact { "the prior's exact factor".to_string() } else { format!("{} members drawn fresh for every seed", b.members) };
+        let analysis = spec.radius().map_or("the global ETKF".to_string(), |r| format!("the LETKF with radius {}", output::sig(r)));
+        notes.ensemble = Some(format!(
+            "An ensemble mission: the field moves. The filter is an ensemble of {members}, carried by the ensemble's current ({}, {}) and diffusion {} with inflation {} per step, analysed by {analysis}; the planners' localisation is the scenario's. Every step's variance, RMSE and consistency are of the forecast from that step's analysis F - K = {} steps ahead, scored against the truth at that step.",
+            b.current[0],
+            b.current[1],
+            b.diffusion,
+            b.inflation,
+            f.saturating_sub(k)
+        ));
+    }
     if let Some(l) = &lawnmower {
         let speeds: Vec<String> = (0..setup.scenario.vehicles.len()).map(|i| output::sig(l.speed(i))).collect();
         notes.lawnmower = Some(format!(
@@ -220,8 +245,13 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     if !args.no_figures {
         let lost = o.lose.map_or(String::new(), |(i, at)| format!(" · vehicle {} lost at step {at}", i + 1));
+        let error = if setup.ensemble.is_some() {
+            format!(", current error ({}, {})", o.current_error.bias[0], o.current_error.bias[1])
+        } else {
+            String::new()
+        };
         let title = format!(
-            "{} · T = {}, M = {}, current ({}, {}){lost} · {} seeds",
+            "{} · T = {}, M = {}, current ({}, {}){error}{lost} · {} seeds",
             args.scenario.file_name().map_or(source.clone(), |n| n.to_string_lossy().into_owned()),
             o.steps,
             o.replan_every,
@@ -285,11 +315,11 @@ mod tests {
 
     #[test]
     fn flags_parse_or_name_themselves() {
-        assert_eq!(parse_current("0.15,-0.1").unwrap(), [0.15, -0.1]);
-        assert_eq!(parse_current(" 1 , 2 ").unwrap(), [1.0, 2.0]);
+        assert_eq!(parse_current("--current", "0.15,-0.1").unwrap(), [0.15, -0.1]);
+        assert_eq!(parse_current("--current-error", " 1 , 2 ").unwrap(), [1.0, 2.0]);
         for bad in ["", "1", "1,2,3", "a,b", "inf,0", "1;2"] {
-            let e = parse_current(bad).unwrap_err().to_string();
-            assert!(e.starts_with("--current: expected CX,CY"), "{bad}: {e}");
+            let e = parse_current("--current-error", bad).unwrap_err().to_string();
+            assert!(e.starts_with("--current-error: expected two finite numbers X,Y"), "{bad}: {e}");
         }
         assert_eq!(parse_loss("1@100").unwrap(), (1, 100));
         assert_eq!(parse_loss(" 0 @ 0").unwrap(), (0, 0));
