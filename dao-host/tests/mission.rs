@@ -455,7 +455,11 @@ fn bad_flags_are_one_line_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     small(d, "small.json", 10, false);
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 11] = [
+        (&["--current-error", "0.1"], "--current-error: expected two finite numbers X,Y, got `0.1`"),
+        (&["--current-error", "0.1,0"], "--current-error: moves the true field of an ensemble mission"),
+        (&["--current-error-walk", "0.1"], "--current-error-walk: moves the true field of an ensemble mission"),
+        (&["--strategies", "ensemble-dao"], "--strategies: ensemble-dao plans over an ensemble: the scenario has no"),
         (&["--lose-vehicle", "9@5"], "--lose-vehicle: vehicle 9 does not exist (the scenario has 2"),
         (&["--lose-vehicle", "1@30"], "--lose-vehicle: step 30 is not before the mission's end T = 30"),
         (&["--lose-vehicle", "one@5"], "--lose-vehicle: expected I@STEP"),

@@ -96,3 +96,15 @@ def test_mission_metrics():
         "a quarter of the lawnmower's", "lawnmower-x0.5's", "the lawnmower's"]
     cheap, dear = k.runs["lawnmower-x0.5"].rows[:, -1, 7], k.runs["lawnmower-x1"].rows[:, -1, 7]
     assert np.all(cheap < dear)
+
+
+def test_an_ensemble_mission_flies_over_a_moving_field():
+    s = dao.preset_targeting(grid=13, steps=6, members=6)
+    m = dao.mission(s, steps=12, replan_every=3, seeds=2, evals=4, current_error=(0.1, 0.0), lose_vehicle=(1, 6))
+    assert m.strategies == ["ensemble-dao", "ensemble-open-loop", "dao", "lawnmower", "greedy"]
+    for name in m.strategies:
+        r = m.runs[name]
+        assert r.rows.shape == (2, 13, 9) and np.all(np.isfinite(r.rows))
+    assert len(m.runs["ensemble-dao"].replans[0]) >= 3
+    with pytest.raises(dao.DaoError, match="current_error"):
+        dao.mission(dao.preset_mission(grid=11, steps=8), steps=8, current_error=(0.1, 0.0))

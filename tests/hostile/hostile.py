@@ -151,6 +151,10 @@ def cases(bin_path):
     # Errors that must name their field or flag.
     add(Case("mission --current 1e308,1e308", ["mission", "ms.json", "--current", "1e308,1e308", "--out", "o"],
              "--current", {"ms.json": ms}))
+    add(Case("mission --current-error 1e308,0", ["mission", "ms.json", "--current-error", "1e308,0", "--out", "o"],
+             "--current-error", {"ms.json": ms}))
+    add(Case("mission --current-error-walk nan", ["mission", "ms.json", "--current-error-walk", "nan", "--out", "o"],
+             "--current-error-walk", {"ms.json": ms}))
     add(Case("mission --current-walk 1e308", ["mission", "ms.json", "--current-walk", "1e308", "--out", "o"],
              "--current-walk", {"ms.json": ms}))
     for flag, value in (("--effort-scales", "1,nan"), ("--lawnmower-passes", "0"), ("--greedy-speeds", "-inf"),

@@ -63,7 +63,7 @@ pub struct Moving<T> {
 #[derive(Debug)]
 pub enum World<T> {
     /// A field at rest, per cell.
-    Still(Still<T>),
+    Still(Box<Still<T>>),
     /// A field that moves, known through an ensemble.
     Moving(Box<Moving<T>>),
 }
@@ -114,7 +114,7 @@ impl<T: Real> World<T> {
             let (mut estimate, mut variance) = (vec![T::ZERO; base.grid().cells()], vec![T::ZERO; base.grid().cells()]);
             Filter::prior(base, &mut estimate, &mut variance).in_file(source)?;
             let truth = Truth::new(model, seed).in_file(source)?;
-            return Ok(World::Still(Still { estimate, variance, truth }));
+            return Ok(World::Still(Box::new(Still { estimate, variance, truth })));
         };
         let b = builtin(spec, source)?;
         let g = &setup.scenario.grid;

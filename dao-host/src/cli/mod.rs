@@ -91,8 +91,9 @@ pub enum Command {
     #[command(subcommand)]
     Ensemble(EnsembleCommand),
     /// Simulate a mission (truth, measurements, filter, replanning) of DAO, the open-loop plan
-    /// and a lawnmower on the same seeded worlds; write CSVs, a summary, report.md and figures.
-    Mission(MissionArgs),
+    /// and a lawnmower on the same seeded worlds (over an ensemble scenario: a field that moves,
+    /// an ensemble filter, ensemble DAO); write CSVs, a summary, report.md and figures.
+    Mission(Box<MissionArgs>),
 }
 
 /// Runs the command of `cli`. `Ok` means exit code 0; see [`dao_engine::error::Error::exit_code`]
