@@ -41,17 +41,17 @@ fn rows(path: &Path) -> Vec<Row> {
         lines.next(),
         Some(
             "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,\
-             physical_effort"
+             physical_effort,grid_rmse"
         )
     );
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 9, "{l}");
+            assert_eq!(f.len(), 10, "{l}");
             Row {
                 seed: f[0].parse().unwrap(),
                 step: f[1].parse().unwrap(),
-                values: f[2..7].iter().chain(&f[8..9]).map(|x| x.parse().unwrap()).collect(),
+                values: f[2..7].iter().chain(&f[8..10]).map(|x| x.parse().unwrap()).collect(),
                 evaluations: f[7].parse().unwrap(),
             }
         })

@@ -47,11 +47,24 @@ pub struct Record {
     pub controls: Vec<Vec<Option<[f64; CONTROL_CAP]>>>,
     /// `|fhat_j - f_j|` per cell at the end (field units).
     pub final_error: Vec<f64>,
-    /// The filter's variance per cell at a few steps, `(step, map)`, when asked for.
-    pub frames: Vec<(usize, Vec<f64>)>,
+    /// The truth, the filter's estimate and its variance at a few steps, when asked for.
+    pub frames: Vec<Frame>,
 }
 
-/// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the variance map at
+/// The maps of one step, per cell in grid order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Mission step.
+    pub step: usize,
+    /// The true field (field units).
+    pub truth: Vec<f64>,
+    /// The filter's estimate (the ensemble's mean in an ensemble mission; field units).
+    pub estimate: Vec<f64>,
+    /// The filter's variance (the ensemble's spread; field units²).
+    pub variance: Vec<f64>,
+}
+
+/// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the maps ([`Frame`]) at
 /// about that many evenly spaced steps. `tick` is called once per step (progress).
 pub fn fly<T: Real + Send + Sync>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
     let o = &setup.options;
@@ -126,9 +139,10 @@ pub fn fly<T: Real + Send + Sync>(setup: &Setup, entry: Entry, seed: u64, frames
     let mut executed: Vec<Vec<Option<[f64; CONTROL_CAP]>>> = vec![Vec::with_capacity(o.steps); nv];
     let frame_every = if frames > 0 { o.steps.div_ceil(frames).max(1) } else { 0 };
     let mut kept = Vec::new();
-    let keep = |s: usize, world: &World<T>, kept: &mut Vec<(usize, Vec<f64>)>| {
-        if frame_every > 0 && (s.is_multiple_of(frame_every) || s == o.steps) {
-            kept.push((s, world.variance()));
+    let keep = |step: usize, world: &World<T>, kept: &mut Vec<Frame>| {
+        if frame_every > 0 && (step.is_multiple_of(frame_every) || step == o.steps) {
+            let (truth, estimate, variance) = (world.truth().to_vec(), world.estimate(), world.variance());
+            kept.push(Frame { step, truth, estimate, variance });
         }
     };
 

@@ -285,13 +285,18 @@ impl<T: Real> World<T> {
         }
     }
 
-    /// `|fhat_j - f_j|` per cell now.
-    pub fn error(&self) -> Vec<f64> {
+    /// The filter's estimate per cell now (the ensemble's mean).
+    pub fn estimate(&self) -> Vec<f64> {
         let estimate = match self {
             World::Still(s) => &s.estimate,
             World::Moving(m) => &m.estimate,
         };
-        estimate.iter().zip(self.truth()).map(|(e, f)| (e.as_f64() - f).abs()).collect()
+        estimate.iter().map(|e| e.as_f64()).collect()
+    }
+
+    /// `|fhat_j - f_j|` per cell now.
+    pub fn error(&self) -> Vec<f64> {
+        self.estimate().iter().zip(self.truth()).map(|(e, f)| (e - f).abs()).collect()
     }
 }
 

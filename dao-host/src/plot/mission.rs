@@ -30,7 +30,10 @@ use dao_engine::mission::run::Record;
 use dao_engine::mission::strategy::{Entry, Strategy};
 
 /// Size of the GIF's frames (pixels).
-const GIF_SIZE: (u32, u32) = (460, 350);
+const GIF_SIZE: (u32, u32) = (1200, 340);
+
+/// Width of each colour bar of the GIF (pixels).
+const GIF_BAR: u32 = 150;
 
 /// Colours of the strategies (lines and bands), in the order of [`Strategy::ALL`].
 const STRATEGY: [RGBColor; 8] = [
@@ -425,29 +428,50 @@ impl Figure for Paths<'_> {
 }
 
 /// Writes the animated GIF of `run` to `path` (through a temporary file): about
-/// `frames.len()` frames of the standard-deviation map with the paths so far, `delay_ms` apart.
+/// `frames.len()` frames, `delay_ms` apart, each of three maps with the paths so far: the truth,
+/// the filter's estimate (the ensemble's mean) and its standard deviation.
 pub fn gif(path: &Path, title: &str, square: Square, run: &Record, delay_ms: u32) -> Result<PathBuf> {
     fonts()?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.partial"));
     let fail = |e: &dyn std::fmt::Display| Error::input(path.display(), e);
-    // The standard deviation sqrt(p), so that the late, small variances still show.
-    let hi = run.frames.iter().flat_map(|f| f.1.iter().copied()).fold(0.0, f64::max).sqrt();
-    let range = (0.0, if hi > 0.0 { hi } else { 1.0 });
+    // The standard deviation sqrt(p), so that the late, small variances still show; the truth
+    // and the estimate on one symmetric range over every frame.
+    let hi = run.frames.iter().flat_map(|f| f.variance.iter().copied()).fold(0.0, f64::max).sqrt();
+    let sigma_range = (0.0, if hi > 0.0 { hi } else { 1.0 });
+    let big = run.frames.iter().flat_map(|f| f.truth.iter().chain(&f.estimate)).fold(0.0, |a: f64, v| a.max(v.abs()));
+    let field_range = if big > 0.0 { (-big, big) } else { (-1.0, 1.0) };
     let viridis = ColorMap(&VIRIDIS);
     {
         let backend = BitMapBackend::gif(&tmp, GIF_SIZE, delay_ms).map_err(|e| fail(&e))?;
         let root = backend.into_drawing_area();
-        for (step, map) in &run.frames {
-            let sigma: Vec<f64> = map.iter().map(|p| p.max(0.0).sqrt()).collect();
+        for frame in &run.frames {
+            let sigma: Vec<f64> = frame.variance.iter().map(|p| p.max(0.0).sqrt()).collect();
             let draw = || -> Drawn<BitMapBackend<'_>> {
                 root.fill(&WHITE)?;
-                let (map_area, bar) = root.split_horizontally(GIF_SIZE.0 - 150);
-                let caption = format!("{title}, step {step}: standard deviation √p");
-                let mut chart = map_chart(&map_area, square, &caption, false)?;
-                heat(&mut chart, &sigma, square.grid, square.side, range, viridis)?;
-                draw_paths(&mut chart, &run.paths, *step, BLACK)?;
-                color_bar(&bar, range, viridis, "√p (field units)")?;
+                let (top, rest) = root.split_vertically(28);
+                top.draw(&Text::new(
+                    format!("{title}, step {}", frame.step),
+                    (10, 6),
+                    ("sans-serif", 15).into_font().color(&BLACK),
+                ))?;
+                let panel = (GIF_SIZE.0 - 2 * GIF_BAR) / 3;
+                let (a, rest) = rest.split_horizontally(panel);
+                let (b, rest) = rest.split_horizontally(panel);
+                let (c, rest) = rest.split_horizontally(panel);
+                let (field_bar, sigma_bar) = rest.split_horizontally(GIF_BAR);
+                let maps: [(&DrawingArea<_, _>, &str, &[f64], (f64, f64)); 3] = [
+                    (&a, "truth f", &frame.truth, field_range),
+                    (&b, "estimate f̂", &frame.estimate, field_range),
+                    (&c, "standard deviation √p", &sigma, sigma_range),
+                ];
+                for (area, caption, values, range) in maps {
+                    let mut chart = map_chart(area, square, caption, false)?;
+                    heat(&mut chart, values, square.grid, square.side, range, viridis)?;
+                    draw_paths(&mut chart, &run.paths, frame.step, BLACK)?;
+                }
+                color_bar(&field_bar, field_range, viridis, "f, f̂")?;
+                color_bar(&sigma_bar, sigma_range, viridis, "√p")?;
                 root.present()
             };
             draw().map_err(|e| fail(&e))?;
