@@ -297,7 +297,8 @@ fn symmetric_root(c: &faer::Mat<f64>, d: &[f64]) -> Result<(Vec<f64>, faer::Mat<
     let m = d.len();
     // nalgebra's symmetric eigensolver: about 1.7 times faster than faer's at m = 32.
     let full = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| if a >= b { c[(a, b)] } else { c[(b, a)] });
-    let eigen = nalgebra::SymmetricEigen::try_new(full, f64::EPSILON, 0).ok_or(Error::NotPositiveDefinite { pivot: 0 })?;
+    let eigen =
+        nalgebra::SymmetricEigen::try_new(full, f64::EPSILON, 0).ok_or(Error::NotPositiveDefinite { pivot: 0 })?;
     let (u, s) = (&eigen.eigenvectors, &eigen.eigenvalues);
     if let Some(q) = (0..m).find(|&q| !(s[q].is_finite() && s[q] > 0.0)) {
         return Err(Error::NotPositiveDefinite { pivot: q });

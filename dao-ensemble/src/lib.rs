@@ -32,5 +32,7 @@ pub use factor::{Factor, Shape, Source};
 pub use localisation::{Localisation, gaspari_cohn};
 #[cfg(feature = "netcdf")]
 pub use netcdf::{Axes, NetcdfSource, write_ensemble};
-pub use prior::{MAX_KERNEL_RADIUS, covariance_factor, ensemble_variance, gaussian_fields, gaussian_prior, kernel_radius};
+pub use prior::{
+    MAX_KERNEL_RADIUS, covariance_factor, ensemble_variance, gaussian_fields, gaussian_prior, kernel_radius,
+};
 pub use split::Split;

@@ -92,7 +92,8 @@ fn ensemble_missions_do_not_depend_on_the_thread_count() {
     for (a, b) in one.iter().flatten().zip(two.iter().flatten()) {
         assert_eq!(a.rows, b.rows, "{}", a.entry.name());
         assert_eq!(a.paths, b.paths, "{}", a.entry.name());
-        let evals = |r: &Record| r.replans.iter().map(|p| (p.step, p.evaluations, p.predicted_trace)).collect::<Vec<_>>();
+        let evals =
+            |r: &Record| r.replans.iter().map(|p| (p.step, p.evaluations, p.predicted_trace)).collect::<Vec<_>>();
         assert_eq!(evals(a), evals(b));
     }
     // The runs are not all the same: the strategies fly differently.

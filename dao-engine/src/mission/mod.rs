@@ -43,9 +43,9 @@ use crate::error::{Error, Result};
 use crate::footprint::MAX_THREADS;
 use crate::format::ensemble::EnsembleSpec;
 use crate::format::scenario::HostScenario;
-use flow::CurrentError;
 use crate::session::Precision;
 use crate::watch::Watch;
+use flow::CurrentError;
 use run::Record;
 use strategy::{Budget, Entry, Strategy};
 
@@ -362,7 +362,8 @@ impl Setup {
         match &ensemble {
             None => {
                 if let Some(s) = options.strategies.iter().find(|s| s.ensemble()) {
-                    let why = format_args!("{} plans over an ensemble: the scenario has no `ensemble` member", s.name());
+                    let why =
+                        format_args!("{} plans over an ensemble: the scenario has no `ensemble` member", s.name());
                     return Err(Error::input("--strategies", why));
                 }
                 let e = options.current_error;

@@ -31,8 +31,7 @@ use crate::mission::run::Record;
 use crate::mission::strategy::{Budget, Entry, Strategy};
 
 /// The header of an entry's CSV.
-pub const CSV_HEADER: &str =
-    "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,physical_effort,grid_rmse";
+pub const CSV_HEADER: &str = "seed,step,weighted_variance,weighted_rmse,consistency,within_two_sigma,effort,replan_evaluations,physical_effort,grid_rmse";
 
 /// The CSV of one strategy's runs (one row per seed and step).
 pub fn strategy_csv(records: &[Record]) -> String {

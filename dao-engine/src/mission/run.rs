@@ -24,7 +24,7 @@ use crate::mission::Setup;
 use crate::mission::greedy::{Greedy, GreedySettings};
 use crate::mission::lawnmower::Lawnmower;
 use crate::mission::metrics::{Row, effort, physical_effort};
-use crate::mission::strategy::{EnsembleEngine, Engine, Entry, Pilot, Replan, Strategy};
+use crate::mission::strategy::{Engine, EnsembleEngine, Entry, Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Stream};
 use crate::mission::world::{Seen, World, builtin, ensemble_model};
 use dao_core::storage::List;
@@ -66,7 +66,13 @@ pub struct Frame {
 
 /// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the maps ([`Frame`]) at
 /// about that many evenly spaced steps. `tick` is called once per step (progress).
-pub fn fly<T: Real + Send + Sync>(setup: &Setup, entry: Entry, seed: u64, frames: usize, tick: &dyn Fn()) -> Result<Record> {
+pub fn fly<T: Real + Send + Sync>(
+    setup: &Setup,
+    entry: Entry,
+    seed: u64,
+    frames: usize,
+    tick: &dyn Fn(),
+) -> Result<Record> {
     let o = &setup.options;
     let source = setup.source.as_str();
     let mut initial = Box::new(HostControls::<T>::empty());

@@ -111,7 +111,11 @@ impl Strategy {
     pub fn plans(self) -> bool {
         matches!(
             self,
-            Strategy::Dao | Strategy::OpenLoop | Strategy::Shrinking | Strategy::EnsembleDao | Strategy::EnsembleOpenLoop
+            Strategy::Dao
+                | Strategy::OpenLoop
+                | Strategy::Shrinking
+                | Strategy::EnsembleDao
+                | Strategy::EnsembleOpenLoop
         )
     }
 
@@ -373,8 +377,9 @@ impl<T: Real> Planned<'_, T> {
                     let m = analysed.members();
                     let z0: Vec<T> = analysed.anomalies().iter().map(|x| T::of_f64(*x)).collect();
                     let fail = |e: dao_ensemble::Error| Error::input(source, format_args!("ensemble re-forecast: {e}"));
-                    let factor = dao_ensemble::free_forecast(&e.model, &z0, m, problem.steps(), problem.forecast(), e.inflation)
-                        .map_err(fail)?;
+                    let factor =
+                        dao_ensemble::free_forecast(&e.model, &z0, m, problem.steps(), problem.forecast(), e.inflation)
+                            .map_err(fail)?;
                     let members = Members::Built { z0, factor };
                     let (workspace, total) = (&mut e.workspace, &mut e.total);
                     let mut evaluator =

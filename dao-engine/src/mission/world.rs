@@ -103,12 +103,7 @@ impl<T: Real> World<T> {
     /// # Errors
     ///
     /// The prior's, the model's and the filter's errors, about the scenario.
-    pub fn new(
-        setup: &Setup,
-        base: &HostProblem<'_, T>,
-        model: &HostProblem<'_, f64>,
-        seed: u64,
-    ) -> Result<Self> {
+    pub fn new(setup: &Setup, base: &HostProblem<'_, T>, model: &HostProblem<'_, f64>, seed: u64) -> Result<Self> {
         let source = setup.source.as_str();
         let Some(spec) = &setup.ensemble else {
             let (mut estimate, mut variance) = (vec![T::ZERO; base.grid().cells()], vec![T::ZERO; base.grid().cells()]);
@@ -312,4 +307,3 @@ impl<T: Real> Moving<T> {
 fn ensemble_error(e: dao_ensemble::Error) -> Error {
     Error::input("ensemble filter", e)
 }
-

@@ -218,8 +218,14 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     if let Some(spec) = &setup.ensemble {
         let b = dao_engine::mission::world::builtin(spec, &source)?;
         let (k, f) = (setup.scenario.horizon.steps, setup.scenario.horizon.forecast);
-        let members = if b.exact { "the prior's exact factor".to_string() } else { format!("{} members drawn fresh for every seed", b.members) };
-        let analysis = spec.radius().map_or("the global ETKF".to_string(), |r| format!("the LETKF with radius {}", output::sig(r)));
+        let members = if b.exact {
+            "the prior's exact factor".to_string()
+        } else {
+            format!("{} members drawn fresh for every seed", b.members)
+        };
+        let analysis = spec
+            .radius()
+            .map_or("the global ETKF".to_string(), |r| format!("the LETKF with radius {}", output::sig(r)));
         notes.ensemble = Some(format!(
             "An ensemble mission: the field moves. The filter is an ensemble of {members}, carried by the ensemble's current ({}, {}) and diffusion {} with inflation {} per step, analysed by {analysis}; the planners' localisation is the scenario's. Every step's variance, RMSE and consistency are of the forecast from that step's analysis F - K = {} steps ahead, scored against the truth at that step.",
             b.current[0],
