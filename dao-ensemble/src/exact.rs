@@ -55,6 +55,22 @@ impl Step for Model {
     }
 }
 
+/// `c += g^T g` on the lower triangle of `c` (`r x r`), for `g` of `rows x r`, on `par` (the
+/// strict upper triangle of `c` is left as it is).
+pub(crate) fn add_gram(c: faer::MatMut<'_, f64>, g: faer::MatRef<'_, f64>, par: Par) {
+    matmul(
+        c,
+        BlockStructure::TriangularLower,
+        Accum::Add,
+        g.transpose(),
+        BlockStructure::Rectangular,
+        g,
+        BlockStructure::Rectangular,
+        1.0,
+        par,
+    );
+}
+
 /// Bytes [`score`] holds for `cells` cells and `columns` columns.
 pub fn memory_bytes(cells: usize, columns: usize) -> u64 {
     let (n, r) = (cells as u64, columns as u64);
@@ -115,17 +131,7 @@ pub fn score<L: Layout>(
                 g[(j, col)] = root * x;
             }
         }
-        matmul(
-            c.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Add,
-            g.transpose(),
-            BlockStructure::Rectangular,
-            g.as_ref(),
-            BlockStructure::Rectangular,
-            1.0,
-            par,
-        );
+        add_gram(c.as_mut(), g.as_ref(), par);
     }
     for i in 0..r {
         c[(i, i)] += 1.0;

@@ -23,7 +23,6 @@
 //! ([`EnsembleFilter::assimilate_local`], the LETKF) analyses every cell on its own with the
 //! measurements tapered by distance, Gaspari and Cohn's taper of the planner's localisation.
 
-use faer::linalg::matmul::triangular::{BlockStructure, matmul};
 use faer::{Accum, Par};
 
 use crate::error::{Error, Result};
@@ -256,17 +255,7 @@ impl EnsembleFilter {
         }
         let mut c = faer::Mat::<f64>::identity(m, m);
         if !near.is_empty() {
-            matmul(
-                c.as_mut(),
-                BlockStructure::TriangularLower,
-                Accum::Add,
-                g.transpose(),
-                BlockStructure::Rectangular,
-                g.as_ref(),
-                BlockStructure::Rectangular,
-                1.0,
-                Par::Seq,
-            );
+            crate::exact::add_gram(c.as_mut(), g.as_ref(), Par::Seq);
         }
         symmetric_root(&c, &d)
     }
