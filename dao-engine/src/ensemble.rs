@@ -136,7 +136,7 @@ impl<T: Real> Members<T> {
 /// memory (the prior's padded noise, the factor, the engine's copies) or forecast work (cells x
 /// members x sub-steps x steps) exceeds the [`Allowance`] of the environment, before anything is
 /// allocated.
-fn estimate<T: Real>(b: &BuiltinSpec, grid: &GridSpec, steps: usize, forecast: usize) -> Result<()> {
+pub(crate) fn estimate<T: Real>(b: &BuiltinSpec, grid: &GridSpec, steps: usize, forecast: usize) -> Result<()> {
     let max = dao_core::error::length_limit::<T>();
     if b.variance > max {
         let why = format_args!(

@@ -482,3 +482,25 @@ fn bad_flags_are_one_line_and_exit_code_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).starts_with("dao-host: missing.json: "));
 }
+
+/// An ensemble mission whose factors or forecasts are beyond the limits is refused before
+/// anything runs, naming `--steps`; a small one flies.
+#[test]
+fn ensemble_missions_are_bounded_before_they_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&["preset", "targeting", "--grid", "15", "--steps", "8", "--members", "6", "-o", "t.json"], d);
+    for strategies in ["ensemble-open-loop", "ensemble-dao"] {
+        let out = dao_host(&["mission", "t.json", "--steps", "900000", "--strategies", strategies, "--out", "o"], d);
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(2), "{strategies}: {stderr}");
+        assert!(stderr.starts_with("dao-host: --steps: ") && stderr.lines().count() == 1, "{stderr}");
+        assert!(!d.join("o").exists());
+    }
+    let out = dao_host(
+        &["mission", "t.json", "--steps", "6", "--seeds", "1", "--evals", "3", "--no-figures", "--out", "o"],
+        d,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(fs::read_to_string(d.join("o/report.md")).unwrap().contains("An ensemble mission: the field moves."));
+}

@@ -375,9 +375,27 @@ impl Setup {
                 }
             }
             Some(spec) => {
-                world::builtin(spec, source)?;
+                let b = world::builtin(spec, source)?;
                 let cells = u64::from(scenario.grid.nx) * u64::from(scenario.grid.ny);
-                let len = options.steps.saturating_add(f.saturating_sub(k) as usize);
+                let lead = f.saturating_sub(k) as usize;
+                let len = options.steps.saturating_add(lead);
+                // The largest factor a replan makes: the whole mission's for the open loop.
+                let whole = options.strategies.contains(&Strategy::EnsembleOpenLoop);
+                let horizon = if whole { options.steps } else { k as usize };
+                crate::ensemble::estimate::<f64>(b, &scenario.grid, horizon, horizon.saturating_add(lead))
+                    .map_err(|e| Error::input("--steps", format_args!("an ensemble plan of {horizon} steps: {e}")))?;
+                // Every step forecasts the analysis F - K steps ahead: lead x cells x members
+                // per step, and analyses every cell.
+                let members = if b.exact { cells } else { b.members as u64 };
+                let work = crate::footprint::product(&[options.steps as u64, lead as u64 + 1, cells, members]);
+                let what = format_args!(
+                    "the ensemble filter's forecasts ({} steps x {} steps ahead x {} cells x {} members)",
+                    options.steps,
+                    lead + 1,
+                    crate::footprint::Count(cells),
+                    members
+                );
+                crate::footprint::Allowance::from_env()?.work("--steps", work, what)?;
                 let bytes = flow::Flow::bytes(cells as usize, len).saturating_mul(options.threads.max(1) as u64);
                 let what = format_args!(
                     "the true field at every step (T + F - K + 1 = {} steps x {} cells, per thread)",
