@@ -9,9 +9,10 @@
 //!   the largest seed;
 //! - `paths.png` / `.svg` ([`paths_figure`]): for the first seed, one panel per strategy: the
 //!   final error map `|fhat - f|` (one colour scale for all panels) with the executed paths;
-//! - `run.gif` ([`gif`]): the first strategy's first seed unfolding: the filter's standard
-//!   deviation map `sqrt(p)` (one colour scale for the whole film) with the paths flown so far, about
-//!   [`dao_engine::mission::GIF_FRAMES`] frames.
+//! - `run.gif` ([`gif`]): the first strategy's first seed unfolding: the truth, the filter's
+//!   estimate (an ensemble's mean) and its standard deviation `sqrt(p)` (one colour scale each
+//!   for the whole film) with the paths flown so far, about [`dao_engine::mission::GIF_FRAMES`]
+//!   frames.
 //!
 //! The maps need a square grid with origin `(0, 0)` (as the paper's and the mission preset's);
 //! for other grids only the metrics figure is drawn.
@@ -460,10 +461,10 @@ pub fn gif(path: &Path, title: &str, square: Square, run: &Record, delay_ms: u32
                 let (b, rest) = rest.split_horizontally(panel);
                 let (c, rest) = rest.split_horizontally(panel);
                 let (field_bar, sigma_bar) = rest.split_horizontally(GIF_BAR);
-                let maps: [(&DrawingArea<_, _>, &str, &[f64], (f64, f64)); 3] = [
-                    (&a, "truth f", &frame.truth, field_range),
-                    (&b, "estimate f̂", &frame.estimate, field_range),
-                    (&c, "standard deviation √p", &sigma, sigma_range),
+                let maps = [
+                    (&a, "truth f", &frame.truth[..], field_range),
+                    (&b, "estimate f̂", &frame.estimate[..], field_range),
+                    (&c, "standard deviation √p", &sigma[..], sigma_range),
                 ];
                 for (area, caption, values, range) in maps {
                     let mut chart = map_chart(area, square, caption, false)?;
