@@ -250,7 +250,11 @@ impl fmt::Display for Error {
             Error::Invalid { at, rule } => write!(f, "{at}: {rule}"),
             Error::Decode { reason } => write!(f, "scenario bytes: {reason}"),
             Error::Version { got, supported } => {
-                write!(f, "scenario format version {got} is not supported (this build reads version {supported})")
+                write!(
+                    f,
+                    "scenario format version {got} is not supported (this build reads version {supported}; \
+                     bytes that are not a dao scenario at all also end here)"
+                )
             }
             Error::NonFiniteResult { stage } => {
                 write!(f, "numerical failure: the {stage} is not finite")

@@ -50,9 +50,22 @@ impl<T: Real, F: List<Vehicle<T>>> LoadedIn<'_, T, F> {
     }
 }
 
+/// Bytes that begin (after ASCII white space) with `{` are JSON text, whose first byte would
+/// otherwise read as format version 123: they get an error saying so.
+fn refuse_json(bytes: &[u8]) -> Result<()> {
+    if bytes.trim_ascii_start().starts_with(b"{") {
+        return Err(Error::Decode {
+            reason: "these look like JSON text (they begin with `{`), not a postcard scenario: convert the JSON \
+                     first (`dao-host encode FILE.json -o FILE.dao`, or `dao.Scenario.from_json` in Python)",
+        });
+    }
+    Ok(())
+}
+
 /// Decodes `bytes` (postcard) into a scenario with room for `NV` vehicles, borrowing them, after
 /// checking the leading format version. Does not validate the contents: [`load`] does.
 pub fn decode<const NV: usize>(bytes: &[u8]) -> Result<Scenario<Floats<'_>, NV>> {
+    refuse_json(bytes)?;
     let (version, _) = postcard::take_from_bytes::<u16>(bytes).map_err(decode_error)?;
     if version != FORMAT_VERSION {
         return Err(Error::Version { got: version, supported: FORMAT_VERSION });
@@ -128,6 +141,7 @@ fn stream<'a, T: Real, L: Layout>(
     controls: &mut ControlsIn<T, L>,
     out: &mut LoadedIn<'a, T, Fleet<T, L>>,
 ) -> Result<()> {
+    refuse_json(bytes)?;
     let mut r = Reader(bytes);
     let version: u16 = r.take()?;
     if version != FORMAT_VERSION {

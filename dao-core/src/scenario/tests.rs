@@ -99,6 +99,14 @@ fn errors_name_the_field() {
     let n = bytes.len();
     assert!(matches!(decode::<WIRE_VEHICLES>(&buf[..n - 3]), Err(Error::Decode { .. })));
 
+    // JSON text (its `{` would read as version 123) is named as such, by both decoders.
+    for json in [&b"{\"version\": 1}"[..], b"\n  {}"] {
+        let e = decode::<WIRE_VEHICLES>(json).unwrap_err();
+        assert!(matches!(e, Error::Decode { reason } if reason.contains("JSON")), "{e}");
+        let e = load::<f32, crate::storage::Fixed<2, 8>>(json, &mut controls).unwrap_err();
+        assert!(matches!(e, Error::Decode { reason } if reason.contains("JSON")), "{e}");
+    }
+
     let mut s = sample(&p0, &u);
     s.horizon = HorizonSpec { steps: 3, forecast: 2 };
     let bytes = postcard::to_slice(&s, &mut buf).unwrap();
