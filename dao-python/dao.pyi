@@ -3,7 +3,10 @@
 Shapes: controls and gradients are float64 ``(vehicles, steps, components)`` (``components``:
 the fleet's largest control dimension, 2 for point masses and unicycles; a vehicle with fewer
 is padded with 0); waypoints ``(vehicles, steps + 1, 2)`` (x, y in length units at steps
-0..K); maps over the grid ``(ny, nx)`` (cell ``j = iy * nx + ix``).
+0..K); maps over the grid ``(ny, nx)`` (cell ``j = iy * nx + ix``). Every array returned
+is read-only (copy it with ``numpy.array`` to change it); ``Mission.runs``, ``Mission.summary``
+and ``StrategyRuns.replans`` are fresh on every read. Every long call releases the GIL and
+raises ``KeyboardInterrupt`` on Ctrl-C (within a few tens of milliseconds).
 """
 
 import os
@@ -151,7 +154,8 @@ def plan(
     pairs: int = 20,
 ) -> Plan:
     """Plans from the initial controls as ``dao-host plan`` does (``lanes`` 1, 2, 4 or 8 and
-    ``pairs`` 1 to 20 set the bits, as ``--lanes`` and ``--pairs``). Releases the GIL."""
+    ``pairs`` 1 to 20 set the bits, as ``--lanes`` and ``--pairs``; dao-core's ``Planner`` and
+    the firmware use 4 and 8). Releases the GIL."""
 
 class StrategyRuns:
     """Every seed's run of one strategy."""
@@ -168,17 +172,21 @@ class StrategyRuns:
     """Executed positions ``(seeds, vehicles, T + 1, 2)``."""
     final_error: FloatArray
     """|estimate - truth| at the end, ``(seeds, ny, nx)``."""
-    replans: List[List[Dict[str, Any]]]
-    """Per seed, every plan made (step, horizon, evaluations, status, predicted_trace,
-    predicted_effort, seconds)."""
+    @property
+    def replans(self) -> List[List[Dict[str, Any]]]:
+        """Per seed, every plan made (step, horizon, evaluations, status, predicted_trace,
+        predicted_effort, seconds), fresh lists of fresh dicts."""
 
 class Mission:
     """A simulated mission."""
 
     strategies: List[str]
-    runs: Dict[str, StrategyRuns]
-    summary: Dict[str, Any]
-    """``dao-host mission``'s summary.json as a dict."""
+    @property
+    def runs(self) -> Dict[str, StrategyRuns]:
+        """The runs by name, in the order of ``strategies`` (a fresh dict)."""
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """``dao-host mission``'s summary.json as a dict (a fresh one)."""
     seconds: float
 
 def mission(

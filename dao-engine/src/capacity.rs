@@ -46,11 +46,11 @@ pub type HostLoaded<'a, T> = LoadedIn<'a, T, Fleet<T, Grown>>;
 ///
 /// # Errors
 ///
-/// An input error about `source` naming `--lanes`.
-pub fn check_lanes(lanes: usize, source: &str) -> crate::error::Result<()> {
+/// An input error about `name`, the flag or argument the count came from (`--lanes`).
+pub fn check_lanes(lanes: usize, name: &str) -> crate::error::Result<()> {
     if LANE_CHOICES.contains(&lanes) {
         return Ok(());
     }
-    let why = format!("--lanes {lanes} is not one of {LANE_CHOICES:?}, the lane counts the host is built for");
-    Err(crate::error::Error::input(source, why))
+    let why = format!("must be one of {LANE_CHOICES:?} (the lane counts the host is built for), got {lanes}");
+    Err(crate::error::Error::input(name, why))
 }

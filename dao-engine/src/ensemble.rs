@@ -474,6 +474,9 @@ pub fn plan_split<T: Real + Send + Sync>(
             });
         }
     };
+    if watch.stopped() {
+        return Err(Error::Stopped);
+    }
     let cells = problem.grid().cells();
     let mut forecast = vec![T::ZERO; cells];
     let best = search.best();

@@ -11,7 +11,8 @@
 //! On failure the binary prints exactly one line on stderr, `dao-host: <file>: <what is wrong>`,
 //! for example `dao-host: scenario.json: vehicles[1].sensor.beta: must be > 0, got -0.1`.
 //! (An internal error, which would be a bug, prints one line too and exits with 101, the code of
-//! a Rust panic.)
+//! a Rust panic. A run its watch stopped, [`Error::Stopped`], exits with 130, a shell's code for
+//! an interrupt.)
 
 use std::fmt;
 
@@ -21,6 +22,8 @@ pub const EXIT_CHECK: u8 = 1;
 pub const EXIT_INPUT: u8 = 2;
 /// Exit code of an internal error (a bug).
 pub const EXIT_INTERNAL: u8 = 101;
+/// Exit code of a run stopped by its watch (128 + SIGINT's number, as a shell reports it).
+pub const EXIT_STOPPED: u8 = 130;
 
 /// Why a command failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,6 +45,9 @@ pub enum Error {
         /// What happened.
         message: String,
     },
+    /// The run's watch asked it to stop ([`crate::watch::Watch::stopped`]; exit code 130):
+    /// what it computed so far is dropped.
+    Stopped,
 }
 
 impl Error {
@@ -71,6 +77,7 @@ impl Error {
             Error::Input { .. } => EXIT_INPUT,
             Error::Check { .. } => EXIT_CHECK,
             Error::Internal { .. } => EXIT_INTERNAL,
+            Error::Stopped => EXIT_STOPPED,
         }
     }
 }
@@ -81,6 +88,7 @@ impl fmt::Display for Error {
             Error::Input { source: Some(s), message } => write!(f, "{s}: {message}"),
             Error::Input { source: None, message } | Error::Check { message } => f.write_str(message),
             Error::Internal { message } => write!(f, "internal error (a bug): {message}"),
+            Error::Stopped => f.write_str("stopped before the end (interrupted)"),
         }
     }
 }

@@ -115,7 +115,9 @@ pub struct Limits {
 /// ensemble engine, the MPI ranks, the `paper` cases, the bench, Python): `search` improves
 /// `start` by `evaluator`'s evaluations with the settings of `loaded`'s optimiser section as
 /// `limits` change them, inside `loaded`'s actuator limits (checked here), stopped by the time
-/// limit. Every iteration is shown on `watch` and passed to `observer` (the iterate included).
+/// limit or by `watch` ([`Watch::stopped`]: the caller then returns [`crate::error::Error::Stopped`]
+/// instead of the outcome). Every iteration is shown on `watch` and passed to `observer` (the
+/// iterate included).
 ///
 /// # Errors
 ///
@@ -140,7 +142,7 @@ pub fn search<T: Real, E: Evaluator<T, Grown> + ?Sized>(
     });
     let begun = Instant::now();
     let time_limit = limits.time_limit;
-    let mut budget = || time_limit.is_some_and(|limit| begun.elapsed() >= limit);
+    let mut budget = || watch.stopped() || time_limit.is_some_and(|limit| begun.elapsed() >= limit);
     let outcome =
         search.run::<_, PLAN_HISTORY, _, _>(evaluator, start, &loaded.limits, &settings, &mut budget, &mut shown);
     watch.end();
@@ -177,8 +179,8 @@ pub(crate) fn plan_file<T: Real, const H: usize>(
 ///
 /// # Errors
 ///
-/// An input error for lanes outside [`crate::capacity::LANE_CHOICES`] or pairs outside `1..=PLAN_PAIRS`, then
-/// those of loading and planning.
+/// An input error naming `--lanes` for lanes outside [`crate::capacity::LANE_CHOICES`] or
+/// `--pairs` for pairs outside `1..=PLAN_PAIRS`, then those of loading and planning.
 pub fn plan_with<T: Real>(bytes: &[u8], source: &str, options: &PlanOptions, watch: &dyn Watch) -> Result<Planned> {
     plan_split::<T>(bytes, source, options, watch, None, None)
 }
@@ -200,10 +202,10 @@ pub fn plan_split<'a, T: Real>(
     split: Option<Box<dyn Split<T>>>,
     held: Option<&'a Held>,
 ) -> Result<Planned> {
-    check_lanes(options.lanes, source)?;
+    check_lanes(options.lanes, "--lanes")?;
     if !(1..=PLAN_PAIRS).contains(&options.pairs) {
-        let why = format!("--pairs {} is outside 1..={PLAN_PAIRS}, the host planner's room", options.pairs);
-        return Err(crate::error::Error::input(source, why));
+        let why = format!("must be in 1..={PLAN_PAIRS} (the host planner's room), got {}", options.pairs);
+        return Err(crate::error::Error::input("--pairs", why));
     }
     match options.lanes {
         1 => plan_in::<T, 1>(bytes, source, options, watch, split, held),
@@ -236,6 +238,9 @@ fn plan_in<'a, T: Real, const B: usize>(
     let mut evaluator = ParallelEvaluator { problem: &loaded.problem, parallel: &mut engine };
     let limits = Limits { max_iters, time_limit, pairs };
     let outcome = search(&mut found, &mut evaluator, &loaded, &initial, &limits, watch, &mut Silent).in_file(source)?;
+    if watch.stopped() {
+        return Err(crate::error::Error::Stopped);
+    }
     engine.set_split(None);
     let table = shape.table(found.best());
     let plan = plan_file(table, waypoints(&loaded.problem, engine.workspace().positions()), &outcome, B, pairs);

@@ -120,9 +120,9 @@ impl<'a, T: Real> Session<'a, T> {
     ///
     /// # Errors
     ///
-    /// An input error naming `source` for any other count.
-    pub fn set_lanes(&mut self, lanes: usize, source: &str) -> crate::error::Result<()> {
-        crate::capacity::check_lanes(lanes, source)?;
+    /// An input error naming `name` (the flag or argument of the count) for any other count.
+    pub fn set_lanes(&mut self, lanes: usize, name: &str) -> crate::error::Result<()> {
+        crate::capacity::check_lanes(lanes, name)?;
         if lanes != self.engine.lanes() {
             let threads = with_engine!(&self.engine, e => e.threads());
             self.engine = Lanes::new(lanes, threads);

@@ -8,15 +8,27 @@
 //! - Waypoints: `(vehicles, steps + 1, 2)`, positions `(x, y)` in length units at steps
 //!   `0..=K`.
 //! - Maps over the grid: `(ny, nx)`, row `iy`, column `ix` (cell `j = iy * nx + ix`).
+//!
+//! Every array dao returns is read-only ([`read_only`]): a result is a value, and writing
+//! into it raises `ValueError` instead of changing what the next read of the attribute
+//! returns (copy it with `numpy.array(x)` to change it).
 
-use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods};
+use numpy::ndarray::{Array1, Array2, Array3, Dimension};
+use numpy::{IntoPyArray, PyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use dao_engine::format::controls_file::{ControlShape, ControlTable};
 
 use crate::error::input;
+
+/// `array` with numpy's `writeable` flag cleared.
+pub fn read_only<'py, D: Dimension>(array: Bound<'py, PyArray<f64, D>>) -> PyResult<Bound<'py, PyArray<f64, D>>> {
+    let kwargs = PyDict::new(array.py());
+    kwargs.set_item("write", false)?;
+    array.call_method("setflags", (), Some(&kwargs))?;
+    Ok(array)
+}
 
 /// Components per step of a control array of `shape`: the largest `control_dim`.
 pub fn components(shape: &ControlShape) -> usize {
@@ -42,7 +54,7 @@ pub fn controls<'py>(
         }
     }
     let array = Array3::from_shape_vec((nv, nk, nc), flat).map_err(|e| input("controls", e))?;
-    Ok(array.into_pyarray(py))
+    read_only(array.into_pyarray(py))
 }
 
 /// The array-like `value` (anything `numpy.asarray` takes) as a control table of `shape`.
@@ -102,16 +114,16 @@ pub fn waypoints<'py>(py: Python<'py>, points: &[Vec<[f64; 2]>]) -> PyResult<Bou
     let n = points.first().map_or(0, Vec::len);
     let flat: Vec<f64> = points.iter().flat_map(|v| v.iter().flatten().copied()).collect();
     let array = Array3::from_shape_vec((points.len(), n, 2), flat).map_err(|e| input("waypoints", e))?;
-    Ok(array.into_pyarray(py))
+    read_only(array.into_pyarray(py))
 }
 
 /// A per-cell map (`j = iy * nx + ix`) as a float64 array `(ny, nx)`.
 pub fn grid_map<'py>(py: Python<'py>, values: Vec<f64>, nx: usize, ny: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let array = Array2::from_shape_vec((ny, nx), values).map_err(|e| input("map", e))?;
-    Ok(array.into_pyarray(py))
+    read_only(array.into_pyarray(py))
 }
 
 /// A list of numbers as a float64 array.
-pub fn vector<'py>(py: Python<'py>, values: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
-    Array1::from_vec(values).into_pyarray(py)
+pub fn vector<'py>(py: Python<'py>, values: Vec<f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    read_only(Array1::from_vec(values).into_pyarray(py))
 }

@@ -100,13 +100,13 @@ pub fn evaluate(
     scenario: &Bound<'_, Scenario>,
     controls: Option<&Bound<'_, PyAny>>,
     precision: &str,
-    threads: usize,
+    threads: i64,
 ) -> PyResult<Evaluation> {
     let data = scenario.get().data.clone();
     let precision = options::precision(precision)?;
-    let threads = options::threads(threads)?;
+    let threads = options::threads("threads", threads)?;
     let table = controls.map(|c| arrays::table_of(c, &data.shape, "controls")).transpose()?;
-    let e = detached(py, host, || match precision {
+    let e = detached(py, host, |_| match precision {
         Precision::F32 => compute::<f32>(&data, table.as_ref(), threads),
         Precision::F64 => compute::<f64>(&data, table.as_ref(), threads),
     })?;

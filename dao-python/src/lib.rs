@@ -5,8 +5,9 @@
 //! from Python is the result of the same command: the same loading and validation
 //! ([`scenario`], [`presets`]), evaluation ([`evaluate`], [`rollout`]), planner ([`plan`]) and
 //! mission ([`mission`]). Arrays cross as float64 numpy arrays of documented shapes
-//! ([`arrays`]); every computation runs with the GIL released
-//! ([`compute`]); dao's errors raise [`error::DaoError`] with the field path.
+//! ([`arrays`], read-only); every computation runs off the interpreter with the GIL released
+//! and stops on Ctrl-C ([`compute`]); dao's errors raise [`error::DaoError`] with the
+//! argument's name or the field path.
 //!
 //! Built with maturin as an abi3 extension (CPython 3.9 and later): `pip install ./dao-python`.
 
@@ -23,9 +24,31 @@ pub mod scenario;
 
 use pyo3::prelude::*;
 
-/// The module: its classes, functions and exception.
+/// dao plans where sensor vehicles go so that what they measure leaves the least forecast
+/// uncertainty of a field a Kalman filter estimates (Dynamic Adaptive Observation).
+///
+/// Quick start (a few seconds; `help(dao.plan)` and the others say every argument)::
+///
+///     import dao
+///     s = dao.preset_paper(grid=41, steps=60)   # the paper's example, smaller (default 101, 300)
+///     p = dao.plan(s)                           # L-BFGS in f32, as a vehicle plans
+///     print(p)                                  # Plan(f32: converged_..., J ... -> ..., ...)
+///     p.waypoints.shape                         # (vehicles, steps + 1, 2): x, y at steps 0..=K
+///     e = dao.evaluate(s, p.controls)           # J, its trace and effort terms, dJ/du, in f64
+///     m = dao.mission(dao.preset_mission(grid=21, steps=10), steps=20, seeds=2)
+///     list(m.runs)                              # ['dao', 'open-loop', 'lawnmower']
+///
+/// Scenarios come from `dao.load` (a path, JSON text, a dict or postcard bytes) or a preset.
+/// Results are read-only numpy float64 arrays and plain values; bad input raises `DaoError`
+/// (a `ValueError`) naming the argument or the scenario's field; Ctrl-C during a call raises
+/// `KeyboardInterrupt` within a few tens of milliseconds. The defaults (f32, `lanes=8`,
+/// `pairs=20`) are those of `dao-host plan` and the C library, so the same scenario gives the
+/// same plan bits on every host surface.
 #[pymodule]
 fn dao(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // numpy's C API now, while no signal is pending: fetched lazily, on the first array made,
+    // a pending Ctrl-C would fail the fetch (and that call) instead of raising cleanly.
+    numpy::PyArray1::<f64>::from_vec(m.py(), Vec::new());
     m.add("DaoError", m.py().get_type::<error::DaoError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<scenario::Scenario>()?;

@@ -5,23 +5,22 @@
 //! `Request::options`, as the command line's flags are; the metrics are those of its CSVs and
 //! `summary.json` (no files or figures are written).
 
-use std::collections::BTreeMap;
-
 use numpy::ndarray::{Array3, Array4};
 use numpy::{IntoPyArray, PyArray3, PyArray4};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use dao_core::mission::Verification;
 use dao_engine::error::{Error, Result};
 use dao_engine::mission::run::Record;
-use dao_engine::mission::strategy::Strategy;
+use dao_engine::mission::strategy::{Replan, Strategy};
 use dao_engine::mission::{Request, Results, Setup, output, simulate};
-use dao_engine::watch::Unwatched;
+use dao_engine::watch::Watch;
 
+use crate::arrays::read_only;
 use crate::compute::detached;
 use crate::error::{from_flag, input};
-use crate::options as shared;
+use crate::options::{self as shared, whole, whole_or_none};
 use crate::scenario::{Data, Scenario};
 
 /// The columns of [`StrategyRuns::rows`], in order.
@@ -37,16 +36,20 @@ pub const COLUMNS: [&str; 9] = [
     "grid_rmse",
 ];
 
-/// Every seed's run of one strategy at one knob setting.
-#[pyclass(frozen, get_all, module = "dao")]
+/// Every seed's run of one strategy at one knob setting (read-only arrays; `replans` is a
+/// fresh list of fresh dicts on every read).
+#[pyclass(frozen, module = "dao")]
 pub struct StrategyRuns {
     /// `"dao"`, `"dao-shrinking"`, `"open-loop"`, `"lawnmower"` or `"greedy"`, with `-x<knob>`
     /// when the strategy is flown at several knob settings or at one that is not 1
     /// (`"dao-x0.1"`).
+    #[pyo3(get)]
     pub name: String,
     /// The seeds, in the order of the runs.
+    #[pyo3(get)]
     pub seeds: Vec<u64>,
     /// The names of the last axis of `rows`.
+    #[pyo3(get)]
     pub columns: Vec<String>,
     /// Per seed and mission step `0..=T`, float64 `(seeds, T + 1, 8)`: the step, the filter's
     /// weighted variance `sum_j t_j p_j`, the weighted RMSE of the estimate against the truth
@@ -54,41 +57,85 @@ pub struct StrategyRuns {
     /// the control effort executed so far (`sum 1/2 u^T Qu u` with the scenario's `Qu`), the
     /// evaluations of `J` of a replan made at that step (0: none) and the physical effort so
     /// far (`sum 1/2 |u|^2`). Step 0 is the prior.
+    #[pyo3(get)]
     pub rows: Py<PyArray3<f64>>,
     /// The executed positions `(x, y)` of every vehicle at steps `0..=T`, float64
     /// `(seeds, vehicles, T + 1, 2)` (length units).
+    #[pyo3(get)]
     pub paths: Py<PyArray4<f64>>,
     /// `|estimate - truth|` per cell at the end, float64 `(seeds, ny, nx)` (field units).
+    #[pyo3(get)]
     pub final_error: Py<PyArray3<f64>>,
-    /// Per seed, every plan made: dicts with `step`, `horizon`, `evaluations`, `status`,
-    /// `predicted_trace`, `predicted_effort` and `seconds`.
-    pub replans: Vec<Vec<Py<PyDict>>>,
+    /// Per seed, every plan made (the getter `replans` makes them dicts).
+    pub plans: Vec<Vec<Replan>>,
 }
 
 #[pymethods]
 impl StrategyRuns {
+    /// Per seed, every plan made: dicts with `step`, `horizon`, `evaluations`, `status`,
+    /// `predicted_trace`, `predicted_effort` and `seconds`.
+    #[getter]
+    fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let seeds = PyList::empty(py);
+        for plans in &self.plans {
+            let list = PyList::empty(py);
+            for p in plans {
+                let d = PyDict::new(py);
+                d.set_item("step", p.step)?;
+                d.set_item("horizon", p.horizon)?;
+                d.set_item("evaluations", p.evaluations)?;
+                d.set_item("status", p.status)?;
+                d.set_item("predicted_trace", p.predicted_trace)?;
+                d.set_item("predicted_effort", p.predicted_effort)?;
+                d.set_item("seconds", p.seconds)?;
+                list.append(d)?;
+            }
+            seeds.append(list)?;
+        }
+        Ok(seeds)
+    }
+
     fn __repr__(&self) -> String {
         format!("StrategyRuns({}: {} seeds)", self.name, self.seeds.len())
     }
 }
 
 /// A simulated mission: every strategy (at every knob setting) on every seed.
-#[pyclass(frozen, get_all, module = "dao")]
+#[pyclass(frozen, module = "dao")]
 pub struct Mission {
     /// The names of the runs flown (strategy and knob), in order.
+    #[pyo3(get)]
     pub strategies: Vec<String>,
-    /// The runs of each, by name.
-    pub runs: BTreeMap<String, Py<StrategyRuns>>,
-    /// `dao-host mission`'s `summary.json` as a dict: the settings and, per strategy, the
-    /// spread over seeds (mean, std, min, max) of the final metrics, the plans and their wall
-    /// time.
-    pub summary: Py<PyAny>,
+    /// The runs of each, in the order of `strategies`.
+    pub flown: Vec<(String, Py<StrategyRuns>)>,
+    /// `dao-host mission`'s `summary.json` text.
+    pub summary_json: String,
     /// Wall time of the whole simulation (seconds).
+    #[pyo3(get)]
     pub seconds: f64,
 }
 
 #[pymethods]
 impl Mission {
+    /// The runs of each strategy, by name, in the order of `strategies` (a fresh dict on
+    /// every read).
+    #[getter]
+    fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, r) in &self.flown {
+            d.set_item(name, r.clone_ref(py))?;
+        }
+        Ok(d)
+    }
+
+    /// `dao-host mission`'s `summary.json` as a dict (a fresh one on every read): the settings
+    /// and, per strategy, the spread over seeds (mean, std, min, max) of the final metrics, the
+    /// plans and their wall time.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("json")?.call_method1("loads", (self.summary_json.as_str(),))
+    }
+
     fn __repr__(&self) -> String {
         format!("Mission({}; {:.1} s)", self.strategies.join(", "), self.seconds)
     }
@@ -102,13 +149,17 @@ fn strategy(name: &str) -> PyResult<Strategy> {
     })
 }
 
-/// Flies the mission `args` over `data`, the summary as JSON text.
-fn compute(data: &Data, request: &Request) -> Result<(Results, String, dao_engine::mission::Options)> {
+/// Flies the mission `args` over `data`, the summary as JSON text; stops when `watch` asks.
+fn compute(
+    data: &Data,
+    request: &Request,
+    watch: &dyn Watch,
+) -> Result<(Results, String, dao_engine::mission::Options)> {
     let source = data.source.as_str();
     let s = &data.scenario;
     let options = request.options(s.horizon.steps as usize, s.vehicles.len())?;
     let setup = Setup::new(source, s.clone(), data.bytes.clone(), data.ensemble.clone(), options)?;
-    let results = simulate(&setup, &Unwatched)?;
+    let results = simulate(&setup, watch)?;
     let summary = output::summary(&setup.options, source, "dao.mission", &results.records, results.seconds);
     let text = serde_json::to_string(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
     Ok((results, text, setup.options))
@@ -141,30 +192,14 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
     let paths = Array4::from_shape_vec((seeds, vehicles, points, 2), paths).map_err(|e| input("mission paths", e))?;
     let error: Vec<f64> = records.iter().flat_map(|r| r.final_error.iter().copied()).collect();
     let error = Array3::from_shape_vec((seeds, ny, nx), error).map_err(|e| input("mission final error", e))?;
-    let mut replans = Vec::with_capacity(seeds);
-    for r in records {
-        let mut plans = Vec::with_capacity(r.replans.len());
-        for p in &r.replans {
-            let d = PyDict::new(py);
-            d.set_item("step", p.step)?;
-            d.set_item("horizon", p.horizon)?;
-            d.set_item("evaluations", p.evaluations)?;
-            d.set_item("status", p.status)?;
-            d.set_item("predicted_trace", p.predicted_trace)?;
-            d.set_item("predicted_effort", p.predicted_effort)?;
-            d.set_item("seconds", p.seconds)?;
-            plans.push(d.unbind());
-        }
-        replans.push(plans);
-    }
     Ok(StrategyRuns {
         name: name.to_string(),
         seeds: records.iter().map(|r| r.seed).collect(),
         columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
-        rows: rows.into_pyarray(py).unbind(),
-        paths: paths.into_pyarray(py).unbind(),
-        final_error: error.into_pyarray(py).unbind(),
-        replans,
+        rows: read_only(rows.into_pyarray(py))?.unbind(),
+        paths: read_only(paths.into_pyarray(py))?.unbind(),
+        final_error: read_only(error.into_pyarray(py))?.unbind(),
+        plans: records.iter().map(|r| r.replans.clone()).collect(),
     })
 }
 
@@ -193,38 +228,54 @@ fn runs(py: Python<'_>, name: &str, records: &[Record], nx: usize, ny: usize) ->
 /// `verification`: `"rolling"` or `"fixed"`. `precision`: of the filter and the planner.
 /// `threads`: runs (strategy x seed) flown in parallel; `plan_threads`: threads each plan is
 /// evaluated on; the results depend on neither.
-/// The GIL is released while dao flies. Raises `DaoError` naming the argument.
+/// The GIL is released while dao flies; Ctrl-C stops it with `KeyboardInterrupt`. Raises
+/// `DaoError` naming the argument.
 #[pyfunction]
 #[pyo3(signature = (
     scenario, steps=None, replan_every=None, evals=40, budget=None, current=(0.0, 0.0), current_walk=0.0,
     current_error=(0.0, 0.0), current_error_walk=0.0, seeds=10, seed=0, lose_vehicle=None, strategies=None, effort_scales=None, lawnmower_passes=None,
     greedy_speeds=None, verification="rolling", precision="f64", threads=1, plan_threads=1
 ))]
+// Python shows literal defaults only: the tuples are spelled out here.
+#[pyo3(text_signature = "(scenario, steps=None, replan_every=None, evals=40, budget=None, current=(0.0, 0.0), \
+    current_walk=0.0, current_error=(0.0, 0.0), current_error_walk=0.0, seeds=10, seed=0, lose_vehicle=None, \
+    strategies=None, effort_scales=None, lawnmower_passes=None, greedy_speeds=None, verification='rolling', \
+    precision='f64', threads=1, plan_threads=1)")]
 #[allow(clippy::too_many_arguments)]
 pub fn mission(
     py: Python<'_>,
     scenario: &Bound<'_, Scenario>,
-    steps: Option<usize>,
-    replan_every: Option<usize>,
-    evals: usize,
+    steps: Option<i64>,
+    replan_every: Option<i64>,
+    evals: i64,
     budget: Option<f64>,
     current: (f64, f64),
     current_walk: f64,
     current_error: (f64, f64),
     current_error_walk: f64,
-    seeds: u64,
-    seed: u64,
-    lose_vehicle: Option<(usize, usize)>,
+    seeds: i64,
+    seed: i64,
+    lose_vehicle: Option<(i64, i64)>,
     strategies: Option<Vec<String>>,
     effort_scales: Option<Vec<f64>>,
     lawnmower_passes: Option<Vec<f64>>,
     greedy_speeds: Option<Vec<f64>>,
     verification: &str,
     precision: &str,
-    threads: usize,
-    plan_threads: usize,
+    threads: i64,
+    plan_threads: i64,
 ) -> PyResult<Mission> {
     let data = scenario.get().data.clone();
+    let any = 0..=i64::MAX;
+    let (steps, replan_every) =
+        (whole_or_none("steps", steps, any.clone())?, whole_or_none("replan_every", replan_every, any.clone())?);
+    let (evals, seeds, seed) =
+        (whole("evals", evals, any.clone())?, whole("seeds", seeds, any.clone())?, whole("seed", seed, any.clone())?);
+    let lose = match lose_vehicle {
+        Some((v, s)) => Some((whole("lose_vehicle[0]", v, any.clone())?, whole("lose_vehicle[1]", s, any.clone())?)),
+        None => None,
+    };
+    let (threads, plan_threads) = (whole("threads", threads, any.clone())?, whole("plan_threads", plan_threads, any)?);
     let precision = shared::precision(precision)?;
     let verification = match verification {
         "rolling" => Verification::Rolling,
@@ -246,7 +297,7 @@ pub fn mission(
         current_error_walk,
         seeds,
         seed,
-        lose: lose_vehicle,
+        lose,
         strategies,
         effort_scales: effort_scales.unwrap_or_else(|| vec![1.0]),
         lawnmower_passes: lawnmower_passes.unwrap_or_else(|| vec![1.0]),
@@ -256,15 +307,12 @@ pub fn mission(
         threads,
         plan_threads,
     };
-    let (results, summary, options) = detached(py, from_flag, || compute(&data, &request))?;
+    let (results, summary_json, options) = detached(py, from_flag, |watch| compute(&data, &request, watch))?;
     let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
-    let mut by_name = BTreeMap::new();
-    let mut names = Vec::new();
+    let mut flown = Vec::new();
     for (e, records) in options.entries().iter().zip(&results.records) {
-        let r = runs(py, &e.name(), records, nx, ny)?;
-        by_name.insert(e.name(), Py::new(py, r)?);
-        names.push(e.name());
+        flown.push((e.name(), Py::new(py, runs(py, &e.name(), records, nx, ny)?)?));
     }
-    let summary = py.import("json")?.call_method1("loads", (summary,))?.unbind();
-    Ok(Mission { strategies: names, runs: by_name, summary, seconds: results.seconds })
+    let strategies = flown.iter().map(|(name, _)| name.clone()).collect();
+    Ok(Mission { strategies, flown, summary_json, seconds: results.seconds })
 }

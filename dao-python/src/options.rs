@@ -1,4 +1,11 @@
-//! The keyword arguments several functions share, checked: `precision` and `threads`.
+//! The keyword arguments several functions share, checked: `precision`, `threads` and whole
+//! numbers.
+//!
+//! Whole-number arguments are taken as Python ints of any sign (`i64`) and checked here, so
+//! that a negative or too large one is a `DaoError` naming the argument and its range, not
+//! pyo3's unnamed `OverflowError`.
+
+use std::ops::RangeInclusive;
 
 use pyo3::PyResult;
 
@@ -19,11 +26,28 @@ pub fn precision(name: &str) -> PyResult<Precision> {
 /// Most threads an evaluation may use (the command line's limit).
 pub const MAX_THREADS: usize = u16::MAX as usize;
 
-/// A thread count in `1..=MAX_THREADS`; anything else is a `DaoError` naming `threads`.
-pub fn threads(n: usize) -> PyResult<usize> {
-    if (1..=MAX_THREADS).contains(&n) {
-        Ok(n)
-    } else {
-        Err(input("threads", format_args!("must be in 1..={MAX_THREADS}, got {n}")))
+/// A thread count in `1..=MAX_THREADS` (the argument `name`); anything else is a `DaoError`
+/// naming it.
+pub fn threads(name: &str, n: i64) -> PyResult<usize> {
+    whole(name, n, 1..=MAX_THREADS as i64)
+}
+
+/// The whole-number argument `name` as a `T`; outside `range` (or `T`) a `DaoError` naming
+/// `name` and the range.
+pub fn whole<T: TryFrom<i64>>(name: &str, value: i64, range: RangeInclusive<i64>) -> PyResult<T> {
+    match T::try_from(value) {
+        Ok(v) if range.contains(&value) => Ok(v),
+        _ => {
+            Err(input(name, format_args!("must be a whole number in {}..={}, got {value}", range.start(), range.end())))
+        }
     }
+}
+
+/// `whole` for an optional argument.
+pub fn whole_or_none<T: TryFrom<i64>>(
+    name: &str,
+    value: Option<i64>,
+    range: RangeInclusive<i64>,
+) -> PyResult<Option<T>> {
+    value.map(|v| whole(name, v, range)).transpose()
 }

@@ -12,11 +12,11 @@ use dao_engine::ensemble;
 use dao_engine::error::Result;
 use dao_engine::plan::{self as host_plan, PlanOptions, Planned};
 use dao_engine::session::Precision;
-use dao_engine::watch::Unwatched;
+use dao_engine::watch::Watch;
 
 use crate::arrays;
 use crate::compute::detached;
-use crate::error::{host, input};
+use crate::error::{from_flag, host};
 use crate::options;
 use crate::scenario::{Data, Scenario};
 
@@ -76,11 +76,14 @@ impl Plan {
     }
 }
 
+// The signature's literal defaults (Python shows literals only) are the host's.
+const _: () = assert!(LANES == 8 && PLAN_PAIRS == 20);
+
 /// What a plan computed: the engine's run and, for an ensemble, the sensitivity map.
 type Computed = (Planned, Option<Vec<f64>>);
 
-/// Plans `data` in precision `T`.
-fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<Computed> {
+/// Plans `data` in precision `T`, stopping when `watch` asks.
+fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions, watch: &dyn Watch) -> Result<Computed> {
     let (bytes, source) = (&data.bytes, data.source.as_str());
     let &PlanOptions { max_iters, time_limit, threads, .. } = options;
     match &data.ensemble {
@@ -90,10 +93,10 @@ fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<
         }
         Some(spec) => {
             let limits = (max_iters, time_limit);
-            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, limits, threads, &Unwatched)?;
+            let e = ensemble::plan::<T>(bytes, &data.scenario.grid, spec, source, limits, threads, watch)?;
             Ok((e.run, Some(e.sensitivity)))
         }
-        None => Ok((host_plan::plan_with::<T>(bytes, source, options, &Unwatched)?, None)),
+        None => Ok((host_plan::plan_with::<T>(bytes, source, options, watch)?, None)),
     }
 }
 
@@ -106,31 +109,33 @@ fn compute<T: Real + Send + Sync>(data: &Data, options: &PlanOptions) -> Result<
 /// clock, keeping the best controls found. `threads`: threads sweeping bands of cells; the
 /// plan is the same bits for any count. `lanes` (1, 2, 4 or 8) and `pairs` (1 to 20): the
 /// sweep's lane count `B` and the L-BFGS pairs `M`, which set the plan's bits; a vehicle's
-/// values reproduce its plan. The GIL is released while dao plans.
+/// values reproduce its plan (the defaults are `dao-host plan`'s; dao-core's `Planner` and the
+/// firmware use `lanes=4, pairs=8`, so their plans differ in the last digits). The GIL is
+/// released while dao plans; Ctrl-C stops it with `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (scenario, precision="f32", max_iters=None, time_limit=None, threads=1, lanes=LANES, pairs=PLAN_PAIRS))]
+#[pyo3(signature = (scenario, precision="f32", max_iters=None, time_limit=None, threads=1, lanes=8, pairs=20))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
     scenario: &Bound<'_, Scenario>,
     precision: &str,
-    max_iters: Option<u32>,
+    max_iters: Option<i64>,
     time_limit: Option<f64>,
-    threads: usize,
-    lanes: usize,
-    pairs: usize,
+    threads: i64,
+    lanes: i64,
+    pairs: i64,
 ) -> PyResult<Plan> {
     let data = scenario.get().data.clone();
     let precision = options::precision(precision)?;
-    let threads = options::threads(threads)?;
-    if max_iters == Some(0) {
-        return Err(input("max_iters", "must be >= 1, got 0"));
-    }
+    let threads = options::threads("threads", threads)?;
+    let max_iters = options::whole_or_none("max_iters", max_iters, 1..=i64::from(u32::MAX))?;
+    let lanes = options::whole("lanes", lanes, 1..=LANES as i64)?;
+    let pairs = options::whole("pairs", pairs, 1..=PLAN_PAIRS as i64)?;
     let limit = time_limit.map(|s| host_plan::time_limit(s, "time_limit")).transpose().map_err(host)?;
     let options = PlanOptions { max_iters, time_limit: limit, threads, lanes, pairs };
-    let (run, sensitivity) = detached(py, host, || match precision {
-        Precision::F32 => compute::<f32>(&data, &options),
-        Precision::F64 => compute::<f64>(&data, &options),
+    let (run, sensitivity) = detached(py, from_flag, |watch| match precision {
+        Precision::F32 => compute::<f32>(&data, &options, watch),
+        Precision::F64 => compute::<f64>(&data, &options, watch),
     })?;
     let (nx, ny) = (data.scenario.grid.nx as usize, data.scenario.grid.ny as usize);
     let p = run.plan;
@@ -146,7 +151,7 @@ pub fn plan(
         status: p.status,
         iterations: p.iterations,
         evaluations: p.evaluations,
-        history: arrays::vector(py, p.history).unbind(),
+        history: arrays::vector(py, p.history)?.unbind(),
         p0: arrays::grid_map(py, run.p0, nx, ny)?.unbind(),
         forecast: arrays::grid_map(py, run.forecast, nx, ny)?.unbind(),
         sensitivity: sensitivity.map(|s| arrays::grid_map(py, s, nx, ny).map(Bound::unbind)).transpose()?,

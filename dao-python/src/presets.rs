@@ -10,6 +10,7 @@ use dao_engine::preset::{self, FleetOptions, MissionOptions, PaperOptions, Targe
 
 use crate::compute::detached;
 use crate::error::{host, input};
+use crate::options::whole;
 use crate::scenario::{Data, Scenario};
 
 /// `"uniform"`, `"bumps"` or `"sum"` as the paper's prior.
@@ -22,9 +23,15 @@ fn prior(name: &str) -> PyResult<Prior> {
     }
 }
 
+/// The whole numbers a preset's `grid` (points per side) and `steps` may be before the preset
+/// itself checks them against its own rules (a `u32`).
+const GRID: std::ops::RangeInclusive<i64> = 0..=u32::MAX as i64;
+/// See [`GRID`].
+const STEPS: std::ops::RangeInclusive<i64> = GRID;
+
 /// Builds and validates a preset with `build`, the GIL released.
 fn build(py: Python<'_>, build: impl FnOnce() -> Result<Data> + Send) -> PyResult<Scenario> {
-    detached(py, host, build).map(Scenario::of)
+    detached(py, host, |_| build()).map(Scenario::of)
 }
 
 /// The paper's example (section V): `grid x grid` points over `[0, 100]^2`, `K = F = steps`,
@@ -34,7 +41,8 @@ fn build(py: Python<'_>, build: impl FnOnce() -> Result<Data> + Send) -> PyResul
 /// the paper's full size (101 x 101, 300 steps).
 #[pyfunction]
 #[pyo3(signature = (prior="bumps", beta=0.1, grid=101, steps=300))]
-pub fn preset_paper(py: Python<'_>, prior: &str, beta: f64, grid: u32, steps: u32) -> PyResult<Scenario> {
+pub fn preset_paper(py: Python<'_>, prior: &str, beta: f64, grid: i64, steps: i64) -> PyResult<Scenario> {
+    let (grid, steps) = (whole("grid", grid, GRID)?, whole("steps", steps, STEPS)?);
     let options = PaperOptions { prior: self::prior(prior)?, beta, grid, steps };
     build(py, move || {
         let source = "preset paper";
@@ -47,7 +55,8 @@ pub fn preset_paper(py: Python<'_>, prior: &str, beta: f64, grid: u32, steps: u3
 /// measuring every fifth step, process noise and penalties (`dao_engine::preset::fleet`).
 #[pyfunction]
 #[pyo3(signature = (grid=61, steps=150))]
-pub fn preset_fleet(py: Python<'_>, grid: u32, steps: u32) -> PyResult<Scenario> {
+pub fn preset_fleet(py: Python<'_>, grid: i64, steps: i64) -> PyResult<Scenario> {
+    let (grid, steps) = (whole("grid", grid, GRID)?, whole("steps", steps, STEPS)?);
     build(py, move || {
         let source = "preset fleet";
         Data::checked(source, preset::fleet(&FleetOptions { grid, steps }).in_file(source)?, None)
@@ -58,7 +67,8 @@ pub fn preset_fleet(py: Python<'_>, grid: u32, steps: u32) -> PyResult<Scenario>
 /// steps`, bumps prior, cameras `beta = 0.1`; `growing=True` adds logistic growth.
 #[pyfunction]
 #[pyo3(signature = (growing=false, grid=51, steps=50))]
-pub fn preset_mission(py: Python<'_>, growing: bool, grid: u32, steps: u32) -> PyResult<Scenario> {
+pub fn preset_mission(py: Python<'_>, growing: bool, grid: i64, steps: i64) -> PyResult<Scenario> {
+    let (grid, steps) = (whole("grid", grid, GRID)?, whole("steps", steps, STEPS)?);
     build(py, move || {
         let source = "preset mission";
         Data::checked(source, preset::mission(&MissionOptions { growing, grid, steps }).in_file(source)?, None)
@@ -71,7 +81,9 @@ pub fn preset_mission(py: Python<'_>, growing: bool, grid: u32, steps: u32) -> P
 /// rule, two vehicles with short-range probes starting in the middle. The scenario carries the host-only `ensemble` member.
 #[pyfunction]
 #[pyo3(signature = (grid=41, steps=60, members=32))]
-pub fn preset_targeting(py: Python<'_>, grid: u32, steps: u32, members: usize) -> PyResult<Scenario> {
+pub fn preset_targeting(py: Python<'_>, grid: i64, steps: i64, members: i64) -> PyResult<Scenario> {
+    let (grid, steps) = (whole("grid", grid, GRID)?, whole("steps", steps, STEPS)?);
+    let members = whole("members", members, GRID)?;
     build(py, move || {
         let source = "preset targeting";
         let (s, e) = preset::targeting(&TargetingOptions { grid, steps, members }).in_file(source)?;

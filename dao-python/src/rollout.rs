@@ -40,7 +40,7 @@ pub fn waypoints<'py>(
     let data = scenario.get().data.clone();
     let precision = options::precision(precision)?;
     let table = controls.map(|c| arrays::table_of(c, &data.shape, "controls")).transpose()?;
-    let points = detached(py, host, || match precision {
+    let points = detached(py, host, |_| match precision {
         Precision::F32 => compute::<f32>(&data, table.as_ref()),
         Precision::F64 => compute::<f64>(&data, table.as_ref()),
     })?;

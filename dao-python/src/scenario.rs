@@ -85,9 +85,43 @@ fn parse_json(text: &str, source: &str) -> Result<Data> {
     Data::checked(source, s, e)
 }
 
+/// [`parse_json`] of the text a dict was dumped to: its errors name the member path only,
+/// since a line and column of text the caller never wrote mean nothing to them.
+fn parse_dict(text: &str) -> Result<Data> {
+    parse_json(text, "dict").map_err(|e| match e {
+        Error::Input { source, message } => Error::Input { source, message: without_position(&message) },
+        other => other,
+    })
+}
+
+/// `message` without serde_json's ` at line L column C` and ` (line L column C)`.
+fn without_position(message: &str) -> String {
+    let mut out = message.to_string();
+    for (open, close) in [(" at line ", ""), (" (line ", ")")] {
+        while let Some(i) = out.find(open) {
+            let rest = &out[i + open.len()..];
+            let digits = |s: &str| s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
+            let n = digits(rest);
+            let Some(tail) = rest[n..].strip_prefix(" column ") else { break };
+            let m = digits(tail);
+            let Some(after) = tail[m..].strip_prefix(close) else { break };
+            if n == 0 || m == 0 {
+                break;
+            }
+            out = format!("{}{after}", &out[..i]);
+        }
+    }
+    out
+}
+
 /// Decodes postcard bytes.
 fn decode(bytes: Vec<u8>) -> Result<Data> {
     let source = "bytes";
+    if bytes.trim_ascii_start().starts_with(b"{") {
+        let why = "these look like JSON text, not postcard: pass the text (`dao.load(data.decode())`) or use \
+                   `dao.Scenario.from_json`";
+        return Err(Error::input(source, why));
+    }
     let s = scenario::from_postcard(&bytes).map_err(|e| Error::input(source, e))?;
     Data::of_bytes(source, s, None, bytes)
 }
@@ -118,14 +152,14 @@ impl Scenario {
     /// (`docs/scenario.md`). Raises `DaoError` naming the file and the field.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        detached(py, host, move || read_file(path)).map(Self::of)
+        detached(py, host, move |_| read_file(path)).map(Self::of)
     }
 
     /// Parses a scenario from JSON text. Raises `DaoError` naming the member path (and line and
     /// column for a parse error).
     #[staticmethod]
     fn from_json(py: Python<'_>, text: String) -> PyResult<Self> {
-        detached(py, host, move || parse_json(&text, "json text")).map(Self::of)
+        detached(py, host, move |_| parse_json(&text, "json text")).map(Self::of)
     }
 
     /// A scenario from a dict of the JSON form (converted with `json.dumps`; numpy arrays and
@@ -147,13 +181,13 @@ impl Scenario {
             .call_method("dumps", (value,), Some(&kwargs))
             .map_err(|e| input(source, format_args!("not a JSON form: {e}")))?
             .extract()?;
-        detached(py, host, move || parse_json(&text, source)).map(Self::of)
+        detached(py, host, move |_| parse_dict(&text)).map(Self::of)
     }
 
     /// Decodes and validates postcard bytes (what a vehicle receives).
     #[staticmethod]
     fn from_postcard(py: Python<'_>, data: Vec<u8>) -> PyResult<Self> {
-        detached(py, host, move || decode(data)).map(Self::of)
+        detached(py, host, move |_| decode(data)).map(Self::of)
     }
 
     /// Where the scenario came from, as error messages name it.

@@ -93,7 +93,7 @@ def test_bad_arguments_are_named():
     s = dao.preset_paper(grid=5, steps=4)
     with pytest.raises(dao.DaoError, match=r"^precision: expected \"f32\" or \"f64\", got \"f16\""):
         dao.evaluate(s, precision="f16")
-    with pytest.raises(dao.DaoError, match=r"^threads: must be in 1\.\.="):
+    with pytest.raises(dao.DaoError, match=r"^threads: must be a whole number in 1\.\.=65535, got 0"):
         dao.evaluate(s, threads=0)
     with pytest.raises(dao.DaoError, match=r"^time_limit: "):
         dao.plan(s, time_limit=-1.0)

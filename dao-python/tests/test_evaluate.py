@@ -163,6 +163,7 @@ def test_a_vehicle_with_fewer_components_is_padded_with_zeros():
         down[1, k, 0] -= h
         fd = (dao.evaluate(s, up).cost - dao.evaluate(s, down).cost) / (2 * h)
         assert fd == pytest.approx(e.gradient[1, k, 0], rel=1e-6, abs=1e-9)
+    u = u.copy()  # results are read-only
     u[1, 2, 1] = 1.0
     with pytest.raises(dao.DaoError, match=r"controls\[1\]\[2\]\[1\]: vehicle 1 has 1 control components; padding must be 0"):
         dao.evaluate(s, u)

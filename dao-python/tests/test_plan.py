@@ -54,7 +54,7 @@ def test_lanes_and_pairs_reproduce_dao_host_plan(dao_host, tmp_path):
     default = dao.plan(dao.load(str(path)), max_iters=12)
     assert (default.lanes, default.pairs) == (8, 20)
     assert not np.array_equal(default.controls, p.controls)
-    with pytest.raises(dao.DaoError, match="--lanes 3"):
+    with pytest.raises(dao.DaoError, match=r"^lanes: must be one of \[1, 2, 4, 8\] \(the lane counts the host is built for\), got 3$"):
         dao.plan(s, lanes=3)
 
 

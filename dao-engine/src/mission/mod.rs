@@ -498,11 +498,10 @@ pub fn simulate(setup: &Setup, watch: &dyn Watch) -> Result<Results> {
             let j = next.fetch_add(1, Ordering::Relaxed);
             let Some(&(s, seed)) = jobs.get(j) else { break };
             let frames = if s == 0 && seed == o.first_seed { GIF_FRAMES } else { 0 };
-            let tick = || watch.tick();
             let entry = entries[s];
             let out = match o.precision {
-                Precision::F32 => run::fly::<f32>(setup, entry, seed, frames, &tick),
-                Precision::F64 => run::fly::<f64>(setup, entry, seed, frames, &tick),
+                Precision::F32 => run::fly::<f32>(setup, entry, seed, frames, watch),
+                Precision::F64 => run::fly::<f64>(setup, entry, seed, frames, watch),
             };
             let failed = out.is_err();
             if let Ok(mut d) = done.lock() {
@@ -573,6 +572,20 @@ mod tests {
             threads: 1,
             plan_threads: 1,
         }
+    }
+
+    /// A mission whose watch asks to stop part way ends in `Stopped` (exit code 130).
+    #[test]
+    fn a_watch_stops_a_mission() {
+        use crate::watch::tests::StopAfter;
+        let s = crate::preset::mission(&crate::preset::MissionOptions { growing: false, grid: 15, steps: 10 }).unwrap();
+        let request = Request { steps: Some(20), lose: None, ..request() };
+        let options = request.options(10, s.vehicles.len()).unwrap();
+        let bytes = crate::format::scenario::to_postcard(&s).unwrap();
+        let setup = Setup::new("s", s, bytes, None, options).unwrap();
+        let stop = StopAfter { after: 40, polls: std::sync::atomic::AtomicUsize::new(0) };
+        let e = simulate(&setup, &stop).unwrap_err();
+        assert_eq!((e.clone(), e.exit_code()), (Error::Stopped, crate::error::EXIT_STOPPED));
     }
 
     /// Defaults come from the horizon, repeats of a strategy are flown once, and every value

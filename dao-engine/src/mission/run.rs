@@ -27,6 +27,7 @@ use crate::mission::metrics::{Row, effort, physical_effort};
 use crate::mission::strategy::{Engine, EnsembleEngine, Entry, Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Stream};
 use crate::mission::world::{Seen, World, builtin, ensemble_model};
+use crate::watch::Watch;
 use dao_core::storage::List;
 
 /// What one run recorded.
@@ -65,13 +66,15 @@ pub struct Frame {
 }
 
 /// Flies `entry` through the world of `seed`. With `frames > 0`, keeps the maps ([`Frame`]) at
-/// about that many evenly spaced steps. `tick` is called once per step (progress).
+/// about that many evenly spaced steps. `watch` ticks once per step; when it asks to stop
+/// ([`Watch::stopped`], polled by every replan's search too) the run ends in
+/// [`crate::error::Error::Stopped`].
 pub fn fly<T: Real + Send + Sync>(
     setup: &Setup,
     entry: Entry,
     seed: u64,
     frames: usize,
-    tick: &dyn Fn(),
+    watch: &dyn Watch,
 ) -> Result<Record> {
     let o = &setup.options;
     let source = setup.source.as_str();
@@ -157,6 +160,9 @@ pub fn fly<T: Real + Send + Sync>(
     let mut replans = Vec::new();
     let (mut spent, mut physical) = (0.0, 0.0);
     for s in 0..o.steps {
+        if watch.stopped() {
+            return Err(crate::error::Error::Stopped);
+        }
         let mut force = false;
         if let Some((i, at)) = o.lose
             && at == s
@@ -168,8 +174,11 @@ pub fn fly<T: Real + Send + Sync>(
         }
         let (controls, replan) = {
             let (filter, ensemble) = world.knowledge()?;
-            pilot.controls(s, (&filter, ensemble), &states, &lost, force)?
+            pilot.controls(s, (&filter, ensemble), &states, &lost, force, watch)?
         };
+        if watch.stopped() {
+            return Err(crate::error::Error::Stopped);
+        }
         let evaluations = replan.as_ref().map_or(0, |r| r.evaluations);
         replans.extend(replan);
         let c = current.step();
@@ -210,7 +219,7 @@ pub fn fly<T: Real + Send + Sync>(
             row.replan_evaluations = evaluations;
         }
         keep(at, &world, &mut kept);
-        tick();
+        watch.tick();
     }
     let final_error = world.error();
     Ok(Record { entry, seed, rows, replans, paths, controls: executed, final_error, frames: kept })

@@ -52,6 +52,7 @@ use crate::mission::greedy::Greedy;
 use crate::mission::lawnmower::Lawnmower;
 use crate::parallel::ParallelEvaluator;
 use crate::plan::HostSearch;
+use crate::watch::Watch;
 
 /// A mission strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -301,7 +302,8 @@ impl<'a, T: Real> Pilot<'a, T> {
     /// The controls of mission step `step` for every vehicle of the scenario (`None` for a
     /// lost one), replanning first when due (or when `force`d), with the filter's state (per
     /// cell, and in an ensemble mission the ensemble filter's) and the actual `states` (one per
-    /// vehicle of the scenario); the replan made, if any.
+    /// vehicle of the scenario); the replan made, if any. A replan's search also stops when
+    /// `watch` asks ([`Watch::stopped`]).
     pub fn controls(
         &mut self,
         step: usize,
@@ -309,9 +311,10 @@ impl<'a, T: Real> Pilot<'a, T> {
         states: &[State<T>],
         lost: &[bool],
         force: bool,
+        watch: &dyn Watch,
     ) -> Result<Step<T>> {
         match self {
-            Pilot::Planned(p) => p.controls(step, (filter, ensemble), states, force),
+            Pilot::Planned(p) => p.controls(step, (filter, ensemble), states, force, watch),
             Pilot::Lawnmower(l) => {
                 let out = states
                     .iter()
@@ -343,6 +346,7 @@ impl<T: Real> Planned<'_, T> {
         (filter, ensemble): (&Filter<'_, T>, Option<&EnsembleFilter>),
         states: &[State<T>],
         force: bool,
+        watch: &dyn Watch,
     ) -> Result<Step<T>> {
         let first = step == 0;
         let due = first || (self.replans && (self.mission.replan_due() || force));
@@ -361,7 +365,7 @@ impl<T: Real> Planned<'_, T> {
                     None
                 }
             };
-            let mut budget = || deadline.is_some_and(|s| start.elapsed().as_secs_f64() >= s);
+            let mut budget = || watch.stopped() || deadline.is_some_and(|s| start.elapsed().as_secs_f64() >= s);
             let (mission, search, settings) = (&mut self.mission, &mut self.search, &self.settings);
             let mut replan = |evaluator: &mut dyn Evaluator<T, Grown>| {
                 mission.replan_by(search, evaluator, &problem, &limits, settings, &mut budget, &mut Silent)

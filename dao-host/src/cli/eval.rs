@@ -91,7 +91,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 fn evaluate<T: Real>(bytes: &[u8], args: &EvalArgs, stages: &mut Stages) -> Result<Evaluation> {
     let mut ev = Session::<T>::load(bytes).in_file(args.scenario.display())?;
     ev.set_threads(usize::from(args.threads));
-    ev.set_lanes(args.lanes, &args.scenario.display().to_string())?;
+    ev.set_lanes(args.lanes, "--lanes")?;
     stages.done("load");
     let (u, source) = controls_at(&ev, &args.scenario, args.controls.as_deref())?;
     stages.done("controls");

@@ -148,7 +148,7 @@ fn evaluate<'a, T: Real + Equivalence + 'static>(
 ) -> Result<Evaluation> {
     let mut session = load::<T>(ranks, bytes, held, &args.scenario.display().to_string())?;
     session.set_threads(usize::from(args.threads));
-    session.set_lanes(args.lanes, &args.scenario.display().to_string())?;
+    session.set_lanes(args.lanes, "--lanes")?;
     session.set_split(Some(ranks.split()));
     stages.done("load");
     let controls = crate::cli::eval::controls_at(&session, &args.scenario, args.controls.as_deref());
