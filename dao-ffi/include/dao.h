@@ -15,6 +15,23 @@
  *
  * Bits: DAO_LANES (B) and DAO_LBFGS_PAIRS (M) are dao-host's values, so dao_plan gives the same
  * bits as `dao-host plan --precision f32` (its default) on the same scenario and iteration limit.
+ *
+ * Answers to the usual questions:
+ * - Standard: C99 or later, or C++11 or later (CI compiles it with -std=c99, c11 and c++17,
+ *   -pedantic -Werror). Not C89: besides stdbool.h and stdint.h, cbindgen writes `//` after
+ *   #endif and a comma after the last enumerator, which C89 refuses.
+ * - Last error: every function that takes a context clears its message when it starts, so
+ *   after a call that returns DAO_STATUS_OK dao_last_error() reports nothing (returns 0); after
+ *   a failed call it holds that call's message.
+ * - Memory: dao_context_size() is a multiple of dao_context_align(), so
+ *   aligned_alloc(dao_context_align(), dao_context_size()) is valid C11.
+ * - Moving and copying: a context holds no pointer into itself. It may be moved or copied byte
+ *   for byte (memcpy) to another buffer of the same size and alignment; the copy is a context of
+ *   its own with the same scenario, plan and message, borrowing the same scenario bytes (which
+ *   must then outlive both). examples/c/stack.c checks a memcpy'd context against the original.
+ * - Stack: the library keeps everything in the context; its deepest stack, dao_load and
+ *   dao_plan included, is about 11.4 KB on x86_64 (examples/c/stack.c measures it on a painted
+ *   stack in CI and fails above 32 KiB) and 7.9 KB on the Cortex-M4F (firmware/README.md).
  */
 
 
@@ -203,7 +220,8 @@ typedef struct {
 extern "C" {
 #endif // __cplusplus
 
-// Bytes of the buffer a context needs (lend at least this many to [`dao_init`]).
+// Bytes of the buffer a context needs (lend at least this many to [`dao_init`]); a multiple
+// of [`dao_context_align`].
 size_t dao_context_size(void);
 
 // Alignment in bytes the context buffer needs (for example for `aligned_alloc`).

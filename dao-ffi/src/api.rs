@@ -19,7 +19,8 @@ use crate::message::copy_c_string;
 use crate::raw::{self, Callback, DaoShouldStop};
 use crate::status::{DaoPlanStatus, DaoStatus};
 
-/// Bytes of the buffer a context needs (lend at least this many to [`dao_init`]).
+/// Bytes of the buffer a context needs (lend at least this many to [`dao_init`]); a multiple
+/// of [`dao_context_align`].
 #[unsafe(no_mangle)]
 pub extern "C" fn dao_context_size() -> usize {
     raw::context_size()

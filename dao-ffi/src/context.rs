@@ -155,7 +155,6 @@ impl Context {
     pub(crate) fn load(&mut self, bytes: &'static [u8]) -> Result<(), DaoStatus> {
         const F: &str = "dao_load";
         self.unload();
-        self.error.clear();
         if let Err(e) = dao_core::scenario::load_into(bytes, &mut self.initial, &mut self.loaded) {
             return Err(self.fail(F, &e));
         }
@@ -233,7 +232,6 @@ impl Context {
         grad: Option<&mut [MaybeUninit<f32>]>,
     ) -> Result<DaoCost, DaoStatus> {
         const F: &str = "dao_evaluate";
-        self.error.clear();
         self.read_input(F, controls)?;
         if let Some(g) = grad.as_deref() {
             self.check_controls(F, "grad", g.len())?;
@@ -270,7 +268,6 @@ impl Context {
         budget: &mut dyn Budget,
     ) -> Result<DaoResult, DaoStatus> {
         const F: &str = "dao_plan";
-        self.error.clear();
         self.result = None;
         self.shape(F)?;
         match start {

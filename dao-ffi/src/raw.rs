@@ -58,7 +58,9 @@ pub unsafe fn init(buf: *mut c_void, len: usize) -> DaoStatus {
     DaoStatus::Ok
 }
 
-/// The context at `ctx`, mutably, after checking NULL, alignment and the tag.
+/// The context at `ctx`, mutably, after checking NULL, alignment and the tag, with its last
+/// error cleared: every call that takes a context mutably starts afresh, so after a call that
+/// succeeds `dao_last_error` reports nothing.
 ///
 /// # Safety
 ///
@@ -80,7 +82,9 @@ pub unsafe fn context_mut<'a>(ctx: *mut Context) -> Result<&'a mut Context, DaoS
     }
     // SAFETY: the tag is only written by `init`, after every field; so the context is a valid,
     // initialised `Context`, and the caller promises that nothing else references it.
-    Ok(unsafe { &mut *ctx })
+    let ctx = unsafe { &mut *ctx };
+    ctx.error.clear();
+    Ok(ctx)
 }
 
 /// The context at `ctx`, shared, with the checks of [`context_mut`].

@@ -95,6 +95,35 @@ fn context_size_is_reported() {
     assert_eq!(dao_context_size() % dao_context_align(), 0);
 }
 
+/// The last error is that of the last call: a call that succeeds leaves none, a failed one
+/// its own, whatever came before.
+#[test]
+fn a_call_that_succeeds_clears_the_last_error() {
+    let b = Buffer::context();
+    assert_eq!(load(&b, b"{}"), DaoStatus::Decode);
+    assert!(last_error(b.ctx()).contains("JSON"), "{}", last_error(b.ctx()));
+    let (mut v, mut k) = (0, 0);
+    // SAFETY: a context and two writable counts.
+    assert_eq!(unsafe { dao_shape(b.ctx(), &mut v, &mut k) }, DaoStatus::NoScenario);
+    assert!(last_error(b.ctx()).starts_with("dao_shape: no scenario"), "{}", last_error(b.ctx()));
+    assert_eq!(load(&b, PAPER), DaoStatus::Ok);
+    assert_eq!(last_error(b.ctx()), "");
+    let mut r = DaoResult {
+        j_initial: 0.0,
+        j_final: 0.0,
+        trace: 0.0,
+        effort: 0.0,
+        iterations: 0,
+        evaluations: 0,
+        status: DaoPlanStatus::Budget,
+    };
+    // SAFETY: a context and a writable result.
+    assert_eq!(unsafe { dao_plan_result(b.ctx(), &mut r) }, DaoStatus::NoPlan);
+    assert!(!last_error(b.ctx()).is_empty());
+    assert_eq!(shape(&b), (2, 150));
+    assert_eq!(last_error(b.ctx()), "");
+}
+
 #[test]
 fn a_small_or_misaligned_buffer_or_a_null_is_an_error() {
     let size = dao_context_size();
