@@ -179,7 +179,10 @@ fn lanes_and_pairs_are_reported_and_set_the_bits() {
         let out = dao_host(&["plan", "s.json", option, value], d);
         assert!(!out.status.success());
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.starts_with(&format!("dao-host: {option}: must be ")) && err.contains(&format!("got {value}")), "{err}");
+        assert!(
+            err.starts_with(&format!("dao-host: {option}: must be ")) && err.contains(&format!("got {value}")),
+            "{err}"
+        );
     }
 }
 
