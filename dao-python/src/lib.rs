@@ -32,7 +32,7 @@ use pyo3::prelude::*;
 ///     import dao
 ///     s = dao.preset_paper(grid=41, steps=60)   # the paper's example, smaller (default 101, 300)
 ///     p = dao.plan(s)                           # L-BFGS in f32, as a vehicle plans
-///     print(p)                                  # Plan(f32: converged_..., J ... -> ..., ...)
+///     print(p)                                  # Plan(f32 lanes=8 pairs=20: ..., J ... -> ...)
 ///     p.waypoints.shape                         # (vehicles, steps + 1, 2): x, y at steps 0..=K
 ///     e = dao.evaluate(s, p.controls)           # J, its trace and effort terms, dJ/du, in f64
 ///     m = dao.mission(dao.preset_mission(grid=21, steps=10), steps=20, seeds=2)

@@ -70,8 +70,15 @@ pub struct Plan {
 impl Plan {
     fn __repr__(&self) -> String {
         format!(
-            "Plan({}: {}, J {:e} -> {:e}, {} iterations, {} evaluations)",
-            self.precision, self.status, self.initial_cost, self.cost, self.iterations, self.evaluations
+            "Plan({} lanes={} pairs={}: {}, J {:e} -> {:e}, {} iterations, {} evaluations)",
+            self.precision,
+            self.lanes,
+            self.pairs,
+            self.status,
+            self.initial_cost,
+            self.cost,
+            self.iterations,
+            self.evaluations
         )
     }
 }

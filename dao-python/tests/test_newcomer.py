@@ -122,6 +122,7 @@ def test_the_module_docstring_is_a_quick_start_that_runs():
 def test_results_are_read_only_or_fresh():
     s = dao.preset_paper(grid=7, steps=6)
     p = dao.plan(s, max_iters=3)
+    assert repr(p).startswith("Plan(f32 lanes=8 pairs=20: ")  # what sets the bits, shown
     for name in ["controls", "waypoints", "initial_waypoints", "history", "p0", "forecast"]:
         a = getattr(p, name)
         assert not a.flags.writeable, name
