@@ -78,6 +78,19 @@ fn shape(b: &Buffer) -> (usize, usize) {
     (v, k)
 }
 
+/// A result for the library to overwrite.
+fn blank_result() -> DaoResult {
+    DaoResult {
+        j_initial: 0.0,
+        j_final: 0.0,
+        trace: 0.0,
+        effort: 0.0,
+        iterations: 0,
+        evaluations: 0,
+        status: DaoPlanStatus::Budget,
+    }
+}
+
 /// The paper scenario re-encoded after `change`, leaked so that it outlives the context.
 fn paper_with(change: impl FnOnce(&mut Scenario<Floats<'static>, WIRE_VEHICLES>)) -> &'static [u8] {
     let mut s = dao_core::scenario::decode::<WIRE_VEHICLES>(PAPER).unwrap();
@@ -108,15 +121,7 @@ fn a_call_that_succeeds_clears_the_last_error() {
     assert!(last_error(b.ctx()).starts_with("dao_shape: no scenario"), "{}", last_error(b.ctx()));
     assert_eq!(load(&b, PAPER), DaoStatus::Ok);
     assert_eq!(last_error(b.ctx()), "");
-    let mut r = DaoResult {
-        j_initial: 0.0,
-        j_final: 0.0,
-        trace: 0.0,
-        effort: 0.0,
-        iterations: 0,
-        evaluations: 0,
-        status: DaoPlanStatus::Budget,
-    };
+    let mut r = blank_result();
     // SAFETY: a context and a writable result.
     assert_eq!(unsafe { dao_plan_result(b.ctx(), &mut r) }, DaoStatus::NoPlan);
     assert!(!last_error(b.ctx()).is_empty());
@@ -198,15 +203,7 @@ fn short_arrays_are_errors_naming_the_array() {
         let s = dao_evaluate(b.ctx(), u.as_ptr(), u.len(), g.as_mut_ptr(), g.len(), null_mut());
         assert_eq!(s, DaoStatus::ArrayTooShort);
         assert!(last_error(b.ctx()).starts_with("dao_evaluate: grad: length 10 is shorter than 600"));
-        let mut r = DaoResult {
-            j_initial: 0.0,
-            j_final: 0.0,
-            trace: 0.0,
-            effort: 0.0,
-            iterations: 0,
-            evaluations: 0,
-            status: DaoPlanStatus::Budget,
-        };
+        let mut r = blank_result();
         assert_eq!(dao_plan_result(b.ctx(), &mut r), DaoStatus::NoPlan);
         assert_eq!(dao_plan_controls(b.ctx(), u.as_mut_ptr(), u.len()), DaoStatus::NoPlan);
     }
@@ -271,15 +268,7 @@ fn the_deadline_stops_planning_and_the_plan_can_be_read() {
     let b = Buffer::context();
     assert_eq!(load(&b, PAPER), DaoStatus::Ok);
     let (v, k) = shape(&b);
-    let mut r = DaoResult {
-        j_initial: 0.0,
-        j_final: 0.0,
-        trace: 0.0,
-        effort: 0.0,
-        iterations: 0,
-        evaluations: 0,
-        status: DaoPlanStatus::ConvergedGradient,
-    };
+    let mut r = DaoResult { status: DaoPlanStatus::ConvergedGradient, ..blank_result() };
     let mut counts = [0u32, 40];
     let user = (&raw mut counts).cast::<c_void>();
     // SAFETY: a context, a writable result, a callback given its own counts.
@@ -349,15 +338,7 @@ fn fewer_pairs_are_a_smaller_planner_s_bits_and_a_warm_start_starts_there() {
     assert_eq!(load(&b, PAPER), DaoStatus::Ok);
     let (v, k) = shape(&b);
     let options = DaoPlanOptions { max_iterations: 6, lbfgs_pairs: 3 };
-    let mut r = DaoResult {
-        j_initial: 0.0,
-        j_final: 0.0,
-        trace: 0.0,
-        effort: 0.0,
-        iterations: 0,
-        evaluations: 0,
-        status: DaoPlanStatus::Budget,
-    };
+    let mut r = blank_result();
     // SAFETY: a context, readable options, a writable result.
     assert_eq!(unsafe { dao_plan(b.ctx(), null(), 0, &options, None, null_mut(), &mut r) }, DaoStatus::Ok);
     let mut u = vec![0.0f32; v * k * 2];
