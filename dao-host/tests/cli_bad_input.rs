@@ -105,7 +105,9 @@ fn a_wrong_format_version_is_named() {
     fails(
         d,
         &["decode", "v7.dao", "-o", "out.json"],
-        &["v7.dao: scenario format version 7 is not supported (this build reads version 1; bytes that are not a dao scenario"],
+        &[
+            "v7.dao: scenario format version 7 is not supported (this build reads version 1; bytes that are not a dao scenario",
+        ],
         Some("out.json"),
     );
     edited(d, "v2.json", |v| v["version"] = 2.into());
