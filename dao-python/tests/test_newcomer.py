@@ -47,8 +47,12 @@ CHILD = textwrap.dedent(
 def test_ctrl_c_stops_a_long_call_within_100_ms(call):
     """SIGINT sent mid-call (the process's first array-returning call) raises
     KeyboardInterrupt within 100 ms; the process then plans again."""
+    # A child started from a background job inherits SIGINT ignored, and Python then installs no
+    # handler for it: restore the default first, so the child starts as one started from a
+    # terminal does (with the KeyboardInterrupt handler).
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, call], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", CHILD, call], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         line = child.stdout.readline().split()
