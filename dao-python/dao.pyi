@@ -64,6 +64,10 @@ class Scenario:
     def has_ensemble(self) -> bool:
         """True when the scenario has the host-only ``ensemble`` member."""
     @property
+    def geography(self) -> Optional[Dict[str, Any]]:
+        """The host-only ``geography`` member (origin, projection, metres_per_unit,
+        step_seconds, altitude) as a dict, or None; :func:`export` needs it."""
+    @property
     def initial_controls(self) -> FloatArray:
         """The initial controls, ``(vehicles, steps, components)``."""
     def to_json(self) -> str:
@@ -76,17 +80,21 @@ class Scenario:
 def load(source: Union[str, "os.PathLike[str]", Mapping[str, Any], bytes]) -> Scenario:
     """A scenario from a path, JSON text (a str starting with ``{``), a dict or postcard bytes."""
 
-def preset_paper(prior: str = "bumps", beta: float = 0.1, grid: int = 101, steps: int = 300) -> Scenario:
+def preset_paper(
+    prior: str = "bumps", beta: float = 0.1, grid: int = 101, steps: int = 300, geography: Optional[str] = None
+) -> Scenario:
     """The paper's example: ``grid x grid`` points over [0, 100]^2, K = F = steps, two camera
-    vehicles from (0, 0), prior ``"uniform"``, ``"bumps"`` or ``"sum"``, arc initial controls."""
+    vehicles from (0, 0), prior ``"uniform"``, ``"bumps"`` or ``"sum"``, arc initial controls.
+    Every preset's ``geography`` (``"local"`` or ``"utm"``) places the grid over Monterey Bay
+    (200 m per unit, 60 s per step) for :func:`export`."""
 
-def preset_fleet(grid: int = 61, steps: int = 150) -> Scenario:
+def preset_fleet(grid: int = 61, steps: int = 150, geography: Optional[str] = None) -> Scenario:
     """A mixed fleet: two camera drones returning to base, a probe boat, four buoys."""
 
-def preset_mission(growing: bool = False, grid: int = 51, steps: int = 50) -> Scenario:
+def preset_mission(growing: bool = False, grid: int = 51, steps: int = 50, geography: Optional[str] = None) -> Scenario:
     """The paper's field and fleet sized for :func:`mission` (``growing``: logistic growth)."""
 
-def preset_targeting(grid: int = 41, steps: int = 60, members: int = 32) -> Scenario:
+def preset_targeting(grid: int = 41, steps: int = 60, members: int = 32, geography: Optional[str] = None) -> Scenario:
     """A field carried by a current toward a target box, with a built-in ensemble."""
 
 class Evaluation:
@@ -157,6 +165,20 @@ def plan(
     ``pairs`` 1 to 20 set the bits, as ``--lanes`` and ``--pairs``; dao-core's ``Planner`` and
     the firmware use 4 and 8). Releases the GIL."""
 
+def export(
+    scenario: Scenario,
+    controls: Optional[ArrayLike] = None,
+    formats: Optional[Sequence[str]] = None,
+    every: Optional[int] = None,
+    tolerance: float = 1.0,
+    out: Optional[Union[str, os.PathLike]] = None,
+) -> Dict[str, str]:
+    """The plan as files a ground station loads, ``{name: text}``: ``vehicle-I.plan``
+    (QGroundControl), ``vehicle-I.waypoints`` (``QGC WPL 110``), ``plan.geojson``; ``formats``
+    among ``"qgc"``, ``"wpl"``, ``"geojson"``; waypoints every ``every``th step or within
+    ``tolerance`` metres in time; with ``out``, also written there together. Needs the
+    scenario's ``geography``."""
+
 class StrategyRuns:
     """Every seed's run of one strategy."""
 
@@ -188,6 +210,60 @@ class Mission:
     def summary(self) -> Dict[str, Any]:
         """``dao-host mission``'s summary.json as a dict (a fresh one)."""
     seconds: float
+
+class Live:
+    """A live DAO mission over a diagonal scenario, driven step by step with real measurements
+    (float64): at step ``s``, ``replan()`` (optional), ``controls()`` (send them), then
+    ``assimilate(time, measurements)`` with what came back for step ``s + 1``. A log of a
+    simulated ``dao-host mission`` run replays it bit for bit. It stays on the thread that made
+    it; its replans run there, holding the GIL."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        steps: Optional[int] = None,
+        replan_every: Optional[int] = None,
+        evals: int = 40,
+        budget: Optional[float] = None,
+        verification: str = "rolling",
+        plan_threads: int = 1,
+    ) -> None: ...
+    @property
+    def step(self) -> int:
+        """The present mission step (steps closed so far)."""
+    @property
+    def steps(self) -> int:
+        """The mission's length T in steps."""
+    @property
+    def time(self) -> float:
+        """Seconds since the start with a ``geography`` member, else the step."""
+    def replan(self, evals: Optional[int] = None, budget: Optional[float] = None) -> Dict[str, Any]:
+        """Plans now (step, horizon, evaluations, status, predicted_trace, predicted_effort,
+        seconds); later replans keep the budget given."""
+    def controls(self) -> List[Optional[FloatArray]]:
+        """This step's control per vehicle (None: lost); replans first when due."""
+    def waypoints(self, lat_lon: bool = False) -> List[FloatArray]:
+        """Every vehicle's predicted positions ``(k, 2)`` under the present plan from this step
+        on, grid units or (``lat_lon``) degrees."""
+    def assimilate(self, time: float, measurements: Sequence[Dict[str, Any]]) -> None:
+        """Closes the step: items ``{"sensor": "vehicle-I" | "fixed-K", "position": (x, y) |
+        "lat_lon": (lat, lon), "values": per cell (optional: without it, a fix),
+        "noise": per cell (optional, checked against the sensor model)}``. Nothing changes on
+        error."""
+    def lose(self, vehicle: int) -> None:
+        """Reports a vehicle lost; the next step replans without it."""
+    @property
+    def estimate(self) -> FloatArray:
+        """The filter's estimate ``(ny, nx)``."""
+    @property
+    def variance(self) -> FloatArray:
+        """The filter's variance ``(ny, nx)``."""
+    @property
+    def weighted_variance(self) -> float:
+        """``sum_j t_j p_j`` now."""
+    @property
+    def positions(self) -> FloatArray:
+        """Every vehicle's position now ``(vehicles, 2)``."""
 
 def mission(
     scenario: Scenario,

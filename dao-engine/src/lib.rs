@@ -7,8 +7,8 @@
 //!
 //! The rooms, in the order a scenario passes through them:
 //!
-//! - [`format`]: the files: scenarios (JSON and postcard, and the host-only `ensemble` member),
-//!   controls, plans, JSON layout, atomic writes.
+//! - [`format`]: the files: scenarios (JSON and postcard, and the host-only `ensemble` and
+//!   `geography` members), controls, plans, JSON layout, atomic writes.
 //! - [`preset`]: ready-made scenarios (the paper's example, a mixed fleet, a mission, a
 //!   targeting problem over a field that moves).
 //! - [`capacity`] and [`grown`]: how the host instantiates dao-core: storage sized by the
@@ -24,14 +24,19 @@
 //! - [`ensemble`]: evaluation and planning over an ensemble factor (fields that move).
 //! - [`mission`]: the adaptive loop simulated: truth, measurements, filter, DAO replanning and
 //!   its baselines, their metrics and files.
+//! - [`geography`] and [`export`]: the grid placed on the Earth (PROJ's projections through
+//!   `proj4rs`), and a plan as the files ground stations and autopilots load (QGroundControl
+//!   `.plan`, MAVLink `QGC WPL 110`, GeoJSON).
 //! - [`watch`]: what a long run tells whoever watches it.
 //! - [`error`]: the error of every room, its one-line message and its exit code.
 
 pub mod capacity;
 pub mod ensemble;
 pub mod error;
+pub mod export;
 pub mod footprint;
 pub mod format;
+pub mod geography;
 pub mod grown;
 pub mod held;
 pub mod mission;

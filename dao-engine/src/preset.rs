@@ -18,6 +18,8 @@
 //! small enough that several horizons, ten seeds and three strategies fly in minutes, and a
 //! variant whose field grows logistically.
 //!
+//! [`monterey_bay`] places any of them over a real place, for `dao-host export`.
+//!
 //! [`explicit`] writes any scenario's field cell by cell, for the paths that treat explicit
 //! per-cell arrays differently (an MPI rank holds only its own cells' values of them).
 
@@ -34,6 +36,7 @@ use dao_core::{Error, Location};
 
 use crate::format::ensemble::{BuiltinSpec, EnsembleSpec};
 use crate::format::float_vec::FloatVec;
+use crate::format::geography::{GeographySpec, LatLon, ProjectionSpec};
 use crate::format::scenario::HostScenario;
 
 /// `scenario` with each of the field's four quantities (`a`, `w`, `p0`, `t`) as an explicit
@@ -261,6 +264,21 @@ pub fn fleet(options: &FleetOptions) -> Result<HostScenario, Error> {
         })?,
         optimizer: OptimizerSpec { max_iterations: 1000, max_evaluations: 2000, ..OptimizerSpec::default() },
     })
+}
+
+/// Monterey Bay, California: where the presets' `[0, 100]^2` grid lies when a preset is asked
+/// for a geography. The origin `(36.72 N, 122.08 W)` lies in the mouth of the bay, and at 200 m
+/// per length unit the grid is a 20 km square of open water between Santa Cruz (north) and
+/// Monterey (south-east) that reaches to a few kilometres off Moss Landing; a step lasts a minute (a point mass at 1 length unit per step moves at
+/// 3.3 m/s) and waypoints fly 50 m above home.
+pub fn monterey_bay(projection: ProjectionSpec) -> GeographySpec {
+    GeographySpec {
+        origin: LatLon { lat: 36.72, lon: -122.08 },
+        projection,
+        metres_per_unit: 200.0,
+        step_seconds: 60.0,
+        altitude: 50.0,
+    }
 }
 
 /// The choices of the mission preset.
@@ -514,7 +532,7 @@ mod tests {
     fn the_targeting_preset_round_trips_through_its_json() {
         let (s, e) = targeting(&TargetingOptions::default()).unwrap();
         assert_eq!((s.horizon.steps, s.horizon.forecast), (60, 140));
-        let text = crate::format::ensemble::to_json(&s, &e).unwrap();
+        let text = crate::format::ensemble::to_json(&s, Some(&e), None).unwrap();
         let (back, ensemble) = crate::format::ensemble::from_json(&text).unwrap();
         assert_eq!(back, s);
         assert_eq!(ensemble, Some(e));

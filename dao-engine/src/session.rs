@@ -217,6 +217,15 @@ impl<'a, T: Real> Session<'a, T> {
         })
     }
 
+    /// The forecast variance `pF_j` per cell under `controls` (field units², grid order).
+    pub fn forecast(&mut self, controls: &HostControls<T>) -> dao_core::Result<Vec<f64>> {
+        let problem = &self.loaded.problem;
+        let mut forecast = vec![T::ZERO; problem.grid().cells()];
+        let maps = Maps { forecast: Some(&mut forecast), sensitivity: None };
+        with_engine!(&mut self.engine, e => e.run(problem, controls, None, maps))?;
+        Ok(forecast.iter().map(|v| v.as_f64()).collect())
+    }
+
     /// The summary of `J` and its gradient at `controls`, in `f64`.
     pub fn evaluation(&mut self, controls: &HostControls<T>) -> dao_core::Result<Evaluation> {
         let mut grad = Box::new(HostControls::<T>::empty());

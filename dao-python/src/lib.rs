@@ -1,5 +1,5 @@
 //! The Python module `dao`: dao's scenarios, presets, `J` and its gradient, plans and the
-//! simulated mission, as numpy arrays and plain values.
+//! simulated mission, as numpy arrays and plain values, and plans as the files autopilots load.
 //!
 //! It wraps dao-engine (the library the `dao-host` commands are thin clients of), so a result
 //! from Python is the result of the same command: the same loading and validation
@@ -15,6 +15,8 @@ pub mod arrays;
 pub mod compute;
 pub mod error;
 pub mod evaluate;
+pub mod export;
+pub mod live;
 pub mod mission;
 pub mod options;
 pub mod plan;
@@ -37,6 +39,8 @@ use pyo3::prelude::*;
 ///     e = dao.evaluate(s, p.controls)           # J, its trace and effort terms, dJ/du, in f64
 ///     m = dao.mission(dao.preset_mission(grid=21, steps=10), steps=20, seeds=2)
 ///     list(m.runs)                              # ['dao', 'open-loop', 'lawnmower']
+///     b = dao.preset_mission(grid=21, steps=10, geography="local")  # over Monterey Bay
+///     files = dao.export(b, dao.plan(b).controls)  # {'plan.geojson': ..., 'vehicle-0.plan': ...}
 ///
 /// Scenarios come from `dao.load` (a path, JSON text, a dict or postcard bytes) or a preset.
 /// Results are read-only numpy float64 arrays and plain values; bad input raises `DaoError`
@@ -55,6 +59,7 @@ fn dao(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<evaluate::Evaluation>()?;
     m.add_class::<plan::Plan>()?;
     m.add_class::<mission::Mission>()?;
+    m.add_class::<live::Live>()?;
     m.add_class::<mission::StrategyRuns>()?;
     m.add_function(wrap_pyfunction!(scenario::load, m)?)?;
     m.add_function(wrap_pyfunction!(presets::preset_paper, m)?)?;
@@ -64,6 +69,7 @@ fn dao(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::waypoints, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(export::export, m)?)?;
     m.add_function(wrap_pyfunction!(mission::mission, m)?)?;
     Ok(())
 }

@@ -80,15 +80,7 @@ impl StrategyRuns {
         for plans in &self.plans {
             let list = PyList::empty(py);
             for p in plans {
-                let d = PyDict::new(py);
-                d.set_item("step", p.step)?;
-                d.set_item("horizon", p.horizon)?;
-                d.set_item("evaluations", p.evaluations)?;
-                d.set_item("status", p.status)?;
-                d.set_item("predicted_trace", p.predicted_trace)?;
-                d.set_item("predicted_effort", p.predicted_effort)?;
-                d.set_item("seconds", p.seconds)?;
-                list.append(d)?;
+                list.append(replan_dict(py, p)?)?;
             }
             seeds.append(list)?;
         }
@@ -163,6 +155,20 @@ fn compute(
     let summary = output::summary(&setup.options, source, "dao.mission", &results.records, results.seconds);
     let text = serde_json::to_string(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;
     Ok((results, text, setup.options))
+}
+
+/// One replan as a dict: `step`, `horizon`, `evaluations`, `status`, `predicted_trace`,
+/// `predicted_effort`, `seconds`.
+pub fn replan_dict<'py>(py: Python<'py>, p: &Replan) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("step", p.step)?;
+    d.set_item("horizon", p.horizon)?;
+    d.set_item("evaluations", p.evaluations)?;
+    d.set_item("status", p.status)?;
+    d.set_item("predicted_trace", p.predicted_trace)?;
+    d.set_item("predicted_effort", p.predicted_effort)?;
+    d.set_item("seconds", p.seconds)?;
+    Ok(d)
 }
 
 /// The runs of one strategy as arrays.

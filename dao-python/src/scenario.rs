@@ -18,7 +18,8 @@ use pyo3::types::{PyBytes, PyDict, PyFloat, PyList, PyString, PyTuple};
 
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::controls_file::{ControlShape, ControlTable};
-use dao_engine::format::ensemble::{self, EnsembleSpec};
+use dao_engine::format::ensemble::{self, EnsembleSpec, HostFile};
+use dao_engine::format::geography::{self, GeographySpec};
 use dao_engine::format::scenario::{self, HostScenario};
 use dao_engine::session::Session;
 
@@ -35,6 +36,8 @@ pub struct Data {
     pub scenario: HostScenario,
     /// The host-only ensemble member, if any (validated).
     pub ensemble: Option<EnsembleSpec>,
+    /// The host-only geography member, if any (validated).
+    pub geography: Option<GeographySpec>,
     /// The validated postcard bytes of the ordinary scenario.
     pub bytes: Vec<u8>,
     /// The shape of its controls.
@@ -44,45 +47,61 @@ pub struct Data {
 }
 
 impl Data {
-    /// Validates `scenario` (and `ensemble`) through the postcard bytes; `source` names it in
-    /// errors.
-    pub fn checked(source: &str, scenario: HostScenario, ensemble: Option<EnsembleSpec>) -> Result<Self> {
+    /// Validates `scenario` (and `ensemble` and `geography`) through the postcard bytes;
+    /// `source` names it in errors.
+    pub fn checked(
+        source: &str,
+        scenario: HostScenario,
+        ensemble: Option<EnsembleSpec>,
+        geography: Option<GeographySpec>,
+    ) -> Result<Self> {
         let bytes = scenario::encode_checked(&scenario, source)?;
         if let Some(e) = &ensemble {
             e.check().in_file(source)?;
             ensemble::check_field(&scenario).in_file(source)?;
         }
-        Self::of_bytes(source, scenario, ensemble, bytes)
+        if let Some(g) = &geography {
+            g.check().in_file(source)?;
+        }
+        Self::of_file(source, HostFile { bytes, scenario, ensemble, geography })
     }
 
-    /// The data of validated `bytes` of `scenario`.
-    fn of_bytes(source: &str, scenario: HostScenario, ensemble: Option<EnsembleSpec>, bytes: Vec<u8>) -> Result<Self> {
+    /// The data of a validated scenario file.
+    fn of_file(source: &str, file: HostFile) -> Result<Self> {
+        let HostFile { bytes, scenario, ensemble, geography } = file;
         let session = Session::<f64>::load(&bytes).in_file(source)?;
         let shape = session.shape().clone();
         let initial = shape.table(session.initial());
         drop(session);
-        Ok(Self { source: source.to_string(), scenario, ensemble, bytes, shape, initial })
+        Ok(Self { source: source.to_string(), scenario, ensemble, geography, bytes, shape, initial })
     }
 
-    /// The scenario's JSON text (with the ensemble member, if any), in dao-host's layout.
+    /// The scenario's JSON text (with its host-only members, if any), in dao-host's layout.
     pub fn json(&self) -> Result<String> {
-        match &self.ensemble {
-            Some(e) => ensemble::to_json(&self.scenario, e),
-            None => scenario::to_json(&self.scenario),
+        ensemble::to_json(&self.scenario, self.ensemble.as_ref(), self.geography.as_ref())
+    }
+
+    /// The scenario as the file dao-host reads (a copy).
+    pub fn host_file(&self) -> HostFile {
+        HostFile {
+            bytes: self.bytes.clone(),
+            scenario: self.scenario.clone(),
+            ensemble: self.ensemble.clone(),
+            geography: self.geography,
         }
     }
 }
 
 /// Reads the scenario file `path`: postcard if it ends in `.dao`, JSON otherwise.
 fn read_file(path: PathBuf) -> Result<Data> {
-    let file = ensemble::read(&path)?;
-    Data::of_bytes(&path.display().to_string(), file.scenario, file.ensemble, file.bytes)
+    Data::of_file(&path.display().to_string(), ensemble::read(&path)?)
 }
 
 /// Parses JSON text, `source` naming it in errors.
 fn parse_json(text: &str, source: &str) -> Result<Data> {
     let (s, e) = ensemble::from_json(text).in_file(source)?;
-    Data::checked(source, s, e)
+    let g = geography::from_json(text).in_file(source)?;
+    Data::checked(source, s, e, g)
 }
 
 /// [`parse_json`] of the text a dict was dumped to: its errors name the member path only,
@@ -123,7 +142,7 @@ fn decode(bytes: Vec<u8>) -> Result<Data> {
         return Err(Error::input(source, why));
     }
     let s = scenario::from_postcard(&bytes).map_err(|e| Error::input(source, e))?;
-    Data::of_bytes(source, s, None, bytes)
+    Data::of_file(source, HostFile { bytes, scenario: s, ensemble: None, geography: None })
 }
 
 /// A validated dao scenario (immutable). Make one with `dao.load`, the `Scenario.from_*`
@@ -244,7 +263,17 @@ impl Scenario {
         crate::arrays::controls(py, &self.data.shape, &self.data.initial)
     }
 
-    /// The JSON text of the scenario (with its ensemble member, if any).
+    /// The host-only `geography` member as a dict of its JSON form (origin, projection,
+    /// metres per unit, step seconds, altitude), or `None`: where the grid lies on the Earth,
+    /// which `dao.export` needs.
+    #[getter]
+    fn geography<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(g) = &self.data.geography else { return Ok(None) };
+        let text = dao_engine::format::json_text::to_text(g).map_err(host)?;
+        py.import("json")?.call_method1("loads", (text,)).map(Some)
+    }
+
+    /// The JSON text of the scenario (with its host-only members, if any).
     fn to_json(&self) -> PyResult<String> {
         self.data.json().map_err(host)
     }
@@ -255,7 +284,7 @@ impl Scenario {
         py.import("json")?.call_method1("loads", (text,))
     }
 
-    /// The postcard bytes a vehicle receives (without the host-only ensemble member).
+    /// The postcard bytes a vehicle receives (without the host-only members).
     fn to_postcard<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
         PyBytes::new(py, &self.data.bytes)
     }

@@ -200,6 +200,54 @@ def cases(bin_path):
              {"s.json": edited(ms, lambda s: s["vehicles"][0].update(schedule={"steps": list(range(1, 66))}))}))
     add(Case("top-level null", ["eval", "s.json"], "scenario", {"s.json": None}))
 
+    # Exports: the geography member, the thinning flags, a plan of another scenario.
+    bay = scenario(bin_path, "mission", "--grid", "11", "--steps", "10", "--geography", "local")
+    rest = {"controls": [[[0.0, 0.0]] * 10, [[0.0, 0.0]] * 10]}
+
+    def export(name, names, edit=None, flags=(), plan=rest):
+        files = {"s.json": edited(bay, edit) if edit else bay, "c.json": plan}
+        add(Case(name, ["export", "s.json", "c.json", *flags, "-o", "o"], names, files))
+
+    export("geography origin lat 91", "geography.origin.lat", lambda s: s["geography"]["origin"].update(lat=91.0))
+    export("geography metres_per_unit 1e6", "s.json: geography: the grid's corner",
+           lambda s: s["geography"].update(metres_per_unit=1e6))
+    export("geography utm zone 0", "geography.projection.utm.zone",
+           lambda s: s["geography"].update(projection={"utm": {"zone": 0}}))
+    export("geography unknown key", "geography", lambda s: s["geography"].update(datum="NAD27"))
+    export("export --tolerance nan", "--tolerance", flags=("--tolerance", "nan"))
+    export("export --every 0", "--every", flags=("--every", "0"))
+    export("export, a plan of another horizon", "c.json", plan={"controls": [[[0.0, 0.0]] * 9, [[0.0, 0.0]] * 9]})
+    add(Case("preset --geography into postcard", ["preset", "paper", "--geography", "utm", "-o", "s.dao"],
+             "--geography"))
+
+    # Measurement logs for `replay` (the mission preset on 11 x 11 points: 121 cells).
+    def reading(time, sensor="vehicle-0", x="5", y="5", cells=range(121), value="0.5"):
+        return "".join(f"{time},{sensor},{x},{y},{j},{value},\n" for j in cells)
+
+    header = "time,sensor,x,y,cell,value,noise\n"
+
+    def replay(name, names, text, flags=()):
+        files = {"ms.json": ms, "log.csv": text.encode() if isinstance(text, str) else text}
+        add(Case(name, ["replay", "ms.json", "log.csv", "--evals", "2", *flags, "-o", "o"], names, files))
+
+    replay("replay: times out of order", "log.csv: line 123: time", header + reading(2) + reading(1, "vehicle-1"))
+    replay("replay: a NaN value", "log.csv: line 4: value", header + reading(1, cells=range(2)) + "1,vehicle-0,5,5,2,NaN,\n")
+    replay("replay: an unknown sensor", "log.csv: line 2: sensor", header + reading(1, sensor="drone-3"))
+    replay("replay: a sensor the scenario lacks", "log.csv: line 2 (step 1): readings[0].sensor",
+           header + reading(1, sensor="fixed-4"))
+    replay("replay: a position off the grid", "log.csv: line 2 (step 1): readings[0].position",
+           header + reading(1, x="1e9"))
+    replay("replay: a truncated reading", "is the file truncated?", header + reading(1, cells=range(60)))
+    replay("replay: a truncated line", "log.csv: line 62: line", header + reading(1, cells=range(60)) + "1,vehi")
+    replay("replay: a time of 1e300", "log.csv: line 2: time", header + reading("1e300"))
+    replay("replay: an empty log", "log.csv: is empty", "")
+    replay("replay: not UTF-8", "log.csv", b"\xff\xfe" * 100)
+    replay("replay: --steps before the log's end", "--steps", header + reading(3), flags=("--steps", "2"))
+    add(Case("replay of an ensemble scenario", ["replay", "t.json", "log.csv", "-o", "o"], "ensemble",
+             {"t.json": t, "log.csv": header.encode()}))
+    add(Case("mission --logs of an ensemble mission", ["mission", "t.json", "--logs", "--out", "o"], "--logs",
+             {"t.json": t}))
+
     # Accepted although invalid.
     add(Case("vehicles []", ["eval", "s.json"], "vehicles", {"s.json": edited(ms, lambda s: s.update(vehicles=[]))}))
     over = {"controls": [[[5.0, 0.0]] + [[0.0, 0.0]] * 9, [[0.0, 0.0]] * 10]}

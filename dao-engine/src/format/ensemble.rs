@@ -26,6 +26,7 @@ use dao_ensemble::{Current, Localisation, MAX_KERNEL_RADIUS, kernel_radius, subs
 
 use crate::error::{InFile, Result};
 use crate::footprint::{self, Count, MAX_MEMBERS};
+use crate::format::geography::{self, GeographySpec};
 use crate::format::invalid::Invalid;
 use crate::format::io::{self, Format};
 use crate::format::scenario::{self, HostScenario};
@@ -309,7 +310,7 @@ pub fn from_json(text: &str) -> std::result::Result<(HostScenario, Option<Ensemb
     if let Some(e) = &ensemble {
         e.check()?;
     }
-    let s = scenario::from_json_with(text, &[scenario::ENSEMBLE_MEMBER])?;
+    let s = scenario::from_json_with(text, &[scenario::ENSEMBLE_MEMBER, scenario::GEOGRAPHY_MEMBER])?;
     if let Some(e) = &ensemble {
         check_field(&s)?;
         if let EnsembleSpec::Builtin(b) = e {
@@ -386,6 +387,8 @@ pub struct HostFile {
     /// The ensemble member, validated, a file's path taken from the scenario's directory;
     /// `None` for a postcard scenario or a JSON one without it.
     pub ensemble: Option<EnsembleSpec>,
+    /// The geography member, validated; `None` for a postcard scenario or a JSON one without it.
+    pub geography: Option<GeographySpec>,
 }
 
 /// Reads the scenario file `path` (postcard if it ends in `.dao`, JSON otherwise) with its
@@ -395,10 +398,11 @@ pub fn read(path: &Path) -> Result<HostFile> {
     if Format::of_path(path) == Format::Postcard {
         let bytes = scenario::read_bytes(path)?;
         let s = scenario::from_postcard(&bytes).in_file(&label)?;
-        return Ok(HostFile { bytes, scenario: s, ensemble: None });
+        return Ok(HostFile { bytes, scenario: s, ensemble: None, geography: None });
     }
     let text = io::read_text(path)?;
     let (s, ensemble) = from_json(&text).in_file(&label)?;
+    let geography = geography::from_json(&text).in_file(&label)?;
     let bytes = scenario::to_postcard(&s)?;
     scenario::validate(&bytes).in_file(&label)?;
     let dir = path.parent().unwrap_or(Path::new(""));
@@ -406,20 +410,20 @@ pub fn read(path: &Path) -> Result<HostFile> {
         e.resolve(dir);
         e
     });
-    Ok(HostFile { bytes, scenario: s, ensemble })
+    Ok(HostFile { bytes, scenario: s, ensemble, geography })
 }
 
-/// The JSON text of `scenario` with the `ensemble` member added (after the ordinary members),
-/// in dao-host's layout.
-pub fn to_json(s: &HostScenario, ensemble: &EnsembleSpec) -> Result<String> {
-    let text = scenario::to_json(s)?;
-    let member = crate::format::json_text::to_text(ensemble)?;
-    let body = text
-        .trim_end()
-        .strip_suffix('}')
-        .ok_or_else(|| crate::error::Error::internal("the scenario's JSON text does not end in a closing brace"))?;
-    let indented = member.trim_end().replace('\n', "\n  ");
-    Ok(format!("{},\n  \"{}\": {indented}\n}}\n", body.trim_end(), scenario::ENSEMBLE_MEMBER))
+/// The JSON text of `scenario` with the host-only `ensemble` and `geography` members that are
+/// given added after the ordinary members, in dao-host's layout.
+pub fn to_json(s: &HostScenario, ensemble: Option<&EnsembleSpec>, geography: Option<&GeographySpec>) -> Result<String> {
+    let mut members = Vec::new();
+    if let Some(e) = ensemble {
+        members.push((scenario::ENSEMBLE_MEMBER, crate::format::json_text::to_text(e)?));
+    }
+    if let Some(g) = geography {
+        members.push((scenario::GEOGRAPHY_MEMBER, crate::format::json_text::to_text(g)?));
+    }
+    scenario::to_json_with(s, &members)
 }
 
 #[cfg(test)]
@@ -526,15 +530,17 @@ mod tests {
         let s = crate::preset::paper(&crate::preset::PaperOptions { grid: 5, steps: 4, ..Default::default() }).unwrap();
         let mut s = s;
         s.field.w = CellSpec::Uniform(0.0);
-        let text = to_json(&s, &spec).unwrap();
+        let place = crate::preset::monterey_bay(crate::format::geography::ProjectionSpec::Local);
+        let text = to_json(&s, Some(&spec), Some(&place)).unwrap();
         let (back, e) = from_json(&text).unwrap();
         assert_eq!((back, e), (s.clone(), Some(spec.clone())));
+        assert_eq!(geography::from_json(&text).unwrap(), Some(place));
         // Absent (the rule) and `null` (none) stay apart through the text.
         for (localisation, radius) in [(None, None), (Some(None), None)] {
             let EnsembleSpec::Builtin(mut b) = spec.clone() else { unreachable!() };
             b.localisation = localisation.clone();
             let spec = EnsembleSpec::Builtin(b);
-            let text = to_json(&s, &spec).unwrap();
+            let text = to_json(&s, Some(&spec), None).unwrap();
             assert_eq!(text.contains("\"localisation\": null"), matches!(localisation, Some(None)), "{text}");
             let (_, e) = from_json(&text).unwrap();
             assert_eq!(e.as_ref(), Some(&spec));

@@ -25,10 +25,12 @@ pub enum Invalid {
         /// Its path, for example `vehicles[0].sensor.camera.betta`.
         member: String,
     },
-    /// The host-only ensemble member where only the ordinary scenario is read.
+    /// A host-only member (`ensemble`, `geography`) where only the ordinary scenario is read.
     HostOnly {
-        /// Its path (`ensemble`).
+        /// Its path (`ensemble` or `geography`).
         member: String,
+        /// What reads it instead, and why the vehicle's form does not.
+        readers: &'static str,
     },
     /// A member whose value breaks a rule of the format.
     Rule {
@@ -57,10 +59,9 @@ impl fmt::Display for Invalid {
             Invalid::Unknown { member } => {
                 write!(f, "{member}: unknown member (not part of scenario format version {FORMAT_VERSION})")
             }
-            Invalid::HostOnly { member } => write!(
-                f,
-                "{member}: the ensemble section is host only: `dao-host plan`, `dao-host eval` and `dao-host ensemble write` read it; postcard scenarios and the other commands do not carry it (remove it to use the diagonal field)"
-            ),
+            Invalid::HostOnly { member, readers } => {
+                write!(f, "{member}: the {member} section is host only: {readers}")
+            }
             Invalid::Rule { member, rule } => write!(f, "{member}: {rule}"),
         }
     }
@@ -82,9 +83,9 @@ mod tests {
         assert!(Invalid::Version { found: 9 }.to_string().starts_with("version: scenario format version 9 "));
         assert!(Invalid::Unknown { member: "grid.nz".into() }.to_string().starts_with("grid.nz: unknown member"));
         assert!(
-            Invalid::HostOnly { member: "ensemble".into() }
+            Invalid::HostOnly { member: "ensemble".into(), readers: "dao-host plan reads it" }
                 .to_string()
-                .starts_with("ensemble: the ensemble section is host only")
+                .starts_with("ensemble: the ensemble section is host only: dao-host plan")
         );
         assert_eq!(Invalid::Syntax("x at line 1 column 2".into()).to_string(), "x at line 1 column 2");
     }

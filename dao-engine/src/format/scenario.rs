@@ -33,6 +33,10 @@ use crate::format::json_text;
 /// ([`crate::format::ensemble`] reads it; this module refuses it).
 pub const ENSEMBLE_MEMBER: &str = "ensemble";
 
+/// The name of the host-only member that places the grid on the Earth
+/// ([`crate::format::geography`]).
+pub const GEOGRAPHY_MEMBER: &str = "geography";
+
 /// A scenario as the host holds it: owned arrays and any number of vehicles.
 pub type HostScenario = ScenarioIn<FloatVec, Vec<VehicleSpec<FloatVec>>>;
 
@@ -63,8 +67,17 @@ pub(crate) fn from_json_with(text: &str, host_members: &[&str]) -> std::result::
         .map_err(|e| json_error(text, e))?;
     de.end().map_err(|e| Invalid::Syntax(with_hint(text, e.to_string(), &e)))?;
     if let Some(path) = unknown {
-        if path == ENSEMBLE_MEMBER {
-            return Err(Invalid::HostOnly { member: path });
+        let readers = match path.as_str() {
+            ENSEMBLE_MEMBER => Some(
+                "`dao-host plan`, `dao-host eval` and `dao-host ensemble write` read it; postcard scenarios and the other commands do not carry it (remove it to use the diagonal field)",
+            ),
+            GEOGRAPHY_MEMBER => Some(
+                "`dao-host plan`, `dao-host export` and the other commands that read JSON scenarios take it; postcard scenarios do not carry it (a vehicle plans in grid units)",
+            ),
+            _ => None,
+        };
+        if let Some(readers) = readers {
+            return Err(Invalid::HostOnly { member: path, readers });
         }
         return Err(Invalid::Unknown { member: path });
     }
@@ -148,6 +161,22 @@ fn member_path(path: &serde_ignored::Path<'_>) -> String {
 /// The JSON form, in dao-host's layout (see [`crate::format::json_text`]).
 pub fn to_json(scenario: &HostScenario) -> Result<String> {
     json_text::to_text(scenario)
+}
+
+/// The JSON form with host-only members added after the ordinary ones: `(name, JSON text of
+/// the value)` in order.
+pub fn to_json_with(scenario: &HostScenario, members: &[(&str, String)]) -> Result<String> {
+    let text = to_json(scenario)?;
+    let mut body = text
+        .trim_end()
+        .strip_suffix('}')
+        .ok_or_else(|| Error::internal("the scenario's JSON text does not end in a closing brace"))?
+        .trim_end()
+        .to_string();
+    for (name, value) in members {
+        body.push_str(&format!(",\n  \"{name}\": {}", value.trim_end().replace('\n', "\n  ")));
+    }
+    Ok(body + "\n}\n")
 }
 
 /// The postcard form: the wire bytes a vehicle receives, led by the format version.

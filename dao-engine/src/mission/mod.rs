@@ -26,6 +26,8 @@
 pub mod flow;
 pub mod greedy;
 pub mod lawnmower;
+pub mod live;
+pub mod log;
 pub mod metrics;
 pub mod output;
 pub mod run;
@@ -113,6 +115,8 @@ pub struct Options {
     pub threads: usize,
     /// Threads each plan is evaluated on (the same bits for any count).
     pub plan_threads: usize,
+    /// Whether every run keeps its measurement log ([`run::Record::log`]; diagonal missions).
+    pub log: bool,
 }
 
 impl Options {
@@ -176,6 +180,51 @@ pub struct Request {
     pub threads: usize,
     /// Threads each plan is evaluated on (`>= 1`; the same bits for any count).
     pub plan_threads: usize,
+}
+
+/// What a live mission asks for ([`live::Live`]): DAO alone, one world, no simulated current.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveRequest {
+    /// Mission length `T` in steps (`4 K` when `None`).
+    pub steps: Option<usize>,
+    /// Replan interval `M` in steps (`max(1, K / 5)` when `None`).
+    pub replan_every: Option<usize>,
+    /// Wall-clock budget of each replan in seconds, instead of `evals`.
+    pub budget: Option<f64>,
+    /// Evaluations of `J` per replan.
+    pub evals: usize,
+    /// When each replanned forecast is verified.
+    pub verification: Verification,
+    /// The arithmetic of the filter and the planner.
+    pub precision: Precision,
+    /// Threads each plan is evaluated on.
+    pub plan_threads: usize,
+}
+
+impl From<LiveRequest> for Request {
+    fn from(r: LiveRequest) -> Self {
+        Request {
+            steps: r.steps,
+            replan_every: r.replan_every,
+            budget: r.budget,
+            evals: r.evals,
+            current: [0.0; 2],
+            current_walk: 0.0,
+            current_error: [0.0; 2],
+            current_error_walk: 0.0,
+            seeds: 1,
+            seed: 0,
+            lose: None,
+            strategies: vec![Strategy::Dao],
+            effort_scales: vec![1.0],
+            lawnmower_passes: vec![1.0],
+            greedy_speeds: vec![1.0],
+            verification: r.verification,
+            precision: r.precision,
+            threads: 1,
+            plan_threads: r.plan_threads,
+        }
+    }
 }
 
 impl Request {
@@ -315,6 +364,7 @@ impl Request {
             precision: self.precision,
             threads: self.threads,
             plan_threads: self.plan_threads,
+            log: false,
         })
     }
 }

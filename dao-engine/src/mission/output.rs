@@ -23,6 +23,7 @@
 
 use std::fmt::Write as _;
 
+use dao_core::dynamics::CONTROL_CAP;
 use serde::Serialize;
 
 use crate::mission::Options;
@@ -52,6 +53,27 @@ pub fn strategy_csv(records: &[Record]) -> String {
                 row.physical_effort,
                 row.grid_rmse
             );
+        }
+    }
+    out
+}
+
+/// The header of a run's controls CSV.
+pub const CONTROLS_HEADER: &str = "step,vehicle,control";
+
+/// The CSV of the controls flown, `controls[i][s]` for vehicle `i` at step `s`, the first
+/// `dims[i]` components of each: one row per step and flying vehicle,
+/// `step,vehicle,control` with the components separated by `;` (shortest round-trip form).
+pub fn controls_csv(controls: &[Vec<Option<[f64; CONTROL_CAP]>>], dims: &[usize]) -> String {
+    let mut out = format!("{CONTROLS_HEADER}\n");
+    let steps = controls.iter().map(Vec::len).max().unwrap_or(0);
+    for s in 0..steps {
+        for (i, row) in controls.iter().enumerate() {
+            if let Some(Some(u)) = row.get(s) {
+                let c = dims.get(i).copied().unwrap_or(CONTROL_CAP).min(CONTROL_CAP);
+                let parts: Vec<String> = u[..c].iter().map(|x| x.to_string()).collect();
+                let _ = writeln!(out, "{s},{i},{}", parts.join(";"));
+            }
         }
     }
     out

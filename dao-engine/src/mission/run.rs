@@ -23,6 +23,8 @@ use crate::grown::GrownList;
 use crate::mission::Setup;
 use crate::mission::greedy::{Greedy, GreedySettings};
 use crate::mission::lawnmower::Lawnmower;
+use crate::mission::live::{Reading, SensorId};
+use crate::mission::log::Entry as LogEntry;
 use crate::mission::metrics::{Row, effort, physical_effort};
 use crate::mission::strategy::{Engine, EnsembleEngine, Entry, Pilot, Replan, Strategy};
 use crate::mission::truth::{Current, FIXED_ID, Stream};
@@ -50,6 +52,10 @@ pub struct Record {
     pub final_error: Vec<f64>,
     /// The truth, the filter's estimate and its variance at a few steps, when asked for.
     pub frames: Vec<Frame>,
+    /// What the vehicles and sensors reported at steps `1..=T` (fixes of every flying vehicle,
+    /// every reading with its noise), when [`crate::mission::Options::log`] asks for it in a
+    /// diagonal mission: the input of the live loop that replays this run.
+    pub log: Vec<LogEntry>,
 }
 
 /// The maps of one step, per cell in grid order.
@@ -158,6 +164,7 @@ pub fn fly<T: Real + Send + Sync>(
     let mut rows = vec![world.row(base, 0, [0.0, 0.0])?];
     keep(0, &world, &mut kept);
     let mut replans = Vec::new();
+    let mut log = Vec::new();
     let (mut spent, mut physical) = (0.0, 0.0);
     for s in 0..o.steps {
         if watch.stopped() {
@@ -213,7 +220,10 @@ pub fn fly<T: Real + Send + Sync>(
                 .filter(|(_, f)| f.schedule.active(at))
                 .map(|(k, f)| (FIXED_ID + k as u64, f.sensor, f.position)),
         );
-        world.assimilate(base, truth_model, (seed, at), &seen, sources.as_slice())?;
+        let values = world.assimilate(base, truth_model, (seed, at), &seen, sources.as_slice())?;
+        if o.log && !values.is_empty() {
+            log.push(logged(at, &seen, values, &lost, &paths, truth_model));
+        }
         rows.push(world.row(base, at, [spent, physical])?);
         if let Some(row) = rows.get_mut(s) {
             row.replan_evaluations = evaluations;
@@ -222,5 +232,39 @@ pub fn fly<T: Real + Send + Sync>(
         watch.tick();
     }
     let final_error = world.error();
-    Ok(Record { entry, seed, rows, replans, paths, controls: executed, final_error, frames: kept })
+    Ok(Record { entry, seed, rows, replans, paths, controls: executed, final_error, frames: kept, log })
+}
+
+/// The log entry of step `at`: a fix of every flying vehicle (its path's last position), and
+/// what each of `seen` measured (`values`, in its order) with the sensor model's noise.
+fn logged(
+    at: usize,
+    seen: &[Seen],
+    values: Vec<Vec<f64>>,
+    lost: &[bool],
+    paths: &[Vec<[f64; 2]>],
+    model: &crate::capacity::HostProblem<'_, f64>,
+) -> LogEntry {
+    let grid = *model.grid();
+    let fixes =
+        paths.iter().enumerate().filter(|(i, _)| !lost[*i]).filter_map(|(i, p)| p.last().map(|q| (i, *q))).collect();
+    let readings = seen
+        .iter()
+        .zip(values)
+        .map(|((id, sensor, position), values)| {
+            let noise = (0..grid.cells())
+                .map(|j| {
+                    let z = grid.position(j);
+                    let (dx, dy) = (position[0] - z[0], position[1] - z[1]);
+                    sensor.variance(dx * dx + dy * dy)
+                })
+                .collect();
+            let sensor = match id.checked_sub(FIXED_ID) {
+                Some(k) => SensorId::Fixed(k as usize),
+                None => SensorId::Vehicle(*id as usize),
+            };
+            Reading { sensor, position: *position, values, noise: Some(noise) }
+        })
+        .collect();
+    LogEntry { step: at, fixes, readings, ..LogEntry::default() }
 }

@@ -288,6 +288,23 @@ impl<'a, T: Real> Pilot<'a, T> {
         })))
     }
 
+    /// Sets the budget of every plan made from now on (a planning pilot's; the others do not
+    /// plan).
+    pub fn set_budget(&mut self, budget: Budget) {
+        if let Pilot::Planned(p) = self {
+            (p.first, p.budget) = (budget, budget);
+        }
+    }
+
+    /// The control the current plan gives vehicle `i` at mission step `at` (`None`: no plan
+    /// covers it, or the pilot does not plan ahead).
+    pub fn planned_control(&self, i: usize, at: usize) -> Option<Control<T>> {
+        match self {
+            Pilot::Planned(p) => p.mission.control(i, at),
+            Pilot::Lawnmower(_) | Pilot::Greedy(_) => None,
+        }
+    }
+
     /// Reports vehicle `i` lost; returns whether the pilot replans at once.
     pub fn lose(&mut self, i: usize) -> Result<bool> {
         match self {

@@ -191,7 +191,9 @@ impl<T: Real> World<T> {
     }
 
     /// The measurements of step `at` of seed `seed` by `seen` (the same order as `sources`, the
-    /// core's view of the same sensors), assimilated.
+    /// core's view of the same sensors), assimilated; the values each measured (rounded to `T`,
+    /// in the order of `seen`) for the diagonal world, none for the moving one (its
+    /// measurements are drawn in information form).
     ///
     /// # Errors
     ///
@@ -203,7 +205,7 @@ impl<T: Real> World<T> {
         (seed, at): (u64, usize),
         seen: &[Seen],
         sources: &[Source<T>],
-    ) -> Result<()> {
+    ) -> Result<Vec<Vec<f64>>> {
         let grid = *model.grid();
         let cells = || (0..grid.cells()).map(|j| grid.position(j));
         match self {
@@ -219,7 +221,8 @@ impl<T: Real> World<T> {
                     sources.iter().zip(&values).map(|(source, v)| Measurement { source: *source, values: v }).collect();
                 Filter::new(&mut s.estimate, &mut s.variance)
                     .and_then(|mut f| f.assimilate(base, &measurements))
-                    .in_file("mission filter")
+                    .in_file("mission filter")?;
+                Ok(values.iter().map(|v| v.iter().map(|x| x.as_f64()).collect()).collect())
             }
             World::Moving(m) => {
                 let n = grid.cells();
@@ -244,7 +247,7 @@ impl<T: Real> World<T> {
                 }
                 .map_err(ensemble_error)?;
                 m.show();
-                Ok(())
+                Ok(Vec::new())
             }
         }
     }

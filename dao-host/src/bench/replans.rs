@@ -20,8 +20,7 @@ use dao_core::mission::Verification;
 use dao_engine::error::{InFile, Result};
 use dao_engine::format::scenario::encode_checked;
 use dao_engine::mission::output::strategy_csv;
-use dao_engine::mission::strategy::Strategy;
-use dao_engine::mission::{Request, Setup, simulate};
+use dao_engine::mission::{LiveRequest, Request, Setup, simulate};
 use dao_engine::preset::{MissionOptions, mission};
 use dao_engine::session::Precision;
 use dao_engine::watch::Unwatched;
@@ -79,27 +78,16 @@ pub fn measure(runs: usize, threads: &[usize], progress: bool) -> Result<ReplanB
     let (k, vehicles) = (scenario.horizon.steps as usize, scenario.vehicles.len());
     let mut setups = Vec::new();
     for &t in &counts {
-        let request = Request {
+        let live = LiveRequest {
             steps: None,
             replan_every: None,
             budget: None,
             evals: 40,
-            current: [0.15, 0.1],
-            current_walk: 0.005,
-            current_error: [0.0, 0.0],
-            current_error_walk: 0.0,
-            seeds: SEEDS,
-            seed: 0,
-            lose: None,
-            strategies: vec![Strategy::Dao],
-            effort_scales: vec![1.0],
-            lawnmower_passes: vec![1.0],
-            greedy_speeds: vec![1.0],
             verification: Verification::Rolling,
             precision: Precision::F64,
-            threads: 1,
             plan_threads: t,
         };
+        let request = Request { current: [0.15, 0.1], current_walk: 0.005, seeds: SEEDS, ..live.into() };
         let options = request.options(k, vehicles)?;
         setups.push(Setup::new("the mission preset", scenario.clone(), bytes.clone(), None, options)?);
     }

@@ -59,7 +59,7 @@ pub fn init(dir: &Path) -> Result<Vec<String>> {
     std::fs::create_dir_all(&sub).map_err(|e| Error::input(sub.display(), e))?;
     let mut names = Vec::new();
     for (name, s, e) in standard()? {
-        io::write_atomic(&sub.join(format!("{name}.json")), ensemble::to_json(&s, &e)?.as_bytes())?;
+        io::write_atomic(&sub.join(format!("{name}.json")), ensemble::to_json(&s, Some(&e), None)?.as_bytes())?;
         names.push(name.to_string());
     }
     Ok(names)

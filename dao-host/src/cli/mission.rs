@@ -36,18 +36,9 @@ pub struct MissionArgs {
     /// The scenario (.dao: postcard, otherwise JSON); its horizon K is the planning window.
     #[arg(value_name = "SCENARIO")]
     pub scenario: PathBuf,
-    /// Mission length T in steps [default: 4 K].
-    #[arg(long, value_name = "T")]
-    pub steps: Option<usize>,
-    /// Replan every M steps (DAO) [default: max(1, K / 5)].
-    #[arg(long, value_name = "M")]
-    pub replan_every: Option<usize>,
-    /// Wall-clock budget of each replan in seconds (not reproducible; instead of --evals).
-    #[arg(long, value_name = "SECS", value_parser = positive_number, conflicts_with = "evals")]
-    pub budget: Option<f64>,
-    /// Evaluations of J per replan (deterministic).
-    #[arg(long, value_name = "N", default_value_t = 40)]
-    pub evals: usize,
+    /// The mission's length and replanning.
+    #[command(flatten)]
+    pub replan: ReplanArgs,
     /// The current, length units per step added to every vehicle's position: CX,CY.
     #[arg(long, value_name = "CX,CY", allow_hyphen_values = true)]
     pub current: Option<String>,
@@ -105,6 +96,27 @@ pub struct MissionArgs {
     /// Skip the figures (PNG, SVG, GIF).
     #[arg(long)]
     pub no_figures: bool,
+    /// Also write every run's measurement log and flown controls (a diagonal mission):
+    /// ENTRY-seed-N.log.csv (`dao-host replay`'s input) and ENTRY-seed-N.controls.csv.
+    #[arg(long)]
+    pub logs: bool,
+}
+
+/// The length and replanning of a mission, flown (`mission`) or replayed (`replay`).
+#[derive(Debug, Args)]
+pub struct ReplanArgs {
+    /// Mission length T in steps [default: 4 K; replay: the log's last step].
+    #[arg(long, value_name = "T")]
+    pub steps: Option<usize>,
+    /// Replan every M steps (DAO) [default: max(1, K / 5)].
+    #[arg(long, value_name = "M")]
+    pub replan_every: Option<usize>,
+    /// Wall-clock budget of each replan in seconds (not reproducible; instead of --evals).
+    #[arg(long, value_name = "SECS", value_parser = positive_number, conflicts_with = "evals")]
+    pub budget: Option<f64>,
+    /// Evaluations of J per replan (deterministic).
+    #[arg(long, value_name = "N", default_value_t = 40)]
+    pub evals: usize,
 }
 
 /// `--verification`.
@@ -141,10 +153,10 @@ pub fn parse_loss(s: &str) -> Result<(usize, usize)> {
 pub fn request(args: &MissionArgs, ensemble: bool) -> Result<Request> {
     let pair = |flag: &str, v: &Option<String>| v.as_deref().map(|s| parse_current(flag, s)).transpose();
     Ok(Request {
-        steps: args.steps,
-        replan_every: args.replan_every,
-        budget: args.budget,
-        evals: args.evals,
+        steps: args.replan.steps,
+        replan_every: args.replan.replan_every,
+        budget: args.replan.budget,
+        evals: args.replan.evals,
         current: pair("--current", &args.current)?.unwrap_or([0.0; 2]),
         current_walk: args.current_walk,
         current_error: pair("--current-error", &args.current_error)?.unwrap_or([0.0; 2]),
@@ -172,7 +184,14 @@ pub fn run(args: &MissionArgs) -> Result<()> {
     let source = args.scenario.display().to_string();
     let (s, bytes) = (file.scenario, file.bytes);
     let options = request(args, file.ensemble.is_some())?.options(s.horizon.steps as usize, s.vehicles.len())?;
-    let setup = Setup::new(&source, s, bytes, file.ensemble, options)?;
+    let mut setup = Setup::new(&source, s, bytes, file.ensemble, options)?;
+    if args.logs && setup.ensemble.is_some() {
+        let why = "logs what a diagonal mission's sensors read; an ensemble mission's measurements are drawn \
+                   in information form, and the live loop replays the diagonal filter";
+        return Err(Error::input("--logs", why));
+    }
+    setup.options.log = args.logs;
+    let step_seconds = file.geography.as_ref().map(|g| g.step_seconds);
     let o = &setup.options;
     // The lawnmower's pattern, for the report (and its errors before any run).
     let mut init = Box::new(HostControls::<f64>::empty());
@@ -198,6 +217,20 @@ pub fn run(args: &MissionArgs) -> Result<()> {
             names.extend(["paths.png", "paths.svg", "run.gif"]);
         }
     }
+    let seeds: Vec<u64> = (o.first_seed..o.first_seed + o.seeds).collect();
+    let logs: Vec<(String, String)> = if args.logs {
+        entries
+            .iter()
+            .flat_map(|e| {
+                seeds.iter().map(move |s| {
+                    (format!("{}-seed-{s}.log.csv", e.name()), format!("{}-seed-{s}.controls.csv", e.name()))
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    names.extend(logs.iter().flat_map(|(a, b)| [a.as_str(), b.as_str()]));
     // Every output is made in a hidden staging directory and moved into place at the end, so a
     // failure (or an interruption) leaves the output directory as it was.
     let stage = Staging::begin(&args.out, &names)?;
@@ -208,6 +241,14 @@ pub fn run(args: &MissionArgs) -> Result<()> {
         write_atomic(&stage.path(csv), output::strategy_csv(runs).as_bytes())?;
     }
     write_atomic(&stage.path("replans.csv"), output::replans_csv(&results.records).as_bytes())?;
+    if args.logs {
+        let dims: Vec<usize> = model.problem.fleet().iter().map(|v| v.dynamics.control_dim()).collect();
+        for ((log, controls), record) in logs.iter().zip(results.records.iter().flatten()) {
+            let text = dao_engine::mission::log::write(&record.log, step_seconds);
+            write_atomic(&stage.path(log), text.as_bytes())?;
+            write_atomic(&stage.path(controls), output::controls_csv(&record.controls, &dims).as_bytes())?;
+        }
+    }
     let command = std::iter::once("dao-host".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let summary = output::summary(o, &source, &command, &results.records, results.seconds);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::internal(format_args!("summary: {e}")))?;

@@ -1,7 +1,7 @@
 //! The command line of `dao-host`: its commands, arguments and defaults (clap, derive).
 //!
 //! The commands are `preset`, `encode`, `decode`, `eval`, `gradcheck`, `plan`, `fixtures`,
-//! `check`, `paper`, `bench`, `ensemble` and `mission`. Their flags and defaults are written once,
+//! `check`, `paper`, `bench`, `ensemble`, `mission` and `export`. Their flags and defaults are written once,
 //! on the argument structs of each command's file, and `dao-host --help` and
 //! `dao-host COMMAND --help` print them from there.
 //!
@@ -24,6 +24,7 @@ pub mod decode;
 pub mod encode;
 pub mod ensemble;
 pub mod eval;
+pub mod export;
 pub mod fixtures;
 pub mod gradcheck;
 pub mod mission;
@@ -32,18 +33,21 @@ pub mod plan;
 pub mod preset;
 #[cfg(feature = "mpi")]
 pub mod ranks;
+pub mod replay;
 
 use bench::BenchArgs;
 use decode::DecodeArgs;
 use encode::EncodeArgs;
 use ensemble::EnsembleCommand;
 use eval::EvalArgs;
+use export::ExportArgs;
 use fixtures::{DirArgs, Fixtures};
 use gradcheck::GradcheckArgs;
 use mission::MissionArgs;
 use paper::PaperRunArgs;
 use plan::PlanArgs;
 use preset::Preset;
+use replay::ReplayArgs;
 
 /// `dao-host`: scenarios, evaluation, gradient checks and planning for Dynamic Adaptive
 /// Observation.
@@ -87,6 +91,9 @@ pub enum Command {
     /// Time the cell-major sweep against a textbook step-major one, start-up, and with --peer
     /// the numpy/scipy peer (JSON on stdout, a table with the targets on stderr).
     Bench(BenchArgs),
+    /// Export a plan for a ground station or autopilot: QGroundControl .plan, MAVLink
+    /// waypoints (QGC WPL 110) and GeoJSON, placed by the scenario's geography member.
+    Export(ExportArgs),
     /// Ensemble files: write a scenario's built-in ensemble as NetCDF.
     #[command(subcommand)]
     Ensemble(EnsembleCommand),
@@ -94,6 +101,9 @@ pub enum Command {
     /// and a lawnmower on the same seeded worlds (over an ensemble scenario: a field that moves,
     /// an ensemble filter, ensemble DAO); write CSVs, a summary, report.md and figures.
     Mission(Box<MissionArgs>),
+    /// Run a measurement log (CSV) through the live loop: the filter assimilates it step by
+    /// step and DAO replans as a ground station would; write each replan's plan and exports.
+    Replay(Box<ReplayArgs>),
 }
 
 /// Runs the command of `cli`. `Ok` means exit code 0; see [`dao_engine::error::Error::exit_code`]
@@ -116,6 +126,8 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::Mission(args) => mission::run(args),
         Command::Ensemble(command) => ensemble::run(command),
+        Command::Export(args) => export::run(args),
+        Command::Replay(args) => replay::run(args),
     }
 }
 

@@ -8,6 +8,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use crate::cli::positive_number;
 use dao_engine::error::{Error, InFile, Result};
 use dao_engine::format::ensemble;
+use dao_engine::format::geography::{GeographySpec, ProjectionSpec};
 use dao_engine::format::io::{Destination, Format};
 use dao_engine::format::scenario::{self, HostScenario};
 use dao_engine::preset::{self, FleetOptions, MissionOptions, PaperOptions, TargetingOptions};
@@ -46,6 +47,8 @@ pub struct TargetingArgs {
     /// Ensemble members (>= 2).
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(2..))]
     pub members: u32,
+    #[command(flatten)]
+    pub place: PlaceArgs,
     /// Output file (JSON) [default: stdout].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -64,6 +67,8 @@ pub struct MissionPresetArgs {
     /// The planning horizon K = F (>= 1).
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..))]
     pub steps: u32,
+    #[command(flatten)]
+    pub place: PlaceArgs,
     /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -78,6 +83,8 @@ pub struct FleetArgs {
     /// Steps S: planned steps K and forecast time F (>= 2).
     #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u32).range(2..))]
     pub steps: u32,
+    #[command(flatten)]
+    pub place: PlaceArgs,
     /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -102,9 +109,46 @@ pub struct PaperArgs {
     /// cell in f64: the same problem, 32 bytes per cell more).
     #[arg(long)]
     pub explicit: bool,
+    #[command(flatten)]
+    pub place: PlaceArgs,
     /// Output file: postcard if it ends in .dao, JSON otherwise [default: JSON on stdout].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+/// `--geography` of every preset.
+#[derive(Debug, Args)]
+pub struct PlaceArgs {
+    /// Place the grid over Monterey Bay (a 20 km square, 200 m per length unit, one minute per
+    /// step; dao_engine::preset::monterey_bay) with this projection, for `dao-host export`
+    /// (JSON only: the geography member is host only).
+    #[arg(long, value_enum, value_name = "PROJECTION")]
+    pub geography: Option<Projection>,
+}
+
+/// The projections `--geography` offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Projection {
+    /// A local tangent plane (azimuthal equidistant about the origin).
+    Local,
+    /// UTM, the origin's zone (10 N).
+    Utm,
+}
+
+impl PlaceArgs {
+    /// The geography member asked for, refused for a postcard `output`.
+    fn geography(&self, source: &str, output: Option<&Path>) -> Result<Option<GeographySpec>> {
+        let Some(p) = self.geography else { return Ok(None) };
+        if output.map(Format::of_path) == Some(Format::Postcard) {
+            let why = "--geography adds a host-only member, which postcard scenarios do not carry: write JSON";
+            return Err(Error::input(source, why));
+        }
+        let projection = match p {
+            Projection::Local => ProjectionSpec::Local,
+            Projection::Utm => ProjectionSpec::Utm { zone: None, south: None },
+        };
+        Ok(Some(preset::monterey_bay(projection)))
+    }
 }
 
 /// `--p0` of `preset paper`.
@@ -144,14 +188,14 @@ fn paper(args: &PaperArgs) -> Result<()> {
     let source = "preset paper";
     let s = preset::paper(&options).in_file(source)?;
     let s = if args.explicit { preset::explicit(&s).in_file(source)? } else { s };
-    write_preset(&s, source, args.output.as_deref())
+    write_preset(&s, source, args.output.as_deref(), &args.place)
 }
 
 /// `preset fleet`: builds, validates through the bytes, writes JSON or postcard.
 fn fleet(args: &FleetArgs) -> Result<()> {
     let source = "preset fleet";
     let s = preset::fleet(&FleetOptions { grid: args.grid, steps: args.steps }).in_file(source)?;
-    write_preset(&s, source, args.output.as_deref())
+    write_preset(&s, source, args.output.as_deref(), &args.place)
 }
 
 /// `preset mission`: builds, validates through the bytes, writes JSON or postcard.
@@ -159,7 +203,7 @@ fn mission(args: &MissionPresetArgs) -> Result<()> {
     let source = "preset mission";
     let options = MissionOptions { growing: args.growing, grid: args.grid, steps: args.steps };
     let s = preset::mission(&options).in_file(source)?;
-    write_preset(&s, source, args.output.as_deref())
+    write_preset(&s, source, args.output.as_deref(), &args.place)
 }
 
 /// `preset targeting`: builds, validates through the bytes, writes JSON with the ensemble.
@@ -172,20 +216,23 @@ fn targeting(args: &TargetingArgs) -> Result<()> {
             "the targeting preset has a host-only ensemble member, which postcard scenarios do not carry: write JSON",
         ));
     }
+    let geography = args.place.geography(source, output)?;
     let options = TargetingOptions { grid: args.grid, steps: args.steps, members: args.members as usize };
     let (s, e) = preset::targeting(&options).in_file(source)?;
     scenario::encode_checked(&s, source)?;
-    let text = ensemble::to_json(&s, &e)?;
+    let text = ensemble::to_json(&s, Some(&e), geography.as_ref())?;
     ensemble::from_json(&text).in_file(source)?;
     Destination::of(output).write(text.as_bytes())
 }
 
-/// Validates a preset through the bytes and writes it as postcard (`.dao`) or JSON.
-fn write_preset(s: &HostScenario, source: &str, output: Option<&Path>) -> Result<()> {
+/// Validates a preset through the bytes and writes it as postcard (`.dao`) or JSON (with the
+/// geography `place` asks for).
+fn write_preset(s: &HostScenario, source: &str, output: Option<&Path>, place: &PlaceArgs) -> Result<()> {
+    let geography = place.geography(source, output)?;
     let bytes = scenario::encode_checked(s, source)?;
     let out = Destination::of(output);
     match output.map(Format::of_path) {
         Some(Format::Postcard) => out.write(&bytes),
-        _ => out.write(scenario::to_json(s)?.as_bytes()),
+        _ => out.write(ensemble::to_json(s, None, geography.as_ref())?.as_bytes()),
     }
 }
