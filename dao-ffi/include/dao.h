@@ -9,6 +9,13 @@
  * plan with dao_plan_controls(), dao_plan_waypoints() and dao_plan_result(). Every function
  * returns a DaoStatus (DAO_STATUS_OK = 0); dao_last_error() gives the message naming the field.
  *
+ * The live loop (a ground station or companion computer with real data; examples/c/mission.c):
+ * dao_mission_start() on the loaded scenario with two per-cell arrays the library keeps for the
+ * filter; then, step by step, dao_mission_replan() when DaoMissionState.replan_due, the next
+ * controls and waypoints from dao_mission_controls() and dao_mission_waypoints(), and after the
+ * step dao_mission_assimilate() with the vehicles' fixes and the sensors' readings; the maps
+ * from dao_mission_estimate() and dao_mission_variance(). Cells run along x first (DaoGrid).
+ *
  * Arrays are float (f32), row-major [vehicle][step][component]: controls and gradients
  * vehicles x steps x DAO_CONTROL_COMPONENTS, waypoints vehicles x (steps + 1) x
  * DAO_WAYPOINT_COMPONENTS. One thread at a time per context.
@@ -29,9 +36,13 @@
  *   for byte (memcpy) to another buffer of the same size and alignment; the copy is a context of
  *   its own with the same scenario, plan and message, borrowing the same scenario bytes (which
  *   must then outlive both). examples/c/stack.c checks a memcpy'd context against the original.
- * - Stack: the library keeps everything in the context; its deepest stack, dao_load and
- *   dao_plan included, is about 11.4 KB on x86_64 (examples/c/stack.c measures it on a painted
- *   stack in CI and fails above 32 KiB) and 7.9 KB on the Cortex-M4F (firmware/README.md).
+ *   A copy made while a mission runs shares that mission's estimate and variance arrays: call
+ *   dao_mission_end() on one of the two before the other's mission goes on.
+ * - Stack: the library keeps everything in the context; its deepest stack is about 11.4 KB on
+ *   x86_64 for dao_load and dao_plan, 30.5 KB with a mission step (dao_mission_replan builds
+ *   the next problem on the stack), and 7.9 KB on the Cortex-M4F for the plan
+ *   (firmware/README.md). examples/c/stack.c measures it on a painted stack in CI and fails
+ *   above 48 KiB.
  */
 
 
@@ -61,6 +72,9 @@
 // Most planned steps `K` a scenario may have (the `device` profile: the paper's 300).
 #define DAO_MAX_STEPS 300
 #endif
+
+// Most fixed sensors a scenario may have (dao-core's `MAX_FIXED`).
+#define DAO_MAX_FIXED_SENSORS 8
 
 // Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 // with fewer inputs leaves the rest at zero).
@@ -92,6 +106,16 @@
 // Bytes of the error message a context keeps, the terminating NUL included (longer messages
 // are cut).
 #define DAO_ERROR_CAPACITY 256
+
+// [`DaoReading::kind`] of a reading from a vehicle's sensor, taken where the vehicle is after
+// the step.
+#define DAO_SENSOR_VEHICLE 0
+
+// [`DaoReading::kind`] of a reading from one of the scenario's fixed sensors.
+#define DAO_SENSOR_FIXED 1
+
+// Most readings one step may assimilate: one per vehicle and one per fixed sensor.
+#define DAO_MAX_READINGS (DAO_MAX_VEHICLES + DAO_MAX_FIXED_SENSORS)
 
 // What a dao function returns: `DAO_STATUS_OK` (0) or the kind of error. The context's last
 // error message says which field and why, except for `NULL_POINTER`, `BAD_BUFFER` and
@@ -131,6 +155,8 @@ enum DaoStatus
   DAO_STATUS_INTERRUPTED = 12,
   // Another error of dao-core (see the message).
   DAO_STATUS_OTHER = 13,
+  // No mission runs (call `dao_mission_start` first; loading a scenario ends the mission).
+  DAO_STATUS_NO_MISSION = 14,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -171,6 +197,24 @@ typedef int32_t DaoPlanStatus;
 // The opaque context (`dao_context` in C): all the library's state, in the caller's buffer,
 // placed there by `dao_init`. Its size is `dao_context_size()`; C never looks inside.
 typedef struct dao_context dao_context;
+
+// The loaded scenario's grid (`DaoGrid` in C): cell `j` is at `(origin_x + (j % nx) *
+// spacing_x, origin_y + (j / nx) * spacing_y)` (length units), so per-cell arrays run along x
+// first.
+typedef struct {
+  // Cells along x.
+  size_t nx;
+  // Cells along y.
+  size_t ny;
+  // Position `x` of cell 0.
+  float origin_x;
+  // Position `y` of cell 0.
+  float origin_y;
+  // Distance between neighbouring cells along x.
+  float spacing_x;
+  // Distance between neighbouring cells along y.
+  float spacing_y;
+} DaoGrid;
 
 // `J` and its two terms at some controls (`DaoCost` in C).
 typedef struct {
@@ -215,6 +259,61 @@ typedef struct {
   // How the run ended.
   DaoPlanStatus status;
 } DaoResult;
+
+// How a mission runs (`DaoMissionOptions` in C).
+typedef struct {
+  // Mission length `T` in steps (`>= 1`).
+  uint32_t steps;
+  // Steps flown from each plan before the next replan is due (`>= 1`).
+  uint32_t replan_every;
+  // When each plan's forecast is verified: 0 a rolling window (the scenario's lead `F - K`
+  // past each plan's end, `dao-host mission`'s default), 1 the scenario's fixed step `F`.
+  uint32_t verification;
+} DaoMissionOptions;
+
+// Where a mission stands (`DaoMissionState` in C).
+typedef struct {
+  // Steps executed so far, `s`.
+  uint32_t step;
+  // Mission length `T`.
+  uint32_t steps;
+  // The step the present plan was made at.
+  uint32_t plan_start;
+  // Steps of the present plan; the plan covers mission steps `plan_start .. plan_start +
+  // plan_steps`.
+  uint32_t plan_steps;
+  // Vehicles still flying.
+  uint32_t vehicles_flying;
+  // Whether a replan is due before the next step: at the start (the plan is then the
+  // scenario's initial controls) and every `replan_every` steps after the last replan.
+  bool replan_due;
+  // Whether all `T` steps were executed.
+  bool over;
+} DaoMissionState;
+
+// Where a vehicle actually is after a step (`DaoFix` in C), length units: it replaces the
+// position the vehicle's control took it to (its other state components, a velocity say, are
+// kept).
+typedef struct {
+  // The scenario's vehicle index.
+  uint32_t vehicle;
+  // Position `x`.
+  float x;
+  // Position `y`.
+  float y;
+} DaoFix;
+
+// One sensor's measurement of every cell after a step (`DaoReading` in C).
+typedef struct {
+  // [`DAO_SENSOR_VEHICLE`] or [`DAO_SENSOR_FIXED`].
+  uint32_t kind;
+  // The vehicle's index in the scenario, or the fixed sensor's.
+  uint32_t index;
+  // The measured values, one per cell (field units), in the grid's cell order.
+  const float *values;
+  // Entries of `values` (the grid's cells).
+  size_t len;
+} DaoReading;
 
 #ifdef __cplusplus
 extern "C" {
@@ -263,6 +362,14 @@ DaoStatus dao_load(dao_context *ctx, const uint8_t *bytes, size_t len);
 //
 // `ctx` is a context from [`dao_init`] (or NULL); `vehicles` and `steps` are NULL or writable.
 DaoStatus dao_shape(dao_context *ctx, size_t *vehicles, size_t *steps);
+
+// The loaded scenario's grid (cells along x and y, the first cell's position, the spacing;
+// see `DaoGrid` for the cell order of per-cell arrays) into `*grid`.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `grid` is NULL or writable.
+DaoStatus dao_grid(dao_context *ctx, DaoGrid *grid);
 
 // Copies the scenario's initial controls into `out`, `len` floats (at least
 // `vehicles * steps * DAO_CONTROL_COMPONENTS`; only those are written).
@@ -345,6 +452,143 @@ DaoStatus dao_plan_controls(dao_context *ctx, float *out, size_t len);
 // `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
 // floats.
 DaoStatus dao_plan_waypoints(dao_context *ctx, float *out, size_t len);
+
+// Starts a live mission of the loaded scenario (see `dao_mission_replan` for the loop): the
+// whole fleet at its initial states, the scenario's initial controls as the first plan, the
+// filter at the scenario's prior. `options` gives the length `T`, the replan interval and the
+// verification rule (NULL or a zero field is an error naming it). `estimate` and `variance`
+// are the filter's storage, `cells` floats each (the grid's cells), overwritten with the prior;
+// **the library keeps them until `dao_mission_end`, the next `dao_mission_start`, `dao_load` or
+// `dao_init`**, and the caller neither reads nor writes them meanwhile (`dao_mission_estimate`
+// and `dao_mission_variance` copy them out). A running mission is ended first; on an error none
+// runs.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `options` is NULL or readable; `estimate` and
+// `variance` are NULL or point to `cells` writable floats each, distinct, that stay valid and
+// untouched as said above.
+DaoStatus dao_mission_start(dao_context *ctx,
+                            const DaoMissionOptions *options,
+                            float *estimate,
+                            float *variance,
+                            size_t cells);
+
+// Ends the live mission: the estimate and variance arrays are the caller's again. Not an error
+// when no mission runs.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL).
+DaoStatus dao_mission_end(dao_context *ctx);
+
+// Where the mission stands (step, length, the plan's start and steps, vehicles flying, whether
+// a replan is due, whether it is over) into `*state`.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `state` is NULL or writable.
+DaoStatus dao_mission_state(dao_context *ctx, DaoMissionState *state);
+
+// Replans the mission at its present step: the next problem starts from the filter's variance
+// (and estimate, for a growing field) and the vehicles' present states, with the horizon
+// `min(K, T - step)`, and the planner improves the previous plan, shifted to now, within
+// `options` (as for [`dao_plan`]) and the deadline `should_stop(user)` (as for [`dao_plan`]).
+// The result goes to `*result` (may be NULL). The plan of an earlier [`dao_plan`] is discarded
+// (the two share the planner). On a planner error the plan is the shifted previous one, which
+// can still be flown.
+//
+// The loop: at the start and whenever `DaoMissionState.replan_due`, call this; before every
+// step read `dao_mission_controls` (and `dao_mission_waypoints` for an autopilot); after it,
+// call `dao_mission_assimilate`; stop when `DaoMissionState.over`.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `options` is NULL or readable; `result` is
+// NULL or writable; `should_stop` is NULL or a function that may be called with `user` during
+// this call.
+DaoStatus dao_mission_replan(dao_context *ctx,
+                             const DaoPlanOptions *options,
+                             DaoShouldStop should_stop,
+                             void *user,
+                             DaoResult *result);
+
+// The control every vehicle of the scenario flies at the present step into `out`, `len` floats
+// (at least `vehicles * DAO_CONTROL_COMPONENTS`): `[vehicle][component]`, NaN for a lost
+// vehicle. `NO_PLAN` if the plan ends before this step (replan), `INVALID` once it is over.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+// floats.
+DaoStatus dao_mission_controls(dao_context *ctx, float *out, size_t len);
+
+// The positions the rest of the plan passes, for an autopilot, into `out`, `len` floats: for
+// every vehicle of the scenario `points = plan_start + plan_steps - step + 1` positions `(x, y)`
+// (where it is, then where each remaining control takes it), `[vehicle][point][component]`,
+// NaN for a lost vehicle; `points` goes to `*points` (may be NULL). `len` must be at least
+// `vehicles * points * DAO_WAYPOINT_COMPONENTS` (`vehicles * (DAO_MAX_STEPS + 1) *
+// DAO_WAYPOINT_COMPONENTS` always is).
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+// floats; `points` is NULL or writable.
+DaoStatus dao_mission_waypoints(dao_context *ctx, float *out, size_t len, size_t *points);
+
+// Executes the present step with what happened in it: every flying vehicle flew its control
+// (`dao_mission_controls`); `fixes` (`n_fixes` of them, NULL when 0) say where vehicles
+// actually are after it (a vehicle without a fix is where its control took it); `readings`
+// (`n_readings`, NULL when 0; at most `DAO_MAX_READINGS`, in ascending order of sensor:
+// vehicles by index, then fixed sensors by index) are the sensors' measurements of every cell,
+// with the noise of the scenario's sensor models, a vehicle's taken where it is after the
+// step. The filter predicts and assimilates them and the mission advances one step.
+// Everything is checked first, and on an error nothing changes; the message names the
+// argument and field (`dao_mission_assimilate: readings[0].values[17]: must be finite, got
+// NaN`).
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `fixes` is NULL or points to `n_fixes`
+// readable fixes; `readings` is NULL or points to `n_readings` readable readings, each of whose
+// `values` is NULL or points to `len` readable floats.
+DaoStatus dao_mission_assimilate(dao_context *ctx,
+                                 const DaoFix *fixes,
+                                 size_t n_fixes,
+                                 const DaoReading *readings,
+                                 size_t n_readings);
+
+// Records that the scenario's vehicle `vehicle` is lost: it leaves the plan, and the next
+// replan plans for the others. `INVALID` if it is not flying.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL).
+DaoStatus dao_mission_lose(dao_context *ctx, uint32_t vehicle);
+
+// Copies the filter's estimate (field units, one entry per cell, the grid's cell order) into
+// `out`, `len` floats (at least the grid's cells).
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+// floats.
+DaoStatus dao_mission_estimate(dao_context *ctx, float *out, size_t len);
+
+// Copies the filter's variance (field units², one entry per cell) into `out`, `len` floats (at
+// least the grid's cells).
+//
+// # Safety
+//
+// As [`dao_mission_estimate`].
+DaoStatus dao_mission_variance(dao_context *ctx, float *out, size_t len);
+
+// The filter's weighted variance `sum_j t_j p_j` (the scenario's target weights) into `*out`.
+//
+// # Safety
+//
+// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or writable.
+DaoStatus dao_mission_weighted_variance(dao_context *ctx, float *out);
 
 // Copies the context's last error message into `buf` (`len` bytes) as a NUL-terminated string,
 // cut to `len - 1` bytes; returns the message's full length (0: no error recorded), so a

@@ -14,8 +14,9 @@ use core::ffi::{c_char, c_void};
 
 use dao_core::optimize::Unlimited;
 
-use crate::context::{Context, DaoCost, DaoPlanOptions, DaoResult};
+use crate::context::{BadArgument, Context, DaoCost, DaoGrid, DaoPlanOptions, DaoResult};
 use crate::message::copy_c_string;
+use crate::mission::{DAO_MAX_READINGS, DaoFix, DaoMissionOptions, DaoMissionState, DaoReading, Map, Reading};
 use crate::raw::{self, Callback, DaoShouldStop};
 use crate::status::{DaoPlanStatus, DaoStatus};
 
@@ -111,6 +112,33 @@ pub unsafe extern "C" fn dao_shape(ctx: *mut Context, vehicles: *mut usize, step
     DaoStatus::Ok
 }
 
+/// The loaded scenario's grid (cells along x and y, the first cell's position, the spacing;
+/// see `DaoGrid` for the cell order of per-cell arrays) into `*grid`.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `grid` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_grid(ctx: *mut Context, grid: *mut DaoGrid) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `grid`.
+    let out = match unsafe { raw::out(grid) } {
+        Ok(r) => r,
+        Err(why) => return ctx.bad_argument("dao_grid", "grid", why),
+    };
+    match ctx.grid() {
+        Ok(g) => {
+            out.set(g);
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
 /// Copies the scenario's initial controls into `out`, `len` floats (at least
 /// `vehicles * steps * DAO_CONTROL_COMPONENTS`; only those are written).
 ///
@@ -160,7 +188,7 @@ pub unsafe extern "C" fn dao_evaluate(
         Err(s) => return s,
     };
     if controls.is_null() {
-        return ctx.bad_argument(F, "controls", crate::context::BadArgument::Null);
+        return ctx.bad_argument(F, "controls", BadArgument::Null);
     }
     // SAFETY: the caller's promise about `controls`.
     let controls = match unsafe { raw::slice(controls, controls_len) } {
@@ -341,6 +369,395 @@ pub unsafe extern "C" fn dao_plan_waypoints(ctx: *mut Context, out: *mut f32, le
     match unsafe { raw::slice_out(out, len) } {
         Ok(out) => status(ctx.plan_waypoints(out)),
         Err(why) => ctx.bad_argument("dao_plan_waypoints", "out", why),
+    }
+}
+
+/// Starts a live mission of the loaded scenario (see `dao_mission_replan` for the loop): the
+/// whole fleet at its initial states, the scenario's initial controls as the first plan, the
+/// filter at the scenario's prior. `options` gives the length `T`, the replan interval and the
+/// verification rule (NULL or a zero field is an error naming it). `estimate` and `variance`
+/// are the filter's storage, `cells` floats each (the grid's cells), overwritten with the prior;
+/// **the library keeps them until `dao_mission_end`, the next `dao_mission_start`, `dao_load` or
+/// `dao_init`**, and the caller neither reads nor writes them meanwhile (`dao_mission_estimate`
+/// and `dao_mission_variance` copy them out). A running mission is ended first; on an error none
+/// runs.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `options` is NULL or readable; `estimate` and
+/// `variance` are NULL or point to `cells` writable floats each, distinct, that stay valid and
+/// untouched as said above.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_start(
+    ctx: *mut Context,
+    options: *const DaoMissionOptions,
+    estimate: *mut f32,
+    variance: *mut f32,
+    cells: usize,
+) -> DaoStatus {
+    const F: &str = "dao_mission_start";
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `options`.
+    let options = match unsafe { raw::read_or_default(options) } {
+        Ok(o) => o,
+        Err(why) => return ctx.bad_argument(F, "options", why),
+    };
+    let (e, v) = (estimate as usize, variance as usize);
+    let bytes = cells.saturating_mul(size_of::<f32>());
+    if cells > 0 && e < v.saturating_add(bytes) && v < e.saturating_add(bytes) {
+        ctx.error.set(format_args!("{F}: variance: overlaps estimate"));
+        return DaoStatus::BadBuffer;
+    }
+    let mut arrays: [&'static mut [f32]; 2] = [&mut [], &mut []];
+    for ((name, p), slot) in [("estimate", estimate), ("variance", variance)].into_iter().zip(&mut arrays) {
+        if p.is_null() {
+            return ctx.bad_argument(F, name, BadArgument::Null);
+        }
+        // Zero-initialised first: the caller's memory may be fresh (`malloc`), and the filter
+        // reads only what its prior writes, but a `&mut [f32]` must hold valid floats.
+        // SAFETY: the caller's promise about the array, for the mission's life (the `'static`).
+        match unsafe { raw::slice_out(p, cells) } {
+            Ok(out) => {
+                out.iter_mut().for_each(|x| {
+                    x.write(0.0);
+                });
+                // SAFETY: as above; every element was just written.
+                match unsafe { raw::slice_mut(p, cells) } {
+                    Ok(s) => *slot = s,
+                    Err(why) => return ctx.bad_argument(F, name, why),
+                }
+            }
+            Err(why) => return ctx.bad_argument(F, name, why),
+        }
+    }
+    let [e, v] = arrays;
+    status(ctx.mission_start(options, e, v))
+}
+
+/// Ends the live mission: the estimate and variance arrays are the caller's again. Not an error
+/// when no mission runs.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_end(ctx: *mut Context) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => {
+            c.mission_end();
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
+/// Where the mission stands (step, length, the plan's start and steps, vehicles flying, whether
+/// a replan is due, whether it is over) into `*state`.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `state` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_state(ctx: *mut Context, state: *mut DaoMissionState) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `state`.
+    let out = match unsafe { raw::out(state) } {
+        Ok(r) => r,
+        Err(why) => return ctx.bad_argument("dao_mission_state", "state", why),
+    };
+    match ctx.mission_state() {
+        Ok(s) => {
+            out.set(s);
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
+/// Replans the mission at its present step: the next problem starts from the filter's variance
+/// (and estimate, for a growing field) and the vehicles' present states, with the horizon
+/// `min(K, T - step)`, and the planner improves the previous plan, shifted to now, within
+/// `options` (as for [`dao_plan`]) and the deadline `should_stop(user)` (as for [`dao_plan`]).
+/// The result goes to `*result` (may be NULL). The plan of an earlier [`dao_plan`] is discarded
+/// (the two share the planner). On a planner error the plan is the shifted previous one, which
+/// can still be flown.
+///
+/// The loop: at the start and whenever `DaoMissionState.replan_due`, call this; before every
+/// step read `dao_mission_controls` (and `dao_mission_waypoints` for an autopilot); after it,
+/// call `dao_mission_assimilate`; stop when `DaoMissionState.over`.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `options` is NULL or readable; `result` is
+/// NULL or writable; `should_stop` is NULL or a function that may be called with `user` during
+/// this call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_replan(
+    ctx: *mut Context,
+    options: *const DaoPlanOptions,
+    should_stop: DaoShouldStop,
+    user: *mut c_void,
+    result: *mut DaoResult,
+) -> DaoStatus {
+    const F: &str = "dao_mission_replan";
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `options`.
+    let options = match unsafe { raw::read_or_default(options) } {
+        Ok(o) => o,
+        Err(why) => return ctx.bad_argument(F, "options", why),
+    };
+    let result_out = if result.is_null() {
+        None
+    } else {
+        // SAFETY: the caller's promise about `result`.
+        match unsafe { raw::out(result) } {
+            Ok(r) => Some(r),
+            Err(why) => return ctx.bad_argument(F, "result", why),
+        }
+    };
+    let run = match should_stop {
+        Some(f) => {
+            // SAFETY: the caller promises that `f(user)` may be called during this call.
+            let mut budget = unsafe { Callback::new(f, user) };
+            ctx.mission_replan(options, &mut budget)
+        }
+        None => ctx.mission_replan(options, &mut Unlimited),
+    };
+    match run {
+        Ok(r) => {
+            if let Some(out) = result_out {
+                out.set(r);
+            }
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
+/// The control every vehicle of the scenario flies at the present step into `out`, `len` floats
+/// (at least `vehicles * DAO_CONTROL_COMPONENTS`): `[vehicle][component]`, NaN for a lost
+/// vehicle. `NO_PLAN` if the plan ends before this step (replan), `INVALID` once it is over.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+/// floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_controls(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `out`.
+    match unsafe { raw::slice_out(out, len) } {
+        Ok(out) => status(ctx.mission_controls(out)),
+        Err(why) => ctx.bad_argument("dao_mission_controls", "out", why),
+    }
+}
+
+/// The positions the rest of the plan passes, for an autopilot, into `out`, `len` floats: for
+/// every vehicle of the scenario `points = plan_start + plan_steps - step + 1` positions `(x, y)`
+/// (where it is, then where each remaining control takes it), `[vehicle][point][component]`,
+/// NaN for a lost vehicle; `points` goes to `*points` (may be NULL). `len` must be at least
+/// `vehicles * points * DAO_WAYPOINT_COMPONENTS` (`vehicles * (DAO_MAX_STEPS + 1) *
+/// DAO_WAYPOINT_COMPONENTS` always is).
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+/// floats; `points` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_waypoints(
+    ctx: *mut Context,
+    out: *mut f32,
+    len: usize,
+    points: *mut usize,
+) -> DaoStatus {
+    const F: &str = "dao_mission_waypoints";
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    let points_out = if points.is_null() {
+        None
+    } else {
+        // SAFETY: the caller's promise about `points`.
+        match unsafe { raw::out(points) } {
+            Ok(p) => Some(p),
+            Err(why) => return ctx.bad_argument(F, "points", why),
+        }
+    };
+    // SAFETY: the caller's promise about `out`.
+    let out = match unsafe { raw::slice_out(out, len) } {
+        Ok(out) => out,
+        Err(why) => return ctx.bad_argument(F, "out", why),
+    };
+    match ctx.mission_waypoints(out) {
+        Ok(n) => {
+            if let Some(p) = points_out {
+                p.set(n);
+            }
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
+/// Executes the present step with what happened in it: every flying vehicle flew its control
+/// (`dao_mission_controls`); `fixes` (`n_fixes` of them, NULL when 0) say where vehicles
+/// actually are after it (a vehicle without a fix is where its control took it); `readings`
+/// (`n_readings`, NULL when 0; at most `DAO_MAX_READINGS`, in ascending order of sensor:
+/// vehicles by index, then fixed sensors by index) are the sensors' measurements of every cell,
+/// with the noise of the scenario's sensor models, a vehicle's taken where it is after the
+/// step. The filter predicts and assimilates them and the mission advances one step.
+/// Everything is checked first, and on an error nothing changes; the message names the
+/// argument and field (`dao_mission_assimilate: readings[0].values[17]: must be finite, got
+/// NaN`).
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `fixes` is NULL or points to `n_fixes`
+/// readable fixes; `readings` is NULL or points to `n_readings` readable readings, each of whose
+/// `values` is NULL or points to `len` readable floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_assimilate(
+    ctx: *mut Context,
+    fixes: *const DaoFix,
+    n_fixes: usize,
+    readings: *const DaoReading,
+    n_readings: usize,
+) -> DaoStatus {
+    const F: &str = "dao_mission_assimilate";
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `fixes`.
+    let fixes = match unsafe { raw::slice(fixes, n_fixes) } {
+        Ok(f) => f,
+        Err(why) => return ctx.bad_argument(F, "fixes", why),
+    };
+    // SAFETY: the caller's promise about `readings`.
+    let given = match unsafe { raw::slice(readings, n_readings) } {
+        Ok(r) => r,
+        Err(why) => return ctx.bad_argument(F, "readings", why),
+    };
+    if given.len() > DAO_MAX_READINGS {
+        ctx.error.set(format_args!("{F}: n_readings: {} exceeds DAO_MAX_READINGS = {DAO_MAX_READINGS}", given.len()));
+        return DaoStatus::Capacity;
+    }
+    let mut list = [Reading { kind: 0, index: 0, values: &[] }; DAO_MAX_READINGS];
+    for (i, (r, slot)) in given.iter().zip(&mut list).enumerate() {
+        if r.values.is_null() {
+            ctx.error.set(format_args!("{F}: readings[{i}].values is NULL"));
+            return DaoStatus::NullPointer;
+        }
+        // SAFETY: the caller's promise about each reading's values.
+        match unsafe { raw::slice(r.values, r.len) } {
+            Ok(values) => *slot = Reading { kind: r.kind, index: r.index, values },
+            Err(why) => return ctx.bad_argument(F, format_args!("readings[{i}].values"), why),
+        }
+    }
+    status(ctx.mission_assimilate(fixes, list.get(..given.len()).unwrap_or_default()))
+}
+
+/// Records that the scenario's vehicle `vehicle` is lost: it leaves the plan, and the next
+/// replan plans for the others. `INVALID` if it is not flying.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_lose(ctx: *mut Context, vehicle: u32) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => status(c.mission_lose(vehicle)),
+        Err(s) => s,
+    }
+}
+
+/// Copies the filter's estimate (field units, one entry per cell, the grid's cell order) into
+/// `out`, `len` floats (at least the grid's cells).
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+/// floats.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_estimate(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
+    // SAFETY: the caller's promises, passed on.
+    unsafe { copy_map(ctx, Map::Estimate, out, len) }
+}
+
+/// Copies the filter's variance (field units², one entry per cell) into `out`, `len` floats (at
+/// least the grid's cells).
+///
+/// # Safety
+///
+/// As [`dao_mission_estimate`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_variance(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
+    // SAFETY: the caller's promises, passed on.
+    unsafe { copy_map(ctx, Map::Variance, out, len) }
+}
+
+/// The filter's weighted variance `sum_j t_j p_j` (the scenario's target weights) into `*out`.
+///
+/// # Safety
+///
+/// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dao_mission_weighted_variance(ctx: *mut Context, out: *mut f32) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `out`.
+    let place = match unsafe { raw::out(out) } {
+        Ok(r) => r,
+        Err(why) => return ctx.bad_argument("dao_mission_weighted_variance", "out", why),
+    };
+    match ctx.mission_weighted_variance() {
+        Ok(w) => {
+            place.set(w);
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
+}
+
+/// [`dao_mission_estimate`] or [`dao_mission_variance`].
+///
+/// # Safety
+///
+/// As [`dao_mission_estimate`].
+unsafe fn copy_map(ctx: *mut Context, map: Map, out: *mut f32, len: usize) -> DaoStatus {
+    // SAFETY: the caller's promise about `ctx`.
+    let ctx = match unsafe { raw::context_mut(ctx) } {
+        Ok(c) => c,
+        Err(s) => return s,
+    };
+    // SAFETY: the caller's promise about `out`.
+    match unsafe { raw::slice_out(out, len) } {
+        Ok(out) => status(ctx.mission_map(map, out)),
+        Err(why) => ctx.bad_argument("dao_mission_estimate or dao_mission_variance", "out", why),
     }
 }
 

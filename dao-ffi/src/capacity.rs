@@ -14,10 +14,11 @@
 //!
 //! The cargo feature `device` selects the firmware's profile instead: 2 vehicles, 300 steps,
 //! `B = 2`, `M = 4` (`firmware/paper`'s values, so a plan has the firmware's bits), a context of
-//! about 140 KB rather than 1.1 MB. The header then needs `DAO_DEVICE` defined before it is
+//! about 146 KB rather than 1.2 MB. The header then needs `DAO_DEVICE` defined before it is
 //! included (`-DDAO_DEVICE`), so that its constants match the library.
 
 use dao_core::controls::Controls;
+use dao_core::mission::Mission;
 use dao_core::plan::Search;
 use dao_core::scenario::Loaded;
 use dao_core::workspace::Workspace;
@@ -35,6 +36,10 @@ pub const DAO_MAX_STEPS: usize = 512;
 /// Most planned steps `K` a scenario may have (the `device` profile: the paper's 300).
 #[cfg(feature = "device")]
 pub const DAO_MAX_STEPS: usize = 300;
+
+/// Most fixed sensors a scenario may have (dao-core's `MAX_FIXED`).
+pub const DAO_MAX_FIXED_SENSORS: usize = 8;
+const _: () = assert!(DAO_MAX_FIXED_SENSORS == dao_core::problem::MAX_FIXED);
 
 /// Control components per vehicle and step in the caller's arrays (`u_x, u_y`; a vehicle model
 /// with fewer inputs leaves the rest at zero).
@@ -77,3 +82,6 @@ pub type FfiSearch = Search<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS, DAO_LBFGS_PAIR
 /// A loaded scenario. Its per-cell arrays borrow the caller's scenario bytes, which must
 /// outlive the context (see [`crate::api::dao_load`]): the `'static` is the caller's promise.
 pub type FfiLoaded = Loaded<'static, f32, DAO_MAX_VEHICLES>;
+
+/// The live mission's state (its plan is a controls array), with the library's capacities.
+pub type FfiMission = Mission<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>;

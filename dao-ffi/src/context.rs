@@ -13,17 +13,20 @@
 //! five more controls-sized arrays (bounds, initial controls, the evaluation's input and
 //! gradient). `dao_context_size()` returns it.
 
+use core::fmt;
 use core::mem::MaybeUninit;
 
 use dao_core::controls::Controls;
-use dao_core::dynamics::CONTROL_CAP;
+use dao_core::dynamics::{CONTROL_CAP, State};
+use dao_core::filter::Filter;
 use dao_core::optimize::{Budget, Silent, Vector};
 use dao_core::plan::{Outcome, WorkspaceEvaluator};
 use dao_core::sweep::Maps;
 use dao_core::{Error, Real};
 
 use crate::capacity::{
-    DAO_CONTROL_COMPONENTS, DAO_WAYPOINT_COMPONENTS, FfiControls, FfiLoaded, FfiSearch, FfiWorkspace, HISTORY,
+    DAO_CONTROL_COMPONENTS, DAO_MAX_VEHICLES, DAO_WAYPOINT_COMPONENTS, FfiControls, FfiLoaded, FfiMission, FfiSearch,
+    FfiWorkspace, HISTORY,
 };
 use crate::message::Message;
 use crate::status::{DaoPlanStatus, DaoStatus};
@@ -59,6 +62,42 @@ pub struct DaoResult {
     pub evaluations: u32,
     /// How the run ended.
     pub status: DaoPlanStatus,
+}
+
+impl DaoResult {
+    /// The result of a planning run's outcome.
+    pub(crate) fn of(outcome: &Outcome<f32, HISTORY>) -> Self {
+        let r = &outcome.report;
+        DaoResult {
+            j_initial: outcome.initial.total,
+            j_final: outcome.cost.total,
+            trace: outcome.cost.trace,
+            effort: outcome.cost.effort,
+            iterations: u32::try_from(r.iterations).unwrap_or(u32::MAX),
+            evaluations: u32::try_from(r.evaluations).unwrap_or(u32::MAX),
+            status: DaoPlanStatus::of(r.status),
+        }
+    }
+}
+
+/// The loaded scenario's grid (`DaoGrid` in C): cell `j` is at `(origin_x + (j % nx) *
+/// spacing_x, origin_y + (j / nx) * spacing_y)` (length units), so per-cell arrays run along x
+/// first.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DaoGrid {
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// Position `x` of cell 0.
+    pub origin_x: f32,
+    /// Position `y` of cell 0.
+    pub origin_y: f32,
+    /// Distance between neighbouring cells along x.
+    pub spacing_x: f32,
+    /// Distance between neighbouring cells along y.
+    pub spacing_y: f32,
 }
 
 /// How to plan (`DaoPlanOptions` in C); zero in a field keeps the scenario's or the library's
@@ -110,6 +149,17 @@ pub struct Context {
     pub(crate) result: Option<DaoResult>,
     /// The last error's message.
     pub(crate) error: Message,
+    /// The live mission's state: its step, the vehicles flying and its plan
+    /// ([`crate::mission`]).
+    pub(crate) mission: FfiMission,
+    /// The live mission's filter over the caller's two per-cell arrays; `None` when no mission
+    /// runs.
+    pub(crate) filter: Option<Filter<'static, f32>>,
+    /// The live mission's vehicle states, in the scenario's numbering (the first `vehicles`).
+    pub(crate) states: [State<f32>; DAO_MAX_VEHICLES],
+    /// Whether the live mission has replanned since it started (until then a replan is due:
+    /// its plan is the scenario's initial controls).
+    pub(crate) replanned: bool,
 }
 
 /// Entries per control in the caller's arrays, checked against the core's.
@@ -126,7 +176,7 @@ impl Context {
     }
 
     /// Records that argument `name` of `function` is unusable and returns the code.
-    pub(crate) fn bad_argument(&mut self, function: &str, name: &str, why: BadArgument) -> DaoStatus {
+    pub(crate) fn bad_argument(&mut self, function: &str, name: impl fmt::Display, why: BadArgument) -> DaoStatus {
         let (text, status) = match why {
             BadArgument::Null => ("is NULL", DaoStatus::NullPointer),
             BadArgument::Misaligned => ("is not aligned for its type", DaoStatus::BadBuffer),
@@ -137,13 +187,15 @@ impl Context {
     }
 
     /// Records that array `name` of `function` holds `got` entries where `need` are needed.
-    fn too_short(&mut self, function: &str, name: &str, need: usize, got: usize, layout: &str) -> DaoStatus {
+    pub(crate) fn too_short(&mut self, function: &str, name: &str, need: usize, got: usize, layout: &str) -> DaoStatus {
         self.error.set(format_args!("{function}: {name}: length {got} is shorter than {need} ({layout})"));
         DaoStatus::ArrayTooShort
     }
 
-    /// Forgets the scenario and the plan (the bytes are no longer borrowed).
+    /// Forgets the scenario, the plan and the mission (the bytes and the mission's arrays are no
+    /// longer borrowed).
     pub(crate) fn unload(&mut self) {
+        self.mission_end();
         self.loaded.clear();
         self.has_scenario = false;
         self.result = None;
@@ -174,6 +226,14 @@ impl Context {
         }
         let p = &self.loaded.problem;
         Ok((p.fleet().len(), p.steps()))
+    }
+
+    /// The loaded scenario's grid.
+    pub(crate) fn grid(&mut self) -> Result<DaoGrid, DaoStatus> {
+        self.shape("dao_grid")?;
+        let g = self.loaded.problem.grid();
+        let ([origin_x, origin_y], [spacing_x, spacing_y]) = (g.origin(), g.spacing());
+        Ok(DaoGrid { nx: g.nx(), ny: g.ny(), origin_x, origin_y, spacing_x, spacing_y })
     }
 
     /// Entries of a controls (or gradient) array: `vehicles * steps * DAO_CONTROL_COMPONENTS`.
@@ -289,16 +349,7 @@ impl Context {
             Ok(o) => o,
             Err(e) => return Err(self.fail(F, &e)),
         };
-        let r = &outcome.report;
-        let result = DaoResult {
-            j_initial: outcome.initial.total,
-            j_final: outcome.cost.total,
-            trace: outcome.cost.trace,
-            effort: outcome.cost.effort,
-            iterations: u32::try_from(r.iterations).unwrap_or(u32::MAX),
-            evaluations: u32::try_from(r.evaluations).unwrap_or(u32::MAX),
-            status: DaoPlanStatus::of(r.status),
-        };
+        let result = DaoResult::of(&outcome);
         self.result = Some(result);
         Ok(result)
     }

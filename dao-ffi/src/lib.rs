@@ -17,8 +17,16 @@
 //! capacities are the constants of [`capacity`], chosen so that a plan has the same bits as
 //! `dao-host plan` on the same scenario.
 //!
+//! The live loop of a ground station or companion computer runs on the same context: start a
+//! mission of the loaded scenario on two per-cell arrays the caller lends
+//! ([`api::dao_mission_start`]), replan when due ([`api::dao_mission_replan`]), read the next
+//! controls and waypoints ([`api::dao_mission_controls`], [`api::dao_mission_waypoints`]), hand
+//! over each step's fixes and measurements ([`api::dao_mission_assimilate`]) and read the
+//! filter's maps ([`api::dao_mission_estimate`], [`api::dao_mission_variance`]); see
+//! [`mission`].
+//!
 //! Modules: [`capacity`] (the compiled sizes), [`status`] (error and plan status codes),
-//! [`message`] (the error text buffer), [`context`] (the context and everything it does, safe
+//! [`message`] (the error text buffer), [`mission`] (the live mission), [`context`] (the context and everything it does, safe
 //! Rust), [`raw`] (the only `unsafe`: pointers from C into references, the C callback),
 //! [`api`] (the `extern "C"` functions).
 
@@ -32,6 +40,7 @@ pub mod api;
 pub mod capacity;
 pub mod context;
 pub mod message;
+pub mod mission;
 pub mod raw;
 pub mod status;
 

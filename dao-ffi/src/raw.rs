@@ -15,7 +15,9 @@ use core::ptr::{NonNull, addr_of_mut};
 
 use dao_core::optimize::Budget;
 
-use crate::capacity::{FfiControls, FfiLoaded, FfiSearch, FfiWorkspace};
+use dao_core::dynamics::State;
+
+use crate::capacity::{DAO_MAX_VEHICLES, FfiControls, FfiLoaded, FfiMission, FfiSearch, FfiWorkspace};
 use crate::context::{BadArgument, Context};
 use crate::message::Message;
 use crate::status::DaoStatus;
@@ -53,6 +55,10 @@ pub unsafe fn init(buf: *mut c_void, len: usize) -> DaoStatus {
         addr_of_mut!((*p).search).write(FfiSearch::new());
         addr_of_mut!((*p).result).write(None);
         addr_of_mut!((*p).error).write(Message::new());
+        addr_of_mut!((*p).mission).write(FfiMission::new());
+        addr_of_mut!((*p).filter).write(None);
+        addr_of_mut!((*p).states).write([State::zeros(); DAO_MAX_VEHICLES]);
+        addr_of_mut!((*p).replanned).write(false);
         addr_of_mut!((*p).tag).write(Context::TAG);
     }
     DaoStatus::Ok
@@ -153,6 +159,22 @@ pub unsafe fn slice_out<'a, T>(p: *mut T, len: usize) -> Result<&'a mut [MaybeUn
     // SAFETY: as in `slice`, and nothing else uses the elements (the caller's promise);
     // `MaybeUninit<T>` has `T`'s layout and needs no initialised contents.
     Ok(unsafe { core::slice::from_raw_parts_mut(p.cast::<MaybeUninit<T>>(), len) })
+}
+
+/// The C array `p`, `len` initialised elements, as a mutable slice the library reads and writes
+/// for as long as the caller lends it.
+///
+/// # Safety
+///
+/// `p` is NULL or points to `len` initialised, writable elements that nothing else reads or
+/// writes during `'a`.
+pub unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Result<&'a mut [T], BadArgument> {
+    if !check_array(p, len)? {
+        return Ok(&mut []);
+    }
+    // SAFETY: as in `slice`, the elements initialised, and nothing else uses them during `'a`
+    // (the caller's promise).
+    Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
 }
 
 /// A caller's place for one value of `T`, checked, that the library writes without reading it

@@ -45,6 +45,8 @@ pub enum DaoStatus {
     Interrupted = 12,
     /// Another error of dao-core (see the message).
     Other = 13,
+    /// No mission runs (call `dao_mission_start` first; loading a scenario ends the mission).
+    NoMission = 14,
 }
 
 impl DaoStatus {
@@ -86,12 +88,13 @@ impl DaoStatus {
             DaoStatus::Numerical => c"DAO_STATUS_NUMERICAL",
             DaoStatus::Interrupted => c"DAO_STATUS_INTERRUPTED",
             DaoStatus::Other => c"DAO_STATUS_OTHER",
+            DaoStatus::NoMission => c"DAO_STATUS_NO_MISSION",
         }
     }
 
     /// The status with code `code`, if there is one.
     pub fn from_code(code: i32) -> Option<Self> {
-        const ALL: [DaoStatus; 14] = [
+        const ALL: [DaoStatus; 15] = [
             DaoStatus::Ok,
             DaoStatus::NullPointer,
             DaoStatus::BadBuffer,
@@ -106,6 +109,7 @@ impl DaoStatus {
             DaoStatus::Numerical,
             DaoStatus::Interrupted,
             DaoStatus::Other,
+            DaoStatus::NoMission,
         ];
         ALL.iter().copied().find(|s| *s as i32 == code)
     }

@@ -380,3 +380,300 @@ fn fewer_pairs_are_a_smaller_planner_s_bits_and_a_warm_start_starts_there() {
     assert_eq!(warm.j_initial.to_bits(), r.j_final.to_bits());
     assert!(warm.j_final <= warm.j_initial);
 }
+
+/// The mission scenario: the paper's field, fleet and 150-step horizon (a short mission's plans
+/// are `min(K, T - s)` steps), and a camera on a mast at the grid's centre, measuring every step.
+fn mission_scenario() -> &'static [u8] {
+    paper_with(|s| {
+        let mast = dao_core::scenario::FixedSensorSpec {
+            position: [50.0, 50.0],
+            sensor: SensorSpec::Camera { beta: 0.1, eps: 1.0 },
+            schedule: dao_core::scenario::ScheduleSpec::Every { period: 1, offset: 0 },
+        };
+        s.fixed_sensors.push(mast).unwrap();
+    })
+}
+
+/// A made-up measurement of cell `j` by sensor `sensor` at mission step `step` (field units).
+fn reading_value(step: usize, sensor: usize, j: usize) -> f32 {
+    ((j % 101) as f32 * 0.07 + step as f32 * 0.3 + sensor as f32).sin()
+}
+
+/// The fix of vehicle 0 after mission step 2: 0.5 east and 0.25 south of its planned position.
+const FIX_STEP: usize = 2;
+const FIX_OFFSET: [f32; 2] = [0.5, -0.25];
+
+/// A mission driven through `dao_mission_*` (replans every 3 steps, 3 iterations each, readings
+/// from both vehicles and the mast, one fix) has, at every step, the controls, the weighted
+/// variance and, at the end, the filter's maps of the same mission driven directly through
+/// dao-core's `Mission`, `Filter` and `Planner`, bit for bit: the C surface adds no arithmetic
+/// of its own.
+#[test]
+fn a_live_mission_is_dao_core_s_mission_bit_for_bit() {
+    use dao_core::filter::{Filter, Measurement, Source};
+    use dao_core::mission::{Mission, MissionSettings, Verification};
+
+    use crate::mission::{
+        DAO_SENSOR_FIXED, DAO_SENSOR_VEHICLE, DaoFix, DaoMissionOptions, DaoMissionState, DaoReading,
+    };
+
+    const T: usize = 6;
+    let bytes = mission_scenario();
+    let b = Buffer::context();
+    assert_eq!(load(&b, bytes), DaoStatus::Ok, "{}", last_error(b.ctx()));
+    let (v, _) = shape(&b);
+    let mut grid = crate::context::DaoGrid::default();
+    // SAFETY: a context, a writable grid.
+    assert_eq!(unsafe { dao_grid(b.ctx(), &mut grid) }, DaoStatus::Ok);
+    // The paper grid: 101 x 101 unit cells from the origin.
+    assert_eq!((grid.nx, grid.ny, grid.origin_x, grid.spacing_y), (101, 101, 0.0, 1.0));
+    let cells = grid.nx * grid.ny;
+    let (mut est, mut var) = (vec![0.0f32; cells], vec![0.0f32; cells]);
+    let options = DaoMissionOptions { steps: T as u32, replan_every: 3, verification: 0 };
+    // SAFETY: a context, readable options, two arrays of `cells` floats that outlive the mission.
+    let s = unsafe { dao_mission_start(b.ctx(), &options, est.as_mut_ptr(), var.as_mut_ptr(), cells) };
+    assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+
+    let mut initial = Box::new(FfiControls::empty());
+    let loaded =
+        dao_core::scenario::load::<f32, dao_core::storage::Fixed<DAO_MAX_VEHICLES, DAO_MAX_STEPS>>(bytes, &mut initial)
+            .unwrap();
+    let base = &loaded.problem;
+    let mut planner = Box::new(dao_core::plan::Planner::<
+        f32,
+        DAO_MAX_VEHICLES,
+        DAO_MAX_STEPS,
+        { crate::capacity::DAO_LANES },
+        { crate::capacity::DAO_LBFGS_PAIRS },
+    >::new());
+    let mut mission = Box::new(Mission::<f32, DAO_MAX_VEHICLES, DAO_MAX_STEPS>::new());
+    let settings = MissionSettings { steps: T, replan_every: 3, verification: Verification::Rolling };
+    mission.start(base, settings, &initial).unwrap();
+    let (mut e2, mut v2) = (vec![0.0f32; cells], vec![0.0f32; cells]);
+    let mut filter = Filter::prior(base, &mut e2, &mut v2).unwrap();
+    let mut states: Vec<_> = base.fleet().iter().map(|x| x.initial).collect();
+    let mut opt = loaded.optimizer.settings::<f32>();
+    opt.stopping.max_iterations = 3;
+    let plan_options = DaoPlanOptions { max_iterations: 3, lbfgs_pairs: 0 };
+
+    let values: Vec<Vec<f32>> =
+        (0..T * 3).map(|i| (0..cells).map(|j| reading_value(i / 3, i % 3, j)).collect()).collect();
+    for step in 0..T {
+        let mut state = DaoMissionState::default();
+        // SAFETY: a context, a writable state.
+        assert_eq!(unsafe { dao_mission_state(b.ctx(), &mut state) }, DaoStatus::Ok);
+        assert_eq!((state.step as usize, state.over), (step, false));
+        assert_eq!(state.replan_due, step == 0 || mission.replan_due(), "step {step}");
+        if state.replan_due {
+            let mut r = blank_result();
+            // SAFETY: a context, readable options, a writable result.
+            let s = unsafe { dao_mission_replan(b.ctx(), &plan_options, None, null_mut(), &mut r) };
+            assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+            let problem = mission.problem(base, &filter, &states).unwrap();
+            let out: dao_core::plan::Outcome<f32, 1> = mission
+                .replan(
+                    &mut planner,
+                    &problem,
+                    &loaded.limits,
+                    &opt,
+                    &mut dao_core::optimize::Unlimited,
+                    &mut dao_core::optimize::Silent,
+                )
+                .unwrap();
+            assert_eq!(r.j_final.to_bits(), out.cost.total.to_bits(), "step {step}");
+        }
+        let mut u = vec![0.0f32; v * 2];
+        // SAFETY: an array of that length.
+        assert_eq!(unsafe { dao_mission_controls(b.ctx(), u.as_mut_ptr(), u.len()) }, DaoStatus::Ok);
+        for (i, q) in states.iter_mut().enumerate() {
+            let want = mission.control(i, step).unwrap();
+            assert_eq!([u[2 * i].to_bits(), u[2 * i + 1].to_bits()], [want[0].to_bits(), want[1].to_bits()]);
+            let dynamics = &base.fleet()[i].dynamics;
+            *q = dynamics.step(q, &want);
+            if i == 0 && step == FIX_STEP {
+                let p = dynamics.position(q);
+                let fix = [p[0] + FIX_OFFSET[0], p[1] + FIX_OFFSET[1]];
+                *q = *q - dynamics.position_to_state(p) + dynamics.position_to_state(fix);
+            }
+        }
+        // The direct run: predict, then the two vehicles' readings and the mast's.
+        let batch = &values[3 * step..3 * step + 3];
+        let sources: Vec<Source<f32>> = (0..v)
+            .map(|i| Source::Carried {
+                sensor: base.fleet()[i].sensor,
+                position: base.fleet()[i].dynamics.position(&states[i]),
+            })
+            .chain([Source::Fixed(0)])
+            .collect();
+        let measurements: Vec<_> =
+            sources.iter().zip(batch).map(|(s, y)| Measurement { source: *s, values: y }).collect();
+        filter.predict(base).unwrap();
+        filter.assimilate(base, &measurements).unwrap();
+        mission.advance(1).unwrap();
+        // The same through the C surface.
+        let fixes: Vec<DaoFix> = if step == FIX_STEP {
+            let p = base.fleet()[0].dynamics.position(&states[0]);
+            vec![DaoFix { vehicle: 0, x: p[0], y: p[1] }]
+        } else {
+            vec![]
+        };
+        let readings: Vec<DaoReading> = (0..3)
+            .map(|i| DaoReading {
+                kind: if i < v { DAO_SENSOR_VEHICLE } else { DAO_SENSOR_FIXED },
+                index: if i < v { i as u32 } else { 0 },
+                values: batch[i].as_ptr(),
+                len: cells,
+            })
+            .collect();
+        // SAFETY: arrays of the lengths given, each reading's values `cells` floats.
+        let s = unsafe { dao_mission_assimilate(b.ctx(), fixes.as_ptr(), fixes.len(), readings.as_ptr(), 3) };
+        assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+        let mut w = 0.0f32;
+        // SAFETY: a context, a writable float.
+        assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut w) }, DaoStatus::Ok);
+        assert_eq!(w.to_bits(), filter.weighted_variance(base).unwrap().to_bits(), "step {step}");
+    }
+    let mut state = DaoMissionState::default();
+    // SAFETY: a context, a writable state.
+    assert_eq!(unsafe { dao_mission_state(b.ctx(), &mut state) }, DaoStatus::Ok);
+    assert!(state.over);
+    let (mut got_e, mut got_v) = (vec![f32::NAN; cells], vec![f32::NAN; cells]);
+    // SAFETY: arrays of `cells` floats.
+    unsafe {
+        assert_eq!(dao_mission_estimate(b.ctx(), got_e.as_mut_ptr(), cells), DaoStatus::Ok);
+        assert_eq!(dao_mission_variance(b.ctx(), got_v.as_mut_ptr(), cells), DaoStatus::Ok);
+    }
+    let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&got_e), bits(filter.estimate()));
+    assert_eq!(bits(&got_v), bits(filter.variance()));
+    // Over: no control is left, and the arrays are the caller's again after the end.
+    let mut u = vec![0.0f32; v * 2];
+    // SAFETY: an array of that length.
+    assert_eq!(unsafe { dao_mission_controls(b.ctx(), u.as_mut_ptr(), u.len()) }, DaoStatus::Invalid);
+    assert!(last_error(b.ctx()).contains("the mission is over"), "{}", last_error(b.ctx()));
+    // SAFETY: a context.
+    assert_eq!(unsafe { dao_mission_end(b.ctx()) }, DaoStatus::Ok);
+    drop(est);
+    drop(var);
+}
+
+/// Bad fixes and readings are errors naming the argument and field, and change nothing: the
+/// step, then the same step assimilated correctly, is what a clean run gives.
+#[test]
+fn a_bad_step_names_its_field_and_changes_nothing() {
+    use crate::mission::{
+        DAO_SENSOR_FIXED, DAO_SENSOR_VEHICLE, DaoFix, DaoMissionOptions, DaoMissionState, DaoReading,
+    };
+
+    let bytes = mission_scenario();
+    let b = Buffer::context();
+    assert_eq!(load(&b, bytes), DaoStatus::Ok);
+    let cells = 101 * 101;
+    let (mut est, mut var) = (vec![0.0f32; cells], vec![0.0f32; cells]);
+    // No mission yet; then a start with a zero field, with arrays of the wrong size, with the
+    // same array twice.
+    let mut w = 0.0f32;
+    // SAFETY: a context, a writable float.
+    assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut w) }, DaoStatus::NoMission);
+    let starts: [(DaoMissionOptions, usize, bool, &str); 4] = [
+        (DaoMissionOptions { steps: 0, replan_every: 1, verification: 0 }, cells, false, "mission.steps: must be >= 1"),
+        (DaoMissionOptions { steps: 4, replan_every: 1, verification: 2 }, cells, false, "options.verification"),
+        (DaoMissionOptions { steps: 4, replan_every: 1, verification: 0 }, 100, false, "filter.estimate"),
+        (DaoMissionOptions { steps: 4, replan_every: 1, verification: 0 }, cells, true, "variance: overlaps estimate"),
+    ];
+    for (options, n, same, want) in starts {
+        let other = if same { est.as_mut_ptr() } else { var.as_mut_ptr() };
+        // SAFETY: a context, readable options, arrays of at least `n` floats.
+        let s = unsafe { dao_mission_start(b.ctx(), &options, est.as_mut_ptr(), other, n) };
+        assert_ne!(s, DaoStatus::Ok);
+        let e = last_error(b.ctx());
+        assert!(e.starts_with("dao_mission_start: ") && e.contains(want), "{e}");
+        // SAFETY: a context, a writable float.
+        assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut w) }, DaoStatus::NoMission);
+    }
+    let options = DaoMissionOptions { steps: 4, replan_every: 2, verification: 0 };
+    // SAFETY: as above, distinct arrays of `cells` floats.
+    let s = unsafe { dao_mission_start(b.ctx(), &options, est.as_mut_ptr(), var.as_mut_ptr(), cells) };
+    assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+    let mut before = 0.0f32;
+    // SAFETY: a context, a writable float.
+    assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut before) }, DaoStatus::Ok);
+
+    let mut nan = vec![1.0f32; cells];
+    nan[17] = f32::NAN;
+    let good = vec![0.5f32; cells];
+    let short = vec![0.5f32; 10];
+    let reading = |kind, index, y: &Vec<f32>| DaoReading { kind, index, values: y.as_ptr(), len: y.len() };
+    let cases: Vec<(Vec<DaoFix>, Vec<DaoReading>, &str)> = vec![
+        (vec![DaoFix { vehicle: 5, x: 1.0, y: 1.0 }], vec![], "fixes[0].vehicle: is not a flying vehicle"),
+        (vec![DaoFix { vehicle: 0, x: f32::NAN, y: 1.0 }], vec![], "fixes[0].x: must be finite"),
+        (vec![DaoFix { vehicle: 1, x: 1.0, y: 1e6 }], vec![], "fixes[0].y: must be finite and within"),
+        (
+            vec![DaoFix { vehicle: 0, x: 1.0, y: 1.0 }, DaoFix { vehicle: 0, x: 2.0, y: 1.0 }],
+            vec![],
+            "fixes[1].vehicle: has a second fix",
+        ),
+        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &nan)], "readings[0].values[17]: must be finite, got NaN"),
+        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &short)], "readings[0].len: must be the grid's 10201 cells"),
+        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 3, &good)], "readings[0].index: is not a flying vehicle"),
+        (vec![], vec![reading(DAO_SENSOR_FIXED, 1, &good)], "readings[0].index: is not a fixed sensor"),
+        (vec![], vec![reading(7, 0, &good)], "readings[0].kind: must be DAO_SENSOR_VEHICLE or DAO_SENSOR_FIXED"),
+        (
+            vec![],
+            vec![reading(DAO_SENSOR_FIXED, 0, &good), reading(DAO_SENSOR_VEHICLE, 1, &good)],
+            "readings[1].index: is not after the previous reading's sensor",
+        ),
+        (
+            vec![],
+            vec![reading(DAO_SENSOR_VEHICLE, 1, &good), reading(DAO_SENSOR_VEHICLE, 1, &good)],
+            "readings[1].index: is not after",
+        ),
+    ];
+    for (fixes, readings, want) in &cases {
+        // SAFETY: arrays of the lengths given, each reading's values of its `len`.
+        let s =
+            unsafe { dao_mission_assimilate(b.ctx(), fixes.as_ptr(), fixes.len(), readings.as_ptr(), readings.len()) };
+        assert_eq!(s, DaoStatus::Invalid, "{want}");
+        let e = last_error(b.ctx());
+        assert!(e.starts_with("dao_mission_assimilate: ") && e.contains(want), "{e} (wanted {want})");
+        let mut state = DaoMissionState::default();
+        // SAFETY: a context, a writable state.
+        assert_eq!(unsafe { dao_mission_state(b.ctx(), &mut state) }, DaoStatus::Ok);
+        assert_eq!(state.step, 0, "{want}");
+        // SAFETY: a context, a writable float.
+        assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut w) }, DaoStatus::Ok);
+        assert_eq!(w.to_bits(), before.to_bits(), "{want}");
+    }
+    // A good step goes through; losing a vehicle leaves its control NaN, twice is an error.
+    let ok = [reading(DAO_SENSOR_VEHICLE, 0, &good), reading(DAO_SENSOR_FIXED, 0, &good)];
+    // SAFETY: as above.
+    assert_eq!(unsafe { dao_mission_assimilate(b.ctx(), null(), 0, ok.as_ptr(), 2) }, DaoStatus::Ok);
+    // SAFETY: a context.
+    assert_eq!(unsafe { dao_mission_lose(b.ctx(), 1) }, DaoStatus::Ok);
+    // SAFETY: a context.
+    assert_eq!(unsafe { dao_mission_lose(b.ctx(), 1) }, DaoStatus::Invalid);
+    assert!(last_error(b.ctx()).contains("vehicles[1].mission: is not flying"), "{}", last_error(b.ctx()));
+    let mut u = [0.0f32; 4];
+    // SAFETY: an array of that length.
+    assert_eq!(unsafe { dao_mission_controls(b.ctx(), u.as_mut_ptr(), 4) }, DaoStatus::Ok);
+    assert!(u[0].is_finite() && u[2].is_nan() && u[3].is_nan(), "{u:?}");
+    let mut points = 0usize;
+    let mut wp = vec![0.0f32; 2 * 151 * 2];
+    // SAFETY: an array of that length, a writable count.
+    let s = unsafe { dao_mission_waypoints(b.ctx(), wp.as_mut_ptr(), wp.len(), &mut points) };
+    assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
+    // The initial plan (the scenario's 150 steps, from step 0) has 149 left after one: 150 points.
+    assert_eq!(points, 150);
+    assert!(wp[..2 * points].iter().all(|x| x.is_finite()) && wp[2 * points..4 * points].iter().all(|x| x.is_nan()));
+    // A too-short waypoints array names its layout.
+    // SAFETY: an array of at least that length.
+    let s = unsafe { dao_mission_waypoints(b.ctx(), wp.as_mut_ptr(), 10, null_mut()) };
+    assert_eq!(s, DaoStatus::ArrayTooShort);
+    assert!(last_error(b.ctx()).contains("out: length 10 is shorter than 600"), "{}", last_error(b.ctx()));
+    // Loading a scenario ends the mission.
+    assert_eq!(load(&b, bytes), DaoStatus::Ok);
+    // SAFETY: a context, a writable float.
+    assert_eq!(unsafe { dao_mission_weighted_variance(b.ctx(), &mut w) }, DaoStatus::NoMission);
+    drop(est);
+    drop(var);
+}

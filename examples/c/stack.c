@@ -3,7 +3,9 @@
  *
  *   stack SCENARIO.dao [MAX_BYTES]
  *
- * Runs dao_init, dao_load, dao_evaluate and dao_plan (at most 20 iterations) on a thread whose
+ * Runs dao_init, dao_load, dao_evaluate, one step of a live mission (dao_mission_start,
+ * dao_mission_replan for 3 iterations, dao_mission_assimilate with a reading from every vehicle,
+ * dao_mission_end) and dao_plan (at most 20 iterations) on a thread whose
  * stack is a buffer this program painted with a pattern, then counts the bytes of the buffer
  * that are no longer the pattern: the deepest the stack went (the thread's own start-up
  * included, so the figure is an upper bound for the library). Exit 1 if it exceeds MAX_BYTES
@@ -33,6 +35,7 @@ typedef struct {
   size_t len;
   void *ctx;
   float *u, *grad; /* DAO_MAX_VEHICLES x DAO_MAX_STEPS x DAO_CONTROL_COMPONENTS each */
+  float *maps;     /* the mission's estimate, variance and a reading: 3 x the grid's cells */
   size_t n;
   DaoResult result;
   DaoCost cost;
@@ -49,6 +52,29 @@ static DaoPlanOptions options(void) {
   return o;
 }
 
+/* One step of a live mission, every vehicle reading the same made-up values. */
+static DaoStatus mission_step(Job *job) {
+  DaoGrid grid;
+  size_t vehicles, steps;
+  DaoStatus s;
+  if ((s = dao_grid(job->ctx, &grid)) != DAO_STATUS_OK || (s = dao_shape(job->ctx, &vehicles, &steps)) != DAO_STATUS_OK)
+    return s;
+  size_t cells = grid.nx * grid.ny;
+  job->maps = calloc(3 * cells, sizeof *job->maps);
+  if (!job->maps) return DAO_STATUS_OTHER;
+  DaoMissionOptions m = {.steps = 4, .replan_every = 4, .verification = 0};
+  DaoPlanOptions o = {.max_iterations = 3, .lbfgs_pairs = 0};
+  DaoReading r[DAO_MAX_VEHICLES];
+  for (size_t v = 0; v < vehicles && v < DAO_MAX_VEHICLES; v++) {
+    r[v] = (DaoReading){.kind = DAO_SENSOR_VEHICLE, .index = (uint32_t)v, .values = job->maps + 2 * cells, .len = cells};
+  }
+  if ((s = dao_mission_start(job->ctx, &m, job->maps, job->maps + cells, cells)) != DAO_STATUS_OK ||
+      (s = dao_mission_replan(job->ctx, &o, never, NULL, NULL)) != DAO_STATUS_OK ||
+      (s = dao_mission_assimilate(job->ctx, NULL, 0, r, vehicles)) != DAO_STATUS_OK)
+    return s;
+  return dao_mission_end(job->ctx);
+}
+
 /* Everything the library does for a vehicle, on the painted stack. */
 static void *run(void *arg) {
   Job *job = arg;
@@ -58,6 +84,7 @@ static void *run(void *arg) {
   if ((job->status = dao_initial_controls(job->ctx, job->u, job->n)) != DAO_STATUS_OK) return NULL;
   job->status = dao_evaluate(job->ctx, job->u, job->n, job->grad, job->n, &job->cost);
   if (job->status != DAO_STATUS_OK) return NULL;
+  if ((job->status = mission_step(job)) != DAO_STATUS_OK) return NULL;
   job->status = dao_plan(job->ctx, NULL, 0, &o, never, NULL, &job->result);
   return NULL;
 }
@@ -133,7 +160,7 @@ int main(int argc, char **argv) {
   size_t untouched = 0;
   while (untouched < STACK_BYTES && stack[untouched] == PAINT) untouched++;
   size_t used = STACK_BYTES - untouched;
-  printf("stack: dao_init + dao_load + dao_evaluate + dao_plan (%u iterations): stack high-water mark %zu bytes"
+  printf("stack: dao_init + dao_load + dao_evaluate + a mission step + dao_plan (%u iterations): stack high-water mark %zu bytes"
          " (limit %zu; B = %d, M = %d)\n",
          (unsigned)job.result.iterations, used, limit, DAO_LANES, DAO_LBFGS_PAIRS);
 
@@ -155,6 +182,7 @@ int main(int argc, char **argv) {
   free(copy);
   free(job.u);
   free(job.grad);
+  free(job.maps);
   free(stack);
   free((void *)job.bytes);
   if (used > limit) {
