@@ -457,7 +457,8 @@ DaoStatus dao_plan_waypoints(dao_context *ctx, float *out, size_t len);
 // whole fleet at its initial states, the scenario's initial controls as the first plan, the
 // filter at the scenario's prior. `options` gives the length `T`, the replan interval and the
 // verification rule (NULL or a zero field is an error naming it). `estimate` and `variance`
-// are the filter's storage, `cells` floats each (the grid's cells), overwritten with the prior;
+// are the filter's storage, `cells` floats each (exactly the grid's cells, checked before they
+// are touched), overwritten with the prior;
 // **the library keeps them until `dao_mission_end`, the next `dao_mission_start`, `dao_load` or
 // `dao_init`**, and the caller neither reads nor writes them meanwhile (`dao_mission_estimate`
 // and `dao_mission_variance` copy them out). A running mission is ended first; on an error none

@@ -376,7 +376,8 @@ pub unsafe extern "C" fn dao_plan_waypoints(ctx: *mut Context, out: *mut f32, le
 /// whole fleet at its initial states, the scenario's initial controls as the first plan, the
 /// filter at the scenario's prior. `options` gives the length `T`, the replan interval and the
 /// verification rule (NULL or a zero field is an error naming it). `estimate` and `variance`
-/// are the filter's storage, `cells` floats each (the grid's cells), overwritten with the prior;
+/// are the filter's storage, `cells` floats each (exactly the grid's cells, checked before they
+/// are touched), overwritten with the prior;
 /// **the library keeps them until `dao_mission_end`, the next `dao_mission_start`, `dao_load` or
 /// `dao_init`**, and the caller neither reads nor writes them meanwhile (`dao_mission_estimate`
 /// and `dao_mission_variance` copy them out). A running mission is ended first; on an error none
@@ -406,6 +407,9 @@ pub unsafe extern "C" fn dao_mission_start(
         Ok(o) => o,
         Err(why) => return ctx.bad_argument(F, "options", why),
     };
+    if let Err(s) = ctx.mission_cells(cells) {
+        return s;
+    }
     let (e, v) = (estimate as usize, variance as usize);
     let bytes = cells.saturating_mul(size_of::<f32>());
     if cells > 0 && e < v.saturating_add(bytes) && v < e.saturating_add(bytes) {

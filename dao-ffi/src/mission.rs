@@ -150,6 +150,19 @@ impl Context {
         self.filter = None;
     }
 
+    /// Checks, before [`Self::mission_start`] touches the caller's arrays, that a scenario is
+    /// loaded and that `cells` is its grid's number of cells.
+    pub(crate) fn mission_cells(&mut self, cells: usize) -> Result<(), DaoStatus> {
+        const F: &str = "dao_mission_start";
+        self.shape(F)?;
+        let want = self.loaded.problem.grid().cells();
+        if cells != want {
+            self.error.set(format_args!("{F}: cells: must be the grid's {want} cells, got {cells}"));
+            return Err(DaoStatus::ArrayTooShort);
+        }
+        Ok(())
+    }
+
     /// Starts a mission of the loaded scenario at step 0: the whole fleet at its initial
     /// states, the scenario's initial controls as the first plan, the filter at the prior in
     /// the lent arrays (`estimate` and `variance`, one entry per cell each), which stay borrowed

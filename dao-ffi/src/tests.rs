@@ -578,7 +578,12 @@ fn a_bad_step_names_its_field_and_changes_nothing() {
     let starts: [(DaoMissionOptions, usize, bool, &str); 4] = [
         (DaoMissionOptions { steps: 0, replan_every: 1, verification: 0 }, cells, false, "mission.steps: must be >= 1"),
         (DaoMissionOptions { steps: 4, replan_every: 1, verification: 2 }, cells, false, "options.verification"),
-        (DaoMissionOptions { steps: 4, replan_every: 1, verification: 0 }, 100, false, "filter.estimate"),
+        (
+            DaoMissionOptions { steps: 4, replan_every: 1, verification: 0 },
+            100,
+            false,
+            "cells: must be the grid's 10201 cells, got 100",
+        ),
         (DaoMissionOptions { steps: 4, replan_every: 1, verification: 0 }, cells, true, "variance: overlaps estimate"),
     ];
     for (options, n, same, want) in starts {
