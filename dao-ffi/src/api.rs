@@ -11,6 +11,7 @@
 //! [`crate::context`]).
 
 use core::ffi::{c_char, c_void};
+use core::mem::MaybeUninit;
 
 use dao_core::optimize::Unlimited;
 
@@ -148,16 +149,8 @@ pub unsafe extern "C" fn dao_grid(ctx: *mut Context, grid: *mut DaoGrid) -> DaoS
 /// floats.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_initial_controls(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
-    // SAFETY: the caller's promise about `ctx`.
-    let ctx = match unsafe { raw::context_mut(ctx) } {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
-    // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_out(out, len) } {
-        Ok(out) => status(ctx.initial_controls(out)),
-        Err(why) => ctx.bad_argument("dao_initial_controls", "out", why),
-    }
+    // SAFETY: the caller's promises, passed on.
+    unsafe { fill(ctx, out, len, "dao_initial_controls", Context::initial_controls) }
 }
 
 /// Evaluates `J` at `controls` (`controls_len` floats, at least
@@ -338,16 +331,8 @@ pub unsafe extern "C" fn dao_plan_result(ctx: *mut Context, result: *mut DaoResu
 /// floats.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_plan_controls(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
-    // SAFETY: the caller's promise about `ctx`.
-    let ctx = match unsafe { raw::context_mut(ctx) } {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
-    // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_out(out, len) } {
-        Ok(out) => status(ctx.plan_controls(out)),
-        Err(why) => ctx.bad_argument("dao_plan_controls", "out", why),
-    }
+    // SAFETY: the caller's promises, passed on.
+    unsafe { fill(ctx, out, len, "dao_plan_controls", Context::plan_controls) }
 }
 
 /// Writes the last plan's waypoints into `out`, `len` floats (at least
@@ -360,16 +345,8 @@ pub unsafe extern "C" fn dao_plan_controls(ctx: *mut Context, out: *mut f32, len
 /// floats.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_plan_waypoints(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
-    // SAFETY: the caller's promise about `ctx`.
-    let ctx = match unsafe { raw::context_mut(ctx) } {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
-    // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_out(out, len) } {
-        Ok(out) => status(ctx.plan_waypoints(out)),
-        Err(why) => ctx.bad_argument("dao_plan_waypoints", "out", why),
-    }
+    // SAFETY: the caller's promises, passed on.
+    unsafe { fill(ctx, out, len, "dao_plan_waypoints", Context::plan_waypoints) }
 }
 
 /// Starts a live mission of the loaded scenario (see `dao_mission_replan` for the loop): the
@@ -561,16 +538,8 @@ pub unsafe extern "C" fn dao_mission_replan(
 /// floats.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_mission_controls(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
-    // SAFETY: the caller's promise about `ctx`.
-    let ctx = match unsafe { raw::context_mut(ctx) } {
-        Ok(c) => c,
-        Err(s) => return s,
-    };
-    // SAFETY: the caller's promise about `out`.
-    match unsafe { raw::slice_out(out, len) } {
-        Ok(out) => status(ctx.mission_controls(out)),
-        Err(why) => ctx.bad_argument("dao_mission_controls", "out", why),
-    }
+    // SAFETY: the caller's promises, passed on.
+    unsafe { fill(ctx, out, len, "dao_mission_controls", Context::mission_controls) }
 }
 
 /// The positions the rest of the plan passes, for an autopilot, into `out`, `len` floats: for
@@ -706,7 +675,7 @@ pub unsafe extern "C" fn dao_mission_lose(ctx: *mut Context, vehicle: u32) -> Da
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_mission_estimate(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
     // SAFETY: the caller's promises, passed on.
-    unsafe { copy_map(ctx, Map::Estimate, out, len) }
+    unsafe { fill(ctx, out, len, "dao_mission_estimate", |c, out| c.mission_map(Map::Estimate, out)) }
 }
 
 /// Copies the filter's variance (field units², one entry per cell) into `out`, `len` floats (at
@@ -718,7 +687,7 @@ pub unsafe extern "C" fn dao_mission_estimate(ctx: *mut Context, out: *mut f32, 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_mission_variance(ctx: *mut Context, out: *mut f32, len: usize) -> DaoStatus {
     // SAFETY: the caller's promises, passed on.
-    unsafe { copy_map(ctx, Map::Variance, out, len) }
+    unsafe { fill(ctx, out, len, "dao_mission_variance", |c, out| c.mission_map(Map::Variance, out)) }
 }
 
 /// The filter's weighted variance `sum_j t_j p_j` (the scenario's target weights) into `*out`.
@@ -747,12 +716,20 @@ pub unsafe extern "C" fn dao_mission_weighted_variance(ctx: *mut Context, out: *
     }
 }
 
-/// [`dao_mission_estimate`] or [`dao_mission_variance`].
+/// The body of a call that fills one caller array `out` of `len` floats: checks the context and
+/// the array, then lets `fill` write it; errors about the array name `out` in `function`.
 ///
 /// # Safety
 ///
-/// As [`dao_mission_estimate`].
-unsafe fn copy_map(ctx: *mut Context, map: Map, out: *mut f32, len: usize) -> DaoStatus {
+/// `ctx` is a context from [`dao_init`] (or NULL); `out` is NULL or points to `len` writable
+/// floats.
+unsafe fn fill(
+    ctx: *mut Context,
+    out: *mut f32,
+    len: usize,
+    function: &str,
+    fill: impl FnOnce(&mut Context, &mut [MaybeUninit<f32>]) -> Result<(), DaoStatus>,
+) -> DaoStatus {
     // SAFETY: the caller's promise about `ctx`.
     let ctx = match unsafe { raw::context_mut(ctx) } {
         Ok(c) => c,
@@ -760,8 +737,8 @@ unsafe fn copy_map(ctx: *mut Context, map: Map, out: *mut f32, len: usize) -> Da
     };
     // SAFETY: the caller's promise about `out`.
     match unsafe { raw::slice_out(out, len) } {
-        Ok(out) => status(ctx.mission_map(map, out)),
-        Err(why) => ctx.bad_argument("dao_mission_estimate or dao_mission_variance", "out", why),
+        Ok(out) => status(fill(ctx, out)),
+        Err(why) => ctx.bad_argument(function, "out", why),
     }
 }
 
