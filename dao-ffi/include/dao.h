@@ -537,7 +537,9 @@ DaoStatus dao_mission_controls(dao_context *ctx, float *out, size_t len);
 // floats; `points` is NULL or writable.
 DaoStatus dao_mission_waypoints(dao_context *ctx, float *out, size_t len, size_t *points);
 
-// Executes the present step with what happened in it: every flying vehicle flew its control
+// Executes the present step `s` with what happened in it; `at` is the step the fixes and
+// readings are of, `s + 1` (`DaoMissionState.step + 1`: a station that missed a step is told
+// so rather than the filter mislaid). Every flying vehicle flew its control
 // (`dao_mission_controls`); `fixes` (`n_fixes` of them, NULL when 0) say where vehicles
 // actually are after it (a vehicle without a fix is where its control took it); `readings`
 // (`n_readings`, NULL when 0; at most `DAO_MAX_READINGS`, in ascending order of sensor:
@@ -554,6 +556,7 @@ DaoStatus dao_mission_waypoints(dao_context *ctx, float *out, size_t len, size_t
 // readable fixes; `readings` is NULL or points to `n_readings` readable readings, each of whose
 // `values` is NULL or points to `len` readable floats.
 DaoStatus dao_mission_assimilate(dao_context *ctx,
+                                 uint32_t at,
                                  const DaoFix *fixes,
                                  size_t n_fixes,
                                  const DaoReading *readings,

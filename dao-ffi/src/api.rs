@@ -591,7 +591,9 @@ pub unsafe extern "C" fn dao_mission_waypoints(
     }
 }
 
-/// Executes the present step with what happened in it: every flying vehicle flew its control
+/// Executes the present step `s` with what happened in it; `at` is the step the fixes and
+/// readings are of, `s + 1` (`DaoMissionState.step + 1`: a station that missed a step is told
+/// so rather than the filter mislaid). Every flying vehicle flew its control
 /// (`dao_mission_controls`); `fixes` (`n_fixes` of them, NULL when 0) say where vehicles
 /// actually are after it (a vehicle without a fix is where its control took it); `readings`
 /// (`n_readings`, NULL when 0; at most `DAO_MAX_READINGS`, in ascending order of sensor:
@@ -610,6 +612,7 @@ pub unsafe extern "C" fn dao_mission_waypoints(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn dao_mission_assimilate(
     ctx: *mut Context,
+    at: u32,
     fixes: *const DaoFix,
     n_fixes: usize,
     readings: *const DaoReading,
@@ -647,7 +650,7 @@ pub unsafe extern "C" fn dao_mission_assimilate(
             Err(why) => return ctx.bad_argument(F, format_args!("readings[{i}].values"), why),
         }
     }
-    status(ctx.mission_assimilate(fixes, list.get(..given.len()).unwrap_or_default()))
+    status(ctx.mission_assimilate(at, fixes, list.get(..given.len()).unwrap_or_default()))
 }
 
 /// Records that the scenario's vehicle `vehicle` is lost: it leaves the plan, and the next

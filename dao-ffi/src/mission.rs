@@ -384,16 +384,26 @@ impl Context {
         }
     }
 
-    /// Executes the present step: every flying vehicle flies its planned control, a vehicle with
+    /// Executes the present step `s` (`time` must be `s + 1`, the step the data are of): every
+    /// flying vehicle flies its planned control, a vehicle with
     /// a fix is then placed at it, the filter predicts and assimilates `readings` (in
     /// ascending order of sensor: the vehicles by index, then the fixed sensors), and the
     /// mission advances one step. Everything is checked before anything changes; an error
     /// names the argument and its field (`fixes[1].vehicle`, `readings[0].values[17]`).
-    pub(crate) fn mission_assimilate(&mut self, fixes: &[DaoFix], readings: &[Reading<'_>]) -> Result<(), DaoStatus> {
+    pub(crate) fn mission_assimilate(
+        &mut self,
+        time: u32,
+        fixes: &[DaoFix],
+        readings: &[Reading<'_>],
+    ) -> Result<(), DaoStatus> {
         const F: &str = "dao_mission_assimilate";
         self.running(F)?;
         let at = self.mission.step();
         self.planned(F, at)?;
+        if time as usize != at + 1 {
+            self.error.set(format_args!("{F}: at: must be the step after the present one, {}, got {time}", at + 1));
+            return Err(DaoStatus::Invalid);
+        }
         let base = &self.loaded.problem;
         let (lo, hi) = reach(base.grid());
         let flying = self.mission.vehicles();

@@ -526,7 +526,9 @@ fn a_live_mission_is_dao_core_s_mission_bit_for_bit() {
             })
             .collect();
         // SAFETY: arrays of the lengths given, each reading's values `cells` floats.
-        let s = unsafe { dao_mission_assimilate(b.ctx(), fixes.as_ptr(), fixes.len(), readings.as_ptr(), 3) };
+        let s = unsafe {
+            dao_mission_assimilate(b.ctx(), step as u32 + 1, fixes.as_ptr(), fixes.len(), readings.as_ptr(), 3)
+        };
         assert_eq!(s, DaoStatus::Ok, "{}", last_error(b.ctx()));
         let mut w = 0.0f32;
         // SAFETY: a context, a writable float.
@@ -609,35 +611,41 @@ fn a_bad_step_names_its_field_and_changes_nothing() {
     let good = vec![0.5f32; cells];
     let short = vec![0.5f32; 10];
     let reading = |kind, index, y: &Vec<f32>| DaoReading { kind, index, values: y.as_ptr(), len: y.len() };
-    let cases: Vec<(Vec<DaoFix>, Vec<DaoReading>, &str)> = vec![
-        (vec![DaoFix { vehicle: 5, x: 1.0, y: 1.0 }], vec![], "fixes[0].vehicle: is not a flying vehicle"),
-        (vec![DaoFix { vehicle: 0, x: f32::NAN, y: 1.0 }], vec![], "fixes[0].x: must be finite"),
-        (vec![DaoFix { vehicle: 1, x: 1.0, y: 1e6 }], vec![], "fixes[0].y: must be finite and within"),
+    let cases: Vec<(u32, Vec<DaoFix>, Vec<DaoReading>, &str)> = vec![
+        (0, vec![], vec![], "at: must be the step after the present one, 1, got 0"),
+        (2, vec![], vec![], "at: must be the step after the present one, 1, got 2"),
+        (1, vec![DaoFix { vehicle: 5, x: 1.0, y: 1.0 }], vec![], "fixes[0].vehicle: is not a flying vehicle"),
+        (1, vec![DaoFix { vehicle: 0, x: f32::NAN, y: 1.0 }], vec![], "fixes[0].x: must be finite"),
+        (1, vec![DaoFix { vehicle: 1, x: 1.0, y: 1e6 }], vec![], "fixes[0].y: must be finite and within"),
         (
+            1,
             vec![DaoFix { vehicle: 0, x: 1.0, y: 1.0 }, DaoFix { vehicle: 0, x: 2.0, y: 1.0 }],
             vec![],
             "fixes[1].vehicle: has a second fix",
         ),
-        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &nan)], "readings[0].values[17]: must be finite, got NaN"),
-        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &short)], "readings[0].len: must be the grid's 10201 cells"),
-        (vec![], vec![reading(DAO_SENSOR_VEHICLE, 3, &good)], "readings[0].index: is not a flying vehicle"),
-        (vec![], vec![reading(DAO_SENSOR_FIXED, 1, &good)], "readings[0].index: is not a fixed sensor"),
-        (vec![], vec![reading(7, 0, &good)], "readings[0].kind: must be DAO_SENSOR_VEHICLE or DAO_SENSOR_FIXED"),
+        (1, vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &nan)], "readings[0].values[17]: must be finite, got NaN"),
+        (1, vec![], vec![reading(DAO_SENSOR_VEHICLE, 0, &short)], "readings[0].len: must be the grid's 10201 cells"),
+        (1, vec![], vec![reading(DAO_SENSOR_VEHICLE, 3, &good)], "readings[0].index: is not a flying vehicle"),
+        (1, vec![], vec![reading(DAO_SENSOR_FIXED, 1, &good)], "readings[0].index: is not a fixed sensor"),
+        (1, vec![], vec![reading(7, 0, &good)], "readings[0].kind: must be DAO_SENSOR_VEHICLE or DAO_SENSOR_FIXED"),
         (
+            1,
             vec![],
             vec![reading(DAO_SENSOR_FIXED, 0, &good), reading(DAO_SENSOR_VEHICLE, 1, &good)],
             "readings[1].index: is not after the previous reading's sensor",
         ),
         (
+            1,
             vec![],
             vec![reading(DAO_SENSOR_VEHICLE, 1, &good), reading(DAO_SENSOR_VEHICLE, 1, &good)],
             "readings[1].index: is not after",
         ),
     ];
-    for (fixes, readings, want) in &cases {
+    for (at, fixes, readings, want) in &cases {
         // SAFETY: arrays of the lengths given, each reading's values of its `len`.
-        let s =
-            unsafe { dao_mission_assimilate(b.ctx(), fixes.as_ptr(), fixes.len(), readings.as_ptr(), readings.len()) };
+        let s = unsafe {
+            dao_mission_assimilate(b.ctx(), *at, fixes.as_ptr(), fixes.len(), readings.as_ptr(), readings.len())
+        };
         assert_eq!(s, DaoStatus::Invalid, "{want}");
         let e = last_error(b.ctx());
         assert!(e.starts_with("dao_mission_assimilate: ") && e.contains(want), "{e} (wanted {want})");
@@ -652,7 +660,7 @@ fn a_bad_step_names_its_field_and_changes_nothing() {
     // A good step goes through; losing a vehicle leaves its control NaN, twice is an error.
     let ok = [reading(DAO_SENSOR_VEHICLE, 0, &good), reading(DAO_SENSOR_FIXED, 0, &good)];
     // SAFETY: as above.
-    assert_eq!(unsafe { dao_mission_assimilate(b.ctx(), null(), 0, ok.as_ptr(), 2) }, DaoStatus::Ok);
+    assert_eq!(unsafe { dao_mission_assimilate(b.ctx(), 1, null(), 0, ok.as_ptr(), 2) }, DaoStatus::Ok);
     // SAFETY: a context.
     assert_eq!(unsafe { dao_mission_lose(b.ctx(), 1) }, DaoStatus::Ok);
     // SAFETY: a context.

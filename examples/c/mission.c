@@ -201,7 +201,7 @@ int main(int argc, char **argv) {
       readings[n] = (DaoReading){.kind = DAO_SENSOR_VEHICLE, .index = (uint32_t)v, .values = y, .len = cells};
       n++;
     }
-    check(ctx, "dao_mission_assimilate", dao_mission_assimilate(ctx, fixes, n, readings, n));
+    check(ctx, "dao_mission_assimilate", dao_mission_assimilate(ctx, state.step + 1, fixes, n, readings, n));
     check(ctx, "dao_mission_weighted_variance", dao_mission_weighted_variance(ctx, &last));
     fprintf(out, "step %u replanned %d j %08x %.9g weighted_variance %08x %.9g\n", (unsigned)state.step, replanned,
             (unsigned)bits(result.j_final), (double)result.j_final, (unsigned)bits(last), (double)last);

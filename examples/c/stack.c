@@ -70,7 +70,7 @@ static DaoStatus mission_step(Job *job) {
   }
   if ((s = dao_mission_start(job->ctx, &m, job->maps, job->maps + cells, cells)) != DAO_STATUS_OK ||
       (s = dao_mission_replan(job->ctx, &o, never, NULL, NULL)) != DAO_STATUS_OK ||
-      (s = dao_mission_assimilate(job->ctx, NULL, 0, r, vehicles)) != DAO_STATUS_OK)
+      (s = dao_mission_assimilate(job->ctx, 1, NULL, 0, r, vehicles)) != DAO_STATUS_OK)
     return s;
   return dao_mission_end(job->ctx);
 }
