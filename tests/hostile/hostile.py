@@ -361,8 +361,10 @@ def signals(bin_path, kills=8):
     """Stops a mission part-way by SIGINT, SIGTERM and SIGKILL at spread-out moments.
 
     After SIGINT or SIGTERM the output directory must be as it was (here: absent); after a
-    SIGKILL nothing visible may be left (only hidden `.dao-host-*` names), and the next mission
-    into the same directory must remove what the killed one left. Returns the problems found.
+    SIGKILL nothing visible may be left (only hidden `.dao-host-*` names) unless the kill came
+    after the files were all in place (then they are a finished run's whole set: no part of one),
+    and the next mission into the same directory must remove what the killed one left. Returns
+    the problems found.
     """
     ms = scenario(bin_path, "mission", "--grid", "11", "--steps", "10")
     problems = []
@@ -375,6 +377,8 @@ def signals(bin_path, kills=8):
         subprocess.run([bin_path, *argv], cwd=directory, check=True, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
         whole = time.monotonic() - start
+        # A finished run's files: what a SIGKILL after the last file was moved into place leaves.
+        finished = sorted(p for p in listing(directory) - {"ms.json"} if os.path.isfile(os.path.join(directory, p)))
     finally:
         shutil.rmtree(directory, ignore_errors=True)
     stopped = {}
@@ -399,7 +403,7 @@ def signals(bin_path, kills=8):
                     # Files only: the output directory itself may remain, empty but for hidden names.
                     visible = sorted(p for p in left if os.path.isfile(os.path.join(directory, p))
                                      and not any(part.startswith(".dao-host-") for part in p.split("/")))
-                    if visible:
+                    if visible and visible != finished:
                         problems.append(f"{name}: visible files left {visible}")
                     subprocess.run([bin_path, *argv], cwd=directory, check=True, stdout=subprocess.DEVNULL,
                                    stderr=subprocess.DEVNULL)
