@@ -13,7 +13,7 @@
 use core::ffi::{c_char, c_void};
 use core::mem::MaybeUninit;
 
-use dao_core::optimize::Unlimited;
+use dao_core::optimize::{Budget, Unlimited};
 
 use crate::context::{BadArgument, Context, DaoCost, DaoGrid, DaoPlanOptions, DaoResult};
 use crate::message::copy_c_string;
@@ -275,24 +275,8 @@ pub unsafe extern "C" fn dao_plan(
             Err(why) => return ctx.bad_argument(F, "result", why),
         }
     };
-    let run = match should_stop {
-        Some(f) => {
-            // SAFETY: the caller promises that `f(user)` may be called during this call, which
-            // is the callback's whole life.
-            let mut budget = unsafe { Callback::new(f, user) };
-            ctx.plan(start, options, &mut budget)
-        }
-        None => ctx.plan(start, options, &mut Unlimited),
-    };
-    match run {
-        Ok(r) => {
-            if let Some(out) = result_out {
-                out.set(r);
-            }
-            DaoStatus::Ok
-        }
-        Err(s) => s,
-    }
+    // SAFETY: the caller's promise about `should_stop` and `user`.
+    unsafe { planned(should_stop, user, result_out, |budget| ctx.plan(start, options, budget)) }
 }
 
 /// The last plan's result (`J` before and after, iterations, evaluations, status) into
@@ -509,23 +493,8 @@ pub unsafe extern "C" fn dao_mission_replan(
             Err(why) => return ctx.bad_argument(F, "result", why),
         }
     };
-    let run = match should_stop {
-        Some(f) => {
-            // SAFETY: the caller promises that `f(user)` may be called during this call.
-            let mut budget = unsafe { Callback::new(f, user) };
-            ctx.mission_replan(options, &mut budget)
-        }
-        None => ctx.mission_replan(options, &mut Unlimited),
-    };
-    match run {
-        Ok(r) => {
-            if let Some(out) = result_out {
-                out.set(r);
-            }
-            DaoStatus::Ok
-        }
-        Err(s) => s,
-    }
+    // SAFETY: the caller's promise about `should_stop` and `user`.
+    unsafe { planned(should_stop, user, result_out, |budget| ctx.mission_replan(options, budget)) }
 }
 
 /// The control every vehicle of the scenario flies at the present step into `out`, `len` floats
@@ -792,6 +761,38 @@ pub extern "C" fn dao_plan_status_name(code: i32) -> *const c_char {
         DaoPlanStatus::LineSearchFailed,
     ];
     ALL.iter().find(|s| **s as i32 == code).map_or(c"unknown", |s| s.name()).as_ptr()
+}
+
+/// Runs `plan` under the caller's deadline (`should_stop(user)`; none when NULL) and writes its
+/// result to `out`, when given: the end of [`dao_plan`] and [`dao_mission_replan`].
+///
+/// # Safety
+///
+/// `should_stop` is NULL or a function that may be called with `user` during this call.
+unsafe fn planned(
+    should_stop: DaoShouldStop,
+    user: *mut c_void,
+    out: Option<raw::Out<'_, DaoResult>>,
+    plan: impl FnOnce(&mut dyn Budget) -> Result<DaoResult, DaoStatus>,
+) -> DaoStatus {
+    let run = match should_stop {
+        Some(f) => {
+            // SAFETY: the caller promises that `f(user)` may be called during this call, which
+            // is the callback's whole life.
+            let mut budget = unsafe { Callback::new(f, user) };
+            plan(&mut budget)
+        }
+        None => plan(&mut Unlimited),
+    };
+    match run {
+        Ok(r) => {
+            if let Some(out) = out {
+                out.set(r);
+            }
+            DaoStatus::Ok
+        }
+        Err(s) => s,
+    }
 }
 
 /// `DAO_STATUS_OK` or the error's code.
